@@ -1,0 +1,31 @@
+# activepi — two commands on a fresh machine: `make run` and `make test`.
+
+DEBIAN_PACKAGES := libode-dev libclang-dev pkg-config
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+BIN := target/release/activepi
+
+.PHONY: deps build run test bench results
+
+## deps: install the Debian packages the build needs, only when some are missing
+deps:
+	@missing=$$(for p in $(DEBIAN_PACKAGES); do dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+		echo "installing Debian packages:" $$missing; \
+		$(SUDO) apt-get update -qq && $(SUDO) apt-get install -y -qq $$missing; \
+	fi
+
+## build: release build of the command-line tool
+build: deps
+	cargo build --release --locked
+
+## run: the main job (see README)
+run: build
+	$(BIN) chain fig4 --out results/chain-fig4
+
+## test: the whole test suite
+test: deps
+	cargo test --locked
+
+## bench: wall-time benchmark of the paper-scale experiments
+bench: build
+	$(BIN) bench

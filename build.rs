@@ -1,0 +1,60 @@
+//! Finds Debian's Open Dynamics Engine, generates its raw bindings and links it (SPEC §3).
+//!
+//! The ladder: `ODE_NO_PKG_CONFIG`/`ODE_INCLUDE_DIR`/`ODE_LIB_DIR` overrides → pkg-config probe
+//! (ODE ≥ 0.16, double precision) → one clear line naming the Debian packages to install.
+
+use std::env;
+use std::path::PathBuf;
+
+const INSTALL_HINT: &str = "install the Debian packages with `apt-get install -y libode-dev libclang-dev pkg-config` (or run `make deps`)";
+
+fn fail(what: &str) -> ! {
+    eprintln!("error: {what}; {INSTALL_HINT}");
+    panic!("{what}; {INSTALL_HINT}");
+}
+
+fn main() {
+    println!("cargo:rerun-if-changed=ode-wrapper/wrapper.h");
+    println!("cargo:rerun-if-env-changed=ODE_INCLUDE_DIR");
+    println!("cargo:rerun-if-env-changed=ODE_LIB_DIR");
+
+    let include_paths: Vec<PathBuf> = match (env::var_os("ODE_INCLUDE_DIR"), env::var_os("ODE_LIB_DIR")) {
+        (Some(inc), Some(lib)) => {
+            println!("cargo:rustc-link-search=native={}", PathBuf::from(lib).display());
+            println!("cargo:rustc-link-lib=dylib=ode");
+            vec![PathBuf::from(inc)]
+        }
+        _ => {
+            let lib = pkg_config::Config::new()
+                .atleast_version("0.16")
+                .probe("ode")
+                .unwrap_or_else(|e| fail(&format!("ODE >= 0.16 not found by pkg-config ({e})")));
+            let precision = pkg_config::get_variable("ode", "precision").unwrap_or_default();
+            if precision != "dDOUBLE" {
+                fail(&format!("ODE is built with precision `{precision}`, activepi needs dDOUBLE"));
+            }
+            lib.include_paths
+        }
+    };
+
+    let mut builder = bindgen::Builder::default()
+        .header("ode-wrapper/wrapper.h")
+        .clang_arg("-DdDOUBLE")
+        .allowlist_function("d[A-Z].*")
+        .allowlist_type("d[A-Zx].*")
+        .allowlist_var("d[A-Z].*")
+        .prepend_enum_name(false)
+        .derive_default(true)
+        .layout_tests(false)
+        .parse_callbacks(Box::new(bindgen::CargoCallbacks::new()));
+    for path in &include_paths {
+        builder = builder.clang_arg(format!("-I{}", path.display()));
+    }
+    let bindings = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || builder.generate()))
+        .unwrap_or_else(|_| fail("bindgen could not run (is libclang installed?)"))
+        .unwrap_or_else(|e| fail(&format!("bindgen failed on ode/ode.h ({e})")));
+    let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("ode_bindings.rs");
+    bindings
+        .write_to_file(&out)
+        .unwrap_or_else(|e| fail(&format!("cannot write {} ({e})", out.display())));
+}

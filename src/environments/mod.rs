@@ -1,0 +1,1 @@
+//! Environments: the chain walk (SPEC §2) and the ball-batting robot (SPEC §3).

@@ -1,0 +1,103 @@
+//! Basis functions φ(s, a) of the linear model Q̂(s, a; θ) = θᵀφ(s, a) (SPEC §1.1, §2, §3).
+//!
+//! The paper's basis for both experiments is a set of Gaussian radial basis functions times action
+//! indicators, plus one constant per action. Feature `|A|·i + a` is the i-th Gaussian for action a
+//! and feature `|A|·C + a` the constant for action a (C centres): with two actions this is SPEC's
+//! 1-based `b = 2(i−1)+j`.
+
+use thiserror::Error;
+
+/// A fixed feature map φ(s, a) ∈ ℝᴮ.
+pub trait Basis<S>: Send + Sync {
+    /// B, the number of basis functions.
+    fn len(&self) -> usize;
+    /// |A|, the number of actions the features are indicator-coded for.
+    fn num_actions(&self) -> usize;
+    /// Writes φ(s, a) into `out` (length B; every entry is written).
+    fn features(&self, s: &S, a: usize, out: &mut [f64]);
+}
+
+/// Invalid basis parameters.
+#[derive(Debug, Error, PartialEq)]
+pub enum BasisError {
+    #[error("basis width sigma = {0} must be finite and > 0")]
+    Sigma(f64),
+    #[error("basis needs at least one centre and one action (got {centres} centres, {actions} actions)")]
+    Empty { centres: usize, actions: usize },
+    #[error("basis centre {index} has dimension {got}, expected {expected}")]
+    Dimension { index: usize, got: usize, expected: usize },
+}
+
+/// Gaussian RBFs `exp(−‖s − cᵢ‖²/(2σ²))` times action indicators, plus per-action constants, for
+/// states of any dimension (SPEC §2 for the chain walk, §3 for batting).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GaussianBasis {
+    centres: Vec<Vec<f64>>,
+    inv_two_sigma_sq: f64,
+    num_actions: usize,
+}
+
+impl GaussianBasis {
+    /// A basis with explicit centres, common width σ and |A| actions.
+    pub fn new(centres: Vec<Vec<f64>>, sigma: f64, num_actions: usize) -> Result<Self, BasisError> {
+        if !(sigma.is_finite() && sigma > 0.0) {
+            return Err(BasisError::Sigma(sigma));
+        }
+        if centres.is_empty() || num_actions == 0 {
+            return Err(BasisError::Empty { centres: centres.len(), actions: num_actions });
+        }
+        let dim = centres[0].len();
+        if let Some((index, c)) = centres.iter().enumerate().find(|(_, c)| c.len() != dim) {
+            return Err(BasisError::Dimension { index, got: c.len(), expected: dim });
+        }
+        Ok(Self { centres, inv_two_sigma_sq: 1.0 / (2.0 * sigma * sigma), num_actions })
+    }
+
+    /// Centres on the cartesian grid of `axes` (the first axis is the first state coordinate; the
+    /// last coordinate varies fastest, as SPEC §3 orders the batting centres).
+    pub fn grid(axes: &[Vec<f64>], sigma: f64, num_actions: usize) -> Result<Self, BasisError> {
+        let mut centres: Vec<Vec<f64>> = vec![Vec::new()];
+        for axis in axes {
+            centres = centres
+                .into_iter()
+                .flat_map(|prefix| {
+                    axis.iter().map(move |&x| {
+                        let mut c = prefix.clone();
+                        c.push(x);
+                        c
+                    })
+                })
+                .collect();
+        }
+        Self::new(centres, sigma, num_actions)
+    }
+
+    /// The number of Gaussian centres C.
+    pub fn num_centres(&self) -> usize {
+        self.centres.len()
+    }
+
+    /// φ(s, a) for a state given as a coordinate slice.
+    pub fn eval(&self, s: &[f64], a: usize, out: &mut [f64]) {
+        debug_assert!(a < self.num_actions);
+        out.fill(0.0);
+        let na = self.num_actions;
+        for (i, c) in self.centres.iter().enumerate() {
+            let d2: f64 = c.iter().zip(s).map(|(ci, si)| (si - ci) * (si - ci)).sum();
+            out[na * i + a] = (-d2 * self.inv_two_sigma_sq).exp();
+        }
+        out[na * self.centres.len() + a] = 1.0;
+    }
+}
+
+impl<S: AsRef<[f64]>> Basis<S> for GaussianBasis {
+    fn len(&self) -> usize {
+        self.num_actions * (self.centres.len() + 1)
+    }
+    fn num_actions(&self) -> usize {
+        self.num_actions
+    }
+    fn features(&self, s: &S, a: usize, out: &mut [f64]) {
+        self.eval(s.as_ref(), a, out);
+    }
+}

@@ -1,0 +1,4 @@
+//! The learning core (SPEC §1): everything here is generic over [`environment::Environment`].
+
+pub mod basis;
+pub mod environment;
