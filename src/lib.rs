@@ -13,6 +13,7 @@
 //!   and (active) policy iteration (SPEC §1);
 //! - [`experiments`], [`report`] and [`cli`]: the paper's figures, result files and the command line.
 
+pub mod cli;
 pub mod environments;
 pub mod learning;
 pub mod physics;

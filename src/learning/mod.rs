@@ -2,3 +2,4 @@
 
 pub mod basis;
 pub mod environment;
+pub mod rng;

@@ -1,0 +1,54 @@
+//! The command line (`activepi --help`). Every subcommand validates its input before it writes or
+//! simulates anything: bad input exits with code 2 and a message naming the parameter, the value and
+//! the allowed range (SPEC §4).
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use thiserror::Error;
+
+/// A command-line failure, mapped to the process exit code.
+#[derive(Debug, Error)]
+pub enum CliError {
+    /// Bad input: unknown option, out-of-range value, NaN, unreadable file. Exit code 2.
+    #[error("{0}")]
+    Invalid(String),
+    /// The run itself failed (I/O while writing results, …). Exit code 1.
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl CliError {
+    fn exit_code(&self) -> ExitCode {
+        match self {
+            CliError::Invalid(_) => ExitCode::from(2),
+            CliError::Failed(_) => ExitCode::from(1),
+        }
+    }
+}
+
+/// Active Policy Iteration (Akiyama, Hachiya & Sugiyama, IJCAI-09): reproduce the paper's
+/// experiments and vary them.
+#[derive(Debug, Parser)]
+#[command(name = "activepi", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+}
+
+/// Parses the command line, runs the command and returns the process exit code.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result: Result<(), CliError> = match cli.command {};
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("activepi: error: {e}");
+            e.exit_code()
+        }
+    }
+}

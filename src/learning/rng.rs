@@ -1,0 +1,28 @@
+//! Named, version-stable random streams (SPEC §4: every stream derives from
+//! (master seed, trial, purpose) with a named generator).
+//!
+//! A stream is ChaCha8 keyed directly by the 32-byte path `[master, trial, purpose, index]`
+//! (little-endian words): no hashing, no global state, identical on every platform and thread.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// The generator every stream uses.
+pub type Stream = ChaCha8Rng;
+
+/// The stream at `path` below `master` (at most three path words; missing words are zero).
+pub fn stream(master: u64, path: &[u64]) -> Stream {
+    assert!(path.len() <= 3, "a stream path has at most three words");
+    let mut key = [0u8; 32];
+    key[..8].copy_from_slice(&master.to_le_bytes());
+    for (i, word) in path.iter().enumerate() {
+        key[8 * (i + 1)..8 * (i + 2)].copy_from_slice(&word.to_le_bytes());
+    }
+    ChaCha8Rng::from_seed(key)
+}
+
+/// The stream an environment uses for an episode seeded with `seed` (see
+/// [`crate::learning::environment::Environment::reset`]).
+pub fn episode_stream(seed: u64) -> Stream {
+    stream(seed, &[])
+}
