@@ -1,1 +1,2 @@
 //! Environments: the chain walk (SPEC §2) and the ball-batting robot (SPEC §3).
+pub mod chain_walk;

@@ -1,0 +1,106 @@
+//! Episodic data sets (SPEC §1.2): M episodes × N steps of (s, a, r, s') collected with a sampling
+//! policy π̃, with or without rewards. Rewards are the expensive resource, so a data set counts its
+//! reward samples separately from its transitions.
+
+use rand::Rng;
+
+use super::environment::Environment;
+use super::policy::Policy;
+
+/// One episode: states s₁..s_{N+1}, actions a₁..a_N and, for a rewarded episode, r₁..r_N.
+#[derive(Clone, Debug)]
+pub struct Episode<S> {
+    /// N + 1 states: the next state of step n is the state of step n + 1.
+    pub states: Vec<S>,
+    /// N actions.
+    pub actions: Vec<usize>,
+    /// N rewards, or `None` for a reward-free episode.
+    pub rewards: Option<Vec<f64>>,
+}
+
+impl<S> Episode<S> {
+    /// N, the number of transitions.
+    pub fn len(&self) -> usize {
+        self.actions.len()
+    }
+
+    /// True when the episode has no transition.
+    pub fn is_empty(&self) -> bool {
+        self.actions.is_empty()
+    }
+}
+
+/// A data set D collected with one sampling (behaviour) policy π̃.
+#[derive(Clone, Debug)]
+pub struct Dataset<S> {
+    /// The episodes.
+    pub episodes: Vec<Episode<S>>,
+    /// π̃, the policy that collected them (the denominator of the importance weights).
+    pub behaviour: Policy<S>,
+}
+
+impl<S> Dataset<S> {
+    /// Number of transitions (s, a, s').
+    pub fn transitions(&self) -> usize {
+        self.episodes.iter().map(Episode::len).sum()
+    }
+
+    /// Number of reward samples r (0 for a reward-free set).
+    pub fn reward_samples(&self) -> usize {
+        self.episodes.iter().filter_map(|e| e.rewards.as_ref()).map(Vec::len).sum()
+    }
+
+    /// Every transition as (s, a, s'), episode by episode.
+    pub fn samples(&self) -> impl Iterator<Item = (&S, usize, &S)> {
+        self.episodes
+            .iter()
+            .flat_map(|e| e.actions.iter().enumerate().map(move |(n, &a)| (&e.states[n], a, &e.states[n + 1])))
+    }
+}
+
+/// Collects `episodes` × `steps` transitions following `policy` (SPEC §1.2). Each episode's
+/// environment stream is seeded from `rng`, and the actions are drawn from `rng` too, so the data
+/// set is a pure function of the stream. `with_rewards = false` gives a reward-free set.
+pub fn collect<E: Environment>(
+    env: &mut E,
+    policy: &Policy<E::State>,
+    episodes: usize,
+    steps: usize,
+    with_rewards: bool,
+    rng: &mut impl Rng,
+) -> Dataset<E::State> {
+    let episodes = (0..episodes).map(|_| run_episode(env, policy, steps, with_rewards, rng)).collect();
+    Dataset { episodes, behaviour: policy.clone() }
+}
+
+/// Runs one episode of at most `steps` decisions (it ends early only at a terminal state).
+pub fn run_episode<E: Environment>(
+    env: &mut E,
+    policy: &Policy<E::State>,
+    steps: usize,
+    with_rewards: bool,
+    rng: &mut impl Rng,
+) -> Episode<E::State> {
+    let mut state = env.reset(rng.next_u64(), with_rewards);
+    let mut states = Vec::with_capacity(steps + 1);
+    let mut actions = Vec::with_capacity(steps);
+    let mut rewards = Vec::with_capacity(if with_rewards { steps } else { 0 });
+    for _ in 0..steps {
+        let action = policy.sample(&state, rng);
+        let step = env.step(action);
+        states.push(std::mem::replace(&mut state, step.state));
+        actions.push(action);
+        if with_rewards {
+            rewards.push(step.reward);
+        }
+        if step.terminated {
+            break;
+        }
+    }
+    states.push(state);
+    let rewards = with_rewards.then(|| {
+        env.settle_rewards(&mut rewards);
+        rewards
+    });
+    Episode { states, actions, rewards }
+}

@@ -1,0 +1,249 @@
+//! Policies π(a|s) (SPEC §1.1, §1.6): greedy with lowest-index ties, ε-greedy, softmax, uniform, and
+//! the (ε, α, μ) candidate mixture used as sampling policies.
+
+use std::fmt;
+use std::sync::Arc;
+
+use rand::Rng;
+
+use super::basis::Basis;
+
+/// The linear model Q̂(s, a; θ) = θᵀφ(s, a) (SPEC §1.1).
+pub struct LinearQ<S> {
+    /// θ, one weight per basis function.
+    pub theta: Vec<f64>,
+    /// φ.
+    pub basis: Arc<dyn Basis<S>>,
+}
+
+impl<S> Clone for LinearQ<S> {
+    fn clone(&self) -> Self {
+        Self { theta: self.theta.clone(), basis: Arc::clone(&self.basis) }
+    }
+}
+
+impl<S> LinearQ<S> {
+    /// Q̂(s, a) for every action, written into `q` (length |A|).
+    pub fn values(&self, s: &S, q: &mut [f64]) {
+        let mut phi = vec![0.0; self.basis.len()];
+        for (a, qa) in q.iter_mut().enumerate() {
+            self.basis.features(s, a, &mut phi);
+            *qa = phi.iter().zip(&self.theta).map(|(p, t)| p * t).sum();
+        }
+    }
+}
+
+/// How a policy picks its greedy action b(s).
+pub enum Greedy<S> {
+    /// argmax_a Q̂(s, a), ties to the lowest action index (SPEC §1.1 [choice]).
+    Linear(LinearQ<S>),
+    /// A fixed deterministic rule, e.g. the chain walk's base policies of Figures 2 and 3.
+    Fixed(Arc<dyn Fn(&S) -> usize + Send + Sync>),
+}
+
+impl<S> Clone for Greedy<S> {
+    fn clone(&self) -> Self {
+        match self {
+            Greedy::Linear(q) => Greedy::Linear(q.clone()),
+            Greedy::Fixed(f) => Greedy::Fixed(Arc::clone(f)),
+        }
+    }
+}
+
+impl<S> Greedy<S> {
+    /// b(s).
+    pub fn action(&self, s: &S, num_actions: usize) -> usize {
+        match self {
+            Greedy::Linear(q) => {
+                let mut values = vec![0.0; num_actions];
+                q.values(s, &mut values);
+                argmax_lowest(&values)
+            }
+            Greedy::Fixed(f) => f(s),
+        }
+    }
+}
+
+/// Index of the largest value; ties go to the lowest index.
+pub fn argmax_lowest(values: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, &v) in values.iter().enumerate().skip(1) {
+        if v > values[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+/// A stochastic policy over `num_actions` discrete actions.
+pub enum Policy<S> {
+    /// π(a|s) = 1/|A|.
+    Uniform { num_actions: usize },
+    /// π(a|s) = ε/|A| + (1−ε)·I(a = b(s)) (SPEC §1.1); ε = 0 is the greedy policy.
+    EpsilonGreedy { greedy: Greedy<S>, epsilon: f64, num_actions: usize },
+    /// π(a|s) ∝ exp(Q̂(s, a)/τ) (SPEC §1.1).
+    Softmax { q: LinearQ<S>, tau: f64, num_actions: usize },
+    /// π(a|s) = μ·I(a = α) + (1−μ)·rest(a|s): the candidate sampling policy of SPEC §1.6.
+    Mixture { mu: f64, alpha: usize, rest: Box<Policy<S>> },
+    /// Any fixed stochastic policy, given by a function that writes π(·|s) (for example a table);
+    /// its greedy action is its most probable one.
+    Fixed { probs: FixedProbs<S>, num_actions: usize },
+}
+
+/// The probability function of [`Policy::Fixed`].
+pub type FixedProbs<S> = Arc<dyn Fn(&S, &mut [f64]) + Send + Sync>;
+
+impl<S> Clone for Policy<S> {
+    fn clone(&self) -> Self {
+        match self {
+            Policy::Uniform { num_actions } => Policy::Uniform { num_actions: *num_actions },
+            Policy::EpsilonGreedy { greedy, epsilon, num_actions } => Policy::EpsilonGreedy {
+                greedy: greedy.clone(),
+                epsilon: *epsilon,
+                num_actions: *num_actions,
+            },
+            Policy::Softmax { q, tau, num_actions } => {
+                Policy::Softmax { q: q.clone(), tau: *tau, num_actions: *num_actions }
+            }
+            Policy::Mixture { mu, alpha, rest } => {
+                Policy::Mixture { mu: *mu, alpha: *alpha, rest: rest.clone() }
+            }
+            Policy::Fixed { probs, num_actions } => {
+                Policy::Fixed { probs: Arc::clone(probs), num_actions: *num_actions }
+            }
+        }
+    }
+}
+
+impl<S> fmt::Debug for Policy<S> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Policy::Uniform { num_actions } => write!(f, "Uniform({num_actions})"),
+            Policy::EpsilonGreedy { epsilon, .. } => write!(f, "EpsilonGreedy(ε = {epsilon})"),
+            Policy::Softmax { tau, .. } => write!(f, "Softmax(τ = {tau})"),
+            Policy::Mixture { mu, alpha, rest } => write!(f, "Mixture(μ = {mu}, α = {alpha}, {rest:?})"),
+            Policy::Fixed { num_actions, .. } => write!(f, "Fixed({num_actions})"),
+        }
+    }
+}
+
+/// A candidate sampling policy (ε_k, α_k, μ_k) of SPEC §1.6; `alpha = None` means μ must be 0
+/// (the batting table's "–").
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CandidateSpec {
+    /// ε_k of the ε-greedy part.
+    pub epsilon: f64,
+    /// α_k, the fixed action (0-based), if any.
+    pub alpha: Option<usize>,
+    /// μ_k, the probability of taking α_k.
+    pub mu: f64,
+}
+
+impl<S> Policy<S> {
+    /// |A|.
+    pub fn num_actions(&self) -> usize {
+        match self {
+            Policy::Uniform { num_actions }
+            | Policy::EpsilonGreedy { num_actions, .. }
+            | Policy::Softmax { num_actions, .. }
+            | Policy::Fixed { num_actions, .. } => *num_actions,
+            Policy::Mixture { rest, .. } => rest.num_actions(),
+        }
+    }
+
+    /// π(·|s) written into `probs` (length |A|).
+    pub fn probs(&self, s: &S, probs: &mut [f64]) {
+        match self {
+            Policy::Uniform { num_actions } => probs.fill(1.0 / *num_actions as f64),
+            Policy::EpsilonGreedy { greedy, epsilon, num_actions } => {
+                let b = greedy.action(s, *num_actions);
+                probs.fill(epsilon / *num_actions as f64);
+                probs[b] += 1.0 - epsilon;
+            }
+            Policy::Softmax { q, tau, .. } => {
+                q.values(s, probs);
+                let max = probs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                let mut total = 0.0;
+                for p in probs.iter_mut() {
+                    *p = ((*p - max) / tau).exp();
+                    total += *p;
+                }
+                probs.iter_mut().for_each(|p| *p /= total);
+            }
+            Policy::Mixture { mu, alpha, rest } => {
+                rest.probs(s, probs);
+                probs.iter_mut().for_each(|p| *p *= 1.0 - mu);
+                probs[*alpha] += mu;
+            }
+            Policy::Fixed { probs: f, .. } => f(s, probs),
+        }
+    }
+
+    /// π(a|s).
+    pub fn prob(&self, s: &S, a: usize) -> f64 {
+        let mut probs = vec![0.0; self.num_actions()];
+        self.probs(s, &mut probs);
+        probs[a]
+    }
+
+    /// Draws a ~ π(·|s) with one uniform number from `rng` (inverse CDF over action indices).
+    pub fn sample(&self, s: &S, rng: &mut impl Rng) -> usize {
+        let mut probs = vec![0.0; self.num_actions()];
+        self.probs(s, &mut probs);
+        let u: f64 = rng.random();
+        let mut acc = 0.0;
+        for (a, p) in probs.iter().enumerate() {
+            acc += p;
+            if u < acc {
+                return a;
+            }
+        }
+        probs.iter().rposition(|&p| p > 0.0).unwrap_or(0)
+    }
+
+    /// The greedy rule b(s) this policy follows, if it has one (uniform has none).
+    pub fn greedy(&self) -> Option<Greedy<S>>
+    where
+        S: 'static,
+    {
+        match self {
+            Policy::Uniform { .. } => None,
+            Policy::EpsilonGreedy { greedy, .. } => Some(greedy.clone()),
+            Policy::Softmax { q, .. } => Some(Greedy::Linear(q.clone())),
+            Policy::Mixture { rest, .. } => rest.greedy(),
+            Policy::Fixed { probs, num_actions } => {
+                let (probs, na) = (Arc::clone(probs), *num_actions);
+                Some(Greedy::Fixed(Arc::new(move |s: &S| {
+                    let mut p = vec![0.0; na];
+                    probs(s, &mut p);
+                    argmax_lowest(&p)
+                })))
+            }
+        }
+    }
+
+    /// The ε-greedy version of this policy's greedy rule; uniform when it has none (SPEC §1.6).
+    pub fn epsilon_greedy_version(&self, epsilon: f64) -> Policy<S>
+    where
+        S: 'static,
+    {
+        let num_actions = self.num_actions();
+        match self.greedy() {
+            None => Policy::Uniform { num_actions },
+            Some(greedy) => Policy::EpsilonGreedy { greedy, epsilon, num_actions },
+        }
+    }
+
+    /// The candidate sampling policy π̃_k = μ_k·I(a = α_k) + (1−μ_k)·(ε_k-greedy in b) built on this
+    /// evaluation policy (SPEC §1.6).
+    pub fn candidate(&self, spec: &CandidateSpec) -> Policy<S>
+    where
+        S: 'static,
+    {
+        let rest = self.epsilon_greedy_version(spec.epsilon);
+        match spec.alpha {
+            Some(alpha) if spec.mu > 0.0 => Policy::Mixture { mu: spec.mu, alpha, rest: Box::new(rest) },
+            _ => rest,
+        }
+    }
+}

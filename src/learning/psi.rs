@@ -1,0 +1,90 @@
+//! The empirical ψ̂ with next-state averaging (SPEC §1.3):
+//! `ψ̂(s,a;D) = φ(s,a) − γ · (1/|D(s,a)|) Σ_{s'∈D(s,a)} Σ_{a'} π(a'|s') φ(s',a')`,
+//! where D(s,a) pools every transition of every given data set that starts at exactly (s, a), and
+//! the inner expectation uses the current evaluation policy π.
+
+use std::collections::HashMap;
+
+use nalgebra::DMatrix;
+
+use super::basis::Basis;
+use super::dataset::Dataset;
+use super::environment::State;
+use super::policy::Policy;
+
+/// `E_{π(a'|s')}[φ(s', a')] = Σ_{a'} π(a'|s') φ(s', a')`, written into `out` (length B).
+pub fn expected_features<S>(basis: &dyn Basis<S>, pi: &Policy<S>, s: &S, out: &mut [f64]) {
+    let mut probs = vec![0.0; pi.num_actions()];
+    pi.probs(s, &mut probs);
+    let mut phi = vec![0.0; basis.len()];
+    out.fill(0.0);
+    for (a, p) in probs.iter().enumerate() {
+        if *p != 0.0 {
+            basis.features(s, a, &mut phi);
+            out.iter_mut().zip(&phi).for_each(|(o, f)| *o += p * f);
+        }
+    }
+}
+
+/// The pooled next-state averages that define ψ̂ on a pool of data sets.
+pub struct PsiHat<'b, S: State> {
+    basis: &'b dyn Basis<S>,
+    gamma: f64,
+    /// (key(s), a) → mean over D(s,a) of E_π[φ(s', ·)].
+    next_mean: HashMap<(S::Key, usize), Vec<f64>>,
+}
+
+impl<'b, S: State> PsiHat<'b, S> {
+    /// Pools every transition of `sets` under the evaluation policy `pi` (SPEC §1.3).
+    pub fn pool(basis: &'b dyn Basis<S>, gamma: f64, pi: &Policy<S>, sets: &[&Dataset<S>]) -> Self {
+        let b = basis.len();
+        let mut sums: HashMap<(S::Key, usize), (Vec<f64>, usize)> = HashMap::new();
+        let mut next = vec![0.0; b];
+        for set in sets {
+            for (s, a, s_next) in set.samples() {
+                expected_features(basis, pi, s_next, &mut next);
+                let (sum, count) = sums.entry((s.key(), a)).or_insert_with(|| (vec![0.0; b], 0));
+                sum.iter_mut().zip(&next).for_each(|(acc, x)| *acc += x);
+                *count += 1;
+            }
+        }
+        let next_mean = sums
+            .into_iter()
+            .map(|(k, (mut sum, count))| {
+                let inv = 1.0 / count as f64;
+                sum.iter_mut().for_each(|x| *x *= inv);
+                (k, sum)
+            })
+            .collect();
+        Self { basis, gamma, next_mean }
+    }
+
+    /// True when (s, a) occurs in the pool.
+    pub fn contains(&self, s: &S, a: usize) -> bool {
+        self.next_mean.contains_key(&(s.key(), a))
+    }
+
+    /// ψ̂(s, a) written into `out`; `None` when (s, a) never occurs in the pool.
+    pub fn psi(&self, s: &S, a: usize, out: &mut [f64]) -> Option<()> {
+        let mean = self.next_mean.get(&(s.key(), a))?;
+        self.basis.features(s, a, out);
+        out.iter_mut().zip(mean).for_each(|(o, m)| *o -= self.gamma * m);
+        Some(())
+    }
+
+    /// The design matrix X: one row ψ̂(s, a) per transition of `set` (every transition of `set` must
+    /// be in the pool).
+    pub fn design_matrix(&self, set: &Dataset<S>) -> DMatrix<f64> {
+        let b = self.basis.len();
+        let n = set.transitions();
+        let mut x = DMatrix::zeros(n, b);
+        let mut row = vec![0.0; b];
+        for (i, (s, a, _)) in set.samples().enumerate() {
+            self.psi(s, a, &mut row).expect("every transition of a pooled data set is in the pool");
+            for (j, v) in row.iter().enumerate() {
+                x[(i, j)] = *v;
+            }
+        }
+        x
+    }
+}
