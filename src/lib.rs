@@ -16,4 +16,6 @@
 pub mod cli;
 pub mod environments;
 pub mod learning;
+pub mod experiments;
 pub mod physics;
+pub mod report;

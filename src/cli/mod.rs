@@ -4,6 +4,9 @@
 
 use std::process::ExitCode;
 
+pub mod chain;
+pub mod output;
+
 use clap::{Parser, Subcommand};
 use thiserror::Error;
 
@@ -38,12 +41,19 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// The chain walk (SPEC §2): Figures 2, 3 and 4.
+    Chain {
+        #[command(subcommand)]
+        command: chain::ChainCommand,
+    },
 }
 
 /// Parses the command line, runs the command and returns the process exit code.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result: Result<(), CliError> = match cli.command {};
+    let result = match cli.command {
+        Command::Chain { command } => chain::run(command),
+    };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

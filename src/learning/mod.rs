@@ -1,14 +1,17 @@
 //! The learning core (SPEC §1): everything here is generic over [`environment::Environment`].
 //!
 //! In the paper's order: the basis φ, policies, episodic data sets, the empirical ψ̂, importance
-//! weights, the importance-weighted least-squares fit, the reward-free criterion J, and
-//! (active) sample-reuse policy iteration.
+//! weights, the importance-weighted least-squares fit, sample-reuse policy evaluation, the
+//! reward-free criterion J, active policy iteration, and the performance measure.
 
 pub mod basis;
 pub mod criterion;
 pub mod dataset;
 pub mod environment;
+pub mod evaluation;
+pub mod iteration;
 pub mod least_squares;
+pub mod performance;
 pub mod policy;
 pub mod psi;
 pub mod rng;

@@ -88,3 +88,19 @@ impl<'b, S: State> PsiHat<'b, S> {
         x
     }
 }
+
+/// The LSTD-Q inputs of `set` (SPEC §1.4): rows φ(s, a) and rows E_π[φ(s', ·)], unpooled.
+pub fn feature_matrices<S>(basis: &dyn Basis<S>, pi: &Policy<S>, set: &Dataset<S>) -> (DMatrix<f64>, DMatrix<f64>) {
+    let b = basis.len();
+    let n = set.transitions();
+    let mut phi = DMatrix::zeros(n, b);
+    let mut next = DMatrix::zeros(n, b);
+    let mut row = vec![0.0; b];
+    for (i, (s, a, s_next)) in set.samples().enumerate() {
+        basis.features(s, a, &mut row);
+        phi.row_mut(i).copy_from_slice(&row);
+        expected_features(basis, pi, s_next, &mut row);
+        next.row_mut(i).copy_from_slice(&row);
+    }
+    (phi, next)
+}

@@ -26,3 +26,21 @@ pub fn stream(master: u64, path: &[u64]) -> Stream {
 pub fn episode_stream(seed: u64) -> Stream {
     stream(seed, &[])
 }
+
+/// What a stream is for: the second word of a stream path, so that streams of different purposes
+/// never overlap and every strategy of a trial draws the same numbers (common random numbers).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u64)]
+pub enum Purpose {
+    /// The rewarded data set of an iteration (SPEC §1.7 step 7).
+    Collect = 1,
+    /// The reward-free draws of the criterion J (SPEC §1.5 steps 2–5).
+    Criterion = 2,
+    /// The test episodes that measure a policy's performance.
+    Test = 3,
+}
+
+/// The stream of `purpose` for trial `trial`, item `index` (iteration, draw, …).
+pub fn trial_stream(master: u64, trial: u64, purpose: Purpose, index: u64) -> Stream {
+    stream(master, &[trial, purpose as u64, index])
+}

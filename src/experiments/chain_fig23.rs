@@ -1,0 +1,241 @@
+//! Figures 2 and 3: one-step sampling-policy selection on the chain walk (SPEC §2.1). For each
+//! base policy the evaluation policy is its ε = 0.1 version; for each of the ten candidates of
+//! Table 1 a rewarded set (M = 10, N = 5) gives θ̂ and its exact true error G (Figure 2), and five
+//! independent reward-free draws give J̄ (Figure 3). The paper's claim: J̄ follows G across k.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::curves::Curves;
+use super::validate::{self, invalid, InvalidParameter};
+use super::RunOutput;
+use crate::environments::chain_walk::{
+    parse_base_policy, ChainBasis, ChainModel, ChainState, ChainWalk, FailedMove, TrueErrorPsi, LEFT, NUM_ACTIONS, RIGHT,
+};
+use crate::learning::dataset::collect;
+use crate::learning::evaluation::{evaluate_policy, Estimator, FitParams, Nu};
+use crate::learning::iteration::{argmin_lowest, mean_criterion, ApiParams, Improvement, JMode};
+use crate::learning::policy::{CandidateSpec, Greedy, Policy};
+use crate::learning::rng::{trial_stream, Purpose};
+use crate::report::files::{num, Table};
+use crate::report::progress::Progress;
+use crate::report::stats::spearman;
+
+/// Every parameter of the Figures 2–3 experiment; defaults are SPEC §2.1.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Fig23Config {
+    /// Master seed.
+    pub seed: u64,
+    /// Trials per base policy.
+    pub trials: usize,
+    /// M, episodes per data set.
+    pub episodes: usize,
+    /// N, steps per episode.
+    pub steps: usize,
+    /// γ.
+    pub gamma: f64,
+    /// Ridge λ.
+    pub ridge: f64,
+    /// R_J, reward-free draws per J̄.
+    pub criterion_repeats: usize,
+    /// Flattening ν of the fit (J always uses ν = 1).
+    pub nu: Nu,
+    /// Estimator of θ̂.
+    pub estimator: Estimator,
+    /// Base policies, letter i = action at state i.
+    pub base_policies: Vec<String>,
+    /// ε of the evaluation policy built on each base policy.
+    pub evaluation_epsilon: f64,
+    /// Candidates (ε, α, μ); α is an action index (0 = L, 1 = R). Default: Table 1.
+    pub candidates: Vec<CandidateSpec>,
+    /// Which ψ the true error G uses.
+    pub true_error_psi: TrueErrorPsi,
+    /// Probability that the intended move succeeds.
+    pub success: f64,
+    /// Where a failed move goes.
+    pub failed_move: FailedMove,
+}
+
+/// The paper's Table 1: ε_k = 0.1k, α_k = R for k ≤ 5 and L after, μ = 0.5 … 0.1, 0.1 … 0.5.
+pub fn table1() -> Vec<CandidateSpec> {
+    let mu = [0.5, 0.4, 0.3, 0.2, 0.1, 0.1, 0.2, 0.3, 0.4, 0.5];
+    (1..=10)
+        .map(|k| CandidateSpec {
+            epsilon: k as f64 / 10.0,
+            alpha: Some(if k <= 5 { RIGHT } else { LEFT }),
+            mu: mu[k - 1],
+        })
+        .collect()
+}
+
+impl Default for Fig23Config {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            trials: 100,
+            episodes: 10,
+            steps: 5,
+            gamma: 0.9,
+            ridge: 1e-3,
+            criterion_repeats: 5,
+            nu: Nu::Fixed(1.0),
+            estimator: Estimator::Bellman,
+            base_policies: ["RRRRRLLLLL", "RRRLLLRRRR", "LLLLLRRRRR"].map(String::from).to_vec(),
+            evaluation_epsilon: 0.1,
+            candidates: table1(),
+            true_error_psi: TrueErrorPsi::Empirical,
+            success: 0.9,
+            failed_move: FailedMove::Opposite,
+        }
+    }
+}
+
+impl Fig23Config {
+    /// Checks every parameter against its allowed range.
+    pub fn validate(&self) -> Result<(), InvalidParameter> {
+        for (name, v) in [
+            ("trials", self.trials),
+            ("episodes", self.episodes),
+            ("steps", self.steps),
+            ("criterion-repeats", self.criterion_repeats),
+        ] {
+            validate::count(name, v)?;
+        }
+        validate::discount("gamma", self.gamma)?;
+        validate::non_negative("ridge", self.ridge)?;
+        validate::nu("nu", self.nu)?;
+        validate::in_range("evaluation-epsilon", self.evaluation_epsilon, 0.0, 1.0)?;
+        validate::in_range("success", self.success, 0.0, 1.0)?;
+        validate::candidates("candidates", &self.candidates, NUM_ACTIONS)?;
+        if self.base_policies.is_empty() {
+            return Err(invalid("base-policies", "[]", "at least one policy of 10 letters L/R"));
+        }
+        for p in &self.base_policies {
+            parse_base_policy(p).map_err(|why| invalid("base-policies", p, &why))?;
+        }
+        Ok(())
+    }
+
+    fn evaluation_policy(&self, base: &str) -> Policy<ChainState> {
+        let table = parse_base_policy(base).expect("validated base policy");
+        Policy::EpsilonGreedy {
+            greedy: Greedy::Fixed(Arc::new(move |s: &ChainState| table[s.0])),
+            epsilon: self.evaluation_epsilon,
+            num_actions: NUM_ACTIONS,
+        }
+    }
+
+    fn api_params(&self) -> ApiParams {
+        ApiParams {
+            iterations: 1,
+            episodes: self.episodes,
+            steps: self.steps,
+            criterion_repeats: self.criterion_repeats,
+            j_mode: JMode::Candidate,
+            fit: FitParams { gamma: self.gamma, ridge: self.ridge, nu: self.nu, estimator: self.estimator },
+            candidates: self.candidates.clone(),
+            improvement: Improvement::EpsilonGreedy { offset: 0 },
+        }
+    }
+}
+
+struct TrialRow {
+    base: usize,
+    trial: usize,
+    k: usize,
+    g: f64,
+    j: f64,
+    solver: &'static str,
+}
+
+fn run_one(cfg: &Fig23Config, model: &Arc<ChainModel>, basis: &ChainBasis, base: usize, trial: usize) -> Vec<TrialRow> {
+    let params = cfg.api_params();
+    let pi = cfg.evaluation_policy(&cfg.base_policies[base]);
+    let candidates: Vec<Policy<ChainState>> = cfg.candidates.iter().map(|c| pi.candidate(c)).collect();
+    let mut env = ChainWalk::new(Arc::clone(model));
+    let index = (base * cfg.criterion_repeats) as u64;
+    let (j, _) = mean_criterion(&mut env, basis, &pi, &candidates, &[], &params, |r| {
+        trial_stream(cfg.seed, trial as u64, Purpose::Criterion, index + r as u64)
+    });
+    candidates
+        .iter()
+        .enumerate()
+        .map(|(k, cand)| {
+            let mut rng = trial_stream(cfg.seed, trial as u64, Purpose::Collect, base as u64);
+            let data = collect(&mut env, cand, cfg.episodes, cfg.steps, true, &mut rng);
+            let (evaluation, psi) = evaluate_policy(basis, &pi, &[&data], &params.fit);
+            let g = model.true_generalization_error(basis, &pi, cfg.gamma, &psi, cfg.true_error_psi, &evaluation.fit.theta, cfg.steps);
+            TrialRow { base, trial, k, g, j: j[k], solver: evaluation.fit.solver.name() }
+        })
+        .collect()
+}
+
+/// Runs the experiment on the current rayon pool (the result does not depend on the thread count).
+pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
+    let model = Arc::new(ChainModel::new(cfg.success, cfg.failed_move));
+    let basis = ChainBasis::paper();
+    let jobs: Vec<(usize, usize)> =
+        (0..cfg.base_policies.len()).flat_map(|b| (0..cfg.trials).map(move |t| (b, t))).collect();
+    let rows: Vec<TrialRow> = jobs
+        .par_iter()
+        .map(|&(b, t)| {
+            let rows = run_one(cfg, &model, &basis, b, t);
+            progress.tick();
+            rows
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .flatten()
+        .collect();
+
+    let mut curves = Curves::default();
+    let mut trials = Table::new(&["trial", "base_policy", "k", "G", "J", "solver"]);
+    for r in &rows {
+        let base = &cfg.base_policies[r.base];
+        curves.add(base, r.k + 1, "G", r.g);
+        curves.add(base, r.k + 1, "J", r.j);
+        trials.push(vec![r.trial.to_string(), base.clone(), (r.k + 1).to_string(), num(r.g), num(r.j), r.solver.to_string()]);
+    }
+    let ks = 1..=cfg.candidates.len();
+    let mut claims = serde_json::Map::new();
+    for base in &cfg.base_policies {
+        let g: Vec<f64> = ks.clone().map(|k| curves.stats(base, k, "G").expect("every k ran").mean).collect();
+        let j: Vec<f64> = ks.clone().map(|k| curves.stats(base, k, "J").expect("every k ran").mean).collect();
+        let chosen = argmin_lowest(&j);
+        let best = argmin_lowest(&g);
+        claims.insert(
+            base.clone(),
+            serde_json::json!({
+                "spearman_J_G": spearman(&j, &g),
+                "argmin_J": chosen + 1,
+                "G_at_argmin_J": g[chosen],
+                "argmin_G": best + 1,
+                "min_G": g[best],
+            }),
+        );
+    }
+    let panels = |metric: &str, label: &str| -> Vec<crate::report::plot::Panel> {
+        cfg.base_policies
+            .iter()
+            .map(|b| curves.panel(&format!("'{b}'"), "sampling policy k", label, metric, std::slice::from_ref(b), true, b))
+            .collect()
+    };
+    let fig2 = crate::report::plot::render_svg("True generalisation error G (Figure 2)", &panels("G", "G"))
+        .expect("an SVG renders into memory");
+    let fig3 = crate::report::plot::render_svg("Estimated generalisation error J (Figure 3)", &panels("J", "J"))
+        .expect("an SVG renders into memory");
+    let transitions = rows.len() * cfg.episodes * cfg.steps * (1 + cfg.criterion_repeats);
+    RunOutput {
+        curves: curves.table(),
+        trials,
+        figures: vec![("figure2.svg".into(), fig2), ("figure3.svg".into(), fig3)],
+        summary: serde_json::json!({
+            "reward_samples": rows.len() * cfg.episodes * cfg.steps,
+            "transitions": transitions,
+            "claims": claims,
+        }),
+    }
+}

@@ -1,0 +1,72 @@
+//! Tidy result tables (SPEC §4): `curves.csv` holds one row per series × x × metric with mean,
+//! std, standard error and n over trials, built from per-trial values.
+
+use std::collections::BTreeMap;
+
+use crate::report::files::{num, Table};
+use crate::report::plot::{Line, Panel};
+use crate::report::stats::Stats;
+
+/// The columns of `curves.csv`.
+pub const CURVE_COLUMNS: [&str; 7] = ["series", "x", "metric", "mean", "std", "se", "n"];
+
+/// Per-trial values grouped by (series, x, metric), kept in first-seen order.
+#[derive(Clone, Debug, Default)]
+pub struct Curves {
+    order: Vec<(String, usize, String)>,
+    values: BTreeMap<(String, usize, String), Vec<f64>>,
+}
+
+impl Curves {
+    /// Adds one trial's value.
+    pub fn add(&mut self, series: &str, x: usize, metric: &str, value: f64) {
+        let key = (series.to_string(), x, metric.to_string());
+        let entry = self.values.entry(key.clone()).or_default();
+        if entry.is_empty() {
+            self.order.push(key);
+        }
+        entry.push(value);
+    }
+
+    /// The statistics of one curve point.
+    pub fn stats(&self, series: &str, x: usize, metric: &str) -> Option<Stats> {
+        self.values.get(&(series.to_string(), x, metric.to_string())).map(|v| Stats::of(v))
+    }
+
+    /// The per-trial values of one curve point.
+    pub fn values(&self, series: &str, x: usize, metric: &str) -> &[f64] {
+        self.values.get(&(series.to_string(), x, metric.to_string())).map_or(&[], |v| v.as_slice())
+    }
+
+    /// `curves.csv`.
+    pub fn table(&self) -> Table {
+        let mut t = Table::new(&CURVE_COLUMNS);
+        for key in &self.order {
+            let s = Stats::of(&self.values[key]);
+            t.push(vec![key.0.clone(), key.1.to_string(), key.2.clone(), num(s.mean), num(s.std), num(s.se), s.n.to_string()]);
+        }
+        t
+    }
+
+    /// A plot panel of `metric` against x, one line per series in `series`; error bars are the
+    /// standard deviation (`std = true`, the paper's Figures 2–3) or the standard error. Series
+    /// other than `solid` are dashed.
+    pub fn panel(&self, title: &str, x_label: &str, y_label: &str, metric: &str, series: &[String], std: bool, solid: &str) -> Panel {
+        let lines = series
+            .iter()
+            .map(|name| {
+                let points = self
+                    .order
+                    .iter()
+                    .filter(|k| &k.0 == name && k.2 == metric)
+                    .map(|k| {
+                        let s = Stats::of(&self.values[k]);
+                        (k.1 as f64, s.mean, if std { s.std } else { s.se })
+                    })
+                    .collect();
+                Line { label: name.clone(), points, dashed: name != solid }
+            })
+            .collect();
+        Panel { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), lines }
+    }
+}

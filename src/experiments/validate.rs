@@ -1,0 +1,85 @@
+//! Parameter validation shared by every experiment configuration (SPEC §4: a bad value is named
+//! with its allowed range before anything runs).
+
+use thiserror::Error;
+
+use crate::learning::evaluation::Nu;
+use crate::learning::policy::CandidateSpec;
+
+/// A parameter outside its allowed range.
+#[derive(Debug, Error, PartialEq)]
+#[error("invalid value for `{param}`: {value} (allowed: {allowed})")]
+pub struct InvalidParameter {
+    /// The parameter's name as the user spells it.
+    pub param: String,
+    /// The offending value.
+    pub value: String,
+    /// The allowed range.
+    pub allowed: String,
+}
+
+/// An [`InvalidParameter`] error.
+pub fn invalid(param: &str, value: impl ToString, allowed: &str) -> InvalidParameter {
+    InvalidParameter { param: param.to_string(), value: value.to_string(), allowed: allowed.to_string() }
+}
+
+/// A count ≥ 1.
+pub fn count(param: &str, value: usize) -> Result<(), InvalidParameter> {
+    if value == 0 {
+        return Err(invalid(param, value, "an integer >= 1"));
+    }
+    Ok(())
+}
+
+/// A finite number in `[lo, hi]`.
+pub fn in_range(param: &str, value: f64, lo: f64, hi: f64) -> Result<(), InvalidParameter> {
+    if !(value.is_finite() && value >= lo && value <= hi) {
+        return Err(invalid(param, value, &format!("a number in [{lo}, {hi}]")));
+    }
+    Ok(())
+}
+
+/// A finite number ≥ 0.
+pub fn non_negative(param: &str, value: f64) -> Result<(), InvalidParameter> {
+    if !(value.is_finite() && value >= 0.0) {
+        return Err(invalid(param, value, "a finite number >= 0"));
+    }
+    Ok(())
+}
+
+/// γ ∈ (0, 1).
+pub fn discount(param: &str, value: f64) -> Result<(), InvalidParameter> {
+    if !(value.is_finite() && value > 0.0 && value < 1.0) {
+        return Err(invalid(param, value, "a number in (0, 1)"));
+    }
+    Ok(())
+}
+
+/// ν ∈ [0, 1] or `iwcv`.
+pub fn nu(param: &str, value: Nu) -> Result<(), InvalidParameter> {
+    match value {
+        Nu::Fixed(v) => in_range(param, v, 0.0, 1.0),
+        Nu::Iwcv(_) => Ok(()),
+    }
+}
+
+/// Candidates (ε, α, μ): at least one, ε and μ in [0, 1], α a valid action when μ > 0.
+pub fn candidates(param: &str, specs: &[CandidateSpec], num_actions: usize) -> Result<(), InvalidParameter> {
+    if specs.is_empty() {
+        return Err(invalid(param, "[]", "at least one candidate"));
+    }
+    for (k, c) in specs.iter().enumerate() {
+        in_range(&format!("{param}[{k}].epsilon"), c.epsilon, 0.0, 1.0)?;
+        in_range(&format!("{param}[{k}].mu"), c.mu, 0.0, 1.0)?;
+        match c.alpha {
+            Some(a) if a >= num_actions => {
+                return Err(invalid(&format!("{param}[{k}].alpha"), a, &format!("an action index in 0..{num_actions}")))
+            }
+            None if c.mu > 0.0 => {
+                return Err(invalid(&format!("{param}[{k}].alpha"), "none", "an action index when mu > 0"))
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}

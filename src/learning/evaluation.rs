@@ -1,0 +1,173 @@
+//! Sample-reuse policy evaluation (SPEC §1.4, §1.7): fit θ̂ of the current evaluation policy π on
+//! every rewarded data set gathered so far, each set weighted against its own behaviour policy,
+//! with ψ̂ pooled over all of them. Also IWCV for the flattening ν, and LSTD-Q.
+
+use serde::{Deserialize, Serialize};
+
+use super::basis::Basis;
+use super::dataset::Dataset;
+use super::environment::State;
+use super::least_squares::{iw_least_squares, lstd_q, Fit, WeightedBlock};
+use super::policy::Policy;
+use super::psi::{feature_matrices, PsiHat};
+use super::weights::{flatten, importance_weights};
+
+/// The estimator of θ (SPEC §1.4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Estimator {
+    /// The paper's importance-weighted Bellman-residual regression on ψ̂ (default).
+    Bellman,
+    /// LSTD-Q's fixed point, for comparison.
+    LstdQ,
+}
+
+/// The flattening parameter ν of the importance weights (SPEC §1.4).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Nu {
+    /// A fixed ν ∈ [0, 1] (default 1, the literal paper).
+    Fixed(f64),
+    /// Chosen by importance-weighted cross-validation on the grid {0, 0.1, …, 1}.
+    Iwcv(IwcvTag),
+}
+
+/// The spelling `"iwcv"` of [`Nu::Iwcv`] in configuration files.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IwcvTag {
+    /// Importance-weighted cross-validation.
+    Iwcv,
+}
+
+/// Folds of the importance-weighted cross-validation for ν (over episodes).
+pub const IWCV_FOLDS: usize = 5;
+
+/// The fitting parameters shared by evaluation and the criterion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FitParams {
+    /// γ.
+    pub gamma: f64,
+    /// Ridge λ on the per-sample objective.
+    pub ridge: f64,
+    /// Flattening ν.
+    pub nu: Nu,
+    /// The estimator.
+    pub estimator: Estimator,
+}
+
+/// The outcome of one policy evaluation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Evaluation {
+    /// θ̂ with its solver branch.
+    pub fit: Fit,
+    /// The ν actually used.
+    pub nu: f64,
+}
+
+/// Fits θ̂ of `pi` on all rewarded `sets` (SPEC §1.7). Returns the evaluation and the ψ̂ pool.
+pub fn evaluate_policy<'b, S: State + 'static>(
+    basis: &'b dyn Basis<S>,
+    pi: &Policy<S>,
+    sets: &[&Dataset<S>],
+    params: &FitParams,
+) -> (Evaluation, PsiHat<'b, S>) {
+    let psi = PsiHat::pool(basis, params.gamma, pi, sets);
+    let rewards: Vec<f64> = sets
+        .iter()
+        .flat_map(|d| d.episodes.iter())
+        .flat_map(|e| e.rewards.as_ref().expect("policy evaluation needs rewarded data sets").iter().copied())
+        .collect();
+    let weights: Vec<Vec<f64>> = sets.iter().map(|d| importance_weights(d, pi)).collect();
+    let evaluation = match params.estimator {
+        Estimator::Bellman => {
+            let designs: Vec<_> = sets.iter().map(|d| psi.design_matrix(d)).collect();
+            let nu = match params.nu {
+                Nu::Fixed(nu) => nu,
+                Nu::Iwcv(_) => iwcv_nu(sets, &designs, &weights, &rewards, params.ridge),
+            };
+            let blocks: Vec<WeightedBlock> =
+                designs.into_iter().zip(&weights).map(|(x, w)| WeightedBlock::new(x, flatten(w, nu))).collect();
+            let refs: Vec<&WeightedBlock> = blocks.iter().collect();
+            Evaluation { fit: iw_least_squares(&refs, &rewards, params.ridge), nu }
+        }
+        Estimator::LstdQ => {
+            let nu = match params.nu {
+                Nu::Fixed(nu) => nu,
+                Nu::Iwcv(_) => 1.0,
+            };
+            let (phis, nexts): (Vec<_>, Vec<_>) = sets.iter().map(|d| feature_matrices(basis, pi, d)).unzip();
+            let phi = stack(&phis);
+            let next = stack(&nexts);
+            let w: Vec<f64> = weights.iter().flat_map(|w| flatten(w, nu)).collect();
+            Evaluation { fit: lstd_q(&phi, &next, &w, &rewards, params.gamma, params.ridge), nu }
+        }
+    };
+    (evaluation, psi)
+}
+
+fn stack(blocks: &[nalgebra::DMatrix<f64>]) -> nalgebra::DMatrix<f64> {
+    let cols = blocks[0].ncols();
+    let rows: usize = blocks.iter().map(|b| b.nrows()).sum();
+    let mut out = nalgebra::DMatrix::zeros(rows, cols);
+    let mut offset = 0;
+    for b in blocks {
+        out.rows_mut(offset, b.nrows()).copy_from(b);
+        offset += b.nrows();
+    }
+    out
+}
+
+/// ν by importance-weighted cross-validation (SPEC §1.4): k-fold over episodes (episode e of the
+/// stacked sets goes to fold e mod k), fit with `w^ν` on the other folds, score the held-out fold by
+/// its importance-weighted squared residual with unflattened weights, and pick the ν of the grid
+/// {0, 0.1, …, 1} with the lowest mean score (ties to the smaller ν). ψ̂ comes from the whole pool.
+pub fn iwcv_nu<S>(
+    sets: &[&Dataset<S>],
+    designs: &[nalgebra::DMatrix<f64>],
+    weights: &[Vec<f64>],
+    rewards: &[f64],
+    ridge: f64,
+) -> f64 {
+    let x = stack(designs);
+    let w: Vec<f64> = weights.concat();
+    let episode_of_row: Vec<usize> = sets
+        .iter()
+        .flat_map(|d| d.episodes.iter())
+        .enumerate()
+        .flat_map(|(e, ep)| std::iter::repeat_n(e, ep.len()))
+        .collect();
+    let episodes = episode_of_row.last().map_or(0, |e| e + 1);
+    let folds = IWCV_FOLDS.min(episodes);
+    if folds < 2 {
+        return 1.0;
+    }
+    let mut best = (f64::INFINITY, 1.0);
+    for step in 0..=10 {
+        let nu = step as f64 / 10.0;
+        let mut score = 0.0;
+        for fold in 0..folds {
+            let (train, test): (Vec<usize>, Vec<usize>) =
+                (0..x.nrows()).partition(|&i| episode_of_row[i] % folds != fold);
+            let block = WeightedBlock::new(
+                x.select_rows(&train),
+                train.iter().map(|&i| w[i].powf(nu)).collect(),
+            );
+            let r: Vec<f64> = train.iter().map(|&i| rewards[i]).collect();
+            let fit = iw_least_squares(&[&block], &r, ridge);
+            let residual: f64 = test
+                .iter()
+                .map(|&i| {
+                    let pred: f64 = x.row(i).iter().zip(&fit.theta).map(|(a, b)| a * b).sum();
+                    w[i] * (pred - rewards[i]).powi(2)
+                })
+                .sum();
+            score += residual / test.len() as f64;
+        }
+        score /= folds as f64;
+        if score < best.0 {
+            best = (score, nu);
+        }
+    }
+    best.1
+}

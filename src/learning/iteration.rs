@@ -1,0 +1,242 @@
+//! Active policy iteration (SPEC §1.5–§1.7): sample-reuse policy iteration whose sampling policy is
+//! chosen each iteration by the reward-free criterion J, and the fixed-strategy baselines that run
+//! the same loop with a fixed candidate. The loop never prints: observers see each iteration.
+
+use serde::{Deserialize, Serialize};
+
+use super::basis::Basis;
+use super::criterion::{generalization_error_estimate, second_moment};
+use super::dataset::{collect, Dataset};
+use super::environment::Environment;
+use super::evaluation::{evaluate_policy, Evaluation, FitParams};
+use super::least_squares::{Solver, WeightedBlock};
+use super::policy::{CandidateSpec, Greedy, LinearQ, Policy};
+use super::psi::PsiHat;
+use super::rng::{trial_stream, Purpose};
+use super::weights::importance_weights;
+
+use std::sync::Arc;
+
+/// Which estimator J scores (SPEC §1.7 [choice]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JMode {
+    /// The estimator actually fitted at this iteration: the stored rewarded sets plus candidate k's
+    /// new reward-free samples (default).
+    Cumulative,
+    /// Only candidate k's new samples (the literal one-step algorithm).
+    Candidate,
+}
+
+/// How the next policy is built from θ̂ (SPEC §1.1).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum Improvement {
+    /// ε_l-greedy with `ε_l = 2^−(l + offset)` after iteration l (chain walk: offset 0; batting: 1).
+    EpsilonGreedy { offset: i32 },
+    /// Softmax with temperature τ.
+    Softmax { tau: f64 },
+}
+
+impl Improvement {
+    /// π_{l+1} from Q̂ after iteration l (1-based).
+    pub fn improve<S: 'static>(&self, q: LinearQ<S>, iteration: usize, num_actions: usize) -> Policy<S> {
+        match *self {
+            Improvement::EpsilonGreedy { offset } => Policy::EpsilonGreedy {
+                greedy: Greedy::Linear(q),
+                epsilon: 2f64.powi(-(iteration as i32 + offset)),
+                num_actions,
+            },
+            Improvement::Softmax { tau } => Policy::Softmax { q, tau, num_actions },
+        }
+    }
+}
+
+/// A sampling strategy: active learning or a fixed candidate (SPEC §1.7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Strategy {
+    /// k* = argmin_k J̄_k each iteration.
+    Active,
+    /// Always candidate k (0-based).
+    Fixed(usize),
+}
+
+impl Strategy {
+    /// The label used in result files: `AL` or `k=<1-based index>`.
+    pub fn label(&self) -> String {
+        match self {
+            Strategy::Active => "AL".to_string(),
+            Strategy::Fixed(k) => format!("k={}", k + 1),
+        }
+    }
+}
+
+/// Everything one run of (active) policy iteration needs (SPEC §1.7).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ApiParams {
+    /// L, the number of iterations.
+    pub iterations: usize,
+    /// M, episodes per data set.
+    pub episodes: usize,
+    /// N, steps per episode.
+    pub steps: usize,
+    /// R_J, reward-free draws averaged in J̄.
+    pub criterion_repeats: usize,
+    /// J-mode.
+    pub j_mode: JMode,
+    /// γ, ridge, ν and the estimator.
+    pub fit: FitParams,
+    /// The candidates (ε_k, α_k, μ_k).
+    pub candidates: Vec<CandidateSpec>,
+    /// The policy-improvement rule.
+    pub improvement: Improvement,
+}
+
+/// What one iteration did, for observers (progress, result rows).
+#[derive(Clone, Debug)]
+pub struct IterationRecord {
+    /// l (0 is the initial policy, before any data).
+    pub iteration: usize,
+    /// The candidate that collected this iteration's rewarded set (0-based).
+    pub chosen: Option<usize>,
+    /// J̄_k for every candidate (active strategy only; empty otherwise).
+    pub criterion: Vec<f64>,
+    /// The solver branch of the fit.
+    pub solver: Option<Solver>,
+    /// ν used by the fit.
+    pub nu: Option<f64>,
+    /// Reward samples used so far.
+    pub reward_samples: usize,
+    /// Transitions simulated so far (rewarded and reward-free).
+    pub transitions: usize,
+}
+
+/// J̄_k averaged over `repeats` reward-free draws (SPEC §1.5 steps 2–5), with candidate k's draws
+/// taken one after another from each draw's stream. `stored` are the rewarded sets H (used only in
+/// cumulative mode). Returns J̄ and the number of reward-free transitions simulated.
+#[allow(clippy::too_many_arguments)]
+pub fn mean_criterion<E: Environment>(
+    env: &mut E,
+    basis: &dyn Basis<E::State>,
+    pi: &Policy<E::State>,
+    candidates: &[Policy<E::State>],
+    stored: &[&Dataset<E::State>],
+    params: &ApiParams,
+    mut draw_stream: impl FnMut(usize) -> super::rng::Stream,
+) -> (Vec<f64>, usize)
+where
+    E::State: 'static,
+{
+    let mut total = vec![0.0; candidates.len()];
+    let mut transitions = 0;
+    for r in 0..params.criterion_repeats {
+        let mut rng = draw_stream(r);
+        let fresh: Vec<Dataset<E::State>> = candidates
+            .iter()
+            .map(|c| collect(env, c, params.episodes, params.steps, false, &mut rng))
+            .collect();
+        transitions += fresh.iter().map(Dataset::transitions).sum::<usize>();
+        let j = criterion_draw(basis, pi, &fresh, stored, params);
+        total.iter_mut().zip(j).for_each(|(t, j)| *t += j);
+    }
+    (total.into_iter().map(|t| t / params.criterion_repeats as f64).collect(), transitions)
+}
+
+/// J_k for one reward-free draw `fresh` (one set per candidate, SPEC §1.5 steps 3–4 and §1.7).
+pub fn criterion_draw<S: super::environment::State + 'static>(
+    basis: &dyn Basis<S>,
+    pi: &Policy<S>,
+    fresh: &[Dataset<S>],
+    stored: &[&Dataset<S>],
+    params: &ApiParams,
+) -> Vec<f64> {
+    let cumulative = params.j_mode == JMode::Cumulative;
+    let mut pool: Vec<&Dataset<S>> = fresh.iter().collect();
+    if cumulative {
+        pool.extend_from_slice(stored);
+    }
+    let psi = PsiHat::pool(basis, params.fit.gamma, pi, &pool);
+    let block = |d: &Dataset<S>| WeightedBlock::new(psi.design_matrix(d), importance_weights(d, pi));
+    let fresh_blocks: Vec<WeightedBlock> = fresh.iter().map(block).collect();
+    let stored_blocks: Vec<WeightedBlock> = if cumulative { stored.iter().map(|d| block(d)).collect() } else { Vec::new() };
+    let u = second_moment(&fresh_blocks.iter().collect::<Vec<_>>());
+    fresh_blocks
+        .iter()
+        .map(|candidate| {
+            let mut blocks: Vec<&WeightedBlock> = stored_blocks.iter().collect();
+            blocks.push(candidate);
+            generalization_error_estimate(&u, &blocks, params.fit.ridge).0
+        })
+        .collect()
+}
+
+/// Index of the smallest value (ties to the lowest index): k* = argmin_k J̄_k.
+pub fn argmin_lowest(values: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, &v) in values.iter().enumerate().skip(1) {
+        if v < values[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+/// One trial of (active) sample-reuse policy iteration (SPEC §1.7). `observe` sees every
+/// iteration's record and the policy it produced (iteration 0: the initial policy). All random
+/// numbers come from streams of (`master`, `trial`, purpose), so every strategy of a trial shares
+/// them (common random numbers).
+#[allow(clippy::too_many_arguments)]
+pub fn run_trial<E: Environment>(
+    env: &mut E,
+    basis: Arc<dyn Basis<E::State>>,
+    initial: Policy<E::State>,
+    params: &ApiParams,
+    strategy: Strategy,
+    master: u64,
+    trial: u64,
+    mut observe: impl FnMut(&IterationRecord, &Policy<E::State>),
+) where
+    E::State: 'static,
+{
+    let mut pi = initial;
+    let mut stored: Vec<Dataset<E::State>> = Vec::new();
+    let mut record = IterationRecord {
+        iteration: 0,
+        chosen: None,
+        criterion: Vec::new(),
+        solver: None,
+        nu: None,
+        reward_samples: 0,
+        transitions: 0,
+    };
+    observe(&record, &pi);
+    for l in 1..=params.iterations {
+        let candidates: Vec<Policy<E::State>> = params.candidates.iter().map(|c| pi.candidate(c)).collect();
+        let (chosen, criterion) = match strategy {
+            Strategy::Fixed(k) => (k, Vec::new()),
+            Strategy::Active => {
+                let refs: Vec<&Dataset<E::State>> = stored.iter().collect();
+                let (j, transitions) = mean_criterion(env, basis.as_ref(), &pi, &candidates, &refs, params, |r| {
+                    trial_stream(master, trial, Purpose::Criterion, (l * params.criterion_repeats + r) as u64)
+                });
+                record.transitions += transitions;
+                (argmin_lowest(&j), j)
+            }
+        };
+        let mut rng = trial_stream(master, trial, Purpose::Collect, l as u64);
+        let data = collect(env, &candidates[chosen], params.episodes, params.steps, true, &mut rng);
+        record.reward_samples += data.reward_samples();
+        record.transitions += data.transitions();
+        stored.push(data);
+        let refs: Vec<&Dataset<E::State>> = stored.iter().collect();
+        let (Evaluation { fit, nu }, _) = evaluate_policy(basis.as_ref(), &pi, &refs, &params.fit);
+        record.iteration = l;
+        record.chosen = Some(chosen);
+        record.criterion = criterion;
+        record.solver = Some(fit.solver);
+        record.nu = Some(nu);
+        let q = LinearQ { theta: fit.theta, basis: Arc::clone(&basis) };
+        pi = params.improvement.improve(q, l, env.num_actions());
+        observe(&record, &pi);
+    }
+}

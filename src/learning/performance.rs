@@ -1,0 +1,42 @@
+//! The performance of a policy measured on test episodes that follow it (SPEC §2.2, §3).
+
+use rand::Rng;
+
+use super::dataset::run_episode;
+use super::environment::Environment;
+use super::policy::Policy;
+
+/// Returns of `episodes` test episodes of `steps` steps following a policy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Performance {
+    /// `(1/M) Σ_m Σ_n γ^{n−1} r`: the mean discounted return (the chain walk's measure).
+    pub mean_discounted: f64,
+    /// `Σ_m Σ_n r`: the total undiscounted reward (the batting measure).
+    pub total: f64,
+    /// `Σ_m Σ_n γ^{n−1} r`: the total discounted reward.
+    pub total_discounted: f64,
+}
+
+/// Runs `episodes` × `steps` rewarded test episodes with `pi` and measures them.
+pub fn measure<E: Environment>(
+    env: &mut E,
+    pi: &Policy<E::State>,
+    episodes: usize,
+    steps: usize,
+    gamma: f64,
+    rng: &mut impl Rng,
+) -> Performance {
+    let mut total = 0.0;
+    let mut total_discounted = 0.0;
+    for _ in 0..episodes {
+        let episode = run_episode(env, pi, steps, true, rng);
+        let rewards = episode.rewards.expect("test episodes observe rewards");
+        let mut discount = 1.0;
+        for r in rewards {
+            total += r;
+            total_discounted += discount * r;
+            discount *= gamma;
+        }
+    }
+    Performance { mean_discounted: total_discounted / episodes as f64, total, total_discounted }
+}

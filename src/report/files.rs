@@ -1,0 +1,101 @@
+//! Result files (SPEC §4): tidy CSV and JSON/TOML text, each written atomically (a temporary file
+//! in the same directory, then a rename), so an interrupted run leaves no partial file behind.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// A table: header and rows of cells.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Table {
+    /// Column names.
+    pub header: Vec<String>,
+    /// Rows, each as long as the header.
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// An empty table with these columns.
+    pub fn new(header: &[&str]) -> Self {
+        Self { header: header.iter().map(|s| s.to_string()).collect(), rows: Vec::new() }
+    }
+
+    /// Appends a row (must match the header's length).
+    pub fn push(&mut self, row: Vec<String>) {
+        assert_eq!(row.len(), self.header.len(), "row length matches the header");
+        self.rows.push(row);
+    }
+
+    /// The table as CSV text.
+    pub fn to_csv(&self) -> String {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(&self.header).expect("writing to memory");
+        for row in &self.rows {
+            w.write_record(row).expect("writing to memory");
+        }
+        String::from_utf8(w.into_inner().expect("writing to memory")).expect("CSV of UTF-8 cells")
+    }
+
+    /// Reads a CSV file.
+    pub fn read(path: &Path) -> Result<Self, String> {
+        let mut r = csv::Reader::from_path(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let header = r.headers().map_err(|e| format!("{}: {e}", path.display()))?.iter().map(String::from).collect();
+        let rows = r
+            .records()
+            .map(|rec| rec.map(|rec| rec.iter().map(String::from).collect()))
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(Self { header, rows })
+    }
+}
+
+/// Formats a number for result files: Rust's shortest round-trip form, identical on every
+/// platform and thread count.
+pub fn num(x: f64) -> String {
+    format!("{x}")
+}
+
+/// Writes `contents` to `path` atomically.
+pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp: PathBuf = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let result = (|| {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(contents)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// A run's output directory: created when the first file is written, after all validation.
+pub struct OutputDir {
+    dir: PathBuf,
+}
+
+impl OutputDir {
+    /// Creates the directory (and its parents).
+    pub fn create(dir: &Path) -> std::io::Result<Self> {
+        fs::create_dir_all(dir)?;
+        Ok(Self { dir: dir.to_path_buf() })
+    }
+
+    /// The directory.
+    pub fn path(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Writes file `name` atomically.
+    pub fn write(&self, name: &str, contents: &[u8]) -> std::io::Result<()> {
+        write_atomic(&self.dir.join(name), contents)
+    }
+
+    /// Writes a table as `name` (CSV).
+    pub fn write_table(&self, name: &str, table: &Table) -> std::io::Result<()> {
+        self.write(name, table.to_csv().as_bytes())
+    }
+}

@@ -1,0 +1,58 @@
+//! Progress on long runs: a bar on a terminal, a few plain lines otherwise, nothing when quiet.
+
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// A thread-safe progress counter over a known number of units of work.
+pub struct Progress {
+    bar: Option<ProgressBar>,
+    plain: bool,
+    total: u64,
+    done: AtomicU64,
+    label: String,
+}
+
+impl Progress {
+    /// Progress over `total` units; `quiet` silences it.
+    pub fn new(label: &str, total: u64, quiet: bool) -> Self {
+        let terminal = std::io::stderr().is_terminal();
+        let bar = (!quiet && terminal).then(|| {
+            let bar = ProgressBar::new(total);
+            bar.set_style(
+                ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})")
+                    .expect("valid template")
+                    .progress_chars("=> "),
+            );
+            bar.set_message(label.to_string());
+            bar
+        });
+        Self { bar, plain: !quiet && !terminal, total, done: AtomicU64::new(0), label: label.to_string() }
+    }
+
+    /// No output at all (library use, tests).
+    pub fn hidden() -> Self {
+        Self::new("", 0, true)
+    }
+
+    /// One more unit done.
+    pub fn tick(&self) {
+        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        if let Some(bar) = &self.bar {
+            bar.inc(1);
+        } else if self.plain && self.total > 0 {
+            let step = self.total.div_ceil(10);
+            if done % step == 0 || done == self.total {
+                eprintln!("{}: {done}/{} ({}%)", self.label, self.total, 100 * done / self.total);
+            }
+        }
+    }
+
+    /// Ends the bar.
+    pub fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}

@@ -1,0 +1,57 @@
+//! Mean, standard deviation, standard error and count of a sample (SPEC §4 curve rows).
+
+use serde::Serialize;
+
+/// Summary statistics of n values.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Stats {
+    /// Sample mean.
+    pub mean: f64,
+    /// Sample standard deviation (n − 1 in the denominator; 0 for n = 1).
+    pub std: f64,
+    /// Standard error of the mean, std/√n.
+    pub se: f64,
+    /// n.
+    pub n: usize,
+}
+
+impl Stats {
+    /// The statistics of `values` (at least one value).
+    pub fn of(values: &[f64]) -> Self {
+        let n = values.len();
+        assert!(n > 0, "statistics of an empty sample");
+        let mean = values.iter().sum::<f64>() / n as f64;
+        let var = if n > 1 { values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64 } else { 0.0 };
+        let std = var.sqrt();
+        Self { mean, std, se: std / (n as f64).sqrt(), n }
+    }
+}
+
+/// Spearman's rank correlation of two equally long samples (average ranks for ties).
+pub fn spearman(a: &[f64], b: &[f64]) -> f64 {
+    let (ra, rb) = (ranks(a), ranks(b));
+    let (ma, mb) = (Stats::of(&ra).mean, Stats::of(&rb).mean);
+    let cov: f64 = ra.iter().zip(&rb).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let va: f64 = ra.iter().map(|x| (x - ma).powi(2)).sum();
+    let vb: f64 = rb.iter().map(|y| (y - mb).powi(2)).sum();
+    cov / (va * vb).sqrt()
+}
+
+fn ranks(values: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.sort_by(|&i, &j| values[i].total_cmp(&values[j]));
+    let mut ranks = vec![0.0; values.len()];
+    let mut i = 0;
+    while i < order.len() {
+        let mut j = i;
+        while j + 1 < order.len() && values[order[j + 1]] == values[order[i]] {
+            j += 1;
+        }
+        let rank = (i + j) as f64 / 2.0 + 1.0;
+        for &k in &order[i..=j] {
+            ranks[k] = rank;
+        }
+        i = j + 1;
+    }
+    ranks
+}
