@@ -104,6 +104,16 @@ impl ChainModel {
             .collect()
     }
 
+    /// π as a table policy: the same probabilities, looked up instead of recomputed (for long
+    /// test runs).
+    pub fn tabulated(pi: &Policy<ChainState>) -> Policy<ChainState> {
+        let table = Self::policy_table(pi);
+        Policy::Fixed {
+            probs: Arc::new(move |s: &ChainState, out: &mut [f64]| out.copy_from_slice(&table[s.0])),
+            num_actions: NUM_ACTIONS,
+        }
+    }
+
     /// The state–action distributions p₁..p_N of N steps following π from the uniform P_I:
     /// `p₁ = P_I·π`, `p_{n+1}(s',a') = Σ p_n(s,a) P_T(s'|s,a) π(a'|s')` (SPEC §2.1).
     pub fn visitation(&self, pi: &Policy<ChainState>, steps: usize) -> Vec<Vec<[f64; NUM_ACTIONS]>> {
@@ -218,9 +228,11 @@ impl ChainModel {
         d
     }
 
-    /// The model error `C = min_θ Σ d(s,a) (θᵀψ(s,a) − R̄(s,a))²` with the exact ψ: the part of G
-    /// no amount of data removes (the paper's bias/model-misspecification term).
-    pub fn model_error(&self, basis: &ChainBasis, pi: &Policy<ChainState>, gamma: f64, steps: usize) -> f64 {
+    /// The weighted projection of the exact solution:
+    /// `θ* = argmin_θ Σ d(s,a) (θᵀψ(s,a) − R̄(s,a))²` with the exact ψ and π's mean visitation d,
+    /// the limit of θ̂ for unlimited data (λ = 0), and the model error `C` it leaves: the part of
+    /// G no amount of data removes.
+    pub fn projection(&self, basis: &ChainBasis, pi: &Policy<ChainState>, gamma: f64, steps: usize) -> (Vec<f64>, f64) {
         let d = self.mean_visitation(pi, steps);
         let rows = NUM_STATES * NUM_ACTIONS;
         let mut x = nalgebra::DMatrix::<f64>::zeros(rows, basis.len());
@@ -228,22 +240,26 @@ impl ChainModel {
         let mut r = Vec::with_capacity(rows);
         for s in 0..NUM_STATES {
             for a in 0..NUM_ACTIONS {
-                let row = s * NUM_ACTIONS + a;
-                for (j, v) in self.exact_psi(basis, pi, gamma, s, a).into_iter().enumerate() {
-                    x[(row, j)] = v;
-                }
+                let psi = self.exact_psi(basis, pi, gamma, s, a);
+                x.row_mut(s * NUM_ACTIONS + a).copy_from_slice(&psi);
                 w.push(d[s][a]);
                 r.push(self.expected_reward[s][a]);
             }
         }
         let block = crate::learning::least_squares::WeightedBlock::new(x.clone(), w.clone());
-        let fit = crate::learning::least_squares::iw_least_squares(&[&block], &r, 0.0);
-        (0..rows)
+        let theta = crate::learning::least_squares::iw_least_squares(&[&block], &r, 0.0).theta;
+        let c = (0..rows)
             .map(|i| {
-                let residual: f64 = x.row(i).iter().zip(&fit.theta).map(|(p, t)| p * t).sum::<f64>() - r[i];
+                let residual: f64 = x.row(i).iter().zip(&theta).map(|(p, t)| p * t).sum::<f64>() - r[i];
                 w[i] * residual * residual
             })
-            .sum()
+            .sum();
+        (theta, c)
+    }
+
+    /// The model error C of [`ChainModel::projection`].
+    pub fn model_error(&self, basis: &ChainBasis, pi: &Policy<ChainState>, gamma: f64, steps: usize) -> f64 {
+        self.projection(basis, pi, gamma, steps).1
     }
 }
 
@@ -288,6 +304,9 @@ impl Basis<ChainState> for ChainBasis {
     }
     fn features(&self, s: &ChainState, a: usize, out: &mut [f64]) {
         out.copy_from_slice(&self.table[s.0][a]);
+    }
+    fn dot(&self, s: &ChainState, a: usize, theta: &[f64]) -> f64 {
+        self.table[s.0][a].iter().zip(theta).map(|(p, t)| p * t).sum()
     }
 }
 

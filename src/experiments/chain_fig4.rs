@@ -150,13 +150,14 @@ fn run_one_trial(cfg: &Fig4Config, model: &Arc<ChainModel>, basis: &Arc<ChainBas
         let initial = Policy::Uniform { num_actions: NUM_ACTIONS };
         run_trial(&mut env, basis.clone(), initial, &params, strategy, cfg.seed, trial as u64, |rec, pi| {
             let mut rng = trial_stream(cfg.seed, trial as u64, Purpose::Test, rec.iteration as u64);
-            let perf = measure(&mut test_env, pi, cfg.test_episodes, cfg.test_steps, cfg.gamma, &mut rng);
+            let table = ChainModel::tabulated(pi);
+            let perf = measure(&mut test_env, &table, cfg.test_episodes, cfg.test_steps, cfg.gamma, &mut rng);
             rows.push(TrialRow {
                 trial,
                 strategy: strategy.label(),
                 iteration: rec.iteration,
                 performance: perf.mean_discounted,
-                exact: model.expected_performance(pi, cfg.test_steps, cfg.gamma),
+                exact: model.expected_performance(&table, cfg.test_steps, cfg.gamma),
                 chosen: rec.chosen,
                 criterion: rec.criterion.clone(),
                 solver: rec.solver.map(Solver::name),

@@ -15,6 +15,8 @@ pub trait Basis<S>: Send + Sync {
     fn num_actions(&self) -> usize;
     /// Writes φ(s, a) into `out` (length B; every entry is written).
     fn features(&self, s: &S, a: usize, out: &mut [f64]);
+    /// θᵀφ(s, a), without materialising φ.
+    fn dot(&self, s: &S, a: usize, theta: &[f64]) -> f64;
 }
 
 /// Invalid basis parameters.
@@ -88,6 +90,21 @@ impl GaussianBasis {
         }
         out[na * self.centres.len() + a] = 1.0;
     }
+
+    /// θᵀφ(s, a) for a state given as a coordinate slice.
+    pub fn dot_slice(&self, s: &[f64], a: usize, theta: &[f64]) -> f64 {
+        let na = self.num_actions;
+        let gaussians: f64 = self
+            .centres
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let d2: f64 = c.iter().zip(s).map(|(ci, si)| (si - ci) * (si - ci)).sum();
+                theta[na * i + a] * (-d2 * self.inv_two_sigma_sq).exp()
+            })
+            .sum();
+        gaussians + theta[na * self.centres.len() + a]
+    }
 }
 
 impl<S: AsRef<[f64]>> Basis<S> for GaussianBasis {
@@ -99,5 +116,8 @@ impl<S: AsRef<[f64]>> Basis<S> for GaussianBasis {
     }
     fn features(&self, s: &S, a: usize, out: &mut [f64]) {
         self.eval(s.as_ref(), a, out);
+    }
+    fn dot(&self, s: &S, a: usize, theta: &[f64]) -> f64 {
+        self.dot_slice(s.as_ref(), a, theta)
     }
 }

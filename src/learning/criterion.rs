@@ -6,7 +6,7 @@
 
 use nalgebra::DMatrix;
 
-use super::least_squares::{scale_rows, Regression, Solver, WeightedBlock};
+use super::least_squares::{Regression, Solver, WeightedBlock};
 
 /// Û = (1/n) Σ w ψ̂ψ̂ᵀ over the stacked blocks (each row weighted against its own sampling policy).
 pub fn second_moment(blocks: &[&WeightedBlock]) -> DMatrix<f64> {
@@ -14,7 +14,7 @@ pub fn second_moment(blocks: &[&WeightedBlock]) -> DMatrix<f64> {
     let n: usize = blocks.iter().map(|blk| blk.len()).sum();
     let mut u = DMatrix::<f64>::zeros(b, b);
     for blk in blocks {
-        u += blk.x.tr_mul(&scale_rows(&blk.x, &blk.w));
+        u += blk.xtwx();
     }
     u / n as f64
 }

@@ -73,6 +73,11 @@ impl WeightedBlock {
         self.x.nrows()
     }
 
+    /// `XᵀWX` of this block.
+    pub fn xtwx(&self) -> &DMatrix<f64> {
+        &self.xtwx
+    }
+
     /// True when the block has no rows.
     pub fn is_empty(&self) -> bool {
         self.x.nrows() == 0

@@ -25,10 +25,8 @@ impl<S> Clone for LinearQ<S> {
 impl<S> LinearQ<S> {
     /// Q̂(s, a) for every action, written into `q` (length |A|).
     pub fn values(&self, s: &S, q: &mut [f64]) {
-        let mut phi = vec![0.0; self.basis.len()];
         for (a, qa) in q.iter_mut().enumerate() {
-            self.basis.features(s, a, &mut phi);
-            *qa = phi.iter().zip(&self.theta).map(|(p, t)| p * t).sum();
+            *qa = self.basis.dot(s, a, &self.theta);
         }
     }
 }
@@ -55,14 +53,17 @@ impl<S> Greedy<S> {
     pub fn action(&self, s: &S, num_actions: usize) -> usize {
         match self {
             Greedy::Linear(q) => {
-                let mut values = vec![0.0; num_actions];
-                q.values(s, &mut values);
-                argmax_lowest(&values)
+                let mut values = [0.0; MAX_ACTIONS];
+                q.values(s, &mut values[..num_actions]);
+                argmax_lowest(&values[..num_actions])
             }
             Greedy::Fixed(f) => f(s),
         }
     }
 }
+
+/// The largest action set a policy supports (action buffers live on the stack).
+pub const MAX_ACTIONS: usize = 16;
 
 /// Index of the largest value; ties go to the lowest index.
 pub fn argmax_lowest(values: &[f64]) -> usize {
@@ -181,15 +182,16 @@ impl<S> Policy<S> {
 
     /// π(a|s).
     pub fn prob(&self, s: &S, a: usize) -> f64 {
-        let mut probs = vec![0.0; self.num_actions()];
-        self.probs(s, &mut probs);
+        let mut probs = [0.0; MAX_ACTIONS];
+        self.probs(s, &mut probs[..self.num_actions()]);
         probs[a]
     }
 
     /// Draws a ~ π(·|s) with one uniform number from `rng` (inverse CDF over action indices).
     pub fn sample(&self, s: &S, rng: &mut impl Rng) -> usize {
-        let mut probs = vec![0.0; self.num_actions()];
-        self.probs(s, &mut probs);
+        let mut buffer = [0.0; MAX_ACTIONS];
+        let probs = &mut buffer[..self.num_actions()];
+        self.probs(s, probs);
         let u: f64 = rng.random();
         let mut acc = 0.0;
         for (a, p) in probs.iter().enumerate() {
@@ -214,9 +216,9 @@ impl<S> Policy<S> {
             Policy::Fixed { probs, num_actions } => {
                 let (probs, na) = (Arc::clone(probs), *num_actions);
                 Some(Greedy::Fixed(Arc::new(move |s: &S| {
-                    let mut p = vec![0.0; na];
-                    probs(s, &mut p);
-                    argmax_lowest(&p)
+                    let mut p = [0.0; MAX_ACTIONS];
+                    probs(s, &mut p[..na]);
+                    argmax_lowest(&p[..na])
                 })))
             }
         }

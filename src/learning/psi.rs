@@ -14,8 +14,9 @@ use super::policy::Policy;
 
 /// `E_{π(a'|s')}[φ(s', a')] = Σ_{a'} π(a'|s') φ(s', a')`, written into `out` (length B).
 pub fn expected_features<S>(basis: &dyn Basis<S>, pi: &Policy<S>, s: &S, out: &mut [f64]) {
-    let mut probs = vec![0.0; pi.num_actions()];
-    pi.probs(s, &mut probs);
+    let mut buffer = [0.0; super::policy::MAX_ACTIONS];
+    let probs = &mut buffer[..pi.num_actions()];
+    pi.probs(s, probs);
     let mut phi = vec![0.0; basis.len()];
     out.fill(0.0);
     for (a, p) in probs.iter().enumerate() {

@@ -8,14 +8,15 @@ use super::policy::Policy;
 /// evaluation policy `pi` in the numerator and the set's own behaviour policy in the denominator.
 pub fn importance_weights<S>(set: &Dataset<S>, pi: &Policy<S>) -> Vec<f64> {
     let na = pi.num_actions();
-    let mut p_eval = vec![0.0; na];
-    let mut p_behaviour = vec![0.0; na];
+    let mut p_eval = [0.0; super::policy::MAX_ACTIONS];
+    let mut p_behaviour = [0.0; super::policy::MAX_ACTIONS];
+    let (p_eval, p_behaviour) = (&mut p_eval[..na], &mut p_behaviour[..na]);
     let mut weights = Vec::with_capacity(set.transitions());
     for episode in &set.episodes {
         let mut w = 1.0;
         for (s, &a) in episode.states.iter().zip(&episode.actions) {
-            pi.probs(s, &mut p_eval);
-            set.behaviour.probs(s, &mut p_behaviour);
+            pi.probs(s, p_eval);
+            set.behaviour.probs(s, p_behaviour);
             w *= p_eval[a] / p_behaviour[a];
             weights.push(w);
         }

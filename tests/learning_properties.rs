@@ -1,0 +1,206 @@
+//! Statements of fact about the learning core (SPEC §1), checked on the chain walk.
+
+use std::sync::Arc;
+
+use activepi::environments::chain_walk::{parse_base_policy, ChainBasis, ChainModel, ChainState, ChainWalk, LEFT, RIGHT};
+use activepi::learning::dataset::collect;
+use activepi::learning::evaluation::{evaluate_policy, iwcv_nu, Estimator, FitParams, Nu};
+use activepi::learning::least_squares::{iw_least_squares, Solver, WeightedBlock};
+use activepi::learning::performance::measure;
+use activepi::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
+use activepi::learning::psi::PsiHat;
+use activepi::learning::rng::stream;
+use activepi::learning::weights::importance_weights;
+use activepi::report::stats::Stats;
+
+const GAMMA: f64 = 0.9;
+
+fn base_policy(letters: &str, epsilon: f64) -> Policy<ChainState> {
+    let table = parse_base_policy(letters).unwrap();
+    Policy::EpsilonGreedy { greedy: Greedy::Fixed(Arc::new(move |s: &ChainState| table[s.0])), epsilon, num_actions: 2 }
+}
+
+fn env() -> ChainWalk {
+    ChainWalk::new(Arc::new(ChainModel::paper()))
+}
+
+fn rewards(sets: &[&activepi::learning::dataset::Dataset<ChainState>]) -> Vec<f64> {
+    sets.iter().flat_map(|d| d.episodes.iter().flat_map(|e| e.rewards.clone().unwrap())).collect()
+}
+
+#[test]
+fn weights_are_exactly_one_when_sampling_equals_evaluation() {
+    let pi = base_policy("RRRLLLRRRR", 0.3);
+    let data = collect(&mut env(), &pi, 20, 5, false, &mut stream(7, &[1]));
+    let w = importance_weights(&data, &pi);
+    assert_eq!(w.len(), 100);
+    assert!(w.iter().all(|&x| x == 1.0), "weights {w:?}");
+}
+
+#[test]
+fn weights_are_per_decision_products_of_probability_ratios() {
+    let pi = base_policy("RRRLLLRRRR", 0.1);
+    let cand = pi.candidate(&CandidateSpec { epsilon: 0.5, alpha: Some(LEFT), mu: 0.3 });
+    let data = collect(&mut env(), &cand, 3, 5, false, &mut stream(7, &[2]));
+    let w = importance_weights(&data, &pi);
+    for (m, e) in data.episodes.iter().enumerate() {
+        let mut product = 1.0;
+        for n in 0..5 {
+            product *= pi.prob(&e.states[n], e.actions[n]) / cand.prob(&e.states[n], e.actions[n]);
+            assert!((w[5 * m + n] - product).abs() <= 1e-12 * product, "episode {m} step {n}");
+        }
+    }
+}
+
+#[test]
+fn with_zero_ridge_scaling_all_weights_leaves_theta_unchanged() {
+    let pi = base_policy("RRRRRLLLLL", 0.1);
+    let cand = pi.candidate(&CandidateSpec { epsilon: 0.3, alpha: Some(RIGHT), mu: 0.3 });
+    let data = collect(&mut env(), &cand, 10, 5, true, &mut stream(3, &[1]));
+    let basis = ChainBasis::paper();
+    let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
+    let x = psi.design_matrix(&data);
+    let w = importance_weights(&data, &pi);
+    let r = rewards(&[&data]);
+    let fit = iw_least_squares(&[&WeightedBlock::new(x.clone(), w.clone())], &r, 0.0);
+    let scaled: Vec<f64> = w.iter().map(|x| x * 37.5).collect();
+    let fit_scaled = iw_least_squares(&[&WeightedBlock::new(x, scaled)], &r, 0.0);
+    for (a, b) in fit.theta.iter().zip(&fit_scaled.theta) {
+        assert!((a - b).abs() <= 1e-8 * a.abs().max(1.0), "{a} vs {b}");
+    }
+}
+
+#[test]
+fn ridge_shrinks_theta_and_zero_ridge_on_rank_deficient_data_takes_the_svd_branch() {
+    let pi = base_policy("RRRRRRRRRR", 0.0);
+    // A greedy-R sampling policy never tries L: half of the features never appear, X is rank deficient.
+    let data = collect(&mut env(), &pi, 5, 5, true, &mut stream(3, &[9]));
+    let basis = ChainBasis::paper();
+    let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
+    let block = WeightedBlock::new(psi.design_matrix(&data), importance_weights(&data, &pi));
+    let r = rewards(&[&data]);
+    let literal = iw_least_squares(&[&block], &r, 0.0);
+    assert_eq!(literal.solver, Solver::Svd);
+    assert!(literal.rank < 12, "rank {}", literal.rank);
+    let ridge = iw_least_squares(&[&block], &r, 1.0);
+    let norm = |t: &[f64]| t.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!(norm(&ridge.theta) < norm(&literal.theta));
+}
+
+#[test]
+fn with_huge_data_and_zero_ridge_theta_approaches_the_weighted_projection_of_the_exact_solution() {
+    let model = ChainModel::paper();
+    let basis = ChainBasis::paper();
+    let pi = base_policy("RRRLLLRRRR", 0.1);
+    let cand = pi.candidate(&CandidateSpec { epsilon: 0.4, alpha: Some(RIGHT), mu: 0.2 });
+    let data = collect(&mut env(), &cand, 40_000, 5, true, &mut stream(11, &[1]));
+    let params = FitParams { gamma: GAMMA, ridge: 0.0, nu: Nu::Fixed(1.0), estimator: Estimator::Bellman };
+    let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params);
+    let (theta_star, _) = model.projection(&basis, &pi, GAMMA, 5);
+    // Compare the fitted and exact Q̂-residual functions θᵀψ on every (s, a) (θ itself is poorly
+    // determined along near-collinear features).
+    let mut worst: f64 = 0.0;
+    for s in 0..10 {
+        for a in 0..2 {
+            let psi = model.exact_psi(&basis, &pi, GAMMA, s, a);
+            let f = |t: &[f64]| psi.iter().zip(t).map(|(p, x)| p * x).sum::<f64>();
+            worst = worst.max((f(&evaluation.fit.theta) - f(&theta_star)).abs());
+        }
+    }
+    assert!(worst < 0.05, "largest difference of theta'psi: {worst}");
+}
+
+#[test]
+fn monte_carlo_performance_agrees_with_the_exact_value_within_its_standard_error() {
+    let model = ChainModel::paper();
+    let pi = base_policy("RRRRRRLLLL", 0.25);
+    let exact = model.expected_performance(&pi, 50, GAMMA);
+    let mut rng = stream(5, &[3]);
+    let mut e = env();
+    let returns: Vec<f64> = (0..4000).map(|_| measure(&mut e, &pi, 1, 50, GAMMA, &mut rng).mean_discounted).collect();
+    let s = Stats::of(&returns);
+    assert!((s.mean - exact).abs() < 3.0 * s.se, "MC {} ± {} vs exact {exact}", s.mean, s.se);
+    assert!(s.se < 0.05, "enough episodes for a sharp check: se {}", s.se);
+}
+
+#[test]
+fn greedy_ties_go_to_the_lowest_action_index() {
+    let basis: Arc<dyn activepi::learning::basis::Basis<ChainState>> = Arc::new(ChainBasis::paper());
+    let q = LinearQ { theta: vec![0.5; 12], basis };
+    let pi = Policy::EpsilonGreedy { greedy: Greedy::Linear(q), epsilon: 0.5, num_actions: 2 };
+    for s in 0..10 {
+        assert_eq!(pi.prob(&ChainState(s), 0), 0.75);
+    }
+}
+
+#[test]
+fn a_candidate_built_on_the_uniform_policy_mixes_the_fixed_action_with_uniform() {
+    let uniform: Policy<ChainState> = Policy::Uniform { num_actions: 2 };
+    let cand = uniform.candidate(&CandidateSpec { epsilon: 0.4, alpha: Some(RIGHT), mu: 0.8 });
+    assert!((cand.prob(&ChainState(3), RIGHT) - 0.9).abs() < 1e-15);
+    let softmax = Policy::Softmax {
+        q: LinearQ { theta: (0..12).map(|i| i as f64 * 0.1).collect(), basis: Arc::new(ChainBasis::paper()) },
+        tau: 0.5,
+        num_actions: 2,
+    };
+    let mut p = [0.0; 2];
+    softmax.probs(&ChainState(0), &mut p);
+    assert!((p[0] + p[1] - 1.0).abs() < 1e-15 && p[1] > p[0], "{p:?}");
+}
+
+#[test]
+fn iwcv_picks_the_smallest_nu_when_weights_are_all_one() {
+    let pi = base_policy("RRRLLLRRRR", 0.2);
+    let data = collect(&mut env(), &pi, 10, 5, true, &mut stream(13, &[1]));
+    let basis = ChainBasis::paper();
+    let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
+    let w = importance_weights(&data, &pi);
+    let nu = iwcv_nu(&[&data], &[psi.design_matrix(&data)], &[w], &rewards(&[&data]), 1e-3);
+    assert_eq!(nu, 0.0);
+}
+
+#[test]
+fn iwcv_reports_a_grid_value_off_policy() {
+    let pi = base_policy("RRRLLLRRRR", 0.1);
+    let cand = pi.candidate(&CandidateSpec { epsilon: 0.9, alpha: Some(LEFT), mu: 0.5 });
+    let data = collect(&mut env(), &cand, 10, 5, true, &mut stream(13, &[2]));
+    let basis = ChainBasis::paper();
+    let params = FitParams { gamma: GAMMA, ridge: 1e-3, nu: Nu::Iwcv(activepi::learning::evaluation::IwcvTag::Iwcv), estimator: Estimator::Bellman };
+    let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params);
+    assert!((0..=10).any(|i| (evaluation.nu - i as f64 / 10.0).abs() < 1e-12), "nu = {}", evaluation.nu);
+}
+
+#[test]
+fn lstd_q_with_huge_on_policy_data_approaches_the_exact_fixed_point() {
+    let model = ChainModel::paper();
+    let basis = ChainBasis::paper();
+    let pi = base_policy("RRRRRRLLLL", 0.2);
+    let data = collect(&mut env(), &pi, 40_000, 5, true, &mut stream(17, &[1]));
+    let params = FitParams { gamma: GAMMA, ridge: 0.0, nu: Nu::Fixed(1.0), estimator: Estimator::LstdQ };
+    let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params);
+    // Exact LSTD-Q fixed point: Σ d φ (φ − γ E φ')ᵀ θ = Σ d φ R̄.
+    let d = model.mean_visitation(&pi, 5);
+    let mut a = nalgebra::DMatrix::<f64>::zeros(12, 12);
+    let mut b = nalgebra::DVector::<f64>::zeros(12);
+    let mut phi = vec![0.0; 12];
+    for s in 0..10 {
+        for act in 0..2 {
+            use activepi::learning::basis::Basis;
+            basis.features(&ChainState(s), act, &mut phi);
+            let psi = model.exact_psi(&basis, &pi, GAMMA, s, act);
+            let f = nalgebra::DVector::from_column_slice(&phi);
+            a += d[s][act] * &f * nalgebra::DVector::from_column_slice(&psi).transpose();
+            b += d[s][act] * model.expected_reward[s][act] * &f;
+        }
+    }
+    let exact = a.lu().solve(&b).unwrap();
+    let mut worst: f64 = 0.0;
+    for s in 0..10 {
+        for act in 0..2 {
+            use activepi::learning::basis::Basis;
+            let q = |t: &[f64]| basis.dot(&ChainState(s), act, t);
+            worst = worst.max((q(&evaluation.fit.theta) - q(exact.as_slice())).abs());
+        }
+    }
+    assert!(worst < 0.1, "largest Q difference {worst}");
+}
