@@ -1,3 +1,7 @@
-//! Physics: the ODE binding ([`ode_sys`]) and its one safe wrapper (SPEC §3, §4).
+//! Physics: the ODE binding ([`ode_sys`]), its one safe wrapper ([`sim`]) and the canonical
+//! ball-batting scene ([`scene`], parameterised by [`scene_config`]) (SPEC §3, §3.1, §4).
 
 pub(crate) mod ode_sys;
+pub mod scene;
+pub mod scene_config;
+pub mod sim;

@@ -1,0 +1,239 @@
+//! The ball-batting robot (SPEC §3): a two-link arm that must hit a ball off a pin as far as
+//! possible, on the canonical ODE scene of SPEC §3.1.
+//!
+//! State (φ1, φ̇1, φ2, φ̇2); actions a1 (index 0) and a2 (index 1), each held for `step.hold`
+//! sub-steps with torque noise δ ~ N(0, 1) per joint drawn once per action from the episode's own
+//! stream; reward = the carry, on the decision step of the first arm–ball contact, written back by
+//! [`Environment::settle_rewards`] after the flight.
+
+mod bench;
+mod replay;
+
+use std::f64::consts::{FRAC_PI_4, PI};
+use std::time::Duration;
+
+use nalgebra::{Vector2, Vector3};
+use rand::Rng;
+use rand_distr::StandardNormal;
+
+use crate::learning::basis::GaussianBasis;
+use crate::learning::environment::{Environment, State, Step};
+use crate::learning::rng::{episode_stream, Stream};
+use crate::physics::scene::{Hit, Scene};
+use crate::physics::scene_config::{SceneConfig, SceneError};
+
+pub use bench::{bench, BenchReport, BenchRun};
+pub use replay::{replay, Noise, Replay, ReplayStep};
+
+/// The number of actions |A| = 2 (SPEC §3).
+pub const NUM_ACTIONS: usize = 2;
+
+/// A batting state s = (φ1, φ̇1, φ2, φ̇2) (SPEC §3), grouped by its bit pattern (SPEC §1.3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BattingState(pub [f64; 4]);
+
+impl State for BattingState {
+    type Key = [u64; 4];
+    fn key(&self) -> [u64; 4] {
+        self.0.map(f64::to_bits)
+    }
+}
+
+impl AsRef<[f64]> for BattingState {
+    fn as_ref(&self) -> &[f64] {
+        &self.0
+    }
+}
+
+/// The 110-function basis of SPEC §3: 54 Gaussian centres on {−π/4, 0} × {−π, 0, π} ×
+/// {−π/4, 0, π/4} × {−π, 0, π} (last coordinate fastest), σ = 3π/2, times the two action
+/// indicators, plus one constant per action.
+pub fn batting_basis() -> GaussianBasis {
+    let axes = [
+        vec![-FRAC_PI_4, 0.0],
+        vec![-PI, 0.0, PI],
+        vec![-FRAC_PI_4, 0.0, FRAC_PI_4],
+        vec![-PI, 0.0, PI],
+    ];
+    GaussianBasis::grid(&axes, 1.5 * PI, NUM_ACTIONS).expect("the SPEC §3 basis parameters are valid")
+}
+
+/// The batting environment (SPEC §3). A fresh ODE scene is built for every episode.
+pub struct Batting {
+    config: SceneConfig,
+    scene: Option<Scene>,
+    rng: Stream,
+    decision_steps: usize,
+    finished_physics_steps: u64,
+    finished_step_time: Option<Duration>,
+    trace: Option<Trace>,
+}
+
+/// The swing seen from above, one entry per sub-step (flight included), for drawing.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trace {
+    /// [`Scene::arm_top_view`] after each sub-step.
+    pub arm: Vec<[Vector2<f64>; 4]>,
+    /// The ball's centre after each sub-step.
+    pub ball: Vec<Vector3<f64>>,
+}
+
+impl Trace {
+    fn record(&mut self, scene: &Scene) {
+        self.arm.push(scene.arm_top_view());
+        self.ball.push(scene.ball_position());
+    }
+}
+
+impl Batting {
+    /// A batting environment on the scene `config`, validated here (SPEC §3.1).
+    pub fn new(config: SceneConfig) -> Result<Self, SceneError> {
+        config.validate()?;
+        Ok(Batting {
+            config,
+            scene: None,
+            rng: episode_stream(0),
+            decision_steps: 0,
+            finished_physics_steps: 0,
+            finished_step_time: None,
+            trace: None,
+        })
+    }
+
+    /// The scene parameters.
+    pub fn config(&self) -> &SceneConfig {
+        &self.config
+    }
+
+    /// Times every `dWorldStep` call from the next episode on (benchmark).
+    pub fn enable_step_timing(&mut self) {
+        self.finished_step_time.get_or_insert(Duration::ZERO);
+    }
+
+    /// Wall time inside `dWorldStep` over all episodes since timing was enabled.
+    pub fn step_time(&self) -> Option<Duration> {
+        let current = self.scene.as_ref().and_then(Scene::step_time).unwrap_or_default();
+        self.finished_step_time.map(|t| t + current)
+    }
+
+    /// Records a [`Trace`] of every sub-step from now on (replay and drawing).
+    pub fn record_trace(&mut self) {
+        self.trace.get_or_insert_with(Trace::default);
+    }
+
+    /// The trace of the current episode so far, from its initial pose (empty unless
+    /// [`Batting::record_trace`] was called).
+    pub fn take_trace(&mut self) -> Trace {
+        self.trace.as_mut().map(std::mem::take).unwrap_or_default()
+    }
+
+    /// The current episode's scene (`None` before the first reset).
+    pub fn scene(&self) -> Option<&Scene> {
+        self.scene.as_ref()
+    }
+
+    /// The first arm–ball contact of the current episode.
+    pub fn first_hit(&self) -> Option<Hit> {
+        self.scene.as_ref().and_then(Scene::first_hit)
+    }
+
+    /// The commanded torques (f1, f2) of `action` (SPEC §3 "actions").
+    pub fn commanded_torques(&self, action: usize) -> [f64; 2] {
+        let a = match action {
+            0 => &self.config.actions.a1,
+            1 => &self.config.actions.a2,
+            _ => panic!("batting action {action} is not 0 (a1) or 1 (a2)"),
+        };
+        [a.torque1, a.torque2]
+    }
+
+    /// One decision step with the given standard-normal noise `delta`: the torques
+    /// fᵢ + std·δᵢ held for `step.hold` sub-steps. Returns the applied torques and the next state.
+    pub fn step_with_noise(&mut self, action: usize, delta: [f64; 2]) -> ([f64; 2], BattingState) {
+        let f = self.commanded_torques(action);
+        let std = self.config.noise.std;
+        let torques = [f[0] + std * delta[0], f[1] + std * delta[1]];
+        let scene = self.scene.as_mut().expect("Batting::reset before step");
+        for _ in 0..self.config.step.hold {
+            scene.substep(torques);
+            if let Some(trace) = self.trace.as_mut() {
+                trace.record(scene);
+            }
+        }
+        self.decision_steps += 1;
+        (torques, BattingState(scene.arm_state()))
+    }
+
+    /// Draws this action's noise (δ1, δ2) from the episode stream, joint 1 first.
+    fn draw_noise(&mut self) -> [f64; 2] {
+        let d1: f64 = self.rng.sample(StandardNormal);
+        let d2: f64 = self.rng.sample(StandardNormal);
+        [d1, d2]
+    }
+
+    /// The flight after the last decision step and the carry (SPEC §3.1 "after step 12"):
+    /// the hit's decision step and the carry, or `None` without a hit.
+    pub fn finish_episode(&mut self) -> Option<(Hit, f64)> {
+        let scene = self.scene.as_mut()?;
+        let hit = scene.first_hit()?;
+        match self.trace.as_mut() {
+            Some(trace) => scene.finish_flight(|s| trace.record(s)),
+            None => scene.finish_flight(|_| {}),
+        }
+        Some((hit, scene.carry().expect("a hit scene has a carry")))
+    }
+}
+
+impl Environment for Batting {
+    type State = BattingState;
+
+    fn num_actions(&self) -> usize {
+        NUM_ACTIONS
+    }
+
+    /// A fresh scene in the initial state (π/4, 0, 0, 0) and the episode stream of `seed`. A
+    /// reward-free episode never simulates the flight (only `settle_rewards` does).
+    fn reset(&mut self, seed: u64, _observe_rewards: bool) -> BattingState {
+        if let Some(old) = self.scene.take() {
+            self.finished_physics_steps += old.world_steps();
+            if let (Some(total), Some(t)) = (self.finished_step_time.as_mut(), old.step_time()) {
+                *total += t;
+            }
+        }
+        let mut scene = Scene::new(&self.config).expect("the configuration was validated in Batting::new");
+        if self.finished_step_time.is_some() {
+            scene.enable_step_timing();
+        }
+        let state = BattingState(scene.arm_state());
+        if let Some(trace) = self.trace.as_mut() {
+            *trace = Trace::default();
+            trace.record(&scene);
+        }
+        self.scene = Some(scene);
+        self.rng = episode_stream(seed);
+        self.decision_steps = 0;
+        state
+    }
+
+    /// Draws δ ~ N(0, 1) for joints 1 and 2 and holds the noisy torques for `step.hold`
+    /// sub-steps; the reward is reported 0 here and settled after the episode.
+    fn step(&mut self, action: usize) -> Step<BattingState> {
+        let delta = self.draw_noise();
+        let (_, state) = self.step_with_noise(action, delta);
+        Step { state, reward: 0.0, terminated: false }
+    }
+
+    /// Simulates the flight when the ball was hit but has not landed, then writes the carry into
+    /// `rewards[hit decision step]` (SPEC §3 "reward").
+    fn settle_rewards(&mut self, rewards: &mut [f64]) {
+        if let Some((hit, carry)) = self.finish_episode() {
+            if let Some(r) = rewards.get_mut(hit.decision_step) {
+                *r = carry;
+            }
+        }
+    }
+
+    fn physics_steps(&self) -> u64 {
+        self.finished_physics_steps + self.scene.as_ref().map_or(0, Scene::world_steps)
+    }
+}

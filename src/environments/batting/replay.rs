@@ -1,0 +1,95 @@
+//! Replaying one batting episode with given actions and noise, for `activepi batting simulate`
+//! and the scene-fact tests (SPEC §3.1 "What this scene does").
+
+use nalgebra::Vector3;
+
+use super::{Batting, BattingState, Trace};
+use crate::learning::environment::Environment;
+use crate::physics::scene::Hit;
+use crate::physics::scene_config::{SceneConfig, SceneError};
+
+/// Where an episode's torque noise δ comes from (SPEC §3: actual torques fᵢ + std·δᵢ).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Noise {
+    /// δ = 0 on every step.
+    Zero,
+    /// δ ~ N(0, 1) from the episode stream of this seed, exactly as [`Batting`] draws it.
+    Seed(u64),
+    /// δ given per decision step, (δ1, δ2); at least one pair per action.
+    Given(Vec<[f64; 2]>),
+}
+
+/// One decision step of a replay.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReplayStep {
+    /// The state s the step starts from.
+    pub state: BattingState,
+    /// The action index (0 = a1, 1 = a2).
+    pub action: usize,
+    /// The torques actually applied on joints 1 and 2 (commanded + noise).
+    pub torques: [f64; 2],
+    /// The reward r of the step (the carry on the hit step, 0 elsewhere).
+    pub reward: f64,
+    /// The state s' the step ends in.
+    pub next_state: BattingState,
+}
+
+/// A replayed episode: its decision steps, the hit, the landing, the carry and the swing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Replay {
+    /// One record per decision step.
+    pub steps: Vec<ReplayStep>,
+    /// The first arm–ball contact, if any.
+    pub hit: Option<Hit>,
+    /// The ball's centre at the landing (first ball–ground contact after the hit), if it landed.
+    pub landing: Option<Vector3<f64>>,
+    /// The carry (0 without a hit).
+    pub carry: f64,
+    /// The ball's centre at creation.
+    pub ball_start: Vector3<f64>,
+    /// The pin's centre at creation.
+    pub pin: Vector3<f64>,
+    /// Every sub-step's arm pose and ball position, from the initial pose.
+    pub trace: Trace,
+    /// `dWorldStep` calls, flight included.
+    pub physics_steps: u64,
+}
+
+/// Replays one rewarded episode of `actions` (0 = a1, 1 = a2) on the scene `config` with
+/// `noise`, flight included (SPEC §3, §3.1).
+pub fn replay(config: &SceneConfig, actions: &[usize], noise: &Noise) -> Result<Replay, SceneError> {
+    let mut env = Batting::new(config.clone())?;
+    env.record_trace();
+    let seed = match noise {
+        Noise::Seed(seed) => *seed,
+        Noise::Zero | Noise::Given(_) => 0,
+    };
+    let mut state = env.reset(seed, true);
+    let mut steps = Vec::with_capacity(actions.len());
+    for (n, &action) in actions.iter().enumerate() {
+        let delta = match noise {
+            Noise::Zero => [0.0, 0.0],
+            Noise::Seed(_) => env.draw_noise(),
+            Noise::Given(deltas) => deltas[n],
+        };
+        let (torques, next_state) = env.step_with_noise(action, delta);
+        steps.push(ReplayStep { state, action, torques, reward: 0.0, next_state });
+        state = next_state;
+    }
+    let mut rewards = vec![0.0; steps.len()];
+    env.settle_rewards(&mut rewards);
+    for (step, r) in steps.iter_mut().zip(rewards) {
+        step.reward = r;
+    }
+    let scene = env.scene().expect("the episode was reset");
+    Ok(Replay {
+        hit: scene.first_hit(),
+        landing: scene.landing(),
+        carry: scene.carry().unwrap_or(0.0),
+        ball_start: scene.ball_start(),
+        pin: scene.pin_position(),
+        physics_steps: env.physics_steps(),
+        trace: env.take_trace(),
+        steps,
+    })
+}

@@ -1,0 +1,464 @@
+//! The parameters of the canonical ball-batting scene (SPEC §3, §3.1), their defaults (the SPEC
+//! table), validation, and dotted-key access for sweeps and `--set`.
+//!
+//! Every value of the SPEC §3.1 table is one key (`link1.mass`, `ball.distance`,
+//! `contact.arm_ball.bounce`, …; [`SceneConfig::keys`] lists them). [`SceneConfig::validate`]
+//! checks every value and the relations between them before anything reaches ODE, which aborts
+//! the process on bad input (SPEC §4).
+
+use std::f64::consts::{FRAC_PI_4, PI};
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use super::sim::MAX_CONTACTS_PER_PAIR;
+
+/// A scene parameter that cannot be used.
+#[derive(Debug, Error, PartialEq)]
+pub enum SceneError {
+    /// A value outside its allowed range (NaN and infinities are always outside).
+    #[error("scene parameter {key} = {value} is out of range: allowed {allowed}")]
+    OutOfRange { key: String, value: f64, allowed: String },
+    /// A value that does not parse as the parameter's type.
+    #[error("scene parameter {key} = {value:?} is not a valid value: allowed {allowed}")]
+    Unparsable { key: String, value: String, allowed: String },
+    /// A key that names no parameter.
+    #[error("unknown scene parameter {key:?}; valid keys: {valid}")]
+    UnknownKey { key: String, valid: String },
+}
+
+/// World settings (SPEC §3.1 "world").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WorldConfig {
+    /// Gravity along z, m/s² (−9.8).
+    pub gravity: f64,
+}
+
+/// Stepping (SPEC §3 and §3.1 "stepper", "after step 12").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StepConfig {
+    /// `dWorldStep` step size, s (0.0075).
+    pub dt: f64,
+    /// Sub-steps each action is held for (10).
+    pub hold: u32,
+    /// At most this many flight sub-steps after the last decision step (400 = 3 s).
+    pub flight_cap: u32,
+}
+
+/// Arm placement (SPEC §3.1 "arm plane") and the initial state (SPEC §3: (π/4, 0, 0, 0)).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ArmConfig {
+    /// Height of the arm plane and of joint 1's anchor, m (0.40).
+    pub height: f64,
+    /// Initial φ1, rad (π/4).
+    pub phi1: f64,
+    /// Initial φ2, rad (0).
+    pub phi2: f64,
+}
+
+/// One link: a capsule of total length `length` (SPEC §3.1 "link 1", "link 2").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkConfig {
+    /// Total length, m, including both hemispherical caps.
+    pub length: f64,
+    /// Capsule radius, m.
+    pub radius: f64,
+    /// Mass, kg.
+    pub mass: f64,
+}
+
+/// A hinge's stops (SPEC §3.1 "joint 1", "joint 2").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StopsConfig {
+    /// `dParamLoStop`, rad, in [−π, π].
+    pub lo_stop: f64,
+    /// `dParamHiStop`, rad, in [lo_stop, π].
+    pub hi_stop: f64,
+}
+
+/// The pin the ball rests on (SPEC §3.1 "pin").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PinConfig {
+    /// Side along x, m (0.05).
+    pub width: f64,
+    /// Side along y, m (0.05).
+    pub depth: f64,
+    /// Height, m (0.30).
+    pub height: f64,
+    /// Mass, kg (7.5).
+    pub mass: f64,
+}
+
+/// The ball and where ball and pin stand (SPEC §3.1 "ball", "placement").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BallConfig {
+    /// Radius, m (0.1).
+    pub radius: f64,
+    /// Mass, kg (0.1).
+    pub mass: f64,
+    /// Horizontal distance r of ball and pin from joint 1's axis, m (0.95).
+    pub distance: f64,
+    /// Bearing β of ball and pin from +x, rad (0.05).
+    pub angle: f64,
+}
+
+/// Friction and restitution of one kind of contact pair (SPEC §3.1 "surfaces").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceConfig {
+    /// Coulomb friction μ ≥ 0.
+    pub mu: f64,
+    /// Restitution in [0, 1].
+    pub bounce: f64,
+}
+
+/// Contact handling (SPEC §3.1 "contacts", "surfaces").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ContactConfig {
+    /// Contact `soft_cfm` (1e-5).
+    pub soft_cfm: f64,
+    /// Contact `bounce_vel`, m/s (0.01).
+    pub bounce_vel: f64,
+    /// At most this many contact points per pair and pass (8).
+    pub max_points: u32,
+    /// Link 1 or 2 against the ball (μ 0.3, bounce 0.8).
+    pub arm_ball: SurfaceConfig,
+    /// Ball against pin (μ 0.5, bounce 0).
+    pub ball_pin: SurfaceConfig,
+    /// Anything against the ground (μ 1.0, bounce 0.1).
+    pub ground: SurfaceConfig,
+    /// Link 1 or 2 against the pin (μ 0.5, bounce 0).
+    pub arm_pin: SurfaceConfig,
+}
+
+/// Commanded torques of one action on joints 1 and 2, N·m (SPEC §3 "actions").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TorquesConfig {
+    /// Torque on joint 1.
+    pub torque1: f64,
+    /// Torque on joint 2.
+    pub torque2: f64,
+}
+
+/// The two actions (SPEC §3: a1 = (50, −35), a2 = (−50, 10)).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ActionsConfig {
+    /// Action a1 (index 0).
+    pub a1: TorquesConfig,
+    /// Action a2 (index 1).
+    pub a2: TorquesConfig,
+}
+
+/// Torque noise: actual torque fᵢ + std·δᵢ, δᵢ ~ N(0, 1) (SPEC §3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NoiseConfig {
+    /// Standard deviation of the torque noise, N·m (1).
+    pub std: f64,
+}
+
+/// Every parameter of the batting scene; `Default` is the SPEC §3/§3.1 table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SceneConfig {
+    pub world: WorldConfig,
+    pub step: StepConfig,
+    pub arm: ArmConfig,
+    pub link1: LinkConfig,
+    pub link2: LinkConfig,
+    pub joint1: StopsConfig,
+    pub joint2: StopsConfig,
+    pub pin: PinConfig,
+    pub ball: BallConfig,
+    pub contact: ContactConfig,
+    pub actions: ActionsConfig,
+    pub noise: NoiseConfig,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        Self { gravity: -9.8 }
+    }
+}
+
+impl Default for StepConfig {
+    fn default() -> Self {
+        Self { dt: 0.0075, hold: 10, flight_cap: 400 }
+    }
+}
+
+impl Default for ArmConfig {
+    fn default() -> Self {
+        Self { height: 0.40, phi1: FRAC_PI_4, phi2: 0.0 }
+    }
+}
+
+impl Default for PinConfig {
+    fn default() -> Self {
+        Self { width: 0.05, depth: 0.05, height: 0.30, mass: 7.5 }
+    }
+}
+
+impl Default for BallConfig {
+    fn default() -> Self {
+        Self { radius: 0.1, mass: 0.1, distance: 0.95, angle: 0.05 }
+    }
+}
+
+impl Default for ContactConfig {
+    fn default() -> Self {
+        Self {
+            soft_cfm: 1e-5,
+            bounce_vel: 0.01,
+            max_points: 8,
+            arm_ball: SurfaceConfig { mu: 0.3, bounce: 0.8 },
+            ball_pin: SurfaceConfig { mu: 0.5, bounce: 0.0 },
+            ground: SurfaceConfig { mu: 1.0, bounce: 0.1 },
+            arm_pin: SurfaceConfig { mu: 0.5, bounce: 0.0 },
+        }
+    }
+}
+
+impl Default for ActionsConfig {
+    fn default() -> Self {
+        Self {
+            a1: TorquesConfig { torque1: 50.0, torque2: -35.0 },
+            a2: TorquesConfig { torque1: -50.0, torque2: 10.0 },
+        }
+    }
+}
+
+impl Default for NoiseConfig {
+    fn default() -> Self {
+        Self { std: 1.0 }
+    }
+}
+
+impl Default for SceneConfig {
+    fn default() -> Self {
+        Self {
+            world: WorldConfig::default(),
+            step: StepConfig::default(),
+            arm: ArmConfig::default(),
+            link1: LinkConfig { length: 0.65, radius: 0.05, mass: 11.5 },
+            link2: LinkConfig { length: 0.35, radius: 0.05, mass: 6.2 },
+            joint1: StopsConfig { lo_stop: 0.0, hi_stop: FRAC_PI_4 },
+            joint2: StopsConfig { lo_stop: -FRAC_PI_4, hi_stop: FRAC_PI_4 },
+            pin: PinConfig::default(),
+            ball: BallConfig::default(),
+            contact: ContactConfig::default(),
+            actions: ActionsConfig::default(),
+            noise: NoiseConfig::default(),
+        }
+    }
+}
+
+/// The allowed range of one parameter.
+#[derive(Clone, Copy, Debug)]
+enum Allowed {
+    /// Finite.
+    Finite,
+    /// Finite and > 0.
+    Positive,
+    /// Finite and ≥ 0.
+    NonNegative,
+    /// An angle in [−π, π].
+    Angle,
+    /// In [0, 1].
+    Unit,
+    /// An integer in `lo..=hi`.
+    Count(u32, u32),
+}
+
+impl Allowed {
+    fn admits(self, x: f64) -> bool {
+        match self {
+            Allowed::Finite => x.is_finite(),
+            Allowed::Positive => x.is_finite() && x > 0.0,
+            Allowed::NonNegative => x.is_finite() && x >= 0.0,
+            Allowed::Angle => x.is_finite() && (-PI..=PI).contains(&x),
+            Allowed::Unit => (0.0..=1.0).contains(&x),
+            Allowed::Count(lo, hi) => (f64::from(lo)..=f64::from(hi)).contains(&x),
+        }
+    }
+}
+
+impl fmt::Display for Allowed {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Allowed::Finite => write!(f, "a finite number"),
+            Allowed::Positive => write!(f, "a finite number > 0"),
+            Allowed::NonNegative => write!(f, "a finite number >= 0"),
+            Allowed::Angle => write!(f, "an angle in [-pi, pi]"),
+            Allowed::Unit => write!(f, "a number in [0, 1]"),
+            Allowed::Count(lo, hi) => write!(f, "an integer in {lo}..={hi}"),
+        }
+    }
+}
+
+/// A mutable view of one parameter.
+enum Slot<'a> {
+    Real(&'a mut f64),
+    Count(&'a mut u32),
+}
+
+impl Slot<'_> {
+    fn value(&self) -> f64 {
+        match self {
+            Slot::Real(x) => **x,
+            Slot::Count(n) => f64::from(**n),
+        }
+    }
+}
+
+/// One parameter: its dotted key, its storage and its allowed range.
+struct Field<'a> {
+    key: &'static str,
+    slot: Slot<'a>,
+    allowed: Allowed,
+}
+
+fn real<'a>(key: &'static str, x: &'a mut f64, allowed: Allowed) -> Field<'a> {
+    Field { key, slot: Slot::Real(x), allowed }
+}
+
+fn count<'a>(key: &'static str, n: &'a mut u32, lo: u32, hi: u32) -> Field<'a> {
+    Field { key, slot: Slot::Count(n), allowed: Allowed::Count(lo, hi) }
+}
+
+impl SceneConfig {
+    /// The one table of parameters: key, storage and allowed range (SPEC §3.1 "validate each").
+    fn fields(&mut self) -> Vec<Field<'_>> {
+        use Allowed::*;
+        let c = &mut self.contact;
+        vec![
+            real("world.gravity", &mut self.world.gravity, Finite),
+            real("step.dt", &mut self.step.dt, Positive),
+            count("step.hold", &mut self.step.hold, 1, 10_000),
+            count("step.flight_cap", &mut self.step.flight_cap, 0, 1_000_000),
+            real("arm.height", &mut self.arm.height, Positive),
+            real("arm.phi1", &mut self.arm.phi1, Angle),
+            real("arm.phi2", &mut self.arm.phi2, Angle),
+            real("link1.length", &mut self.link1.length, Positive),
+            real("link1.radius", &mut self.link1.radius, Positive),
+            real("link1.mass", &mut self.link1.mass, Positive),
+            real("link2.length", &mut self.link2.length, Positive),
+            real("link2.radius", &mut self.link2.radius, Positive),
+            real("link2.mass", &mut self.link2.mass, Positive),
+            real("joint1.lo_stop", &mut self.joint1.lo_stop, Angle),
+            real("joint1.hi_stop", &mut self.joint1.hi_stop, Angle),
+            real("joint2.lo_stop", &mut self.joint2.lo_stop, Angle),
+            real("joint2.hi_stop", &mut self.joint2.hi_stop, Angle),
+            real("pin.width", &mut self.pin.width, Positive),
+            real("pin.depth", &mut self.pin.depth, Positive),
+            real("pin.height", &mut self.pin.height, Positive),
+            real("pin.mass", &mut self.pin.mass, Positive),
+            real("ball.radius", &mut self.ball.radius, Positive),
+            real("ball.mass", &mut self.ball.mass, Positive),
+            real("ball.distance", &mut self.ball.distance, NonNegative),
+            real("ball.angle", &mut self.ball.angle, Angle),
+            real("contact.soft_cfm", &mut c.soft_cfm, NonNegative),
+            real("contact.bounce_vel", &mut c.bounce_vel, NonNegative),
+            count("contact.max_points", &mut c.max_points, 1, MAX_CONTACTS_PER_PAIR as u32),
+            real("contact.arm_ball.mu", &mut c.arm_ball.mu, NonNegative),
+            real("contact.arm_ball.bounce", &mut c.arm_ball.bounce, Unit),
+            real("contact.ball_pin.mu", &mut c.ball_pin.mu, NonNegative),
+            real("contact.ball_pin.bounce", &mut c.ball_pin.bounce, Unit),
+            real("contact.ground.mu", &mut c.ground.mu, NonNegative),
+            real("contact.ground.bounce", &mut c.ground.bounce, Unit),
+            real("contact.arm_pin.mu", &mut c.arm_pin.mu, NonNegative),
+            real("contact.arm_pin.bounce", &mut c.arm_pin.bounce, Unit),
+            real("actions.a1.torque1", &mut self.actions.a1.torque1, Finite),
+            real("actions.a1.torque2", &mut self.actions.a1.torque2, Finite),
+            real("actions.a2.torque1", &mut self.actions.a2.torque1, Finite),
+            real("actions.a2.torque2", &mut self.actions.a2.torque2, Finite),
+            real("noise.std", &mut self.noise.std, NonNegative),
+        ]
+    }
+
+    /// Every dotted key, in table order (issue 4's sweeps and `--set` use exactly these).
+    pub fn keys() -> Vec<&'static str> {
+        Self::default().fields().iter().map(|f| f.key).collect()
+    }
+
+    /// Every `(key, value)` pair of this configuration, in table order.
+    pub fn values(&self) -> Vec<(&'static str, f64)> {
+        self.clone().fields().iter().map(|f| (f.key, f.slot.value())).collect()
+    }
+
+    /// Sets the parameter `key` from its text form, checking the parameter's own range
+    /// (relations between parameters are checked by [`SceneConfig::validate`]).
+    pub fn set(&mut self, key: &str, value: &str) -> Result<(), SceneError> {
+        let mut fields = self.fields();
+        let Some(field) = fields.iter_mut().find(|f| f.key == key) else {
+            return Err(SceneError::UnknownKey { key: key.to_string(), valid: Self::keys().join(", ") });
+        };
+        let unparsable = || SceneError::Unparsable {
+            key: key.to_string(),
+            value: value.to_string(),
+            allowed: field.allowed.to_string(),
+        };
+        let x: f64 = value.trim().parse().map_err(|_| unparsable())?;
+        check(field.key, x, field.allowed)?;
+        match &mut field.slot {
+            Slot::Real(r) => **r = x,
+            Slot::Count(n) => **n = x as u32,
+        }
+        Ok(())
+    }
+
+    /// Checks every parameter and the relations between them (a capsule at least as long as its
+    /// two caps, lo_stop ≤ hi_stop, the initial angles inside the stops).
+    pub fn validate(&self) -> Result<(), SceneError> {
+        for f in self.clone().fields() {
+            check(f.key, f.slot.value(), f.allowed)?;
+        }
+        for (name, link) in [("link1", &self.link1), ("link2", &self.link2)] {
+            if 2.0 * link.radius > link.length {
+                return Err(SceneError::OutOfRange {
+                    key: format!("{name}.radius"),
+                    value: link.radius,
+                    allowed: format!("(0, {name}.length / 2 = {}]", link.length / 2.0),
+                });
+            }
+        }
+        for (name, stops, phi) in
+            [("joint1", &self.joint1, ("arm.phi1", self.arm.phi1)), ("joint2", &self.joint2, ("arm.phi2", self.arm.phi2))]
+        {
+            if stops.lo_stop > stops.hi_stop {
+                return Err(SceneError::OutOfRange {
+                    key: format!("{name}.lo_stop"),
+                    value: stops.lo_stop,
+                    allowed: format!("[-pi, {name}.hi_stop = {}]", stops.hi_stop),
+                });
+            }
+            if !(stops.lo_stop..=stops.hi_stop).contains(&phi.1) {
+                return Err(SceneError::OutOfRange {
+                    key: phi.0.to_string(),
+                    value: phi.1,
+                    allowed: format!("[{name}.lo_stop = {}, {name}.hi_stop = {}]", stops.lo_stop, stops.hi_stop),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check(key: &str, x: f64, allowed: Allowed) -> Result<(), SceneError> {
+    if allowed.admits(x) && !(matches!(allowed, Allowed::Count(..)) && x.fract() != 0.0) {
+        Ok(())
+    } else {
+        Err(SceneError::OutOfRange { key: key.to_string(), value: x, allowed: allowed.to_string() })
+    }
+}

@@ -1,0 +1,498 @@
+//! The one safe wrapper around the raw ODE bindings (SPEC §3, §3.1, §4; STYLE "safe wrapper").
+//!
+//! A [`Sim`] owns one ODE world with its own threading implementation, one simple space, one
+//! contact joint group, and destroys them in that order's reverse-safe sequence (contact group,
+//! space, world, threading implementation). Bodies, geoms and joints are small `Copy` handles:
+//! indices into the `Sim` that created them, so a handle can never reach a freed or foreign object.
+//! Collisions are handled by a [`ContactPolicy`] reached from `dSpaceCollide` through a
+//! monomorphised `extern "C"` trampoline that catches panics and re-raises them after ODE returns.
+//! This is the only module of the crate that writes `unsafe`.
+
+use std::any::Any;
+use std::ffi::{c_int, c_void, CStr};
+use std::panic::{self, AssertUnwindSafe};
+use std::ptr;
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::ode_sys as ode;
+
+/// Bytes in ODE's `dReal` (8: this crate needs the double-precision build, SPEC §3).
+pub const REAL_BYTES: usize = std::mem::size_of::<ode::dReal>();
+const _: () = assert!(REAL_BYTES == 8, "activepi needs ODE built with double precision (dReal = f64)");
+
+/// The contact mode of every contact (SPEC §3.1 "contacts"): `dContactBounce | dContactSoftCFM |
+/// dContactApprox1` (0x7014 in ODE 0.16).
+pub const CONTACT_MODE: u32 = ode::dContactBounce | ode::dContactSoftCFM | ode::dContactApprox1;
+
+/// The most contact points one pair may produce per collision pass.
+pub const MAX_CONTACTS_PER_PAIR: usize = 64;
+
+/// Whether the linked library reports itself as double precision
+/// (`dCheckConfiguration("ODE_double_precision")`, SPEC §3).
+pub fn reports_double_precision() -> bool {
+    init_ode();
+    let token: &CStr = c"ODE_double_precision";
+    // SAFETY: ODE is initialised and `token` is a NUL-terminated string that outlives the call.
+    unsafe { ode::dCheckConfiguration(token.as_ptr()) == 1 }
+}
+
+/// Runs `dInitODE2` once per process and checks the double-precision build (SPEC §4), then makes
+/// sure the calling thread has ODE's per-thread data.
+fn init_ode() {
+    static INIT: OnceLock<()> = OnceLock::new();
+    INIT.get_or_init(|| {
+        // SAFETY: called exactly once per process, before any other ODE call.
+        let ok = unsafe { ode::dInitODE2(0) };
+        assert!(ok != 0, "dInitODE2 failed");
+        let token: &CStr = c"ODE_double_precision";
+        // SAFETY: ODE is initialised; `token` is NUL-terminated and outlives the call.
+        let double = unsafe { ode::dCheckConfiguration(token.as_ptr()) };
+        assert!(double == 1, "the linked ODE is not the double-precision build");
+    });
+    thread_local! {
+        static THREAD_DATA: () = {
+            // SAFETY: ODE is initialised; allocating per-thread data is allowed on any thread.
+            let ok = unsafe { ode::dAllocateODEDataForThread(ode::dAllocateMaskAll as u32) };
+            assert!(ok != 0, "dAllocateODEDataForThread failed");
+        };
+    }
+    THREAD_DATA.with(|_| ());
+}
+
+/// A rigid body of a [`Sim`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Body(usize);
+
+/// A collision geometry of a [`Sim`] (in its one space).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Geom(usize);
+
+/// A hinge joint of a [`Sim`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Joint(usize);
+
+/// A primitive shape, used both for a body's mass distribution and for its geometry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    /// A capsule along its local z axis: `length` is the cylinder part (total length − 2·radius).
+    Capsule { radius: f64, length: f64 },
+    /// A sphere.
+    Sphere { radius: f64 },
+    /// An axis-aligned box with side lengths `sides`.
+    Cuboid { sides: Vector3<f64> },
+}
+
+impl Shape {
+    fn check(&self) {
+        let ok = match *self {
+            Shape::Capsule { radius, length } => positive(radius) && length.is_finite() && length >= 0.0,
+            Shape::Sphere { radius } => positive(radius),
+            Shape::Cuboid { sides } => sides.iter().all(|&s| positive(s)),
+        };
+        assert!(ok, "invalid shape {self:?} (dimensions must be finite and > 0)");
+    }
+}
+
+fn positive(x: f64) -> bool {
+    x.is_finite() && x > 0.0
+}
+
+/// A hinge parameter (`dParamLoStop`, `dParamHiStop`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HingeParam {
+    /// The low stop angle, in [−π, π].
+    LoStop,
+    /// The high stop angle, in [−π, π].
+    HiStop,
+}
+
+/// The surface of the contacts between one pair, with mode [`CONTACT_MODE`] (SPEC §3.1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Surface {
+    /// Coulomb friction coefficient μ ≥ 0.
+    pub mu: f64,
+    /// Restitution in [0, 1].
+    pub bounce: f64,
+    /// Minimum incoming velocity for a bounce.
+    pub bounce_vel: f64,
+    /// Constraint force mixing of the contact (softness).
+    pub soft_cfm: f64,
+}
+
+/// What to do with the geometry pairs that `dSpaceCollide` reports (STYLE: callbacks are traits
+/// with default methods). A panic raised here surfaces as a Rust panic from [`Sim::collide`].
+pub trait ContactPolicy {
+    /// Whether the pair is collided at all. `connected` is true when both geoms have bodies that are
+    /// joined by a non-contact joint. Default: skip connected bodies (SPEC §3.1 "filtering").
+    fn admits(&mut self, _g1: Geom, _g2: Geom, connected: bool) -> bool {
+        !connected
+    }
+
+    /// The surface for a touching pair (`points` ≥ 1 contact points, in `dCollide` order), or
+    /// `None` to create no contact joints for it.
+    fn surface(&mut self, g1: Geom, g2: Geom, points: usize) -> Option<Surface>;
+}
+
+/// One ODE world, its space and contact group, and the handles created in them.
+pub struct Sim {
+    world: ode::dWorldID,
+    threading: ode::dThreadingImplementationID,
+    space: ode::dSpaceID,
+    contact_group: ode::dJointGroupID,
+    bodies: Vec<ode::dBodyID>,
+    geoms: Vec<ode::dGeomID>,
+    joints: Vec<ode::dJointID>,
+    contacts: Vec<ode::dContact>,
+    max_contacts: usize,
+    world_steps: u64,
+    step_time: Option<Duration>,
+}
+
+// SAFETY: a `Sim` exclusively owns its world, space, joint group and threading implementation;
+// nothing else holds their pointers, and stepping uses the world's own threading implementation
+// (not ODE's process-global one, SPEC §4), so moving the whole tree to another thread is sound.
+// ODE objects are not safe to touch from two threads at once, hence no `Sync`.
+unsafe impl Send for Sim {}
+
+/// Context handed through `dSpaceCollide` to the trampoline.
+struct CollideContext<'a, P> {
+    sim: &'a mut Sim,
+    policy: &'a mut P,
+    panic: Option<Box<dyn Any + Send>>,
+}
+
+impl Sim {
+    /// A world with `gravity`, its own threading implementation, a simple space and one contact
+    /// group, in the creation order of SPEC §3.1 step 1; each touching pair yields at most
+    /// `max_contacts` points (1..=[`MAX_CONTACTS_PER_PAIR`]).
+    pub fn new(gravity: Vector3<f64>, max_contacts: usize) -> Self {
+        assert!(gravity.iter().all(|g| g.is_finite()), "gravity {gravity:?} must be finite");
+        assert!(
+            (1..=MAX_CONTACTS_PER_PAIR).contains(&max_contacts),
+            "max_contacts = {max_contacts} must be in 1..={MAX_CONTACTS_PER_PAIR}"
+        );
+        init_ode();
+        // SAFETY: ODE is initialised; every pointer created here is stored in the returned `Sim`,
+        // which frees them in `Drop`; the threading implementation outlives the world it serves.
+        unsafe {
+            let world = ode::dWorldCreate();
+            ode::dWorldSetGravity(world, gravity.x, gravity.y, gravity.z);
+            let threading = ode::dThreadingAllocateSelfThreadedImplementation();
+            ode::dWorldSetStepThreadingImplementation(
+                world,
+                ode::dThreadingImplementationGetFunctions(threading),
+                threading,
+            );
+            let space = ode::dSimpleSpaceCreate(ptr::null_mut());
+            let contact_group = ode::dJointGroupCreate(0);
+            Sim {
+                world,
+                threading,
+                space,
+                contact_group,
+                bodies: Vec::new(),
+                geoms: Vec::new(),
+                joints: Vec::new(),
+                contacts: vec![ode::dContact::default(); max_contacts],
+                max_contacts,
+                world_steps: 0,
+                step_time: None,
+            }
+        }
+    }
+
+    /// Adds the static plane `normal · x = d` (`dCreatePlane`) to the space.
+    pub fn create_plane(&mut self, normal: Vector3<f64>, d: f64) -> Geom {
+        assert!(normal.iter().all(|n| n.is_finite()) && normal.norm() > 0.0 && d.is_finite());
+        // SAFETY: the space is alive for as long as `self`.
+        let g = unsafe { ode::dCreatePlane(self.space, normal.x, normal.y, normal.z, d) };
+        self.register_geom(g)
+    }
+
+    /// A new body at the origin with `dBodyCreate`, then `dMass…Total(shape, mass)` and
+    /// `dBodySetMass` (capsules along local z, ODE direction 3).
+    pub fn create_body(&mut self, shape: Shape, mass: f64) -> Body {
+        shape.check();
+        assert!(positive(mass), "body mass {mass} must be finite and > 0");
+        let mut m = ode::dMass::default();
+        // SAFETY: the world is alive; `m` is a valid dMass on the stack for the calls that use it.
+        let b = unsafe {
+            let b = ode::dBodyCreate(self.world);
+            match shape {
+                Shape::Capsule { radius, length } => ode::dMassSetCapsuleTotal(&mut m, mass, 3, radius, length),
+                Shape::Sphere { radius } => ode::dMassSetSphereTotal(&mut m, mass, radius),
+                Shape::Cuboid { sides } => ode::dMassSetBoxTotal(&mut m, mass, sides.x, sides.y, sides.z),
+            }
+            ode::dBodySetMass(b, &m);
+            b
+        };
+        self.bodies.push(b);
+        Body(self.bodies.len() - 1)
+    }
+
+    /// Moves `body`'s centre to `p` (`dBodySetPosition`).
+    pub fn set_position(&mut self, body: Body, p: Vector3<f64>) {
+        assert!(p.iter().all(|x| x.is_finite()), "position {p:?} must be finite");
+        // SAFETY: the handle indexes a body of this live world.
+        unsafe { ode::dBodySetPosition(self.bodies[body.0], p.x, p.y, p.z) }
+    }
+
+    /// Sets `body`'s orientation (`dBodySetRotation`; `r` is written row-major into a `dMatrix3`).
+    pub fn set_rotation(&mut self, body: Body, r: Matrix3<f64>) {
+        assert!(r.iter().all(|x| x.is_finite()), "rotation {r:?} must be finite");
+        let m: ode::dMatrix3 = [
+            r[(0, 0)], r[(0, 1)], r[(0, 2)], 0.0,
+            r[(1, 0)], r[(1, 1)], r[(1, 2)], 0.0,
+            r[(2, 0)], r[(2, 1)], r[(2, 2)], 0.0,
+        ];
+        // SAFETY: the body is alive and `m` holds the 12 reals ODE reads.
+        unsafe { ode::dBodySetRotation(self.bodies[body.0], m.as_ptr()) }
+    }
+
+    /// `body`'s centre of mass position.
+    pub fn position(&self, body: Body) -> Vector3<f64> {
+        // SAFETY: the body is alive; ODE returns a pointer to its 3 (+1 padding) position reals.
+        unsafe { read3(ode::dBodyGetPosition(self.bodies[body.0])) }
+    }
+
+    /// `body`'s linear velocity.
+    pub fn linear_velocity(&self, body: Body) -> Vector3<f64> {
+        // SAFETY: the body is alive; ODE returns a pointer to its 3 (+1 padding) velocity reals.
+        unsafe { read3(ode::dBodyGetLinearVel(self.bodies[body.0])) }
+    }
+
+    /// `body`'s orientation as a rotation matrix.
+    pub fn rotation(&self, body: Body) -> Matrix3<f64> {
+        // SAFETY: the body is alive; ODE returns a pointer to its 12-real dMatrix3.
+        let m = unsafe { std::slice::from_raw_parts(ode::dBodyGetRotation(self.bodies[body.0]), 12) };
+        Matrix3::new(m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10])
+    }
+
+    /// A new geometry of `shape` in the space (`dCreateCapsule`/`dCreateSphere`/`dCreateBox`).
+    pub fn create_geom(&mut self, shape: Shape) -> Geom {
+        shape.check();
+        // SAFETY: the space is alive for as long as `self`.
+        let g = unsafe {
+            match shape {
+                Shape::Capsule { radius, length } => ode::dCreateCapsule(self.space, radius, length),
+                Shape::Sphere { radius } => ode::dCreateSphere(self.space, radius),
+                Shape::Cuboid { sides } => ode::dCreateBox(self.space, sides.x, sides.y, sides.z),
+            }
+        };
+        self.register_geom(g)
+    }
+
+    /// Attaches `geom` to `body` (`dGeomSetBody`).
+    pub fn attach_geom(&mut self, geom: Geom, body: Body) {
+        // SAFETY: both handles index live objects of this sim.
+        unsafe { ode::dGeomSetBody(self.geoms[geom.0], self.bodies[body.0]) }
+    }
+
+    fn register_geom(&mut self, g: ode::dGeomID) -> Geom {
+        self.geoms.push(g);
+        let handle = Geom(self.geoms.len() - 1);
+        // The tag is index + 1: an unset tag reads back as NULL, so no geom is tagged 0.
+        // SAFETY: `g` is a live geom of this space; the tag is an integer, never dereferenced.
+        unsafe { ode::dGeomSetData(g, (handle.0 + 1) as *mut c_void) };
+        handle
+    }
+
+    /// A new hinge (`dJointCreateHinge`) attached to `body1` and `body2` (`None` = the static
+    /// environment), `dJointAttach(j, body1, body2)`.
+    pub fn create_hinge(&mut self, body1: Body, body2: Option<Body>) -> Joint {
+        let b2 = body2.map_or(ptr::null_mut(), |b| self.bodies[b.0]);
+        // SAFETY: the world and both bodies are alive; the joint belongs to no group.
+        let j = unsafe {
+            let j = ode::dJointCreateHinge(self.world, ptr::null_mut());
+            ode::dJointAttach(j, self.bodies[body1.0], b2);
+            j
+        };
+        self.joints.push(j);
+        Joint(self.joints.len() - 1)
+    }
+
+    /// Sets the hinge anchor (`dJointSetHingeAnchor`).
+    pub fn set_hinge_anchor(&mut self, joint: Joint, p: Vector3<f64>) {
+        assert!(p.iter().all(|x| x.is_finite()), "hinge anchor {p:?} must be finite");
+        // SAFETY: the joint is alive and attached.
+        unsafe { ode::dJointSetHingeAnchor(self.joints[joint.0], p.x, p.y, p.z) }
+    }
+
+    /// Sets the hinge axis (`dJointSetHingeAxis`).
+    pub fn set_hinge_axis(&mut self, joint: Joint, axis: Vector3<f64>) {
+        assert!(axis.iter().all(|x| x.is_finite()) && axis.norm() > 0.0, "hinge axis {axis:?}");
+        // SAFETY: the joint is alive and attached.
+        unsafe { ode::dJointSetHingeAxis(self.joints[joint.0], axis.x, axis.y, axis.z) }
+    }
+
+    /// Sets a hinge parameter (`dJointSetHingeParam`); stops must lie in [−π, π].
+    pub fn set_hinge_param(&mut self, joint: Joint, param: HingeParam, value: f64) {
+        assert!(
+            value.is_finite() && value.abs() <= std::f64::consts::PI,
+            "hinge stop {value} must be in [-pi, pi]"
+        );
+        let p = match param {
+            HingeParam::LoStop => ode::dParamLoStop,
+            HingeParam::HiStop => ode::dParamHiStop,
+        };
+        // SAFETY: the joint is alive; `p` is a hinge parameter constant.
+        unsafe { ode::dJointSetHingeParam(self.joints[joint.0], p as c_int, value) }
+    }
+
+    /// The hinge angle (`dJointGetHingeAngle`): body 1 relative to body 2, zero at the pose in
+    /// which the anchor was set.
+    pub fn hinge_angle(&self, joint: Joint) -> f64 {
+        // SAFETY: the joint is alive.
+        unsafe { ode::dJointGetHingeAngle(self.joints[joint.0]) }
+    }
+
+    /// The hinge angle rate (`dJointGetHingeAngleRate`).
+    pub fn hinge_angle_rate(&self, joint: Joint) -> f64 {
+        // SAFETY: the joint is alive.
+        unsafe { ode::dJointGetHingeAngleRate(self.joints[joint.0]) }
+    }
+
+    /// Adds torque about the hinge axis for the next step (`dJointAddHingeTorque`: +t on body 1,
+    /// −t on body 2; ODE clears it after every step).
+    pub fn add_hinge_torque(&mut self, joint: Joint, torque: f64) {
+        assert!(torque.is_finite(), "hinge torque {torque} must be finite");
+        // SAFETY: the joint is alive.
+        unsafe { ode::dJointAddHingeTorque(self.joints[joint.0], torque) }
+    }
+
+    /// One collision pass (`dSpaceCollide`): for each admitted pair, `dCollide` with at most
+    /// `max_contacts` points, then for each point in `dCollide` order the policy's surface,
+    /// `dJointCreateContact` and `dJointAttach(j, body(g1), body(g2))` (SPEC §3.1). The contact
+    /// joints live until the next [`Sim::step_world`]. A panic in the policy is re-raised here.
+    pub fn collide<P: ContactPolicy>(&mut self, policy: &mut P) {
+        init_ode();
+        let space = self.space;
+        let mut ctx = CollideContext { sim: self, policy, panic: None };
+        // SAFETY: `ctx` outlives the synchronous call and the trampoline's type matches it.
+        unsafe {
+            ode::dSpaceCollide(space, (&mut ctx as *mut CollideContext<P>).cast(), Some(near_callback::<P>));
+        }
+        if let Some(payload) = ctx.panic {
+            panic::resume_unwind(payload);
+        }
+    }
+
+    /// Integrates one step of `dt` seconds with the exact solver (`dWorldStep`, SPEC §3), then
+    /// empties the contact group (`dJointGroupEmpty`).
+    pub fn step_world(&mut self, dt: f64) {
+        assert!(positive(dt), "time step {dt} must be finite and > 0");
+        // SAFETY: the world and contact group are alive; contact joints reference live bodies.
+        let ok = match self.step_time.as_mut() {
+            None => unsafe { ode::dWorldStep(self.world, dt) },
+            Some(total) => {
+                let start = Instant::now();
+                // SAFETY: as above.
+                let ok = unsafe { ode::dWorldStep(self.world, dt) };
+                *total += start.elapsed();
+                ok
+            }
+        };
+        assert!(ok != 0, "dWorldStep could not allocate its working memory");
+        // SAFETY: the contact group is alive; its joints are no longer needed after the step.
+        unsafe { ode::dJointGroupEmpty(self.contact_group) };
+        self.world_steps += 1;
+    }
+
+    /// The number of `dWorldStep` calls so far.
+    pub fn world_steps(&self) -> u64 {
+        self.world_steps
+    }
+
+    /// Starts timing every `dWorldStep` call (benchmark, issue 3); off by default, so the hot path
+    /// pays nothing otherwise.
+    pub fn enable_step_timing(&mut self) {
+        self.step_time.get_or_insert(Duration::ZERO);
+    }
+
+    /// Wall time spent inside `dWorldStep` since timing was enabled (`None` when it is off).
+    pub fn step_time(&self) -> Option<Duration> {
+        self.step_time
+    }
+
+    fn geom_handle(g: ode::dGeomID) -> Geom {
+        // SAFETY: every geom of the space was tagged by `register_geom` with index + 1.
+        let tag = unsafe { ode::dGeomGetData(g) } as usize;
+        assert!(tag != 0, "geom without a Sim tag");
+        Geom(tag - 1)
+    }
+
+    fn handle_pair<P: ContactPolicy>(&mut self, policy: &mut P, o1: ode::dGeomID, o2: ode::dGeomID) {
+        let (g1, g2) = (Self::geom_handle(o1), Self::geom_handle(o2));
+        // SAFETY: `o1` and `o2` are live geoms of this space, handed over by dSpaceCollide.
+        let (b1, b2) = unsafe { (ode::dGeomGetBody(o1), ode::dGeomGetBody(o2)) };
+        let connected = !b1.is_null()
+            && !b2.is_null()
+            // SAFETY: both bodies are alive.
+            && unsafe { ode::dAreConnectedExcluding(b1, b2, ode::dJointTypeContact as c_int) } != 0;
+        if !policy.admits(g1, g2, connected) {
+            return;
+        }
+        let stride = std::mem::size_of::<ode::dContact>() as c_int;
+        // SAFETY: `contacts` holds `max_contacts` dContact records; ODE writes at most that many
+        // dContactGeom entries `stride` bytes apart, starting at the first record's `geom` field.
+        let n = unsafe {
+            ode::dCollide(o1, o2, self.max_contacts as c_int, &mut self.contacts[0].geom, stride)
+        };
+        let points = n.max(0) as usize;
+        if points == 0 {
+            return;
+        }
+        let Some(s) = policy.surface(g1, g2, points) else { return };
+        for c in &mut self.contacts[..points] {
+            c.surface.mode = CONTACT_MODE as c_int;
+            c.surface.mu = s.mu;
+            c.surface.bounce = s.bounce;
+            c.surface.bounce_vel = s.bounce_vel;
+            c.surface.soft_cfm = s.soft_cfm;
+            // SAFETY: world, group and bodies are alive; ODE copies the contact record.
+            unsafe {
+                let j = ode::dJointCreateContact(self.world, self.contact_group, c);
+                ode::dJointAttach(j, b1, b2);
+            }
+        }
+    }
+}
+
+/// The `dNearCallback` for policy type `P`: runs the pair handling under `catch_unwind` and parks
+/// a panic in the context so [`Sim::collide`] can re-raise it once ODE has returned.
+unsafe extern "C" fn near_callback<P: ContactPolicy>(data: *mut c_void, o1: ode::dGeomID, o2: ode::dGeomID) {
+    // SAFETY: `data` is the `CollideContext<P>` that `Sim::collide` passed, alive for the call.
+    let ctx = unsafe { &mut *data.cast::<CollideContext<P>>() };
+    if ctx.panic.is_some() {
+        return;
+    }
+    let result = panic::catch_unwind(AssertUnwindSafe(|| ctx.sim.handle_pair(ctx.policy, o1, o2)));
+    if let Err(payload) = result {
+        ctx.panic = Some(payload);
+    }
+}
+
+/// Reads a 3-vector from an ODE `dVector3` pointer.
+///
+/// # Safety
+/// `p` must point to at least three readable reals.
+unsafe fn read3(p: *const ode::dReal) -> Vector3<f64> {
+    // SAFETY: guaranteed by the caller.
+    unsafe { Vector3::new(*p, *p.add(1), *p.add(2)) }
+}
+
+impl Drop for Sim {
+    fn drop(&mut self) {
+        // SAFETY: each object is destroyed once, in ODE.md's order: contact group, space (with its
+        // geoms), world (with its bodies and joints), then the threading implementation it used.
+        unsafe {
+            ode::dJointGroupDestroy(self.contact_group);
+            ode::dSpaceDestroy(self.space);
+            ode::dWorldDestroy(self.world);
+            ode::dThreadingFreeImplementation(self.threading);
+        }
+    }
+}
