@@ -2,6 +2,8 @@
 //! simulates anything: bad input exits with code 2 and a message naming the parameter, the value and
 //! the allowed range (SPEC §4).
 
+pub mod batting;
+
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -38,12 +40,19 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// The ball-batting robot (SPEC §3): replay an episode, benchmark the ODE scene.
+    Batting {
+        #[command(subcommand)]
+        command: batting::BattingCommand,
+    },
 }
 
 /// Parses the command line, runs the command and returns the process exit code.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result: Result<(), CliError> = match cli.command {};
+    let result: Result<(), CliError> = match cli.command {
+        Command::Batting { command } => batting::run(command),
+    };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -1,0 +1,321 @@
+//! `activepi batting …`: replay one batting episode (`simulate`) and benchmark the ODE scene
+//! (`bench`) (SPEC §3, §3.1; issue 3).
+
+use std::fmt::Write as _;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use clap::{Args, Subcommand};
+use serde_json::json;
+
+use super::CliError;
+use crate::environments::batting::{bench, replay, BenchRun, Noise, Replay};
+use crate::physics::scene_config::SceneConfig;
+
+/// Decision steps per batting episode (SPEC §3: N = 12).
+const EPISODE_STEPS: usize = 12;
+
+/// Draw every this many sub-steps' arm pose in the SVG.
+const SVG_POSE_EVERY: usize = 5;
+
+/// The batting subcommands.
+#[derive(Debug, Subcommand)]
+pub enum BattingCommand {
+    /// Replay one episode of 12 actions on the canonical scene (SPEC §3.1).
+    Simulate(SimulateArgs),
+    /// ODE sub-steps per second, µs per sub-step and per episode, and the share of time inside
+    /// dWorldStep, on one thread and on all cores.
+    Bench(BenchArgs),
+}
+
+/// `activepi batting simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// 12 comma-separated actions, each 1 (a1 = (50, −35) N·m) or 2 (a2 = (−50, 10) N·m).
+    #[arg(long)]
+    actions: String,
+    /// Torque noise δ: `zero`, a seed (u64, the episode stream of that seed), or a file of
+    /// 12 lines `δ1 δ2`.
+    #[arg(long, default_value = "zero")]
+    noise: String,
+    /// Sets a scene parameter (repeatable); `--set list` is refused with the list of keys.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Print every decision step, the hit, the landing and the carry as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write a top view of the swing to this SVG file.
+    #[arg(long, value_name = "FILE")]
+    svg: Option<PathBuf>,
+}
+
+/// `activepi batting bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Episodes per run (each run: serial, then all cores).
+    #[arg(long, default_value_t = 2000)]
+    episodes: usize,
+    /// Sets a scene parameter (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
+/// Runs one batting subcommand.
+pub fn run(command: BattingCommand) -> Result<(), CliError> {
+    match command {
+        BattingCommand::Simulate(args) => simulate(&args),
+        BattingCommand::Bench(args) => run_bench(&args),
+    }
+}
+
+/// The default scene with every `KEY=VALUE` of `--set` applied, validated (SPEC §3.1).
+pub fn scene_config(sets: &[String]) -> Result<SceneConfig, CliError> {
+    let mut config = SceneConfig::default();
+    for kv in sets {
+        let (key, value) = kv.split_once('=').ok_or_else(|| {
+            CliError::Invalid(format!(
+                "--set {kv:?}: expected KEY=VALUE with KEY one of {}",
+                SceneConfig::keys().join(", ")
+            ))
+        })?;
+        config.set(key.trim(), value).map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
+    }
+    config.validate().map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
+    Ok(config)
+}
+
+/// Parses `--actions`: 12 paper action numbers (1 or 2) into action indices (0 or 1).
+fn parse_actions(text: &str) -> Result<Vec<usize>, CliError> {
+    let actions = text
+        .split(',')
+        .map(|a| match a.trim() {
+            "1" => Ok(0),
+            "2" => Ok(1),
+            other => Err(CliError::Invalid(format!("--actions: action {other:?} is not allowed: each action is 1 or 2"))),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if actions.len() != EPISODE_STEPS {
+        return Err(CliError::Invalid(format!(
+            "--actions: got {} actions ({text:?}), need exactly {EPISODE_STEPS} comma-separated values, each 1 or 2",
+            actions.len()
+        )));
+    }
+    Ok(actions)
+}
+
+/// Parses `--noise`: `zero`, a seed, or a file of 12 lines `δ1 δ2`.
+fn parse_noise(text: &str) -> Result<Noise, CliError> {
+    if text == "zero" {
+        return Ok(Noise::Zero);
+    }
+    if let Ok(seed) = text.parse::<u64>() {
+        return Ok(Noise::Seed(seed));
+    }
+    let allowed = format!("allowed: `zero`, a seed (0..={}) or a file of {EPISODE_STEPS} lines \"δ1 δ2\"", u64::MAX);
+    let content = fs::read_to_string(text)
+        .map_err(|e| CliError::Invalid(format!("--noise {text:?}: cannot read the file ({e}); {allowed}")))?;
+    let lines: Vec<&str> = content.lines().filter(|l| !l.trim().is_empty()).collect();
+    if lines.len() != EPISODE_STEPS {
+        return Err(CliError::Invalid(format!("--noise {text:?}: {} lines; {allowed}", lines.len())));
+    }
+    let deltas = lines
+        .iter()
+        .enumerate()
+        .map(|(i, line)| {
+            let values: Vec<f64> = line.split_whitespace().filter_map(|v| v.parse().ok()).collect();
+            match values[..] {
+                [d1, d2] if d1.is_finite() && d2.is_finite() && line.split_whitespace().count() == 2 => Ok([d1, d2]),
+                _ => Err(CliError::Invalid(format!(
+                    "--noise {text:?}: line {} = {line:?} is not two finite numbers \"δ1 δ2\"; {allowed}",
+                    i + 1
+                ))),
+            }
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Noise::Given(deltas))
+}
+
+fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
+    let actions = parse_actions(&args.actions)?;
+    let noise = parse_noise(&args.noise)?;
+    let config = scene_config(&args.set)?;
+    if let Some(svg) = &args.svg {
+        let dir = parent_dir(svg);
+        if !dir.is_dir() {
+            return Err(CliError::Invalid(format!(
+                "--svg {}: the directory {} does not exist",
+                svg.display(),
+                dir.display()
+            )));
+        }
+    }
+    let r = replay(&config, &actions, &noise).map_err(|e| CliError::Invalid(e.to_string()))?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&replay_json(&r)).expect("JSON of numbers"));
+    } else {
+        print_summary(&r);
+    }
+    if let Some(svg) = &args.svg {
+        write_atomically(svg, &top_view_svg(&r, &config, &args.actions))?;
+    }
+    Ok(())
+}
+
+fn replay_json(r: &Replay) -> serde_json::Value {
+    let steps: Vec<_> = r
+        .steps
+        .iter()
+        .enumerate()
+        .map(|(n, s)| {
+            json!({
+                "step": n,
+                "state": s.state.0,
+                "action": s.action + 1,
+                "torques": s.torques,
+                "reward": s.reward,
+                "next_state": s.next_state.0,
+            })
+        })
+        .collect();
+    json!({
+        "steps": steps,
+        "hit_substep": r.hit.map(|h| h.substep),
+        "hit_step": r.hit.map(|h| h.decision_step),
+        "landing": r.landing.map(|p| [p.x, p.y, p.z]),
+        "carry": r.carry,
+        "ball_start": [r.ball_start.x, r.ball_start.y, r.ball_start.z],
+        "physics_steps": r.physics_steps,
+    })
+}
+
+fn print_summary(r: &Replay) {
+    match r.hit {
+        None => println!("no hit: the arm never touched the ball (carry 0)"),
+        Some(hit) => {
+            println!("first hit at decision step {} (sub-step {})", hit.decision_step, hit.substep);
+            match r.landing {
+                Some(p) => println!("landed at ({:.3}, {:.3}) m", p.x, p.y),
+                None => println!("no landing within the flight cap"),
+            }
+            println!("carry {:.3} m", r.carry);
+        }
+    }
+    println!("{} ODE steps", r.physics_steps);
+}
+
+fn parent_dir(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Writes `text` to `path` through a temporary file in the same directory and a rename, so an
+/// interrupted run leaves no partial file (SPEC §4).
+fn write_atomically(path: &Path, text: &str) -> Result<(), CliError> {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = parent_dir(path).join(format!(".{name}.tmp-{}", std::process::id()));
+    let result = fs::write(&tmp, text).and_then(|()| fs::rename(&tmp, path));
+    result.map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        CliError::Failed(format!("cannot write {} ({e})", path.display()))
+    })
+}
+
+/// A top view of the swing: arm poses every few sub-steps, the ball's path, the pin and the
+/// landing point.
+fn top_view_svg(r: &Replay, config: &SceneConfig, actions: &str) -> String {
+    let t = &r.trace;
+    let mut points: Vec<[f64; 2]> = t.arm.iter().flatten().map(|p| [p.x, p.y]).collect();
+    points.extend(t.ball.iter().map(|p| [p.x, p.y]));
+    points.push([0.0, 0.0]);
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in &points {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let margin = 0.2;
+    let (mut w, h) = (hi[0] - lo[0] + 2.0 * margin, hi[1] - lo[1] + 2.0 * margin);
+    if w < 0.75 * h {
+        lo[0] -= (0.75 * h - w) / 2.0;
+        w = 0.75 * h;
+    }
+    let scale = 700.0 / w.max(h);
+    let (pw, ph) = (w * scale, h * scale + 30.0);
+    let px = |x: f64| (x - lo[0] + margin) * scale;
+    let py = |y: f64| (hi[1] + margin - y) * scale + 30.0;
+    let mut s = String::new();
+    let _ = writeln!(s, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{pw:.0}" height="{ph:.0}" viewBox="0 0 {pw:.1} {ph:.1}">"#);
+    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let title = match r.hit {
+        Some(hit) => format!("actions {actions}: hit at step {}, carry {:.3} m", hit.decision_step, r.carry),
+        None => format!("actions {actions}: no hit"),
+    };
+    let _ = writeln!(s, r#"<text x="10" y="20" font-family="sans-serif" font-size="14">{title}</text>"#);
+    let poses = t.arm.len().max(1) as f64;
+    for (i, arm) in t.arm.iter().enumerate().step_by(SVG_POSE_EVERY) {
+        let opacity = 0.15 + 0.85 * i as f64 / poses;
+        let _ = writeln!(
+            s,
+            r#"<polyline points="{:.1},{:.1} {:.1},{:.1} {:.1},{:.1}" fill="none" stroke="gray" stroke-width="3" stroke-opacity="{opacity:.2}"/>"#,
+            px(arm[0].x), py(arm[0].y), px(arm[1].x), py(arm[1].y), px(arm[3].x), py(arm[3].y)
+        );
+    }
+    let path: Vec<String> = t.ball.iter().map(|p| format!("{:.1},{:.1}", px(p.x), py(p.y))).collect();
+    let _ = writeln!(s, r#"<polyline points="{}" fill="none" stroke="steelblue" stroke-width="2"/>"#, path.join(" "));
+    let (pin_w, pin_d) = (config.pin.width * scale, config.pin.depth * scale);
+    let _ = writeln!(
+        s,
+        r#"<rect x="{:.1}" y="{:.1}" width="{pin_w:.1}" height="{pin_d:.1}" fill="saddlebrown"/>"#,
+        px(r.pin.x) - pin_w / 2.0,
+        py(r.pin.y) - pin_d / 2.0
+    );
+    let _ = writeln!(
+        s,
+        r#"<circle cx="{:.1}" cy="{:.1}" r="{:.1}" fill="none" stroke="steelblue" stroke-dasharray="3,2"/>"#,
+        px(r.ball_start.x), py(r.ball_start.y), config.ball.radius * scale
+    );
+    let _ = writeln!(s, r#"<circle cx="{:.1}" cy="{:.1}" r="4" fill="black"/>"#, px(0.0), py(0.0));
+    if let Some(p) = r.landing {
+        let _ = writeln!(s, r#"<circle cx="{:.1}" cy="{:.1}" r="6" fill="crimson"/>"#, px(p.x), py(p.y));
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
+    if args.episodes == 0 {
+        return Err(CliError::Invalid("--episodes 0: allowed 1 or more".to_string()));
+    }
+    let config = scene_config(&args.set)?;
+    let report = bench(&config, args.episodes, EPISODE_STEPS).map_err(|e| CliError::Invalid(e.to_string()))?;
+    println!(
+        "batting bench: {} rewarded episodes x {EPISODE_STEPS} random actions per run, dWorldStep dt = {} s",
+        args.episodes, config.step.dt
+    );
+    println!("threads  sub-steps/s  us/sub-step  us/episode  episodes/s  in dWorldStep  wall/dWorldStep");
+    for run in [report.serial, report.parallel] {
+        print_run(&run);
+    }
+    println!(
+        "speed-up on {} threads: {:.2}x",
+        report.parallel.threads,
+        report.parallel.substeps_per_second() / report.serial.substeps_per_second()
+    );
+    Ok(())
+}
+
+fn print_run(run: &BenchRun) {
+    println!(
+        "{:>7}  {:>11.0}  {:>11.2}  {:>10.1}  {:>10.0}  {:>12.1}%  {:>15.3}",
+        run.threads,
+        run.substeps_per_second(),
+        run.us_per_substep(),
+        run.us_per_episode(),
+        run.episodes_per_second(),
+        100.0 * run.world_step_share(),
+        1.0 / run.world_step_share()
+    );
+}
