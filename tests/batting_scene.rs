@@ -45,3 +45,70 @@ fn always_a1_never_touches_the_ball() {
     let min_phi1 = r.steps.iter().map(|s| s.next_state.0[0]).fold(f64::INFINITY, f64::min);
     eprintln!("min phi1 {min_phi1}");
 }
+
+#[test]
+fn a_hit_episode_has_exactly_one_nonzero_reward_on_the_hit_step_and_a_miss_none() {
+    let mut env = Batting::new(SceneConfig::default()).unwrap();
+    let (mut hits, mut misses) = (0, 0);
+    for seed in 0..40u64 {
+        env.reset(seed, true);
+        // Open-loop sequences from the seed's bits, so both hits and misses occur.
+        let mut rewards = Vec::new();
+        for n in 0..12 {
+            let action = ((seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (n + 7)) & 1) as usize;
+            rewards.push(env.step(action).reward);
+        }
+        assert!(rewards.iter().all(|&r| r == 0.0), "step() reports 0 before settling");
+        env.settle_rewards(&mut rewards);
+        let nonzero: Vec<usize> = (0..12).filter(|&n| rewards[n] != 0.0).collect();
+        match env.first_hit() {
+            Some(hit) => {
+                hits += 1;
+                assert_eq!(nonzero, vec![hit.decision_step], "seed {seed}: rewards {rewards:?}");
+                assert!(rewards[hit.decision_step] > 0.0);
+            }
+            None => {
+                misses += 1;
+                assert!(nonzero.is_empty(), "seed {seed}: rewards {rewards:?}");
+            }
+        }
+    }
+    assert!(hits > 0 && misses > 0, "hits {hits}, misses {misses}");
+}
+
+
+#[test]
+fn a_hit_on_the_last_step_is_carried_through_the_flight_past_step_12() {
+    let r = zero_noise(&[1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 2]);
+    let hit = r.hit.expect("a hit");
+    assert_eq!((hit.substep, hit.decision_step), (120, 11));
+    assert!(r.landing.is_some(), "the flight ends in a landing");
+    assert!(r.physics_steps > 120, "flight sub-steps after step 12: {}", r.physics_steps);
+    assert_eq!(r.steps[11].reward, r.carry);
+    assert!((r.carry - 0.96).abs() < 0.05, "carry {}", r.carry);
+}
+
+#[test]
+fn a_reward_free_episode_never_simulates_the_flight() {
+    let mut env = Batting::new(SceneConfig::default()).unwrap();
+    env.reset(0, false);
+    for a in [0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1] {
+        env.step(a);
+    }
+    assert!(env.first_hit().is_some());
+    assert_eq!(env.physics_steps(), 120);
+}
+
+#[test]
+fn the_batting_basis_has_110_functions_on_54_centres() {
+    use activepi::environments::batting::{batting_basis, BattingState};
+    use activepi::learning::basis::Basis;
+    let basis = batting_basis();
+    assert_eq!(basis.num_centres(), 54);
+    assert_eq!(Basis::<BattingState>::len(&basis), 110);
+    let mut phi = vec![0.0; 110];
+    basis.features(&BattingState([0.0; 4]), 0, &mut phi);
+    assert_eq!(phi[80], 1.0, "centre 40 is (0, 0, 0, 0)");
+    assert_eq!(phi[108], 1.0);
+    assert!(phi.iter().skip(1).step_by(2).all(|&x| x == 0.0), "action a2's features are zero");
+}
