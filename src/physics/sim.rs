@@ -1,9 +1,10 @@
 //! The one safe wrapper around the raw ODE bindings (SPEC §3, §3.1, §4; STYLE "safe wrapper").
 //!
-//! A [`Sim`] owns one ODE world with its own threading implementation, one simple space, one
-//! contact joint group, and destroys them in that order's reverse-safe sequence (contact group,
-//! space, world, threading implementation). Bodies, geoms and joints are small `Copy` handles:
-//! indices into the `Sim` that created them, so a handle can never reach a freed or foreign object.
+//! A [`Sim`] owns one ODE world with its own threading implementation, one simple space and one
+//! contact joint group, and destroys them in ODE.md's order (contact group, space, world,
+//! threading implementation). Bodies, geoms and joints are small `Copy` handles: indices into the
+//! `Sim`'s own tables, so a handle only ever reaches a live object of the `Sim` it is used with
+//! (an out-of-range handle panics) and ODE frees them all with their world and space.
 //! Collisions are handled by a [`ContactPolicy`] reached from `dSpaceCollide` through a
 //! monomorphised `extern "C"` trampoline that catches panics and re-raises them after ODE returns.
 //! This is the only module of the crate that writes `unsafe`.
