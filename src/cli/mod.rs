@@ -2,10 +2,11 @@
 //! simulates anything: bad input exits with code 2 and a message naming the parameter, the value and
 //! the allowed range (SPEC §4).
 
-use std::process::ExitCode;
-
+pub mod batting;
 pub mod chain;
 pub mod output;
+
+use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use thiserror::Error;
@@ -46,6 +47,11 @@ enum Command {
         #[command(subcommand)]
         command: chain::ChainCommand,
     },
+    /// The ball-batting robot (SPEC §3): replay an episode, benchmark the ODE scene.
+    Batting {
+        #[command(subcommand)]
+        command: batting::BattingCommand,
+    },
 }
 
 /// Parses the command line, runs the command and returns the process exit code.
@@ -53,6 +59,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Chain { command } => chain::run(command),
+        Command::Batting { command } => batting::run(command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
