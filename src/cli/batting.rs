@@ -26,6 +26,11 @@ pub enum BattingCommand {
     /// ODE sub-steps per second, µs per sub-step and per episode, and the share of time inside
     /// dWorldStep, on one thread and on all cores.
     Bench(BenchArgs),
+    /// Figure 6: active policy iteration against the fixed sampling policies k = 1, 2, 3.
+    Fig6(super::batting_runs::Fig6Args),
+    /// A physics parameter sweep: Figure 6's strategies on the cartesian grid of `--set
+    /// KEY=V1,V2,...`.
+    Sweep(super::batting_runs::SweepArgs),
 }
 
 /// `activepi batting simulate`.
@@ -65,12 +70,18 @@ pub fn run(command: BattingCommand) -> Result<(), CliError> {
     match command {
         BattingCommand::Simulate(args) => simulate(&args),
         BattingCommand::Bench(args) => run_bench(&args),
+        BattingCommand::Fig6(args) => super::batting_runs::fig6(args),
+        BattingCommand::Sweep(args) => super::batting_runs::sweep(args),
     }
 }
 
 /// The default scene with every `KEY=VALUE` of `--set` applied, validated (SPEC §3.1).
 pub fn scene_config(sets: &[String]) -> Result<SceneConfig, CliError> {
-    let mut config = SceneConfig::default();
+    apply_sets(SceneConfig::default(), sets)
+}
+
+/// `config` with every `KEY=VALUE` of `--set` applied, validated (SPEC §3.1).
+pub fn apply_sets(mut config: SceneConfig, sets: &[String]) -> Result<SceneConfig, CliError> {
     for kv in sets {
         let (key, value) = kv.split_once('=').ok_or_else(|| {
             CliError::Invalid(format!(

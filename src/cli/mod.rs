@@ -3,7 +3,9 @@
 //! the allowed range (SPEC §4).
 
 pub mod batting;
+pub mod batting_runs;
 pub mod chain;
+pub mod flags;
 pub mod output;
 
 use std::process::ExitCode;

@@ -7,6 +7,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::CliError;
+use crate::experiments::api_runner::{trial_table, Shard, TrialRow};
 use crate::experiments::RunOutput;
 use crate::report::files::OutputDir;
 
@@ -77,12 +78,10 @@ pub fn write_run<C: Serialize>(
         all.extend(extra.clone());
     }
     let out = OutputDir::create(dir).map_err(io)?;
-    out.write_table("curves.csv", &output.curves).map_err(io)?;
-    out.write_table("trials.csv", &output.trials).map_err(io)?;
-    out.write("config.toml", config_toml.as_bytes()).map_err(io)?;
-    for (name, svg) in &output.figures {
-        out.write(name, svg.as_bytes()).map_err(io)?;
+    for (name, contents) in &output.files {
+        out.write(name, contents.as_bytes()).map_err(io)?;
     }
+    out.write("config.toml", config_toml.as_bytes()).map_err(io)?;
     let json = serde_json::to_string_pretty(&summary).expect("JSON of plain values");
     out.write("summary.json", format!("{json}\n").as_bytes()).map_err(io)?;
     if !quiet {
@@ -90,3 +89,43 @@ pub fn write_run<C: Serialize>(
     }
     Ok(())
 }
+
+/// Writes one shard of a run: its `trials.csv`, the resolved `config.toml` and `shard.json`
+/// (experiment, shard, seed, timing); `activepi merge` turns the shards into the run's files.
+#[allow(clippy::too_many_arguments)]
+pub fn write_shard<C: Serialize>(
+    dir: &Path,
+    experiment: &str,
+    config: &C,
+    seed: u64,
+    threads: usize,
+    started: Instant,
+    shard: Shard,
+    rows: &[TrialRow],
+    metrics: &[&str],
+    candidates: usize,
+    quiet: bool,
+) -> Result<(), CliError> {
+    let io = |e: std::io::Error| CliError::Failed(format!("cannot write results to {}: {e}", dir.display()));
+    let config_toml = toml::to_string(config).map_err(|e| CliError::Failed(format!("cannot serialise the configuration: {e}")))?;
+    let info = serde_json::json!({
+        "experiment": experiment,
+        "version": env!("CARGO_PKG_VERSION"),
+        "seed": seed,
+        "shard": shard,
+        "threads": threads,
+        "wall_time_s": started.elapsed().as_secs_f64(),
+    });
+    let out = OutputDir::create(dir).map_err(io)?;
+    out.write("trials.csv", trial_table(rows, metrics, candidates).to_csv().as_bytes()).map_err(io)?;
+    out.write("config.toml", config_toml.as_bytes()).map_err(io)?;
+    let json = serde_json::to_string_pretty(&info).expect("JSON of plain values");
+    out.write(SHARD_FILE, format!("{json}\n").as_bytes()).map_err(io)?;
+    if !quiet {
+        eprintln!("{experiment}: wrote shard {}/{} to {}", shard.index, shard.count, out.path().display());
+    }
+    Ok(())
+}
+
+/// The file that marks a directory as one shard of a run.
+pub const SHARD_FILE: &str = "shard.json";

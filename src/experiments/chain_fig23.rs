@@ -229,9 +229,12 @@ pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
         .expect("an SVG renders into memory");
     let transitions = rows.len() * cfg.episodes * cfg.steps * (1 + cfg.criterion_repeats);
     RunOutput {
-        curves: curves.table(),
-        trials,
-        figures: vec![("figure2.svg".into(), fig2), ("figure3.svg".into(), fig3)],
+        files: vec![
+            ("curves.csv".into(), curves.table().to_csv()),
+            ("trials.csv".into(), trials.to_csv()),
+            ("figure2.svg".into(), fig2),
+            ("figure3.svg".into(), fig3),
+        ],
         summary: serde_json::json!({
             "reward_samples": rows.len() * cfg.episodes * cfg.steps,
             "transitions": transitions,

@@ -5,20 +5,15 @@
 
 use std::sync::Arc;
 
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::curves::Curves;
+use super::api_runner::{run_jobs, single_point_output, FigureSpec, Measurement, Point, Shard};
 use super::validate::{self, InvalidParameter};
 use super::RunOutput;
 use crate::environments::chain_walk::{ChainBasis, ChainModel, ChainWalk, FailedMove, LEFT, NUM_ACTIONS, RIGHT};
 use crate::learning::evaluation::{Estimator, FitParams, Nu};
-use crate::learning::least_squares::Solver;
-use crate::learning::iteration::{run_trial, ApiParams, Improvement, JMode, Strategy};
-use crate::learning::performance::measure;
+use crate::learning::iteration::{ApiParams, Improvement, JMode};
 use crate::learning::policy::{CandidateSpec, Policy};
-use crate::learning::rng::{trial_stream, Purpose};
-use crate::report::files::{num, Table};
 use crate::report::progress::Progress;
 
 /// Every parameter of the Figure 4 experiment; defaults are SPEC §2.2.
@@ -106,11 +101,6 @@ impl Fig4Config {
         validate::candidates("candidates", &self.candidates, NUM_ACTIONS)
     }
 
-    /// The strategies in output order: each fixed candidate, then AL.
-    pub fn strategies(&self) -> Vec<Strategy> {
-        (0..self.candidates.len()).map(Strategy::Fixed).chain([Strategy::Active]).collect()
-    }
-
     fn api_params(&self) -> ApiParams {
         ApiParams {
             iterations: self.iterations,
@@ -125,121 +115,40 @@ impl Fig4Config {
     }
 }
 
-/// One row of `trials.csv`.
-#[derive(Clone, Debug, PartialEq)]
-struct TrialRow {
-    trial: usize,
-    strategy: String,
-    iteration: usize,
-    performance: f64,
-    exact: f64,
-    chosen: Option<usize>,
-    criterion: Vec<f64>,
-    solver: Option<&'static str>,
-    nu: Option<f64>,
-    reward_samples: usize,
-    transitions: usize,
-}
+/// The metrics of `trials.csv`: the Monte-Carlo performance and its exact expectation.
+pub const METRICS: [&str; 2] = ["performance", "exact_performance"];
 
-fn run_one_trial(cfg: &Fig4Config, model: &Arc<ChainModel>, basis: &Arc<ChainBasis>, trial: usize) -> Vec<TrialRow> {
-    let params = cfg.api_params();
-    let mut rows = Vec::new();
-    for strategy in cfg.strategies() {
-        let mut env = ChainWalk::new(Arc::clone(model));
-        let mut test_env = ChainWalk::new(Arc::clone(model));
-        let initial = Policy::Uniform { num_actions: NUM_ACTIONS };
-        run_trial(&mut env, basis.clone(), initial, &params, strategy, cfg.seed, trial as u64, |rec, pi| {
-            let mut rng = trial_stream(cfg.seed, trial as u64, Purpose::Test, rec.iteration as u64);
-            let table = ChainModel::tabulated(pi);
-            let perf = measure(&mut test_env, &table, cfg.test_episodes, cfg.test_steps, cfg.gamma, &mut rng);
-            rows.push(TrialRow {
-                trial,
-                strategy: strategy.label(),
-                iteration: rec.iteration,
-                performance: perf.mean_discounted,
-                exact: model.expected_performance(&table, cfg.test_steps, cfg.gamma),
-                chosen: rec.chosen,
-                criterion: rec.criterion.clone(),
-                solver: rec.solver.map(Solver::name),
-                nu: rec.nu,
-                reward_samples: rec.reward_samples,
-                transitions: rec.transitions,
-            });
-        });
+/// The figure: Monte-Carlo and exact performance against iteration.
+pub fn figure() -> FigureSpec {
+    FigureSpec {
+        file: "figure4.svg",
+        title: "Chain walk: active policy iteration (Figure 4)",
+        panels: vec![
+            ("performance", "Performance (50 test episodes)", "performance"),
+            ("exact_performance", "Exact expected performance", "performance"),
+        ],
     }
-    rows
 }
 
 /// Runs the experiment on the current rayon pool (trials in parallel; the result does not depend
 /// on the thread count).
 pub fn run(cfg: &Fig4Config, progress: &Progress) -> RunOutput {
     let model = Arc::new(ChainModel::new(cfg.success, cfg.failed_move));
-    let basis = Arc::new(ChainBasis::paper());
-    let per_trial: Vec<Vec<TrialRow>> = (0..cfg.trials)
-        .into_par_iter()
-        .map(|t| {
-            let rows = run_one_trial(cfg, &model, &basis, t);
-            progress.tick();
-            rows
-        })
-        .collect();
-    let rows: Vec<TrialRow> = per_trial.into_iter().flatten().collect();
-
-    let k = cfg.candidates.len();
-    let mut header = vec!["trial", "strategy", "iteration", "performance", "exact_performance", "chosen_k"];
-    let j_cols: Vec<String> = (1..=k).map(|i| format!("J_{i}")).collect();
-    header.extend(j_cols.iter().map(String::as_str));
-    header.extend(["solver", "nu", "reward_samples", "transitions"]);
-    let mut trials = Table::new(&header);
-    let mut curves = Curves::default();
-    let opt = |x: Option<String>| x.unwrap_or_default();
-    for r in &rows {
-        curves.add(&r.strategy, r.iteration, "performance", r.performance);
-        curves.add(&r.strategy, r.iteration, "exact_performance", r.exact);
-        let mut cells = vec![
-            r.trial.to_string(),
-            r.strategy.clone(),
-            r.iteration.to_string(),
-            num(r.performance),
-            num(r.exact),
-            opt(r.chosen.map(|c| (c + 1).to_string())),
-        ];
-        cells.extend((0..k).map(|i| opt(r.criterion.get(i).map(|&j| num(j)))));
-        cells.extend([
-            opt(r.solver.map(String::from)),
-            opt(r.nu.map(num)),
-            r.reward_samples.to_string(),
-            r.transitions.to_string(),
-        ]);
-        trials.push(cells);
-    }
-    let labels: Vec<String> = cfg.strategies().iter().map(Strategy::label).collect();
-    let last = cfg.iterations;
-    let reward_samples: usize = rows.iter().filter(|r| r.iteration == last).map(|r| r.reward_samples).sum();
-    let transitions: usize = rows.iter().filter(|r| r.iteration == last).map(|r| r.transitions).sum();
-    let final_means: serde_json::Map<String, serde_json::Value> = labels
-        .iter()
-        .map(|l| {
-            let s = curves.stats(l, last, "performance").expect("every strategy has a last iteration");
-            (l.clone(), serde_json::json!({"mean": s.mean, "se": s.se, "n": s.n}))
-        })
-        .collect();
-    let figure = crate::report::plot::render_svg(
-        "Chain walk: active policy iteration (Figure 4)",
-        &[
-            curves.panel("Performance (50 test episodes)", "iteration", "performance", "performance", &labels, false, "AL"),
-            curves.panel("Exact expected performance", "iteration", "performance", "exact_performance", &labels, false, "AL"),
-        ],
-    )
-    .expect("an SVG renders into memory");
-    RunOutput {
-        curves: curves.table(),
-        trials,
-        figures: vec![("figure4.svg".to_string(), figure)],
-        summary: serde_json::json!({
-            "reward_samples": reward_samples,
-            "transitions": transitions,
-            "final_performance": final_means,
-        }),
-    }
+    let env_model = Arc::clone(&model);
+    let point = Point {
+        make_env: Arc::new(move || ChainWalk::new(Arc::clone(&env_model))),
+        basis: Arc::new(ChainBasis::paper()),
+        initial: Policy::Uniform { num_actions: NUM_ACTIONS },
+        params: cfg.api_params(),
+    };
+    let (steps, gamma) = (cfg.test_steps, cfg.gamma);
+    let measurement = Measurement {
+        episodes: cfg.test_episodes,
+        steps: cfg.test_steps,
+        names: METRICS.to_vec(),
+        metrics: Arc::new(move |perf, pi| vec![perf.mean_discounted, model.expected_performance(pi, steps, gamma)]),
+        equivalent: Some(Arc::new(ChainModel::tabulated)),
+    };
+    let rows = run_jobs(&[point], &measurement, cfg.seed, cfg.trials, Shard::ALL, progress);
+    single_point_output(&rows, &METRICS, cfg.candidates.len(), &figure())
 }

@@ -18,6 +18,17 @@ pub struct InvalidParameter {
     pub allowed: String,
 }
 
+/// Any invalid configuration: a learning parameter or a scene parameter.
+#[derive(Debug, Error, PartialEq)]
+pub enum ConfigError {
+    /// A learning or experiment parameter.
+    #[error(transparent)]
+    Parameter(#[from] InvalidParameter),
+    /// A scene parameter (SPEC §3.1).
+    #[error(transparent)]
+    Scene(#[from] crate::physics::scene_config::SceneError),
+}
+
 /// An [`InvalidParameter`] error.
 pub fn invalid(param: &str, value: impl ToString, allowed: &str) -> InvalidParameter {
     InvalidParameter { param: param.to_string(), value: value.to_string(), allowed: allowed.to_string() }

@@ -17,6 +17,23 @@ pub trait Basis<S>: Send + Sync {
     fn features(&self, s: &S, a: usize, out: &mut [f64]);
     /// θᵀφ(s, a), without materialising φ.
     fn dot(&self, s: &S, a: usize, theta: &[f64]) -> f64;
+    /// Q̂(s, a) = θᵀφ(s, a) for every action a, written into `q` (length |A|).
+    fn q_values(&self, s: &S, theta: &[f64], q: &mut [f64]) {
+        for (a, qa) in q.iter_mut().enumerate() {
+            *qa = self.dot(s, a, theta);
+        }
+    }
+    /// `Σ_a p(a) φ(s, a)` for action probabilities `p` (length |A|), written into `out`.
+    fn expected_features(&self, s: &S, p: &[f64], out: &mut [f64]) {
+        let mut phi = vec![0.0; self.len()];
+        out.fill(0.0);
+        for (a, pa) in p.iter().enumerate() {
+            if *pa != 0.0 {
+                self.features(s, a, &mut phi);
+                out.iter_mut().zip(&phi).for_each(|(o, f)| *o += pa * f);
+            }
+        }
+    }
 }
 
 /// Invalid basis parameters.
@@ -91,6 +108,16 @@ impl GaussianBasis {
         out[na * self.centres.len() + a] = 1.0;
     }
 
+    /// The Gaussians `exp(−‖s − cᵢ‖²/(2σ²))` of state `s`, one per centre (shared by all actions).
+    fn gaussians<'o>(&self, s: &[f64], out: &'o mut [f64; MAX_CENTRES_ON_STACK]) -> &'o [f64] {
+        let g = &mut out[..self.centres.len()];
+        for (gi, c) in g.iter_mut().zip(&self.centres) {
+            let d2: f64 = c.iter().zip(s).map(|(ci, si)| (si - ci) * (si - ci)).sum();
+            *gi = (-d2 * self.inv_two_sigma_sq).exp();
+        }
+        g
+    }
+
     /// θᵀφ(s, a) for a state given as a coordinate slice.
     pub fn dot_slice(&self, s: &[f64], a: usize, theta: &[f64]) -> f64 {
         let na = self.num_actions;
@@ -107,6 +134,9 @@ impl GaussianBasis {
     }
 }
 
+/// Bases with at most this many centres evaluate all actions from one pass over the Gaussians.
+const MAX_CENTRES_ON_STACK: usize = 256;
+
 impl<S: AsRef<[f64]>> Basis<S> for GaussianBasis {
     fn len(&self) -> usize {
         self.num_actions * (self.centres.len() + 1)
@@ -119,5 +149,38 @@ impl<S: AsRef<[f64]>> Basis<S> for GaussianBasis {
     }
     fn dot(&self, s: &S, a: usize, theta: &[f64]) -> f64 {
         self.dot_slice(s.as_ref(), a, theta)
+    }
+    fn q_values(&self, s: &S, theta: &[f64], q: &mut [f64]) {
+        if self.centres.len() > MAX_CENTRES_ON_STACK {
+            q.iter_mut().enumerate().for_each(|(a, qa)| *qa = self.dot_slice(s.as_ref(), a, theta));
+            return;
+        }
+        let mut buffer = [0.0; MAX_CENTRES_ON_STACK];
+        let g = self.gaussians(s.as_ref(), &mut buffer);
+        let na = self.num_actions;
+        for (a, qa) in q.iter_mut().enumerate() {
+            let gaussians: f64 = g.iter().enumerate().map(|(i, gi)| theta[na * i + a] * gi).sum();
+            *qa = gaussians + theta[na * g.len() + a];
+        }
+    }
+    fn expected_features(&self, s: &S, p: &[f64], out: &mut [f64]) {
+        if self.centres.len() > MAX_CENTRES_ON_STACK {
+            out.fill(0.0);
+            let mut phi = vec![0.0; out.len()];
+            for (a, pa) in p.iter().enumerate() {
+                self.eval(s.as_ref(), a, &mut phi);
+                out.iter_mut().zip(&phi).for_each(|(o, f)| *o += pa * f);
+            }
+            return;
+        }
+        let mut buffer = [0.0; MAX_CENTRES_ON_STACK];
+        let g = self.gaussians(s.as_ref(), &mut buffer);
+        let na = self.num_actions;
+        for (i, gi) in g.iter().enumerate() {
+            for (a, pa) in p.iter().enumerate() {
+                out[na * i + a] = pa * gi;
+            }
+        }
+        out[na * g.len()..].copy_from_slice(p);
     }
 }

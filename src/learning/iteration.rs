@@ -109,6 +109,8 @@ pub struct IterationRecord {
     pub reward_samples: usize,
     /// Transitions simulated so far (rewarded and reward-free).
     pub transitions: usize,
+    /// Physics steps the environment has simulated so far.
+    pub physics_steps: u64,
 }
 
 /// J̄_k averaged over `repeats` reward-free draws (SPEC §1.5 steps 2–5), with candidate k's draws
@@ -208,6 +210,7 @@ pub fn run_trial<E: Environment>(
         nu: None,
         reward_samples: 0,
         transitions: 0,
+        physics_steps: env.physics_steps(),
     };
     observe(&record, &pi);
     for l in 1..=params.iterations {
@@ -235,6 +238,7 @@ pub fn run_trial<E: Environment>(
         record.criterion = criterion;
         record.solver = Some(fit.solver);
         record.nu = Some(nu);
+        record.physics_steps = env.physics_steps();
         let q = LinearQ { theta: fit.theta, basis: Arc::clone(&basis) };
         pi = params.improvement.improve(q, l, env.num_actions());
         observe(&record, &pi);

@@ -15,6 +15,8 @@ pub struct Performance {
     pub total: f64,
     /// `Σ_m Σ_n γ^{n−1} r`: the total discounted reward.
     pub total_discounted: f64,
+    /// Episodes with at least one non-zero reward (batting: episodes that hit the ball).
+    pub scoring_episodes: usize,
 }
 
 /// Runs `episodes` × `steps` rewarded test episodes with `pi` and measures them.
@@ -28,9 +30,11 @@ pub fn measure<E: Environment>(
 ) -> Performance {
     let mut total = 0.0;
     let mut total_discounted = 0.0;
+    let mut scoring_episodes = 0;
     for _ in 0..episodes {
         let episode = run_episode(env, pi, steps, true, rng);
         let rewards = episode.rewards.expect("test episodes observe rewards");
+        scoring_episodes += usize::from(rewards.iter().any(|&r| r != 0.0));
         let mut discount = 1.0;
         for r in rewards {
             total += r;
@@ -38,5 +42,5 @@ pub fn measure<E: Environment>(
             discount *= gamma;
         }
     }
-    Performance { mean_discounted: total_discounted / episodes as f64, total, total_discounted }
+    Performance { mean_discounted: total_discounted / episodes as f64, total, total_discounted, scoring_episodes }
 }

@@ -25,9 +25,7 @@ impl<S> Clone for LinearQ<S> {
 impl<S> LinearQ<S> {
     /// Q̂(s, a) for every action, written into `q` (length |A|).
     pub fn values(&self, s: &S, q: &mut [f64]) {
-        for (a, qa) in q.iter_mut().enumerate() {
-            *qa = self.basis.dot(s, a, &self.theta);
-        }
+        self.basis.q_values(s, &self.theta, q);
     }
 }
 

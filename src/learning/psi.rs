@@ -17,14 +17,7 @@ pub fn expected_features<S>(basis: &dyn Basis<S>, pi: &Policy<S>, s: &S, out: &m
     let mut buffer = [0.0; super::policy::MAX_ACTIONS];
     let probs = &mut buffer[..pi.num_actions()];
     pi.probs(s, probs);
-    let mut phi = vec![0.0; basis.len()];
-    out.fill(0.0);
-    for (a, p) in probs.iter().enumerate() {
-        if *p != 0.0 {
-            basis.features(s, a, &mut phi);
-            out.iter_mut().zip(&phi).for_each(|(o, f)| *o += p * f);
-        }
-    }
+    basis.expected_features(s, probs, out);
 }
 
 /// The pooled next-state averages that define ψ̂ on a pool of data sets.

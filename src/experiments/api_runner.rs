@@ -1,0 +1,352 @@
+//! The shared runner of the policy-iteration experiments (Figures 4 and 6, and batting sweeps):
+//! every (grid point, trial, strategy) is one job of SPEC §1.7's loop on common random numbers,
+//! measured after every iteration by test episodes. Jobs run in parallel and come back in job
+//! order, so results do not depend on the thread count; a shard runs every N-th job, and the
+//! tables are a pure function of the per-trial rows, so merged shards equal the unsharded run.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use super::curves::Curves;
+use crate::learning::basis::Basis;
+use crate::learning::environment::Environment;
+use crate::learning::iteration::{run_trial, ApiParams, Strategy};
+use crate::learning::performance::{measure, Performance};
+use crate::learning::policy::Policy;
+use crate::learning::rng::{trial_stream, Purpose};
+use crate::report::files::{num, Table};
+use crate::report::progress::Progress;
+
+/// A shard `index` of `count` (1-based index, as `--shard I/N` spells it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Shard {
+    /// I, 1..=N.
+    pub index: usize,
+    /// N ≥ 1.
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole run.
+    pub const ALL: Shard = Shard { index: 1, count: 1 };
+
+    /// True when job `job` belongs to this shard (jobs are dealt round-robin).
+    pub fn owns(&self, job: usize) -> bool {
+        job % self.count == self.index - 1
+    }
+}
+
+/// One grid point of an experiment: its environment factory, basis, initial policy and
+/// parameters. Figures 4 and 6 have one point; a sweep has one per grid cell.
+pub struct Point<E: Environment> {
+    /// Builds a fresh environment (one for training, one for testing, per job).
+    pub make_env: Arc<dyn Fn() -> E + Send + Sync>,
+    /// φ.
+    pub basis: Arc<dyn Basis<E::State>>,
+    /// π₁.
+    pub initial: Policy<E::State>,
+    /// The loop's parameters.
+    pub params: ApiParams,
+}
+
+/// What the test episodes measure and how the experiment reports it.
+pub struct Measurement<S> {
+    /// Test episodes per measurement.
+    pub episodes: usize,
+    /// Steps per test episode.
+    pub steps: usize,
+    /// Metric names, in `trials.csv` column order; `metrics[0]` is the curve of the figure.
+    pub names: Vec<&'static str>,
+    /// The metric values of a measured policy.
+    pub metrics: Arc<dyn Fn(&Performance, &Policy<S>) -> Vec<f64> + Send + Sync>,
+    /// An equivalent, cheaper form of a policy for the test episodes (the chain walk tabulates
+    /// it); `None` tests the policy as it is.
+    pub equivalent: Option<Arc<dyn Fn(&Policy<S>) -> Policy<S> + Send + Sync>>,
+}
+
+/// One row of `trials.csv`: a strategy's state after one iteration of one trial.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrialRow {
+    /// Grid point index.
+    pub point: usize,
+    /// Trial index.
+    pub trial: usize,
+    /// Strategy label (`k=1`, …, `AL`).
+    pub strategy: String,
+    /// l (0: the initial policy).
+    pub iteration: usize,
+    /// The measurement's metrics.
+    pub metrics: Vec<f64>,
+    /// Test episodes with a non-zero reward (batting: episodes with a hit).
+    pub scoring_episodes: usize,
+    /// The chosen candidate (1-based), none at iteration 0.
+    pub chosen: Option<usize>,
+    /// J̄ per candidate (AL only).
+    pub criterion: Vec<f64>,
+    /// The fit's solver branch.
+    pub solver: Option<String>,
+    /// ν of the fit.
+    pub nu: Option<f64>,
+    /// Reward samples used so far.
+    pub reward_samples: usize,
+    /// Training transitions simulated so far (rewarded and reward-free).
+    pub transitions: usize,
+    /// Physics steps simulated so far by this job (training and test environments).
+    pub physics_steps: u64,
+}
+
+/// The strategies of a run: each fixed candidate, then AL.
+pub fn strategies(candidates: usize) -> Vec<Strategy> {
+    (0..candidates).map(Strategy::Fixed).chain([Strategy::Active]).collect()
+}
+
+/// Runs every job of `shard` (`trials` trials × every strategy at every point), ticking
+/// `progress` once per job.
+pub fn run_jobs<E: Environment + 'static>(
+    points: &[Point<E>],
+    measurement: &Measurement<E::State>,
+    seed: u64,
+    trials: usize,
+    shard: Shard,
+    progress: &Progress,
+) -> Vec<TrialRow>
+where
+    E::State: 'static,
+{
+    let jobs: Vec<(usize, usize, Strategy)> = points
+        .iter()
+        .enumerate()
+        .flat_map(|(p, point)| {
+            let strategies = strategies(point.params.candidates.len());
+            (0..trials).flat_map(move |t| strategies.clone().into_iter().map(move |s| (p, t, s)))
+        })
+        .enumerate()
+        .filter(|(j, _)| shard.owns(*j))
+        .map(|(_, job)| job)
+        .collect();
+    jobs.par_iter()
+        .map(|&(p, t, s)| {
+            let rows = run_job(&points[p], measurement, seed, p, t, s);
+            progress.tick();
+            rows
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .flatten()
+        .collect()
+}
+
+/// The number of jobs of `points` × `trials` in one shard.
+pub fn job_count(candidates_per_point: &[usize], trials: usize, shard: Shard) -> usize {
+    let total: usize = candidates_per_point.iter().map(|k| (k + 1) * trials).sum();
+    (0..total).filter(|j| shard.owns(*j)).count()
+}
+
+fn run_job<E: Environment + 'static>(
+    point: &Point<E>,
+    measurement: &Measurement<E::State>,
+    seed: u64,
+    p: usize,
+    trial: usize,
+    strategy: Strategy,
+) -> Vec<TrialRow>
+where
+    E::State: 'static,
+{
+    let mut env = (point.make_env)();
+    let mut test_env = (point.make_env)();
+    let mut rows = Vec::new();
+    run_trial(&mut env, point.basis.clone(), point.initial.clone(), &point.params, strategy, seed, trial as u64, |rec, pi| {
+        let mut rng = trial_stream(seed, trial as u64, Purpose::Test, rec.iteration as u64);
+        let equivalent = measurement.equivalent.as_ref().map(|f| f(pi));
+        let pi = equivalent.as_ref().unwrap_or(pi);
+        let perf = measure(&mut test_env, pi, measurement.episodes, measurement.steps, point.params.fit.gamma, &mut rng);
+        rows.push(TrialRow {
+            point: p,
+            trial,
+            strategy: strategy.label(),
+            iteration: rec.iteration,
+            metrics: (measurement.metrics)(&perf, pi),
+            scoring_episodes: perf.scoring_episodes,
+            chosen: rec.chosen.map(|k| k + 1),
+            criterion: rec.criterion.clone(),
+            solver: rec.solver.map(|s| s.name().to_string()),
+            nu: rec.nu,
+            reward_samples: rec.reward_samples,
+            transitions: rec.transitions,
+            physics_steps: rec.physics_steps + test_env.physics_steps(),
+        });
+    });
+    rows
+}
+
+/// The fixed columns of `trials.csv` before the metrics.
+const LEADING: [&str; 4] = ["point", "trial", "strategy", "iteration"];
+
+/// `trials.csv`: one row per job and iteration (`candidates` J columns).
+pub fn trial_table(rows: &[TrialRow], names: &[&str], candidates: usize) -> Table {
+    let j_cols: Vec<String> = (1..=candidates).map(|i| format!("J_{i}")).collect();
+    let mut header: Vec<&str> = LEADING.to_vec();
+    header.extend_from_slice(names);
+    header.extend(["scoring_episodes", "chosen_k"]);
+    header.extend(j_cols.iter().map(String::as_str));
+    header.extend(["solver", "nu", "reward_samples", "transitions", "physics_steps"]);
+    let mut table = Table::new(&header);
+    let opt = |x: Option<String>| x.unwrap_or_default();
+    for r in rows {
+        let mut cells = vec![r.point.to_string(), r.trial.to_string(), r.strategy.clone(), r.iteration.to_string()];
+        cells.extend(r.metrics.iter().map(|&m| num(m)));
+        cells.push(r.scoring_episodes.to_string());
+        cells.push(opt(r.chosen.map(|c| c.to_string())));
+        cells.extend((0..candidates).map(|i| opt(r.criterion.get(i).map(|&j| num(j)))));
+        cells.extend([
+            opt(r.solver.clone()),
+            opt(r.nu.map(num)),
+            r.reward_samples.to_string(),
+            r.transitions.to_string(),
+            r.physics_steps.to_string(),
+        ]);
+        table.push(cells);
+    }
+    table
+}
+
+/// Reads rows back from a `trials.csv` written by [`trial_table`] (numbers round-trip exactly).
+pub fn parse_trial_table(table: &Table, names: &[&str], candidates: usize) -> Result<Vec<TrialRow>, String> {
+    let expected = trial_table(&[], names, candidates).header;
+    if table.header != expected {
+        return Err(format!("unexpected trials.csv columns {:?} (expected {:?})", table.header, expected));
+    }
+    let m = names.len();
+    table
+        .rows
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let bad = |what: &str| format!("trials.csv row {}: bad {what}", i + 2);
+            let int = |s: &str, what: &str| s.parse::<usize>().map_err(|_| bad(what));
+            let real = |s: &str, what: &str| s.parse::<f64>().map_err(|_| bad(what));
+            let opt_real = |s: &str, what: &str| if s.is_empty() { Ok(None) } else { real(s, what).map(Some) };
+            let j0 = 6 + m;
+            let criterion: Vec<f64> =
+                c[j0..j0 + candidates].iter().filter(|s| !s.is_empty()).map(|s| real(s, "J")).collect::<Result<_, _>>()?;
+            let rest = j0 + candidates;
+            Ok(TrialRow {
+                point: int(&c[0], "point")?,
+                trial: int(&c[1], "trial")?,
+                strategy: c[2].clone(),
+                iteration: int(&c[3], "iteration")?,
+                metrics: c[4..4 + m].iter().map(|s| real(s, "metric")).collect::<Result<_, _>>()?,
+                scoring_episodes: int(&c[4 + m], "scoring_episodes")?,
+                chosen: if c[5 + m].is_empty() { None } else { Some(int(&c[5 + m], "chosen_k")?) },
+                criterion,
+                solver: (!c[rest].is_empty()).then(|| c[rest].clone()),
+                nu: opt_real(&c[rest + 1], "nu")?,
+                reward_samples: int(&c[rest + 2], "reward_samples")?,
+                transitions: int(&c[rest + 3], "transitions")?,
+                physics_steps: c[rest + 4].parse().map_err(|_| bad("physics_steps"))?,
+            })
+        })
+        .collect()
+}
+
+/// The curves of one grid point: series = strategy, x = iteration, one metric per name.
+pub fn point_curves(rows: &[TrialRow], point: usize, names: &[&str]) -> Curves {
+    let mut curves = Curves::default();
+    for r in rows.iter().filter(|r| r.point == point) {
+        for (name, value) in names.iter().zip(&r.metrics) {
+            curves.add(&r.strategy, r.iteration, name, *value);
+        }
+    }
+    curves
+}
+
+/// Totals over the last iteration of every job: reward samples, transitions, physics steps, and
+/// scoring test episodes per strategy.
+pub fn totals(rows: &[TrialRow]) -> serde_json::Value {
+    let last = rows.iter().map(|r| r.iteration).max().unwrap_or(0);
+    let finals: Vec<&TrialRow> = rows.iter().filter(|r| r.iteration == last).collect();
+    let mut scoring = serde_json::Map::new();
+    for r in rows {
+        let entry = scoring.entry(r.strategy.clone()).or_insert(serde_json::json!(0));
+        *entry = serde_json::json!(entry.as_u64().unwrap_or(0) + r.scoring_episodes as u64);
+    }
+    serde_json::json!({
+        "reward_samples": finals.iter().map(|r| r.reward_samples).sum::<usize>(),
+        "transitions": finals.iter().map(|r| r.transitions).sum::<usize>(),
+        "physics_steps": finals.iter().map(|r| r.physics_steps).sum::<u64>(),
+        "scoring_test_episodes": scoring,
+    })
+}
+
+/// How a single-point experiment draws its figure: file name, title, and one panel per
+/// (metric, panel title, y label).
+pub struct FigureSpec {
+    /// File name (`figure4.svg`).
+    pub file: &'static str,
+    /// Figure title.
+    pub title: &'static str,
+    /// Panels.
+    pub panels: Vec<(&'static str, &'static str, &'static str)>,
+}
+
+/// Paired comparison at the last iteration: for every fixed strategy, the mean and standard error
+/// of the per-trial difference AL − fixed in `metric` (common random numbers make it paired).
+pub fn paired_final(rows: &[TrialRow], metric: usize, point: usize) -> serde_json::Value {
+    let last = rows.iter().map(|r| r.iteration).max().unwrap_or(0);
+    let finals: Vec<&TrialRow> = rows.iter().filter(|r| r.point == point && r.iteration == last).collect();
+    let value = |strategy: &str, trial: usize| {
+        finals.iter().find(|r| r.strategy == strategy && r.trial == trial).map(|r| r.metrics[metric])
+    };
+    let mut labels: Vec<String> = Vec::new();
+    for r in &finals {
+        if !labels.contains(&r.strategy) {
+            labels.push(r.strategy.clone());
+        }
+    }
+    let trials: Vec<usize> = finals.iter().filter(|r| r.strategy == "AL").map(|r| r.trial).collect();
+    let mut out = serde_json::Map::new();
+    for label in labels.iter().filter(|l| *l != "AL") {
+        let diffs: Vec<f64> =
+            trials.iter().filter_map(|&t| Some(value("AL", t)? - value(label, t)?)).collect();
+        if diffs.is_empty() {
+            continue;
+        }
+        let s = crate::report::stats::Stats::of(&diffs);
+        out.insert(format!("AL-{label}"), serde_json::json!({"mean": s.mean, "se": s.se, "n": s.n}));
+    }
+    serde_json::Value::Object(out)
+}
+
+/// The output files of a single-point experiment from its rows: curves, trials, figure and the
+/// summary (totals, final means, paired comparisons). Also used by `merge`.
+pub fn single_point_output(rows: &[TrialRow], names: &[&str], candidates: usize, figure: &FigureSpec) -> super::RunOutput {
+    let curves = point_curves(rows, 0, names);
+    let labels: Vec<String> = strategies(candidates).iter().map(Strategy::label).collect();
+    let last = rows.iter().map(|r| r.iteration).max().unwrap_or(0);
+    let final_means: serde_json::Map<String, serde_json::Value> = labels
+        .iter()
+        .filter_map(|l| {
+            let s = curves.stats(l, last, names[0])?;
+            Some((l.clone(), serde_json::json!({"mean": s.mean, "se": s.se, "n": s.n})))
+        })
+        .collect();
+    let panels: Vec<_> = figure
+        .panels
+        .iter()
+        .map(|(metric, title, y)| curves.panel(title, "iteration", y, metric, &labels, false, "AL"))
+        .collect();
+    let svg = crate::report::plot::render_svg(figure.title, &panels).expect("an SVG renders into memory");
+    let mut summary = totals(rows);
+    summary["final"] = serde_json::Value::Object(final_means);
+    summary["paired_final_AL_minus_fixed"] = paired_final(rows, 0, 0);
+    super::RunOutput {
+        files: vec![
+            ("curves.csv".into(), curves.table().to_csv()),
+            ("trials.csv".into(), trial_table(rows, names, candidates).to_csv()),
+            (figure.file.to_string(), svg),
+        ],
+        summary,
+    }
+}
