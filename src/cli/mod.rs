@@ -6,6 +6,7 @@ pub mod batting;
 pub mod batting_runs;
 pub mod chain;
 pub mod flags;
+pub mod merge;
 pub mod output;
 
 use std::process::ExitCode;
@@ -49,11 +50,13 @@ enum Command {
         #[command(subcommand)]
         command: chain::ChainCommand,
     },
-    /// The ball-batting robot (SPEC §3): replay an episode, benchmark the ODE scene.
+    /// The ball-batting robot (SPEC §3): Figure 6, physics sweeps, replay, physics benchmark.
     Batting {
         #[command(subcommand)]
         command: batting::BattingCommand,
     },
+    /// Combine the shards of a batting run (`--shard I/N`) into the files of the whole run.
+    Merge(merge::MergeArgs),
 }
 
 /// Parses the command line, runs the command and returns the process exit code.
@@ -62,6 +65,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Chain { command } => chain::run(command),
         Command::Batting { command } => batting::run(command),
+        Command::Merge(args) => merge::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -71,8 +71,7 @@ pub fn write_run<C: Serialize>(
         "experiment": experiment,
         "version": env!("CARGO_PKG_VERSION"),
         "seed": seed,
-        "threads": threads,
-        "wall_time_s": started.elapsed().as_secs_f64(),
+        "timing": {"threads": threads, "wall_time_s": started.elapsed().as_secs_f64()},
     });
     if let (Some(all), Some(extra)) = (summary.as_object_mut(), output.summary.as_object()) {
         all.extend(extra.clone());
@@ -113,8 +112,7 @@ pub fn write_shard<C: Serialize>(
         "version": env!("CARGO_PKG_VERSION"),
         "seed": seed,
         "shard": shard,
-        "threads": threads,
-        "wall_time_s": started.elapsed().as_secs_f64(),
+        "timing": {"threads": threads, "wall_time_s": started.elapsed().as_secs_f64()},
     });
     let out = OutputDir::create(dir).map_err(io)?;
     out.write("trials.csv", trial_table(rows, metrics, candidates).to_csv().as_bytes()).map_err(io)?;
