@@ -23,7 +23,7 @@ pub struct BattingRunFlags {
     #[command(flatten)]
     iteration: IterationFlags,
     /// Test episodes per performance measurement (>= 1).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     test_episodes: Option<usize>,
     /// Run only shard I of N (1 <= I <= N): every N-th job; `activepi merge` combines the shards.
     #[arg(long, value_name = "I/N", value_parser = parse_shard)]

@@ -11,31 +11,31 @@ use crate::learning::iteration::JMode;
 #[derive(Debug, Clone, Args)]
 pub struct LearningFlags {
     /// Master seed.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// Number of trials (>= 1).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub trials: Option<usize>,
     /// M: episodes per data set (>= 1).
-    #[arg(long, short = 'M')]
+    #[arg(long, short = 'M', allow_negative_numbers = true)]
     pub episodes: Option<usize>,
     /// N: steps per episode (>= 1).
-    #[arg(long, short = 'N')]
+    #[arg(long, short = 'N', allow_negative_numbers = true)]
     pub steps: Option<usize>,
     /// λ: ridge on the per-sample least-squares objective (>= 0; 0 is the literal paper).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub ridge: Option<f64>,
     /// R_J: reward-free draws averaged in J̄ (>= 1).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub criterion_repeats: Option<usize>,
     /// ν: flattening of the importance weights, a number in [0, 1] or `iwcv`.
-    #[arg(long, value_parser = parse_nu)]
+    #[arg(long, value_parser = parse_nu, allow_negative_numbers = true)]
     pub nu: Option<Nu>,
     /// Estimator: `bellman` (the paper's) or `lstd-q`.
     #[arg(long, value_parser = parse_estimator)]
     pub estimator: Option<Estimator>,
     /// γ: discount factor in (0, 1).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub gamma: Option<f64>,
 }
 
@@ -43,7 +43,7 @@ pub struct LearningFlags {
 #[derive(Debug, Clone, Args)]
 pub struct IterationFlags {
     /// L: policy-iteration steps (>= 1).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub iterations: Option<usize>,
     /// J-mode: `cumulative` (score the estimator actually fitted) or `candidate` (one-step).
     #[arg(long, value_parser = parse_j_mode)]

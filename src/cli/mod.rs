@@ -8,6 +8,7 @@ pub mod chain;
 pub mod flags;
 pub mod merge;
 pub mod output;
+pub mod regress;
 
 use std::process::ExitCode;
 
@@ -55,6 +56,8 @@ enum Command {
         #[command(subcommand)]
         command: batting::BattingCommand,
     },
+    /// Rerun the CI-scale suite and compare it with the stored results (`--update` rewrites them).
+    Regress(regress::RegressArgs),
     /// Combine the shards of a batting run (`--shard I/N`) into the files of the whole run.
     Merge(merge::MergeArgs),
 }
@@ -66,6 +69,7 @@ pub fn main() -> ExitCode {
         Command::Chain { command } => chain::run(command),
         Command::Batting { command } => batting::run(command),
         Command::Merge(args) => merge::run(args),
+        Command::Regress(args) => regress::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,6 +7,7 @@ pub mod batting_sweep;
 pub mod chain_fig23;
 pub mod chain_fig4;
 pub mod curves;
+pub mod regression;
 pub mod validate;
 
 /// What an experiment produces (SPEC §4): its result files (name, contents) — tidy curves, the

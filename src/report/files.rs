@@ -36,16 +36,22 @@ impl Table {
         String::from_utf8(w.into_inner().expect("writing to memory")).expect("CSV of UTF-8 cells")
     }
 
-    /// Reads a CSV file.
-    pub fn read(path: &Path) -> Result<Self, String> {
-        let mut r = csv::Reader::from_path(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let header = r.headers().map_err(|e| format!("{}: {e}", path.display()))?.iter().map(String::from).collect();
+    /// Parses CSV text.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let mut r = csv::Reader::from_reader(text.as_bytes());
+        let header = r.headers().map_err(|e| e.to_string())?.iter().map(String::from).collect();
         let rows = r
             .records()
             .map(|rec| rec.map(|rec| rec.iter().map(String::from).collect()))
             .collect::<Result<_, _>>()
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+            .map_err(|e| e.to_string())?;
         Ok(Self { header, rows })
+    }
+
+    /// Reads a CSV file.
+    pub fn read(path: &Path) -> Result<Self, String> {
+        let text = fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        Self::parse(&text).map_err(|e| format!("{}: {e}", path.display()))
     }
 }
 
@@ -94,8 +100,4 @@ impl OutputDir {
         write_atomic(&self.dir.join(name), contents)
     }
 
-    /// Writes a table as `name` (CSV).
-    pub fn write_table(&self, name: &str, table: &Table) -> std::io::Result<()> {
-        self.write(name, table.to_csv().as_bytes())
-    }
 }

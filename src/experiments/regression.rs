@@ -1,0 +1,86 @@
+//! The CI-scale suite: small, fixed-seed runs of every experiment whose result files are stored
+//! under `results/ci/` and compared to 1e-9 relative on every test run (`activepi regress`;
+//! `activepi regress --update` regenerates them).
+
+use std::path::Path;
+
+use super::api_runner::Shard;
+use super::batting_fig6::{self, Fig6Config};
+use super::batting_sweep::{self, parse_axis, SweepConfig};
+use super::chain_fig23::{self, Fig23Config};
+use super::chain_fig4::{self, Fig4Config};
+use super::RunOutput;
+use crate::report::compare::{compare_tables, Difference};
+use crate::report::files::{OutputDir, Table};
+use crate::report::progress::Progress;
+
+/// Relative tolerance of the comparison.
+pub const TOLERANCE: f64 = 1e-9;
+
+/// One CI-scale experiment: its directory name under `results/ci/`, its resolved configuration
+/// (TOML) and its result files.
+pub struct CiRun {
+    /// Directory name.
+    pub name: &'static str,
+    /// The resolved configuration, as `config.toml`.
+    pub config: String,
+    /// The result files.
+    pub output: RunOutput,
+}
+
+fn toml_of<T: serde::Serialize>(cfg: &T) -> String {
+    toml::to_string(cfg).expect("configurations serialise to TOML")
+}
+
+/// Runs the whole CI-scale suite (a few seconds of work on two cores).
+pub fn run_suite() -> Vec<CiRun> {
+    let quiet = Progress::hidden();
+    let fig23 = Fig23Config { trials: 10, seed: 11, ..Fig23Config::default() };
+    let fig4 = Fig4Config { trials: 12, seed: 12, ..Fig4Config::default() };
+    let fig6 = Fig6Config { trials: 8, iterations: 2, seed: 13, ..Fig6Config::default() };
+    let sweep = SweepConfig {
+        base: Fig6Config { trials: 2, iterations: 1, criterion_repeats: 2, seed: 14, ..Fig6Config::default() },
+        axes: vec![parse_axis("ball.distance=0.9,1.0").expect("a valid axis")],
+    };
+    let scenes = sweep.scenes().expect("valid scenes");
+    vec![
+        CiRun { name: "chain-fig23", config: toml_of(&fig23), output: chain_fig23::run(&fig23, &quiet) },
+        CiRun { name: "chain-fig4", config: toml_of(&fig4), output: chain_fig4::run(&fig4, &quiet) },
+        CiRun {
+            name: "batting-fig6",
+            config: toml_of(&fig6),
+            output: batting_fig6::output(&fig6, &batting_fig6::run_rows(&fig6, Shard::ALL, &quiet)),
+        },
+        CiRun {
+            name: "batting-sweep",
+            config: toml_of(&sweep),
+            output: batting_sweep::output(&sweep, &batting_sweep::run_rows(&sweep, &scenes, Shard::ALL, &quiet)),
+        },
+    ]
+}
+
+/// Compares every CSV file of `runs` with the stored copy under `dir`.
+pub fn compare(dir: &Path, runs: &[CiRun]) -> Result<Vec<Difference>, String> {
+    let mut differences = Vec::new();
+    for run in runs {
+        for (name, contents) in run.output.files.iter().filter(|(n, _)| n.ends_with(".csv")) {
+            let path = dir.join(run.name).join(name);
+            let stored = Table::read(&path)?;
+            let fresh = Table::parse(contents).map_err(|e| format!("{}/{name}: {e}", run.name))?;
+            differences.extend(compare_tables(&format!("{}/{name}", run.name), &stored, &fresh, TOLERANCE));
+        }
+    }
+    Ok(differences)
+}
+
+/// Writes the suite's files (and each configuration) under `dir`.
+pub fn store(dir: &Path, runs: &[CiRun]) -> std::io::Result<()> {
+    for run in runs {
+        let out = OutputDir::create(&dir.join(run.name))?;
+        for (name, contents) in &run.output.files {
+            out.write(name, contents.as_bytes())?;
+        }
+        out.write("config.toml", run.config.as_bytes())?;
+    }
+    Ok(())
+}
