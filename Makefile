@@ -18,14 +18,22 @@ deps:
 build: deps
 	cargo build --release --locked
 
-## run: the main job (see README)
+## run: the main job, the paper-scale batting reproduction (Figure 6) into results/batting-fig6
 run: build
-	$(BIN) chain fig4 --out results/chain-fig4
+	$(BIN) batting fig6 --out results/batting-fig6
 
 ## test: the whole test suite
 test: deps
 	cargo test --locked
 
-## bench: wall-time benchmark of the paper-scale experiments
+## bench: wall-time benchmark of the paper-scale experiments, physics included
 bench: build
-	$(BIN) bench
+	$(BIN) batting bench
+	$(BIN) bench --fig6
+
+## results: regenerate every stored result (CI-scale regression files and paper-scale runs)
+results: build
+	$(BIN) regress --update
+	$(BIN) chain fig23 --out results/chain-fig23
+	$(BIN) chain fig4 --out results/chain-fig4
+	$(BIN) batting fig6 --out results/batting-fig6

@@ -4,6 +4,7 @@
 
 pub mod batting;
 pub mod batting_runs;
+pub mod bench;
 pub mod chain;
 pub mod flags;
 pub mod merge;
@@ -56,6 +57,8 @@ enum Command {
         #[command(subcommand)]
         command: batting::BattingCommand,
     },
+    /// Wall time of the paper-scale experiments (`--fig6` adds Figure 6 and its physics floor).
+    Bench(bench::BenchArgs),
     /// Rerun the CI-scale suite and compare it with the stored results (`--update` rewrites them).
     Regress(regress::RegressArgs),
     /// Combine the shards of a batting run (`--shard I/N`) into the files of the whole run.
@@ -70,6 +73,7 @@ pub fn main() -> ExitCode {
         Command::Batting { command } => batting::run(command),
         Command::Merge(args) => merge::run(args),
         Command::Regress(args) => regress::run(args),
+        Command::Bench(args) => bench::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

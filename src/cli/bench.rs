@@ -1,0 +1,76 @@
+//! `activepi bench`: wall time of the paper-scale experiments, measured side by side in one run
+//! (SPEC §2, §3; issues 2 and 4). Each experiment runs `--repeats` times on all cores; the minimum
+//! and median are reported, since the machine is shared and noisy.
+
+use std::time::{Duration, Instant};
+
+use clap::Args;
+
+use super::CliError;
+use crate::environments::batting::bench as physics_bench;
+use crate::experiments::api_runner::Shard;
+use crate::experiments::batting_fig6::{self, Fig6Config};
+use crate::experiments::chain_fig23::{self, Fig23Config};
+use crate::experiments::chain_fig4::{self, Fig4Config};
+use crate::report::progress::Progress;
+
+/// `activepi bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Runs of each chain experiment (>= 1).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    repeats: u64,
+    /// Also run Figure 6 at paper scale once (about a minute or more) and relate its wall time
+    /// to the physics floor: ODE steps × the single-step cost measured just before ÷ cores.
+    #[arg(long)]
+    fig6: bool,
+}
+
+fn timed(repeats: u64, mut job: impl FnMut()) -> (Duration, Duration) {
+    let mut times: Vec<Duration> = (0..repeats)
+        .map(|_| {
+            let t = Instant::now();
+            job();
+            t.elapsed()
+        })
+        .collect();
+    times.sort();
+    (times[0], times[times.len() / 2])
+}
+
+/// Runs `activepi bench`.
+pub fn run(args: BenchArgs) -> Result<(), CliError> {
+    let quiet = Progress::hidden();
+    let cores = rayon::current_num_threads();
+    println!("activepi bench: paper scale, {cores} worker threads, {} repeats (min / median wall time)", args.repeats);
+    let fig23 = Fig23Config::default();
+    let (min, median) = timed(args.repeats, || {
+        chain_fig23::run(&fig23, &quiet);
+    });
+    println!("chain fig23 (3 bases x 10 candidates x {} trials): {:8.3} s / {:8.3} s", fig23.trials, min.as_secs_f64(), median.as_secs_f64());
+    let fig4 = Fig4Config::default();
+    let (min, median) = timed(args.repeats, || {
+        chain_fig4::run(&fig4, &quiet);
+    });
+    println!("chain fig4  (3 strategies x {} trials x {} iterations): {:8.3} s / {:8.3} s", fig4.trials, fig4.iterations, min.as_secs_f64(), median.as_secs_f64());
+    if args.fig6 {
+        let cfg = Fig6Config::default();
+        let floor = physics_bench(&cfg.scene, 2000, cfg.steps).map_err(|e| CliError::Invalid(e.to_string()))?;
+        let step_cost = floor.serial.wall.as_secs_f64() / floor.serial.substeps as f64;
+        let t = Instant::now();
+        let rows = batting_fig6::run_rows(&cfg, Shard::ALL, &quiet);
+        let wall = t.elapsed().as_secs_f64();
+        let steps: u64 = rows.iter().filter(|r| r.iteration == cfg.iterations).map(|r| r.physics_steps).sum();
+        let physics_floor = steps as f64 * step_cost / cores as f64;
+        println!(
+            "batting fig6 (4 strategies x {} trials x {} iterations): {wall:8.3} s, {steps} ODE steps, \
+             {:.2} us per step serial ({:.1} % inside dWorldStep), physics floor {physics_floor:.3} s, wall / floor {:.3}",
+            cfg.trials,
+            cfg.iterations,
+            step_cost * 1e6,
+            100.0 * floor.serial.world_step_share(),
+            wall / physics_floor
+        );
+    }
+    Ok(())
+}
