@@ -204,3 +204,29 @@ fn lstd_q_with_huge_on_policy_data_approaches_the_exact_fixed_point() {
     }
     assert!(worst < 0.1, "largest Q difference {worst}");
 }
+
+#[test]
+fn a_grid_basis_evaluates_the_same_gaussians_as_its_explicit_centres() {
+    use activepi::learning::basis::{Basis, GaussianBasis};
+    let axes = vec![vec![-0.5, 0.0], vec![-3.0, 0.0, 3.0], vec![-0.7, 0.0, 0.7]];
+    let grid = GaussianBasis::grid(&axes, 2.5, 2).unwrap();
+    let mut centres = Vec::new();
+    for &a in &axes[0] {
+        for &b in &axes[1] {
+            for &c in &axes[2] {
+                centres.push(vec![a, b, c]);
+            }
+        }
+    }
+    let explicit = GaussianBasis::new(centres, 2.5, 2).unwrap();
+    let s = [0.3, -1.7, 0.2];
+    let (mut f, mut g) = (vec![0.0; 38], vec![0.0; 38]);
+    for a in 0..2 {
+        Basis::<[f64; 3]>::features(&grid, &s, a, &mut f);
+        Basis::<[f64; 3]>::features(&explicit, &s, a, &mut g);
+        for (x, y) in f.iter().zip(&g) {
+            assert!((x - y).abs() <= 1e-14 * y.abs().max(1e-300), "{x} vs {y}");
+        }
+        assert!(f[36 + a] == 1.0 && f.iter().filter(|v| **v != 0.0).count() == 19);
+    }
+}

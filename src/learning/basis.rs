@@ -54,7 +54,13 @@ pub struct GaussianBasis {
     centres: Vec<Vec<f64>>,
     inv_two_sigma_sq: f64,
     num_actions: usize,
+    /// For a grid basis, the axes: a Gaussian is then the product of one factor per coordinate,
+    /// so a state costs one `exp` per axis value instead of one per centre.
+    axes: Option<Vec<Vec<f64>>>,
 }
+
+/// Bases with at most this many centres evaluate their Gaussians in a stack buffer.
+const MAX_CENTRES_ON_STACK: usize = 256;
 
 impl GaussianBasis {
     /// A basis with explicit centres, common width σ and |A| actions.
@@ -69,7 +75,7 @@ impl GaussianBasis {
         if let Some((index, c)) = centres.iter().enumerate().find(|(_, c)| c.len() != dim) {
             return Err(BasisError::Dimension { index, got: c.len(), expected: dim });
         }
-        Ok(Self { centres, inv_two_sigma_sq: 1.0 / (2.0 * sigma * sigma), num_actions })
+        Ok(Self { centres, inv_two_sigma_sq: 1.0 / (2.0 * sigma * sigma), num_actions, axes: None })
     }
 
     /// Centres on the cartesian grid of `axes` (the first axis is the first state coordinate; the
@@ -88,7 +94,9 @@ impl GaussianBasis {
                 })
                 .collect();
         }
-        Self::new(centres, sigma, num_actions)
+        let mut basis = Self::new(centres, sigma, num_actions)?;
+        basis.axes = Some(axes.to_vec());
+        Ok(basis)
     }
 
     /// The number of Gaussian centres C.
@@ -96,46 +104,70 @@ impl GaussianBasis {
         self.centres.len()
     }
 
+    /// Writes the C Gaussians of state `s` into `g`.
+    fn gaussians_into(&self, s: &[f64], g: &mut [f64]) {
+        match &self.axes {
+            Some(axes) => {
+                g[0] = 1.0;
+                let mut filled = 1;
+                for (axis, &x) in axes.iter().zip(s) {
+                    let factors: Vec<f64> = axis.iter().map(|c| (-(x - c) * (x - c) * self.inv_two_sigma_sq).exp()).collect();
+                    for i in (0..filled).rev() {
+                        let prefix = g[i];
+                        for (j, f) in factors.iter().enumerate() {
+                            g[i * factors.len() + j] = prefix * f;
+                        }
+                    }
+                    filled *= factors.len();
+                }
+            }
+            None => {
+                for (gi, c) in g.iter_mut().zip(&self.centres) {
+                    let d2: f64 = c.iter().zip(s).map(|(ci, si)| (si - ci) * (si - ci)).sum();
+                    *gi = (-d2 * self.inv_two_sigma_sq).exp();
+                }
+            }
+        }
+    }
+
+    /// Runs `f` on the Gaussians of state `s` (one per centre, shared by all actions).
+    fn with_gaussians<T>(&self, s: &[f64], f: impl FnOnce(&[f64]) -> T) -> T {
+        let c = self.centres.len();
+        if c <= MAX_CENTRES_ON_STACK {
+            let mut buffer = [0.0; MAX_CENTRES_ON_STACK];
+            self.gaussians_into(s, &mut buffer[..c]);
+            f(&buffer[..c])
+        } else {
+            let mut g = vec![0.0; c];
+            self.gaussians_into(s, &mut g);
+            f(&g)
+        }
+    }
+
     /// φ(s, a) for a state given as a coordinate slice.
     pub fn eval(&self, s: &[f64], a: usize, out: &mut [f64]) {
         debug_assert!(a < self.num_actions);
-        out.fill(0.0);
         let na = self.num_actions;
-        for (i, c) in self.centres.iter().enumerate() {
-            let d2: f64 = c.iter().zip(s).map(|(ci, si)| (si - ci) * (si - ci)).sum();
-            out[na * i + a] = (-d2 * self.inv_two_sigma_sq).exp();
-        }
+        out.fill(0.0);
+        self.with_gaussians(s, |g| {
+            for (i, gi) in g.iter().enumerate() {
+                out[na * i + a] = *gi;
+            }
+        });
         out[na * self.centres.len() + a] = 1.0;
     }
 
-    /// The Gaussians `exp(−‖s − cᵢ‖²/(2σ²))` of state `s`, one per centre (shared by all actions).
-    fn gaussians<'o>(&self, s: &[f64], out: &'o mut [f64; MAX_CENTRES_ON_STACK]) -> &'o [f64] {
-        let g = &mut out[..self.centres.len()];
-        for (gi, c) in g.iter_mut().zip(&self.centres) {
-            let d2: f64 = c.iter().zip(s).map(|(ci, si)| (si - ci) * (si - ci)).sum();
-            *gi = (-d2 * self.inv_two_sigma_sq).exp();
-        }
-        g
-    }
-
-    /// θᵀφ(s, a) for a state given as a coordinate slice.
-    pub fn dot_slice(&self, s: &[f64], a: usize, theta: &[f64]) -> f64 {
+    /// Q̂(s, a) = θᵀφ(s, a) for every action, for a state given as a coordinate slice.
+    pub fn q_values_slice(&self, s: &[f64], theta: &[f64], q: &mut [f64]) {
         let na = self.num_actions;
-        let gaussians: f64 = self
-            .centres
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                let d2: f64 = c.iter().zip(s).map(|(ci, si)| (si - ci) * (si - ci)).sum();
-                theta[na * i + a] * (-d2 * self.inv_two_sigma_sq).exp()
-            })
-            .sum();
-        gaussians + theta[na * self.centres.len() + a]
+        self.with_gaussians(s, |g| {
+            for (a, qa) in q.iter_mut().enumerate() {
+                let gaussians: f64 = g.iter().enumerate().map(|(i, gi)| theta[na * i + a] * gi).sum();
+                *qa = gaussians + theta[na * g.len() + a];
+            }
+        });
     }
 }
-
-/// Bases with at most this many centres evaluate all actions from one pass over the Gaussians.
-const MAX_CENTRES_ON_STACK: usize = 256;
 
 impl<S: AsRef<[f64]>> Basis<S> for GaussianBasis {
     fn len(&self) -> usize {
@@ -148,39 +180,22 @@ impl<S: AsRef<[f64]>> Basis<S> for GaussianBasis {
         self.eval(s.as_ref(), a, out);
     }
     fn dot(&self, s: &S, a: usize, theta: &[f64]) -> f64 {
-        self.dot_slice(s.as_ref(), a, theta)
+        let mut q = [0.0; crate::learning::policy::MAX_ACTIONS];
+        self.q_values_slice(s.as_ref(), theta, &mut q[..self.num_actions]);
+        q[a]
     }
     fn q_values(&self, s: &S, theta: &[f64], q: &mut [f64]) {
-        if self.centres.len() > MAX_CENTRES_ON_STACK {
-            q.iter_mut().enumerate().for_each(|(a, qa)| *qa = self.dot_slice(s.as_ref(), a, theta));
-            return;
-        }
-        let mut buffer = [0.0; MAX_CENTRES_ON_STACK];
-        let g = self.gaussians(s.as_ref(), &mut buffer);
-        let na = self.num_actions;
-        for (a, qa) in q.iter_mut().enumerate() {
-            let gaussians: f64 = g.iter().enumerate().map(|(i, gi)| theta[na * i + a] * gi).sum();
-            *qa = gaussians + theta[na * g.len() + a];
-        }
+        self.q_values_slice(s.as_ref(), theta, q);
     }
     fn expected_features(&self, s: &S, p: &[f64], out: &mut [f64]) {
-        if self.centres.len() > MAX_CENTRES_ON_STACK {
-            out.fill(0.0);
-            let mut phi = vec![0.0; out.len()];
-            for (a, pa) in p.iter().enumerate() {
-                self.eval(s.as_ref(), a, &mut phi);
-                out.iter_mut().zip(&phi).for_each(|(o, f)| *o += pa * f);
-            }
-            return;
-        }
-        let mut buffer = [0.0; MAX_CENTRES_ON_STACK];
-        let g = self.gaussians(s.as_ref(), &mut buffer);
         let na = self.num_actions;
-        for (i, gi) in g.iter().enumerate() {
-            for (a, pa) in p.iter().enumerate() {
-                out[na * i + a] = pa * gi;
+        self.with_gaussians(s.as_ref(), |g| {
+            for (i, gi) in g.iter().enumerate() {
+                for (a, pa) in p.iter().enumerate() {
+                    out[na * i + a] = pa * gi;
+                }
             }
-        }
-        out[na * g.len()..].copy_from_slice(p);
+        });
+        out[na * self.centres.len()..].copy_from_slice(p);
     }
 }

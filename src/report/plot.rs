@@ -36,6 +36,12 @@ const COLOURS: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
+/// A tick label without trailing zeros: `2` rather than `2.0`, `0.95` rather than `0.950`.
+fn tick_label(x: &f64) -> String {
+    let text = format!("{x:.3}");
+    text.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 /// Renders `panels` side by side (one row) into an SVG document.
 pub fn render_svg(title: &str, panels: &[Panel]) -> Result<String, String> {
     let mut svg = String::new();
@@ -65,7 +71,13 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>
         .x_label_area_size(36)
         .y_label_area_size(56)
         .build_cartesian_2d((x_min - pad_x)..(x_max + pad_x), (y_min - pad_y)..(y_max + pad_y))?;
-    chart.configure_mesh().x_desc(&panel.x_label).y_desc(&panel.y_label).light_line_style(WHITE).draw()?;
+    chart
+        .configure_mesh()
+        .x_desc(&panel.x_label)
+        .y_desc(&panel.y_label)
+        .x_label_formatter(&tick_label)
+        .light_line_style(WHITE)
+        .draw()?;
     for (i, line) in panel.lines.iter().enumerate() {
         let colour = COLOURS[i % COLOURS.len()];
         let style = colour.stroke_width(2);
