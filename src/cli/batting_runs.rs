@@ -8,9 +8,9 @@ use clap::Args;
 
 use super::batting::apply_sets;
 use super::flags::{load, IterationFlags, LearningFlags};
-use super::output::{write_run, write_shard, RunOptions};
+use super::output::{write_run, write_shard, RunInfo, RunOptions};
 use super::CliError;
-use crate::experiments::api_runner::{job_count, Shard};
+use crate::experiments::api_runner::{job_count, trial_table, Shard};
 use crate::experiments::batting_fig6::{self, Fig6Config};
 use crate::experiments::batting_sweep::{self, parse_axis, SweepConfig};
 use crate::report::progress::Progress;
@@ -85,10 +85,10 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     let progress = Progress::new("batting fig6", jobs as u64, common.run.quiet);
     let rows = common.run.in_pool(|| batting_fig6::run_rows(&cfg, shard, &progress))?;
     progress.finish();
-    let threads = common.run.thread_count();
+    let info = RunInfo { experiment: "batting-fig6", seed: cfg.seed, threads: common.run.thread_count(), started, quiet: common.run.quiet };
     match common.shard {
-        Some(shard) => write_shard(&out, "batting-fig6", &cfg, cfg.seed, threads, started, shard, &rows, &batting_fig6::METRICS, cfg.candidates.len(), common.run.quiet),
-        None => write_run(&out, "batting-fig6", &cfg, cfg.seed, threads, started, &batting_fig6::output(&cfg, &rows), common.run.quiet),
+        Some(shard) => write_shard(&out, &info, &cfg, shard, &trial_table(&rows, &batting_fig6::METRICS, cfg.candidates.len())),
+        None => write_run(&out, &info, &cfg, &batting_fig6::output(&cfg, &rows)),
     }
 }
 
@@ -114,10 +114,9 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
     let progress = Progress::new("batting sweep", job_count(&per_point, cfg.base.trials, shard) as u64, common.run.quiet);
     let rows = common.run.in_pool(|| batting_sweep::run_rows(&cfg, &scenes, shard, &progress))?;
     progress.finish();
-    let threads = common.run.thread_count();
-    let seed = cfg.base.seed;
+    let info = RunInfo { experiment: "batting-sweep", seed: cfg.base.seed, threads: common.run.thread_count(), started, quiet: common.run.quiet };
     match common.shard {
-        Some(shard) => write_shard(&out, "batting-sweep", &cfg, seed, threads, started, shard, &rows, &batting_fig6::METRICS, cfg.base.candidates.len(), common.run.quiet),
-        None => write_run(&out, "batting-sweep", &cfg, seed, threads, started, &batting_sweep::output(&cfg, &rows), common.run.quiet),
+        Some(shard) => write_shard(&out, &info, &cfg, shard, &trial_table(&rows, &batting_fig6::METRICS, cfg.base.candidates.len())),
+        None => write_run(&out, &info, &cfg, &batting_sweep::output(&cfg, &rows)),
     }
 }

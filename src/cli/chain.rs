@@ -6,7 +6,7 @@ use std::time::Instant;
 use clap::{Args, Subcommand};
 
 use super::flags::{load, IterationFlags, LearningFlags};
-use super::output::{write_run, RunOptions};
+use super::output::{write_run, RunInfo, RunOptions};
 use super::CliError;
 use crate::experiments::{chain_fig23, chain_fig4};
 use crate::report::progress::Progress;
@@ -54,7 +54,8 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
             let progress = Progress::new("chain fig23", (cfg.trials * cfg.base_policies.len()) as u64, args.run.quiet);
             let output = args.run.in_pool(|| chain_fig23::run(&cfg, &progress))?;
             progress.finish();
-            write_run(&out, "chain-fig23", &cfg, cfg.seed, args.run.thread_count(), started, &output, args.run.quiet)
+            let info = RunInfo { experiment: "chain-fig23", seed: cfg.seed, threads: args.run.thread_count(), started, quiet: args.run.quiet };
+            write_run(&out, &info, &cfg, &output)
         }
         ChainCommand::Fig4(args) => {
             let mut cfg: chain_fig4::Fig4Config = load(&args.run)?;
@@ -66,7 +67,8 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
             let progress = Progress::new("chain fig4", cfg.trials as u64, args.run.quiet);
             let output = args.run.in_pool(|| chain_fig4::run(&cfg, &progress))?;
             progress.finish();
-            write_run(&out, "chain-fig4", &cfg, cfg.seed, args.run.thread_count(), started, &output, args.run.quiet)
+            let info = RunInfo { experiment: "chain-fig4", seed: cfg.seed, threads: args.run.thread_count(), started, quiet: args.run.quiet };
+            write_run(&out, &info, &cfg, &output)
         }
     }
 }

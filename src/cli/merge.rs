@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use clap::Args;
 
-use super::output::{write_run, SHARD_FILE};
+use super::output::{write_run, RunInfo, SHARD_FILE};
 use super::CliError;
 use crate::experiments::api_runner::{parse_trial_table, strategies, Shard, TrialRow};
 use crate::experiments::batting_fig6::{self, Fig6Config, METRICS};
@@ -91,12 +91,14 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
         "batting-fig6" => {
             let cfg: Fig6Config = toml::from_str(&first.config).map_err(config_error)?;
             let rows = parse(cfg.candidates.len())?;
-            write_run(&args.out, "batting-fig6", &cfg, cfg.seed, 1, started, &batting_fig6::output(&cfg, &rows), args.quiet)
+            let info = RunInfo { experiment: "batting-fig6", seed: cfg.seed, threads: 1, started, quiet: args.quiet };
+            write_run(&args.out, &info, &cfg, &batting_fig6::output(&cfg, &rows))
         }
         "batting-sweep" => {
             let cfg: SweepConfig = toml::from_str(&first.config).map_err(config_error)?;
             let rows = parse(cfg.base.candidates.len())?;
-            write_run(&args.out, "batting-sweep", &cfg, cfg.base.seed, 1, started, &batting_sweep::output(&cfg, &rows), args.quiet)
+            let info = RunInfo { experiment: "batting-sweep", seed: cfg.base.seed, threads: 1, started, quiet: args.quiet };
+            write_run(&args.out, &info, &cfg, &batting_sweep::output(&cfg, &rows))
         }
         other => Err(CliError::Invalid(format!(
             "invalid value for `DIR`: experiment {other:?} cannot be merged (allowed: batting-fig6, batting-sweep)"

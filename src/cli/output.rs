@@ -7,9 +7,9 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::CliError;
-use crate::experiments::api_runner::{trial_table, Shard, TrialRow};
+use crate::experiments::api_runner::Shard;
 use crate::experiments::RunOutput;
-use crate::report::files::OutputDir;
+use crate::report::files::{OutputDir, Table};
 
 /// Options every experiment command shares.
 #[derive(Debug, Clone, clap::Args)]
@@ -54,25 +54,40 @@ pub fn read_config<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, Cli
     })
 }
 
+/// What every result directory records about the run that wrote it.
+pub struct RunInfo<'a> {
+    /// The experiment's name (`chain-fig4`, …).
+    pub experiment: &'a str,
+    /// The master seed.
+    pub seed: u64,
+    /// Worker threads (timing only: results do not depend on it).
+    pub threads: usize,
+    /// When the run started.
+    pub started: Instant,
+    /// No message on completion.
+    pub quiet: bool,
+}
+
+impl RunInfo<'_> {
+    fn header(&self) -> serde_json::Value {
+        serde_json::json!({
+            "experiment": self.experiment,
+            "version": env!("CARGO_PKG_VERSION"),
+            "seed": self.seed,
+            "timing": {"threads": self.threads, "wall_time_s": self.started.elapsed().as_secs_f64()},
+        })
+    }
+}
+
+fn config_toml<C: Serialize>(config: &C) -> Result<String, CliError> {
+    toml::to_string(config).map_err(|e| CliError::Failed(format!("cannot serialise the configuration: {e}")))
+}
+
 /// Writes every file of a finished run and prints where they went.
-pub fn write_run<C: Serialize>(
-    dir: &Path,
-    experiment: &str,
-    config: &C,
-    seed: u64,
-    threads: usize,
-    started: Instant,
-    output: &RunOutput,
-    quiet: bool,
-) -> Result<(), CliError> {
+pub fn write_run<C: Serialize>(dir: &Path, info: &RunInfo, config: &C, output: &RunOutput) -> Result<(), CliError> {
     let io = |e: std::io::Error| CliError::Failed(format!("cannot write results to {}: {e}", dir.display()));
-    let config_toml = toml::to_string(config).map_err(|e| CliError::Failed(format!("cannot serialise the configuration: {e}")))?;
-    let mut summary = serde_json::json!({
-        "experiment": experiment,
-        "version": env!("CARGO_PKG_VERSION"),
-        "seed": seed,
-        "timing": {"threads": threads, "wall_time_s": started.elapsed().as_secs_f64()},
-    });
+    let config_toml = config_toml(config)?;
+    let mut summary = info.header();
     if let (Some(all), Some(extra)) = (summary.as_object_mut(), output.summary.as_object()) {
         all.extend(extra.clone());
     }
@@ -83,44 +98,26 @@ pub fn write_run<C: Serialize>(
     out.write("config.toml", config_toml.as_bytes()).map_err(io)?;
     let json = serde_json::to_string_pretty(&summary).expect("JSON of plain values");
     out.write("summary.json", format!("{json}\n").as_bytes()).map_err(io)?;
-    if !quiet {
-        eprintln!("{experiment}: wrote {} in {:.2} s", out.path().display(), started.elapsed().as_secs_f64());
+    if !info.quiet {
+        eprintln!("{}: wrote {} in {:.2} s", info.experiment, out.path().display(), info.started.elapsed().as_secs_f64());
     }
     Ok(())
 }
 
 /// Writes one shard of a run: its `trials.csv`, the resolved `config.toml` and `shard.json`
 /// (experiment, shard, seed, timing); `activepi merge` turns the shards into the run's files.
-#[allow(clippy::too_many_arguments)]
-pub fn write_shard<C: Serialize>(
-    dir: &Path,
-    experiment: &str,
-    config: &C,
-    seed: u64,
-    threads: usize,
-    started: Instant,
-    shard: Shard,
-    rows: &[TrialRow],
-    metrics: &[&str],
-    candidates: usize,
-    quiet: bool,
-) -> Result<(), CliError> {
+pub fn write_shard<C: Serialize>(dir: &Path, info: &RunInfo, config: &C, shard: Shard, trials: &Table) -> Result<(), CliError> {
     let io = |e: std::io::Error| CliError::Failed(format!("cannot write results to {}: {e}", dir.display()));
-    let config_toml = toml::to_string(config).map_err(|e| CliError::Failed(format!("cannot serialise the configuration: {e}")))?;
-    let info = serde_json::json!({
-        "experiment": experiment,
-        "version": env!("CARGO_PKG_VERSION"),
-        "seed": seed,
-        "shard": shard,
-        "timing": {"threads": threads, "wall_time_s": started.elapsed().as_secs_f64()},
-    });
+    let config_toml = config_toml(config)?;
+    let mut header = info.header();
+    header["shard"] = serde_json::json!(shard);
     let out = OutputDir::create(dir).map_err(io)?;
-    out.write("trials.csv", trial_table(rows, metrics, candidates).to_csv().as_bytes()).map_err(io)?;
+    out.write("trials.csv", trials.to_csv().as_bytes()).map_err(io)?;
     out.write("config.toml", config_toml.as_bytes()).map_err(io)?;
-    let json = serde_json::to_string_pretty(&info).expect("JSON of plain values");
+    let json = serde_json::to_string_pretty(&header).expect("JSON of plain values");
     out.write(SHARD_FILE, format!("{json}\n").as_bytes()).map_err(io)?;
-    if !quiet {
-        eprintln!("{experiment}: wrote shard {}/{} to {}", shard.index, shard.count, out.path().display());
+    if !info.quiet {
+        eprintln!("{}: wrote shard {}/{} to {}", info.experiment, shard.index, shard.count, out.path().display());
     }
     Ok(())
 }

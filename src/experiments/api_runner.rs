@@ -335,7 +335,7 @@ pub fn single_point_output(rows: &[TrialRow], names: &[&str], candidates: usize,
     let panels: Vec<_> = figure
         .panels
         .iter()
-        .map(|(metric, title, y)| curves.panel(title, "iteration", y, metric, &labels, false, "AL"))
+        .map(|(metric, title, y)| curves.panel(title, "iteration", y, metric, &labels, false))
         .collect();
     let svg = crate::report::plot::render_svg(figure.title, &panels).expect("an SVG renders into memory");
     let mut summary = totals(rows);

@@ -138,7 +138,7 @@ pub fn output(cfg: &SweepConfig, rows: &[TrialRow]) -> RunOutput {
                 .enumerate()
                 .map(|(k, label)| Line {
                     label: label.clone(),
-                    dashed: label != "AL",
+                    dashed: label.starts_with("k="),
                     points: axis
                         .values
                         .iter()

@@ -220,7 +220,7 @@ pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
     let panels = |metric: &str, label: &str| -> Vec<crate::report::plot::Panel> {
         cfg.base_policies
             .iter()
-            .map(|b| curves.panel(&format!("'{b}'"), "sampling policy k", label, metric, std::slice::from_ref(b), true, b))
+            .map(|b| curves.panel(&format!("'{b}'"), "sampling policy k", label, metric, std::slice::from_ref(b), true))
             .collect()
     };
     let fig2 = crate::report::plot::render_svg("True generalisation error G (Figure 2)", &panels("G", "G"))

@@ -49,9 +49,9 @@ impl Curves {
     }
 
     /// A plot panel of `metric` against x, one line per series in `series`; error bars are the
-    /// standard deviation (`std = true`, the paper's Figures 2–3) or the standard error. Series
-    /// other than `solid` are dashed.
-    pub fn panel(&self, title: &str, x_label: &str, y_label: &str, metric: &str, series: &[String], std: bool, solid: &str) -> Panel {
+    /// standard deviation (`std = true`, the paper's Figures 2–3) or the standard error. Fixed
+    /// strategies (`k=…`) are dashed, as the paper draws them.
+    pub fn panel(&self, title: &str, x_label: &str, y_label: &str, metric: &str, series: &[String], std: bool) -> Panel {
         let lines = series
             .iter()
             .map(|name| {
@@ -64,7 +64,7 @@ impl Curves {
                         (k.1 as f64, s.mean, if std { s.std } else { s.se })
                     })
                     .collect();
-                Line { label: name.clone(), points, dashed: name != solid }
+                Line { label: name.clone(), points, dashed: name.starts_with("k=") }
             })
             .collect();
         Panel { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), lines }

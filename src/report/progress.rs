@@ -43,7 +43,7 @@ impl Progress {
             bar.inc(1);
         } else if self.plain && self.total > 0 {
             let step = self.total.div_ceil(10);
-            if done % step == 0 || done == self.total {
+            if done.is_multiple_of(step) || done == self.total {
                 eprintln!("{}: {done}/{} ({}%)", self.label, self.total, 100 * done / self.total);
             }
         }
