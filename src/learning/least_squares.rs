@@ -63,8 +63,10 @@ impl WeightedBlock {
     pub fn new(x: DMatrix<f64>, w: Vec<f64>) -> Self {
         assert_eq!(x.nrows(), w.len(), "one weight per row");
         let wx = scale_rows(&x, &w);
-        let xtwx = x.tr_mul(&wx);
-        let xtw2x = wx.tr_mul(&wx);
+        // `transpose() *` goes through the blocked matrix product (tr_mul is a loop of dots).
+        let wx_t = wx.transpose();
+        let xtwx = &wx_t * &x;
+        let xtw2x = &wx_t * &wx;
         Self { x, w, xtwx, xtw2x }
     }
 
