@@ -1,11 +1,25 @@
 //! The canonical ball-batting scene (SPEC §3.1): a two-link arm swinging in a horizontal plane,
 //! a ball resting on a pin, the ground; built in exactly the SPEC's creation order with exactly its
 //! calls, stepped sub-step by sub-step, with the first-hit and landing rules.
+//!
+//! Until the arm first touches the ball or the pin, ball and pin evolve identically in every
+//! episode (the torque noise acts on the arm only, and ODE solves separate islands
+//! independently; issue 4). A [`PreHitTrack`] records their states once per configuration; a scene
+//! built [`Scene::on_track`] keeps them out of the dynamics and places them on the track each
+//! sub-step, and at the first collision pass that finds the arm touching either it restores their
+//! tabulated state bit for bit, redoes that pass with every pair, and simulates as usual from then on.
+
+use std::sync::{Arc, Mutex, PoisonError};
 
 use nalgebra::{Matrix3, Vector2, Vector3};
+use thiserror::Error;
 
 use super::scene_config::{LinkConfig, SceneConfig, SceneError, SurfaceConfig};
-use super::sim::{Body, ContactPolicy, Geom, HingeParam, Joint, Shape, Sim, Surface};
+use super::sim::{Body, BodyState, ContactPolicy, Geom, HingeParam, Joint, Shape, Sim, Surface};
+
+/// Decision steps a [`PreHitTrack`] covers: SPEC §3's episode length N = 12 (a longer episode
+/// leaves the track, and simulates ball and pin, from sub-step 12 × hold + 1 on).
+pub const TRACK_DECISION_STEPS: u32 = 12;
 
 /// The first arm–ball contact (SPEC §3.1 "first hit").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,9 +40,55 @@ struct SceneGeoms {
     ball: Geom,
 }
 
+/// The kind of a geometry pair, in the precedence of SPEC §3.1 "surfaces".
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum PairKind {
+    /// Anything against the ground; `ball` when the other geom is the ball.
+    Ground { ball: bool },
+    ArmBall,
+    BallPin,
+    ArmPin,
+}
+
+impl SceneGeoms {
+    fn is_arm(&self, g: Geom) -> bool {
+        g == self.link1 || g == self.link2
+    }
+
+    fn pair_kind(&self, g1: Geom, g2: Geom) -> Option<PairKind> {
+        let pair = |a: Geom, b: Geom| (g1 == a && g2 == b) || (g1 == b && g2 == a);
+        let arm_with = |other: Geom| (self.is_arm(g1) && g2 == other) || (self.is_arm(g2) && g1 == other);
+        if g1 == self.ground || g2 == self.ground {
+            Some(PairKind::Ground { ball: pair(self.ground, self.ball) })
+        } else if arm_with(self.ball) {
+            Some(PairKind::ArmBall)
+        } else if pair(self.ball, self.pin) {
+            Some(PairKind::BallPin)
+        } else if arm_with(self.pin) {
+            Some(PairKind::ArmPin)
+        } else {
+            None
+        }
+    }
+}
+
+/// Which pairs a collision pass handles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum PairMode {
+    /// Every pair, by the rules of SPEC §3.1.
+    All,
+    /// Only pairs without an arm geom: the arm cannot touch ball or pin (building a [`PreHitTrack`]).
+    WithoutArm,
+    /// Ball and pin are on the track: their pairs among themselves and with the ground are
+    /// skipped; arm–ball and arm–pin pairs are collided but make no contact joints, they only
+    /// report the touch.
+    ArmProbe,
+}
+
 /// The batting contact policy: the surfaces of SPEC §3.1 and what one collision pass found.
 struct BattingContacts {
     geoms: SceneGeoms,
+    mode: PairMode,
     arm_ball: Surface,
     ball_pin: Surface,
     ground: Surface,
@@ -37,32 +97,134 @@ struct BattingContacts {
     arm_ball_touched: bool,
     /// The pass found a ball–ground contact.
     ball_ground_touched: bool,
+    /// An [`PairMode::ArmProbe`] pass found the arm touching the ball or the pin.
+    arm_touched_ball_or_pin: bool,
 }
 
 impl ContactPolicy for BattingContacts {
-    fn surface(&mut self, g1: Geom, g2: Geom, _points: usize) -> Option<Surface> {
-        let g = self.geoms;
-        let is_arm = |x: Geom| x == g.link1 || x == g.link2;
-        let pair = |a: Geom, b: Geom| (g1 == a && g2 == b) || (g1 == b && g2 == a);
-        let either = |test: &dyn Fn(Geom) -> bool, other: Geom| {
-            (test(g1) && g2 == other) || (test(g2) && g1 == other)
-        };
-        if g1 == g.ground || g2 == g.ground {
-            if pair(g.ground, g.ball) {
-                self.ball_ground_touched = true;
+    fn admits(&mut self, g1: Geom, g2: Geom, connected: bool) -> bool {
+        let arm = self.geoms.is_arm(g1) || self.geoms.is_arm(g2);
+        !connected
+            && match self.mode {
+                PairMode::All => true,
+                PairMode::WithoutArm => !arm,
+                PairMode::ArmProbe => arm && !self.arm_touched_ball_or_pin,
             }
-            Some(self.ground)
-        } else if either(&is_arm, g.ball) {
-            self.arm_ball_touched = true;
-            Some(self.arm_ball)
-        } else if pair(g.ball, g.pin) {
-            Some(self.ball_pin)
-        } else if either(&is_arm, g.pin) {
-            Some(self.arm_pin)
-        } else {
-            None
+    }
+
+    fn surface(&mut self, g1: Geom, g2: Geom, _points: usize) -> Option<Surface> {
+        let kind = self.geoms.pair_kind(g1, g2)?;
+        if self.mode == PairMode::ArmProbe && matches!(kind, PairKind::ArmBall | PairKind::ArmPin) {
+            self.arm_touched_ball_or_pin = true;
+            return None;
+        }
+        match kind {
+            PairKind::Ground { ball } => {
+                self.ball_ground_touched |= ball;
+                Some(self.ground)
+            }
+            PairKind::ArmBall => {
+                self.arm_ball_touched = true;
+                Some(self.arm_ball)
+            }
+            PairKind::BallPin => Some(self.ball_pin),
+            PairKind::ArmPin => Some(self.arm_pin),
         }
     }
+}
+
+/// Why a configuration has no usable [`PreHitTrack`].
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum TrackError {
+    /// The scene itself is invalid.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// Writing a tabulated state back into its body does not reproduce it bit for bit, so the
+    /// track could not stand in for the simulation.
+    #[error("the {body} state after sub-step {substep} does not survive being written back bit for bit")]
+    InexactRestore { body: &'static str, substep: usize },
+}
+
+/// The ball and pin states after every sub-step of the canonical scene while the arm cannot touch
+/// them (issue 4): `states[k]` = (ball, pin) after k sub-steps, k = 0..=[`TRACK_DECISION_STEPS`] × hold.
+#[derive(Debug)]
+pub struct PreHitTrack {
+    config: SceneConfig,
+    states: Vec<[BodyState; 2]>,
+    world_steps: u64,
+}
+
+impl PreHitTrack {
+    /// Simulates `config`'s scene with the arm out of the dynamics and every arm pair skipped, and
+    /// records ball and pin after each sub-step, checking that each state can be written back
+    /// exactly.
+    pub fn new(config: &SceneConfig) -> Result<Self, TrackError> {
+        let mut scene = Scene::new(config)?;
+        scene.sim.set_body_enabled(scene.link1, false);
+        scene.sim.set_body_enabled(scene.link2, false);
+        let len = (TRACK_DECISION_STEPS * config.step.hold) as usize;
+        let mut states = Vec::with_capacity(len + 1);
+        states.push(scene.ball_and_pin());
+        for substep in 1..=len {
+            scene.collide(PairMode::WithoutArm);
+            scene.sim.step_world(scene.dt);
+            let state = scene.ball_and_pin();
+            for (body, name, s) in [(scene.ball, "ball", &state[0]), (scene.pin, "pin", &state[1])] {
+                if !rewrites_exactly(&mut scene.sim, body, s) {
+                    return Err(TrackError::InexactRestore { body: name, substep });
+                }
+            }
+            states.push(state);
+        }
+        Ok(PreHitTrack { config: config.clone(), states, world_steps: scene.world_steps() })
+    }
+
+    /// The track of `config`, built once per process and shared by every caller (the table is a
+    /// pure function of the configuration's bits, so sharing it keeps runs deterministic).
+    pub fn shared(config: &SceneConfig) -> Result<Arc<Self>, TrackError> {
+        type Cache = Vec<(Vec<u64>, Result<Arc<PreHitTrack>, TrackError>)>;
+        static TRACKS: Mutex<Cache> = Mutex::new(Vec::new());
+        let key: Vec<u64> = config.values().iter().map(|(_, v)| v.to_bits()).collect();
+        let mut tracks = TRACKS.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some((_, track)) = tracks.iter().find(|(k, _)| *k == key) {
+            return track.clone();
+        }
+        let track = Self::new(config).map(Arc::new);
+        tracks.push((key, track.clone()));
+        track
+    }
+
+    /// The configuration the track was built from.
+    pub fn config(&self) -> &SceneConfig {
+        &self.config
+    }
+
+    /// Sub-steps tabulated.
+    pub fn len(&self) -> usize {
+        self.states.len() - 1
+    }
+
+    /// Whether no sub-step is tabulated (`step.hold` ≥ 1 makes this false).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// (ball, pin) after `substeps` sub-steps, if tabulated.
+    pub fn state(&self, substeps: usize) -> Option<&[BodyState; 2]> {
+        self.states.get(substeps)
+    }
+
+    /// `dWorldStep` calls it took to build the track (once per configuration and process).
+    pub fn world_steps(&self) -> u64 {
+        self.world_steps
+    }
+}
+
+/// Writes `state` (just read from `body`) back into `body` and tells whether it reads back bit
+/// for bit.
+fn rewrites_exactly(sim: &mut Sim, body: Body, state: &BodyState) -> bool {
+    sim.set_body_state(body, state);
+    sim.body_state(body).bits() == state.bits()
 }
 
 /// One episode's world: the built scene plus the hit/landing record (SPEC §3.1).
@@ -71,6 +233,7 @@ pub struct Scene {
     link1: Body,
     link2: Body,
     ball: Body,
+    pin: Body,
     joint1: Joint,
     joint2: Joint,
     contacts: BattingContacts,
@@ -83,6 +246,8 @@ pub struct Scene {
     substeps: u32,
     first_hit: Option<Hit>,
     landing: Option<Vector3<f64>>,
+    /// `Some` while ball and pin follow the track (out of the dynamics).
+    track: Option<Arc<PreHitTrack>>,
 }
 
 fn surface(s: &SurfaceConfig, config: &SceneConfig) -> Surface {
@@ -145,18 +310,21 @@ impl Scene {
         let c = &config.contact;
         let contacts = BattingContacts {
             geoms: SceneGeoms { ground, link1: link1_geom, link2: link2_geom, pin: pin_geom, ball: ball_geom },
+            mode: PairMode::All,
             arm_ball: surface(&c.arm_ball, config),
             ball_pin: surface(&c.ball_pin, config),
             ground: surface(&c.ground, config),
             arm_pin: surface(&c.arm_pin, config),
             arm_ball_touched: false,
             ball_ground_touched: false,
+            arm_touched_ball_or_pin: false,
         };
         Ok(Scene {
             sim,
             link1,
             link2,
             ball,
+            pin,
             joint1,
             joint2,
             contacts,
@@ -169,7 +337,29 @@ impl Scene {
             substeps: 0,
             first_hit: None,
             landing: None,
+            track: None,
         })
+    }
+
+    /// The scene of `track`'s configuration with ball and pin on the track: out of the dynamics
+    /// (`dBodyDisable`) and placed at their tabulated state before every `dWorldStep`, until the
+    /// arm first touches either of them (or the track ends); then simulated as in [`Scene::new`].
+    /// Every state, hit, landing and carry is bit-identical to [`Scene::new`]'s.
+    pub fn on_track(track: &Arc<PreHitTrack>) -> Result<Self, SceneError> {
+        let mut scene = Scene::new(&track.config)?;
+        scene.sim.set_body_enabled(scene.ball, false);
+        scene.sim.set_body_enabled(scene.pin, false);
+        scene.track = Some(Arc::clone(track));
+        Ok(scene)
+    }
+
+    /// Whether ball and pin still follow the track.
+    pub fn on_track_now(&self) -> bool {
+        self.track.is_some()
+    }
+
+    fn ball_and_pin(&self) -> [BodyState; 2] {
+        [self.sim.body_state(self.ball), self.sim.body_state(self.pin)]
     }
 
     /// The arm state (φ1, φ̇1, φ2, φ̇2) read from the two hinges (SPEC §3.1 "angles").
@@ -208,10 +398,24 @@ impl Scene {
         }
     }
 
-    fn collision_pass(&mut self) {
+    /// One collision pass of `mode`, with the pass's findings reset first.
+    fn collide(&mut self, mode: PairMode) {
+        self.contacts.mode = mode;
         self.contacts.arm_ball_touched = false;
         self.contacts.ball_ground_touched = false;
+        self.contacts.arm_touched_ball_or_pin = false;
         self.sim.collide(&mut self.contacts);
+    }
+
+    /// The sub-step's collision pass (SPEC §3.1): on the track, an arm probe that stands when the
+    /// arm touches neither ball nor pin; otherwise ball and pin leave the track with their
+    /// tabulated state and the pass runs over every pair. Then the hit and landing rules, and
+    /// ball and pin are placed at their state after this sub-step if they are still on the track.
+    fn collision_pass(&mut self) {
+        if !self.track_probe_stands() {
+            self.leave_track();
+            self.collide(PairMode::All);
+        }
         self.substeps += 1;
         if self.first_hit.is_none() {
             if self.contacts.arm_ball_touched {
@@ -221,6 +425,43 @@ impl Scene {
         } else if self.landing.is_none() && self.contacts.ball_ground_touched {
             self.landing = Some(self.sim.position(self.ball));
         }
+        self.follow_track();
+    }
+
+    /// On the track with the state after this sub-step tabulated: runs the arm probe pass and
+    /// tells whether it stands; a probe that found a touch has its contact joints discarded.
+    fn track_probe_stands(&mut self) -> bool {
+        let next = self.substeps as usize + 1;
+        if !self.track.as_ref().is_some_and(|t| t.state(next).is_some()) {
+            return false;
+        }
+        self.collide(PairMode::ArmProbe);
+        if self.contacts.arm_touched_ball_or_pin {
+            self.sim.discard_contacts();
+            return false;
+        }
+        true
+    }
+
+    /// Puts ball and pin back into the dynamics (`dBodyEnable`). They already hold their
+    /// tabulated state after the sub-steps so far, written by [`Scene::follow_track`] (or, before
+    /// the first sub-step, by the scene's construction).
+    fn leave_track(&mut self) {
+        if self.track.take().is_some() {
+            self.sim.set_body_enabled(self.ball, true);
+            self.sim.set_body_enabled(self.pin, true);
+        }
+    }
+
+    /// On the track: writes ball then pin at their tabulated state after the sub-steps so far.
+    /// Done before `dWorldStep`, in the order ODE steps them (the ball's island first, SPEC
+    /// §3.1's creation order puts it at the head of the body list), so their geoms take the
+    /// same places in the space as when simulated and later passes report pairs in the same order.
+    fn follow_track(&mut self) {
+        let Some(track) = &self.track else { return };
+        let [ball, pin] = *track.state(self.substeps as usize).expect("the probe checked the next state");
+        self.sim.set_body_state(self.ball, &ball);
+        self.sim.set_body_state(self.pin, &pin);
     }
 
     /// The first arm–ball contact so far.

@@ -15,7 +15,7 @@ use thiserror::Error;
 use super::sim::MAX_CONTACTS_PER_PAIR;
 
 /// A scene parameter that cannot be used.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Clone, Debug, Error, PartialEq)]
 pub enum SceneError {
     /// A value outside its allowed range (NaN and infinities are always outside).
     #[error("scene parameter {key} = {value} is out of range: allowed {allowed}")]

@@ -123,6 +123,32 @@ pub struct Surface {
     pub soft_cfm: f64,
 }
 
+/// Everything `dWorldStep` integrates for one body, exactly as ODE stores it: position,
+/// orientation quaternion (w, x, y, z) and rotation matrix, linear and angular velocity (the
+/// pre-hit track, issue 4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyState {
+    /// Centre of mass.
+    pub position: Vector3<f64>,
+    /// Unit quaternion (w, x, y, z).
+    pub quaternion: [f64; 4],
+    /// The rotation matrix as ODE's 3×4 row-major `dMatrix3` (padding included).
+    pub rotation: [f64; 12],
+    /// Linear velocity.
+    pub linear_velocity: Vector3<f64>,
+    /// Angular velocity.
+    pub angular_velocity: Vector3<f64>,
+}
+
+impl BodyState {
+    /// The bit patterns of all 25 reals, for bit-exact comparison.
+    pub fn bits(&self) -> Vec<u64> {
+        let vectors = [&self.position, &self.linear_velocity, &self.angular_velocity];
+        let reals = vectors.into_iter().flat_map(|v| v.iter()).chain(&self.quaternion).chain(&self.rotation);
+        reals.map(|x| x.to_bits()).collect()
+    }
+}
+
 /// What to do with the geometry pairs that `dSpaceCollide` reports (STYLE: callbacks are traits
 /// with default methods). A panic raised here surfaces as a Rust panic from [`Sim::collide`].
 pub trait ContactPolicy {
@@ -272,6 +298,67 @@ impl Sim {
         Matrix3::new(m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10])
     }
 
+    /// `body`'s full dynamic state, bit for bit.
+    pub fn body_state(&self, body: Body) -> BodyState {
+        let b = self.bodies[body.0];
+        let mut state = BodyState {
+            position: Vector3::zeros(),
+            quaternion: [0.0; 4],
+            rotation: [0.0; 12],
+            linear_velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+        };
+        // SAFETY: the body is alive; ODE returns pointers to its own 3-real vectors, 4-real
+        // quaternion and 12-real dMatrix3, which do not overlap the Rust arrays written here.
+        unsafe {
+            state.position = read3(ode::dBodyGetPosition(b));
+            ptr::copy_nonoverlapping(ode::dBodyGetQuaternion(b), state.quaternion.as_mut_ptr(), 4);
+            ptr::copy_nonoverlapping(ode::dBodyGetRotation(b), state.rotation.as_mut_ptr(), 12);
+            state.linear_velocity = read3(ode::dBodyGetLinearVel(b));
+            state.angular_velocity = read3(ode::dBodyGetAngularVel(b));
+        }
+        state
+    }
+
+    /// Writes `state` into `body` bit for bit: `dBodySetPosition` (which marks the body's geoms
+    /// moved), then the quaternion and rotation matrix copied into the body's own storage (ODE's
+    /// setters would renormalise the quaternion and change its last bits), then
+    /// `dBodySetLinearVel` and `dBodySetAngularVel`.
+    pub fn set_body_state(&mut self, body: Body, state: &BodyState) {
+        assert!(
+            state.bits().into_iter().all(|b| f64::from_bits(b).is_finite()),
+            "body state {state:?} must be finite"
+        );
+        let b = self.bodies[body.0];
+        let (p, v, w) = (&state.position, &state.linear_velocity, &state.angular_velocity);
+        // SAFETY: the body is alive. dBodyGetQuaternion and dBodyGetRotation return pointers into
+        // the body's own heap-allocated, writable 4-real quaternion and 12-real dMatrix3 (ODE
+        // declares them const only to discourage writes that bypass its setters); no ODE call is
+        // running, and nothing derived from them is cached: geom AABBs are recomputed because
+        // dBodySetPosition marked the geoms moved, and the step recomputes the world inertia.
+        unsafe {
+            ode::dBodySetPosition(b, p.x, p.y, p.z);
+            ptr::copy_nonoverlapping(state.quaternion.as_ptr(), ode::dBodyGetQuaternion(b).cast_mut(), 4);
+            ptr::copy_nonoverlapping(state.rotation.as_ptr(), ode::dBodyGetRotation(b).cast_mut(), 12);
+            ode::dBodySetLinearVel(b, v.x, v.y, v.z);
+            ode::dBodySetAngularVel(b, w.x, w.y, w.z);
+        }
+    }
+
+    /// Takes `body` out of the dynamics (`dBodyDisable`: `dWorldStep` leaves it where it is) or
+    /// puts it back (`dBodyEnable`). Its geoms still collide.
+    pub fn set_body_enabled(&mut self, body: Body, enabled: bool) {
+        let b = self.bodies[body.0];
+        // SAFETY: the body is alive.
+        unsafe {
+            if enabled {
+                ode::dBodyEnable(b)
+            } else {
+                ode::dBodyDisable(b)
+            }
+        }
+    }
+
     /// A new geometry of `shape` in the space (`dCreateCapsule`/`dCreateSphere`/`dCreateBox`).
     pub fn create_geom(&mut self, shape: Shape) -> Geom {
         shape.check();
@@ -381,6 +468,13 @@ impl Sim {
         }
     }
 
+    /// Destroys the contact joints of the current collision pass (`dJointGroupEmpty`), so that the
+    /// pass can be redone.
+    pub fn discard_contacts(&mut self) {
+        // SAFETY: the contact group is alive; no step is using its joints.
+        unsafe { ode::dJointGroupEmpty(self.contact_group) };
+    }
+
     /// Integrates one step of `dt` seconds with the exact solver (`dWorldStep`, SPEC §3), then
     /// empties the contact group (`dJointGroupEmpty`).
     pub fn step_world(&mut self, dt: f64) {
@@ -397,8 +491,7 @@ impl Sim {
             }
         };
         assert!(ok != 0, "dWorldStep could not allocate its working memory");
-        // SAFETY: the contact group is alive; its joints are no longer needed after the step.
-        unsafe { ode::dJointGroupEmpty(self.contact_group) };
+        self.discard_contacts();
         self.world_steps += 1;
     }
 

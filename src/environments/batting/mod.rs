@@ -10,6 +10,7 @@ mod bench;
 mod replay;
 
 use std::f64::consts::{FRAC_PI_4, PI};
+use std::sync::Arc;
 use std::time::Duration;
 
 use nalgebra::{Vector2, Vector3};
@@ -19,11 +20,11 @@ use rand_distr::StandardNormal;
 use crate::learning::basis::GaussianBasis;
 use crate::learning::environment::{Environment, State, Step};
 use crate::learning::rng::{episode_stream, Stream};
-use crate::physics::scene::{Hit, Scene};
+use crate::physics::scene::{Hit, PreHitTrack, Scene, TrackError};
 use crate::physics::scene_config::{SceneConfig, SceneError};
 
 pub use bench::{bench, BenchReport, BenchRun};
-pub use replay::{replay, Noise, Replay, ReplayStep};
+pub use replay::{replay, replay_with_pre_hit, Noise, Replay, ReplayStep};
 
 /// The number of actions |A| = 2 (SPEC §3).
 pub const NUM_ACTIONS: usize = 2;
@@ -58,9 +59,20 @@ pub fn batting_basis() -> GaussianBasis {
     GaussianBasis::grid(&axes, 1.5 * PI, NUM_ACTIONS).expect("the SPEC §3 basis parameters are valid")
 }
 
+/// How an episode simulates ball and pin before the arm first touches either (issue 4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PreHit {
+    /// In the dynamics from the first sub-step, as SPEC §3.1 builds the scene.
+    Simulated,
+    /// On the configuration's shared [`PreHitTrack`] until the first touch; bit-identical
+    /// results, faster (tests/batting_fast_path.rs proves the identity).
+    Tabulated,
+}
+
 /// The batting environment (SPEC §3). A fresh ODE scene is built for every episode.
 pub struct Batting {
     config: SceneConfig,
+    track: Option<Arc<PreHitTrack>>,
     scene: Option<Scene>,
     rng: Stream,
     decision_steps: usize,
@@ -86,11 +98,27 @@ impl Trace {
 }
 
 impl Batting {
-    /// A batting environment on the scene `config`, validated here (SPEC §3.1).
+    /// A batting environment on the scene `config`, validated here (SPEC §3.1), with the pre-hit
+    /// phase [`PreHit::Tabulated`].
     pub fn new(config: SceneConfig) -> Result<Self, SceneError> {
+        Self::with_pre_hit(config, PreHit::Tabulated)
+    }
+
+    /// A batting environment on `config` with the given pre-hit simulation. `Tabulated` falls
+    /// back to `Simulated` when the configuration's states cannot be restored bit for bit.
+    pub fn with_pre_hit(config: SceneConfig, pre_hit: PreHit) -> Result<Self, SceneError> {
         config.validate()?;
+        let track = match pre_hit {
+            PreHit::Simulated => None,
+            PreHit::Tabulated => match PreHitTrack::shared(&config) {
+                Ok(track) => Some(track),
+                Err(TrackError::InexactRestore { .. }) => None,
+                Err(TrackError::Scene(e)) => return Err(e),
+            },
+        };
         Ok(Batting {
             config,
+            track,
             scene: None,
             rng: episode_stream(0),
             decision_steps: 0,
@@ -103,6 +131,15 @@ impl Batting {
     /// The scene parameters.
     pub fn config(&self) -> &SceneConfig {
         &self.config
+    }
+
+    /// The pre-hit simulation episodes actually use.
+    pub fn pre_hit(&self) -> PreHit {
+        if self.track.is_some() {
+            PreHit::Tabulated
+        } else {
+            PreHit::Simulated
+        }
     }
 
     /// Times every `dWorldStep` call from the next episode on (benchmark).
@@ -200,7 +237,11 @@ impl Environment for Batting {
                 *total += t;
             }
         }
-        let mut scene = Scene::new(&self.config).expect("the configuration was validated in Batting::new");
+        let scene = match &self.track {
+            Some(track) => Scene::on_track(track),
+            None => Scene::new(&self.config),
+        };
+        let mut scene = scene.expect("the configuration was validated in Batting::new");
         if self.finished_step_time.is_some() {
             scene.enable_step_timing();
         }

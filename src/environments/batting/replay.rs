@@ -3,7 +3,7 @@
 
 use nalgebra::Vector3;
 
-use super::{Batting, BattingState, Trace};
+use super::{Batting, BattingState, PreHit, Trace};
 use crate::learning::environment::Environment;
 use crate::physics::scene::Hit;
 use crate::physics::scene_config::{SceneConfig, SceneError};
@@ -58,7 +58,17 @@ pub struct Replay {
 /// Replays one rewarded episode of `actions` (0 = a1, 1 = a2) on the scene `config` with
 /// `noise`, flight included (SPEC §3, §3.1).
 pub fn replay(config: &SceneConfig, actions: &[usize], noise: &Noise) -> Result<Replay, SceneError> {
-    let mut env = Batting::new(config.clone())?;
+    replay_with_pre_hit(config, PreHit::Tabulated, actions, noise)
+}
+
+/// [`replay`] with the given pre-hit simulation (issue 4's proof compares both).
+pub fn replay_with_pre_hit(
+    config: &SceneConfig,
+    pre_hit: PreHit,
+    actions: &[usize],
+    noise: &Noise,
+) -> Result<Replay, SceneError> {
+    let mut env = Batting::with_pre_hit(config.clone(), pre_hit)?;
     env.record_trace();
     let seed = match noise {
         Noise::Seed(seed) => *seed,
