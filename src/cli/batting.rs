@@ -9,7 +9,7 @@ use clap::{Args, Subcommand};
 use serde_json::json;
 
 use super::CliError;
-use crate::environments::batting::{bench, replay, BenchRun, Noise, Replay};
+use crate::environments::batting::{bench, replay, BenchRun, Noise, PreHit, Replay};
 use crate::physics::scene_config::SceneConfig;
 
 /// Decision steps per batting episode (SPEC §3: N = 12).
@@ -292,24 +292,46 @@ fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
     let config = scene_config(&args.set)?;
     let report = bench(&config, args.episodes, EPISODE_STEPS).map_err(|e| CliError::Invalid(e.to_string()))?;
     println!(
-        "batting bench: {} rewarded episodes x {EPISODE_STEPS} random actions per run, dWorldStep dt = {} s",
+        "batting bench: {} rewarded episodes x {EPISODE_STEPS} random actions per run and pre-hit simulation \
+         (alternating blocks), dWorldStep dt = {} s",
         args.episodes, config.step.dt
     );
-    println!("threads  sub-steps/s  us/sub-step  us/episode  episodes/s  in dWorldStep  wall/dWorldStep");
-    for run in [report.serial, report.parallel] {
-        print_run(&run);
+    match report.track_build {
+        Some((steps, time)) => println!(
+            "pre-hit track: {steps} dWorldStep, {:.0} us to build (once per configuration and process)",
+            time.as_secs_f64() * 1e6
+        ),
+        None => println!("pre-hit track: not exact for this configuration, both runs simulate"),
     }
+    println!("pre-hit     threads  sub-steps/s  us/sub-step  us/episode  episodes/s  in dWorldStep  wall/dWorldStep");
+    for paths in [&report.simulated, &report.tabulated] {
+        for run in [&paths.serial, &paths.parallel] {
+            print_run(paths.pre_hit, run);
+        }
+    }
+    let (sim, tab) = (&report.simulated, &report.tabulated);
     println!(
-        "speed-up on {} threads: {:.2}x",
-        report.parallel.threads,
-        report.parallel.substeps_per_second() / report.serial.substeps_per_second()
+        "speed-up on {} threads: simulated {:.2}x, tabulated {:.2}x",
+        sim.parallel.threads,
+        sim.parallel.substeps_per_second() / sim.serial.substeps_per_second(),
+        tab.parallel.substeps_per_second() / tab.serial.substeps_per_second()
     );
+    println!(
+        "tabulated vs simulated, time per sub-step: serial {:.2}x faster, parallel {:.2}x faster",
+        sim.serial.us_per_substep() / tab.serial.us_per_substep(),
+        sim.parallel.us_per_substep() / tab.parallel.us_per_substep()
+    );
+    println!("results bit-identical on both paths: {}", if report.identical { "yes" } else { "NO" });
     Ok(())
 }
 
-fn print_run(run: &BenchRun) {
+fn print_run(pre_hit: PreHit, run: &BenchRun) {
+    let name = match pre_hit {
+        PreHit::Simulated => "simulated",
+        PreHit::Tabulated => "tabulated",
+    };
     println!(
-        "{:>7}  {:>11.0}  {:>11.2}  {:>10.1}  {:>10.0}  {:>12.1}%  {:>15.3}",
+        "{name:<10}  {:>7}  {:>11.0}  {:>11.2}  {:>10.1}  {:>10.0}  {:>12.1}%  {:>15.3}",
         run.threads,
         run.substeps_per_second(),
         run.us_per_substep(),
