@@ -141,11 +141,18 @@ pub struct BodyState {
 }
 
 impl BodyState {
+    /// All 25 reals: position, linear and angular velocity, quaternion, rotation matrix.
+    pub fn reals(&self) -> [f64; 25] {
+        let (p, v, w, q, r) = (&self.position, &self.linear_velocity, &self.angular_velocity, &self.quaternion, &self.rotation);
+        [
+            p.x, p.y, p.z, v.x, v.y, v.z, w.x, w.y, w.z, q[0], q[1], q[2], q[3],
+            r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11],
+        ]
+    }
+
     /// The bit patterns of all 25 reals, for bit-exact comparison.
-    pub fn bits(&self) -> Vec<u64> {
-        let vectors = [&self.position, &self.linear_velocity, &self.angular_velocity];
-        let reals = vectors.into_iter().flat_map(|v| v.iter()).chain(&self.quaternion).chain(&self.rotation);
-        reals.map(|x| x.to_bits()).collect()
+    pub fn bits(&self) -> [u64; 25] {
+        self.reals().map(f64::to_bits)
     }
 }
 
@@ -325,10 +332,7 @@ impl Sim {
     /// setters would renormalise the quaternion and change its last bits), then
     /// `dBodySetLinearVel` and `dBodySetAngularVel`.
     pub fn set_body_state(&mut self, body: Body, state: &BodyState) {
-        assert!(
-            state.bits().into_iter().all(|b| f64::from_bits(b).is_finite()),
-            "body state {state:?} must be finite"
-        );
+        assert!(state.reals().iter().all(|x| x.is_finite()), "body state {state:?} must be finite");
         let b = self.bodies[body.0];
         let (p, v, w) = (&state.position, &state.linear_velocity, &state.angular_velocity);
         // SAFETY: the body is alive. dBodyGetQuaternion and dBodyGetRotation return pointers into
