@@ -127,6 +127,10 @@ fn other_scenes_are_bit_identical_with_the_pre_hit_track() {
         &[("contact.ball_pin.mu", "0.1"), ("contact.ground.bounce", "0.5"), ("contact.arm_ball.bounce", "0.3")],
         &[("step.dt", "0.005"), ("step.hold", "7")],
         &[("noise.std", "4"), ("pin.width", "0.08"), ("pin.height", "0.25")],
+        // The arm sweeps into the pin below the ball (an arm–pin touch ends the track without a
+        // hit), and lower still it drags on the ground (arm–ground contacts during probe passes).
+        &[("arm.height", "0.2")],
+        &[("arm.height", "0.06"), ("link1.radius", "0.07"), ("link2.radius", "0.07")],
     ];
     for sets in variants {
         let mut config = SceneConfig::default();

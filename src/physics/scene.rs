@@ -45,8 +45,11 @@ struct SceneGeoms {
 enum PairKind {
     /// Anything against the ground; `ball` when the other geom is the ball.
     Ground { ball: bool },
+    /// Link 1 or 2 against the ball.
     ArmBall,
+    /// Ball against pin.
     BallPin,
+    /// Link 1 or 2 against the pin.
     ArmPin,
 }
 
@@ -97,7 +100,7 @@ struct BattingContacts {
     arm_ball_touched: bool,
     /// The pass found a ball–ground contact.
     ball_ground_touched: bool,
-    /// An [`PairMode::ArmProbe`] pass found the arm touching the ball or the pin.
+    /// A [`PairMode::ArmProbe`] pass found the arm touching the ball or the pin.
     arm_touched_ball_or_pin: bool,
 }
 
@@ -432,7 +435,7 @@ impl Scene {
     /// tells whether it stands; a probe that found a touch has its contact joints discarded.
     fn track_probe_stands(&mut self) -> bool {
         let next = self.substeps as usize + 1;
-        if !self.track.as_ref().is_some_and(|t| t.state(next).is_some()) {
+        if self.track.as_ref().is_none_or(|t| t.state(next).is_none()) {
             return false;
         }
         self.collide(PairMode::ArmProbe);

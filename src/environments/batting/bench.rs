@@ -124,7 +124,7 @@ fn total(threads: usize, wall: Duration, parts: &[EpisodeRun]) -> BenchRun {
 }
 
 /// Runs episodes `0..episodes` for both pre-hit simulations in alternating blocks of [`BLOCK`],
-/// on `threads` threads (1: serially); returns each simulation's run and its episodes.
+/// serially or on all rayon threads; returns each simulation's run and its episodes.
 fn run_both(
     config: &SceneConfig,
     episodes: usize,
@@ -139,9 +139,10 @@ fn run_both(
         for (p, &pre_hit) in paths.iter().enumerate() {
             let start = Instant::now();
             let one = |i| timed_episode(config, pre_hit, i, steps);
-            let parts: Vec<EpisodeRun> = match parallel {
-                true => indices.clone().into_par_iter().map(one).collect(),
-                false => indices.clone().map(one).collect(),
+            let parts: Vec<EpisodeRun> = if parallel {
+                indices.clone().into_par_iter().map(one).collect()
+            } else {
+                indices.clone().map(one).collect()
             };
             walls[p] += start.elapsed();
             runs[p].extend(parts);

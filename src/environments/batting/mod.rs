@@ -274,6 +274,8 @@ impl Environment for Batting {
         }
     }
 
+    /// The episodes' `dWorldStep` calls (the same on both pre-hit simulations; building a
+    /// configuration's track once per process is counted by [`PreHitTrack::world_steps`]).
     fn physics_steps(&self) -> u64 {
         self.finished_physics_steps + self.scene.as_ref().map_or(0, Scene::world_steps)
     }
