@@ -24,7 +24,8 @@ pub enum BattingCommand {
     /// Replay one episode of 12 actions on the canonical scene (SPEC §3.1).
     Simulate(SimulateArgs),
     /// ODE sub-steps per second, µs per sub-step and per episode, and the share of time inside
-    /// dWorldStep, on one thread and on all cores.
+    /// dWorldStep, on one thread and on all cores, with ball and pin simulated and tabulated
+    /// before the first touch, side by side.
     Bench(BenchArgs),
 }
 

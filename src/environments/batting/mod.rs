@@ -4,7 +4,9 @@
 //! State (φ1, φ̇1, φ2, φ̇2); actions a1 (index 0) and a2 (index 1), each held for `step.hold`
 //! sub-steps with torque noise δ ~ N(0, 1) per joint drawn once per action from the episode's own
 //! stream; reward = the carry, on the decision step of the first arm–ball contact, written back by
-//! [`Environment::settle_rewards`] after the flight.
+//! [`Environment::settle_rewards`] after the flight. By default ball and pin follow the
+//! configuration's pre-hit track until the arm first touches either ([`PreHit`]; issue 4), which
+//! changes no bit of any result.
 
 mod bench;
 mod replay;
