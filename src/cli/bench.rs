@@ -56,7 +56,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     if args.fig6 {
         let cfg = Fig6Config::default();
         let floor = physics_bench(&cfg.scene, 2000, cfg.steps).map_err(|e| CliError::Invalid(e.to_string()))?;
-        let step_cost = floor.serial.wall.as_secs_f64() / floor.serial.substeps as f64;
+        let step_cost = floor.tabulated.serial.wall.as_secs_f64() / floor.tabulated.serial.substeps as f64;
         let t = Instant::now();
         let rows = batting_fig6::run_rows(&cfg, Shard::ALL, &quiet);
         let wall = t.elapsed().as_secs_f64();
@@ -68,7 +68,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             cfg.trials,
             cfg.iterations,
             step_cost * 1e6,
-            100.0 * floor.serial.world_step_share(),
+            100.0 * floor.tabulated.serial.world_step_share(),
             wall / physics_floor
         );
     }
