@@ -23,5 +23,5 @@ pub fn second_moment(blocks: &[&WeightedBlock]) -> DMatrix<f64> {
 /// factorised it.
 pub fn generalization_error_estimate(u: &DMatrix<f64>, blocks: &[&WeightedBlock], ridge: f64) -> (f64, Solver) {
     let regression = Regression::new(blocks, ridge);
-    (u.component_mul(&regression.lhat_lhat_t()).sum(), regression.solver())
+    (u.component_mul(&regression.lhat_lhat_t(blocks)).sum(), regression.solver())
 }

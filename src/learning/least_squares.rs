@@ -55,7 +55,8 @@ pub struct WeightedBlock {
     /// w, length n.
     pub w: Vec<f64>,
     xtwx: DMatrix<f64>,
-    xtw2x: DMatrix<f64>,
+    /// `XᵀW²X`, computed on first use (only the criterion J needs it).
+    xtw2x: std::sync::OnceLock<DMatrix<f64>>,
 }
 
 impl WeightedBlock {
@@ -64,15 +65,21 @@ impl WeightedBlock {
         assert_eq!(x.nrows(), w.len(), "one weight per row");
         let wx = scale_rows(&x, &w);
         // `transpose() *` goes through the blocked matrix product (tr_mul is a loop of dots).
-        let wx_t = wx.transpose();
-        let xtwx = &wx_t * &x;
-        let xtw2x = &wx_t * &wx;
-        Self { x, w, xtwx, xtw2x }
+        let xtwx = wx.transpose() * &x;
+        Self { x, w, xtwx, xtw2x: std::sync::OnceLock::new() }
     }
 
     /// n, the number of rows.
     pub fn len(&self) -> usize {
         self.x.nrows()
+    }
+
+    /// `XᵀW²X` of this block.
+    pub fn xtw2x(&self) -> &DMatrix<f64> {
+        self.xtw2x.get_or_init(|| {
+            let wx = scale_rows(&self.x, &self.w);
+            wx.transpose() * &wx
+        })
     }
 
     /// `XᵀWX` of this block.
@@ -97,8 +104,8 @@ pub fn scale_rows(x: &DMatrix<f64>, w: &[f64]) -> DMatrix<f64> {
 
 /// The factorised regularised regression over stacked blocks: `L̂ = (XᵀWX + nλI)⁻¹XᵀW`.
 pub enum Regression {
-    /// The fast path: Cholesky of `A = XᵀWX + nλI`, with `XᵀW²X` kept for `L̂L̂ᵀ`.
-    Cholesky { chol: nalgebra::Cholesky<f64, nalgebra::Dyn>, xtw2x: DMatrix<f64> },
+    /// The fast path: Cholesky of `A = XᵀWX + nλI`.
+    Cholesky(nalgebra::Cholesky<f64, nalgebra::Dyn>),
     /// The fallback: thin SVD `U Σ Vᵀ` of `[√W X; √(nλ) I]`, the singular-value cut-off, √w and
     /// n (the first n rows of U belong to the data).
     Svd { svd: nalgebra::SVD<f64, nalgebra::Dyn, nalgebra::Dyn>, tol: f64, sqrt_w: Vec<f64>, n: usize },
@@ -110,16 +117,14 @@ impl Regression {
         let b = blocks[0].x.ncols();
         let n: usize = blocks.iter().map(|blk| blk.len()).sum();
         let mut a = DMatrix::<f64>::zeros(b, b);
-        let mut xtw2x = DMatrix::<f64>::zeros(b, b);
         for blk in blocks {
             a += &blk.xtwx;
-            xtw2x += &blk.xtw2x;
         }
         for i in 0..b {
             a[(i, i)] += n as f64 * ridge;
         }
         if let Some(chol) = well_conditioned_cholesky(a) {
-            return Regression::Cholesky { chol, xtw2x };
+            return Regression::Cholesky(chol);
         }
         let sqrt_w: Vec<f64> = blocks.iter().flat_map(|blk| blk.w.iter().map(|w| w.sqrt())).collect();
         let mut z = DMatrix::<f64>::zeros(n + b, b);
@@ -144,7 +149,7 @@ impl Regression {
     /// The branch taken.
     pub fn solver(&self) -> Solver {
         match self {
-            Regression::Cholesky { .. } => Solver::Cholesky,
+            Regression::Cholesky(_) => Solver::Cholesky,
             Regression::Svd { .. } => Solver::Svd,
         }
     }
@@ -152,7 +157,7 @@ impl Regression {
     /// The numerical rank.
     pub fn rank(&self) -> usize {
         match self {
-            Regression::Cholesky { xtw2x, .. } => xtw2x.nrows(),
+            Regression::Cholesky(chol) => chol.l_dirty().nrows(),
             Regression::Svd { svd, tol, .. } => svd.singular_values.iter().filter(|&&s| s > *tol).count(),
         }
     }
@@ -172,10 +177,16 @@ impl Regression {
         (v_sigma, u1_t)
     }
 
-    /// `L̂ L̂ᵀ = A⁻¹ (XᵀW²X) A⁻¹` (B × B), the variance operator of the criterion J.
-    pub fn lhat_lhat_t(&self) -> DMatrix<f64> {
+    /// `L̂ L̂ᵀ = A⁻¹ (XᵀW²X) A⁻¹` (B × B), the variance operator of the criterion J, for the
+    /// `blocks` this regression was built from.
+    pub fn lhat_lhat_t(&self, blocks: &[&WeightedBlock]) -> DMatrix<f64> {
         match self {
-            Regression::Cholesky { chol, xtw2x } => {
+            Regression::Cholesky(chol) => {
+                let b = blocks[0].x.ncols();
+                let mut xtw2x = DMatrix::<f64>::zeros(b, b);
+                for blk in blocks {
+                    xtw2x += blk.xtw2x();
+                }
                 let a_inv = chol.inverse();
                 &a_inv * xtw2x * &a_inv
             }
@@ -210,7 +221,7 @@ fn well_conditioned_cholesky(a: DMatrix<f64>) -> Option<nalgebra::Cholesky<f64, 
 pub fn iw_least_squares(blocks: &[&WeightedBlock], r: &[f64], ridge: f64) -> Fit {
     let regression = Regression::new(blocks, ridge);
     let theta = match &regression {
-        Regression::Cholesky { chol, .. } => {
+        Regression::Cholesky(chol) => {
             let b = blocks[0].x.ncols();
             let mut xtwr = DVector::<f64>::zeros(b);
             let mut offset = 0;
