@@ -8,8 +8,11 @@ use clap::Args;
 
 use super::CliError;
 use crate::environments::batting::bench as physics_bench;
-use crate::experiments::api_runner::Shard;
-use crate::experiments::batting_fig6::{self, Fig6Config};
+use std::sync::Arc;
+
+use crate::environments::batting::Batting;
+use crate::experiments::api_runner::{run_jobs, Point, Shard};
+use crate::experiments::batting_fig6::Fig6Config;
 use crate::experiments::chain_fig23::{self, Fig23Config};
 use crate::experiments::chain_fig4::{self, Fig4Config};
 use crate::report::progress::Progress;
@@ -57,18 +60,31 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         let cfg = Fig6Config::default();
         let floor = physics_bench(&cfg.scene, 2000, cfg.steps).map_err(|e| CliError::Invalid(e.to_string()))?;
         let step_cost = floor.tabulated.serial.wall.as_secs_f64() / floor.tabulated.serial.substeps as f64;
+        let scene = cfg.scene.clone();
+        let point = Point {
+            make_env: Arc::new(move || {
+                let mut env = Batting::new(scene.clone()).expect("the default scene is valid");
+                env.enable_step_timing();
+                env
+            }),
+            ..cfg.point(&cfg.scene)
+        };
         let t = Instant::now();
-        let rows = batting_fig6::run_rows(&cfg, Shard::ALL, &quiet);
+        let rows = run_jobs(&[point], &cfg.measurement(), cfg.seed, cfg.trials, Shard::ALL, &quiet);
         let wall = t.elapsed().as_secs_f64();
-        let steps: u64 = rows.iter().filter(|r| r.iteration == cfg.iterations).map(|r| r.physics_steps).sum();
+        let last: Vec<_> = rows.iter().filter(|r| r.iteration == cfg.iterations).collect();
+        let steps: u64 = last.iter().map(|r| r.physics_steps).sum();
+        let in_step: f64 = last.iter().map(|r| r.physics_time.as_secs_f64()).sum();
         let physics_floor = steps as f64 * step_cost / cores as f64;
+        println!("batting fig6 (4 strategies x {} trials x {} iterations): {wall:.3} s wall", cfg.trials, cfg.iterations);
+        println!("  ODE steps: {steps}; {:.3} us per step of the run's own dWorldStep time", 1e6 * in_step / steps as f64);
         println!(
-            "batting fig6 (4 strategies x {} trials x {} iterations): {wall:8.3} s, {steps} ODE steps, \
-             {:.2} us per step serial ({:.1} % inside dWorldStep), physics floor {physics_floor:.3} s, wall / floor {:.3}",
-            cfg.trials,
-            cfg.iterations,
+            "  share of wall time inside dWorldStep: {:.1} % ({in_step:.1} s over {cores} threads)",
+            100.0 * in_step / (wall * cores as f64)
+        );
+        println!(
+            "  single-step cost measured just before: {:.3} us (serial, random-action episodes); physics floor = steps x cost / cores = {physics_floor:.3} s; wall / floor = {:.3}",
             step_cost * 1e6,
-            100.0 * floor.tabulated.serial.world_step_share(),
             wall / physics_floor
         );
     }

@@ -94,6 +94,9 @@ pub struct TrialRow {
     pub transitions: usize,
     /// Physics steps simulated so far by this job (training and test environments).
     pub physics_steps: u64,
+    /// Wall time inside the physics step function so far, for benchmarks of environments that
+    /// time it (never written: it is not deterministic).
+    pub physics_time: std::time::Duration,
 }
 
 /// The strategies of a run: each fixed candidate, then AL.
@@ -176,8 +179,12 @@ where
             reward_samples: rec.reward_samples,
             transitions: rec.transitions,
             physics_steps: rec.physics_steps + test_env.physics_steps(),
+            physics_time: std::time::Duration::ZERO,
         });
     });
+    if let Some(last) = rows.last_mut() {
+        last.physics_time = env.physics_time() + test_env.physics_time();
+    }
     rows
 }
 
@@ -246,6 +253,7 @@ pub fn parse_trial_table(table: &Table, names: &[&str], candidates: usize) -> Re
                 reward_samples: int(&c[rest + 2], "reward_samples")?,
                 transitions: int(&c[rest + 3], "transitions")?,
                 physics_steps: c[rest + 4].parse().map_err(|_| bad("physics_steps"))?,
+                physics_time: std::time::Duration::ZERO,
             })
         })
         .collect()
