@@ -230,3 +230,26 @@ fn a_grid_basis_evaluates_the_same_gaussians_as_its_explicit_centres() {
         assert!(f[36 + a] == 1.0 && f.iter().filter(|v| **v != 0.0).count() == 19);
     }
 }
+
+#[test]
+fn exact_q_agrees_with_the_exact_long_horizon_performance_and_the_bellman_equation() {
+    let model = ChainModel::paper();
+    let pi = base_policy("RRRLLLRRRR", 0.3);
+    let q = model.exact_q(&pi, GAMMA);
+    // E_{P_I} E_π Q^π(s, a) is the infinite-horizon discounted return from the uniform start.
+    let mut value = 0.0;
+    for (s, qa) in q.iter().enumerate() {
+        value += 0.1 * (pi.prob(&ChainState(s), 0) * qa[0] + pi.prob(&ChainState(s), 1) * qa[1]);
+    }
+    let long = model.expected_performance(&pi, 400, GAMMA);
+    assert!((value - long).abs() < 1e-9, "E Q = {value}, 400-step performance = {long}");
+    // Bellman: Q(s,a) = R̄(s,a) + γ Σ P_T(s'|s,a) Σ π(a'|s') Q(s',a').
+    for s in 0..10 {
+        for a in 0..2 {
+            let next: f64 = (0..10)
+                .map(|s2| model.transition[s][a][s2] * (0..2).map(|a2| pi.prob(&ChainState(s2), a2) * q[s2][a2]).sum::<f64>())
+                .sum();
+            assert!((q[s][a] - model.expected_reward[s][a] - GAMMA * next).abs() < 1e-10, "Bellman residual at ({s}, {a})");
+        }
+    }
+}

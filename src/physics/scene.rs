@@ -515,11 +515,6 @@ impl Scene {
         self.ball_start
     }
 
-    /// The ball's velocity now.
-    pub fn ball_velocity(&self) -> Vector3<f64> {
-        self.sim.linear_velocity(self.ball)
-    }
-
     /// The pin's centre at creation.
     pub fn pin_position(&self) -> Vector3<f64> {
         self.pin_position
