@@ -292,12 +292,6 @@ impl Sim {
         unsafe { read3(ode::dBodyGetPosition(self.bodies[body.0])) }
     }
 
-    /// `body`'s linear velocity.
-    pub fn linear_velocity(&self, body: Body) -> Vector3<f64> {
-        // SAFETY: the body is alive; ODE returns a pointer to its 3 (+1 padding) velocity reals.
-        unsafe { read3(ode::dBodyGetLinearVel(self.bodies[body.0])) }
-    }
-
     /// `body`'s orientation as a rotation matrix.
     pub fn rotation(&self, body: Body) -> Matrix3<f64> {
         // SAFETY: the body is alive; ODE returns a pointer to its 12-real dMatrix3.
