@@ -85,6 +85,7 @@ fn dataset(v: &Value, behaviour: Policy<ChainState>) -> Dataset<ChainState> {
                 states: st,
                 actions: v["A"][m].as_array().unwrap().iter().map(action).collect(),
                 rewards: Some(f64s(&v["r"][m])),
+                terminated: false,
             }
         })
         .collect();

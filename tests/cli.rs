@@ -84,27 +84,34 @@ fn bad_input_exits_2_names_the_parameter_and_creates_no_output() {
 #[test]
 fn merged_shards_equal_the_unsharded_run() {
     let tmp = tempfile::tempdir().unwrap();
-    let run = |extra: &[&str], dir: &str| {
-        let dir = tmp.path().join(dir);
-        let mut args = vec!["batting", "sweep", "--set", "ball.angle=0.0,0.05", "--trials", "2", "--iterations", "1", "--criterion-repeats", "1", "--quiet", "--out", dir.to_str().unwrap()];
-        args.extend_from_slice(extra);
+    let experiments: [(&[&str], &[&str]); 2] = [
+        (&["batting", "sweep", "--set", "ball.angle=0.0,0.05"], &["sweep.csv", "grid.csv", "trials.csv", "config.toml", "sweep.svg"]),
+        (&["batting", "fig6"], &["curves.csv", "trials.csv", "config.toml", "figure6.svg"]),
+    ];
+    for (command, files) in experiments {
+        let run = |extra: &[&str], dir: &str| {
+            let dir = tmp.path().join(format!("{}-{dir}", command[1]));
+            let mut args = command.to_vec();
+            args.extend(["--trials", "2", "--iterations", "1", "--criterion-repeats", "1", "--quiet", "--out", dir.to_str().unwrap()]);
+            args.extend_from_slice(extra);
+            let out = activepi(&args);
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            dir
+        };
+        let whole = run(&[], "whole");
+        let shards: Vec<_> = (1..=3).map(|i| run(&["--shard", &format!("{i}/3")], &format!("s{i}"))).collect();
+        let merged = tmp.path().join(format!("{}-merged", command[1]));
+        let mut args = vec!["merge"];
+        args.extend(shards.iter().rev().map(|d| d.to_str().unwrap()));
+        args.extend(["--out", merged.to_str().unwrap(), "--quiet"]);
         let out = activepi(&args);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        dir
-    };
-    let whole = run(&[], "whole");
-    let shards: Vec<_> = (1..=3).map(|i| run(&["--shard", &format!("{i}/3")], &format!("s{i}"))).collect();
-    let merged = tmp.path().join("merged");
-    let mut args = vec!["merge"];
-    args.extend(shards.iter().rev().map(|d| d.to_str().unwrap()));
-    args.extend(["--out", merged.to_str().unwrap(), "--quiet"]);
-    let out = activepi(&args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    for f in ["sweep.csv", "grid.csv", "trials.csv", "config.toml", "sweep.svg"] {
-        assert!(read(&whole, f) == read(&merged, f), "{f} differs after merging");
+        for f in files {
+            assert!(read(&whole, f) == read(&merged, f), "{} {f} differs after merging", command[1]);
+        }
+        let missing = activepi(&["merge", shards[0].to_str().unwrap(), "--out", tmp.path().join("m2").to_str().unwrap()]);
+        assert_eq!(missing.status.code(), Some(2), "merging 1 of 3 shards must be refused");
     }
-    let missing = activepi(&["merge", shards[0].to_str().unwrap(), "--out", tmp.path().join("m2").to_str().unwrap()]);
-    assert_eq!(missing.status.code(), Some(2), "merging 1 of 3 shards must be refused");
 }
 
 #[test]

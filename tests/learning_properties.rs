@@ -253,3 +253,39 @@ fn exact_q_agrees_with_the_exact_long_horizon_performance_and_the_bellman_equati
         }
     }
 }
+
+/// A two-state environment: from state 0, action 1 ends the episode in the terminal state 1;
+/// action 0 stays in state 0.
+struct Corridor;
+
+impl activepi::learning::environment::Environment for Corridor {
+    type State = ChainState;
+    fn num_actions(&self) -> usize {
+        2
+    }
+    fn reset(&mut self, _seed: u64, _observe_rewards: bool) -> ChainState {
+        ChainState(0)
+    }
+    fn step(&mut self, action: usize) -> activepi::learning::environment::Step<ChainState> {
+        let terminal = action == 1;
+        activepi::learning::environment::Step { state: ChainState(action), reward: if terminal { 1.0 } else { 0.0 }, terminated: terminal }
+    }
+}
+
+#[test]
+fn a_transition_into_a_terminal_state_has_no_future_in_psi_hat() {
+    use activepi::learning::basis::Basis;
+    let basis = ChainBasis::paper();
+    let pi: Policy<ChainState> = Policy::Uniform { num_actions: 2 };
+    let data = collect(&mut Corridor, &pi, 30, 10, true, &mut stream(21, &[1]));
+    assert!(data.episodes.iter().all(|e| e.terminated && *e.actions.last().unwrap() == 1));
+    assert!(data.episodes.iter().any(|e| e.len() < 10), "episodes end early at the terminal state");
+    let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
+    let (mut row, mut phi) = (vec![0.0; 12], vec![0.0; 12]);
+    psi.psi(&ChainState(0), 1, &mut row).unwrap();
+    basis.features(&ChainState(0), 1, &mut phi);
+    assert_eq!(row, phi, "psi-hat of the terminal transition is phi itself");
+    psi.psi(&ChainState(0), 0, &mut row).unwrap();
+    basis.features(&ChainState(0), 0, &mut phi);
+    assert_ne!(row, phi, "a non-terminal transition subtracts the discounted next features");
+}

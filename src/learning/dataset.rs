@@ -16,6 +16,8 @@ pub struct Episode<S> {
     pub actions: Vec<usize>,
     /// N rewards, or `None` for a reward-free episode.
     pub rewards: Option<Vec<f64>>,
+    /// The last state is terminal (the episode ended early); otherwise the horizon truncated it.
+    pub terminated: bool,
 }
 
 impl<S> Episode<S> {
@@ -50,11 +52,15 @@ impl<S> Dataset<S> {
         self.episodes.iter().filter_map(|e| e.rewards.as_ref()).map(Vec::len).sum()
     }
 
-    /// Every transition as (s, a, s'), episode by episode.
-    pub fn samples(&self) -> impl Iterator<Item = (&S, usize, &S)> {
-        self.episodes
-            .iter()
-            .flat_map(|e| e.actions.iter().enumerate().map(move |(n, &a)| (&e.states[n], a, &e.states[n + 1])))
+    /// Every transition as (s, a, s', s' is terminal), episode by episode.
+    pub fn samples(&self) -> impl Iterator<Item = (&S, usize, &S, bool)> {
+        self.episodes.iter().flat_map(|e| {
+            let last = e.actions.len().saturating_sub(1);
+            e.actions
+                .iter()
+                .enumerate()
+                .map(move |(n, &a)| (&e.states[n], a, &e.states[n + 1], e.terminated && n == last))
+        })
     }
 }
 
@@ -85,6 +91,7 @@ pub fn run_episode<E: Environment>(
     let mut states = Vec::with_capacity(steps + 1);
     let mut actions = Vec::with_capacity(steps);
     let mut rewards = Vec::with_capacity(if with_rewards { steps } else { 0 });
+    let mut terminated = false;
     for _ in 0..steps {
         let action = policy.sample(&state, rng);
         let step = env.step(action);
@@ -94,6 +101,7 @@ pub fn run_episode<E: Environment>(
             rewards.push(step.reward);
         }
         if step.terminated {
+            terminated = true;
             break;
         }
     }
@@ -102,5 +110,5 @@ pub fn run_episode<E: Environment>(
         env.settle_rewards(&mut rewards);
         rewards
     });
-    Episode { states, actions, rewards }
+    Episode { states, actions, rewards, terminated }
 }

@@ -1,8 +1,11 @@
 //! The environment interface the learning core is generic over (SPEC §1.1, §1.2; STYLE "RL surface").
 //!
 //! An environment owns its random stream: [`Environment::reset`] seeds it, and
-//! [`Environment::step`] advances the world by one decision step. A horizon is a truncation decided
-//! by the data collector, not a terminal state of the environment.
+//! [`Environment::step`] advances the world by one decision step. The two ways an episode ends are
+//! kept apart: the environment reports a terminal state ([`Step::terminated`]: no future, so ψ̂ uses
+//! no next-state features), while the horizon N is a truncation decided by the data collector
+//! (the episode's last state still has a future). [`crate::learning::dataset::Episode::terminated`]
+//! records which one ended an episode.
 
 use std::fmt::Debug;
 use std::hash::Hash;

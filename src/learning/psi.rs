@@ -20,7 +20,8 @@ pub fn expected_features<S>(basis: &dyn Basis<S>, pi: &Policy<S>, s: &S, out: &m
     basis.expected_features(s, probs, out);
 }
 
-/// The pooled next-state averages that define ψ̂ on a pool of data sets.
+/// The pooled next-state averages that define ψ̂ on a pool of data sets. A transition into a
+/// terminal state has no future: its next-state features are zero.
 pub struct PsiHat<'b, S: State> {
     basis: &'b dyn Basis<S>,
     gamma: f64,
@@ -35,8 +36,12 @@ impl<'b, S: State> PsiHat<'b, S> {
         let mut sums: HashMap<(S::Key, usize), (Vec<f64>, usize)> = HashMap::new();
         let mut next = vec![0.0; b];
         for set in sets {
-            for (s, a, s_next) in set.samples() {
-                expected_features(basis, pi, s_next, &mut next);
+            for (s, a, s_next, terminal) in set.samples() {
+                if terminal {
+                    next.fill(0.0);
+                } else {
+                    expected_features(basis, pi, s_next, &mut next);
+                }
                 let (sum, count) = sums.entry((s.key(), a)).or_insert_with(|| (vec![0.0; b], 0));
                 sum.iter_mut().zip(&next).for_each(|(acc, x)| *acc += x);
                 *count += 1;
@@ -73,7 +78,7 @@ impl<'b, S: State> PsiHat<'b, S> {
         let n = set.transitions();
         let mut x = DMatrix::zeros(n, b);
         let mut row = vec![0.0; b];
-        for (i, (s, a, _)) in set.samples().enumerate() {
+        for (i, (s, a, _, _)) in set.samples().enumerate() {
             self.psi(s, a, &mut row).expect("every transition of a pooled data set is in the pool");
             for (j, v) in row.iter().enumerate() {
                 x[(i, j)] = *v;
@@ -90,11 +95,13 @@ pub fn feature_matrices<S>(basis: &dyn Basis<S>, pi: &Policy<S>, set: &Dataset<S
     let mut phi = DMatrix::zeros(n, b);
     let mut next = DMatrix::zeros(n, b);
     let mut row = vec![0.0; b];
-    for (i, (s, a, s_next)) in set.samples().enumerate() {
+    for (i, (s, a, s_next, terminal)) in set.samples().enumerate() {
         basis.features(s, a, &mut row);
         phi.row_mut(i).copy_from_slice(&row);
-        expected_features(basis, pi, s_next, &mut row);
-        next.row_mut(i).copy_from_slice(&row);
+        if !terminal {
+            expected_features(basis, pi, s_next, &mut row);
+            next.row_mut(i).copy_from_slice(&row);
+        }
     }
     (phi, next)
 }
