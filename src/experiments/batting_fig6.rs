@@ -100,6 +100,7 @@ impl Fig6Config {
         validate::discount("gamma", self.gamma)?;
         validate::non_negative("ridge", self.ridge)?;
         validate::nu("nu", self.nu)?;
+        validate::nu_for_estimator(self.nu, self.estimator)?;
         validate::in_range("initial-epsilon", self.initial_epsilon, 0.0, 1.0)?;
         validate::candidates("candidates", &self.candidates, NUM_ACTIONS)?;
         Ok(self.scene.validate()?)

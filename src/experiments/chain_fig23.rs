@@ -107,6 +107,7 @@ impl Fig23Config {
         validate::discount("gamma", self.gamma)?;
         validate::non_negative("ridge", self.ridge)?;
         validate::nu("nu", self.nu)?;
+        validate::nu_for_estimator(self.nu, self.estimator)?;
         validate::in_range("evaluation-epsilon", self.evaluation_epsilon, 0.0, 1.0)?;
         validate::in_range("success", self.success, 0.0, 1.0)?;
         validate::candidates("candidates", &self.candidates, NUM_ACTIONS)?;

@@ -74,6 +74,14 @@ pub fn nu(param: &str, value: Nu) -> Result<(), InvalidParameter> {
     }
 }
 
+/// IWCV chooses ν for the paper's estimator only: LSTD-Q takes a fixed ν.
+pub fn nu_for_estimator(nu: Nu, estimator: crate::learning::evaluation::Estimator) -> Result<(), InvalidParameter> {
+    if matches!(nu, Nu::Iwcv(_)) && estimator == crate::learning::evaluation::Estimator::LstdQ {
+        return Err(invalid("nu", "iwcv", "a number in [0, 1] with --estimator lstd-q (iwcv needs the bellman estimator)"));
+    }
+    Ok(())
+}
+
 /// Candidates (ε, α, μ): at least one, ε and μ in [0, 1], α a valid action when μ > 0.
 pub fn candidates(param: &str, specs: &[CandidateSpec], num_actions: usize) -> Result<(), InvalidParameter> {
     if specs.is_empty() {

@@ -92,9 +92,8 @@ pub fn evaluate_policy<'b, S: State + 'static>(
             Evaluation { fit: iw_least_squares(&refs, &rewards, params.ridge), nu }
         }
         Estimator::LstdQ => {
-            let nu = match params.nu {
-                Nu::Fixed(nu) => nu,
-                Nu::Iwcv(_) => 1.0,
+            let Nu::Fixed(nu) = params.nu else {
+                panic!("IWCV chooses ν for the Bellman-residual estimator only; LSTD-Q takes a fixed ν")
             };
             let (phis, nexts): (Vec<_>, Vec<_>) = sets.iter().map(|d| feature_matrices(basis, pi, d)).unzip();
             let phi = stack(&phis);
