@@ -71,8 +71,12 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>
         .x_label_area_size(36)
         .y_label_area_size(56)
         .build_cartesian_2d((x_min - pad_x)..(x_max + pad_x), (y_min - pad_y)..(y_max + pad_y))?;
+    let mut distinct: Vec<f64> = panel.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)).collect();
+    distinct.sort_by(f64::total_cmp);
+    distinct.dedup();
     chart
         .configure_mesh()
+        .x_labels(distinct.len().clamp(2, 12))
         .x_desc(&panel.x_label)
         .y_desc(&panel.y_label)
         .x_label_formatter(&tick_label)
