@@ -87,22 +87,9 @@ pub const METRICS: [&str; 2] = ["performance", "discounted_performance"];
 impl Fig6Config {
     /// Checks every parameter, the scene included, against its allowed range.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        for (name, v) in [
-            ("trials", self.trials),
-            ("iterations", self.iterations),
-            ("episodes", self.episodes),
-            ("steps", self.steps),
-            ("criterion-repeats", self.criterion_repeats),
-            ("test-episodes", self.test_episodes),
-        ] {
-            validate::count(name, v)?;
-        }
-        validate::discount("gamma", self.gamma)?;
-        validate::non_negative("ridge", self.ridge)?;
-        validate::nu("nu", self.nu)?;
-        validate::nu_for_estimator(self.nu, self.estimator)?;
+        validate::api_params(&self.api_params(), self.trials, NUM_ACTIONS)?;
+        validate::count("test-episodes", self.test_episodes)?;
         validate::in_range("initial-epsilon", self.initial_epsilon, 0.0, 1.0)?;
-        validate::candidates("candidates", &self.candidates, NUM_ACTIONS)?;
         Ok(self.scene.validate()?)
     }
 

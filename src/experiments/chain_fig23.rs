@@ -96,21 +96,9 @@ impl Default for Fig23Config {
 impl Fig23Config {
     /// Checks every parameter against its allowed range.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
-        for (name, v) in [
-            ("trials", self.trials),
-            ("episodes", self.episodes),
-            ("steps", self.steps),
-            ("criterion-repeats", self.criterion_repeats),
-        ] {
-            validate::count(name, v)?;
-        }
-        validate::discount("gamma", self.gamma)?;
-        validate::non_negative("ridge", self.ridge)?;
-        validate::nu("nu", self.nu)?;
-        validate::nu_for_estimator(self.nu, self.estimator)?;
+        validate::api_params(&self.api_params(), self.trials, NUM_ACTIONS)?;
         validate::in_range("evaluation-epsilon", self.evaluation_epsilon, 0.0, 1.0)?;
         validate::in_range("success", self.success, 0.0, 1.0)?;
-        validate::candidates("candidates", &self.candidates, NUM_ACTIONS)?;
         if self.base_policies.is_empty() {
             return Err(invalid("base-policies", "[]", "at least one policy of 10 letters L/R"));
         }

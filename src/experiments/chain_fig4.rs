@@ -83,23 +83,10 @@ impl Default for Fig4Config {
 impl Fig4Config {
     /// Checks every parameter against its allowed range.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
-        for (name, v) in [
-            ("trials", self.trials),
-            ("iterations", self.iterations),
-            ("episodes", self.episodes),
-            ("steps", self.steps),
-            ("criterion-repeats", self.criterion_repeats),
-            ("test-episodes", self.test_episodes),
-            ("test-steps", self.test_steps),
-        ] {
-            validate::count(name, v)?;
-        }
-        validate::discount("gamma", self.gamma)?;
-        validate::non_negative("ridge", self.ridge)?;
-        validate::nu("nu", self.nu)?;
-        validate::nu_for_estimator(self.nu, self.estimator)?;
-        validate::in_range("success", self.success, 0.0, 1.0)?;
-        validate::candidates("candidates", &self.candidates, NUM_ACTIONS)
+        validate::api_params(&self.api_params(), self.trials, NUM_ACTIONS)?;
+        validate::count("test-episodes", self.test_episodes)?;
+        validate::count("test-steps", self.test_steps)?;
+        validate::in_range("success", self.success, 0.0, 1.0)
     }
 
     fn api_params(&self) -> ApiParams {

@@ -4,6 +4,7 @@
 use thiserror::Error;
 
 use crate::learning::evaluation::Nu;
+use crate::learning::iteration::ApiParams;
 use crate::learning::policy::CandidateSpec;
 
 /// A parameter outside its allowed range.
@@ -80,6 +81,25 @@ pub fn nu_for_estimator(nu: Nu, estimator: crate::learning::evaluation::Estimato
         return Err(invalid("nu", "iwcv", "a number in [0, 1] with --estimator lstd-q (iwcv needs the bellman estimator)"));
     }
     Ok(())
+}
+
+/// Every parameter of the policy-iteration loop (SPEC §1.4–§1.7) plus the trial count, shared by
+/// every experiment: counts ≥ 1, γ ∈ (0, 1), λ ≥ 0, ν, and the candidates over `num_actions`.
+pub fn api_params(p: &ApiParams, trials: usize, num_actions: usize) -> Result<(), InvalidParameter> {
+    for (name, v) in [
+        ("trials", trials),
+        ("iterations", p.iterations),
+        ("episodes", p.episodes),
+        ("steps", p.steps),
+        ("criterion-repeats", p.criterion_repeats),
+    ] {
+        count(name, v)?;
+    }
+    discount("gamma", p.fit.gamma)?;
+    non_negative("ridge", p.fit.ridge)?;
+    nu("nu", p.fit.nu)?;
+    nu_for_estimator(p.fit.nu, p.fit.estimator)?;
+    candidates("candidates", &p.candidates, num_actions)
 }
 
 /// Candidates (ε, α, μ): at least one, ε and μ in [0, 1], α a valid action when μ > 0.
