@@ -1,6 +1,6 @@
 # activepi — two commands on a fresh machine: `make run` and `make test`.
 
-DEBIAN_PACKAGES := libode-dev libclang-dev pkg-config
+DEBIAN_PACKAGES := libode-dev libclang-dev pkg-config libfontconfig1-dev libfreetype-dev fonts-dejavu-core
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/activepi
 

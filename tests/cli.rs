@@ -20,7 +20,7 @@ fn summary(dir: &Path) -> serde_json::Value {
 fn serial_and_two_thread_runs_write_byte_identical_csv_files() {
     let tmp = tempfile::tempdir().unwrap();
     for (cmd, files) in [
-        (vec!["chain", "fig4", "--trials", "8"], vec!["curves.csv", "trials.csv", "config.toml"]),
+        (vec!["chain", "fig4", "--trials", "8"], vec!["curves.csv", "trials.csv", "config.toml", "figure4.svg", "figure4.png"]),
         (vec!["chain", "fig23", "--trials", "6"], vec!["curves.csv", "trials.csv", "config.toml"]),
         (vec!["batting", "fig6", "--trials", "2", "--iterations", "1", "--criterion-repeats", "2"], vec!["curves.csv", "trials.csv"]),
     ] {
@@ -36,6 +36,9 @@ fn serial_and_two_thread_runs_write_byte_identical_csv_files() {
         for f in &files {
             assert!(read(&dirs[0], f) == read(&dirs[1], f), "{} {f} differs between 1 and 2 threads", cmd[1]);
         }
+        let figure = std::fs::read_dir(&dirs[0]).unwrap().filter_map(Result::ok).find(|e| e.file_name().to_string_lossy().ends_with(".png"));
+        let png = read(&dirs[0], &figure.expect("a PNG figure is written").file_name().to_string_lossy());
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "the PNG figure has the PNG signature");
         let (a, b) = (summary(&dirs[0]), summary(&dirs[1]));
         let strip = |mut v: serde_json::Value| {
             v.as_object_mut().unwrap().remove("timing");

@@ -93,7 +93,7 @@ pub fn write_run<C: Serialize>(dir: &Path, info: &RunInfo, config: &C, output: &
     }
     let out = OutputDir::create(dir).map_err(io)?;
     for (name, contents) in &output.files {
-        out.write(name, contents.as_bytes()).map_err(io)?;
+        out.write(name, contents).map_err(io)?;
     }
     out.write("config.toml", config_toml.as_bytes()).map_err(io)?;
     let json = serde_json::to_string_pretty(&summary).expect("JSON of plain values");

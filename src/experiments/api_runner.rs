@@ -291,7 +291,7 @@ pub fn totals(rows: &[TrialRow]) -> serde_json::Value {
 /// How a single-point experiment draws its figure: file name, title, and one panel per
 /// (metric, panel title, y label).
 pub struct FigureSpec {
-    /// File name (`figure4.svg`).
+    /// File stem (`figure4`: `figure4.svg` and `figure4.png`).
     pub file: &'static str,
     /// Figure title.
     pub title: &'static str,
@@ -345,16 +345,14 @@ pub fn single_point_output(rows: &[TrialRow], names: &[&str], candidates: usize,
         .iter()
         .map(|(metric, title, y)| curves.panel(title, "iteration", y, metric, &labels, false))
         .collect();
-    let svg = crate::report::plot::render_svg(figure.title, &panels).expect("an SVG renders into memory");
+
     let mut summary = totals(rows);
     summary["final"] = serde_json::Value::Object(final_means);
     summary["paired_final_AL_minus_fixed"] = paired_final(rows, 0, 0);
-    super::RunOutput {
-        files: vec![
-            ("curves.csv".into(), curves.table().to_csv()),
-            ("trials.csv".into(), trial_table(rows, names, candidates).to_csv()),
-            (figure.file.to_string(), svg),
-        ],
-        summary,
-    }
+    let mut files = vec![
+        ("curves.csv".to_string(), curves.table().to_csv().into_bytes()),
+        ("trials.csv".to_string(), trial_table(rows, names, candidates).to_csv().into_bytes()),
+    ];
+    files.extend(crate::report::plot::figure_files(figure.file, figure.title, &panels));
+    super::RunOutput { files, summary }
 }

@@ -141,7 +141,7 @@ pub fn initial_policy(basis: &Arc<dyn Basis<BattingState>>, epsilon: f64) -> Pol
 /// The figure: total reward against iteration, one line per strategy, standard-error bars.
 pub fn figure() -> FigureSpec {
     FigureSpec {
-        file: "figure6.svg",
+        file: "figure6",
         title: "Ball batting: active policy iteration (Figure 6)",
         panels: vec![
             ("performance", "Total carry of 20 test episodes", "performance"),

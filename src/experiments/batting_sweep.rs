@@ -10,7 +10,7 @@ use super::RunOutput;
 use crate::learning::iteration::Strategy;
 use crate::physics::scene_config::{SceneConfig, SceneError};
 use crate::report::files::{num, Table};
-use crate::report::plot::{render_svg, Line, Panel};
+use crate::report::plot::{figure_files, Line, Panel};
 use crate::report::progress::Progress;
 use crate::report::stats::Stats;
 
@@ -158,16 +158,14 @@ pub fn output(cfg: &SweepConfig, rows: &[TrialRow]) -> RunOutput {
                 .collect(),
         })
         .collect();
-    let svg = render_svg("Batting sweep: final performance", &panels).expect("an SVG renders into memory");
+
     let mut summary = totals(rows);
     summary["grid_points"] = serde_json::json!(grid.len());
-    RunOutput {
-        files: vec![
-            ("sweep.csv".into(), sweep.to_csv()),
-            ("grid.csv".into(), grid_table.to_csv()),
-            ("trials.csv".into(), trial_table(rows, &METRICS, cfg.base.candidates.len()).to_csv()),
-            ("sweep.svg".into(), svg),
-        ],
-        summary,
-    }
+    let mut files = vec![
+        ("sweep.csv".to_string(), sweep.to_csv().into_bytes()),
+        ("grid.csv".to_string(), grid_table.to_csv().into_bytes()),
+        ("trials.csv".to_string(), trial_table(rows, &METRICS, cfg.base.candidates.len()).to_csv().into_bytes()),
+    ];
+    files.extend(figure_files("sweep", "Batting sweep: final performance", &panels));
+    RunOutput { files, summary }
 }

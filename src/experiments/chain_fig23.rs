@@ -20,6 +20,7 @@ use crate::learning::iteration::{argmin_lowest, mean_criterion, ApiParams, Impro
 use crate::learning::policy::{CandidateSpec, Greedy, Policy};
 use crate::learning::rng::{trial_stream, Purpose};
 use crate::report::files::{num, Table};
+use crate::report::plot::figure_files;
 use crate::report::progress::Progress;
 use crate::report::stats::spearman;
 
@@ -212,18 +213,16 @@ pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
             .map(|b| curves.panel(&format!("'{b}'"), "sampling policy k", label, metric, std::slice::from_ref(b), true))
             .collect()
     };
-    let fig2 = crate::report::plot::render_svg("True generalisation error G (Figure 2)", &panels("G", "G"))
-        .expect("an SVG renders into memory");
-    let fig3 = crate::report::plot::render_svg("Estimated generalisation error J (Figure 3)", &panels("J", "J"))
-        .expect("an SVG renders into memory");
+
     let transitions = rows.len() * cfg.episodes * cfg.steps * (1 + cfg.criterion_repeats);
+    let mut files = vec![
+        ("curves.csv".to_string(), curves.table().to_csv().into_bytes()),
+        ("trials.csv".to_string(), trials.to_csv().into_bytes()),
+    ];
+    files.extend(figure_files("figure2", "True generalisation error G (Figure 2)", &panels("G", "G")));
+    files.extend(figure_files("figure3", "Estimated generalisation error J (Figure 3)", &panels("J", "J")));
     RunOutput {
-        files: vec![
-            ("curves.csv".into(), curves.table().to_csv()),
-            ("trials.csv".into(), trials.to_csv()),
-            ("figure2.svg".into(), fig2),
-            ("figure3.svg".into(), fig3),
-        ],
+        files,
         summary: serde_json::json!({
             "reward_samples": rows.len() * cfg.episodes * cfg.steps,
             "transitions": transitions,

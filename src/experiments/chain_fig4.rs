@@ -109,7 +109,7 @@ pub const METRICS: [&str; 2] = ["performance", "exact_performance"];
 /// The figure: Monte-Carlo and exact performance against iteration.
 pub fn figure() -> FigureSpec {
     FigureSpec {
-        file: "figure4.svg",
+        file: "figure4",
         title: "Chain walk: active policy iteration (Figure 4)",
         panels: vec![
             ("performance", "Performance (50 test episodes)", "performance"),

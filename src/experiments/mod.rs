@@ -15,15 +15,8 @@ pub mod validate;
 /// adds the resolved configuration, seed, version and timing when it writes them.
 #[derive(Clone, Debug)]
 pub struct RunOutput {
-    /// Result files in writing order.
-    pub files: Vec<(String, String)>,
+    /// Result files (name, bytes) in writing order.
+    pub files: Vec<(String, Vec<u8>)>,
     /// Experiment-specific summary fields.
     pub summary: serde_json::Value,
-}
-
-impl RunOutput {
-    /// The contents of result file `name`.
-    pub fn file(&self, name: &str) -> Option<&str> {
-        self.files.iter().find(|(n, _)| n == name).map(|(_, c)| c.as_str())
-    }
 }

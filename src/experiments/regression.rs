@@ -66,7 +66,8 @@ pub fn compare(dir: &Path, runs: &[CiRun]) -> Result<Vec<Difference>, String> {
         for (name, contents) in run.output.files.iter().filter(|(n, _)| n.ends_with(".csv")) {
             let path = dir.join(run.name).join(name);
             let stored = Table::read(&path)?;
-            let fresh = Table::parse(contents).map_err(|e| format!("{}/{name}: {e}", run.name))?;
+            let text = std::str::from_utf8(contents).map_err(|e| format!("{}/{name}: {e}", run.name))?;
+            let fresh = Table::parse(text).map_err(|e| format!("{}/{name}: {e}", run.name))?;
             differences.extend(compare_tables(&format!("{}/{name}", run.name), &stored, &fresh, TOLERANCE));
         }
     }
@@ -78,7 +79,7 @@ pub fn store(dir: &Path, runs: &[CiRun]) -> std::io::Result<()> {
     for run in runs {
         let out = OutputDir::create(&dir.join(run.name))?;
         for (name, contents) in &run.output.files {
-            out.write(name, contents.as_bytes())?;
+            out.write(name, contents)?;
         }
         out.write("config.toml", run.config.as_bytes())?;
     }

@@ -1,5 +1,5 @@
-//! Plots of result curves with error bars, drawn like the paper's figures (SPEC §4): SVG through
-//! plotters. Fixed strategies are dotted, active learning is solid, as in Figures 4 and 6.
+//! Plots of result curves with error bars, drawn like the paper's figures (SPEC §4): SVG and PNG
+//! through plotters. Fixed strategies are dotted, active learning is solid, as in Figures 4 and 6.
 
 use plotters::prelude::*;
 
@@ -42,20 +42,48 @@ fn tick_label(x: &f64) -> String {
     text.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
+/// The picture size of a figure with `panels` side by side.
+fn size(panels: &[Panel]) -> (u32, u32) {
+    ((480 * panels.len() as u32).max(640), 420)
+}
+
+/// Draws the title and the panels side by side (one row) onto `root`.
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, title: &str, panels: &[Panel]) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = root.titled(title, ("sans-serif", 20)).map_err(|e| e.to_string())?;
+    for (panel, area) in panels.iter().zip(root.split_evenly((1, panels.len()))) {
+        draw_panel(&area, panel).map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
 /// Renders `panels` side by side (one row) into an SVG document.
 pub fn render_svg(title: &str, panels: &[Panel]) -> Result<String, String> {
     let mut svg = String::new();
-    {
-        let width = 480 * panels.len() as u32;
-        let root = SVGBackend::with_string(&mut svg, (width.max(640), 420)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let root = root.titled(title, ("sans-serif", 20)).map_err(|e| e.to_string())?;
-        for (panel, area) in panels.iter().zip(root.split_evenly((1, panels.len()))) {
-            draw_panel(&area, panel).map_err(|e| e.to_string())?;
-        }
-        root.present().map_err(|e| e.to_string())?;
-    }
+    draw(SVGBackend::with_string(&mut svg, size(panels)).into_drawing_area(), title, panels)?;
     Ok(svg)
+}
+
+/// Renders the same figure as a PNG image (text through the system's fonts, via fontconfig).
+pub fn render_png(title: &str, panels: &[Panel]) -> Result<Vec<u8>, String> {
+    let (w, h) = size(panels);
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    draw(BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area(), title, panels)?;
+    let mut png_bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut png_bytes, w, h);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+    writer.write_image_data(&rgb).map_err(|e| e.to_string())?;
+    writer.finish().map_err(|e| e.to_string())?;
+    Ok(png_bytes)
+}
+
+/// A figure in both formats: `<stem>.svg` and `<stem>.png`, as result files.
+pub fn figure_files(stem: &str, title: &str, panels: &[Panel]) -> Vec<(String, Vec<u8>)> {
+    let svg = render_svg(title, panels).expect("an SVG renders into memory");
+    let png = render_png(title, panels).expect("a PNG renders into memory");
+    vec![(format!("{stem}.svg"), svg.into_bytes()), (format!("{stem}.png"), png)]
 }
 
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, panel: &Panel) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
