@@ -168,3 +168,23 @@ fn figure6_at_reduced_scale_is_finite_non_negative_and_learning_does_not_lower_i
     let s = summary(tmp.path());
     assert!(s["physics_steps"].as_u64().unwrap() > 0 && s["reward_samples"].as_u64().unwrap() == 4 * 4 * 2 * 20 * 12);
 }
+
+#[test]
+fn a_runs_resolved_config_toml_reproduces_it_through_config() {
+    let tmp = tempfile::tempdir().unwrap();
+    let first = tmp.path().join("first");
+    let out = activepi(&["chain", "fig4", "--trials", "4", "--seed", "9", "--ridge", "0.01", "--quiet", "--out", first.to_str().unwrap()]);
+    assert!(out.status.success());
+    let again = tmp.path().join("again");
+    let config = first.join("config.toml");
+    let out = activepi(&["chain", "fig4", "--config", config.to_str().unwrap(), "--quiet", "--out", again.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(read(&first, "trials.csv") == read(&again, "trials.csv"), "fig4 rerun from its config.toml differs");
+
+    let stored = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/ci/batting-sweep");
+    let sweep = tmp.path().join("sweep");
+    let config = stored.join("config.toml");
+    let out = activepi(&["batting", "sweep", "--config", config.to_str().unwrap(), "--quiet", "--out", sweep.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(read(&stored, "sweep.csv") == read(&sweep, "sweep.csv"), "the sweep rerun from its config.toml differs");
+}

@@ -8,7 +8,7 @@ use clap::Args;
 
 use super::batting::apply_sets;
 use super::flags::{load, IterationFlags, LearningFlags};
-use super::output::{write_run, write_shard, RunInfo, RunOptions};
+use super::output::{read_config, write_run, write_shard, RunInfo, RunOptions};
 use super::CliError;
 use crate::experiments::api_runner::{job_count, trial_table, Shard};
 use crate::experiments::batting_fig6::{self, Fig6Config};
@@ -46,8 +46,10 @@ pub struct Fig6Args {
 #[derive(Debug, Args)]
 pub struct SweepArgs {
     /// A swept scene parameter and its values (repeatable; the first varies slowest), e.g.
-    /// `--set ball.distance=0.85,0.95,1.05 --set noise.std=0.5,1`.
-    #[arg(long = "set", value_name = "KEY=V1,V2,...", required = true)]
+    /// `--set ball.distance=0.85,0.95,1.05 --set noise.std=0.5,1`. With `--config` (a sweep's
+    /// `config.toml`: `[base]` and `[[axes]]`), an axis given here replaces the file's axis of the
+    /// same key, and other axes are appended.
+    #[arg(long = "set", value_name = "KEY=V1,V2,...")]
     set: Vec<String>,
     #[command(flatten)]
     common: BattingRunFlags,
@@ -96,15 +98,26 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
 pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
     let started = Instant::now();
     let common = &args.common;
-    let base = resolve(load(&common.run)?, common);
+    let file: SweepConfig = match &common.run.config {
+        Some(path) => read_config(path)?,
+        None => SweepConfig { base: Fig6Config::default(), axes: Vec::new() },
+    };
+    let base = resolve(file.base, common);
     base.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
-    let axes = args
+    let given = args
         .set
         .iter()
         .map(|s| parse_axis(s).map_err(|e| CliError::Invalid(format!("--set: {e}"))))
         .collect::<Result<Vec<_>, _>>()?;
-    if let Some(key) = axes.iter().enumerate().find_map(|(i, a)| axes[..i].iter().any(|b| b.key == a.key).then(|| a.key.clone())) {
+    if let Some(key) = given.iter().enumerate().find_map(|(i, a)| given[..i].iter().any(|b| b.key == a.key).then(|| a.key.clone())) {
         return Err(CliError::Invalid(format!("--set: scene parameter {key} is swept twice; give its values once")));
+    }
+    let mut axes: Vec<_> = file.axes.into_iter().filter(|a| !given.iter().any(|g| g.key == a.key)).collect();
+    axes.extend(given);
+    if axes.is_empty() {
+        return Err(CliError::Invalid(
+            "invalid value for `--set`: none given (allowed: at least one KEY=V1,V2,... here or as [[axes]] in --config)".into(),
+        ));
     }
     let cfg = SweepConfig { base, axes };
     let scenes = cfg.scenes().map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
