@@ -53,6 +53,8 @@ fn bad_input_exits_2_names_the_parameter_and_creates_no_output() {
     let tmp = tempfile::tempdir().unwrap();
     let bad_config = tmp.path().join("bad.toml");
     std::fs::write(&bad_config, "trials = 3\nbogus_key = 1\n").unwrap();
+    let tau_config = tmp.path().join("tau.toml");
+    std::fs::write(&tau_config, "improvement = { kind = \"softmax\", tau = -1.0 }\n").unwrap();
     let eps_config = tmp.path().join("eps.toml");
     std::fs::write(&eps_config, "[[candidates]]\nepsilon = 1.5\nalpha = 1\nmu = 0.8\n").unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
@@ -65,6 +67,7 @@ fn bad_input_exits_2_names_the_parameter_and_creates_no_output() {
         (vec!["chain", "fig4", "--gamma", "nan"], "gamma"),
         (vec!["chain", "fig4", "--config", bad_config.to_str().unwrap()], "bogus_key"),
         (vec!["chain", "fig4", "--config", eps_config.to_str().unwrap()], "epsilon"),
+        (vec!["chain", "fig4", "--config", tau_config.to_str().unwrap()], "improvement.tau"),
         (vec!["chain", "fig4", "--config", "/nonexistent/file.toml"], "--config"),
         (vec!["chain", "fig4", "--no-such-flag"], "--no-such-flag"),
         (vec!["batting", "fig6", "--set", "ball.mass=-1"], "ball.mass"),

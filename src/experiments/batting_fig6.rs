@@ -47,6 +47,9 @@ pub struct Fig6Config {
     pub estimator: Estimator,
     /// ε of the initial policy π₁ (built on the constant-Q greedy action a1).
     pub initial_epsilon: f64,
+    /// Policy improvement: ε-greedy with `ε_l = 2^−(l + offset)` (SPEC's schedule) or softmax
+    /// with temperature τ (SPEC §1.1), e.g. `improvement = { kind = "softmax", tau = 0.5 }`.
+    pub improvement: Improvement,
     /// Candidates (ε, α, μ); α is an action index (0 = a1, 1 = a2), omitted when μ = 0.
     pub candidates: Vec<CandidateSpec>,
     /// Test episodes per performance measurement.
@@ -69,6 +72,7 @@ impl Default for Fig6Config {
             j_mode: JMode::Cumulative,
             nu: Nu::Fixed(1.0),
             estimator: Estimator::Bellman,
+            improvement: Improvement::EpsilonGreedy { offset: 1 },
             initial_epsilon: 0.5,
             candidates: vec![
                 CandidateSpec { epsilon: 0.1, alpha: Some(0), mu: 0.7 },
@@ -88,6 +92,7 @@ impl Fig6Config {
     /// Checks every parameter, the scene included, against its allowed range.
     pub fn validate(&self) -> Result<(), ConfigError> {
         validate::api_params(&self.api_params(), self.trials, NUM_ACTIONS)?;
+        validate::improvement(self.improvement)?;
         validate::count("test-episodes", self.test_episodes)?;
         validate::in_range("initial-epsilon", self.initial_epsilon, 0.0, 1.0)?;
         Ok(self.scene.validate()?)
@@ -103,7 +108,7 @@ impl Fig6Config {
             j_mode: self.j_mode,
             fit: FitParams { gamma: self.gamma, ridge: self.ridge, nu: self.nu, estimator: self.estimator },
             candidates: self.candidates.clone(),
-            improvement: Improvement::EpsilonGreedy { offset: 1 },
+            improvement: self.improvement,
         }
     }
 

@@ -42,6 +42,9 @@ pub struct Fig4Config {
     pub nu: Nu,
     /// Estimator.
     pub estimator: Estimator,
+    /// Policy improvement: ε-greedy with `ε_l = 2^−(l + offset)` (SPEC's schedule) or softmax
+    /// with temperature τ (SPEC §1.1), e.g. `improvement = { kind = "softmax", tau = 0.5 }`.
+    pub improvement: Improvement,
     /// Candidates (ε, α, μ); α is an action index (0 = L, 1 = R).
     pub candidates: Vec<CandidateSpec>,
     /// Test episodes per performance measurement.
@@ -68,6 +71,7 @@ impl Default for Fig4Config {
             j_mode: JMode::Cumulative,
             nu: Nu::Fixed(1.0),
             estimator: Estimator::Bellman,
+            improvement: Improvement::EpsilonGreedy { offset: 0 },
             candidates: vec![
                 CandidateSpec { epsilon: 0.4, alpha: Some(RIGHT), mu: 0.8 },
                 CandidateSpec { epsilon: 0.4, alpha: Some(LEFT), mu: 0.8 },
@@ -84,6 +88,7 @@ impl Fig4Config {
     /// Checks every parameter against its allowed range.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
         validate::api_params(&self.api_params(), self.trials, NUM_ACTIONS)?;
+        validate::improvement(self.improvement)?;
         validate::count("test-episodes", self.test_episodes)?;
         validate::count("test-steps", self.test_steps)?;
         validate::in_range("success", self.success, 0.0, 1.0)
@@ -98,7 +103,7 @@ impl Fig4Config {
             j_mode: self.j_mode,
             fit: FitParams { gamma: self.gamma, ridge: self.ridge, nu: self.nu, estimator: self.estimator },
             candidates: self.candidates.clone(),
-            improvement: Improvement::EpsilonGreedy { offset: 0 },
+            improvement: self.improvement,
         }
     }
 }

@@ -4,7 +4,7 @@
 use thiserror::Error;
 
 use crate::learning::evaluation::Nu;
-use crate::learning::iteration::ApiParams;
+use crate::learning::iteration::{ApiParams, Improvement};
 use crate::learning::policy::CandidateSpec;
 
 /// A parameter outside its allowed range.
@@ -100,6 +100,16 @@ pub fn api_params(p: &ApiParams, trials: usize, num_actions: usize) -> Result<()
     nu("nu", p.fit.nu)?;
     nu_for_estimator(p.fit.nu, p.fit.estimator)?;
     candidates("candidates", &p.candidates, num_actions)
+}
+
+/// A softmax improvement needs τ > 0; the ε schedule's offset may be any integer.
+pub fn improvement(rule: Improvement) -> Result<(), InvalidParameter> {
+    match rule {
+        Improvement::Softmax { tau } if !(tau.is_finite() && tau > 0.0) => {
+            Err(invalid("improvement.tau", tau, "a finite number > 0"))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Candidates (ε, α, μ): at least one, ε and μ in [0, 1], α a valid action when μ > 0.
