@@ -33,11 +33,6 @@ impl Curves {
         self.values.get(&(series.to_string(), x, metric.to_string())).map(|v| Stats::of(v))
     }
 
-    /// The per-trial values of one curve point.
-    pub fn values(&self, series: &str, x: usize, metric: &str) -> &[f64] {
-        self.values.get(&(series.to_string(), x, metric.to_string())).map_or(&[], |v| v.as_slice())
-    }
-
     /// `curves.csv`.
     pub fn table(&self) -> Table {
         let mut t = Table::new(&CURVE_COLUMNS);

@@ -116,7 +116,6 @@ pub struct IterationRecord {
 /// J̄_k averaged over `repeats` reward-free draws (SPEC §1.5 steps 2–5), with candidate k's draws
 /// taken one after another from each draw's stream. `stored` are the rewarded sets H (used only in
 /// cumulative mode). Returns J̄ and the number of reward-free transitions simulated.
-#[allow(clippy::too_many_arguments)]
 pub fn mean_criterion<E: Environment>(
     env: &mut E,
     basis: &dyn Basis<E::State>,
