@@ -98,17 +98,3 @@ fn a_reward_free_episode_never_simulates_the_flight() {
     assert!(env.first_hit().is_some());
     assert_eq!(env.physics_steps(), 120);
 }
-
-#[test]
-fn the_batting_basis_has_110_functions_on_54_centres() {
-    use activepi::environments::batting::{batting_basis, BattingState};
-    use activepi::learning::basis::Basis;
-    let basis = batting_basis();
-    assert_eq!(basis.num_centres(), 54);
-    assert_eq!(Basis::<BattingState>::len(&basis), 110);
-    let mut phi = vec![0.0; 110];
-    basis.features(&BattingState([0.0; 4]), 0, &mut phi);
-    assert_eq!(phi[80], 1.0, "centre 40 is (0, 0, 0, 0)");
-    assert_eq!(phi[108], 1.0);
-    assert!(phi.iter().skip(1).step_by(2).all(|&x| x == 0.0), "action a2's features are zero");
-}

@@ -9,7 +9,7 @@ use clap::{Args, Subcommand};
 use serde_json::json;
 
 use super::CliError;
-use crate::environments::batting::{bench, replay, BenchRun, Noise, PreHit, Replay};
+use crate::environments::batting::{bench, ceiling, replay, BenchRun, Noise, PreHit, Replay, MAX_CEILING_STEPS};
 use crate::physics::scene_config::SceneConfig;
 
 /// Decision steps per batting episode (SPEC §3: N = 12).
@@ -29,9 +29,32 @@ pub enum BattingCommand {
     Bench(BenchArgs),
     /// Figure 6: active policy iteration against the fixed sampling policies k = 1, 2, 3.
     Fig6(super::batting_runs::Fig6Args),
-    /// A physics parameter sweep: Figure 6's strategies on the cartesian grid of `--set
-    /// KEY=V1,V2,...`.
+    /// A parameter sweep: Figure 6's strategies on the cartesian grid of `--set
+    /// KEY=V1,V2,...` over any numeric key of its configuration.
     Sweep(super::batting_runs::SweepArgs),
+    /// The ceiling: searches all 2^N open-loop action sequences with no noise and prints the best
+    /// ones with their hit step and carry.
+    Ceiling(CeilingArgs),
+}
+
+/// `activepi batting ceiling`.
+#[derive(Debug, Args)]
+pub struct CeilingArgs {
+    /// N, decision steps per sequence (1 to 20; 2^N sequences are simulated).
+    #[arg(long, short = 'N', default_value_t = EPISODE_STEPS, allow_negative_numbers = true)]
+    steps: usize,
+    /// How many of the best sequences to print (>= 1).
+    #[arg(long, default_value_t = 10, allow_negative_numbers = true)]
+    top: usize,
+    /// Sets a scene parameter (repeatable), as for `simulate`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Print the best sequences as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    threads: Option<u64>,
 }
 
 /// `activepi batting simulate`.
@@ -73,6 +96,7 @@ pub fn run(command: BattingCommand) -> Result<(), CliError> {
         BattingCommand::Bench(args) => run_bench(&args),
         BattingCommand::Fig6(args) => super::batting_runs::fig6(args),
         BattingCommand::Sweep(args) => super::batting_runs::sweep(args),
+        BattingCommand::Ceiling(args) => run_ceiling(&args),
     }
 }
 
@@ -81,7 +105,8 @@ pub fn scene_config(sets: &[String]) -> Result<SceneConfig, CliError> {
     apply_sets(SceneConfig::default(), sets)
 }
 
-/// `config` with every `KEY=VALUE` of `--set` applied, validated (SPEC §3.1).
+/// `config` with every `KEY=VALUE` of `--set` applied, validated (SPEC §3.1); keys may carry
+/// the `scene.` prefix that a run's `config.toml` gives them.
 pub fn apply_sets(mut config: SceneConfig, sets: &[String]) -> Result<SceneConfig, CliError> {
     for kv in sets {
         let (key, value) = kv.split_once('=').ok_or_else(|| {
@@ -90,7 +115,9 @@ pub fn apply_sets(mut config: SceneConfig, sets: &[String]) -> Result<SceneConfi
                 SceneConfig::keys().join(", ")
             ))
         })?;
-        config.set(key.trim(), value).map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
+        let key = key.trim();
+        let key = key.strip_prefix("scene.").unwrap_or(key);
+        config.set(key, value).map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
     }
     config.validate().map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
     Ok(config)
@@ -352,4 +379,41 @@ fn print_run(pre_hit: PreHit, run: &BenchRun) {
         100.0 * run.world_step_share(),
         1.0 / run.world_step_share()
     );
+}
+
+fn run_ceiling(args: &CeilingArgs) -> Result<(), CliError> {
+    if !(1..=MAX_CEILING_STEPS).contains(&args.steps) {
+        return Err(CliError::Invalid(format!(
+            "invalid value for `--steps`: {} (allowed: an integer in 1..={MAX_CEILING_STEPS})",
+            args.steps
+        )));
+    }
+    if args.top == 0 {
+        return Err(CliError::Invalid("invalid value for `--top`: 0 (allowed: an integer >= 1)".to_string()));
+    }
+    let config = scene_config(&args.set)?;
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = args.threads {
+        builder = builder.num_threads(n as usize);
+    }
+    let pool = builder.build().map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
+    let all = pool.install(|| ceiling(&config, args.steps)).map_err(|e| CliError::Invalid(e.to_string()))?;
+    let best = &all[..args.top.min(all.len())];
+    if args.json {
+        let rows: Vec<_> = best
+            .iter()
+            .map(|r| json!({"actions": r.action_string(), "hit_step": r.hit_step, "carry": r.carry}))
+            .collect();
+        let hits = all.iter().filter(|r| r.hit_step.is_some()).count();
+        let doc = json!({"steps": args.steps, "sequences": all.len(), "hitting_sequences": hits, "best": rows});
+        println!("{}", serde_json::to_string_pretty(&doc).expect("JSON of numbers"));
+    } else {
+        println!("best of {} open-loop sequences of {} actions (zero noise):", all.len(), args.steps);
+        println!("rank  actions               hit step  carry (m)");
+        for (i, r) in best.iter().enumerate() {
+            let hit = r.hit_step.map_or_else(|| "-".to_string(), |h| h.to_string());
+            println!("{:>4}  {:<20}  {:>8}  {:>9.4}", i + 1, r.action_string(), hit, r.carry);
+        }
+    }
+    Ok(())
 }

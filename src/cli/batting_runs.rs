@@ -6,13 +6,14 @@ use std::time::Instant;
 
 use clap::Args;
 
-use super::batting::apply_sets;
 use super::flags::{load, IterationFlags, LearningFlags};
 use super::output::{read_config, write_run, write_shard, RunInfo, RunOptions};
 use super::CliError;
 use crate::experiments::api_runner::{job_count, trial_table, Shard};
-use crate::experiments::batting_fig6::{self, Fig6Config};
-use crate::experiments::batting_sweep::{self, parse_axis, SweepConfig};
+use crate::experiments::batting_fig6::{self, Fig6Config, TestPolicy};
+use crate::experiments::batting_sweep::{self, Axis, SweepConfig, SHORT_FORMS};
+use crate::experiments::keys;
+use crate::learning::iteration::Strategy;
 use crate::report::progress::Progress;
 
 /// Options of both batting experiments.
@@ -25,6 +26,14 @@ pub struct BattingRunFlags {
     /// Test episodes per performance measurement (>= 1).
     #[arg(long, allow_negative_numbers = true)]
     test_episodes: Option<usize>,
+    /// The policy the test episodes follow: `evaluation` (the learned ε-greedy policy, the
+    /// paper's) or `greedy`.
+    #[arg(long, value_parser = parse_test_policy)]
+    test_policy: Option<TestPolicy>,
+    /// The strategies to run, comma-separated, from AL, k=1, k=2, k=3, on-policy, random
+    /// (default: the paper's k=1,k=2,k=3,AL).
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_strategy)]
+    strategies: Option<Vec<Strategy>>,
     /// Run only shard I of N (1 <= I <= N): every N-th job; `activepi merge` combines the shards.
     #[arg(long, value_name = "I/N", value_parser = parse_shard)]
     shard: Option<Shard>,
@@ -35,7 +44,9 @@ pub struct BattingRunFlags {
 /// `activepi batting fig6`.
 #[derive(Debug, Args)]
 pub struct Fig6Args {
-    /// Sets a scene parameter (repeatable), e.g. `--set ball.distance=0.9`.
+    /// Sets any numeric value of the run's `config.toml` by its dotted key (repeatable):
+    /// `--set ball.distance=0.9` (scene keys may drop `scene.`), `--set episodes=50`,
+    /// `--set basis.sigma=1.5`, `--set candidates.1.mu=0.5`; `--set list` lists the keys.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
     #[command(flatten)]
@@ -45,8 +56,9 @@ pub struct Fig6Args {
 /// `activepi batting sweep`.
 #[derive(Debug, Args)]
 pub struct SweepArgs {
-    /// A swept scene parameter and its values (repeatable; the first varies slowest), e.g.
-    /// `--set ball.distance=0.85,0.95,1.05 --set noise.std=0.5,1`. With `--config` (a sweep's
+    /// A swept parameter (any numeric key of Figure 6's `config.toml`, as for `fig6 --set`) and
+    /// its values (repeatable; the first varies slowest), e.g.
+    /// `--set ball.distance=0.85,0.95,1.05 --set episodes=20,50`. With `--config` (a sweep's
     /// `config.toml`: `[base]` and `[[axes]]`), an axis given here replaces the file's axis of the
     /// same key, and other axes are appended.
     #[arg(long = "set", value_name = "KEY=V1,V2,...")]
@@ -65,32 +77,59 @@ fn parse_shard(s: &str) -> Result<Shard, String> {
     Ok(Shard { index, count })
 }
 
+fn parse_test_policy(s: &str) -> Result<TestPolicy, String> {
+    match s {
+        "evaluation" => Ok(TestPolicy::Evaluation),
+        "greedy" => Ok(TestPolicy::Greedy),
+        _ => Err(format!("`{s}` is not one of: evaluation, greedy")),
+    }
+}
+
+fn parse_strategy(s: &str) -> Result<Strategy, String> {
+    s.parse()
+}
+
 fn resolve(base: Fig6Config, common: &BattingRunFlags) -> Fig6Config {
     let mut cfg = base;
     let f = &common.flags;
     crate::set_flags!(cfg, f, seed, trials, episodes, steps, ridge, criterion_repeats, nu, estimator, gamma);
     crate::set_flags!(cfg, common.iteration, iterations, j_mode);
-    crate::set_flags!(cfg, common, test_episodes);
+    crate::set_flags!(cfg, common, test_episodes, test_policy, strategies);
     cfg
+}
+
+/// `cfg` with every `--set KEY=VALUE` applied (`--set list` is refused with every key).
+fn apply_sets(mut cfg: Fig6Config, sets: &[String]) -> Result<Fig6Config, CliError> {
+    for kv in sets {
+        let invalid = |e: String| CliError::Invalid(format!("--set {kv}: {e}"));
+        let (key, value) = keys::split_assignment(kv).ok_or_else(|| {
+            invalid(format!("expected KEY=VALUE with KEY one of {}", keys::numeric_keys(&cfg).join(", ")))
+        })?;
+        let key = keys::resolve(&cfg, key, &SHORT_FORMS).map_err(|e| invalid(e.to_string()))?;
+        cfg = keys::set(&cfg, &key, value).map_err(|e| invalid(e.to_string()))?;
+    }
+    Ok(cfg)
 }
 
 /// Runs `activepi batting fig6`.
 pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     let started = Instant::now();
     let common = &args.common;
-    let mut cfg = resolve(load(&common.run)?, common);
-    cfg.scene = apply_sets(cfg.scene, &args.set)?;
+    let cfg = apply_sets(resolve(load(&common.run)?, common), &args.set)?;
     cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
     let out = common.run.out.clone().unwrap_or_else(|| PathBuf::from("results/batting-fig6"));
     let shard = common.shard.unwrap_or(Shard::ALL);
-    let jobs = job_count(&[cfg.candidates.len()], cfg.trials, shard);
+    let jobs = job_count(&[cfg.strategies.len()], cfg.trials, shard);
     let progress = Progress::new("batting fig6", jobs as u64, common.run.quiet);
     let rows = common.run.in_pool(|| batting_fig6::run_rows(&cfg, shard, &progress))?;
     progress.finish();
     let info = RunInfo { experiment: "batting-fig6", seed: cfg.seed, threads: common.run.thread_count(), started, quiet: common.run.quiet };
     match common.shard {
-        Some(shard) => write_shard(&out, &info, &cfg, shard, &trial_table(&rows, &batting_fig6::METRICS, cfg.candidates.len())),
-        None => write_run(&out, &info, &cfg, &batting_fig6::output(&cfg, &rows)),
+        Some(shard) => write_shard(&out, &info, &cfg, shard, &trial_table(&rows, &batting_fig6::METRICS, cfg.candidates.len(), true)),
+        None => {
+            let output = common.run.in_pool(|| batting_fig6::output(&cfg, &rows))?;
+            write_run(&out, &info, &cfg, &output)
+        }
     }
 }
 
@@ -107,11 +146,8 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
     let given = args
         .set
         .iter()
-        .map(|s| parse_axis(s).map_err(|e| CliError::Invalid(format!("--set: {e}"))))
+        .map(|s| Axis::parse(&base, s).map_err(|e| CliError::Invalid(format!("--set {s}: {e}"))))
         .collect::<Result<Vec<_>, _>>()?;
-    if let Some(key) = given.iter().enumerate().find_map(|(i, a)| given[..i].iter().any(|b| b.key == a.key).then(|| a.key.clone())) {
-        return Err(CliError::Invalid(format!("--set: scene parameter {key} is swept twice; give its values once")));
-    }
     let mut axes: Vec<_> = file.axes.into_iter().filter(|a| !given.iter().any(|g| g.key == a.key)).collect();
     axes.extend(given);
     if axes.is_empty() {
@@ -120,16 +156,19 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
         ));
     }
     let cfg = SweepConfig { base, axes };
-    let scenes = cfg.scenes().map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
+    let points = cfg.configs().map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
     let out = common.run.out.clone().unwrap_or_else(|| PathBuf::from("results/batting-sweep"));
     let shard = common.shard.unwrap_or(Shard::ALL);
-    let per_point = vec![cfg.base.candidates.len(); scenes.len()];
+    let per_point = vec![cfg.base.strategies.len(); points.len()];
     let progress = Progress::new("batting sweep", job_count(&per_point, cfg.base.trials, shard) as u64, common.run.quiet);
-    let rows = common.run.in_pool(|| batting_sweep::run_rows(&cfg, &scenes, shard, &progress))?;
+    let rows = common.run.in_pool(|| batting_sweep::run_rows(&cfg, &points, shard, &progress))?;
     progress.finish();
     let info = RunInfo { experiment: "batting-sweep", seed: cfg.base.seed, threads: common.run.thread_count(), started, quiet: common.run.quiet };
     match common.shard {
-        Some(shard) => write_shard(&out, &info, &cfg, shard, &trial_table(&rows, &batting_fig6::METRICS, cfg.base.candidates.len())),
-        None => write_run(&out, &info, &cfg, &batting_sweep::output(&cfg, &rows)),
+        Some(shard) => write_shard(&out, &info, &cfg, shard, &trial_table(&rows, &batting_fig6::METRICS, cfg.base.candidates.len(), true)),
+        None => {
+            let output = common.run.in_pool(|| batting_sweep::output(&cfg, &points, &rows))?;
+            write_run(&out, &info, &cfg, &output)
+        }
     }
 }

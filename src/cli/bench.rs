@@ -67,10 +67,10 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
                 env.enable_step_timing();
                 env
             }),
-            ..cfg.point(&cfg.scene)
+            ..cfg.point()
         };
         let t = Instant::now();
-        let rows = run_jobs(&[point], &cfg.measurement(), cfg.seed, cfg.trials, Shard::ALL, &quiet);
+        let rows = run_jobs(&[point], cfg.seed, cfg.trials, Shard::ALL, &quiet);
         let wall = t.elapsed().as_secs_f64();
         let last: Vec<_> = rows.iter().filter(|r| r.iteration == cfg.iterations).collect();
         let steps: u64 = last.iter().map(|r| r.physics_steps).sum();

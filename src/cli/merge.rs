@@ -8,7 +8,7 @@ use clap::Args;
 
 use super::output::{write_run, RunInfo, SHARD_FILE};
 use super::CliError;
-use crate::experiments::api_runner::{parse_trial_table, strategies, Shard, TrialRow};
+use crate::experiments::api_runner::{parse_trial_table, Shard, TrialRow};
 use crate::experiments::batting_fig6::{self, Fig6Config, METRICS};
 use crate::experiments::batting_sweep::{self, SweepConfig};
 use crate::learning::iteration::Strategy;
@@ -51,10 +51,9 @@ fn read_shard(dir: &Path) -> Result<ShardDir, CliError> {
 }
 
 /// Puts rows back into the order of the unsharded run: point, trial, strategy, iteration.
-fn canonical_order(rows: &mut [TrialRow], candidates: usize) {
-    let labels: Vec<String> = strategies(candidates).iter().map(Strategy::label).collect();
-    let index = |s: &str| labels.iter().position(|l| l == s).unwrap_or(usize::MAX);
-    rows.sort_by_key(|r| (r.point, r.trial, index(&r.strategy), r.iteration));
+fn canonical_order(rows: &mut [TrialRow], strategies: &[Strategy]) {
+    let index = |s: Strategy| strategies.iter().position(|&l| l == s).unwrap_or(usize::MAX);
+    rows.sort_by_key(|r| (r.point, r.trial, index(r.strategy), r.iteration));
 }
 
 /// Runs `activepi merge`.
@@ -78,27 +77,28 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
             "invalid value for `DIR`: got shards {seen:?}, need each of 1..={count} exactly once"
         )));
     }
-    let parse = |candidates: usize| -> Result<Vec<TrialRow>, CliError> {
+    let parse = |cfg: &Fig6Config| -> Result<Vec<TrialRow>, CliError> {
         let mut rows = Vec::new();
         for s in &shards {
-            rows.extend(parse_trial_table(&s.trials, &METRICS, candidates).map_err(CliError::Invalid)?);
+            rows.extend(parse_trial_table(&s.trials, &METRICS, cfg.candidates.len()).map_err(CliError::Invalid)?);
         }
-        canonical_order(&mut rows, candidates);
+        canonical_order(&mut rows, &cfg.strategies);
         Ok(rows)
     };
     let config_error = |e: toml::de::Error| CliError::Invalid(format!("invalid value for `config.toml` of the shards: {e}"));
     match first.experiment.as_str() {
         "batting-fig6" => {
             let cfg: Fig6Config = toml::from_str(&first.config).map_err(config_error)?;
-            let rows = parse(cfg.candidates.len())?;
-            let info = RunInfo { experiment: "batting-fig6", seed: cfg.seed, threads: 1, started, quiet: args.quiet };
+            let rows = parse(&cfg)?;
+            let info = RunInfo { experiment: "batting-fig6", seed: cfg.seed, threads: rayon::current_num_threads(), started, quiet: args.quiet };
             write_run(&args.out, &info, &cfg, &batting_fig6::output(&cfg, &rows))
         }
         "batting-sweep" => {
             let cfg: SweepConfig = toml::from_str(&first.config).map_err(config_error)?;
-            let rows = parse(cfg.base.candidates.len())?;
-            let info = RunInfo { experiment: "batting-sweep", seed: cfg.base.seed, threads: 1, started, quiet: args.quiet };
-            write_run(&args.out, &info, &cfg, &batting_sweep::output(&cfg, &rows))
+            let rows = parse(&cfg.base)?;
+            let points = cfg.configs().map_err(|e| CliError::Invalid(format!("invalid value for `config.toml` of the shards: {e}")))?;
+            let info = RunInfo { experiment: "batting-sweep", seed: cfg.base.seed, threads: rayon::current_num_threads(), started, quiet: args.quiet };
+            write_run(&args.out, &info, &cfg, &batting_sweep::output(&cfg, &points, &rows))
         }
         other => Err(CliError::Invalid(format!(
             "invalid value for `DIR`: experiment {other:?} cannot be merged (allowed: batting-fig6, batting-sweep)"

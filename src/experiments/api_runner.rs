@@ -37,8 +37,8 @@ impl Shard {
     }
 }
 
-/// One grid point of an experiment: its environment factory, basis, initial policy and
-/// parameters. Figures 4 and 6 have one point; a sweep has one per grid cell.
+/// One grid point of an experiment: its environment factory, basis, initial policy, parameters,
+/// strategies and measurement. Figures 4 and 6 have one point; a sweep has one per grid cell.
 pub struct Point<E: Environment> {
     /// Builds a fresh environment (one for training, one for testing, per job).
     pub make_env: Arc<dyn Fn() -> E + Send + Sync>,
@@ -48,6 +48,10 @@ pub struct Point<E: Environment> {
     pub initial: Policy<E::State>,
     /// The loop's parameters.
     pub params: ApiParams,
+    /// The strategies each trial runs, in job order.
+    pub strategies: Vec<Strategy>,
+    /// What the test episodes measure.
+    pub measurement: Measurement<E::State>,
 }
 
 /// What the test episodes measure and how the experiment reports it.
@@ -60,9 +64,23 @@ pub struct Measurement<S> {
     pub names: Vec<&'static str>,
     /// The metric values of a measured policy.
     pub metrics: Arc<dyn Fn(&Performance, &Policy<S>) -> Vec<f64> + Send + Sync>,
-    /// An equivalent, cheaper form of a policy for the test episodes (the chain walk tabulates
-    /// it); `None` tests the policy as it is.
-    pub equivalent: Option<Arc<dyn Fn(&Policy<S>) -> Policy<S> + Send + Sync>>,
+    /// The policy the test episodes follow instead of the learned one: an equivalent, cheaper
+    /// form (the chain walk tabulates it) or its greedy version; `None` tests the policy as it is.
+    pub test_policy: Option<Arc<dyn Fn(&Policy<S>) -> Policy<S> + Send + Sync>>,
+    /// What the learned policy's greedy actions do from the initial state without noise
+    /// (`policies.csv`); `None` records nothing.
+    pub rollout: Option<Arc<dyn Fn(&Policy<S>) -> GreedyRollout + Send + Sync>>,
+}
+
+/// A learned policy's greedy zero-noise episode from the initial state (`policies.csv`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GreedyRollout {
+    /// The actions in the paper's numbering, one digit each (`222211111111`).
+    pub actions: String,
+    /// The decision step of the first reward, if any (batting: the hit).
+    pub hit_step: Option<usize>,
+    /// The episode's return (batting: the carry).
+    pub carry: f64,
 }
 
 /// One row of `trials.csv`: a strategy's state after one iteration of one trial.
@@ -72,14 +90,16 @@ pub struct TrialRow {
     pub point: usize,
     /// Trial index.
     pub trial: usize,
-    /// Strategy label (`k=1`, …, `AL`).
-    pub strategy: String,
+    /// The strategy.
+    pub strategy: Strategy,
     /// l (0: the initial policy).
     pub iteration: usize,
     /// The measurement's metrics.
     pub metrics: Vec<f64>,
     /// Test episodes with a non-zero reward (batting: episodes with a hit).
     pub scoring_episodes: usize,
+    /// The greedy policy's zero-noise rollout, where the measurement records one.
+    pub rollout: Option<GreedyRollout>,
     /// The chosen candidate (1-based), none at iteration 0.
     pub chosen: Option<usize>,
     /// J̄ per candidate (AL only).
@@ -99,16 +119,10 @@ pub struct TrialRow {
     pub physics_time: std::time::Duration,
 }
 
-/// The strategies of a run: each fixed candidate, then AL.
-pub fn strategies(candidates: usize) -> Vec<Strategy> {
-    (0..candidates).map(Strategy::Fixed).chain([Strategy::Active]).collect()
-}
-
 /// Runs every job of `shard` (`trials` trials × every strategy at every point), ticking
 /// `progress` once per job.
 pub fn run_jobs<E: Environment + 'static>(
     points: &[Point<E>],
-    measurement: &Measurement<E::State>,
     seed: u64,
     trials: usize,
     shard: Shard,
@@ -120,17 +134,14 @@ where
     let jobs: Vec<(usize, usize, Strategy)> = points
         .iter()
         .enumerate()
-        .flat_map(|(p, point)| {
-            let strategies = strategies(point.params.candidates.len());
-            (0..trials).flat_map(move |t| strategies.clone().into_iter().map(move |s| (p, t, s)))
-        })
+        .flat_map(|(p, point)| (0..trials).flat_map(move |t| point.strategies.iter().map(move |&s| (p, t, s))))
         .enumerate()
         .filter(|(j, _)| shard.owns(*j))
         .map(|(_, job)| job)
         .collect();
     jobs.par_iter()
         .map(|&(p, t, s)| {
-            let rows = run_job(&points[p], measurement, seed, p, t, s);
+            let rows = run_job(&points[p], seed, p, t, s);
             progress.tick();
             rows
         })
@@ -140,15 +151,15 @@ where
         .collect()
 }
 
-/// The number of jobs of `points` × `trials` in one shard.
-pub fn job_count(candidates_per_point: &[usize], trials: usize, shard: Shard) -> usize {
-    let total: usize = candidates_per_point.iter().map(|k| (k + 1) * trials).sum();
+/// The number of jobs of `trials` trials at points running `strategies_per_point` strategies,
+/// in one shard.
+pub fn job_count(strategies_per_point: &[usize], trials: usize, shard: Shard) -> usize {
+    let total: usize = strategies_per_point.iter().map(|k| k * trials).sum();
     (0..total).filter(|j| shard.owns(*j)).count()
 }
 
 fn run_job<E: Environment + 'static>(
     point: &Point<E>,
-    measurement: &Measurement<E::State>,
     seed: u64,
     p: usize,
     trial: usize,
@@ -157,21 +168,24 @@ fn run_job<E: Environment + 'static>(
 where
     E::State: 'static,
 {
+    let measurement = &point.measurement;
     let mut env = (point.make_env)();
     let mut test_env = (point.make_env)();
     let mut rows = Vec::new();
     run_trial(&mut env, point.basis.clone(), point.initial.clone(), &point.params, strategy, seed, trial as u64, |rec, pi| {
         let mut rng = trial_stream(seed, trial as u64, Purpose::Test, rec.iteration as u64);
-        let equivalent = measurement.equivalent.as_ref().map(|f| f(pi));
-        let pi = equivalent.as_ref().unwrap_or(pi);
+        let rollout = measurement.rollout.as_ref().map(|f| f(pi));
+        let tested = measurement.test_policy.as_ref().map(|f| f(pi));
+        let pi = tested.as_ref().unwrap_or(pi);
         let perf = measure(&mut test_env, pi, measurement.episodes, measurement.steps, point.params.fit.gamma, &mut rng);
         rows.push(TrialRow {
             point: p,
             trial,
-            strategy: strategy.label(),
+            strategy,
             iteration: rec.iteration,
             metrics: (measurement.metrics)(&perf, pi),
             scoring_episodes: perf.scoring_episodes,
+            rollout,
             chosen: rec.chosen.map(|k| k + 1),
             criterion: rec.criterion.clone(),
             solver: rec.solver.map(|s| s.name().to_string()),
@@ -191,18 +205,25 @@ where
 /// The fixed columns of `trials.csv` before the metrics.
 const LEADING: [&str; 4] = ["point", "trial", "strategy", "iteration"];
 
-/// `trials.csv`: one row per job and iteration (`candidates` J columns).
-pub fn trial_table(rows: &[TrialRow], names: &[&str], candidates: usize) -> Table {
+/// The rollout columns of `trials.csv`, present when the rows carry rollouts.
+const ROLLOUT_COLUMNS: [&str; 3] = ["greedy_actions", "greedy_hit_step", "greedy_carry"];
+
+/// `trials.csv`: one row per job and iteration (`candidates` J columns), with the greedy
+/// rollout's columns when the rows carry one.
+pub fn trial_table(rows: &[TrialRow], names: &[&str], candidates: usize, rollouts: bool) -> Table {
     let j_cols: Vec<String> = (1..=candidates).map(|i| format!("J_{i}")).collect();
     let mut header: Vec<&str> = LEADING.to_vec();
     header.extend_from_slice(names);
     header.extend(["scoring_episodes", "chosen_k"]);
     header.extend(j_cols.iter().map(String::as_str));
     header.extend(["solver", "nu", "reward_samples", "transitions", "physics_steps"]);
+    if rollouts {
+        header.extend(ROLLOUT_COLUMNS);
+    }
     let mut table = Table::new(&header);
     let opt = |x: Option<String>| x.unwrap_or_default();
     for r in rows {
-        let mut cells = vec![r.point.to_string(), r.trial.to_string(), r.strategy.clone(), r.iteration.to_string()];
+        let mut cells = vec![r.point.to_string(), r.trial.to_string(), r.strategy.label(), r.iteration.to_string()];
         cells.extend(r.metrics.iter().map(|&m| num(m)));
         cells.push(r.scoring_episodes.to_string());
         cells.push(opt(r.chosen.map(|c| c.to_string())));
@@ -214,45 +235,65 @@ pub fn trial_table(rows: &[TrialRow], names: &[&str], candidates: usize) -> Tabl
             r.transitions.to_string(),
             r.physics_steps.to_string(),
         ]);
+        if rollouts {
+            let g = r.rollout.as_ref();
+            cells.extend([
+                opt(g.map(|g| g.actions.clone())),
+                opt(g.and_then(|g| g.hit_step).map(|h| h.to_string())),
+                opt(g.map(|g| num(g.carry))),
+            ]);
+        }
         table.push(cells);
     }
     table
 }
 
-/// Reads rows back from a `trials.csv` written by [`trial_table`] (numbers round-trip exactly).
+/// Reads rows back from a `trials.csv` written by [`trial_table`] (numbers round-trip exactly);
+/// columns are found by name.
 pub fn parse_trial_table(table: &Table, names: &[&str], candidates: usize) -> Result<Vec<TrialRow>, String> {
-    let expected = trial_table(&[], names, candidates).header;
+    let rollouts = table.header.iter().any(|h| h == ROLLOUT_COLUMNS[0]);
+    let expected = trial_table(&[], names, candidates, rollouts).header;
     if table.header != expected {
         return Err(format!("unexpected trials.csv columns {:?} (expected {:?})", table.header, expected));
     }
-    let m = names.len();
+    let column = |name: &str| table.header.iter().position(|h| h == name).expect("the header was checked");
+    let j_cols: Vec<usize> = (1..=candidates).map(|i| column(&format!("J_{i}"))).collect();
+    let metric_cols: Vec<usize> = names.iter().map(|n| column(n)).collect();
     table
         .rows
         .iter()
         .enumerate()
         .map(|(i, c)| {
             let bad = |what: &str| format!("trials.csv row {}: bad {what}", i + 2);
-            let int = |s: &str, what: &str| s.parse::<usize>().map_err(|_| bad(what));
+            let cell = |name: &str| c[column(name)].as_str();
+            let int = |name: &str| cell(name).parse::<usize>().map_err(|_| bad(name));
             let real = |s: &str, what: &str| s.parse::<f64>().map_err(|_| bad(what));
-            let opt_real = |s: &str, what: &str| if s.is_empty() { Ok(None) } else { real(s, what).map(Some) };
-            let j0 = 6 + m;
-            let criterion: Vec<f64> =
-                c[j0..j0 + candidates].iter().filter(|s| !s.is_empty()).map(|s| real(s, "J")).collect::<Result<_, _>>()?;
-            let rest = j0 + candidates;
+            let opt_int = |name: &str| if cell(name).is_empty() { Ok(None) } else { int(name).map(Some) };
+            let opt_real = |name: &str| if cell(name).is_empty() { Ok(None) } else { real(cell(name), name).map(Some) };
+            let rollout = if rollouts {
+                Some(GreedyRollout {
+                    actions: cell("greedy_actions").to_string(),
+                    hit_step: opt_int("greedy_hit_step")?,
+                    carry: real(cell("greedy_carry"), "greedy_carry")?,
+                })
+            } else {
+                None
+            };
             Ok(TrialRow {
-                point: int(&c[0], "point")?,
-                trial: int(&c[1], "trial")?,
-                strategy: c[2].clone(),
-                iteration: int(&c[3], "iteration")?,
-                metrics: c[4..4 + m].iter().map(|s| real(s, "metric")).collect::<Result<_, _>>()?,
-                scoring_episodes: int(&c[4 + m], "scoring_episodes")?,
-                chosen: if c[5 + m].is_empty() { None } else { Some(int(&c[5 + m], "chosen_k")?) },
-                criterion,
-                solver: (!c[rest].is_empty()).then(|| c[rest].clone()),
-                nu: opt_real(&c[rest + 1], "nu")?,
-                reward_samples: int(&c[rest + 2], "reward_samples")?,
-                transitions: int(&c[rest + 3], "transitions")?,
-                physics_steps: c[rest + 4].parse().map_err(|_| bad("physics_steps"))?,
+                point: int("point")?,
+                trial: int("trial")?,
+                strategy: cell("strategy").parse().map_err(|e: String| bad(&e))?,
+                iteration: int("iteration")?,
+                metrics: metric_cols.iter().map(|&m| real(&c[m], "metric")).collect::<Result<_, _>>()?,
+                scoring_episodes: int("scoring_episodes")?,
+                rollout,
+                chosen: opt_int("chosen_k")?,
+                criterion: j_cols.iter().filter(|&&j| !c[j].is_empty()).map(|&j| real(&c[j], "J")).collect::<Result<_, _>>()?,
+                solver: (!cell("solver").is_empty()).then(|| cell("solver").to_string()),
+                nu: opt_real("nu")?,
+                reward_samples: int("reward_samples")?,
+                transitions: int("transitions")?,
+                physics_steps: cell("physics_steps").parse().map_err(|_| bad("physics_steps"))?,
                 physics_time: std::time::Duration::ZERO,
             })
         })
@@ -264,7 +305,7 @@ pub fn point_curves(rows: &[TrialRow], point: usize, names: &[&str]) -> Curves {
     let mut curves = Curves::default();
     for r in rows.iter().filter(|r| r.point == point) {
         for (name, value) in names.iter().zip(&r.metrics) {
-            curves.add(&r.strategy, r.iteration, name, *value);
+            curves.add(&r.strategy.label(), r.iteration, name, *value);
         }
     }
     curves
@@ -277,7 +318,7 @@ pub fn totals(rows: &[TrialRow]) -> serde_json::Value {
     let finals: Vec<&TrialRow> = rows.iter().filter(|r| r.iteration == last).collect();
     let mut scoring = serde_json::Map::new();
     for r in rows {
-        let entry = scoring.entry(r.strategy.clone()).or_insert(serde_json::json!(0));
+        let entry = scoring.entry(r.strategy.label()).or_insert(serde_json::json!(0));
         *entry = serde_json::json!(entry.as_u64().unwrap_or(0) + r.scoring_episodes as u64);
     }
     serde_json::json!({
@@ -288,8 +329,8 @@ pub fn totals(rows: &[TrialRow]) -> serde_json::Value {
     })
 }
 
-/// How a single-point experiment draws its figure: file name, title, and one panel per
-/// (metric, panel title, y label).
+/// How a single-point experiment draws its figure: file name, title, one panel per
+/// (metric, panel title, y label), and horizontal reference levels on the first panel.
 pub struct FigureSpec {
     /// File stem (`figure4`: `figure4.svg` and `figure4.png`).
     pub file: &'static str,
@@ -297,41 +338,132 @@ pub struct FigureSpec {
     pub title: &'static str,
     /// Panels.
     pub panels: Vec<(&'static str, &'static str, &'static str)>,
+    /// Reference levels (label, value) drawn across the first panel.
+    pub references: Vec<(String, f64)>,
 }
 
-/// Paired comparison at the last iteration: for every fixed strategy, the mean and standard error
-/// of the per-trial difference AL − fixed in `metric` (common random numbers make it paired).
-pub fn paired_final(rows: &[TrialRow], metric: usize, point: usize) -> serde_json::Value {
-    let last = rows.iter().map(|r| r.iteration).max().unwrap_or(0);
-    let finals: Vec<&TrialRow> = rows.iter().filter(|r| r.point == point && r.iteration == last).collect();
-    let value = |strategy: &str, trial: usize| {
-        finals.iter().find(|r| r.strategy == strategy && r.trial == trial).map(|r| r.metrics[metric])
-    };
-    let mut labels: Vec<String> = Vec::new();
+/// `policies.csv`: per trial × strategy × iteration, the greedy policy's zero-noise rollout
+/// (actions, hit step, carry) and the share of scoring test episodes (`test_episodes(point)` per
+/// measurement).
+pub fn policy_table(rows: &[TrialRow], test_episodes: impl Fn(usize) -> usize) -> Table {
+    let mut table = Table::new(&[
+        "point",
+        "trial",
+        "strategy",
+        "iteration",
+        "greedy_actions",
+        "greedy_hit_step",
+        "greedy_carry",
+        "scoring_fraction",
+    ]);
+    for r in rows {
+        let Some(g) = &r.rollout else { continue };
+        table.push(vec![
+            r.point.to_string(),
+            r.trial.to_string(),
+            r.strategy.label(),
+            r.iteration.to_string(),
+            g.actions.clone(),
+            g.hit_step.map(|h| h.to_string()).unwrap_or_default(),
+            num(g.carry),
+            num(r.scoring_episodes as f64 / test_episodes(r.point) as f64),
+        ]);
+    }
+    table
+}
+
+/// How many rollouts [`rollout_summary`] lists per strategy.
+const ROLLOUTS_LISTED: usize = 5;
+
+/// The distribution of greedy rollouts per strategy at the last iteration of `point`: the most
+/// common action strings with their share of trials, hit step and carry.
+pub fn rollout_summary(rows: &[TrialRow], point: usize) -> serde_json::Value {
+    let last = rows.iter().filter(|r| r.point == point).map(|r| r.iteration).max().unwrap_or(0);
+    let finals: Vec<&TrialRow> = rows.iter().filter(|r| r.point == point && r.iteration == last && r.rollout.is_some()).collect();
+    let mut out = serde_json::Map::new();
+    let mut order: Vec<Strategy> = Vec::new();
     for r in &finals {
-        if !labels.contains(&r.strategy) {
-            labels.push(r.strategy.clone());
+        if !order.contains(&r.strategy) {
+            order.push(r.strategy);
         }
     }
-    let trials: Vec<usize> = finals.iter().filter(|r| r.strategy == "AL").map(|r| r.trial).collect();
+    for strategy in order {
+        let mine: Vec<&GreedyRollout> = finals.iter().filter(|r| r.strategy == strategy).filter_map(|r| r.rollout.as_ref()).collect();
+        let mut kinds: Vec<(&GreedyRollout, usize)> = Vec::new();
+        for g in &mine {
+            match kinds.iter_mut().find(|(k, _)| k.actions == g.actions) {
+                Some((_, n)) => *n += 1,
+                None => kinds.push((g, 1)),
+            }
+        }
+        kinds.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.actions.cmp(&b.0.actions)));
+        let listed: Vec<serde_json::Value> = kinds
+            .iter()
+            .take(ROLLOUTS_LISTED)
+            .map(|(g, n)| {
+                serde_json::json!({
+                    "actions": g.actions,
+                    "share": *n as f64 / mine.len() as f64,
+                    "hit_step": g.hit_step,
+                    "carry": g.carry,
+                })
+            })
+            .collect();
+        let hits = mine.iter().filter(|g| g.hit_step.is_some()).count();
+        out.insert(
+            strategy.label(),
+            serde_json::json!({
+                "trials": mine.len(),
+                "distinct": kinds.len(),
+                "hitting_share": hits as f64 / mine.len() as f64,
+                "mean_carry": mine.iter().map(|g| g.carry).sum::<f64>() / mine.len() as f64,
+                "most_common": listed,
+            }),
+        );
+    }
+    serde_json::Value::Object(out)
+}
+
+/// Paired comparison at the last iteration: for every other strategy, the mean and standard
+/// error of the per-trial difference AL − strategy in `metric` (common random numbers make it
+/// paired).
+pub fn paired_final(rows: &[TrialRow], metric: usize, point: usize) -> serde_json::Value {
+    let last = rows.iter().filter(|r| r.point == point).map(|r| r.iteration).max().unwrap_or(0);
+    let finals: Vec<&TrialRow> = rows.iter().filter(|r| r.point == point && r.iteration == last).collect();
+    let value = |strategy: Strategy, trial: usize| {
+        finals.iter().find(|r| r.strategy == strategy && r.trial == trial).map(|r| r.metrics[metric])
+    };
+    let mut others: Vec<Strategy> = Vec::new();
+    for r in finals.iter().filter(|r| r.strategy != Strategy::Active) {
+        if !others.contains(&r.strategy) {
+            others.push(r.strategy);
+        }
+    }
+    let trials: Vec<usize> = finals.iter().filter(|r| r.strategy == Strategy::Active).map(|r| r.trial).collect();
     let mut out = serde_json::Map::new();
-    for label in labels.iter().filter(|l| *l != "AL") {
+    for other in others {
         let diffs: Vec<f64> =
-            trials.iter().filter_map(|&t| Some(value("AL", t)? - value(label, t)?)).collect();
+            trials.iter().filter_map(|&t| Some(value(Strategy::Active, t)? - value(other, t)?)).collect();
         if diffs.is_empty() {
             continue;
         }
         let s = crate::report::stats::Stats::of(&diffs);
-        out.insert(format!("AL-{label}"), serde_json::json!({"mean": s.mean, "se": s.se, "n": s.n}));
+        out.insert(format!("AL-{other}"), serde_json::json!({"mean": s.mean, "se": s.se, "n": s.n}));
     }
     serde_json::Value::Object(out)
 }
 
 /// The output files of a single-point experiment from its rows: curves, trials, figure and the
 /// summary (totals, final means, paired comparisons). Also used by `merge`.
-pub fn single_point_output(rows: &[TrialRow], names: &[&str], candidates: usize, figure: &FigureSpec) -> super::RunOutput {
+pub fn single_point_output(
+    rows: &[TrialRow],
+    names: &[&str],
+    candidates: usize,
+    strategies: &[Strategy],
+    figure: &FigureSpec,
+) -> super::RunOutput {
     let curves = point_curves(rows, 0, names);
-    let labels: Vec<String> = strategies(candidates).iter().map(Strategy::label).collect();
+    let labels: Vec<String> = strategies.iter().map(Strategy::label).collect();
     let last = rows.iter().map(|r| r.iteration).max().unwrap_or(0);
     let final_means: serde_json::Map<String, serde_json::Value> = labels
         .iter()
@@ -340,18 +472,22 @@ pub fn single_point_output(rows: &[TrialRow], names: &[&str], candidates: usize,
             Some((l.clone(), serde_json::json!({"mean": s.mean, "se": s.se, "n": s.n})))
         })
         .collect();
-    let panels: Vec<_> = figure
+    let mut panels: Vec<_> = figure
         .panels
         .iter()
         .map(|(metric, title, y)| curves.panel(title, "iteration", y, metric, &labels, false))
         .collect();
+    if let Some(first) = panels.first_mut() {
+        first.references = figure.references.clone();
+    }
 
     let mut summary = totals(rows);
     summary["final"] = serde_json::Value::Object(final_means);
     summary["paired_final_AL_minus_fixed"] = paired_final(rows, 0, 0);
+    let rollouts = rows.iter().any(|r| r.rollout.is_some());
     let mut files = vec![
         ("curves.csv".to_string(), curves.table().to_csv().into_bytes()),
-        ("trials.csv".to_string(), trial_table(rows, names, candidates).to_csv().into_bytes()),
+        ("trials.csv".to_string(), trial_table(rows, names, candidates, rollouts).to_csv().into_bytes()),
     ];
     files.extend(crate::report::plot::figure_files(figure.file, figure.title, &panels));
     super::RunOutput { files, summary }

@@ -1,22 +1,41 @@
 //! Figure 6: active policy iteration on the ball-batting robot (SPEC §3). Strategies fixed
 //! k = 1, 2, 3 and AL, 100 trials of L = 4 iterations, each iteration M = 20 episodes of N = 12
 //! steps, J over 5 reward-free draws, ε = 2^−(1+l); performance is the total reward of 20 test
-//! episodes of 12 steps (undiscounted, with the discounted total beside it).
+//! episodes of 12 steps (undiscounted, with the discounted total beside it). Every row also
+//! records the greedy policy's zero-noise rollout, and the figure carries the scene's reference
+//! levels: the ceiling and a uniformly random policy (SPEC §3.2).
 
 use std::sync::Arc;
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::api_runner::{run_jobs, single_point_output, FigureSpec, Measurement, Point, Shard, TrialRow};
+use super::api_runner::{
+    policy_table, rollout_summary, run_jobs, single_point_output, FigureSpec, GreedyRollout, Measurement, Point, Shard,
+    TrialRow,
+};
+use super::batting_basis::BasisConfig;
 use super::validate::{self, ConfigError};
 use super::RunOutput;
-use crate::environments::batting::{batting_basis, Batting, BattingState, NUM_ACTIONS};
+use crate::environments::batting::{ceiling, zero_noise_rollout, Batting, BattingState, Rollout, MAX_CEILING_STEPS, NUM_ACTIONS};
 use crate::learning::basis::Basis;
 use crate::learning::evaluation::{Estimator, FitParams, Nu};
-use crate::learning::iteration::{ApiParams, Improvement, JMode};
+use crate::learning::iteration::{ApiParams, Improvement, JMode, Strategy};
+use crate::learning::performance::measure;
 use crate::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
+use crate::learning::rng::{trial_stream, Purpose};
 use crate::physics::scene_config::SceneConfig;
 use crate::report::progress::Progress;
+
+/// The policy the test episodes follow.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TestPolicy {
+    /// The learned ε-greedy policy itself (the paper's measure).
+    Evaluation,
+    /// Its greedy version (ε = 0).
+    Greedy,
+}
 
 /// Every learning parameter of the Figure 6 experiment (the scene is a separate
 /// [`SceneConfig`]); defaults are SPEC §3.
@@ -54,6 +73,12 @@ pub struct Fig6Config {
     pub candidates: Vec<CandidateSpec>,
     /// Test episodes per performance measurement.
     pub test_episodes: usize,
+    /// The policy the test episodes follow: `evaluation` (the paper's) or `greedy`.
+    pub test_policy: TestPolicy,
+    /// The strategies each trial runs, e.g. `["k=1", "k=2", "k=3", "AL", "on-policy", "random"]`.
+    pub strategies: Vec<Strategy>,
+    /// The basis (SPEC §3 by default).
+    pub basis: BasisConfig,
     /// The scene (SPEC §3.1); `--set KEY=VALUE` edits it.
     pub scene: SceneConfig,
 }
@@ -80,6 +105,9 @@ impl Default for Fig6Config {
                 CandidateSpec { epsilon: 0.1, alpha: Some(1), mu: 0.25 },
             ],
             test_episodes: 20,
+            test_policy: TestPolicy::Evaluation,
+            strategies: Strategy::paper(3),
+            basis: BasisConfig::default(),
             scene: SceneConfig::default(),
         }
     }
@@ -94,7 +122,9 @@ impl Fig6Config {
         validate::api_params(&self.api_params(), self.trials, NUM_ACTIONS)?;
         validate::improvement(self.improvement)?;
         validate::count("test-episodes", self.test_episodes)?;
-        validate::in_range("initial-epsilon", self.initial_epsilon, 0.0, 1.0)?;
+        validate::in_range("initial_epsilon", self.initial_epsilon, 0.0, 1.0)?;
+        validate::strategies("strategies", &self.strategies, self.candidates.len())?;
+        self.basis.validate()?;
         Ok(self.scene.validate()?)
     }
 
@@ -112,27 +142,93 @@ impl Fig6Config {
         }
     }
 
-    /// One grid point on `scene` with these learning parameters.
-    pub fn point(&self, scene: &SceneConfig) -> Point<Batting> {
-        let basis: Arc<dyn Basis<BattingState>> = Arc::new(batting_basis());
-        let scene = scene.clone();
+    /// This configuration's grid point: its scene, basis, strategies and measurement.
+    pub fn point(&self) -> Point<Batting> {
+        let basis: Arc<dyn Basis<BattingState>> = Arc::new(self.basis.basis());
+        let (scene, rollout_scene) = (self.scene.clone(), self.scene.clone());
+        let steps = self.steps;
         Point {
             make_env: Arc::new(move || Batting::new(scene.clone()).expect("the scene was validated")),
             initial: initial_policy(&basis, self.initial_epsilon),
             basis,
             params: self.api_params(),
+            strategies: self.strategies.clone(),
+            measurement: Measurement {
+                episodes: self.test_episodes,
+                steps: self.steps,
+                names: METRICS.to_vec(),
+                metrics: Arc::new(|perf, _| vec![perf.total, perf.total_discounted]),
+                test_policy: match self.test_policy {
+                    TestPolicy::Evaluation => None,
+                    TestPolicy::Greedy => Some(Arc::new(|pi: &Policy<BattingState>| pi.epsilon_greedy_version(0.0))),
+                },
+                rollout: Some(Arc::new(move |pi: &Policy<BattingState>| {
+                    let mut env = Batting::new(rollout_scene.clone()).expect("the scene was validated");
+                    let greedy = pi.greedy();
+                    let r = zero_noise_rollout(&mut env, steps, |s| greedy.as_ref().map_or(0, |g| g.action(s, NUM_ACTIONS)));
+                    GreedyRollout { actions: r.action_string(), hit_step: r.hit_step, carry: r.carry }
+                })),
+            },
+        }
+    }
+}
+
+/// Test episodes of a uniformly random policy behind [`References::random_policy`].
+pub const REFERENCE_EPISODES: usize = 1000;
+
+/// A scene's reference levels for its performance measure (SPEC §3.2).
+#[derive(Clone, Debug, PartialEq)]
+pub struct References {
+    /// The best zero-noise open-loop sequence of N actions (`None` when N is too long to search).
+    pub ceiling: Option<Rollout>,
+    /// The ceiling's carry × test episodes: the highest total the measure reaches without noise.
+    pub ceiling_performance: Option<f64>,
+    /// A uniformly random policy's mean total over `test_episodes` episodes (measured on
+    /// [`REFERENCE_EPISODES`] episodes).
+    pub random_policy: f64,
+}
+
+impl References {
+    /// The reference levels of `cfg`'s scene, on the current rayon pool.
+    pub fn of(cfg: &Fig6Config) -> References {
+        let ceiling = (cfg.steps <= MAX_CEILING_STEPS)
+            .then(|| ceiling(&cfg.scene, cfg.steps).expect("the scene was validated").swap_remove(0));
+        const CHUNKS: usize = 10;
+        let totals: Vec<f64> = (0..CHUNKS)
+            .into_par_iter()
+            .map(|c| {
+                let mut env = Batting::new(cfg.scene.clone()).expect("the scene was validated");
+                let mut rng = trial_stream(cfg.seed, 0, Purpose::Reference, c as u64);
+                let uniform = Policy::Uniform { num_actions: NUM_ACTIONS };
+                measure(&mut env, &uniform, REFERENCE_EPISODES / CHUNKS, cfg.steps, cfg.gamma, &mut rng).total
+            })
+            .collect();
+        References {
+            ceiling_performance: ceiling.as_ref().map(|c| c.carry * cfg.test_episodes as f64),
+            ceiling,
+            random_policy: totals.iter().sum::<f64>() / REFERENCE_EPISODES as f64 * cfg.test_episodes as f64,
         }
     }
 
-    /// What the test episodes measure.
-    pub fn measurement(&self) -> Measurement<BattingState> {
-        Measurement {
-            episodes: self.test_episodes,
-            steps: self.steps,
-            names: METRICS.to_vec(),
-            metrics: Arc::new(|perf, _| vec![perf.total, perf.total_discounted]),
-            equivalent: None,
-        }
+    /// The levels as (label, value) lines for a figure.
+    pub fn lines(&self) -> Vec<(String, f64)> {
+        let mut lines: Vec<(String, f64)> = self.ceiling_performance.map(|c| ("ceiling".to_string(), c)).into_iter().collect();
+        lines.push(("uniform random".to_string(), self.random_policy));
+        lines
+    }
+
+    /// The levels for `summary.json`.
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "ceiling": self.ceiling.as_ref().map(|c| serde_json::json!({
+                "actions": c.action_string(),
+                "hit_step": c.hit_step,
+                "carry": c.carry,
+                "performance": self.ceiling_performance,
+            })),
+            "random_policy_performance": self.random_policy,
+            "random_policy_episodes": REFERENCE_EPISODES,
+        })
     }
 }
 
@@ -143,8 +239,9 @@ pub fn initial_policy(basis: &Arc<dyn Basis<BattingState>>, epsilon: f64) -> Pol
     Policy::EpsilonGreedy { greedy: Greedy::Linear(q), epsilon, num_actions: NUM_ACTIONS }
 }
 
-/// The figure: total reward against iteration, one line per strategy, standard-error bars.
-pub fn figure() -> FigureSpec {
+/// The figure: total reward against iteration, one line per strategy, standard-error bars, and
+/// the reference levels.
+pub fn figure(references: &References) -> FigureSpec {
     FigureSpec {
         file: "figure6",
         title: "Ball batting: active policy iteration (Figure 6)",
@@ -152,15 +249,23 @@ pub fn figure() -> FigureSpec {
             ("performance", "Total carry of 20 test episodes", "performance"),
             ("discounted_performance", "Discounted total", "discounted performance"),
         ],
+        references: references.lines(),
     }
 }
 
 /// Runs `shard` of the experiment on the current rayon pool and returns its per-trial rows.
 pub fn run_rows(cfg: &Fig6Config, shard: Shard, progress: &Progress) -> Vec<TrialRow> {
-    run_jobs(&[cfg.point(&cfg.scene)], &cfg.measurement(), cfg.seed, cfg.trials, shard, progress)
+    run_jobs(&[cfg.point()], cfg.seed, cfg.trials, shard, progress)
 }
 
-/// The files of a whole run from its rows (also used to merge shards).
+/// The files of a whole run from its rows (also used to merge shards): those of every
+/// single-point experiment plus `policies.csv`, with the rollouts and reference levels in the
+/// summary. Computes the reference levels on the current rayon pool.
 pub fn output(cfg: &Fig6Config, rows: &[TrialRow]) -> RunOutput {
-    single_point_output(rows, &METRICS, cfg.candidates.len(), &figure())
+    let references = References::of(cfg);
+    let mut out = single_point_output(rows, &METRICS, cfg.candidates.len(), &cfg.strategies, &figure(&references));
+    out.files.push(("policies.csv".to_string(), policy_table(rows, |_| cfg.test_episodes).to_csv().into_bytes()));
+    out.summary["greedy_rollouts_final"] = rollout_summary(rows, 0);
+    out.summary["reference"] = references.json();
+    out
 }

@@ -1,23 +1,28 @@
-//! Physics parameter sweeps of the batting experiment: the cartesian grid over any scene or noise
-//! parameter (the dotted keys of [`SceneConfig`]), every grid point running Figure 6's strategies
-//! on the same trial seeds (common random numbers across points and strategies).
+//! Parameter sweeps of the batting experiment (docs/choices.md §5): the cartesian grid over any
+//! numeric key of Figure 6's configuration (scene, learning, basis), every grid point running
+//! the run's strategies on the same trial seeds (common random numbers across points and
+//! strategies). Besides the curves, a sweep reports per point the scene's reference levels, the
+//! final performance and rise of each strategy, and AL against the best fixed strategy (paired).
 
 use serde::{Deserialize, Serialize};
+use thiserror::Error;
 
-use super::api_runner::{point_curves, run_jobs, strategies, totals, Shard, TrialRow, trial_table};
-use super::batting_fig6::{Fig6Config, METRICS};
+use super::api_runner::{point_curves, policy_table, run_jobs, totals, trial_table, Shard, TrialRow};
+use super::batting_fig6::{Fig6Config, References, METRICS};
+use super::keys::{self, KeyError};
+use super::validate::ConfigError;
 use super::RunOutput;
 use crate::learning::iteration::Strategy;
-use crate::physics::scene_config::{SceneConfig, SceneError};
 use crate::report::files::{num, Table};
-use crate::report::plot::{figure_files, Line, Panel};
+use crate::report::plot::{figure_files, Heatmap, Line, Panel};
 use crate::report::progress::Progress;
 use crate::report::stats::Stats;
 
 /// One swept parameter and its values, in the order given.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Axis {
-    /// A dotted scene key (`ball.distance`, `noise.std`, …).
+    /// A dotted key of Figure 6's configuration as the user spelled it (`ball.distance`,
+    /// `scene.noise.std`, `episodes`, `basis.sigma`, `candidates.1.mu`, …).
     pub key: String,
     /// Its values.
     pub values: Vec<f64>,
@@ -33,20 +38,57 @@ pub struct SweepConfig {
     pub axes: Vec<Axis>,
 }
 
-/// Parses one `KEY=V1,V2,...` into an axis (values checked against the key's range).
-pub fn parse_axis(text: &str) -> Result<Axis, SceneError> {
-    let unknown = || SceneError::UnknownKey { key: text.to_string(), valid: SceneConfig::keys().join(", ") };
-    let (key, values) = text.split_once('=').ok_or_else(unknown)?;
-    let key = key.trim();
-    let mut probe = SceneConfig::default();
-    let values = values
-        .split(',')
-        .map(|v| {
-            probe.set(key, v)?;
-            Ok(v.trim().parse::<f64>().expect("set() parsed it"))
-        })
-        .collect::<Result<Vec<f64>, SceneError>>()?;
-    Ok(Axis { key: key.to_string(), values })
+/// An axis or grid point that cannot be swept.
+#[derive(Debug, Error, PartialEq)]
+pub enum SweepError {
+    /// Not `KEY=V1,V2,...`.
+    #[error("expected KEY=V1,V2,... but got {0:?}")]
+    Malformed(String),
+    /// An unknown key or a value of the wrong type.
+    #[error(transparent)]
+    Key(#[from] KeyError),
+    /// A key that fixes the jobs themselves.
+    #[error("`{0}` cannot be swept: every grid point runs the same trials on the same seeds")]
+    NotSweepable(String),
+    /// A value, or a combination of values, the configuration refuses.
+    #[error("{0}")]
+    Invalid(#[from] ConfigError),
+    /// The same key twice.
+    #[error("parameter {0} is swept twice; give its values once")]
+    Twice(String),
+}
+
+/// Keys whose value is shared by the whole grid: they define the jobs.
+const NOT_SWEEPABLE: [&str; 2] = ["seed", "trials"];
+
+/// Scene keys may drop their `scene.` prefix (`ball.distance`).
+pub const SHORT_FORMS: [&str; 1] = ["scene"];
+
+impl Axis {
+    /// The key's canonical spelling in `base`.
+    fn canonical(&self, base: &Fig6Config) -> Result<String, SweepError> {
+        let key = keys::resolve(base, &self.key, &SHORT_FORMS)?;
+        if NOT_SWEEPABLE.contains(&key.as_str()) {
+            return Err(SweepError::NotSweepable(key));
+        }
+        Ok(key)
+    }
+
+    /// Parses `KEY=V1,V2,...`; each value is checked against the key's type and range on `base`.
+    pub fn parse(base: &Fig6Config, text: &str) -> Result<Axis, SweepError> {
+        let (key, values) = keys::split_assignment(text).ok_or_else(|| SweepError::Malformed(text.to_string()))?;
+        let axis = Axis { key: key.to_string(), values: Vec::new() };
+        let canonical = axis.canonical(base)?;
+        let values = values
+            .split(',')
+            .map(|v| {
+                let cfg = keys::set(base, &canonical, v)?;
+                cfg.validate()?;
+                Ok(keys::get(&cfg, &canonical).expect("the key was just set"))
+            })
+            .collect::<Result<Vec<f64>, SweepError>>()?;
+        Ok(Axis { values, ..axis })
+    }
 }
 
 impl SweepConfig {
@@ -66,106 +108,261 @@ impl SweepConfig {
         })
     }
 
-    /// The scene of every grid point, each validated as a whole (relations between parameters
-    /// included) before anything runs.
-    pub fn scenes(&self) -> Result<Vec<SceneConfig>, SceneError> {
+    /// The configuration of every grid point, each validated as a whole (relations between
+    /// parameters included) before anything runs.
+    pub fn configs(&self) -> Result<Vec<Fig6Config>, SweepError> {
+        let canonical = self.axes.iter().map(|a| a.canonical(&self.base)).collect::<Result<Vec<_>, _>>()?;
+        if let Some(i) = (0..canonical.len()).find(|&i| canonical[..i].contains(&canonical[i])) {
+            return Err(SweepError::Twice(canonical[i].clone()));
+        }
         self.grid()
             .iter()
             .map(|values| {
-                let mut scene = self.base.scene.clone();
-                for (axis, v) in self.axes.iter().zip(values) {
-                    scene.set(&axis.key, &v.to_string())?;
+                let mut cfg = self.base.clone();
+                for (key, v) in canonical.iter().zip(values) {
+                    cfg = keys::set(&cfg, key, &v.to_string())?;
                 }
-                scene.validate()?;
-                Ok(scene)
+                cfg.validate()?;
+                Ok(cfg)
             })
             .collect()
     }
 
     /// The number of jobs of the whole sweep.
     pub fn jobs(&self) -> usize {
-        self.grid().len() * self.base.trials * (self.base.candidates.len() + 1)
+        self.grid().len() * self.base.trials * self.base.strategies.len()
     }
 }
 
-/// Runs `shard` of the sweep (scenes from [`SweepConfig::scenes`]) and returns its rows.
-pub fn run_rows(cfg: &SweepConfig, scenes: &[SceneConfig], shard: Shard, progress: &Progress) -> Vec<TrialRow> {
-    let points: Vec<_> = scenes.iter().map(|s| cfg.base.point(s)).collect();
-    run_jobs(&points, &cfg.base.measurement(), cfg.base.seed, cfg.base.trials, shard, progress)
+/// Runs `shard` of the sweep (points from [`SweepConfig::configs`]) and returns its rows.
+pub fn run_rows(cfg: &SweepConfig, points: &[Fig6Config], shard: Shard, progress: &Progress) -> Vec<TrialRow> {
+    let points: Vec<_> = points.iter().map(Fig6Config::point).collect();
+    run_jobs(&points, cfg.base.seed, cfg.base.trials, shard, progress)
 }
 
-/// The files of a whole sweep from its rows (also used to merge shards): `sweep.csv` (grid
-/// values, strategy, iteration, mean, std, se, n of the performance), `grid.csv`, `trials.csv`,
-/// and `sweep.svg` (final performance against each swept parameter, averaged over the others).
-pub fn output(cfg: &SweepConfig, rows: &[TrialRow]) -> RunOutput {
+/// Per trial, the final-iteration performance of `strategy` at `point` (and at iteration 1).
+fn per_trial(rows: &[TrialRow], point: usize, strategy: Strategy, iteration: usize) -> Vec<(usize, f64)> {
+    rows.iter()
+        .filter(|r| r.point == point && r.strategy == strategy && r.iteration == iteration)
+        .map(|r| (r.trial, r.metrics[0]))
+        .collect()
+}
+
+/// Statistics of the per-trial differences a − b over the trials both have.
+fn paired(a: &[(usize, f64)], b: &[(usize, f64)]) -> Option<Stats> {
+    let diffs: Vec<f64> =
+        a.iter().filter_map(|(t, x)| b.iter().find(|(u, _)| u == t).map(|(_, y)| x - y)).collect();
+    (!diffs.is_empty()).then(|| Stats::of(&diffs))
+}
+
+/// What one grid point shows at its last iteration.
+struct PointFinals {
+    /// Per strategy: final performance, and its rise from iteration 1 (paired), if present.
+    strategies: Vec<(Strategy, Option<Stats>, Option<Stats>)>,
+    /// The fixed strategy with the highest final mean, and AL minus it (paired).
+    best_fixed: Option<(Strategy, Option<Stats>)>,
+}
+
+fn point_finals(rows: &[TrialRow], point: usize, last: usize, strategies: &[Strategy]) -> PointFinals {
+    let stats = |s: Strategy| {
+        let v: Vec<f64> = per_trial(rows, point, s, last).iter().map(|x| x.1).collect();
+        (!v.is_empty()).then(|| Stats::of(&v))
+    };
+    let list: Vec<_> = strategies
+        .iter()
+        .map(|&s| (s, stats(s), paired(&per_trial(rows, point, s, last), &per_trial(rows, point, s, 1))))
+        .collect();
+    let best = list
+        .iter()
+        .filter(|(s, f, _)| s.is_fixed() && f.is_some())
+        .max_by(|a, b| a.1.as_ref().map(|x| x.mean).partial_cmp(&b.1.as_ref().map(|x| x.mean)).expect("finite means"))
+        .map(|(s, _, _)| *s);
+    let best_fixed = best.filter(|_| strategies.contains(&Strategy::Active)).map(|b| {
+        (b, paired(&per_trial(rows, point, Strategy::Active, last), &per_trial(rows, point, b, last)))
+    });
+    PointFinals { strategies: list, best_fixed }
+}
+
+/// The cells of a statistic: mean and standard error, or two empty cells.
+fn mean_se(s: &Option<Stats>) -> [String; 2] {
+    match s {
+        Some(s) => [num(s.mean), num(s.se)],
+        None => [String::new(), String::new()],
+    }
+}
+
+/// A difference is marked significant beyond this many standard errors.
+pub const SIGNIFICANT_SE: f64 = 2.0;
+
+/// The files of a whole sweep from its rows (also used to merge shards):
+/// - `sweep.csv`: grid values, strategy, iteration, mean, std, se, n of the performance;
+/// - `grid.csv`: per point its values, the scene's reference levels, the best fixed strategy and
+///   AL minus it (paired over trials);
+/// - `finals.csv`: per point and strategy the final performance and its rise from iteration 1;
+/// - `trials.csv`, `policies.csv`;
+/// - `sweep.svg`/`.png`: final performance against each swept parameter (mean over the other
+///   axes, standard-error bars), and for a two-axis grid `heatmap.svg`/`.png`: the final
+///   performance per strategy and AL minus the best fixed strategy, significant cells starred.
+///
+/// Computes the reference levels of every distinct scene on the current rayon pool.
+pub fn output(cfg: &SweepConfig, points: &[Fig6Config], rows: &[TrialRow]) -> RunOutput {
     let grid = cfg.grid();
     let keys: Vec<&str> = cfg.axes.iter().map(|a| a.key.as_str()).collect();
-    let labels: Vec<String> = strategies(cfg.base.candidates.len()).iter().map(Strategy::label).collect();
+    let strategies = &cfg.base.strategies;
     let mut header = vec!["point"];
     header.extend(&keys);
-    let mut grid_table = Table::new(&header);
+    let mut grid_header = header.clone();
+    grid_header.extend([
+        "ceiling_actions",
+        "ceiling_carry",
+        "ceiling_performance",
+        "random_performance",
+        "best_fixed",
+        "al_minus_best_fixed_mean",
+        "al_minus_best_fixed_se",
+    ]);
+    let mut grid_table = Table::new(&grid_header);
+    let mut finals_header = header.clone();
+    finals_header.extend(["strategy", "final_mean", "final_se", "rise_mean", "rise_se", "n"]);
+    let mut finals_table = Table::new(&finals_header);
     header.extend(["strategy", "iteration", "mean", "std", "se", "n"]);
     let mut sweep = Table::new(&header);
-    let last = cfg.base.iterations;
-    let mut finals: Vec<Vec<f64>> = Vec::new();
-    for (p, values) in grid.iter().enumerate() {
+    let mut references: Vec<(&Fig6Config, References)> = Vec::new();
+    let mut all_finals = Vec::new();
+    for (p, (values, point)) in grid.iter().zip(points).enumerate() {
         let cells: Vec<String> = std::iter::once(p.to_string()).chain(values.iter().map(|&v| num(v))).collect();
-        grid_table.push(cells.clone());
+        let last = point.iterations;
         let curves = point_curves(rows, p, &METRICS);
-        let mut point_finals = Vec::new();
-        for label in &labels {
+        for s in strategies {
             for l in 0..=last {
-                if let Some(s) = curves.stats(label, l, METRICS[0]) {
+                if let Some(st) = curves.stats(&s.label(), l, METRICS[0]) {
                     let mut row = cells.clone();
-                    row.extend([label.clone(), l.to_string(), num(s.mean), num(s.std), num(s.se), s.n.to_string()]);
+                    row.extend([s.label(), l.to_string(), num(st.mean), num(st.std), num(st.se), st.n.to_string()]);
                     sweep.push(row);
                 }
             }
-            point_finals.push(curves.stats(label, last, METRICS[0]).map_or(f64::NAN, |s| s.mean));
         }
-        finals.push(point_finals);
+        let same_scene = |c: &Fig6Config| {
+            c.scene == point.scene && c.steps == point.steps && c.test_episodes == point.test_episodes && c.gamma == point.gamma
+        };
+        if !references.iter().any(|(c, _)| same_scene(c)) {
+            references.push((point, References::of(point)));
+        }
+        let refs = &references.iter().find(|(c, _)| same_scene(c)).expect("just added").1;
+        let finals = point_finals(rows, p, last, strategies);
+        let mut row = cells.clone();
+        row.extend([
+            refs.ceiling.as_ref().map(|c| c.action_string()).unwrap_or_default(),
+            refs.ceiling.as_ref().map(|c| num(c.carry)).unwrap_or_default(),
+            refs.ceiling_performance.map(num).unwrap_or_default(),
+            num(refs.random_policy),
+            finals.best_fixed.as_ref().map(|b| b.0.label()).unwrap_or_default(),
+        ]);
+        row.extend(mean_se(&finals.best_fixed.as_ref().and_then(|b| b.1.clone())));
+        grid_table.push(row);
+        for (s, fin, rise) in &finals.strategies {
+            let mut row = cells.clone();
+            row.push(s.label());
+            row.extend(mean_se(fin));
+            row.extend(mean_se(rise));
+            row.push(fin.as_ref().map_or(0, |f| f.n).to_string());
+            finals_table.push(row);
+        }
+        all_finals.push(finals);
     }
-    let panels: Vec<Panel> = cfg
-        .axes
+
+    let mut summary = totals(rows);
+    summary["grid_points"] = serde_json::json!(grid.len());
+    let rollouts = rows.iter().any(|r| r.rollout.is_some());
+    let mut files = vec![
+        ("sweep.csv".to_string(), sweep.to_csv().into_bytes()),
+        ("grid.csv".to_string(), grid_table.to_csv().into_bytes()),
+        ("finals.csv".to_string(), finals_table.to_csv().into_bytes()),
+        ("trials.csv".to_string(), trial_table(rows, &METRICS, cfg.base.candidates.len(), rollouts).to_csv().into_bytes()),
+        ("policies.csv".to_string(), policy_table(rows, |p| points[p].test_episodes).to_csv().into_bytes()),
+    ];
+    files.extend(figure_files("sweep", "Batting sweep: final performance", &marginals(cfg, &grid, &all_finals)));
+    if cfg.axes.len() == 2 {
+        files.extend(figure_files("heatmap", "Batting sweep: final performance per grid point", &heatmaps(cfg, &all_finals)));
+    }
+    RunOutput { files, summary }
+}
+
+/// One panel per axis: each strategy's final performance against the axis's values, averaged
+/// over the other axes, with standard-error bars (the points' SEs combined).
+fn marginals(cfg: &SweepConfig, grid: &[Vec<f64>], finals: &[PointFinals]) -> Vec<Panel> {
+    cfg.axes
         .iter()
         .enumerate()
         .map(|(a, axis)| Panel {
             title: format!("final performance vs {}", axis.key),
             x_label: axis.key.clone(),
             y_label: "performance".into(),
-            lines: labels
+            lines: cfg
+                .base
+                .strategies
                 .iter()
                 .enumerate()
-                .map(|(k, label)| Line {
-                    label: label.clone(),
-                    dashed: label.starts_with("k="),
+                .map(|(k, s)| Line {
+                    label: s.label(),
+                    dashed: s.is_fixed(),
                     points: axis
                         .values
                         .iter()
-                        .map(|&v| {
-                            let at: Vec<f64> = grid
+                        .filter_map(|&v| {
+                            let at: Vec<&Stats> = grid
                                 .iter()
-                                .zip(&finals)
+                                .zip(finals)
                                 .filter(|(g, _)| g[a] == v)
-                                .map(|(_, f)| f[k])
-                                .filter(|x| x.is_finite())
+                                .filter_map(|(_, f)| f.strategies[k].1.as_ref())
                                 .collect();
-                            let s = Stats::of(if at.is_empty() { &[f64::NAN] } else { &at });
-                            (v, s.mean, 0.0)
+                            let n = at.len() as f64;
+                            let mean = at.iter().map(|s| s.mean).sum::<f64>() / n;
+                            let se = at.iter().map(|s| s.se * s.se).sum::<f64>().sqrt() / n;
+                            (!at.is_empty()).then_some((v, mean, se))
                         })
                         .collect(),
                 })
                 .collect(),
+            references: Vec::new(),
         })
-        .collect();
+        .collect()
+}
 
-    let mut summary = totals(rows);
-    summary["grid_points"] = serde_json::json!(grid.len());
-    let mut files = vec![
-        ("sweep.csv".to_string(), sweep.to_csv().into_bytes()),
-        ("grid.csv".to_string(), grid_table.to_csv().into_bytes()),
-        ("trials.csv".to_string(), trial_table(rows, &METRICS, cfg.base.candidates.len()).to_csv().into_bytes()),
-    ];
-    files.extend(figure_files("sweep", "Batting sweep: final performance", &panels));
-    RunOutput { files, summary }
+/// For a two-axis grid: one heatmap of the final performance per strategy, and one of AL minus
+/// the best fixed strategy (paired), starred where it is beyond [`SIGNIFICANT_SE`] SEs.
+fn heatmaps(cfg: &SweepConfig, finals: &[PointFinals]) -> Vec<Heatmap> {
+    let (ys, xs) = (&cfg.axes[0].values, &cfg.axes[1].values);
+    let cell = |i: usize, j: usize| &finals[i * xs.len() + j];
+    let map = |title: String, value: &dyn Fn(&PointFinals) -> Option<Stats>, diverging: bool| Heatmap {
+        title,
+        x_label: cfg.axes[1].key.clone(),
+        y_label: cfg.axes[0].key.clone(),
+        xs: xs.clone(),
+        ys: ys.clone(),
+        cells: (0..ys.len()).map(|i| (0..xs.len()).map(|j| value(cell(i, j)).map_or(f64::NAN, |s| s.mean)).collect()).collect(),
+        marked: (0..ys.len())
+            .map(|i| {
+                (0..xs.len())
+                    .map(|j| diverging && value(cell(i, j)).is_some_and(|s| s.mean.abs() > SIGNIFICANT_SE * s.se))
+                    .collect()
+            })
+            .collect(),
+        diverging,
+    };
+    let mut maps: Vec<Heatmap> = cfg
+        .base
+        .strategies
+        .iter()
+        .enumerate()
+        .map(|(k, s)| map(format!("{s}: final"), &|f: &PointFinals| f.strategies[k].1.clone(), false))
+        .collect();
+    if cfg.base.strategies.contains(&Strategy::Active) && cfg.base.strategies.iter().any(Strategy::is_fixed) {
+        maps.push(map(
+            format!("AL − best fixed (* beyond {SIGNIFICANT_SE} SE)"),
+            &|f: &PointFinals| f.best_fixed.as_ref().and_then(|b| b.1.clone()),
+            true,
+        ));
+    }
+    maps
 }

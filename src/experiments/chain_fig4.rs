@@ -12,7 +12,7 @@ use super::validate::{self, InvalidParameter};
 use super::RunOutput;
 use crate::environments::chain_walk::{ChainBasis, ChainModel, ChainWalk, FailedMove, LEFT, NUM_ACTIONS, RIGHT};
 use crate::learning::evaluation::{Estimator, FitParams, Nu};
-use crate::learning::iteration::{ApiParams, Improvement, JMode};
+use crate::learning::iteration::{ApiParams, Improvement, JMode, Strategy};
 use crate::learning::policy::{CandidateSpec, Policy};
 use crate::report::progress::Progress;
 
@@ -120,6 +120,7 @@ pub fn figure() -> FigureSpec {
             ("performance", "Performance (50 test episodes)", "performance"),
             ("exact_performance", "Exact expected performance", "performance"),
         ],
+        references: Vec::new(),
     }
 }
 
@@ -128,20 +129,22 @@ pub fn figure() -> FigureSpec {
 pub fn run(cfg: &Fig4Config, progress: &Progress) -> RunOutput {
     let model = Arc::new(ChainModel::new(cfg.success, cfg.failed_move));
     let env_model = Arc::clone(&model);
+    let (steps, gamma) = (cfg.test_steps, cfg.gamma);
     let point = Point {
         make_env: Arc::new(move || ChainWalk::new(Arc::clone(&env_model))),
         basis: Arc::new(ChainBasis::paper()),
         initial: Policy::Uniform { num_actions: NUM_ACTIONS },
         params: cfg.api_params(),
+        strategies: Strategy::paper(cfg.candidates.len()),
+        measurement: Measurement {
+            episodes: cfg.test_episodes,
+            steps: cfg.test_steps,
+            names: METRICS.to_vec(),
+            metrics: Arc::new(move |perf, pi| vec![perf.mean_discounted, model.expected_performance(pi, steps, gamma)]),
+            test_policy: Some(Arc::new(ChainModel::tabulated)),
+            rollout: None,
+        },
     };
-    let (steps, gamma) = (cfg.test_steps, cfg.gamma);
-    let measurement = Measurement {
-        episodes: cfg.test_episodes,
-        steps: cfg.test_steps,
-        names: METRICS.to_vec(),
-        metrics: Arc::new(move |perf, pi| vec![perf.mean_discounted, model.expected_performance(pi, steps, gamma)]),
-        equivalent: Some(Arc::new(ChainModel::tabulated)),
-    };
-    let rows = run_jobs(&[point], &measurement, cfg.seed, cfg.trials, Shard::ALL, progress);
-    single_point_output(&rows, &METRICS, cfg.candidates.len(), &figure())
+    let rows = run_jobs(&[point], cfg.seed, cfg.trials, Shard::ALL, progress);
+    single_point_output(&rows, &METRICS, cfg.candidates.len(), &Strategy::paper(cfg.candidates.len()), &figure())
 }

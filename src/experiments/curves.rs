@@ -62,6 +62,6 @@ impl Curves {
                 Line { label: name.clone(), points, dashed: name.starts_with("k=") }
             })
             .collect();
-        Panel { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), lines }
+        Panel { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), lines, references: Vec::new() }
     }
 }

@@ -2,11 +2,13 @@
 //! and 4 (active policy iteration), SPEC §2.
 
 pub mod api_runner;
+pub mod batting_basis;
 pub mod batting_fig6;
 pub mod batting_sweep;
 pub mod chain_fig23;
 pub mod chain_fig4;
 pub mod curves;
+pub mod keys;
 pub mod regression;
 pub mod validate;
 

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use super::api_runner::Shard;
 use super::batting_fig6::{self, Fig6Config};
-use super::batting_sweep::{self, parse_axis, SweepConfig};
+use super::batting_sweep::{self, Axis, SweepConfig};
 use super::chain_fig23::{self, Fig23Config};
 use super::chain_fig4::{self, Fig4Config};
 use super::RunOutput;
@@ -38,11 +38,10 @@ pub fn run_suite() -> Vec<CiRun> {
     let fig23 = Fig23Config { trials: 10, seed: 11, ..Fig23Config::default() };
     let fig4 = Fig4Config { trials: 12, seed: 12, ..Fig4Config::default() };
     let fig6 = Fig6Config { trials: 8, iterations: 2, seed: 13, ..Fig6Config::default() };
-    let sweep = SweepConfig {
-        base: Fig6Config { trials: 2, iterations: 1, criterion_repeats: 2, seed: 14, ..Fig6Config::default() },
-        axes: vec![parse_axis("ball.distance=0.9,1.0").expect("a valid axis")],
-    };
-    let scenes = sweep.scenes().expect("valid scenes");
+    let base = Fig6Config { trials: 2, iterations: 1, criterion_repeats: 2, seed: 14, ..Fig6Config::default() };
+    let axes = vec![Axis::parse(&base, "ball.distance=0.9,1.0").expect("a valid axis")];
+    let sweep = SweepConfig { base, axes };
+    let points = sweep.configs().expect("valid grid points");
     vec![
         CiRun { name: "chain-fig23", config: toml_of(&fig23), output: chain_fig23::run(&fig23, &quiet) },
         CiRun { name: "chain-fig4", config: toml_of(&fig4), output: chain_fig4::run(&fig4, &quiet) },
@@ -54,7 +53,7 @@ pub fn run_suite() -> Vec<CiRun> {
         CiRun {
             name: "batting-sweep",
             config: toml_of(&sweep),
-            output: batting_sweep::output(&sweep, &batting_sweep::run_rows(&sweep, &scenes, Shard::ALL, &quiet)),
+            output: batting_sweep::output(&sweep, &points, &batting_sweep::run_rows(&sweep, &points, Shard::ALL, &quiet)),
         },
     ]
 }

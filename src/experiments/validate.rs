@@ -4,7 +4,7 @@
 use thiserror::Error;
 
 use crate::learning::evaluation::Nu;
-use crate::learning::iteration::{ApiParams, Improvement};
+use crate::learning::iteration::{ApiParams, Improvement, Strategy};
 use crate::learning::policy::CandidateSpec;
 
 /// A parameter outside its allowed range.
@@ -118,16 +118,31 @@ pub fn candidates(param: &str, specs: &[CandidateSpec], num_actions: usize) -> R
         return Err(invalid(param, "[]", "at least one candidate"));
     }
     for (k, c) in specs.iter().enumerate() {
-        in_range(&format!("{param}[{k}].epsilon"), c.epsilon, 0.0, 1.0)?;
-        in_range(&format!("{param}[{k}].mu"), c.mu, 0.0, 1.0)?;
+        let key = |field: &str| format!("{param}.{}.{field}", k + 1);
+        in_range(&key("epsilon"), c.epsilon, 0.0, 1.0)?;
+        in_range(&key("mu"), c.mu, 0.0, 1.0)?;
         match c.alpha {
             Some(a) if a >= num_actions => {
-                return Err(invalid(&format!("{param}[{k}].alpha"), a, &format!("an action index in 0..{num_actions}")))
+                return Err(invalid(&key("alpha"), a, &format!("an action index in 0..{num_actions}")))
             }
             None if c.mu > 0.0 => {
-                return Err(invalid(&format!("{param}[{k}].alpha"), "none", "an action index when mu > 0"))
+                return Err(invalid(&key("alpha"), "none", "an action index when mu > 0"))
             }
             _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// The strategies of a run: at least one, none twice, and every fixed one naming a candidate.
+pub fn strategies(param: &str, list: &[Strategy], candidates: usize) -> Result<(), InvalidParameter> {
+    let allowed = format!("a non-empty list of distinct strategies from AL, k=1..k={candidates}, on-policy, random");
+    if list.is_empty() {
+        return Err(invalid(param, "[]", &allowed));
+    }
+    for (i, s) in list.iter().enumerate() {
+        if matches!(s, Strategy::Fixed(k) if *k >= candidates) || list[..i].contains(s) {
+            return Err(invalid(param, s, &allowed));
         }
     }
     Ok(())

@@ -45,6 +45,8 @@ pub enum BasisError {
     Empty { centres: usize, actions: usize },
     #[error("basis centre {index} has dimension {got}, expected {expected}")]
     Dimension { index: usize, got: usize, expected: usize },
+    #[error("basis has {got} widths for {axes} grid axes (allowed: one common width, or one per axis)")]
+    Widths { got: usize, axes: usize },
 }
 
 /// Gaussian RBFs `exp(−‖s − cᵢ‖²/(2σ²))` times action indicators, plus per-action constants, for
@@ -52,11 +54,20 @@ pub enum BasisError {
 #[derive(Clone, Debug, PartialEq)]
 pub struct GaussianBasis {
     centres: Vec<Vec<f64>>,
-    inv_two_sigma_sq: f64,
+    /// 1/(2σ²): one common value, or (grid bases only) one per state coordinate.
+    inv_two_sigma_sq: Vec<f64>,
     num_actions: usize,
     /// For a grid basis, the axes: a Gaussian is then the product of one factor per coordinate,
     /// so a state costs one `exp` per axis value instead of one per centre.
     axes: Option<Vec<Vec<f64>>>,
+}
+
+/// 1/(2σ²) of a width that must be finite and > 0.
+fn inverse_width(sigma: f64) -> Result<f64, BasisError> {
+    if !(sigma.is_finite() && sigma > 0.0) {
+        return Err(BasisError::Sigma(sigma));
+    }
+    Ok(1.0 / (2.0 * sigma * sigma))
 }
 
 /// Bases with at most this many centres evaluate their Gaussians in a stack buffer.
@@ -65,9 +76,6 @@ const MAX_CENTRES_ON_STACK: usize = 256;
 impl GaussianBasis {
     /// A basis with explicit centres, common width σ and |A| actions.
     pub fn new(centres: Vec<Vec<f64>>, sigma: f64, num_actions: usize) -> Result<Self, BasisError> {
-        if !(sigma.is_finite() && sigma > 0.0) {
-            return Err(BasisError::Sigma(sigma));
-        }
         if centres.is_empty() || num_actions == 0 {
             return Err(BasisError::Empty { centres: centres.len(), actions: num_actions });
         }
@@ -75,12 +83,21 @@ impl GaussianBasis {
         if let Some((index, c)) = centres.iter().enumerate().find(|(_, c)| c.len() != dim) {
             return Err(BasisError::Dimension { index, got: c.len(), expected: dim });
         }
-        Ok(Self { centres, inv_two_sigma_sq: 1.0 / (2.0 * sigma * sigma), num_actions, axes: None })
+        Ok(Self { centres, inv_two_sigma_sq: vec![inverse_width(sigma)?], num_actions, axes: None })
     }
 
     /// Centres on the cartesian grid of `axes` (the first axis is the first state coordinate; the
     /// last coordinate varies fastest, as SPEC §3 orders the batting centres).
     pub fn grid(axes: &[Vec<f64>], sigma: f64, num_actions: usize) -> Result<Self, BasisError> {
+        Self::grid_with_widths(axes, &[sigma], num_actions)
+    }
+
+    /// A grid basis whose Gaussians have width σ_d along coordinate d,
+    /// `exp(−Σ_d (s_d − c_d)²/(2σ_d²))`; `sigmas` holds one common width or one per axis.
+    pub fn grid_with_widths(axes: &[Vec<f64>], sigmas: &[f64], num_actions: usize) -> Result<Self, BasisError> {
+        if sigmas.len() != 1 && sigmas.len() != axes.len() {
+            return Err(BasisError::Widths { got: sigmas.len(), axes: axes.len() });
+        }
         let mut centres: Vec<Vec<f64>> = vec![Vec::new()];
         for axis in axes {
             centres = centres
@@ -94,7 +111,8 @@ impl GaussianBasis {
                 })
                 .collect();
         }
-        let mut basis = Self::new(centres, sigma, num_actions)?;
+        let mut basis = Self::new(centres, sigmas[0], num_actions)?;
+        basis.inv_two_sigma_sq = sigmas.iter().map(|&s| inverse_width(s)).collect::<Result<_, _>>()?;
         basis.axes = Some(axes.to_vec());
         Ok(basis)
     }
@@ -110,8 +128,9 @@ impl GaussianBasis {
             Some(axes) => {
                 g[0] = 1.0;
                 let mut filled = 1;
-                for (axis, &x) in axes.iter().zip(s) {
-                    let factors: Vec<f64> = axis.iter().map(|c| (-(x - c) * (x - c) * self.inv_two_sigma_sq).exp()).collect();
+                for (d, (axis, &x)) in axes.iter().zip(s).enumerate() {
+                    let inv = self.inv_two_sigma_sq[d.min(self.inv_two_sigma_sq.len() - 1)];
+                    let factors: Vec<f64> = axis.iter().map(|c| (-(x - c) * (x - c) * inv).exp()).collect();
                     for i in (0..filled).rev() {
                         let prefix = g[i];
                         for (j, f) in factors.iter().enumerate() {
@@ -124,7 +143,7 @@ impl GaussianBasis {
             None => {
                 for (gi, c) in g.iter_mut().zip(&self.centres) {
                     let d2: f64 = c.iter().zip(s).map(|(ci, si)| (si - ci) * (si - ci)).sum();
-                    *gi = (-d2 * self.inv_two_sigma_sq).exp();
+                    *gi = (-d2 * self.inv_two_sigma_sq[0]).exp();
                 }
             }
         }

@@ -2,6 +2,7 @@
 //! chosen each iteration by the reward-free criterion J, and the fixed-strategy baselines that run
 //! the same loop with a fixed candidate. The loop never prints: observers see each iteration.
 
+use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::basis::Basis;
@@ -52,21 +53,74 @@ impl Improvement {
     }
 }
 
-/// A sampling strategy: active learning or a fixed candidate (SPEC §1.7).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// A sampling strategy: active learning, a fixed candidate (SPEC §1.7), or one of the passive
+/// baselines of SPEC §3.2. Written as `AL`, `k=<1-based index>`, `on-policy` and `random`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
 pub enum Strategy {
     /// k* = argmin_k J̄_k each iteration.
     Active,
-    /// Always candidate k (0-based).
+    /// Always candidate k (0-based; written 1-based, `k=1` is `Fixed(0)`).
     Fixed(usize),
+    /// Sample with the current evaluation policy π_l itself: plain sample-reuse policy iteration.
+    OnPolicy,
+    /// A candidate drawn uniformly at random each iteration (from the trial's own stream).
+    Random,
 }
 
 impl Strategy {
-    /// The label used in result files: `AL` or `k=<1-based index>`.
+    /// The label used in result files: `AL`, `k=<1-based index>`, `on-policy` or `random`.
     pub fn label(&self) -> String {
+        self.to_string()
+    }
+
+    /// True for the fixed-candidate strategies (drawn dashed, as in the paper's figures).
+    pub fn is_fixed(&self) -> bool {
+        matches!(self, Strategy::Fixed(_))
+    }
+
+    /// The paper's strategies for `candidates` candidates: each fixed candidate, then AL.
+    pub fn paper(candidates: usize) -> Vec<Strategy> {
+        (0..candidates).map(Strategy::Fixed).chain([Strategy::Active]).collect()
+    }
+}
+
+impl std::fmt::Display for Strategy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Strategy::Active => "AL".to_string(),
-            Strategy::Fixed(k) => format!("k={}", k + 1),
+            Strategy::Active => write!(f, "AL"),
+            Strategy::Fixed(k) => write!(f, "k={}", k + 1),
+            Strategy::OnPolicy => write!(f, "on-policy"),
+            Strategy::Random => write!(f, "random"),
+        }
+    }
+}
+
+impl From<Strategy> for String {
+    fn from(s: Strategy) -> String {
+        s.to_string()
+    }
+}
+
+impl TryFrom<String> for Strategy {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, String> {
+        s.parse()
+    }
+}
+
+impl std::str::FromStr for Strategy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("`{s}` is not a strategy (allowed: AL, k=1, k=2, ..., on-policy, random)");
+        match s.trim() {
+            "AL" => Ok(Strategy::Active),
+            "on-policy" => Ok(Strategy::OnPolicy),
+            "random" => Ok(Strategy::Random),
+            other => match other.strip_prefix("k=").map(str::parse::<usize>) {
+                Some(Ok(k)) if k >= 1 => Ok(Strategy::Fixed(k - 1)),
+                _ => Err(bad()),
+            },
         }
     }
 }
@@ -97,7 +151,8 @@ pub struct ApiParams {
 pub struct IterationRecord {
     /// l (0 is the initial policy, before any data).
     pub iteration: usize,
-    /// The candidate that collected this iteration's rewarded set (0-based).
+    /// The candidate that collected this iteration's rewarded set (0-based); `None` at iteration 0
+    /// and when the evaluation policy itself sampled (`on-policy`).
     pub chosen: Option<usize>,
     /// J̄_k for every candidate (active strategy only; empty otherwise).
     pub criterion: Vec<f64>,
@@ -215,25 +270,31 @@ pub fn run_trial<E: Environment>(
     for l in 1..=params.iterations {
         let candidates: Vec<Policy<E::State>> = params.candidates.iter().map(|c| pi.candidate(c)).collect();
         let (chosen, criterion) = match strategy {
-            Strategy::Fixed(k) => (k, Vec::new()),
+            Strategy::Fixed(k) => (Some(k), Vec::new()),
+            Strategy::OnPolicy => (None, Vec::new()),
+            Strategy::Random => {
+                let mut rng = trial_stream(master, trial, Purpose::StrategyChoice, l as u64);
+                (Some(rng.random_range(0..candidates.len())), Vec::new())
+            }
             Strategy::Active => {
                 let refs: Vec<&Dataset<E::State>> = stored.iter().collect();
                 let (j, transitions) = mean_criterion(env, basis.as_ref(), &pi, &candidates, &refs, params, |r| {
                     trial_stream(master, trial, Purpose::Criterion, (l * params.criterion_repeats + r) as u64)
                 });
                 record.transitions += transitions;
-                (argmin_lowest(&j), j)
+                (Some(argmin_lowest(&j)), j)
             }
         };
         let mut rng = trial_stream(master, trial, Purpose::Collect, l as u64);
-        let data = collect(env, &candidates[chosen], params.episodes, params.steps, true, &mut rng);
+        let sampling = chosen.map_or(&pi, |k| &candidates[k]);
+        let data = collect(env, sampling, params.episodes, params.steps, true, &mut rng);
         record.reward_samples += data.reward_samples();
         record.transitions += data.transitions();
         stored.push(data);
         let refs: Vec<&Dataset<E::State>> = stored.iter().collect();
         let (Evaluation { fit, nu }, _) = evaluate_policy(basis.as_ref(), &pi, &refs, &params.fit);
         record.iteration = l;
-        record.chosen = Some(chosen);
+        record.chosen = chosen;
         record.criterion = criterion;
         record.solver = Some(fit.solver);
         record.nu = Some(nu);

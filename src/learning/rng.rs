@@ -38,6 +38,10 @@ pub enum Purpose {
     Criterion = 2,
     /// The test episodes that measure a policy's performance.
     Test = 3,
+    /// The `random` strategy's choice of candidate (SPEC §3.2).
+    StrategyChoice = 4,
+    /// Reference levels of a run's scene: the uniformly random policy's performance.
+    Reference = 5,
 }
 
 /// The stream of `purpose` for trial `trial`, item `index` (iteration, draw, …).

@@ -10,8 +10,8 @@
 
 mod bench;
 mod replay;
+mod rollout;
 
-use std::f64::consts::{FRAC_PI_4, PI};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -19,7 +19,6 @@ use nalgebra::{Vector2, Vector3};
 use rand::Rng;
 use rand_distr::StandardNormal;
 
-use crate::learning::basis::GaussianBasis;
 use crate::learning::environment::{Environment, State, Step};
 use crate::learning::rng::{episode_stream, Stream};
 use crate::physics::scene::{Hit, PreHitTrack, Scene, TrackError};
@@ -27,6 +26,7 @@ use crate::physics::scene_config::{SceneConfig, SceneError};
 
 pub use bench::{bench, BenchReport, BenchRun, PathRuns};
 pub use replay::{replay, replay_with_pre_hit, Noise, Replay, ReplayStep};
+pub use rollout::{ceiling, zero_noise_rollout, Rollout, MAX_CEILING_STEPS};
 
 /// The number of actions |A| = 2 (SPEC §3).
 pub const NUM_ACTIONS: usize = 2;
@@ -46,19 +46,6 @@ impl AsRef<[f64]> for BattingState {
     fn as_ref(&self) -> &[f64] {
         &self.0
     }
-}
-
-/// The 110-function basis of SPEC §3: 54 Gaussian centres on {−π/4, 0} × {−π, 0, π} ×
-/// {−π/4, 0, π/4} × {−π, 0, π} (last coordinate fastest), σ = 3π/2, times the two action
-/// indicators, plus one constant per action.
-pub fn batting_basis() -> GaussianBasis {
-    let axes = [
-        vec![-FRAC_PI_4, 0.0],
-        vec![-PI, 0.0, PI],
-        vec![-FRAC_PI_4, 0.0, FRAC_PI_4],
-        vec![-PI, 0.0, PI],
-    ];
-    GaussianBasis::grid(&axes, 1.5 * PI, NUM_ACTIONS).expect("the SPEC §3 basis parameters are valid")
 }
 
 /// How an episode simulates ball and pin before the arm first touches either (issue 4).
