@@ -18,7 +18,9 @@ use crate::report::plot::{figure_files, Heatmap, Line, Panel};
 use crate::report::progress::Progress;
 use crate::report::stats::Stats;
 
-/// One swept parameter and its values, in the order given.
+/// One swept parameter and its values, in the order given, with any parameters that move
+/// together with it (`--set "pin.height=0.3,0.6;arm.height=0.4,0.7"`: the i-th grid value sets
+/// the i-th value of every linked key).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Axis {
     /// A dotted key of Figure 6's configuration as the user spelled it (`ball.distance`,
@@ -26,6 +28,9 @@ pub struct Axis {
     pub key: String,
     /// Its values.
     pub values: Vec<f64>,
+    /// Keys set together with this one, each with as many values.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub linked: Vec<Axis>,
 }
 
 /// A sweep: Figure 6's configuration and the grid axes (the first axis varies slowest).
@@ -56,6 +61,9 @@ pub enum SweepError {
     /// The same key twice.
     #[error("parameter {0} is swept twice; give its values once")]
     Twice(String),
+    /// Linked keys with a different number of values.
+    #[error("linked parameter {key} has {got} values, but {axis} has {expected}; linked keys need one value per grid value")]
+    LinkedLength { key: String, got: usize, axis: String, expected: usize },
 }
 
 /// Keys whose value is shared by the whole grid: they define the jobs.
@@ -74,10 +82,32 @@ impl Axis {
         Ok(key)
     }
 
-    /// Parses `KEY=V1,V2,...`; each value is checked against the key's type and range on `base`.
+    /// Parses `KEY=V1,V2,...`, or several such joined by `;` for keys that move together; each
+    /// value is checked against its key's type and range on `base`.
     pub fn parse(base: &Fig6Config, text: &str) -> Result<Axis, SweepError> {
+        let mut parts = text.split(';').map(|part| Self::parse_one(base, part));
+        let mut axis = parts.next().expect("split yields one part")?;
+        axis.linked = parts.collect::<Result<_, _>>()?;
+        axis.check_linked()?;
+        Ok(axis)
+    }
+
+    /// Every linked key has one value per value of the axis.
+    fn check_linked(&self) -> Result<(), SweepError> {
+        match self.linked.iter().find(|l| l.values.len() != self.values.len()) {
+            Some(l) => Err(SweepError::LinkedLength {
+                key: l.key.clone(),
+                got: l.values.len(),
+                axis: self.key.clone(),
+                expected: self.values.len(),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    fn parse_one(base: &Fig6Config, text: &str) -> Result<Axis, SweepError> {
         let (key, values) = keys::split_assignment(text).ok_or_else(|| SweepError::Malformed(text.to_string()))?;
-        let axis = Axis { key: key.to_string(), values: Vec::new() };
+        let axis = Axis { key: key.to_string(), values: Vec::new(), linked: Vec::new() };
         let canonical = axis.canonical(base)?;
         let values = values
             .split(',')
@@ -89,18 +119,53 @@ impl Axis {
             .collect::<Result<Vec<f64>, SweepError>>()?;
         Ok(Axis { values, ..axis })
     }
+
+    /// This axis and its linked keys, in column order.
+    pub fn members(&self) -> impl Iterator<Item = &Axis> {
+        std::iter::once(self).chain(&self.linked)
+    }
 }
 
 impl SweepConfig {
     /// The grid points in order (first axis slowest), each as its values, one per axis.
     pub fn grid(&self) -> Vec<Vec<f64>> {
+        self.grid_indices().iter().map(|ix| self.axes.iter().zip(ix).map(|(a, &i)| a.values[i]).collect()).collect()
+    }
+
+    /// The configuration of every grid point, each validated as a whole (relations between
+    /// parameters included) before anything runs.
+    pub fn configs(&self) -> Result<Vec<Fig6Config>, SweepError> {
+        let members: Vec<&Axis> = self.axes.iter().flat_map(Axis::members).collect();
+        let canonical = members.iter().map(|a| a.canonical(&self.base)).collect::<Result<Vec<_>, _>>()?;
+        if let Some(i) = (0..canonical.len()).find(|&i| canonical[..i].contains(&canonical[i])) {
+            return Err(SweepError::Twice(canonical[i].clone()));
+        }
+        self.axes.iter().try_for_each(Axis::check_linked)?;
+        self.grid_indices()
+            .iter()
+            .map(|indices| {
+                let mut cfg = self.base.clone();
+                let mut key = canonical.iter();
+                for (axis, &i) in self.axes.iter().zip(indices) {
+                    for member in axis.members() {
+                        cfg = keys::set(&cfg, key.next().expect("one key per member"), &member.values[i].to_string())?;
+                    }
+                }
+                cfg.validate()?;
+                Ok(cfg)
+            })
+            .collect()
+    }
+
+    /// The grid points as value indices, one per axis (first axis slowest).
+    fn grid_indices(&self) -> Vec<Vec<usize>> {
         self.axes.iter().fold(vec![Vec::new()], |points, axis| {
             points
                 .into_iter()
                 .flat_map(|p| {
-                    axis.values.iter().map(move |&v| {
+                    (0..axis.values.len()).map(move |i| {
                         let mut q = p.clone();
-                        q.push(v);
+                        q.push(i);
                         q
                     })
                 })
@@ -108,22 +173,12 @@ impl SweepConfig {
         })
     }
 
-    /// The configuration of every grid point, each validated as a whole (relations between
-    /// parameters included) before anything runs.
-    pub fn configs(&self) -> Result<Vec<Fig6Config>, SweepError> {
-        let canonical = self.axes.iter().map(|a| a.canonical(&self.base)).collect::<Result<Vec<_>, _>>()?;
-        if let Some(i) = (0..canonical.len()).find(|&i| canonical[..i].contains(&canonical[i])) {
-            return Err(SweepError::Twice(canonical[i].clone()));
-        }
-        self.grid()
+    /// The value columns of every grid point: each axis's value followed by its linked keys'.
+    fn grid_cells(&self) -> Vec<Vec<f64>> {
+        self.grid_indices()
             .iter()
-            .map(|values| {
-                let mut cfg = self.base.clone();
-                for (key, v) in canonical.iter().zip(values) {
-                    cfg = keys::set(&cfg, key, &v.to_string())?;
-                }
-                cfg.validate()?;
-                Ok(cfg)
+            .map(|indices| {
+                self.axes.iter().zip(indices).flat_map(|(a, &i)| a.members().map(move |m| m.values[i])).collect()
             })
             .collect()
     }
@@ -207,7 +262,8 @@ pub const SIGNIFICANT_SE: f64 = 2.0;
 /// Computes the reference levels of every distinct scene on the current rayon pool.
 pub fn output(cfg: &SweepConfig, points: &[Fig6Config], rows: &[TrialRow]) -> RunOutput {
     let grid = cfg.grid();
-    let keys: Vec<&str> = cfg.axes.iter().map(|a| a.key.as_str()).collect();
+    let cells_of = cfg.grid_cells();
+    let keys: Vec<&str> = cfg.axes.iter().flat_map(Axis::members).map(|a| a.key.as_str()).collect();
     let strategies = &cfg.base.strategies;
     let mut header = vec!["point"];
     header.extend(&keys);
@@ -229,7 +285,7 @@ pub fn output(cfg: &SweepConfig, points: &[Fig6Config], rows: &[TrialRow]) -> Ru
     let mut sweep = Table::new(&header);
     let mut references: Vec<(&Fig6Config, References)> = Vec::new();
     let mut all_finals = Vec::new();
-    for (p, (values, point)) in grid.iter().zip(points).enumerate() {
+    for (p, (values, point)) in cells_of.iter().zip(points).enumerate() {
         let cells: Vec<String> = std::iter::once(p.to_string()).chain(values.iter().map(|&v| num(v))).collect();
         let last = point.iterations;
         let curves = point_curves(rows, p, &METRICS);
@@ -282,8 +338,8 @@ pub fn output(cfg: &SweepConfig, points: &[Fig6Config], rows: &[TrialRow]) -> Ru
         ("policies.csv".to_string(), policy_table(rows, |p| points[p].test_episodes).to_csv().into_bytes()),
     ];
     files.extend(figure_files("sweep", "Batting sweep: final performance", &marginals(cfg, &grid, &all_finals)));
-    if cfg.axes.len() == 2 {
-        files.extend(figure_files("heatmap", "Batting sweep: final performance per grid point", &heatmaps(cfg, &all_finals)));
+    if let Some(maps) = heatmaps(cfg, &all_finals) {
+        files.extend(figure_files("heatmap", "Batting sweep: final performance per grid point", &maps));
     }
     RunOutput { files, summary }
 }
@@ -329,15 +385,18 @@ fn marginals(cfg: &SweepConfig, grid: &[Vec<f64>], finals: &[PointFinals]) -> Ve
         .collect()
 }
 
-/// For a two-axis grid: one heatmap of the final performance per strategy, and one of AL minus
-/// the best fixed strategy (paired), starred where it is beyond [`SIGNIFICANT_SE`] SEs.
-fn heatmaps(cfg: &SweepConfig, finals: &[PointFinals]) -> Vec<Heatmap> {
-    let (ys, xs) = (&cfg.axes[0].values, &cfg.axes[1].values);
+/// For a grid with exactly two axes of several values (other axes hold one value each): one
+/// heatmap of the final performance per strategy, and one of AL minus the best fixed strategy
+/// (paired), starred where it is beyond [`SIGNIFICANT_SE`] SEs.
+fn heatmaps(cfg: &SweepConfig, finals: &[PointFinals]) -> Option<Vec<Heatmap>> {
+    let varied: Vec<usize> = (0..cfg.axes.len()).filter(|&a| cfg.axes[a].values.len() > 1).collect();
+    let &[ya, xa] = varied.as_slice() else { return None };
+    let (ys, xs) = (&cfg.axes[ya].values, &cfg.axes[xa].values);
     let cell = |i: usize, j: usize| &finals[i * xs.len() + j];
     let map = |title: String, value: &dyn Fn(&PointFinals) -> Option<Stats>, diverging: bool| Heatmap {
         title,
-        x_label: cfg.axes[1].key.clone(),
-        y_label: cfg.axes[0].key.clone(),
+        x_label: cfg.axes[xa].key.clone(),
+        y_label: cfg.axes[ya].key.clone(),
         xs: xs.clone(),
         ys: ys.clone(),
         cells: (0..ys.len()).map(|i| (0..xs.len()).map(|j| value(cell(i, j)).map_or(f64::NAN, |s| s.mean)).collect()).collect(),
@@ -364,5 +423,5 @@ fn heatmaps(cfg: &SweepConfig, finals: &[PointFinals]) -> Vec<Heatmap> {
             true,
         ));
     }
-    maps
+    Some(maps)
 }

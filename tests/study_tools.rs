@@ -1,0 +1,176 @@
+//! The tools the batting study is made of: the passive baselines, the greedy rollouts of
+//! `policies.csv`, the ceiling, and `--set`/`sweep` over learning and basis keys.
+
+use std::process::Command;
+use std::sync::Arc;
+
+use activepi::environments::batting::{ceiling, BattingState, NUM_ACTIONS};
+use activepi::environments::chain_walk::{ChainBasis, ChainModel, ChainState, ChainWalk};
+use activepi::experiments::batting_fig6::Fig6Config;
+use activepi::learning::basis::Basis;
+use activepi::learning::dataset::collect;
+use activepi::learning::evaluation::{evaluate_policy, Estimator, FitParams, Nu};
+use activepi::learning::iteration::{run_trial, ApiParams, Improvement, JMode, Strategy};
+use activepi::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
+use activepi::learning::rng::{trial_stream, Purpose};
+
+fn chain_params() -> ApiParams {
+    ApiParams {
+        iterations: 1,
+        episodes: 5,
+        steps: 5,
+        criterion_repeats: 2,
+        j_mode: JMode::Cumulative,
+        fit: FitParams { gamma: 0.9, ridge: 1e-3, nu: Nu::Fixed(1.0), estimator: Estimator::Bellman },
+        candidates: vec![
+            CandidateSpec { epsilon: 0.4, alpha: Some(1), mu: 0.8 },
+            CandidateSpec { epsilon: 0.4, alpha: Some(0), mu: 0.8 },
+            CandidateSpec { epsilon: 0.1, alpha: None, mu: 0.0 },
+        ],
+        improvement: Improvement::EpsilonGreedy { offset: 0 },
+    }
+}
+
+/// θ after one iteration of `strategy` on the chain walk, and the candidate it chose.
+fn first_fit(strategy: Strategy, initial: &Policy<ChainState>) -> (Vec<f64>, Option<usize>) {
+    let mut env = ChainWalk::new(Arc::new(ChainModel::paper()));
+    let basis: Arc<dyn Basis<ChainState>> = Arc::new(ChainBasis::paper());
+    let mut out = (Vec::new(), None);
+    run_trial(&mut env, basis, initial.clone(), &chain_params(), strategy, 5, 3, |rec, pi| {
+        if let (1, Policy::EpsilonGreedy { greedy: Greedy::Linear(q), .. }) = (rec.iteration, pi) {
+            out = (q.theta.clone(), rec.chosen);
+        }
+    });
+    out
+}
+
+fn chain_initial() -> Policy<ChainState> {
+    let basis: Arc<dyn Basis<ChainState>> = Arc::new(ChainBasis::paper());
+    let theta: Vec<f64> = (0..12).map(|i| 0.1 * i as f64).collect();
+    Policy::EpsilonGreedy { greedy: Greedy::Linear(LinearQ { theta, basis }), epsilon: 0.3, num_actions: 2 }
+}
+
+#[test]
+fn on_policy_samples_with_exactly_the_evaluation_policy_on_the_shared_stream() {
+    let initial = chain_initial();
+    let (theta, chosen) = first_fit(Strategy::OnPolicy, &initial);
+    assert_eq!(chosen, None, "no candidate is chosen");
+    // The same fit by hand: the evaluation policy's own rewarded set from the trial's Collect stream.
+    let mut env = ChainWalk::new(Arc::new(ChainModel::paper()));
+    let data = collect(&mut env, &initial, 5, 5, true, &mut trial_stream(5, 3, Purpose::Collect, 1));
+    let basis = ChainBasis::paper();
+    let (eval, _) = evaluate_policy(&basis, &initial, &[&data], &chain_params().fit);
+    assert_eq!(theta, eval.fit.theta);
+}
+
+#[test]
+fn random_draws_its_candidate_from_its_own_stream_and_then_shares_that_fixed_strategys_data() {
+    let initial = chain_initial();
+    let (theta, chosen) = first_fit(Strategy::Random, &initial);
+    let k = chosen.expect("random chooses a candidate");
+    let mut rng = trial_stream(5, 3, Purpose::StrategyChoice, 1);
+    assert_eq!(k, rand::Rng::random_range(&mut rng, 0..3));
+    let (fixed_theta, fixed_chosen) = first_fit(Strategy::Fixed(k), &initial);
+    assert_eq!(fixed_chosen, Some(k));
+    assert_eq!(theta, fixed_theta, "common random numbers: the same data as fixed k={}", k + 1);
+}
+
+#[test]
+fn strategies_print_and_parse_with_one_based_fixed_indices() {
+    for (text, s) in [("AL", Strategy::Active), ("k=1", Strategy::Fixed(0)), ("k=3", Strategy::Fixed(2)), ("on-policy", Strategy::OnPolicy), ("random", Strategy::Random)] {
+        assert_eq!(s.to_string(), text);
+        assert_eq!(text.parse::<Strategy>().unwrap(), s);
+    }
+    for bad in ["k=0", "k=", "al", "fixed"] {
+        assert!(bad.parse::<Strategy>().is_err(), "{bad}");
+    }
+}
+
+#[test]
+fn the_greedy_rollout_of_a_policy_that_always_prefers_a2_swings_a2_twelve_times_and_hits_at_step_5() {
+    let cfg = Fig6Config::default();
+    let point = cfg.point();
+    // Only a2's constant feature (index 109) carries weight: Q(s, a2) = 1 > Q(s, a1) = 0 everywhere.
+    let mut theta = vec![0.0; point.basis.len()];
+    theta[108 + 1] = 1.0;
+    let q = LinearQ { theta, basis: Arc::clone(&point.basis) };
+    let pi: Policy<BattingState> = Policy::EpsilonGreedy { greedy: Greedy::Linear(q), epsilon: 0.5, num_actions: NUM_ACTIONS };
+    let rollout = (point.measurement.rollout.as_ref().expect("batting records rollouts"))(&pi);
+    assert_eq!(rollout.actions, "222222222222");
+    assert_eq!(rollout.hit_step, Some(5));
+    assert!((rollout.carry - 1.2267).abs() < 1e-4, "carry {}", rollout.carry);
+    // π₁ prefers a1 by the tie rule and never reaches the ball.
+    let r1 = (point.measurement.rollout.as_ref().unwrap())(&point.initial);
+    assert_eq!((r1.actions.as_str(), r1.hit_step, r1.carry), ("111111111111", None, 0.0));
+}
+
+#[test]
+fn the_ceiling_of_the_canonical_scene_is_a2_four_times_then_a1() {
+    let all = ceiling(&Fig6Config::default().scene, 12).unwrap();
+    assert_eq!(all.len(), 4096);
+    assert_eq!(&all[0].action_string()[..5], "22221");
+    assert_eq!(all[0].hit_step, Some(4));
+    assert!((all[0].carry - 2.7031).abs() < 5e-5, "carry {}", all[0].carry);
+    assert!(all.windows(2).all(|w| w[0].carry >= w[1].carry), "sorted best first");
+}
+
+fn activepi(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_activepi")).args(args).output().expect("the binary runs")
+}
+
+#[test]
+fn set_reaches_learning_and_basis_keys_and_refuses_unknown_keys_and_zero_widths() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = activepi(&[
+        "batting", "fig6", "--trials", "1", "--iterations", "1", "--criterion-repeats", "1", "--test-episodes", "2",
+        "--set", "episodes=3", "--set", "basis.sigma=2", "--set", "candidates.1.mu=0.5", "--set", "scene.ball.distance=0.9",
+        "--quiet", "--out", out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cfg: Fig6Config = toml::from_str(&std::fs::read_to_string(out.join("config.toml")).unwrap()).unwrap();
+    assert_eq!(cfg.episodes, 3);
+    assert_eq!(cfg.basis.sigma, activepi::experiments::batting_basis::Width::Common(2.0));
+    assert_eq!(cfg.candidates[0].mu, 0.5);
+    assert_eq!(cfg.scene.ball.distance, 0.9);
+    let policies = std::fs::read_to_string(out.join("policies.csv")).unwrap();
+    assert_eq!(policies.lines().count(), 1 + 4 * 2, "one row per strategy and iteration");
+
+    for (set, key) in [("basis.sigma=0", "basis.sigma"), ("episodes=0", "episodes"), ("no.such.key=1", "no.such.key"), ("gamma=nan", "gamma")] {
+        let bad = dir.path().join("bad");
+        let o = activepi(&["batting", "fig6", "--trials", "1", "--set", set, "--quiet", "--out", bad.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{set}: {err}");
+        assert!(err.contains(key), "{set}: {err}");
+        assert!(!bad.exists(), "{set}: nothing is written");
+    }
+}
+
+#[test]
+fn a_sweep_over_a_learning_key_has_its_column_and_runs_each_point_with_its_value() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let o = activepi(&[
+        "batting", "sweep", "--set", "episodes=2,3", "--trials", "1", "--iterations", "1", "--criterion-repeats", "1",
+        "--test-episodes", "2", "--strategies", "k=2,on-policy", "--quiet", "--out", out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let sweep = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert!(sweep.starts_with("point,episodes,strategy,iteration,"), "{sweep}");
+    let trials = std::fs::read_to_string(out.join("trials.csv")).unwrap();
+    let header: Vec<&str> = trials.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let rewards: Vec<(String, String, String)> = trials
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(String::from).collect::<Vec<_>>())
+        .filter(|c| c[col("iteration")] == "1")
+        .map(|c| (c[col("point")].clone(), c[col("strategy")].clone(), c[col("reward_samples")].clone()))
+        .collect();
+    // M episodes of N = 12 steps per iteration: 24 reward samples at M = 2, 36 at M = 3.
+    assert_eq!(
+        rewards,
+        [("0", "k=2", "24"), ("0", "on-policy", "24"), ("1", "k=2", "36"), ("1", "on-policy", "36")]
+            .map(|(a, b, c)| (a.to_string(), b.to_string(), c.to_string()))
+    );
+}
