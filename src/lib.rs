@@ -3,14 +3,14 @@
 //! A reference implementation of *Active Policy Iteration* (Akiyama, Hachiya & Sugiyama, IJCAI-09):
 //! least-squares policy iteration that reuses earlier samples through importance weights, and
 //! chooses each iteration's sampling policy with a reward-free active-learning criterion J.
-//! `SPEC.md` (in the project's shared spec) is the authority on every equation; each module says
+//! The project's `docs/` state every equation and every choice the paper leaves open; each module says
 //! which section it implements.
 //!
 //! The modules read like the method:
 //! - [`physics`]: the Open Dynamics Engine binding and its safe wrapper;
-//! - [`environments`]: the chain walk (SPEC §2) and the ball-batting robot (SPEC §3);
+//! - [`environments`]: the chain walk (docs/chain-walk.md §2) and the ball-batting robot (docs/batting-scene.md §3);
 //! - [`learning`]: basis, policies, data sets, importance-weighted least squares, the criterion J
-//!   and (active) policy iteration (SPEC §1);
+//!   and (active) policy iteration (docs/method.md §1);
 //! - [`experiments`], [`report`] and [`cli`]: the paper's figures, result files and the command line.
 
 pub mod cli;

@@ -1,4 +1,4 @@
-//! `activepi batting simulate`: the documented replay and the bad-input contract (SPEC §4: exit 2,
+//! `activepi batting simulate`: the documented replay and the bad-input contract (docs/choices.md §4: exit 2,
 //! message naming parameter, value and range, nothing written).
 
 use std::fs;

@@ -1,4 +1,4 @@
-//! Batting episodes are bit-reproducible, whatever the thread count (SPEC §4).
+//! Batting episodes are bit-reproducible, whatever the thread count (docs/choices.md §4).
 
 use activepi::environments::batting::{replay, Batting, Noise};
 use activepi::learning::environment::Environment;

@@ -1,4 +1,4 @@
-//! The pre-hit track (issue 4) changes no bit: episodes with ball and pin tabulated until the arm
+//! The pre-hit track changes no bit: episodes with ball and pin tabulated until the arm
 //! first touches them are identical to episodes that simulate them from the first sub-step.
 
 use activepi::environments::batting::{replay_with_pre_hit, Batting, BattingState, Noise, PreHit, Replay};

@@ -1,4 +1,4 @@
-//! Safety: callback panics stay Rust panics, and bad scene values never reach ODE (SPEC §4).
+//! Safety: callback panics stay Rust panics, and bad scene values never reach ODE (docs/choices.md §4).
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 

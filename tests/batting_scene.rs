@@ -1,4 +1,4 @@
-//! Facts about the canonical batting scene (SPEC §3.1 "What this scene does").
+//! Facts about the canonical batting scene (docs/batting-scene.md §3.1 "What this scene does").
 
 use std::f64::consts::FRAC_PI_4;
 

@@ -1,4 +1,4 @@
-//! Every formula of SPEC §1 and §2 checked against the random-number-free vectors of
+//! Every formula of docs/method.md §1 and docs/chain-walk.md §2 checked against the random-number-free vectors of
 //! `shared/fixtures/chainwalk-vectors.json` (copied to `tests/data/`), to ~1e-9.
 
 use std::sync::Arc;
@@ -23,7 +23,7 @@ fn vectors() -> Value {
     serde_json::from_str(&text).expect("fixture file is JSON")
 }
 
-/// Values computed independently (numpy) from the same vectors, for SPEC choices the shared
+/// Values computed independently (numpy) from the same vectors, for documented choices (docs/choices.md) the shared
 /// vectors do not cover; `tests/data/README.md` says how.
 fn extra() -> Value {
     let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/chainwalk-extra.json"))

@@ -1,4 +1,4 @@
-//! Statements of fact about the learning core (SPEC §1), checked on the chain walk.
+//! Statements of fact about the learning core (docs/method.md §1), checked on the chain walk.
 
 use std::sync::Arc;
 

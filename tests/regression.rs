@@ -1,4 +1,4 @@
-//! Regression against the stored CI-scale curves under `results/ci/` (issue 4): every CSV value
+//! Regression against the stored CI-scale curves under `results/ci/`: every CSV value
 //! of every experiment must match to 1e-9 relative; a perturbed stored value must be reported.
 
 use std::path::{Path, PathBuf};

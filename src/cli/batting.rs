@@ -1,5 +1,5 @@
 //! `activepi batting …`: replay one batting episode (`simulate`) and benchmark the ODE scene
-//! (`bench`) (SPEC §3, §3.1; issue 3).
+//! (`bench`) (docs/batting-scene.md §3, §3.1).
 
 use std::fmt::Write as _;
 use std::fs;
@@ -12,7 +12,7 @@ use super::CliError;
 use crate::environments::batting::{bench, ceiling, replay, BenchRun, Noise, PreHit, Replay, MAX_CEILING_STEPS};
 use crate::physics::scene_config::SceneConfig;
 
-/// Decision steps per batting episode (SPEC §3: N = 12).
+/// Decision steps per batting episode (docs/batting-scene.md §3: N = 12).
 const EPISODE_STEPS: usize = 12;
 
 /// Draw every this many sub-steps' arm pose in the SVG.
@@ -21,7 +21,7 @@ const SVG_POSE_EVERY: usize = 5;
 /// The batting subcommands.
 #[derive(Debug, Subcommand)]
 pub enum BattingCommand {
-    /// Replay one episode of 12 actions on the canonical scene (SPEC §3.1).
+    /// Replay one episode of 12 actions on the canonical scene (docs/batting-scene.md §3.1).
     Simulate(SimulateArgs),
     /// ODE sub-steps per second, µs per sub-step and per episode, and the share of time inside
     /// dWorldStep, on one thread and on all cores, with ball and pin simulated and tabulated
@@ -100,12 +100,12 @@ pub fn run(command: BattingCommand) -> Result<(), CliError> {
     }
 }
 
-/// The default scene with every `KEY=VALUE` of `--set` applied, validated (SPEC §3.1).
+/// The default scene with every `KEY=VALUE` of `--set` applied, validated (docs/batting-scene.md §3.1).
 pub fn scene_config(sets: &[String]) -> Result<SceneConfig, CliError> {
     apply_sets(SceneConfig::default(), sets)
 }
 
-/// `config` with every `KEY=VALUE` of `--set` applied, validated (SPEC §3.1); keys may carry
+/// `config` with every `KEY=VALUE` of `--set` applied, validated (docs/batting-scene.md §3.1); keys may carry
 /// the `scene.` prefix that a run's `config.toml` gives them.
 pub fn apply_sets(mut config: SceneConfig, sets: &[String]) -> Result<SceneConfig, CliError> {
     for kv in sets {
@@ -250,7 +250,7 @@ fn parent_dir(path: &Path) -> PathBuf {
 }
 
 /// Writes `text` to `path` through a temporary file in the same directory and a rename, so an
-/// interrupted run leaves no partial file (SPEC §4).
+/// interrupted run leaves no partial file (docs/choices.md §4).
 fn write_atomically(path: &Path, text: &str) -> Result<(), CliError> {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = parent_dir(path).join(format!(".{name}.tmp-{}", std::process::id()));

@@ -1,4 +1,4 @@
-//! `activepi batting fig6` and `activepi batting sweep` (SPEC §3; issue 4), with `--shard I/N`
+//! `activepi batting fig6` and `activepi batting sweep` (docs/batting-scene.md §3), with `--shard I/N`
 //! for splitting a run over machines and `activepi merge` to put the shards back together.
 
 use std::path::PathBuf;

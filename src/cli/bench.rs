@@ -1,5 +1,5 @@
 //! `activepi bench`: wall time of the paper-scale experiments, measured side by side in one run
-//! (SPEC §2, §3; issues 2 and 4). Each experiment runs `--repeats` times on all cores; the minimum
+//! (docs/chain-walk.md §2, docs/batting-scene.md §3; issues 2 and 4). Each experiment runs `--repeats` times on all cores; the minimum
 //! and median are reported, since the machine is shared and noisy.
 
 use std::time::{Duration, Instant};

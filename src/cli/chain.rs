@@ -1,4 +1,4 @@
-//! `activepi chain fig23` and `activepi chain fig4`: the chain-walk reproduction (SPEC §2).
+//! `activepi chain fig23` and `activepi chain fig4`: the chain-walk reproduction (docs/chain-walk.md §2).
 
 use std::path::PathBuf;
 use std::time::Instant;

@@ -1,6 +1,6 @@
 //! The command line (`activepi --help`). Every subcommand validates its input before it writes or
 //! simulates anything: bad input exits with code 2 and a message naming the parameter, the value and
-//! the allowed range (SPEC §4).
+//! the allowed range (docs/choices.md §4).
 
 pub mod batting;
 pub mod batting_runs;
@@ -47,12 +47,12 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// The chain walk (SPEC §2): Figures 2, 3 and 4.
+    /// The chain walk (docs/chain-walk.md §2): Figures 2, 3 and 4.
     Chain {
         #[command(subcommand)]
         command: chain::ChainCommand,
     },
-    /// The ball-batting robot (SPEC §3): Figure 6, physics sweeps, replay, physics benchmark.
+    /// The ball-batting robot (docs/batting-scene.md §3): Figure 6, physics sweeps, replay, physics benchmark.
     Batting {
         #[command(subcommand)]
         command: batting::BattingCommand,

@@ -1,4 +1,4 @@
-//! Writing a run's results (SPEC §4): `curves.csv`, `trials.csv`, the resolved `config.toml`,
+//! Writing a run's results (docs/choices.md §4): `curves.csv`, `trials.csv`, the resolved `config.toml`,
 //! `summary.json` and the figures, each atomically, into the output directory.
 
 use std::path::Path;

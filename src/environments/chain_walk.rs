@@ -1,4 +1,4 @@
-//! The 10-state chain walk of the paper's §3–4 and Figure 1 (SPEC §2), with its exact tools: the
+//! The 10-state chain walk of the paper's §3–4 and Figure 1 (docs/chain-walk.md §2), with its exact tools: the
 //! transition tensor, the expected reward, state–action visitation, exact Q^π, exact expected
 //! performance and the exact true generalisation error G of a fitted θ̂.
 
@@ -33,7 +33,7 @@ impl State for ChainState {
     }
 }
 
-/// Where a failed move goes (SPEC §2 [choice]).
+/// Where a failed move goes (docs/chain-walk.md §2 [choice]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum FailedMove {
@@ -43,7 +43,7 @@ pub enum FailedMove {
     Stay,
 }
 
-/// Which ψ the true generalisation error G uses (SPEC §2.1 [choice]).
+/// Which ψ the true generalisation error G uses (docs/chain-walk.md §2.1 [choice]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TrueErrorPsi {
@@ -62,7 +62,7 @@ pub struct ChainModel {
     pub expected_reward: Vec<[f64; NUM_ACTIONS]>,
 }
 
-/// `R(s, a, s')` for the 0-based next state (SPEC §2 [choice]: the reward depends on s').
+/// `R(s, a, s')` for the 0-based next state (docs/chain-walk.md §2 [choice]: the reward depends on s').
 pub fn reward(next: usize) -> f64 {
     0.3 * (7.0 - ((next as f64 + 1.0) - 7.0).abs())
 }
@@ -115,7 +115,7 @@ impl ChainModel {
     }
 
     /// The state–action distributions p₁..p_N of N steps following π from the uniform P_I:
-    /// `p₁ = P_I·π`, `p_{n+1}(s',a') = Σ p_n(s,a) P_T(s'|s,a) π(a'|s')` (SPEC §2.1).
+    /// `p₁ = P_I·π`, `p_{n+1}(s',a') = Σ p_n(s,a) P_T(s'|s,a) π(a'|s')` (docs/chain-walk.md §2.1).
     pub fn visitation(&self, pi: &Policy<ChainState>, steps: usize) -> Vec<Vec<[f64; NUM_ACTIONS]>> {
         let table = Self::policy_table(pi);
         let mut p: Vec<[f64; NUM_ACTIONS]> =
@@ -137,7 +137,7 @@ impl ChainModel {
     }
 
     /// The exact expected performance `Σ_{n=1}^{N} γ^{n−1} E[r_n]` of following π for N steps
-    /// from the uniform start (SPEC §2.2).
+    /// from the uniform start (docs/chain-walk.md §2.2).
     pub fn expected_performance(&self, pi: &Policy<ChainState>, steps: usize, gamma: f64) -> f64 {
         self.visitation(pi, steps)
             .iter()
@@ -150,7 +150,7 @@ impl ChainModel {
         p.iter().zip(&self.expected_reward).map(|(pa, ra)| pa[0] * ra[0] + pa[1] * ra[1]).sum()
     }
 
-    /// Exact Q^π: the solution of the Bellman equation `Q = R̄ + γ P^π Q` (SPEC §2).
+    /// Exact Q^π: the solution of the Bellman equation `Q = R̄ + γ P^π Q` (docs/chain-walk.md §2).
     pub fn exact_q(&self, pi: &Policy<ChainState>, gamma: f64) -> Vec<[f64; NUM_ACTIONS]> {
         let table = Self::policy_table(pi);
         let n = NUM_STATES * NUM_ACTIONS;
@@ -171,7 +171,7 @@ impl ChainModel {
         (0..NUM_STATES).map(|s| [q[s * NUM_ACTIONS], q[s * NUM_ACTIONS + 1]]).collect()
     }
 
-    /// The exact ψ(s, a) = φ(s, a) − γ E_{P_T} E_π φ(s', a') (SPEC §1.3, §2.1).
+    /// The exact ψ(s, a) = φ(s, a) − γ E_{P_T} E_π φ(s', a') (docs/method.md §1.3, docs/chain-walk.md §2.1).
     pub fn exact_psi(&self, basis: &ChainBasis, pi: &Policy<ChainState>, gamma: f64, s: usize, a: usize) -> Vec<f64> {
         let mut psi = vec![0.0; basis.len()];
         basis.features(&ChainState(s), a, &mut psi);
@@ -185,9 +185,9 @@ impl ChainModel {
         psi
     }
 
-    /// The exact true generalisation error of a fitted θ̂ (SPEC §2.1 [choice]):
+    /// The exact true generalisation error of a fitted θ̂ (docs/chain-walk.md §2.1 [choice]):
     /// `G = (1/N) Σ_n Σ_{s,a} p_n(s,a) (θ̂ᵀψ(s,a) − R̄(s,a))²`. With [`TrueErrorPsi::Empirical`]
-    /// (SPEC's default) ψ is ψ̂(s,a;D) of the training pool, and the exact ψ where (s, a) never
+    /// (the default) ψ is ψ̂(s,a;D) of the training pool, and the exact ψ where (s, a) never
     /// occurs in D; with [`TrueErrorPsi::Exact`] it is the exact ψ everywhere (the paper's G(θ)).
     #[allow(clippy::too_many_arguments)]
     pub fn true_generalization_error(
@@ -263,7 +263,7 @@ impl ChainModel {
     }
 }
 
-/// The chain walk's 12 basis functions (SPEC §2): Gaussians with centres 1, 3, 5, 7, 9 and σ = 3
+/// The chain walk's 12 basis functions (docs/chain-walk.md §2): Gaussians with centres 1, 3, 5, 7, 9 and σ = 3
 /// times action indicators, plus one constant per action, tabulated over the ten states.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ChainBasis {

@@ -1,4 +1,4 @@
-//! Environments: the chain walk (SPEC §2) and the ball-batting robot (SPEC §3).
+//! Environments: the chain walk (docs/chain-walk.md §2) and the ball-batting robot (docs/batting-scene.md §3).
 
 pub mod batting;
 pub mod chain_walk;

@@ -1,5 +1,5 @@
 //! The shared runner of the policy-iteration experiments (Figures 4 and 6, and batting sweeps):
-//! every (grid point, trial, strategy) is one job of SPEC §1.7's loop on common random numbers,
+//! every (grid point, trial, strategy) is one job of docs/method.md §1.7's loop on common random numbers,
 //! measured after every iteration by test episodes. Jobs run in parallel and come back in job
 //! order, so results do not depend on the thread count; a shard runs every N-th job, and the
 //! tables are a pure function of the per-trial rows, so merged shards equal the unsharded run.

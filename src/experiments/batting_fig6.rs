@@ -1,9 +1,9 @@
-//! Figure 6: active policy iteration on the ball-batting robot (SPEC §3). Strategies fixed
+//! Figure 6: active policy iteration on the ball-batting robot (docs/batting-scene.md §3). Strategies fixed
 //! k = 1, 2, 3 and AL, 100 trials of L = 4 iterations, each iteration M = 20 episodes of N = 12
 //! steps, J over 5 reward-free draws, ε = 2^−(1+l); performance is the total reward of 20 test
 //! episodes of 12 steps (undiscounted, with the discounted total beside it). Every row also
 //! records the greedy policy's zero-noise rollout, and the figure carries the scene's reference
-//! levels: the ceiling and a uniformly random policy (SPEC §3.2).
+//! levels: the ceiling and a uniformly random policy (docs/batting-scene.md §3.2).
 
 use std::sync::Arc;
 
@@ -38,7 +38,7 @@ pub enum TestPolicy {
 }
 
 /// Every learning parameter of the Figure 6 experiment (the scene is a separate
-/// [`SceneConfig`]); defaults are SPEC §3.
+/// [`SceneConfig`]); defaults are docs/batting-scene.md §3.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Fig6Config {
@@ -66,8 +66,8 @@ pub struct Fig6Config {
     pub estimator: Estimator,
     /// ε of the initial policy π₁ (built on the constant-Q greedy action a1).
     pub initial_epsilon: f64,
-    /// Policy improvement: ε-greedy with `ε_l = 2^−(l + offset)` (SPEC's schedule) or softmax
-    /// with temperature τ (SPEC §1.1), e.g. `improvement = { kind = "softmax", tau = 0.5 }`.
+    /// Policy improvement: ε-greedy with `ε_l = 2^−(l + offset)` (the paper's schedule) or softmax
+    /// with temperature τ (docs/method.md §1.1), e.g. `improvement = { kind = "softmax", tau = 0.5 }`.
     pub improvement: Improvement,
     /// Candidates (ε, α, μ); α is an action index (0 = a1, 1 = a2), omitted when μ = 0.
     pub candidates: Vec<CandidateSpec>,
@@ -77,9 +77,9 @@ pub struct Fig6Config {
     pub test_policy: TestPolicy,
     /// The strategies each trial runs, e.g. `["k=1", "k=2", "k=3", "AL", "on-policy", "random"]`.
     pub strategies: Vec<Strategy>,
-    /// The basis (SPEC §3 by default).
+    /// The basis (docs/batting-scene.md §3 by default).
     pub basis: BasisConfig,
-    /// The scene (SPEC §3.1); `--set KEY=VALUE` edits it.
+    /// The scene (docs/batting-scene.md §3.1); `--set KEY=VALUE` edits it.
     pub scene: SceneConfig,
 }
 
@@ -128,7 +128,7 @@ impl Fig6Config {
         Ok(self.scene.validate()?)
     }
 
-    /// The loop's parameters (SPEC §3).
+    /// The loop's parameters (docs/batting-scene.md §3).
     pub fn api_params(&self) -> ApiParams {
         ApiParams {
             iterations: self.iterations,
@@ -176,7 +176,7 @@ impl Fig6Config {
 /// Test episodes of a uniformly random policy behind [`References::random_policy`].
 pub const REFERENCE_EPISODES: usize = 1000;
 
-/// A scene's reference levels for its performance measure (SPEC §3.2).
+/// A scene's reference levels for its performance measure (docs/batting-scene.md §3.2).
 #[derive(Clone, Debug, PartialEq)]
 pub struct References {
     /// The best zero-noise open-loop sequence of N actions (`None` when N is too long to search).
@@ -232,7 +232,7 @@ impl References {
     }
 }
 
-/// π₁ (SPEC §3): the ε-greedy version of the greedy policy for a constant Q (θᵢ = 0.5); both
+/// π₁ (docs/batting-scene.md §3): the ε-greedy version of the greedy policy for a constant Q (θᵢ = 0.5); both
 /// actions tie, so by the tie rule its greedy action is a1.
 pub fn initial_policy(basis: &Arc<dyn Basis<BattingState>>, epsilon: f64) -> Policy<BattingState> {
     let q = LinearQ { theta: vec![0.5; basis.len()], basis: Arc::clone(basis) };

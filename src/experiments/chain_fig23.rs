@@ -1,4 +1,4 @@
-//! Figures 2 and 3: one-step sampling-policy selection on the chain walk (SPEC §2.1). For each
+//! Figures 2 and 3: one-step sampling-policy selection on the chain walk (docs/chain-walk.md §2.1). For each
 //! base policy the evaluation policy is its ε = 0.1 version; for each of the ten candidates of
 //! Table 1 a rewarded set (M = 10, N = 5) gives θ̂ and its exact true error G (Figure 2), and five
 //! independent reward-free draws give J̄ (Figure 3). The paper's claim: J̄ follows G across k.
@@ -24,7 +24,7 @@ use crate::report::plot::figure_files;
 use crate::report::progress::Progress;
 use crate::report::stats::spearman;
 
-/// Every parameter of the Figures 2–3 experiment; defaults are SPEC §2.1.
+/// Every parameter of the Figures 2–3 experiment; defaults are docs/chain-walk.md §2.1.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Fig23Config {

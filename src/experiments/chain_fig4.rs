@@ -1,4 +1,4 @@
-//! Figure 4: active policy iteration on the chain walk (SPEC §2.2). Strategies fixed k = 1,
+//! Figure 4: active policy iteration on the chain walk (docs/chain-walk.md §2.2). Strategies fixed k = 1,
 //! fixed k = 2 and AL, 150 trials of L = 5 iterations from the uniform policy, each iteration
 //! M = N = 5 rewarded samples, ε-greedy improvement with ε = 2^−l; performance is the mean
 //! discounted return of 50 test episodes of 50 steps, with the exact expected value beside it.
@@ -16,7 +16,7 @@ use crate::learning::iteration::{ApiParams, Improvement, JMode, Strategy};
 use crate::learning::policy::{CandidateSpec, Policy};
 use crate::report::progress::Progress;
 
-/// Every parameter of the Figure 4 experiment; defaults are SPEC §2.2.
+/// Every parameter of the Figure 4 experiment; defaults are docs/chain-walk.md §2.2.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Fig4Config {
@@ -42,8 +42,8 @@ pub struct Fig4Config {
     pub nu: Nu,
     /// Estimator.
     pub estimator: Estimator,
-    /// Policy improvement: ε-greedy with `ε_l = 2^−(l + offset)` (SPEC's schedule) or softmax
-    /// with temperature τ (SPEC §1.1), e.g. `improvement = { kind = "softmax", tau = 0.5 }`.
+    /// Policy improvement: ε-greedy with `ε_l = 2^−(l + offset)` (the paper's schedule) or softmax
+    /// with temperature τ (docs/method.md §1.1), e.g. `improvement = { kind = "softmax", tau = 0.5 }`.
     pub improvement: Improvement,
     /// Candidates (ε, α, μ); α is an action index (0 = L, 1 = R).
     pub candidates: Vec<CandidateSpec>,

@@ -1,4 +1,4 @@
-//! Tidy result tables (SPEC §4): `curves.csv` holds one row per series × x × metric with mean,
+//! Tidy result tables (docs/choices.md §4): `curves.csv` holds one row per series × x × metric with mean,
 //! std, standard error and n over trials, built from per-trial values.
 
 use std::collections::BTreeMap;

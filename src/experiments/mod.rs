@@ -1,5 +1,5 @@
 //! The paper's experiments: the chain walk's Figures 2, 3 (one-step sampling-policy selection)
-//! and 4 (active policy iteration), SPEC §2.
+//! and 4 (active policy iteration), docs/chain-walk.md §2.
 
 pub mod api_runner;
 pub mod batting_basis;
@@ -12,7 +12,7 @@ pub mod keys;
 pub mod regression;
 pub mod validate;
 
-/// What an experiment produces (SPEC §4): its result files (name, contents) — tidy curves, the
+/// What an experiment produces (docs/choices.md §4): its result files (name, contents) — tidy curves, the
 /// per-trial rows, figures — and the experiment-specific part of `summary.json`. The command line
 /// adds the resolved configuration, seed, version and timing when it writes them.
 #[derive(Clone, Debug)]

@@ -1,4 +1,4 @@
-//! Parameter validation shared by every experiment configuration (SPEC §4: a bad value is named
+//! Parameter validation shared by every experiment configuration (docs/choices.md §4: a bad value is named
 //! with its allowed range before anything runs).
 
 use thiserror::Error;
@@ -25,7 +25,7 @@ pub enum ConfigError {
     /// A learning or experiment parameter.
     #[error(transparent)]
     Parameter(#[from] InvalidParameter),
-    /// A scene parameter (SPEC §3.1).
+    /// A scene parameter (docs/batting-scene.md §3.1).
     #[error(transparent)]
     Scene(#[from] crate::physics::scene_config::SceneError),
 }
@@ -83,7 +83,7 @@ pub fn nu_for_estimator(nu: Nu, estimator: crate::learning::evaluation::Estimato
     Ok(())
 }
 
-/// Every parameter of the policy-iteration loop (SPEC §1.4–§1.7) plus the trial count, shared by
+/// Every parameter of the policy-iteration loop (docs/method.md §1.4–§1.7) plus the trial count, shared by
 /// every experiment: counts ≥ 1, γ ∈ (0, 1), λ ≥ 0, ν, and the candidates over `num_actions`.
 pub fn api_params(p: &ApiParams, trials: usize, num_actions: usize) -> Result<(), InvalidParameter> {
     for (name, v) in [

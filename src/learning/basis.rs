@@ -1,8 +1,8 @@
-//! Basis functions φ(s, a) of the linear model Q̂(s, a; θ) = θᵀφ(s, a) (SPEC §1.1, §2, §3).
+//! Basis functions φ(s, a) of the linear model Q̂(s, a; θ) = θᵀφ(s, a) (docs/method.md §1.1, docs/chain-walk.md §2, docs/batting-scene.md §3).
 //!
 //! The paper's basis for both experiments is a set of Gaussian radial basis functions times action
 //! indicators, plus one constant per action. Feature `|A|·i + a` is the i-th Gaussian for action a
-//! and feature `|A|·C + a` the constant for action a (C centres): with two actions this is SPEC's
+//! and feature `|A|·C + a` the constant for action a (C centres): with two actions this is the paper's
 //! 1-based `b = 2(i−1)+j`.
 
 use thiserror::Error;
@@ -50,7 +50,7 @@ pub enum BasisError {
 }
 
 /// Gaussian RBFs `exp(−‖s − cᵢ‖²/(2σ²))` times action indicators, plus per-action constants, for
-/// states of any dimension (SPEC §2 for the chain walk, §3 for batting).
+/// states of any dimension (docs/chain-walk.md §2 for the chain walk, §3 for batting).
 #[derive(Clone, Debug, PartialEq)]
 pub struct GaussianBasis {
     centres: Vec<Vec<f64>>,
@@ -87,7 +87,7 @@ impl GaussianBasis {
     }
 
     /// Centres on the cartesian grid of `axes` (the first axis is the first state coordinate; the
-    /// last coordinate varies fastest, as SPEC §3 orders the batting centres).
+    /// last coordinate varies fastest, as docs/batting-scene.md §3 orders the batting centres).
     pub fn grid(axes: &[Vec<f64>], sigma: f64, num_actions: usize) -> Result<Self, BasisError> {
         Self::grid_with_widths(axes, &[sigma], num_actions)
     }

@@ -1,4 +1,4 @@
-//! The active-learning criterion J (SPEC §1.5): `L̂ = (XᵀWX + nλI)⁻¹XᵀW`,
+//! The active-learning criterion J (docs/method.md §1.5): `L̂ = (XᵀWX + nλI)⁻¹XᵀW`,
 //! `Û = (1/n) Σ w ψ̂ψ̂ᵀ` over reward-free samples, `J = tr(Û L̂ L̂ᵀ)`.
 //!
 //! J estimates the variance term of the generalisation error up to the unknown noise variance, so

@@ -1,4 +1,4 @@
-//! Episodic data sets (SPEC §1.2): M episodes × N steps of (s, a, r, s') collected with a sampling
+//! Episodic data sets (docs/method.md §1.2): M episodes × N steps of (s, a, r, s') collected with a sampling
 //! policy π̃, with or without rewards. Rewards are the expensive resource, so a data set counts its
 //! reward samples separately from its transitions.
 
@@ -64,7 +64,7 @@ impl<S> Dataset<S> {
     }
 }
 
-/// Collects `episodes` × `steps` transitions following `policy` (SPEC §1.2). Each episode's
+/// Collects `episodes` × `steps` transitions following `policy` (docs/method.md §1.2). Each episode's
 /// environment stream is seeded from `rng`, and the actions are drawn from `rng` too, so the data
 /// set is a pure function of the stream. `with_rewards = false` gives a reward-free set.
 pub fn collect<E: Environment>(

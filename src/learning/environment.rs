@@ -1,4 +1,4 @@
-//! The environment interface the learning core is generic over (SPEC §1.1, §1.2; STYLE "RL surface").
+//! The environment interface the learning core is generic over (docs/method.md §1.1, §1.2).
 //!
 //! An environment owns its random stream: [`Environment::reset`] seeds it, and
 //! [`Environment::step`] advances the world by one decision step. The two ways an episode ends are
@@ -10,7 +10,7 @@
 use std::fmt::Debug;
 use std::hash::Hash;
 
-/// A state the learning core can group by exact equality (SPEC §1.3: ψ̂ pools the transitions that
+/// A state the learning core can group by exact equality (docs/method.md §1.3: ψ̂ pools the transitions that
 /// start at exactly the same (s, a)).
 pub trait State: Clone + Debug + Send + Sync {
     /// Equality key: the state index for a discrete MDP, the bit pattern of the state vector for a
@@ -32,7 +32,7 @@ pub struct Step<S> {
     pub terminated: bool,
 }
 
-/// An episodic MDP with a discrete action set (SPEC §1.1).
+/// An episodic MDP with a discrete action set (docs/method.md §1.1).
 pub trait Environment: Send {
     /// The state type s.
     type State: State;
@@ -41,7 +41,7 @@ pub trait Environment: Send {
     fn num_actions(&self) -> usize;
 
     /// Starts an episode drawn from P_I with the environment's own random stream seeded by `seed`.
-    /// `observe_rewards` is false for reward-free episodes (SPEC §1.2); an environment may then skip
+    /// `observe_rewards` is false for reward-free episodes (docs/method.md §1.2); an environment may then skip
     /// work that only the rewards need.
     fn reset(&mut self, seed: u64, observe_rewards: bool) -> Self::State;
 
@@ -49,12 +49,12 @@ pub trait Environment: Send {
     fn step(&mut self, action: usize) -> Step<Self::State>;
 
     /// Called once after the last step of a rewarded episode with the rewards reported so far
-    /// (one per step). An environment whose reward is known only later (the batting carry, SPEC §3)
+    /// (one per step). An environment whose reward is known only later (the batting carry, docs/batting-scene.md §3)
     /// finishes the episode here and writes the reward back to the step it belongs to.
     fn settle_rewards(&mut self, _rewards: &mut [f64]) {}
 
     /// Physics steps simulated so far by this environment (0 for environments without physics);
-    /// counted for the run summary (SPEC §4).
+    /// counted for the run summary (docs/choices.md §4).
     fn physics_steps(&self) -> u64 {
         0
     }

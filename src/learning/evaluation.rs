@@ -1,4 +1,4 @@
-//! Sample-reuse policy evaluation (SPEC §1.4, §1.7): fit θ̂ of the current evaluation policy π on
+//! Sample-reuse policy evaluation (docs/method.md §1.4, §1.7): fit θ̂ of the current evaluation policy π on
 //! every rewarded data set gathered so far, each set weighted against its own behaviour policy,
 //! with ψ̂ pooled over all of them. Also IWCV for the flattening ν, and LSTD-Q.
 
@@ -12,7 +12,7 @@ use super::policy::Policy;
 use super::psi::{feature_matrices, PsiHat};
 use super::weights::{flatten, importance_weights};
 
-/// The estimator of θ (SPEC §1.4).
+/// The estimator of θ (docs/method.md §1.4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Estimator {
@@ -22,7 +22,7 @@ pub enum Estimator {
     LstdQ,
 }
 
-/// The flattening parameter ν of the importance weights (SPEC §1.4).
+/// The flattening parameter ν of the importance weights (docs/method.md §1.4).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Nu {
@@ -65,7 +65,7 @@ pub struct Evaluation {
     pub nu: f64,
 }
 
-/// Fits θ̂ of `pi` on all rewarded `sets` (SPEC §1.7). Returns the evaluation and the ψ̂ pool.
+/// Fits θ̂ of `pi` on all rewarded `sets` (docs/method.md §1.7). Returns the evaluation and the ψ̂ pool.
 pub fn evaluate_policy<'b, S: State + 'static>(
     basis: &'b dyn Basis<S>,
     pi: &Policy<S>,
@@ -117,7 +117,7 @@ fn stack(blocks: &[nalgebra::DMatrix<f64>]) -> nalgebra::DMatrix<f64> {
     out
 }
 
-/// ν by importance-weighted cross-validation (SPEC §1.4): k-fold over episodes (episode e of the
+/// ν by importance-weighted cross-validation (docs/method.md §1.4): k-fold over episodes (episode e of the
 /// stacked sets goes to fold e mod k), fit with `w^ν` on the other folds, score the held-out fold by
 /// its importance-weighted squared residual with unflattened weights, and pick the ν of the grid
 /// {0, 0.1, …, 1} with the lowest mean score (ties to the smaller ν). ψ̂ comes from the whole pool.

@@ -1,4 +1,4 @@
-//! Active policy iteration (SPEC §1.5–§1.7): sample-reuse policy iteration whose sampling policy is
+//! Active policy iteration (docs/method.md §1.5–§1.7): sample-reuse policy iteration whose sampling policy is
 //! chosen each iteration by the reward-free criterion J, and the fixed-strategy baselines that run
 //! the same loop with a fixed candidate. The loop never prints: observers see each iteration.
 
@@ -18,7 +18,7 @@ use super::weights::importance_weights;
 
 use std::sync::Arc;
 
-/// Which estimator J scores (SPEC §1.7 [choice]).
+/// Which estimator J scores (docs/method.md §1.7 [choice]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum JMode {
@@ -29,7 +29,7 @@ pub enum JMode {
     Candidate,
 }
 
-/// How the next policy is built from θ̂ (SPEC §1.1).
+/// How the next policy is built from θ̂ (docs/method.md §1.1).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case", tag = "kind")]
 pub enum Improvement {
@@ -53,8 +53,8 @@ impl Improvement {
     }
 }
 
-/// A sampling strategy: active learning, a fixed candidate (SPEC §1.7), or one of the passive
-/// baselines of SPEC §3.2. Written as `AL`, `k=<1-based index>`, `on-policy` and `random`.
+/// A sampling strategy: active learning, a fixed candidate (docs/method.md §1.7), or one of the passive
+/// baselines of docs/batting-scene.md §3.2. Written as `AL`, `k=<1-based index>`, `on-policy` and `random`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(try_from = "String", into = "String")]
 pub enum Strategy {
@@ -125,7 +125,7 @@ impl std::str::FromStr for Strategy {
     }
 }
 
-/// Everything one run of (active) policy iteration needs (SPEC §1.7).
+/// Everything one run of (active) policy iteration needs (docs/method.md §1.7).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ApiParams {
     /// L, the number of iterations.
@@ -168,7 +168,7 @@ pub struct IterationRecord {
     pub physics_steps: u64,
 }
 
-/// J̄_k averaged over `repeats` reward-free draws (SPEC §1.5 steps 2–5), with candidate k's draws
+/// J̄_k averaged over `repeats` reward-free draws (docs/method.md §1.5 steps 2–5), with candidate k's draws
 /// taken one after another from each draw's stream. `stored` are the rewarded sets H (used only in
 /// cumulative mode). Returns J̄ and the number of reward-free transitions simulated.
 pub fn mean_criterion<E: Environment>(
@@ -198,7 +198,7 @@ where
     (total.into_iter().map(|t| t / params.criterion_repeats as f64).collect(), transitions)
 }
 
-/// J_k for one reward-free draw `fresh` (one set per candidate, SPEC §1.5 steps 3–4 and §1.7).
+/// J_k for one reward-free draw `fresh` (one set per candidate, docs/method.md §1.5 steps 3–4 and §1.7).
 pub fn criterion_draw<S: super::environment::State + 'static>(
     basis: &dyn Basis<S>,
     pi: &Policy<S>,
@@ -237,7 +237,7 @@ pub fn argmin_lowest(values: &[f64]) -> usize {
     best
 }
 
-/// One trial of (active) sample-reuse policy iteration (SPEC §1.7). `observe` sees every
+/// One trial of (active) sample-reuse policy iteration (docs/method.md §1.7). `observe` sees every
 /// iteration's record and the policy it produced (iteration 0: the initial policy). All random
 /// numbers come from streams of (`master`, `trial`, purpose), so every strategy of a trial shares
 /// them (common random numbers).

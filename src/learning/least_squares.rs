@@ -1,4 +1,4 @@
-//! Importance-weighted, ridge-regularised least squares (SPEC §1.4):
+//! Importance-weighted, ridge-regularised least squares (docs/method.md §1.4):
 //! `θ̂ = (XᵀWX + nλI)⁻¹ XᵀW r = L̂ r`, solved by Cholesky of the normal matrix when it is well
 //! conditioned, otherwise by the SVD of the weighted, augmented design `[√W X; √(nλ) I]`
 //! (minimum-norm least squares for λ = 0). The branch taken is recorded. LSTD-Q is offered beside
@@ -112,7 +112,7 @@ pub enum Regression {
 }
 
 impl Regression {
-    /// Factorises the regression of the stacked `blocks` with ridge λ (SPEC §1.4).
+    /// Factorises the regression of the stacked `blocks` with ridge λ (docs/method.md §1.4).
     pub fn new(blocks: &[&WeightedBlock], ridge: f64) -> Self {
         let b = blocks[0].x.ncols();
         let n: usize = blocks.iter().map(|blk| blk.len()).sum();
@@ -217,7 +217,7 @@ fn well_conditioned_cholesky(a: DMatrix<f64>) -> Option<nalgebra::Cholesky<f64, 
     (min > 0.0 && max / min < MAX_NORMAL_CONDITION).then_some(chol)
 }
 
-/// θ̂ = (XᵀWX + nλI)⁻¹ XᵀW r over the stacked `blocks` with stacked rewards `r` (SPEC §1.4).
+/// θ̂ = (XᵀWX + nλI)⁻¹ XᵀW r over the stacked `blocks` with stacked rewards `r` (docs/method.md §1.4).
 pub fn iw_least_squares(blocks: &[&WeightedBlock], r: &[f64], ridge: f64) -> Fit {
     let regression = Regression::new(blocks, ridge);
     let theta = match &regression {
@@ -244,7 +244,7 @@ pub fn iw_least_squares(blocks: &[&WeightedBlock], r: &[f64], ridge: f64) -> Fit
     Fit { theta, solver: regression.solver(), rank: regression.rank() }
 }
 
-/// LSTD-Q (SPEC §1.4): `A = Σ w φ(φ − γφ̄')ᵀ`, `b = Σ w φ r`, θ̂ = (A + nλI)⁻¹ b; `phi` holds
+/// LSTD-Q (docs/method.md §1.4): `A = Σ w φ(φ − γφ̄')ᵀ`, `b = Σ w φ r`, θ̂ = (A + nλI)⁻¹ b; `phi` holds
 /// φ(s, a) and `next` holds E_π[φ(s', ·)] row by row. LU, with an SVD fallback when singular.
 pub fn lstd_q(phi: &DMatrix<f64>, next: &DMatrix<f64>, w: &[f64], r: &[f64], gamma: f64, ridge: f64) -> Fit {
     let n = phi.nrows();

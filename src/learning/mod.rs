@@ -1,4 +1,4 @@
-//! The learning core (SPEC §1): everything here is generic over [`environment::Environment`].
+//! The learning core (docs/method.md §1): everything here is generic over [`environment::Environment`].
 //!
 //! In the paper's order: the basis φ, policies, episodic data sets, the empirical ψ̂, importance
 //! weights, the importance-weighted least-squares fit, sample-reuse policy evaluation, the

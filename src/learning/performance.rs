@@ -1,4 +1,4 @@
-//! The performance of a policy measured on test episodes that follow it (SPEC §2.2, §3).
+//! The performance of a policy measured on test episodes that follow it (docs/chain-walk.md §2.2, docs/batting-scene.md §3).
 
 use rand::Rng;
 

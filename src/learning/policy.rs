@@ -1,4 +1,4 @@
-//! Policies π(a|s) (SPEC §1.1, §1.6): greedy with lowest-index ties, ε-greedy, softmax, uniform, and
+//! Policies π(a|s) (docs/method.md §1.1, §1.6): greedy with lowest-index ties, ε-greedy, softmax, uniform, and
 //! the (ε, α, μ) candidate mixture used as sampling policies.
 
 use std::fmt;
@@ -8,7 +8,7 @@ use rand::Rng;
 
 use super::basis::Basis;
 
-/// The linear model Q̂(s, a; θ) = θᵀφ(s, a) (SPEC §1.1).
+/// The linear model Q̂(s, a; θ) = θᵀφ(s, a) (docs/method.md §1.1).
 pub struct LinearQ<S> {
     /// θ, one weight per basis function.
     pub theta: Vec<f64>,
@@ -31,7 +31,7 @@ impl<S> LinearQ<S> {
 
 /// How a policy picks its greedy action b(s).
 pub enum Greedy<S> {
-    /// argmax_a Q̂(s, a), ties to the lowest action index (SPEC §1.1 [choice]).
+    /// argmax_a Q̂(s, a), ties to the lowest action index (docs/method.md §1.1 [choice]).
     Linear(LinearQ<S>),
     /// A fixed deterministic rule, e.g. the chain walk's base policies of Figures 2 and 3.
     Fixed(Arc<dyn Fn(&S) -> usize + Send + Sync>),
@@ -78,11 +78,11 @@ pub fn argmax_lowest(values: &[f64]) -> usize {
 pub enum Policy<S> {
     /// π(a|s) = 1/|A|.
     Uniform { num_actions: usize },
-    /// π(a|s) = ε/|A| + (1−ε)·I(a = b(s)) (SPEC §1.1); ε = 0 is the greedy policy.
+    /// π(a|s) = ε/|A| + (1−ε)·I(a = b(s)) (docs/method.md §1.1); ε = 0 is the greedy policy.
     EpsilonGreedy { greedy: Greedy<S>, epsilon: f64, num_actions: usize },
-    /// π(a|s) ∝ exp(Q̂(s, a)/τ) (SPEC §1.1).
+    /// π(a|s) ∝ exp(Q̂(s, a)/τ) (docs/method.md §1.1).
     Softmax { q: LinearQ<S>, tau: f64, num_actions: usize },
-    /// π(a|s) = μ·I(a = α) + (1−μ)·rest(a|s): the candidate sampling policy of SPEC §1.6.
+    /// π(a|s) = μ·I(a = α) + (1−μ)·rest(a|s): the candidate sampling policy of docs/method.md §1.6.
     Mixture { mu: f64, alpha: usize, rest: Box<Policy<S>> },
     /// Any fixed stochastic policy, given by a function that writes π(·|s) (for example a table);
     /// its greedy action is its most probable one.
@@ -126,7 +126,7 @@ impl<S> fmt::Debug for Policy<S> {
     }
 }
 
-/// A candidate sampling policy (ε_k, α_k, μ_k) of SPEC §1.6; `alpha = None` means μ must be 0
+/// A candidate sampling policy (ε_k, α_k, μ_k) of docs/method.md §1.6; `alpha = None` means μ must be 0
 /// (the batting table's "–").
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CandidateSpec {
@@ -222,7 +222,7 @@ impl<S> Policy<S> {
         }
     }
 
-    /// The ε-greedy version of this policy's greedy rule; uniform when it has none (SPEC §1.6).
+    /// The ε-greedy version of this policy's greedy rule; uniform when it has none (docs/method.md §1.6).
     pub fn epsilon_greedy_version(&self, epsilon: f64) -> Policy<S>
     where
         S: 'static,
@@ -235,7 +235,7 @@ impl<S> Policy<S> {
     }
 
     /// The candidate sampling policy π̃_k = μ_k·I(a = α_k) + (1−μ_k)·(ε_k-greedy in b) built on this
-    /// evaluation policy (SPEC §1.6).
+    /// evaluation policy (docs/method.md §1.6).
     pub fn candidate(&self, spec: &CandidateSpec) -> Policy<S>
     where
         S: 'static,

@@ -1,4 +1,4 @@
-//! The empirical ψ̂ with next-state averaging (SPEC §1.3):
+//! The empirical ψ̂ with next-state averaging (docs/method.md §1.3):
 //! `ψ̂(s,a;D) = φ(s,a) − γ · (1/|D(s,a)|) Σ_{s'∈D(s,a)} Σ_{a'} π(a'|s') φ(s',a')`,
 //! where D(s,a) pools every transition of every given data set that starts at exactly (s, a), and
 //! the inner expectation uses the current evaluation policy π.
@@ -30,7 +30,7 @@ pub struct PsiHat<'b, S: State> {
 }
 
 impl<'b, S: State> PsiHat<'b, S> {
-    /// Pools every transition of `sets` under the evaluation policy `pi` (SPEC §1.3).
+    /// Pools every transition of `sets` under the evaluation policy `pi` (docs/method.md §1.3).
     pub fn pool(basis: &'b dyn Basis<S>, gamma: f64, pi: &Policy<S>, sets: &[&Dataset<S>]) -> Self {
         let b = basis.len();
         let mut sums: HashMap<(S::Key, usize), (Vec<f64>, usize)> = HashMap::new();
@@ -88,7 +88,7 @@ impl<'b, S: State> PsiHat<'b, S> {
     }
 }
 
-/// The LSTD-Q inputs of `set` (SPEC §1.4): rows φ(s, a) and rows E_π[φ(s', ·)], unpooled.
+/// The LSTD-Q inputs of `set` (docs/method.md §1.4): rows φ(s, a) and rows E_π[φ(s', ·)], unpooled.
 pub fn feature_matrices<S>(basis: &dyn Basis<S>, pi: &Policy<S>, set: &Dataset<S>) -> (DMatrix<f64>, DMatrix<f64>) {
     let b = basis.len();
     let n = set.transitions();

@@ -1,4 +1,4 @@
-//! Named, version-stable random streams (SPEC §4: every stream derives from
+//! Named, version-stable random streams (docs/choices.md §4: every stream derives from
 //! (master seed, trial, purpose) with a named generator).
 //!
 //! A stream is ChaCha8 keyed directly by the 32-byte path `[master, trial, purpose, index]`
@@ -32,13 +32,13 @@ pub fn episode_stream(seed: u64) -> Stream {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u64)]
 pub enum Purpose {
-    /// The rewarded data set of an iteration (SPEC §1.7 step 7).
+    /// The rewarded data set of an iteration (docs/method.md §1.7 step 7).
     Collect = 1,
-    /// The reward-free draws of the criterion J (SPEC §1.5 steps 2–5).
+    /// The reward-free draws of the criterion J (docs/method.md §1.5 steps 2–5).
     Criterion = 2,
     /// The test episodes that measure a policy's performance.
     Test = 3,
-    /// The `random` strategy's choice of candidate (SPEC §3.2).
+    /// The `random` strategy's choice of candidate (docs/batting-scene.md §3.2).
     StrategyChoice = 4,
     /// Reference levels of a run's scene: the uniformly random policy's performance.
     Reference = 5,

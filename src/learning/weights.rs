@@ -1,4 +1,4 @@
-//! Per-decision importance weights and their flattening (SPEC §1.4, §1.7):
+//! Per-decision importance weights and their flattening (docs/method.md §1.4, §1.7):
 //! `w_{m,n} = Π_{n'≤n} π(a_{m,n'}|s_{m,n'}) / π̃(a_{m,n'}|s_{m,n'})`, optionally raised to ν ∈ [0, 1].
 
 use super::dataset::Dataset;

@@ -1,5 +1,5 @@
 //! Physics: the ODE binding ([`ode_sys`]), its one safe wrapper ([`sim`]) and the canonical
-//! ball-batting scene ([`scene`], parameterised by [`scene_config`]) (SPEC §3, §3.1, §4).
+//! ball-batting scene ([`scene`], parameterised by [`scene_config`]) (docs/batting-scene.md §3, §3.1, docs/choices.md §4).
 
 pub(crate) mod ode_sys;
 pub mod scene;

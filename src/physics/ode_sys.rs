@@ -1,4 +1,4 @@
-//! Raw bindgen bindings to Debian's Open Dynamics Engine (SPEC §3). No logic lives here: the safe
+//! Raw bindgen bindings to Debian's Open Dynamics Engine (docs/batting-scene.md §3). No logic lives here: the safe
 //! wrapper in [`crate::physics::sim`] is the only code that calls into these functions.
 #![allow(non_upper_case_globals, non_camel_case_types, non_snake_case, dead_code, clippy::all)]
 

@@ -1,10 +1,10 @@
-//! The canonical ball-batting scene (SPEC §3.1): a two-link arm swinging in a horizontal plane,
-//! a ball resting on a pin, the ground; built in exactly the SPEC's creation order with exactly its
+//! The canonical ball-batting scene (docs/batting-scene.md §3.1): a two-link arm swinging in a horizontal plane,
+//! a ball resting on a pin, the ground; built in exactly the creation order of docs/batting-scene.md §3.1 with exactly its
 //! calls, stepped sub-step by sub-step, with the first-hit and landing rules.
 //!
 //! Until the arm first touches the ball or the pin, ball and pin evolve identically in every
 //! episode (the torque noise acts on the arm only, and ODE solves separate islands
-//! independently; issue 4). A [`PreHitTrack`] records their states once per configuration; a scene
+//! independently). A [`PreHitTrack`] records their states once per configuration; a scene
 //! built [`Scene::on_track`] keeps them out of the dynamics and places them on the track each
 //! sub-step, and at the first collision pass that finds the arm touching either it restores their
 //! tabulated state bit for bit, redoes that pass with every pair, and simulates as usual from then on.
@@ -17,11 +17,11 @@ use thiserror::Error;
 use super::scene_config::{LinkConfig, SceneConfig, SceneError, SurfaceConfig};
 use super::sim::{Body, BodyState, ContactPolicy, Geom, HingeParam, Joint, Shape, Sim, Surface};
 
-/// Decision steps a [`PreHitTrack`] covers: SPEC §3's episode length N = 12 (a longer episode
+/// Decision steps a [`PreHitTrack`] covers: docs/batting-scene.md §3's episode length N = 12 (a longer episode
 /// leaves the track, and simulates ball and pin, from sub-step 12 × hold + 1 on).
 pub const TRACK_DECISION_STEPS: u32 = 12;
 
-/// The first arm–ball contact (SPEC §3.1 "first hit").
+/// The first arm–ball contact (docs/batting-scene.md §3.1 "first hit").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Hit {
     /// The 1-based sub-step whose collision pass found it.
@@ -40,7 +40,7 @@ struct SceneGeoms {
     ball: Geom,
 }
 
-/// The kind of a geometry pair, in the precedence of SPEC §3.1 "surfaces".
+/// The kind of a geometry pair, in the precedence of docs/batting-scene.md §3.1 "surfaces".
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum PairKind {
     /// Anything against the ground; `ball` when the other geom is the ball.
@@ -78,7 +78,7 @@ impl SceneGeoms {
 /// Which pairs a collision pass handles.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum PairMode {
-    /// Every pair, by the rules of SPEC §3.1.
+    /// Every pair, by the rules of docs/batting-scene.md §3.1.
     All,
     /// Only pairs without an arm geom: the arm cannot touch ball or pin (building a [`PreHitTrack`]).
     WithoutArm,
@@ -88,7 +88,7 @@ enum PairMode {
     ArmProbe,
 }
 
-/// The batting contact policy: the surfaces of SPEC §3.1 and what one collision pass found.
+/// The batting contact policy: the surfaces of docs/batting-scene.md §3.1 and what one collision pass found.
 struct BattingContacts {
     geoms: SceneGeoms,
     mode: PairMode,
@@ -149,7 +149,7 @@ pub enum TrackError {
 }
 
 /// The ball and pin states after every sub-step of the canonical scene while the arm cannot touch
-/// them (issue 4): `states[k]` = (ball, pin) after k sub-steps, k = 0..=[`TRACK_DECISION_STEPS`] × hold.
+/// them: `states[k]` = (ball, pin) after k sub-steps, k = 0..=[`TRACK_DECISION_STEPS`] × hold.
 #[derive(Debug)]
 pub struct PreHitTrack {
     config: SceneConfig,
@@ -230,7 +230,7 @@ fn rewrites_exactly(sim: &mut Sim, body: Body, state: &BodyState) -> bool {
     sim.body_state(body).bits() == state.bits()
 }
 
-/// One episode's world: the built scene plus the hit/landing record (SPEC §3.1).
+/// One episode's world: the built scene plus the hit/landing record (docs/batting-scene.md §3.1).
 pub struct Scene {
     sim: Sim,
     link1: Body,
@@ -258,7 +258,7 @@ fn surface(s: &SurfaceConfig, config: &SceneConfig) -> Surface {
 }
 
 impl Scene {
-    /// Builds the scene in SPEC §3.1's creation order, after validating `config` (nothing reaches
+    /// Builds the scene in docs/batting-scene.md §3.1's creation order, after validating `config` (nothing reaches
     /// ODE unless every parameter is valid).
     pub fn new(config: &SceneConfig) -> Result<Self, SceneError> {
         config.validate()?;
@@ -365,7 +365,7 @@ impl Scene {
         [self.sim.body_state(self.ball), self.sim.body_state(self.pin)]
     }
 
-    /// The arm state (φ1, φ̇1, φ2, φ̇2) read from the two hinges (SPEC §3.1 "angles").
+    /// The arm state (φ1, φ̇1, φ2, φ̇2) read from the two hinges (docs/batting-scene.md §3.1 "angles").
     pub fn arm_state(&self) -> [f64; 4] {
         [
             self.sim.hinge_angle(self.joint1),
@@ -375,7 +375,7 @@ impl Scene {
         ]
     }
 
-    /// One sub-step (SPEC §3.1 "stepper"): torques on joint 1 then joint 2, a collision pass
+    /// One sub-step (docs/batting-scene.md §3.1 "stepper"): torques on joint 1 then joint 2, a collision pass
     /// (recording the first hit and the landing), `dWorldStep`, `dJointGroupEmpty`.
     pub fn substep(&mut self, torques: [f64; 2]) {
         self.sim.add_hinge_torque(self.joint1, torques[0]);
@@ -384,7 +384,7 @@ impl Scene {
         self.sim.step_world(self.dt);
     }
 
-    /// The flight after the last decision step (SPEC §3.1 "after step 12"): when the ball was hit
+    /// The flight after the last decision step (docs/batting-scene.md §3.1 "after step 12"): when the ball was hit
     /// and has not landed, sub-steps with zero commanded torque until it lands, at most
     /// `step.flight_cap` sub-steps. `observe` sees the scene after each flight sub-step.
     pub fn finish_flight(&mut self, mut observe: impl FnMut(&Scene)) {
@@ -410,7 +410,7 @@ impl Scene {
         self.sim.collide(&mut self.contacts);
     }
 
-    /// The sub-step's collision pass (SPEC §3.1): on the track, an arm probe that stands when the
+    /// The sub-step's collision pass (docs/batting-scene.md §3.1): on the track, an arm probe that stands when the
     /// arm touches neither ball nor pin; otherwise ball and pin leave the track with their
     /// tabulated state and the pass runs over every pair. Then the hit and landing rules, and
     /// ball and pin are placed at their state after this sub-step if they are still on the track.
@@ -457,7 +457,7 @@ impl Scene {
     }
 
     /// On the track: writes ball then pin at their tabulated state after the sub-steps so far.
-    /// Done before `dWorldStep`, in the order ODE steps them (the ball's island first, SPEC
+    /// Done before `dWorldStep`, in the order ODE steps them (the ball's island first, docs/batting-scene.md
     /// §3.1's creation order puts it at the head of the body list), so their geoms take the
     /// same places in the space as when simulated and later passes report pairs in the same order.
     fn follow_track(&mut self) {
@@ -477,7 +477,7 @@ impl Scene {
         self.landing
     }
 
-    /// The carry (SPEC §3.1 "landing, carry"): the x–y distance from the ball's start to its
+    /// The carry (docs/batting-scene.md §3.1 "landing, carry"): the x–y distance from the ball's start to its
     /// landing point, or to where it is now when it has not landed; `None` without a hit.
     pub fn carry(&self) -> Option<f64> {
         self.first_hit?;
@@ -535,8 +535,8 @@ impl Scene {
     }
 }
 
-/// Poses a link that starts at `p` and points along θ (SPEC §3.1 "capsule pose"): centre
-/// `p + (h·c, h·s, 0)` and rotation Rz(θ)·Ry(π/2), written exactly as the SPEC gives it.
+/// Poses a link that starts at `p` and points along θ (docs/batting-scene.md §3.1 "capsule pose"): centre
+/// `p + (h·c, h·s, 0)` and rotation Rz(θ)·Ry(π/2), written exactly as docs/batting-scene.md §3.1 gives it.
 fn pose_link(sim: &mut Sim, body: Body, p: Vector3<f64>, theta: f64, length: f64) {
     let h = length / 2.0;
     let (s, c) = theta.sin_cos();

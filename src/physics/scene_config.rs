@@ -1,10 +1,9 @@
-//! The parameters of the canonical ball-batting scene (SPEC §3, §3.1), their defaults (the SPEC
-//! table), validation, and dotted-key access for sweeps and `--set`.
+//! The parameters of the canonical ball-batting scene (docs/batting-scene.md §3, §3.1), their defaults (its table), validation, and dotted-key access for sweeps and `--set`.
 //!
-//! Every value of the SPEC §3.1 table is one key (`link1.mass`, `ball.distance`,
+//! Every value of the docs/batting-scene.md §3.1 table is one key (`link1.mass`, `ball.distance`,
 //! `contact.arm_ball.bounce`, …; [`SceneConfig::keys`] lists them). [`SceneConfig::validate`]
 //! checks every value and the relations between them before anything reaches ODE, which aborts
-//! the process on bad input (SPEC §4).
+//! the process on bad input (docs/choices.md §4).
 
 use std::f64::consts::{FRAC_PI_4, PI};
 use std::fmt;
@@ -28,7 +27,7 @@ pub enum SceneError {
     UnknownKey { key: String, valid: String },
 }
 
-/// World settings (SPEC §3.1 "world").
+/// World settings (docs/batting-scene.md §3.1 "world").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WorldConfig {
@@ -36,7 +35,7 @@ pub struct WorldConfig {
     pub gravity: f64,
 }
 
-/// Stepping (SPEC §3 and §3.1 "stepper", "after step 12").
+/// Stepping (docs/batting-scene.md §3 and §3.1 "stepper", "after step 12").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct StepConfig {
@@ -48,7 +47,7 @@ pub struct StepConfig {
     pub flight_cap: u32,
 }
 
-/// Arm placement (SPEC §3.1 "arm plane") and the initial state (SPEC §3: (π/4, 0, 0, 0)).
+/// Arm placement (docs/batting-scene.md §3.1 "arm plane") and the initial state (docs/batting-scene.md §3: (π/4, 0, 0, 0)).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ArmConfig {
@@ -60,7 +59,7 @@ pub struct ArmConfig {
     pub phi2: f64,
 }
 
-/// One link: a capsule of total length `length` (SPEC §3.1 "link 1", "link 2").
+/// One link: a capsule of total length `length` (docs/batting-scene.md §3.1 "link 1", "link 2").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LinkConfig {
@@ -72,7 +71,7 @@ pub struct LinkConfig {
     pub mass: f64,
 }
 
-/// A hinge's stops (SPEC §3.1 "joint 1", "joint 2").
+/// A hinge's stops (docs/batting-scene.md §3.1 "joint 1", "joint 2").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StopsConfig {
@@ -82,7 +81,7 @@ pub struct StopsConfig {
     pub hi_stop: f64,
 }
 
-/// The pin the ball rests on (SPEC §3.1 "pin").
+/// The pin the ball rests on (docs/batting-scene.md §3.1 "pin").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PinConfig {
@@ -96,7 +95,7 @@ pub struct PinConfig {
     pub mass: f64,
 }
 
-/// The ball and where ball and pin stand (SPEC §3.1 "ball", "placement").
+/// The ball and where ball and pin stand (docs/batting-scene.md §3.1 "ball", "placement").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BallConfig {
@@ -110,7 +109,7 @@ pub struct BallConfig {
     pub angle: f64,
 }
 
-/// Friction and restitution of one kind of contact pair (SPEC §3.1 "surfaces").
+/// Friction and restitution of one kind of contact pair (docs/batting-scene.md §3.1 "surfaces").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SurfaceConfig {
@@ -120,7 +119,7 @@ pub struct SurfaceConfig {
     pub bounce: f64,
 }
 
-/// Contact handling (SPEC §3.1 "contacts", "surfaces").
+/// Contact handling (docs/batting-scene.md §3.1 "contacts", "surfaces").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ContactConfig {
@@ -140,7 +139,7 @@ pub struct ContactConfig {
     pub arm_pin: SurfaceConfig,
 }
 
-/// Commanded torques of one action on joints 1 and 2, N·m (SPEC §3 "actions").
+/// Commanded torques of one action on joints 1 and 2, N·m (docs/batting-scene.md §3 "actions").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TorquesConfig {
@@ -150,7 +149,7 @@ pub struct TorquesConfig {
     pub torque2: f64,
 }
 
-/// The two actions (SPEC §3: a1 = (50, −35), a2 = (−50, 10)).
+/// The two actions (docs/batting-scene.md §3: a1 = (50, −35), a2 = (−50, 10)).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ActionsConfig {
@@ -160,7 +159,7 @@ pub struct ActionsConfig {
     pub a2: TorquesConfig,
 }
 
-/// Torque noise: actual torque fᵢ + std·δᵢ, δᵢ ~ N(0, 1) (SPEC §3).
+/// Torque noise: actual torque fᵢ + std·δᵢ, δᵢ ~ N(0, 1) (docs/batting-scene.md §3).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct NoiseConfig {
@@ -168,7 +167,7 @@ pub struct NoiseConfig {
     pub std: f64,
 }
 
-/// Every parameter of the batting scene; `Default` is the SPEC §3/§3.1 table.
+/// Every parameter of the batting scene; `Default` is the docs/batting-scene.md §3/§3.1 table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SceneConfig {
@@ -338,7 +337,7 @@ fn count<'a>(key: &'static str, n: &'a mut u32, lo: u32, hi: u32) -> Field<'a> {
 }
 
 impl SceneConfig {
-    /// The one table of parameters: key, storage and allowed range (SPEC §3.1 "validate each").
+    /// The one table of parameters: key, storage and allowed range (docs/batting-scene.md §3.1 "validate each").
     fn fields(&mut self) -> Vec<Field<'_>> {
         use Allowed::*;
         let c = &mut self.contact;
@@ -387,7 +386,7 @@ impl SceneConfig {
         ]
     }
 
-    /// Every dotted key, in table order (issue 4's sweeps and `--set` use exactly these).
+    /// Every dotted key, in table order (sweeps and `--set` use exactly these).
     pub fn keys() -> Vec<&'static str> {
         Self::default().fields().iter().map(|f| f.key).collect()
     }

@@ -1,4 +1,4 @@
-//! The one safe wrapper around the raw ODE bindings (SPEC §3, §3.1, §4; STYLE "safe wrapper").
+//! The one safe wrapper around the raw ODE bindings (docs/batting-scene.md §3, §3.1, docs/choices.md §4).
 //!
 //! A [`Sim`] owns one ODE world with its own threading implementation, one simple space and one
 //! contact joint group, and destroys them in ODE.md's order (contact group, space, world,
@@ -20,11 +20,11 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::ode_sys as ode;
 
-/// Bytes in ODE's `dReal` (8: this crate needs the double-precision build, SPEC §3).
+/// Bytes in ODE's `dReal` (8: this crate needs the double-precision build, docs/batting-scene.md §3).
 pub const REAL_BYTES: usize = std::mem::size_of::<ode::dReal>();
 const _: () = assert!(REAL_BYTES == 8, "activepi needs ODE built with double precision (dReal = f64)");
 
-/// The contact mode of every contact (SPEC §3.1 "contacts"): `dContactBounce | dContactSoftCFM |
+/// The contact mode of every contact (docs/batting-scene.md §3.1 "contacts"): `dContactBounce | dContactSoftCFM |
 /// dContactApprox1` (0x7014 in ODE 0.16).
 pub const CONTACT_MODE: u32 = ode::dContactBounce | ode::dContactSoftCFM | ode::dContactApprox1;
 
@@ -32,7 +32,7 @@ pub const CONTACT_MODE: u32 = ode::dContactBounce | ode::dContactSoftCFM | ode::
 pub const MAX_CONTACTS_PER_PAIR: usize = 64;
 
 /// Whether the linked library reports itself as double precision
-/// (`dCheckConfiguration("ODE_double_precision")`, SPEC §3).
+/// (`dCheckConfiguration("ODE_double_precision")`, docs/batting-scene.md §3).
 pub fn reports_double_precision() -> bool {
     init_ode();
     let token: &CStr = c"ODE_double_precision";
@@ -40,7 +40,7 @@ pub fn reports_double_precision() -> bool {
     unsafe { ode::dCheckConfiguration(token.as_ptr()) == 1 }
 }
 
-/// Runs `dInitODE2` once per process and checks the double-precision build (SPEC §4), then makes
+/// Runs `dInitODE2` once per process and checks the double-precision build (docs/choices.md §4), then makes
 /// sure the calling thread has ODE's per-thread data.
 fn init_ode() {
     static INIT: OnceLock<()> = OnceLock::new();
@@ -110,7 +110,7 @@ pub enum HingeParam {
     HiStop,
 }
 
-/// The surface of the contacts between one pair, with mode [`CONTACT_MODE`] (SPEC §3.1).
+/// The surface of the contacts between one pair, with mode [`CONTACT_MODE`] (docs/batting-scene.md §3.1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Surface {
     /// Coulomb friction coefficient μ ≥ 0.
@@ -125,7 +125,7 @@ pub struct Surface {
 
 /// Everything `dWorldStep` integrates for one body, exactly as ODE stores it: position,
 /// orientation quaternion (w, x, y, z) and rotation matrix, linear and angular velocity (the
-/// pre-hit track, issue 4).
+/// pre-hit track).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BodyState {
     /// Centre of mass.
@@ -156,11 +156,11 @@ impl BodyState {
     }
 }
 
-/// What to do with the geometry pairs that `dSpaceCollide` reports (STYLE: callbacks are traits
+/// What to do with the geometry pairs that `dSpaceCollide` reports (callbacks are traits
 /// with default methods). A panic raised here surfaces as a Rust panic from [`Sim::collide`].
 pub trait ContactPolicy {
     /// Whether the pair is collided at all. `connected` is true when both geoms have bodies that are
-    /// joined by a non-contact joint. Default: skip connected bodies (SPEC §3.1 "filtering").
+    /// joined by a non-contact joint. Default: skip connected bodies (docs/batting-scene.md §3.1 "filtering").
     fn admits(&mut self, _g1: Geom, _g2: Geom, connected: bool) -> bool {
         !connected
     }
@@ -187,7 +187,7 @@ pub struct Sim {
 
 // SAFETY: a `Sim` exclusively owns its world, space, joint group and threading implementation;
 // nothing else holds their pointers, and stepping uses the world's own threading implementation
-// (not ODE's process-global one, SPEC §4), so moving the whole tree to another thread is sound.
+// (not ODE's process-global one, docs/choices.md §4), so moving the whole tree to another thread is sound.
 // ODE objects are not safe to touch from two threads at once, hence no `Sync`.
 unsafe impl Send for Sim {}
 
@@ -200,7 +200,7 @@ struct CollideContext<'a, P> {
 
 impl Sim {
     /// A world with `gravity`, its own threading implementation, a simple space and one contact
-    /// group, in the creation order of SPEC §3.1 step 1; each touching pair yields at most
+    /// group, in the creation order of docs/batting-scene.md §3.1 step 1; each touching pair yields at most
     /// `max_contacts` points (1..=[`MAX_CONTACTS_PER_PAIR`]).
     pub fn new(gravity: Vector3<f64>, max_contacts: usize) -> Self {
         assert!(gravity.iter().all(|g| g.is_finite()), "gravity {gravity:?} must be finite");
@@ -451,7 +451,7 @@ impl Sim {
 
     /// One collision pass (`dSpaceCollide`): for each admitted pair, `dCollide` with at most
     /// `max_contacts` points, then for each point in `dCollide` order the policy's surface,
-    /// `dJointCreateContact` and `dJointAttach(j, body(g1), body(g2))` (SPEC §3.1). The contact
+    /// `dJointCreateContact` and `dJointAttach(j, body(g1), body(g2))` (docs/batting-scene.md §3.1). The contact
     /// joints live until the next [`Sim::step_world`]. A panic in the policy is re-raised here.
     pub fn collide<P: ContactPolicy>(&mut self, policy: &mut P) {
         init_ode();
@@ -473,7 +473,7 @@ impl Sim {
         unsafe { ode::dJointGroupEmpty(self.contact_group) };
     }
 
-    /// Integrates one step of `dt` seconds with the exact solver (`dWorldStep`, SPEC §3), then
+    /// Integrates one step of `dt` seconds with the exact solver (`dWorldStep`, docs/batting-scene.md §3), then
     /// empties the contact group (`dJointGroupEmpty`).
     pub fn step_world(&mut self, dt: f64) {
         assert!(positive(dt), "time step {dt} must be finite and > 0");
@@ -498,7 +498,7 @@ impl Sim {
         self.world_steps
     }
 
-    /// Starts timing every `dWorldStep` call (benchmark, issue 3); off by default, so the hot path
+    /// Starts timing every `dWorldStep` call (benchmark); off by default, so the hot path
     /// pays nothing otherwise.
     pub fn enable_step_timing(&mut self) {
         self.step_time.get_or_insert(Duration::ZERO);

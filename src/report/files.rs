@@ -1,4 +1,4 @@
-//! Result files (SPEC §4): tidy CSV and JSON/TOML text, each written atomically (a temporary file
+//! Result files (docs/choices.md §4): tidy CSV and JSON/TOML text, each written atomically (a temporary file
 //! in the same directory, then a rename), so an interrupted run leaves no partial file behind.
 
 use std::fs;

@@ -1,4 +1,4 @@
-//! Reporting (SPEC §4): summary statistics, tidy CSV files written atomically, the JSON summary,
+//! Reporting (docs/choices.md §4): summary statistics, tidy CSV files written atomically, the JSON summary,
 //! plots of the curves with error bars, and progress on long runs. The experiments never print;
 //! the command line hands them a [`progress::Progress`] and writes their outcome with this module.
 

@@ -1,4 +1,4 @@
-//! Plots of result curves with error bars, drawn like the paper's figures (SPEC §4): SVG and PNG
+//! Plots of result curves with error bars, drawn like the paper's figures (docs/choices.md §4): SVG and PNG
 //! through plotters. Fixed strategies are dotted, active learning is solid, as in Figures 4 and 6.
 
 use plotters::prelude::*;

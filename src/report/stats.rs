@@ -1,4 +1,4 @@
-//! Mean, standard deviation, standard error and count of a sample (SPEC §4 curve rows).
+//! Mean, standard deviation, standard error and count of a sample (docs/choices.md §4 curve rows).
 
 use serde::Serialize;
 

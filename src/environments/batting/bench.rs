@@ -74,7 +74,7 @@ pub struct PathRuns {
 /// The benchmark of both pre-hit simulations, side by side.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BenchReport {
-    /// Ball and pin simulated from the first sub-step (SPEC §3.1 as built).
+    /// Ball and pin simulated from the first sub-step (docs/batting-scene.md §3.1 as built).
     pub simulated: PathRuns,
     /// Ball and pin on the pre-hit track (`Simulated` too when the configuration has no exact track).
     pub tabulated: PathRuns,

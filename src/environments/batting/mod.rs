@@ -1,11 +1,11 @@
-//! The ball-batting robot (SPEC §3): a two-link arm that must hit a ball off a pin as far as
-//! possible, on the canonical ODE scene of SPEC §3.1.
+//! The ball-batting robot (docs/batting-scene.md §3): a two-link arm that must hit a ball off a pin as far as
+//! possible, on the canonical ODE scene of docs/batting-scene.md §3.1.
 //!
 //! State (φ1, φ̇1, φ2, φ̇2); actions a1 (index 0) and a2 (index 1), each held for `step.hold`
 //! sub-steps with torque noise δ ~ N(0, 1) per joint drawn once per action from the episode's own
 //! stream; reward = the carry, on the decision step of the first arm–ball contact, written back by
 //! [`Environment::settle_rewards`] after the flight. By default ball and pin follow the
-//! configuration's pre-hit track until the arm first touches either ([`PreHit`]; issue 4), which
+//! configuration's pre-hit track until the arm first touches either ([`PreHit`]), which
 //! changes no bit of any result.
 
 mod bench;
@@ -28,10 +28,10 @@ pub use bench::{bench, BenchReport, BenchRun, PathRuns};
 pub use replay::{replay, replay_with_pre_hit, Noise, Replay, ReplayStep};
 pub use rollout::{ceiling, zero_noise_rollout, Rollout, MAX_CEILING_STEPS};
 
-/// The number of actions |A| = 2 (SPEC §3).
+/// The number of actions |A| = 2 (docs/batting-scene.md §3).
 pub const NUM_ACTIONS: usize = 2;
 
-/// A batting state s = (φ1, φ̇1, φ2, φ̇2) (SPEC §3), grouped by its bit pattern (SPEC §1.3).
+/// A batting state s = (φ1, φ̇1, φ2, φ̇2) (docs/batting-scene.md §3), grouped by its bit pattern (docs/method.md §1.3).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BattingState(pub [f64; 4]);
 
@@ -48,17 +48,17 @@ impl AsRef<[f64]> for BattingState {
     }
 }
 
-/// How an episode simulates ball and pin before the arm first touches either (issue 4).
+/// How an episode simulates ball and pin before the arm first touches either.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PreHit {
-    /// In the dynamics from the first sub-step, as SPEC §3.1 builds the scene.
+    /// In the dynamics from the first sub-step, as docs/batting-scene.md §3.1 builds the scene.
     Simulated,
     /// On the configuration's shared [`PreHitTrack`] until the first touch; bit-identical
     /// results, faster (tests/batting_fast_path.rs proves the identity).
     Tabulated,
 }
 
-/// The batting environment (SPEC §3). A fresh ODE scene is built for every episode.
+/// The batting environment (docs/batting-scene.md §3). A fresh ODE scene is built for every episode.
 pub struct Batting {
     config: SceneConfig,
     track: Option<Arc<PreHitTrack>>,
@@ -87,7 +87,7 @@ impl Trace {
 }
 
 impl Batting {
-    /// A batting environment on the scene `config`, validated here (SPEC §3.1), with the pre-hit
+    /// A batting environment on the scene `config`, validated here (docs/batting-scene.md §3.1), with the pre-hit
     /// phase [`PreHit::Tabulated`].
     pub fn new(config: SceneConfig) -> Result<Self, SceneError> {
         Self::with_pre_hit(config, PreHit::Tabulated)
@@ -163,7 +163,7 @@ impl Batting {
         self.scene.as_ref().and_then(Scene::first_hit)
     }
 
-    /// The commanded torques (f1, f2) of `action` (SPEC §3 "actions").
+    /// The commanded torques (f1, f2) of `action` (docs/batting-scene.md §3 "actions").
     pub fn commanded_torques(&self, action: usize) -> [f64; 2] {
         let a = match action {
             0 => &self.config.actions.a1,
@@ -197,7 +197,7 @@ impl Batting {
         [d1, d2]
     }
 
-    /// The flight after the last decision step and the carry (SPEC §3.1 "after step 12"):
+    /// The flight after the last decision step and the carry (docs/batting-scene.md §3.1 "after step 12"):
     /// the hit's decision step and the carry, or `None` without a hit.
     pub fn finish_episode(&mut self) -> Option<(Hit, f64)> {
         let scene = self.scene.as_mut()?;
@@ -254,7 +254,7 @@ impl Environment for Batting {
     }
 
     /// Simulates the flight when the ball was hit but has not landed, then writes the carry into
-    /// `rewards[hit decision step]` (SPEC §3 "reward").
+    /// `rewards[hit decision step]` (docs/batting-scene.md §3 "reward").
     fn settle_rewards(&mut self, rewards: &mut [f64]) {
         if let Some((hit, carry)) = self.finish_episode() {
             if let Some(r) = rewards.get_mut(hit.decision_step) {

@@ -1,5 +1,5 @@
 //! Replaying one batting episode with given actions and noise, for `activepi batting simulate`
-//! and the scene-fact tests (SPEC §3.1 "What this scene does").
+//! and the scene-fact tests (docs/batting-scene.md §3.1 "What this scene does").
 
 use nalgebra::Vector3;
 
@@ -8,7 +8,7 @@ use crate::learning::environment::Environment;
 use crate::physics::scene::Hit;
 use crate::physics::scene_config::{SceneConfig, SceneError};
 
-/// Where an episode's torque noise δ comes from (SPEC §3: actual torques fᵢ + std·δᵢ).
+/// Where an episode's torque noise δ comes from (docs/batting-scene.md §3: actual torques fᵢ + std·δᵢ).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Noise {
     /// δ = 0 on every step.
@@ -56,12 +56,12 @@ pub struct Replay {
 }
 
 /// Replays one rewarded episode of `actions` (0 = a1, 1 = a2) on the scene `config` with
-/// `noise`, flight included (SPEC §3, §3.1).
+/// `noise`, flight included (docs/batting-scene.md §3, §3.1).
 pub fn replay(config: &SceneConfig, actions: &[usize], noise: &Noise) -> Result<Replay, SceneError> {
     replay_with_pre_hit(config, PreHit::Tabulated, actions, noise)
 }
 
-/// [`replay`] with the given pre-hit simulation (issue 4's proof compares both).
+/// [`replay`] with the given pre-hit simulation (proof compares both).
 pub fn replay_with_pre_hit(
     config: &SceneConfig,
     pre_hit: PreHit,
