@@ -4,7 +4,7 @@ DEBIAN_PACKAGES := libode-dev libclang-dev pkg-config libfontconfig1-dev libfree
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/activepi
 
-.PHONY: deps build run test bench results
+.PHONY: deps build run test bench results study
 
 ## deps: install the Debian packages the build needs, only when some are missing
 deps:
@@ -37,3 +37,7 @@ results: build
 	$(BIN) chain fig23 --out results/chain-fig23
 	$(BIN) chain fig4 --out results/chain-fig4
 	$(BIN) batting fig6 --out results/batting-fig6
+
+## study: the batting study of docs/batting-study.md (every run of studies/batting/run.sh) into results/studies/batting
+study: build
+	studies/batting/run.sh
