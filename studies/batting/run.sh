@@ -37,3 +37,13 @@ study basis-visited-grid batting fig6 --config $HERE/basis-visited-grid.toml --t
 study iterations batting fig6 --iterations 8 --trials $FACTOR_TRIALS
 study test-greedy batting fig6 --test-policy greedy --trials $FACTOR_TRIALS
 study gamma      batting sweep --set gamma=0.8,0.95,0.99 --trials $FACTOR_TRIALS
+study basis-visited-54 batting fig6 --config $HERE/basis-visited-54.toml --trials $FACTOR_TRIALS
+study estimator  batting fig6 --estimator lstd-q --trials $FACTOR_TRIALS
+
+# The same map and launch heights with the basis that resolves the swing (basis-visited-grid).
+study map-visited-basis batting sweep --config $HERE/visited-grid-sweep.toml --set ball.distance=0.7,0.85,0.95,1.05 --set ball.angle=0.05,0.25,0.45 --trials $MAP_TRIALS
+study height-visited-basis batting sweep --config $HERE/visited-grid-sweep.toml --set "pin.height=0.3,0.6,0.9;arm.height=0.4,0.7,1.0" --trials $FACTOR_TRIALS
+
+# Headline runs at paper scale (100 trials), every strategy including the passive baselines.
+study headline-paper-basis batting fig6 --strategies k=1,k=2,k=3,AL,on-policy,random
+study headline-visited-basis batting fig6 --config $HERE/basis-visited-grid.toml --strategies k=1,k=2,k=3,AL,on-policy,random
