@@ -174,3 +174,23 @@ fn a_sweep_over_a_learning_key_has_its_column_and_runs_each_point_with_its_value
             .map(|(a, b, c)| (a.to_string(), b.to_string(), c.to_string()))
     );
 }
+
+#[test]
+fn a_basis_that_covers_the_visited_states_lifts_active_learning_above_the_papers_basis() {
+    use activepi::experiments::api_runner::Shard;
+    use activepi::experiments::batting_fig6::run_rows;
+    use activepi::report::progress::Progress;
+    use activepi::report::stats::Stats;
+    // The study's main finding at reduced scale (docs/batting-study.md §2): AL only, 12 trials.
+    let paper = Fig6Config { trials: 12, strategies: vec![Strategy::Active], ..Fig6Config::default() };
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/studies/batting/basis-visited-grid.toml")).unwrap();
+    let visited = Fig6Config { trials: 12, strategies: vec![Strategy::Active], ..toml::from_str(&text).unwrap() };
+    visited.validate().unwrap();
+    let finals = |cfg: &Fig6Config| -> Vec<f64> {
+        run_rows(cfg, Shard::ALL, &Progress::hidden()).iter().filter(|r| r.iteration == cfg.iterations).map(|r| r.metrics[0]).collect()
+    };
+    let (a, b) = (finals(&paper), finals(&visited));
+    let diff: Vec<f64> = b.iter().zip(&a).map(|(v, p)| v - p).collect();
+    let s = Stats::of(&diff);
+    assert!(s.mean > 2.0 * s.se && s.mean > 5.0, "visited − paper basis = {} ± {}", s.mean, s.se);
+}
