@@ -121,6 +121,23 @@ fn x_padding(distinct: &[f64]) -> f64 {
     }
 }
 
+/// The corner of the panel whose quarter holds the fewest points (ties in the order lower right,
+/// upper left, upper right, lower left), so that the legend hides as little as possible.
+fn legend_corner(panel: &Panel, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) -> SeriesLabelPosition {
+    let points: Vec<(f64, f64)> = panel.lines.iter().flat_map(|l| l.points.iter().map(|p| ((p.0 - x0) / (x1 - x0), (p.1 - y0) / (y1 - y0)))).collect();
+    let corners = [
+        (SeriesLabelPosition::LowerRight, true, false),
+        (SeriesLabelPosition::UpperLeft, false, true),
+        (SeriesLabelPosition::UpperRight, true, true),
+        (SeriesLabelPosition::LowerLeft, false, false),
+    ];
+    let count = |right: bool, upper: bool| {
+        points.iter().filter(|(x, y)| (if right { *x > 0.55 } else { *x < 0.45 }) && (if upper { *y > 0.5 } else { *y < 0.5 })).count()
+    };
+    let (best, _) = corners.into_iter().map(|(pos, r, u)| (pos, count(r, u))).fold((SeriesLabelPosition::LowerRight, usize::MAX), |best, c| if c.1 < best.1 { c } else { best });
+    best
+}
+
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, panel: &Panel) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let xs = panel.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0));
     let (x_min, x_max) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
@@ -174,7 +191,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
+        .position(legend_corner(panel, (x_min - pad_x, x_max + pad_x), (y_min - pad_y, y_max + pad_y)))
         .draw()?;
     Ok(())
 }
