@@ -11,11 +11,14 @@
 //! - [`environments`]: the chain walk (docs/chain-walk.md §2) and the ball-batting robot (docs/batting-scene.md §3);
 //! - [`learning`]: basis, policies, data sets, importance-weighted least squares, the criterion J
 //!   and (active) policy iteration (docs/method.md §1);
-//! - [`experiments`], [`report`] and [`cli`]: the paper's figures, result files and the command line.
+//! - [`experiments`], [`report`] and [`cli`]: the paper's figures, result files and the command line;
+//! - [`prelude`]: one import for running the method on an MDP of your own (see
+//!   `examples/custom_mdp.rs`).
 
 pub mod cli;
 pub mod environments;
 pub mod learning;
 pub mod experiments;
 pub mod physics;
+pub mod prelude;
 pub mod report;

@@ -218,3 +218,52 @@ impl<S: AsRef<[f64]>> Basis<S> for GaussianBasis {
         out[na * self.centres.len()..].copy_from_slice(p);
     }
 }
+
+/// The tabular (one-hot) basis of a discrete MDP (docs/method.md §1.1): one feature per
+/// (state index, action), `φ_{|A|·s + a}(s', a') = I(s' = s, a' = a)`, for states whose
+/// equality key is their index in `0..states`. With it the linear model is a Q table.
+///
+/// ```
+/// use activepi::learning::basis::{Basis, TabularBasis};
+/// use activepi::environments::chain_walk::ChainState;
+///
+/// let basis = TabularBasis::new(10, 2);
+/// let mut phi = vec![0.0; Basis::<ChainState>::len(&basis)];
+/// basis.features(&ChainState(3), 1, &mut phi);
+/// assert_eq!(phi.iter().position(|&x| x == 1.0), Some(2 * 3 + 1));
+/// assert_eq!(phi.iter().sum::<f64>(), 1.0);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TabularBasis {
+    states: usize,
+    num_actions: usize,
+}
+
+impl TabularBasis {
+    /// A basis over `states` state indices and `num_actions` actions.
+    pub fn new(states: usize, num_actions: usize) -> Self {
+        Self { states, num_actions }
+    }
+
+    fn index<S: super::environment::State<Key = usize>>(&self, s: &S, a: usize) -> usize {
+        let i = s.key();
+        assert!(i < self.states && a < self.num_actions, "state {i} or action {a} outside the tabular basis");
+        self.num_actions * i + a
+    }
+}
+
+impl<S: super::environment::State<Key = usize>> Basis<S> for TabularBasis {
+    fn len(&self) -> usize {
+        self.states * self.num_actions
+    }
+    fn num_actions(&self) -> usize {
+        self.num_actions
+    }
+    fn features(&self, s: &S, a: usize, out: &mut [f64]) {
+        out.fill(0.0);
+        out[self.index(s, a)] = 1.0;
+    }
+    fn dot(&self, s: &S, a: usize, theta: &[f64]) -> f64 {
+        theta[self.index(s, a)]
+    }
+}

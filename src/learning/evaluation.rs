@@ -56,6 +56,14 @@ pub struct FitParams {
     pub estimator: Estimator,
 }
 
+impl FitParams {
+    /// The paper's fit with discount `gamma`: the Bellman-residual estimator, ridge λ = 1e-3 on
+    /// the per-sample objective and unflattened weights (ν = 1) (docs/method.md §1.4).
+    pub fn paper(gamma: f64) -> Self {
+        FitParams { gamma, ridge: 1e-3, nu: Nu::Fixed(1.0), estimator: Estimator::Bellman }
+    }
+}
+
 /// The outcome of one policy evaluation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Evaluation {

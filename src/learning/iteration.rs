@@ -146,6 +146,25 @@ pub struct ApiParams {
     pub improvement: Improvement,
 }
 
+impl ApiParams {
+    /// The paper's loop (docs/chain-walk.md §2.2) around `candidates`: L = 5 iterations of M = 5
+    /// episodes × N = 5 steps, J averaged over 5 reward-free draws in cumulative mode, the
+    /// Bellman-residual fit with γ = 0.9, ridge 1e-3 and ν = 1, and ε_l = 2^−l. Change the rest
+    /// with struct update syntax: `ApiParams { episodes: 20, ..ApiParams::paper(candidates) }`.
+    pub fn paper(candidates: Vec<CandidateSpec>) -> Self {
+        ApiParams {
+            iterations: 5,
+            episodes: 5,
+            steps: 5,
+            criterion_repeats: 5,
+            j_mode: JMode::Cumulative,
+            fit: FitParams::paper(0.9),
+            candidates,
+            improvement: Improvement::EpsilonGreedy { offset: 0 },
+        }
+    }
+}
+
 /// What one iteration did, for observers (progress, result rows).
 #[derive(Clone, Debug)]
 pub struct IterationRecord {
@@ -238,9 +257,29 @@ pub fn argmin_lowest(values: &[f64]) -> usize {
 }
 
 /// One trial of (active) sample-reuse policy iteration (docs/method.md §1.7). `observe` sees every
-/// iteration's record and the policy it produced (iteration 0: the initial policy). All random
-/// numbers come from streams of (`master`, `trial`, purpose), so every strategy of a trial shares
-/// them (common random numbers).
+/// iteration's record and the policy it produced (iteration 0: the initial policy); the records
+/// are also returned, one per iteration from 0 to L. All random numbers come from streams of
+/// (`master`, `trial`, purpose), so every strategy of a trial shares them (common random numbers).
+///
+/// ```
+/// use std::sync::Arc;
+/// use activepi::environments::chain_walk::{ChainModel, ChainWalk, LEFT, RIGHT};
+/// use activepi::learning::basis::TabularBasis;
+/// use activepi::learning::iteration::{run_trial, ApiParams, Strategy};
+/// use activepi::learning::policy::{CandidateSpec, Policy};
+///
+/// let mut env = ChainWalk::new(Arc::new(ChainModel::paper()));
+/// let candidates = vec![
+///     CandidateSpec { epsilon: 0.4, alpha: Some(RIGHT), mu: 0.8 },
+///     CandidateSpec { epsilon: 0.4, alpha: Some(LEFT), mu: 0.8 },
+/// ];
+/// let params = ApiParams { iterations: 2, ..ApiParams::paper(candidates) };
+/// let uniform = Policy::Uniform { num_actions: 2 };
+/// let records = run_trial(&mut env, Arc::new(TabularBasis::new(10, 2)), uniform, &params, Strategy::Active, 1, 0, |_, _| {});
+/// assert_eq!(records.len(), 3);
+/// assert_eq!(records[2].reward_samples, 2 * 5 * 5);
+/// assert!(records[1].chosen.is_some() && records[1].criterion.len() == 2);
+/// ```
 #[allow(clippy::too_many_arguments)]
 pub fn run_trial<E: Environment>(
     env: &mut E,
@@ -251,7 +290,8 @@ pub fn run_trial<E: Environment>(
     master: u64,
     trial: u64,
     mut observe: impl FnMut(&IterationRecord, &Policy<E::State>),
-) where
+) -> Vec<IterationRecord>
+where
     E::State: 'static,
 {
     let mut pi = initial;
@@ -267,6 +307,7 @@ pub fn run_trial<E: Environment>(
         physics_steps: env.physics_steps(),
     };
     observe(&record, &pi);
+    let mut records = vec![record.clone()];
     for l in 1..=params.iterations {
         let candidates: Vec<Policy<E::State>> = params.candidates.iter().map(|c| pi.candidate(c)).collect();
         let (chosen, criterion) = match strategy {
@@ -302,5 +343,7 @@ pub fn run_trial<E: Environment>(
         let q = LinearQ { theta: fit.theta, basis: Arc::clone(&basis) };
         pi = params.improvement.improve(q, l, env.num_actions());
         observe(&record, &pi);
+        records.push(record.clone());
     }
+    records
 }

@@ -1,0 +1,21 @@
+//! Everything a library user needs to run active policy iteration on an MDP of their own, in one
+//! import: the environment interface, bases, policies, the loop's parameters, the loop itself,
+//! the performance measure, the named random streams and the `Rng` trait they are drawn with
+//! (docs/method.md §1).
+//!
+//! ```
+//! use activepi::prelude::*;
+//! let params = ApiParams { episodes: 10, ..ApiParams::paper(vec![CandidateSpec { epsilon: 0.3, alpha: None, mu: 0.0 }]) };
+//! assert_eq!(params.fit, FitParams::paper(0.9));
+//! let x: f64 = trial_stream(1, 0, Purpose::Test, 0).random();
+//! assert!((0.0..1.0).contains(&x));
+//! ```
+
+pub use crate::learning::basis::{Basis, GaussianBasis, TabularBasis};
+pub use crate::learning::environment::{Environment, State, Step};
+pub use crate::learning::evaluation::{Estimator, FitParams, Nu};
+pub use crate::learning::iteration::{run_trial, ApiParams, Improvement, IterationRecord, JMode, Strategy};
+pub use crate::learning::performance::{measure, Performance};
+pub use crate::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
+pub use crate::learning::rng::{episode_stream, stream, trial_stream, Purpose, Stream};
+pub use rand::Rng;
