@@ -176,10 +176,16 @@ impl Fig6Config {
 /// Test episodes of a uniformly random policy behind [`References::random_policy`].
 pub const REFERENCE_EPISODES: usize = 1000;
 
+/// Runs with at most this many steps per episode search their ceiling (2^14 zero-noise episodes,
+/// a few seconds); longer ones report none (`activepi batting ceiling` searches up to
+/// [`MAX_CEILING_STEPS`]).
+pub const REFERENCE_CEILING_STEPS: usize = 14;
+
 /// A scene's reference levels for its performance measure (docs/batting-scene.md §3.2).
 #[derive(Clone, Debug, PartialEq)]
 pub struct References {
-    /// The best zero-noise open-loop sequence of N actions (`None` when N is too long to search).
+    /// The best zero-noise open-loop sequence of N actions (`None` when N exceeds
+    /// [`REFERENCE_CEILING_STEPS`]).
     pub ceiling: Option<Rollout>,
     /// The ceiling's carry × test episodes: the highest total the measure reaches without noise.
     pub ceiling_performance: Option<f64>,
@@ -191,7 +197,7 @@ pub struct References {
 impl References {
     /// The reference levels of `cfg`'s scene, on the current rayon pool.
     pub fn of(cfg: &Fig6Config) -> References {
-        let ceiling = (cfg.steps <= MAX_CEILING_STEPS)
+        let ceiling = (cfg.steps <= REFERENCE_CEILING_STEPS)
             .then(|| ceiling(&cfg.scene, cfg.steps).expect("the scene was validated").swap_remove(0));
         const CHUNKS: usize = 10;
         let totals: Vec<f64> = (0..CHUNKS)
