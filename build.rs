@@ -1,4 +1,4 @@
-//! Finds Debian's Open Dynamics Engine, generates its raw bindings and links it (SPEC §3).
+//! Finds Debian's Open Dynamics Engine, generates its raw bindings and links it (docs/batting-scene.md §3).
 //!
 //! The ladder: `ODE_NO_PKG_CONFIG`/`ODE_INCLUDE_DIR`/`ODE_LIB_DIR` overrides → pkg-config probe
 //! (ODE ≥ 0.16, double precision) → one clear line naming the Debian packages to install.

@@ -17,7 +17,7 @@ use super::api_runner::{
 use super::batting_basis::BasisConfig;
 use super::validate::{self, ConfigError};
 use super::RunOutput;
-use crate::environments::batting::{ceiling, zero_noise_rollout, Batting, BattingState, Rollout, MAX_CEILING_STEPS, NUM_ACTIONS};
+use crate::environments::batting::{ceiling, zero_noise_rollout, Batting, BattingState, Rollout, NUM_ACTIONS};
 use crate::learning::basis::Basis;
 use crate::learning::evaluation::{Estimator, FitParams, Nu};
 use crate::learning::iteration::{ApiParams, Improvement, JMode, Strategy};
@@ -178,7 +178,7 @@ pub const REFERENCE_EPISODES: usize = 1000;
 
 /// Runs with at most this many steps per episode search their ceiling (2^14 zero-noise episodes,
 /// a few seconds); longer ones report none (`activepi batting ceiling` searches up to
-/// [`MAX_CEILING_STEPS`]).
+/// [`MAX_CEILING_STEPS`](crate::environments::batting::MAX_CEILING_STEPS)).
 pub const REFERENCE_CEILING_STEPS: usize = 14;
 
 /// A scene's reference levels for its performance measure (docs/batting-scene.md §3.2).
