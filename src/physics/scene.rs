@@ -8,17 +8,30 @@
 //! built [`Scene::on_track`] keeps them out of the dynamics and places them on the track each
 //! sub-step, and at the first collision pass that finds the arm touching either it restores their
 //! tabulated state bit for bit, redoes that pass with every pair, and simulates as usual from then on.
+//!
+//! After the first hit the arm's island is again solved on its own in every sub-step whose pass
+//! joins no contact between it and ball or pin (issue 10). A scene that
+//! [`Scene::allow_detachment`] takes ball and pin out of the dynamics once the bound of
+//! [`super::reach`] proves they cannot reach the arm before the episode's last pass (a rewarded
+//! episode first waits for the landing, which fixes its carry), and flies a ball still in the air
+//! after the last decision step without the arm while ball and pin stay clear of the arm's reach.
+//! Should a check of that bound fail, the scene says so ([`Scene::needs_full_simulation`]) and its
+//! owner simulates the episode again without detachment.
 
 use std::sync::{Arc, Mutex, PoisonError};
+use std::time::{Duration, Instant};
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 use thiserror::Error;
 
+use super::phases::{Phase, PhaseLog};
+use super::reach::{detachable, ArmReach, BodyReach};
 use super::scene_config::{LinkConfig, SceneConfig, SceneError, SurfaceConfig};
 use super::sim::{Body, BodyState, ContactPolicy, Geom, HingeParam, Joint, Shape, Sim, Surface};
 
-/// Decision steps a [`PreHitTrack`] covers: SPEC §3's episode length N = 12 (a longer episode
-/// leaves the track, and simulates ball and pin, from sub-step 12 × hold + 1 on).
+/// Decision steps a [`PreHitTrack`] and a detachment cover: SPEC §3's episode length N = 12 (a
+/// longer episode leaves the track, and simulates ball and pin, from sub-step 12 × hold + 1 on; a
+/// detached one is simulated again without detachment).
 pub const TRACK_DECISION_STEPS: u32 = 12;
 
 /// The first arm–ball contact (SPEC §3.1 "first hit").
@@ -58,6 +71,10 @@ impl SceneGeoms {
         g == self.link1 || g == self.link2
     }
 
+    fn is_ball_or_pin(&self, g: Geom) -> bool {
+        g == self.ball || g == self.pin
+    }
+
     fn pair_kind(&self, g1: Geom, g2: Geom) -> Option<PairKind> {
         let pair = |a: Geom, b: Geom| (g1 == a && g2 == b) || (g1 == b && g2 == a);
         let arm_with = |other: Geom| (self.is_arm(g1) && g2 == other) || (self.is_arm(g2) && g1 == other);
@@ -86,6 +103,8 @@ enum PairMode {
     /// skipped; arm–ball and arm–pin pairs are collided but make no contact joints, they only
     /// report the touch.
     ArmProbe,
+    /// Ball and pin are detached: only the arm's pairs without them (arm–ground).
+    ArmOnly,
 }
 
 /// The batting contact policy: the surfaces of SPEC §3.1 and what one collision pass found.
@@ -98,6 +117,8 @@ struct BattingContacts {
     arm_pin: Surface,
     /// The pass found an arm–ball contact.
     arm_ball_touched: bool,
+    /// The pass found an arm–pin contact.
+    arm_pin_touched: bool,
     /// The pass found a ball–ground contact.
     ball_ground_touched: bool,
     /// A [`PairMode::ArmProbe`] pass found the arm touching the ball or the pin.
@@ -112,6 +133,7 @@ impl ContactPolicy for BattingContacts {
                 PairMode::All => true,
                 PairMode::WithoutArm => !arm,
                 PairMode::ArmProbe => arm && !self.arm_touched_ball_or_pin,
+                PairMode::ArmOnly => arm && !self.geoms.is_ball_or_pin(g1) && !self.geoms.is_ball_or_pin(g2),
             }
     }
 
@@ -131,7 +153,10 @@ impl ContactPolicy for BattingContacts {
                 Some(self.arm_ball)
             }
             PairKind::BallPin => Some(self.ball_pin),
-            PairKind::ArmPin => Some(self.arm_pin),
+            PairKind::ArmPin => {
+                self.arm_pin_touched = true;
+                Some(self.arm_pin)
+            }
         }
     }
 }
@@ -251,6 +276,40 @@ pub struct Scene {
     landing: Option<Vector3<f64>>,
     /// `Some` while ball and pin follow the track (out of the dynamics).
     track: Option<Arc<PreHitTrack>>,
+    /// The scene's constants the detachment bound needs.
+    bound: Bound,
+    /// Detachment: `None` unless allowed.
+    detachment: Option<Detachment>,
+    /// Sub-steps per phase (and their wall time when timing is on).
+    phases: PhaseLog,
+    timing: bool,
+}
+
+/// The scene's constants the detachment bound needs (issue 10).
+struct Bound {
+    /// The arm's reach cylinder.
+    arm: ArmReach,
+    /// The capsule radii of link 1 and link 2.
+    link_radii: [f64; 2],
+    /// The extents of ball (radius) and pin (half-diagonal).
+    extents: [f64; 2],
+    /// Gravity along z.
+    gravity: f64,
+    /// The last collision pass the bound may cover: [`TRACK_DECISION_STEPS`] × hold.
+    last_pass: u32,
+}
+
+/// What a scene that may detach ball and pin has done (issue 10).
+#[derive(Clone, Copy, Debug, Default)]
+struct Detachment {
+    /// The episode observes its reward: detach only after the landing.
+    rewarded: bool,
+    /// Ball and pin are out of the dynamics.
+    detached: bool,
+    /// The arm is out of the dynamics (the flight).
+    arm_out: bool,
+    /// A check of the bound failed: the episode must be simulated again without detachment.
+    failed: bool,
 }
 
 fn surface(s: &SurfaceConfig, config: &SceneConfig) -> Surface {
@@ -319,6 +378,7 @@ impl Scene {
             ground: surface(&c.ground, config),
             arm_pin: surface(&c.arm_pin, config),
             arm_ball_touched: false,
+            arm_pin_touched: false,
             ball_ground_touched: false,
             arm_touched_ball_or_pin: false,
         };
@@ -341,6 +401,16 @@ impl Scene {
             first_hit: None,
             landing: None,
             track: None,
+            bound: Bound {
+                arm: ArmReach::new(config),
+                link_radii: [l1.radius, l2.radius],
+                extents: [config.ball.radius, 0.5 * (p.width.powi(2) + p.depth.powi(2) + p.height.powi(2)).sqrt()],
+                gravity: config.world.gravity,
+                last_pass: TRACK_DECISION_STEPS * config.step.hold,
+            },
+            detachment: None,
+            phases: PhaseLog::default(),
+            timing: false,
         })
     }
 
@@ -375,29 +445,80 @@ impl Scene {
         ]
     }
 
+    /// Lets this episode take ball and pin out of the dynamics once the bound proves it exact
+    /// (issue 10); a `rewarded` episode waits for the landing first. Call before the first
+    /// sub-step.
+    pub fn allow_detachment(&mut self, rewarded: bool) {
+        self.detachment = Some(Detachment { rewarded, ..Detachment::default() });
+    }
+
+    /// Whether ball and pin are out of the dynamics now.
+    pub fn detached_now(&self) -> bool {
+        self.detachment.is_some_and(|d| d.detached)
+    }
+
+    /// Whether a check of the detachment bound failed, or the reward is asked for after ball and
+    /// pin left the dynamics before the landing: the scene no longer stands for the full
+    /// simulation, and the episode must be simulated again without detachment.
+    pub fn needs_full_simulation(&self) -> bool {
+        self.detachment.is_some_and(|d| d.failed)
+    }
+
     /// One sub-step (SPEC §3.1 "stepper"): torques on joint 1 then joint 2, a collision pass
-    /// (recording the first hit and the landing), `dWorldStep`, `dJointGroupEmpty`.
+    /// (recording the first hit and the landing), `dWorldStep`, `dJointGroupEmpty`; then, when
+    /// allowed and provable, ball and pin leave the dynamics.
     pub fn substep(&mut self, torques: [f64; 2]) {
+        let start = self.timing.then(Instant::now);
+        self.check_detached_arm();
         self.sim.add_hinge_torque(self.joint1, torques[0]);
         self.sim.add_hinge_torque(self.joint2, torques[1]);
-        self.collision_pass();
+        let phase = self.collision_pass();
         self.sim.step_world(self.dt);
+        self.try_detach();
+        self.log(phase, start);
     }
 
     /// The flight after the last decision step (SPEC §3.1 "after step 12"): when the ball was hit
     /// and has not landed, sub-steps with zero commanded torque until it lands, at most
-    /// `step.flight_cap` sub-steps. `observe` sees the scene after each flight sub-step.
+    /// `step.flight_cap` sub-steps. `observe` sees the scene after each flight sub-step. With
+    /// detachment allowed the arm leaves the dynamics as soon as ball and pin are clear of its
+    /// reach, and each later pass checks that they still are.
     pub fn finish_flight(&mut self, mut observe: impl FnMut(&Scene)) {
         if self.first_hit.is_none() || self.landing.is_some() {
             return;
         }
+        if self.detached_now() {
+            self.fail_detachment();
+            return;
+        }
         for _ in 0..self.flight_cap {
-            self.collision_pass();
+            let start = self.timing.then(Instant::now);
+            if !self.take_arm_out() {
+                return;
+            }
+            let phase = self.collision_pass();
             if self.landing.is_some() {
                 return;
             }
             self.sim.step_world(self.dt);
+            self.log(phase, start);
             observe(self);
+        }
+    }
+
+    /// Sub-steps per phase so far (with their wall time once [`Scene::enable_step_timing`] was
+    /// called).
+    pub fn phases(&self) -> PhaseLog {
+        self.phases
+    }
+
+    fn log(&mut self, phase: Phase, start: Option<Instant>) {
+        self.phases.record(phase, start.map_or(Duration::ZERO, |t| t.elapsed()));
+    }
+
+    fn fail_detachment(&mut self) {
+        if let Some(d) = self.detachment.as_mut() {
+            d.failed = true;
         }
     }
 
@@ -405,20 +526,35 @@ impl Scene {
     fn collide(&mut self, mode: PairMode) {
         self.contacts.mode = mode;
         self.contacts.arm_ball_touched = false;
+        self.contacts.arm_pin_touched = false;
         self.contacts.ball_ground_touched = false;
         self.contacts.arm_touched_ball_or_pin = false;
         self.sim.collide(&mut self.contacts);
     }
 
-    /// The sub-step's collision pass (SPEC §3.1): on the track, an arm probe that stands when the
-    /// arm touches neither ball nor pin; otherwise ball and pin leave the track with their
-    /// tabulated state and the pass runs over every pair. Then the hit and landing rules, and
-    /// ball and pin are placed at their state after this sub-step if they are still on the track.
-    fn collision_pass(&mut self) {
-        if !self.track_probe_stands() {
+    /// The sub-step's collision pass (SPEC §3.1): detached, the arm's pairs alone; on the track, an
+    /// arm probe that stands when the arm touches neither ball nor pin; otherwise ball and pin
+    /// leave the track with their tabulated state and the pass runs over every pair (without the
+    /// arm's once the arm is out). Then the hit and landing rules, and ball and pin are placed at
+    /// their state after this sub-step if they are still on the track. Returns the sub-step's phase.
+    fn collision_pass(&mut self) -> Phase {
+        let phase = if self.detached_now() {
+            self.collide(PairMode::ArmOnly);
+            Phase::Detached
+        } else if self.track_probe_stands() {
+            Phase::Track
+        } else if self.detachment.is_some_and(|d| d.arm_out) {
+            self.collide(PairMode::WithoutArm);
+            Phase::BallAlone
+        } else {
             self.leave_track();
             self.collide(PairMode::All);
-        }
+            match (self.contacts.arm_ball_touched || self.contacts.arm_pin_touched, self.first_hit.is_some()) {
+                (true, _) => Phase::Hit,
+                (false, true) => Phase::Attached,
+                (false, false) => Phase::PreHit,
+            }
+        };
         self.substeps += 1;
         if self.first_hit.is_none() {
             if self.contacts.arm_ball_touched {
@@ -429,6 +565,83 @@ impl Scene {
             self.landing = Some(self.sim.position(self.ball));
         }
         self.follow_track();
+        phase
+    }
+
+    /// After a sub-step: when detachment is allowed, the ball was hit (and, in a rewarded episode,
+    /// has landed), and the bound proves that ball and pin cannot reach the arm in the passes left
+    /// up to the bound's last, takes them out of the dynamics (`dBodyDisable`).
+    fn try_detach(&mut self) {
+        let Some(d) = self.detachment else { return };
+        if d.detached || self.first_hit.is_none() || (d.rewarded && self.landing.is_none()) {
+            return;
+        }
+        let passes_left = self.bound.last_pass.saturating_sub(self.substeps);
+        if passes_left == 0 {
+            return;
+        }
+        let Some([ball, pin]) = self.ball_and_pin_reach() else { return };
+        if detachable(&ball, &pin, &self.bound.arm, f64::from(passes_left) * self.dt) {
+            self.sim.set_body_enabled(self.ball, false);
+            self.sim.set_body_enabled(self.pin, false);
+            if let Some(d) = self.detachment.as_mut() {
+                d.detached = true;
+            }
+        }
+    }
+
+    /// The reach of ball and pin from their state now (`None` when the bound does not apply).
+    pub fn ball_and_pin_reach(&self) -> Option<[BodyReach; 2]> {
+        let reach = |body: Body, extent: f64| {
+            let (mass, inertia) = self.sim.body_mass(body);
+            BodyReach::new(&self.sim.body_state(body), mass, &inertia, extent, self.bound.gravity)
+        };
+        Some([reach(self.ball, self.bound.extents[0])?, reach(self.pin, self.bound.extents[1])?])
+    }
+
+    /// Detached, before a pass: the bound covers this pass only while the arm is inside its reach
+    /// cylinder and the pass is not beyond the bound's last; otherwise the detachment fails.
+    fn check_detached_arm(&mut self) {
+        if self.detached_now() && !(self.substeps < self.bound.last_pass && self.arm_within_reach()) {
+            self.fail_detachment();
+        }
+    }
+
+    /// Whether both links' capsules lie inside the arm's reach cylinder now.
+    fn arm_within_reach(&self) -> bool {
+        let links = [(self.link1, 0), (self.link2, 1)];
+        links.iter().all(|&(body, i)| {
+            let radius = self.bound.link_radii[i];
+            let centre = self.sim.position(body);
+            let half = self.sim.rotation(body).column(2) * (self.link_lengths[i] / 2.0 - radius);
+            self.bound.arm.holds_capsule(centre - half, centre + half, radius)
+        })
+    }
+
+    /// Before a flight pass with detachment allowed: takes the arm out of the dynamics once it is
+    /// inside its reach cylinder and ball and pin are clear of it now; once it is out, checks that
+    /// they still are (the arm, swinging freely in the full simulation, stays inside its
+    /// cylinder: [`super::reach`] point 1). Returns false when that check failed.
+    fn take_arm_out(&mut self) -> bool {
+        let Some(d) = self.detachment else { return true };
+        let clear = self.ball_and_pin_reach().is_some_and(|[ball, pin]| {
+            ball.clear_of_arm(&self.bound.arm, 0.0) && pin.clear_of_arm(&self.bound.arm, 0.0)
+        });
+        match (d.arm_out, clear) {
+            (false, true) if self.arm_within_reach() => {
+                self.sim.set_body_enabled(self.link1, false);
+                self.sim.set_body_enabled(self.link2, false);
+                if let Some(d) = self.detachment.as_mut() {
+                    d.arm_out = true;
+                }
+                true
+            }
+            (true, false) => {
+                self.fail_detachment();
+                false
+            }
+            _ => true,
+        }
     }
 
     /// On the track with the state after this sub-step tabulated: runs the arm probe pass and
@@ -495,9 +708,10 @@ impl Scene {
         self.sim.world_steps()
     }
 
-    /// Times `dWorldStep` from now on (benchmark).
+    /// Times `dWorldStep`, and every sub-step by phase, from now on (benchmark).
     pub fn enable_step_timing(&mut self) {
         self.sim.enable_step_timing();
+        self.timing = true;
     }
 
     /// Wall time inside `dWorldStep` since timing was enabled.

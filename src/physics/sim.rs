@@ -343,6 +343,16 @@ impl Sim {
         }
     }
 
+    /// `body`'s mass and its inertia tensor about the centre of mass in the body frame
+    /// (`dBodyGetMass`).
+    pub fn body_mass(&self, body: Body) -> (f64, Matrix3<f64>) {
+        let mut m = ode::dMass::default();
+        // SAFETY: the body is alive and `m` is a writable dMass that ODE fills in.
+        unsafe { ode::dBodyGetMass(self.bodies[body.0], &mut m) };
+        let i = &m.I;
+        (m.mass, Matrix3::new(i[0], i[1], i[2], i[4], i[5], i[6], i[8], i[9], i[10]))
+    }
+
     /// Takes `body` out of the dynamics (`dBodyDisable`: `dWorldStep` leaves it where it is) or
     /// puts it back (`dBodyEnable`). Its geoms still collide.
     pub fn set_body_enabled(&mut self, body: Body, enabled: bool) {

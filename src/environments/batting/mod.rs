@@ -5,8 +5,9 @@
 //! sub-steps with torque noise δ ~ N(0, 1) per joint drawn once per action from the episode's own
 //! stream; reward = the carry, on the decision step of the first arm–ball contact, written back by
 //! [`Environment::settle_rewards`] after the flight. By default ball and pin follow the
-//! configuration's pre-hit track until the arm first touches either ([`PreHit`]; issue 4), which
-//! changes no bit of any result.
+//! configuration's pre-hit track until the arm first touches either ([`PreHit`]; issue 4), and
+//! leave the dynamics after the hit once they provably cannot reach the arm again ([`PostHit`];
+//! issue 10); neither changes a bit of any result.
 
 mod bench;
 mod replay;
@@ -22,6 +23,7 @@ use rand_distr::StandardNormal;
 use crate::learning::basis::GaussianBasis;
 use crate::learning::environment::{Environment, State, Step};
 use crate::learning::rng::{episode_stream, Stream};
+use crate::physics::phases::PhaseLog;
 use crate::physics::scene::{Hit, PreHitTrack, Scene, TrackError};
 use crate::physics::scene_config::{SceneConfig, SceneError};
 
@@ -71,15 +73,33 @@ pub enum PreHit {
     Tabulated,
 }
 
+/// How an episode simulates ball and pin after the first hit (issue 10).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PostHit {
+    /// In the dynamics with the arm until the episode ends, as SPEC §3.1 builds the scene.
+    Attached,
+    /// Out of the dynamics once the bound of [`crate::physics::reach`] proves they cannot reach
+    /// the arm before the episode ends (a rewarded episode after the landing), and a flight after
+    /// the last decision step without the arm; an episode whose bound check fails is simulated
+    /// again attached. Bit-identical results, less physics (tests/batting_detach.rs proves the
+    /// identity). A traced episode stays attached: the trace draws the ball every sub-step.
+    Detached,
+}
+
 /// The batting environment (SPEC §3). A fresh ODE scene is built for every episode.
 pub struct Batting {
     config: SceneConfig,
     track: Option<Arc<PreHitTrack>>,
+    post_hit: PostHit,
     scene: Option<Scene>,
     rng: Stream,
     decision_steps: usize,
+    /// The torques of the current episode's decision steps, to simulate it again.
+    torques: Vec<[f64; 2]>,
     finished_physics_steps: u64,
     finished_step_time: Option<Duration>,
+    finished_phases: PhaseLog,
+    simulated_again: u64,
     trace: Option<Trace>,
 }
 
@@ -101,14 +121,21 @@ impl Trace {
 
 impl Batting {
     /// A batting environment on the scene `config`, validated here (SPEC §3.1), with the pre-hit
-    /// phase [`PreHit::Tabulated`].
+    /// phase [`PreHit::Tabulated`] and the post-hit phase [`PostHit::Detached`].
     pub fn new(config: SceneConfig) -> Result<Self, SceneError> {
-        Self::with_pre_hit(config, PreHit::Tabulated)
+        Self::with_paths(config, PreHit::Tabulated, PostHit::Detached)
     }
 
-    /// A batting environment on `config` with the given pre-hit simulation. `Tabulated` falls
-    /// back to `Simulated` when the configuration's states cannot be restored bit for bit.
+    /// A batting environment on `config` with the given pre-hit simulation and ball and pin
+    /// [`PostHit::Attached`] after the hit.
     pub fn with_pre_hit(config: SceneConfig, pre_hit: PreHit) -> Result<Self, SceneError> {
+        Self::with_paths(config, pre_hit, PostHit::Attached)
+    }
+
+    /// A batting environment on `config` with the given pre-hit and post-hit simulations.
+    /// `Tabulated` falls back to `Simulated` when the configuration's states cannot be restored
+    /// bit for bit.
+    pub fn with_paths(config: SceneConfig, pre_hit: PreHit, post_hit: PostHit) -> Result<Self, SceneError> {
         config.validate()?;
         let track = match pre_hit {
             PreHit::Simulated => None,
@@ -121,13 +148,78 @@ impl Batting {
         Ok(Batting {
             config,
             track,
+            post_hit,
             scene: None,
             rng: episode_stream(0),
             decision_steps: 0,
+            torques: Vec::new(),
             finished_physics_steps: 0,
             finished_step_time: None,
+            finished_phases: PhaseLog::default(),
+            simulated_again: 0,
             trace: None,
         })
+    }
+
+    /// The post-hit simulation episodes use.
+    pub fn post_hit(&self) -> PostHit {
+        self.post_hit
+    }
+
+    /// Sub-steps per phase over all episodes so far, episodes simulated again included (with
+    /// their wall time once [`Batting::enable_step_timing`] was called).
+    pub fn phases(&self) -> PhaseLog {
+        let mut log = self.finished_phases;
+        if let Some(scene) = &self.scene {
+            log += scene.phases();
+        }
+        log
+    }
+
+    /// Episodes simulated again without detachment because a check of its bound failed.
+    pub fn simulated_again(&self) -> u64 {
+        self.simulated_again
+    }
+
+    /// A fresh scene on the pre-hit path, timed when timing is on.
+    fn fresh_scene(&self) -> Scene {
+        let scene = match &self.track {
+            Some(track) => Scene::on_track(track),
+            None => Scene::new(&self.config),
+        };
+        let mut scene = scene.expect("the configuration was validated in Batting::new");
+        if self.finished_step_time.is_some() {
+            scene.enable_step_timing();
+        }
+        scene
+    }
+
+    /// Ends the current scene's life: its sub-steps, phases and time join the totals (its
+    /// `dWorldStep` calls only when `counted`, i.e. when it stood for the full simulation).
+    fn retire_scene(&mut self, counted: bool) {
+        if let Some(old) = self.scene.take() {
+            if counted {
+                self.finished_physics_steps += old.world_steps();
+            }
+            self.finished_phases += old.phases();
+            if let (Some(total), Some(t)) = (self.finished_step_time.as_mut(), old.step_time()) {
+                *total += t;
+            }
+        }
+    }
+
+    /// Simulates the current episode again from its start with ball and pin attached, replaying
+    /// its torques: a check of the detachment bound failed.
+    fn simulate_again(&mut self) {
+        self.retire_scene(false);
+        let mut scene = self.fresh_scene();
+        for torques in &self.torques {
+            for _ in 0..self.config.step.hold {
+                scene.substep(*torques);
+            }
+        }
+        self.scene = Some(scene);
+        self.simulated_again += 1;
     }
 
     /// The scene parameters.
@@ -199,7 +291,12 @@ impl Batting {
                 trace.record(scene);
             }
         }
+        self.torques.push(torques);
+        if scene.needs_full_simulation() {
+            self.simulate_again();
+        }
         self.decision_steps += 1;
+        let scene = self.scene.as_ref().expect("the episode has a scene");
         (torques, BattingState(scene.arm_state()))
     }
 
@@ -213,13 +310,23 @@ impl Batting {
     /// The flight after the last decision step and the carry (SPEC §3.1 "after step 12"):
     /// the hit's decision step and the carry, or `None` without a hit.
     pub fn finish_episode(&mut self) -> Option<(Hit, f64)> {
-        let scene = self.scene.as_mut()?;
-        let hit = scene.first_hit()?;
+        let hit = self.scene.as_ref()?.first_hit()?;
+        self.fly();
+        if self.scene.as_ref().is_some_and(Scene::needs_full_simulation) {
+            self.simulate_again();
+            self.fly();
+        }
+        let scene = self.scene.as_ref().expect("the episode has a scene");
+        Some((hit, scene.carry().expect("a hit scene has a carry")))
+    }
+
+    /// The current scene's flight, traced when tracing.
+    fn fly(&mut self) {
+        let scene = self.scene.as_mut().expect("the episode has a scene");
         match self.trace.as_mut() {
             Some(trace) => scene.finish_flight(|s| trace.record(s)),
             None => scene.finish_flight(|_| {}),
         }
-        Some((hit, scene.carry().expect("a hit scene has a carry")))
     }
 }
 
@@ -231,21 +338,14 @@ impl Environment for Batting {
     }
 
     /// A fresh scene in the initial state (π/4, 0, 0, 0) and the episode stream of `seed`. A
-    /// reward-free episode never simulates the flight (only `settle_rewards` does).
-    fn reset(&mut self, seed: u64, _observe_rewards: bool) -> BattingState {
-        if let Some(old) = self.scene.take() {
-            self.finished_physics_steps += old.world_steps();
-            if let (Some(total), Some(t)) = (self.finished_step_time.as_mut(), old.step_time()) {
-                *total += t;
-            }
-        }
-        let scene = match &self.track {
-            Some(track) => Scene::on_track(track),
-            None => Scene::new(&self.config),
-        };
-        let mut scene = scene.expect("the configuration was validated in Batting::new");
-        if self.finished_step_time.is_some() {
-            scene.enable_step_timing();
+    /// reward-free episode never simulates the flight (only `settle_rewards` does), and with
+    /// [`PostHit::Detached`] lets ball and pin go as soon as the bound allows; a rewarded one
+    /// after the landing.
+    fn reset(&mut self, seed: u64, observe_rewards: bool) -> BattingState {
+        self.retire_scene(true);
+        let mut scene = self.fresh_scene();
+        if self.post_hit == PostHit::Detached && self.trace.is_none() {
+            scene.allow_detachment(observe_rewards);
         }
         let state = BattingState(scene.arm_state());
         if let Some(trace) = self.trace.as_mut() {
@@ -255,6 +355,7 @@ impl Environment for Batting {
         self.scene = Some(scene);
         self.rng = episode_stream(seed);
         self.decision_steps = 0;
+        self.torques.clear();
         state
     }
 
@@ -276,8 +377,10 @@ impl Environment for Batting {
         }
     }
 
-    /// The episodes' `dWorldStep` calls (the same on both pre-hit simulations; building a
-    /// configuration's track once per process is counted by [`PreHitTrack::world_steps`]).
+    /// The episodes' `dWorldStep` calls as the full simulation makes them (the same on every
+    /// pre-hit and post-hit path: a detached sub-step is one `dWorldStep` too, and an episode
+    /// simulated again counts once; building a configuration's track once per process is counted
+    /// by [`PreHitTrack::world_steps`]).
     fn physics_steps(&self) -> u64 {
         self.finished_physics_steps + self.scene.as_ref().map_or(0, Scene::world_steps)
     }
