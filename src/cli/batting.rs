@@ -9,7 +9,8 @@ use clap::{Args, Subcommand};
 use serde_json::json;
 
 use super::CliError;
-use crate::environments::batting::{bench, replay, BenchRun, Noise, PreHit, Replay};
+use crate::environments::batting::{bench, replay, BenchReport, BenchRun, Noise, Replay};
+use crate::physics::phases::Phase;
 use crate::physics::scene_config::SceneConfig;
 
 /// Decision steps per batting episode (SPEC §3: N = 12).
@@ -304,7 +305,7 @@ fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
     let config = scene_config(&args.set)?;
     let report = bench(&config, args.episodes, EPISODE_STEPS).map_err(|e| CliError::Invalid(e.to_string()))?;
     println!(
-        "batting bench: {} rewarded episodes x {EPISODE_STEPS} random actions per run and pre-hit simulation \
+        "batting bench: {} episodes (5 of every 8 reward-free) x {EPISODE_STEPS} random actions per run and path \
          (alternating blocks), dWorldStep dt = {} s",
         args.episodes, config.step.dt
     );
@@ -315,33 +316,54 @@ fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
         ),
         None => println!("pre-hit track: not exact for this configuration, both runs simulate"),
     }
-    println!("pre-hit     threads  sub-steps/s  us/sub-step  us/episode  episodes/s  in dWorldStep  wall/dWorldStep");
-    for paths in [&report.simulated, &report.tabulated] {
+    println!("path        threads  sub-steps/s  us/sub-step  us/episode  episodes/s  in dWorldStep  wall/dWorldStep");
+    for paths in &report.paths {
         for run in [&paths.serial, &paths.parallel] {
-            print_run(paths.pre_hit, run);
+            print_run(paths.path.name(), run);
         }
     }
-    let (sim, tab) = (&report.simulated, &report.tabulated);
+    let [sim, tab, det] = &report.paths;
     println!(
-        "speed-up on {} threads: simulated {:.2}x, tabulated {:.2}x",
+        "speed-up on {} threads: simulated {:.2}x, tabulated {:.2}x, detached {:.2}x",
         sim.parallel.threads,
         sim.parallel.substeps_per_second() / sim.serial.substeps_per_second(),
-        tab.parallel.substeps_per_second() / tab.serial.substeps_per_second()
+        tab.parallel.substeps_per_second() / tab.serial.substeps_per_second(),
+        det.parallel.substeps_per_second() / det.serial.substeps_per_second()
     );
     println!(
-        "tabulated vs simulated, time per sub-step: serial {:.2}x faster, parallel {:.2}x faster",
+        "time per sub-step, serial: tabulated {:.2}x and detached {:.2}x faster than simulated; detached {:.2}x faster than tabulated",
         sim.serial.us_per_substep() / tab.serial.us_per_substep(),
-        sim.parallel.us_per_substep() / tab.parallel.us_per_substep()
+        sim.serial.us_per_substep() / det.serial.us_per_substep(),
+        tab.serial.us_per_substep() / det.serial.us_per_substep()
     );
-    println!("results bit-identical on both paths: {}", if report.identical { "yes" } else { "NO" });
+    print_phases(&report);
+    println!("results bit-identical on all paths: {}", if report.identical { "yes" } else { "NO" });
     Ok(())
 }
 
-fn print_run(pre_hit: PreHit, run: &BenchRun) {
-    let name = match pre_hit {
-        PreHit::Simulated => "simulated",
-        PreHit::Tabulated => "tabulated",
-    };
+/// The serial runs' µs per sub-step and sub-steps of every phase, per path.
+fn print_phases(report: &BenchReport) {
+    println!("serial, by phase: us per sub-step (share of the path's sub-steps)");
+    print!("{:<22}", "phase");
+    for paths in &report.paths {
+        print!("  {:>20}", paths.path.name());
+    }
+    println!();
+    for phase in Phase::ALL {
+        print!("{:<22}", phase.name());
+        for paths in &report.paths {
+            let log = &paths.serial.phases;
+            let cell = match log.us_per_step(phase) {
+                Some(us) => format!("{us:.2} ({:.1} %)", 100.0 * log.steps(phase) as f64 / log.total_steps() as f64),
+                None => "-".to_string(),
+            };
+            print!("  {cell:>20}");
+        }
+        println!();
+    }
+}
+
+fn print_run(name: &str, run: &BenchRun) {
     println!(
         "{name:<10}  {:>7}  {:>11.0}  {:>11.2}  {:>10.1}  {:>10.0}  {:>12.1}%  {:>15.3}",
         run.threads,

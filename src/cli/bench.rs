@@ -1,5 +1,5 @@
 //! `activepi bench`: wall time of the paper-scale experiments, measured side by side in one run
-//! (SPEC §2, §3; issues 2 and 4). Each experiment runs `--repeats` times on all cores; the minimum
+//! (SPEC §2, §3; issues 2, 4 and 10). Each experiment runs `--repeats` times on all cores; the minimum
 //! and median are reported, since the machine is shared and noisy.
 
 use std::time::{Duration, Instant};
@@ -7,12 +7,6 @@ use std::time::{Duration, Instant};
 use clap::Args;
 
 use super::CliError;
-use crate::environments::batting::bench as physics_bench;
-use std::sync::Arc;
-
-use crate::environments::batting::Batting;
-use crate::experiments::api_runner::{run_jobs, Point, Shard};
-use crate::experiments::batting_fig6::Fig6Config;
 use crate::experiments::chain_fig23::{self, Fig23Config};
 use crate::experiments::chain_fig4::{self, Fig4Config};
 use crate::report::progress::Progress;
@@ -23,8 +17,8 @@ pub struct BenchArgs {
     /// Runs of each chain experiment (>= 1).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000))]
     repeats: u64,
-    /// Also run Figure 6 at paper scale once (about a minute or more) and relate its wall time
-    /// to the physics floor: ODE steps × the single-step cost measured just before ÷ cores.
+    /// Also run Figure 6 at paper scale on the old and the new path (a few minutes) and relate
+    /// each wall time to its physics floor: Σ sub-steps × µs per sub-step by phase ÷ cores.
     #[arg(long)]
     fig6: bool,
 }
@@ -57,36 +51,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     });
     println!("chain fig4  (3 strategies x {} trials x {} iterations): {:8.3} s / {:8.3} s", fig4.trials, fig4.iterations, min.as_secs_f64(), median.as_secs_f64());
     if args.fig6 {
-        let cfg = Fig6Config::default();
-        let floor = physics_bench(&cfg.scene, 2000, cfg.steps).map_err(|e| CliError::Invalid(e.to_string()))?;
-        let step_cost = floor.tabulated.serial.wall.as_secs_f64() / floor.tabulated.serial.substeps as f64;
-        let scene = cfg.scene.clone();
-        let point = Point {
-            make_env: Arc::new(move || {
-                let mut env = Batting::new(scene.clone()).expect("the default scene is valid");
-                env.enable_step_timing();
-                env
-            }),
-            ..cfg.point(&cfg.scene)
-        };
-        let t = Instant::now();
-        let rows = run_jobs(&[point], &cfg.measurement(), cfg.seed, cfg.trials, Shard::ALL, &quiet);
-        let wall = t.elapsed().as_secs_f64();
-        let last: Vec<_> = rows.iter().filter(|r| r.iteration == cfg.iterations).collect();
-        let steps: u64 = last.iter().map(|r| r.physics_steps).sum();
-        let in_step: f64 = last.iter().map(|r| r.physics_time.as_secs_f64()).sum();
-        let physics_floor = steps as f64 * step_cost / cores as f64;
-        println!("batting fig6 (4 strategies x {} trials x {} iterations): {wall:.3} s wall", cfg.trials, cfg.iterations);
-        println!("  ODE steps: {steps}; {:.3} us per step of the run's own dWorldStep time", 1e6 * in_step / steps as f64);
-        println!(
-            "  share of wall time inside dWorldStep: {:.1} % ({in_step:.1} s over {cores} threads)",
-            100.0 * in_step / (wall * cores as f64)
-        );
-        println!(
-            "  single-step cost measured just before: {:.3} us (serial, random-action episodes); physics floor = steps x cost / cores = {physics_floor:.3} s; wall / floor = {:.3}",
-            step_cost * 1e6,
-            wall / physics_floor
-        );
+        super::bench_fig6::run(cores)?;
     }
     Ok(())
 }

@@ -41,15 +41,6 @@ impl Phase {
         }
     }
 
-    /// What the same sub-step is without detachment: detached and ball-alone sub-steps keep
-    /// every body in the dynamics (the bound proves no contact joins them, so they are attached).
-    pub fn attached(self) -> Phase {
-        match self {
-            Phase::Detached | Phase::BallAlone => Phase::Attached,
-            p => p,
-        }
-    }
-
     fn index(self) -> usize {
         Phase::ALL.iter().position(|&p| p == self).expect("ALL lists every phase")
     }
@@ -88,16 +79,6 @@ impl PhaseLog {
     pub fn us_per_step(&self, phase: Phase) -> Option<f64> {
         let n = self.steps(phase);
         (n > 0).then(|| self.time(phase).as_secs_f64() * 1e6 / n as f64)
-    }
-
-    /// The sub-step counts of the same episodes without detachment ([`Phase::attached`]); no
-    /// times, since those sub-steps were not run that way.
-    pub fn attached(&self) -> PhaseLog {
-        let mut out = PhaseLog::default();
-        for p in Phase::ALL {
-            out.steps[p.attached().index()] += self.steps(p);
-        }
-        out
     }
 }
 

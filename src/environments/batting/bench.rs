@@ -1,24 +1,65 @@
-//! The batting benchmark (issues 3 and 4): ODE sub-steps per second, µs per sub-step and per
-//! episode, and the share of wall time inside `dWorldStep`, on one thread and on all cores, for
-//! both pre-hit simulations side by side. The two run the same episodes in alternating blocks, so
-//! a change in the machine's load affects both alike, and their results are compared bit for bit.
+//! The batting benchmark (issues 3, 4 and 10): ODE sub-steps per second, µs per sub-step and per
+//! episode, the share of wall time inside `dWorldStep`, and µs per sub-step of each [`Phase`], on
+//! one thread and on all cores, for the full simulation, the pre-hit track and the track with
+//! detachment side by side. All three run the same episodes (Figure 6's mix: 5 of every 8
+//! reward-free) in alternating blocks, so a change in the machine's load affects them alike, and
+//! their results are compared bit for bit.
 
 use std::time::{Duration, Instant};
 
 use rand::Rng;
 use rayon::prelude::*;
 
-use super::{Batting, PreHit, NUM_ACTIONS};
+use super::{Batting, PostHit, PreHit, NUM_ACTIONS};
 use crate::learning::environment::Environment;
 use crate::learning::rng::stream;
+use crate::physics::phases::PhaseLog;
 use crate::physics::scene::{PreHitTrack, TrackError};
 use crate::physics::scene_config::{SceneConfig, SceneError};
 
 /// The stream purpose word of the benchmark's random actions.
 const BENCH_ACTIONS: u64 = 0xBE7C;
 
-/// Episodes per block; the pre-hit simulations alternate block by block.
+/// Episodes per block; the paths alternate block by block.
 const BLOCK: usize = 100;
+
+/// Of every [`MIX`] benchmark episodes, the first [`REWARD_FREE`] are reward-free (Figure 6 runs
+/// 1,200 reward-free and 720 rewarded episodes per trial).
+const MIX: u64 = 8;
+const REWARD_FREE: u64 = 5;
+
+/// A way to simulate an episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Path {
+    /// Before the first touch.
+    pub pre_hit: PreHit,
+    /// After the first hit.
+    pub post_hit: PostHit,
+}
+
+impl Path {
+    /// SPEC §3.1 as built.
+    pub const SIMULATED: Path = Path { pre_hit: PreHit::Simulated, post_hit: PostHit::Attached };
+    /// The pre-hit track (issue 4), ball and pin attached after the hit.
+    pub const TABULATED: Path = Path { pre_hit: PreHit::Tabulated, post_hit: PostHit::Attached };
+    /// The pre-hit track and detachment (issue 10), the default.
+    pub const DETACHED: Path = Path { pre_hit: PreHit::Tabulated, post_hit: PostHit::Detached };
+
+    /// Its name in reports.
+    pub fn name(&self) -> &'static str {
+        match (self.pre_hit, self.post_hit) {
+            (PreHit::Simulated, PostHit::Attached) => "simulated",
+            (PreHit::Tabulated, PostHit::Attached) => "tabulated",
+            (PreHit::Tabulated, PostHit::Detached) => "detached",
+            (PreHit::Simulated, PostHit::Detached) => "simulated+detached",
+        }
+    }
+
+    /// A batting environment on `config` that simulates this way.
+    pub fn environment(&self, config: &SceneConfig) -> Result<Batting, SceneError> {
+        Batting::with_paths(config.clone(), self.pre_hit, self.post_hit)
+    }
+}
 
 /// One benchmark run: totals over its episodes.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -35,6 +76,8 @@ pub struct BenchRun {
     pub episode_time: Duration,
     /// Time inside `dWorldStep`, summed over threads.
     pub step_time: Duration,
+    /// Sub-steps and their time per phase, summed over threads.
+    pub phases: PhaseLog,
 }
 
 impl BenchRun {
@@ -60,55 +103,65 @@ impl BenchRun {
     }
 }
 
-/// One pre-hit simulation's runs on one thread and on all of rayon's threads.
+/// One path's runs on one thread and on all of rayon's threads.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PathRuns {
-    /// The pre-hit simulation the episodes used.
-    pub pre_hit: PreHit,
+    /// The path the episodes used (its pre-hit part `Simulated` when the configuration has no
+    /// exact track).
+    pub path: Path,
     /// The serial run.
     pub serial: BenchRun,
     /// The parallel run.
     pub parallel: BenchRun,
 }
 
-/// The benchmark of both pre-hit simulations, side by side.
+/// The benchmark of the three paths, side by side.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BenchReport {
-    /// Ball and pin simulated from the first sub-step (SPEC §3.1 as built).
-    pub simulated: PathRuns,
-    /// Ball and pin on the pre-hit track (`Simulated` too when the configuration has no exact track).
-    pub tabulated: PathRuns,
+    /// [`Path::SIMULATED`], [`Path::TABULATED`] and [`Path::DETACHED`], in that order.
+    pub paths: [PathRuns; 3],
     /// Whether every episode's states, rewards, hit and `dWorldStep` count agreed bit for bit.
     pub identical: bool,
     /// `dWorldStep` calls and wall time of building the configuration's track (once per process).
     pub track_build: Option<(u64, Duration)>,
 }
 
-/// What one benchmark episode did: sub-steps, wall time, time inside `dWorldStep`, and its
-/// results as bits (states, rewards, hit sub-step).
+/// What one benchmark episode did: sub-steps, wall time, time inside `dWorldStep`, phases, and
+/// its results as bits (states, rewards, hit sub-step).
 struct EpisodeRun {
     substeps: u64,
     time: Duration,
     step_time: Duration,
+    phases: PhaseLog,
     results: Vec<u64>,
 }
 
-/// One rewarded episode of `steps` uniformly random actions (episode seed `index`).
-fn timed_episode(config: &SceneConfig, pre_hit: PreHit, index: u64, steps: usize) -> EpisodeRun {
+/// One episode of `steps` uniformly random actions (episode seed `index`; reward-free for
+/// [`REWARD_FREE`] of every [`MIX`] indices).
+fn timed_episode(config: &SceneConfig, path: Path, index: u64, steps: usize) -> EpisodeRun {
     let start = Instant::now();
-    let mut env = Batting::with_pre_hit(config.clone(), pre_hit).expect("validated by bench");
+    let mut env = path.environment(config).expect("validated by bench");
     env.enable_step_timing();
+    let rewarded = index % MIX >= REWARD_FREE;
     let mut actions = stream(BENCH_ACTIONS, &[index]);
-    let mut results: Vec<u64> = env.reset(index, true).0.map(f64::to_bits).to_vec();
+    let mut results: Vec<u64> = env.reset(index, rewarded).0.map(f64::to_bits).to_vec();
     for _ in 0..steps {
         results.extend(env.step(actions.random_range(0..NUM_ACTIONS)).state.0.map(f64::to_bits));
     }
     let mut rewards = vec![0.0; steps];
-    env.settle_rewards(&mut rewards);
+    if rewarded {
+        env.settle_rewards(&mut rewards);
+    }
     results.extend(rewards.iter().map(|r| r.to_bits()));
     results.push(env.first_hit().map_or(0, |h| u64::from(h.substep)));
     let time = start.elapsed();
-    EpisodeRun { substeps: env.physics_steps(), time, step_time: env.step_time().unwrap_or_default(), results }
+    EpisodeRun {
+        substeps: env.physics_steps(),
+        time,
+        step_time: env.step_time().unwrap_or_default(),
+        phases: env.phases(),
+        results,
+    }
 }
 
 /// Totals of one run.
@@ -120,25 +173,26 @@ fn total(threads: usize, wall: Duration, parts: &[EpisodeRun]) -> BenchRun {
         wall,
         episode_time: parts.iter().map(|p| p.time).sum(),
         step_time: parts.iter().map(|p| p.step_time).sum(),
+        phases: parts.iter().fold(PhaseLog::default(), |mut log, p| {
+            log += p.phases;
+            log
+        }),
     }
 }
 
-/// Runs episodes `0..episodes` for both pre-hit simulations in alternating blocks of [`BLOCK`],
-/// serially or on all rayon threads; returns each simulation's run and its episodes.
-fn run_both(
-    config: &SceneConfig,
-    episodes: usize,
-    steps: usize,
-    parallel: bool,
-) -> [(BenchRun, Vec<EpisodeRun>); 2] {
-    let paths = [PreHit::Simulated, PreHit::Tabulated];
-    let mut walls = [Duration::ZERO; 2];
-    let mut runs: [Vec<EpisodeRun>; 2] = [Vec::with_capacity(episodes), Vec::with_capacity(episodes)];
+/// The paths the benchmark compares, in [`BenchReport::paths`] order.
+const PATHS: [Path; 3] = [Path::SIMULATED, Path::TABULATED, Path::DETACHED];
+
+/// Runs episodes `0..episodes` for every path in alternating blocks of [`BLOCK`], serially or on
+/// all rayon threads; returns each path's run and its episodes.
+fn run_all(config: &SceneConfig, episodes: usize, steps: usize, parallel: bool) -> Vec<(BenchRun, Vec<EpisodeRun>)> {
+    let mut walls = [Duration::ZERO; 3];
+    let mut runs: [Vec<EpisodeRun>; 3] = std::array::from_fn(|_| Vec::with_capacity(episodes));
     for block in (0..episodes).step_by(BLOCK) {
         let indices = block as u64..(block + BLOCK).min(episodes) as u64;
-        for (p, &pre_hit) in paths.iter().enumerate() {
+        for (p, &path) in PATHS.iter().enumerate() {
             let start = Instant::now();
-            let one = |i| timed_episode(config, pre_hit, i, steps);
+            let one = |i| timed_episode(config, path, i, steps);
             let parts: Vec<EpisodeRun> = if parallel {
                 indices.clone().into_par_iter().map(one).collect()
             } else {
@@ -149,12 +203,15 @@ fn run_both(
         }
     }
     let threads = if parallel { rayon::current_num_threads() } else { 1 };
-    let [simulated, tabulated] = runs;
-    [(total(threads, walls[0], &simulated), simulated), (total(threads, walls[1], &tabulated), tabulated)]
+    runs.into_iter().zip(walls).map(|(parts, wall)| (total(threads, wall, &parts), parts)).collect()
 }
 
-fn same_results(a: &[EpisodeRun], b: &[EpisodeRun]) -> bool {
-    a.iter().zip(b).all(|(x, y)| x.results == y.results && x.substeps == y.substeps)
+/// Whether every path's episodes agree with the first path's bit for bit.
+fn same_results(runs: &[(BenchRun, Vec<EpisodeRun>)]) -> bool {
+    let (_, first) = &runs[0];
+    runs[1..].iter().all(|(_, other)| {
+        first.iter().zip(other).all(|(x, y)| x.results == y.results && x.substeps == y.substeps)
+    })
 }
 
 /// Builds `config`'s pre-hit track once, timed (`None` when it has no exact track).
@@ -167,20 +224,21 @@ fn time_track_build(config: &SceneConfig) -> Result<Option<(u64, Duration)>, Sce
     }
 }
 
-/// Runs `episodes` rewarded episodes of `steps` random actions on `config` with each pre-hit
-/// simulation, first serially, then on all rayon threads, and checks that both agree.
+/// Runs `episodes` episodes of `steps` random actions on `config` on each path, first serially,
+/// then on all rayon threads, and checks that all agree.
 pub fn bench(config: &SceneConfig, episodes: usize, steps: usize) -> Result<BenchReport, SceneError> {
     config.validate()?;
     let track_build = time_track_build(config)?;
     let effective = Batting::new(config.clone())?.pre_hit();
-    let [(sim_serial, a), (tab_serial, b)] = run_both(config, episodes, steps, false);
-    let mut identical = same_results(&a, &b);
-    let [(sim_parallel, a), (tab_parallel, b)] = run_both(config, episodes, steps, true);
-    identical &= same_results(&a, &b);
-    Ok(BenchReport {
-        simulated: PathRuns { pre_hit: PreHit::Simulated, serial: sim_serial, parallel: sim_parallel },
-        tabulated: PathRuns { pre_hit: effective, serial: tab_serial, parallel: tab_parallel },
-        identical,
-        track_build,
-    })
+    let serial = run_all(config, episodes, steps, false);
+    let parallel = run_all(config, episodes, steps, true);
+    let identical = same_results(&serial) && same_results(&parallel);
+    let paths = std::array::from_fn(|p| {
+        let path = match PATHS[p].pre_hit {
+            PreHit::Tabulated => Path { pre_hit: effective, ..PATHS[p] },
+            PreHit::Simulated => PATHS[p],
+        };
+        PathRuns { path, serial: serial[p].0, parallel: parallel[p].0 }
+    });
+    Ok(BenchReport { paths, identical, track_build })
 }

@@ -27,7 +27,7 @@ use crate::physics::phases::PhaseLog;
 use crate::physics::scene::{Hit, PreHitTrack, Scene, TrackError};
 use crate::physics::scene_config::{SceneConfig, SceneError};
 
-pub use bench::{bench, BenchReport, BenchRun, PathRuns};
+pub use bench::{bench, BenchReport, BenchRun, Path, PathRuns};
 pub use replay::{replay, replay_with_pre_hit, Noise, Replay, ReplayStep};
 
 /// The number of actions |A| = 2 (SPEC §3).
