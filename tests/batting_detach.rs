@@ -7,7 +7,7 @@ use activepi::environments::batting::{Batting, PostHit, PreHit};
 use activepi::learning::environment::Environment;
 use activepi::learning::rng::stream;
 use activepi::physics::phases::{Phase, PhaseLog};
-use activepi::physics::reach::{ArmReach, BodyReach};
+use activepi::physics::reach::{ArmReach, BallMotion, BodyReach};
 use activepi::physics::scene_config::SceneConfig;
 use activepi::physics::sim::BodyState;
 use nalgebra::{Matrix3, Vector3};
@@ -222,19 +222,19 @@ fn the_reach_cylinder_and_the_energy_bound_are_as_stated() {
     assert!(!arm.holds_capsule(a + Vector3::new(0.0, 0.0, 0.03), b, 0.05));
     let inertia = Matrix3::identity() * 4e-4;
     // A ball at rest on the ground: speed bound √(2·g·(0.1 + SINK)), never above 0.11 + 0.1.
-    let ball = BodyReach::new(&state(Vector3::new(2.0, 0.0, 0.1), Vector3::zeros()), 0.1, &inertia, 0.1, -9.8).unwrap();
+    let ball = BodyReach::new(&state(Vector3::new(2.0, 0.0, 0.1), Vector3::zeros()), 0.1, &inertia, 0.1, 0.1, -9.8).unwrap();
     assert!((ball.speed() - (2.0 * 9.8 * 0.11f64).sqrt()).abs() < 1e-12);
     assert!((ball.highest() - 0.21).abs() < 1e-12);
     assert!(ball.clear_of_arm(&arm, 10.0), "below the arm's bottom whatever the time");
     // Flying at 5 m/s 1.5 m out: clear for 0.05 s, not for 0.2 s.
-    let flying = BodyReach::new(&state(Vector3::new(1.5, 0.0, 0.4), Vector3::new(5.0, 0.0, 0.0)), 0.1, &inertia, 0.1, -9.8).unwrap();
+    let flying = BodyReach::new(&state(Vector3::new(1.5, 0.0, 0.4), Vector3::new(5.0, 0.0, 0.0)), 0.1, &inertia, 0.1, 0.1, -9.8).unwrap();
     assert!(flying.clear_of_arm(&arm, 0.05));
     assert!(!flying.clear_of_arm(&arm, 0.2));
-    assert!(BodyReach::new(&state(Vector3::new(2.0, 0.0, 0.1), Vector3::zeros()), 0.1, &inertia, 0.1, 0.0).is_none());
+    assert!(BodyReach::new(&state(Vector3::new(2.0, 0.0, 0.1), Vector3::zeros()), 0.1, &inertia, 0.1, 0.1, 0.0).is_none());
 }
 
 #[test]
-fn free_bodies_gain_less_energy_than_the_bound_allows_in_simulated_episodes() {
+fn free_bodies_gain_less_energy_and_balls_turn_less_than_the_bounds_allow_in_simulated_episodes() {
     use activepi::physics::reach::{ENERGY_MARGIN, SINK};
     use activepi::physics::scene::Scene;
     let config = SceneConfig::default();
@@ -242,10 +242,17 @@ fn free_bodies_gain_less_energy_than_the_bound_allows_in_simulated_episodes() {
     let g = -config.world.gravity;
     // The energy a body has now, without the bound's allowances, and the allowance on top of an
     // energy `e` of which `potential` is potential.
-    let potential = |b: &BodyReach| b.mass * g * b.centre.z;
+    let potential = |b: &BodyReach| b.mass * g * b.centre.z.max(b.rest);
     let raw = |b: &BodyReach| (b.energy - b.mass * g * SINK - potential(b)) / (1.0 + ENERGY_MARGIN) + potential(b);
     let allowance = |b: &BodyReach, kinetic: f64| ENERGY_MARGIN * kinetic + b.mass * g * SINK;
     let mut worst: f64 = 0.0;
+    let mut worst_velocity: f64 = 0.0;
+    let mut worst_height: f64 = 0.0;
+    // How far outside the box of `m`'s velocity components `v` lies, as a share of `m`'s slack.
+    let outside_box = |m: &BallMotion, v: nalgebra::Vector2<f64>| {
+        let out = |x: f64, a: f64, b: f64| (a.min(b) - x).max(x - a.max(b)).max(0.0);
+        out(v.x, m.velocity.x, m.rolling.x).max(out(v.y, m.velocity.y, m.rolling.y)) / m.slack()
+    };
     for seed in 0..300u64 {
         let mut scene = Scene::new(&config).unwrap();
         let mut rng = stream(0xE4E6, &[seed]);
@@ -253,6 +260,8 @@ fn free_bodies_gain_less_energy_than_the_bound_allows_in_simulated_episodes() {
         // and, for the ball's own, since ball and pin were last within touching distance.
         let (mut pool_min, mut ball_min) = (f64::INFINITY, f64::INFINITY);
         let (mut pool_kinetic, mut ball_kinetic) = (0.0, 0.0);
+        // The ball's motions since it last touched the arm or came within reach of the pin.
+        let mut motions: Vec<BallMotion> = Vec::new();
         for _ in 0..STEPS {
             let a = if rng.random_range(0..2) == 0 { a1 } else { a2 };
             let d: [f64; 2] = [rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0)];
@@ -265,6 +274,20 @@ fn free_bodies_gain_less_energy_than_the_bound_allows_in_simulated_episodes() {
                 let [ball, pin] = scene.ball_and_pin_reach().unwrap();
                 let pool = raw(&ball) + raw(&pin);
                 let kinetic = |b: &BodyReach| raw(b) - potential(b);
+                let motion = scene.ball_motion().unwrap();
+                let apart = (ball.centre - pin.centre).norm() > ball.extent + pin.extent;
+                if scene.phases().steps(Phase::Hit) > hits || !apart {
+                    motions.clear();
+                } else {
+                    for m in &motions {
+                        worst_velocity = worst_velocity.max(outside_box(m, motion.velocity));
+                        // The apex of its vertical energy then, and the bound's allowance above it.
+                        let apex = m.centre.z.max(m.radius) + 0.5 * m.vertical_velocity.powi(2) / g;
+                        let over = (motion.centre.z - apex).max(0.0);
+                        worst_height = worst_height.max(over / (m.highest - m.radius - apex));
+                    }
+                }
+                motions.push(motion);
                 if scene.phases().steps(Phase::Hit) > hits {
                     (pool_min, ball_min) = (pool, raw(&ball));
                     (pool_kinetic, ball_kinetic) = (kinetic(&ball) + kinetic(&pin), kinetic(&ball));
@@ -275,7 +298,7 @@ fn free_bodies_gain_less_energy_than_the_bound_allows_in_simulated_episodes() {
                 if pool < pool_min {
                     (pool_min, pool_kinetic) = (pool, kinetic(&ball) + kinetic(&pin));
                 }
-                if (ball.centre - pin.centre).norm() > ball.extent + pin.extent {
+                if apart {
                     if ball_min.is_finite() {
                         worst = worst.max((raw(&ball) - ball_min) / allowance(&ball, ball_kinetic));
                     }
@@ -289,5 +312,9 @@ fn free_bodies_gain_less_energy_than_the_bound_allows_in_simulated_episodes() {
         }
     }
     eprintln!("largest energy gain of free bodies, as a share of the bound's allowance: {worst}");
+    eprintln!("largest rise of the ball above its vertical energy's apex, as a share of the allowance: {worst_height}");
+    eprintln!("largest excursion of the ball's velocity outside its box, as a share of the slack: {worst_velocity}");
     assert!(worst > 0.0 && worst < 0.5, "free bodies used {worst} of the allowance");
+    assert!(worst_height < 0.5, "the ball rose by {worst_height} of the allowance");
+    assert!(worst_velocity < 0.5, "the ball's velocity used {worst_velocity} of the slack");
 }

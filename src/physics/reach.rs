@@ -15,6 +15,9 @@
 //!    m·g·(z + [`SINK`]) (a body sinks into the ground before a pass finds the contact, and is
 //!    pushed back out; tests/batting_detach.rs measures the gains on simulated episodes against
 //!    this allowance).
+//!    A body sunk into the ground now is credited with the height it is pushed back to: its
+//!    potential energy counts its centre at least at its resting height (where, in its present
+//!    orientation, it would just touch the ground).
 //! 3. No body's centre sinks below the ground plane z = 0, so its potential energy is ≥ 0: its
 //!    centre moves at most √(2E/m) per second and rises at most to E/(m·g).
 //! 4. n more steps of dt move a centre at most n·dt·√(2E/m) (ODE moves it by dt times its new
@@ -25,7 +28,7 @@
 //! the cylinder, no contact joins ball, pin and arm, so (2) holds for each and the sets still bound
 //! the bodies at the next pass.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector2, Vector3};
 
 use super::scene_config::SceneConfig;
 use super::sim::BodyState;
@@ -76,6 +79,8 @@ pub struct BodyReach {
     pub centre: Vector3<f64>,
     /// The distance of its farthest point from its centre.
     pub extent: f64,
+    /// Its resting height now (point 2 of the module's argument).
+    pub rest: f64,
     /// Its mass.
     pub mass: f64,
     /// The bound on the energy it can have, allowances included.
@@ -86,9 +91,9 @@ pub struct BodyReach {
 
 impl BodyReach {
     /// The reach of a body of `mass` and body-frame `inertia` in `state`, whose points lie within
-    /// `extent` of its centre, under gravity `gravity` along z. `None` when the bound does not
-    /// apply: gravity not downward, or the centre below the ground.
-    pub fn new(state: &BodyState, mass: f64, inertia: &Matrix3<f64>, extent: f64, gravity: f64) -> Option<Self> {
+    /// `extent` of its centre and whose resting height is `rest`, under gravity `gravity` along z.
+    /// `None` when the bound does not apply: gravity not downward, or the centre below the ground.
+    pub fn new(state: &BodyState, mass: f64, inertia: &Matrix3<f64>, extent: f64, rest: f64, gravity: f64) -> Option<Self> {
         let g = -gravity;
         if !(g > 0.0 && state.position.z >= 0.0) {
             return None;
@@ -97,8 +102,8 @@ impl BodyReach {
         let rot = Matrix3::new(r[0], r[1], r[2], r[4], r[5], r[6], r[8], r[9], r[10]);
         let w = rot.transpose() * state.angular_velocity;
         let kinetic = 0.5 * mass * state.linear_velocity.norm_squared() + 0.5 * w.dot(&(inertia * w));
-        let energy = kinetic * (1.0 + ENERGY_MARGIN) + mass * g * (state.position.z + SINK);
-        energy.is_finite().then_some(BodyReach { centre: state.position, extent, mass, energy, g })
+        let energy = kinetic * (1.0 + ENERGY_MARGIN) + mass * g * (state.position.z.max(rest) + SINK);
+        energy.is_finite().then_some(BodyReach { centre: state.position, extent, rest, mass, energy, g })
     }
 
     /// The same body when it may exchange energy with `other` (the pair's energies pooled).
@@ -144,4 +149,92 @@ impl BodyReach {
 pub fn detachable(ball: &BodyReach, pin: &BodyReach, arm: &ArmReach, time: f64) -> bool {
     let clear = |b: &BodyReach, p: &BodyReach| b.clear_of_arm(arm, time) && p.clear_of_arm(arm, time);
     (ball.clear_of(pin, time) && clear(ball, pin)) || clear(&ball.pooled_with(pin), &pin.pooled_with(ball))
+}
+
+/// The horizontal velocities a ball (a sphere) can have while nothing but the ground touches it,
+/// and so the directions it can move in (issue 10). The ground's normal force passes through the
+/// centre and its friction acts at the contact point, so the ball's horizontal angular momentum
+/// about the point under its centre is conserved (in flight too); each friction direction (x and
+/// y: ODE's plane space of the normal ±z) drives the slip along it monotonically to zero, so each
+/// horizontal velocity component stays between its value now and its value when rolling.
+/// [`BallMotion::VELOCITY_SLACK`] covers rounding and the contact point's depth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BallMotion {
+    /// The centre now.
+    pub centre: Vector3<f64>,
+    /// The radius.
+    pub radius: f64,
+    /// The horizontal velocity now.
+    pub velocity: Vector2<f64>,
+    /// The horizontal velocity once rolling without slip.
+    pub rolling: Vector2<f64>,
+    /// The vertical velocity now.
+    pub vertical_velocity: f64,
+    /// The bound on the height of its highest point from its vertical energy alone (point 2 of
+    /// the module's argument for ½·m·v_z² + m·g·z: friction is horizontal, rotation does not
+    /// couple to it).
+    pub highest: f64,
+}
+
+impl BallMotion {
+    /// The slack on every velocity component, m/s: a part of the larger speed plus a constant.
+    pub const VELOCITY_SLACK: (f64, f64) = (0.02, 0.05);
+
+    /// The motion of a ball of `mass`, `radius` (its resting height) and moment of inertia
+    /// `inertia` (about any axis through its centre) in `state` under gravity `gravity` along z
+    /// (`None` unless downward).
+    pub fn new(state: &BodyState, mass: f64, inertia: f64, radius: f64, gravity: f64) -> Option<Self> {
+        let g = -gravity;
+        if !(g > 0.0 && state.position.z >= 0.0) {
+            return None;
+        }
+        let (v, w) = (state.linear_velocity, state.angular_velocity);
+        // Horizontal angular momentum about the point under the centre: I·ω + m·(r ẑ) × v.
+        let momentum = inertia * w.xy() + mass * radius * Vector2::new(-v.y, v.x);
+        // Rolling: ω_h = (ẑ × v)/r, so the momentum is (I/r + m·r)·(ẑ × v).
+        let zv = momentum / (inertia / radius + mass * radius);
+        let vertical = 0.5 * mass * v.z * v.z * (1.0 + ENERGY_MARGIN) + mass * g * (state.position.z.max(radius) + SINK);
+        let motion = BallMotion {
+            centre: state.position,
+            radius,
+            velocity: v.xy(),
+            rolling: Vector2::new(zv.y, -zv.x),
+            vertical_velocity: v.z,
+            highest: vertical / (mass * g) + radius,
+        };
+        [motion.rolling.x, motion.rolling.y, motion.highest].iter().all(|x| x.is_finite()).then_some(motion)
+    }
+
+    /// The slack on each velocity component.
+    pub fn slack(&self) -> f64 {
+        let (share, floor) = Self::VELOCITY_SLACK;
+        share * self.velocity.norm().max(self.rolling.norm()) + floor
+    }
+
+    /// The least velocity along the horizontal unit vector `u` that the ball can have: over the
+    /// box the components span, less the slack in each.
+    pub fn least_speed_along(&self, u: Vector2<f64>) -> f64 {
+        let least = |a: f64, b: f64, d: f64| (a * d).min(b * d) - self.slack() * d.abs();
+        least(self.velocity.x, self.rolling.x, u.x) + least(self.velocity.y, self.rolling.y, u.y)
+    }
+
+    /// Whether the ball can never touch the arm's cylinder: it stays below its bottom, or it is
+    /// outside its radius and cannot move towards its axis.
+    pub fn leaves_arm(&self, arm: &ArmReach) -> bool {
+        let p = self.centre.xy();
+        self.highest < arm.bottom || (p.norm() - self.radius > arm.radius && self.least_speed_along(p.normalize()) >= 0.0)
+    }
+
+    /// Whether the ball can never touch the pin of reach `pin`: it is apart from it and moves away
+    /// from it horizontally at least as fast as the pin can move at all.
+    pub fn leaves(&self, pin: &BodyReach) -> bool {
+        let d = self.centre.xy() - pin.centre.xy();
+        d.norm() > self.radius + pin.extent && self.least_speed_along(d.normalize()) >= pin.speed()
+    }
+}
+
+/// Whether ball and pin can leave the dynamics for good: the ball can never touch the arm nor the
+/// pin, and the pin never rises to the arm's bottom.
+pub fn detachable_for_good(ball: &BallMotion, pin: &BodyReach, arm: &ArmReach) -> bool {
+    pin.highest() < arm.bottom && ball.leaves_arm(arm) && ball.leaves(pin)
 }

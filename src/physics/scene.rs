@@ -25,7 +25,7 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 use thiserror::Error;
 
 use super::phases::{Phase, PhaseLog};
-use super::reach::{detachable, ArmReach, BodyReach};
+use super::reach::{detachable, detachable_for_good, ArmReach, BallMotion, BodyReach};
 use super::scene_config::{LinkConfig, SceneConfig, SceneError, SurfaceConfig};
 use super::sim::{Body, BodyState, ContactPolicy, Geom, HingeParam, Joint, Shape, Sim, Surface};
 
@@ -293,6 +293,8 @@ struct Bound {
     link_radii: [f64; 2],
     /// The extents of ball (radius) and pin (half-diagonal).
     extents: [f64; 2],
+    /// The pin's sides along its local x, y and z.
+    pin_sides: [f64; 3],
     /// Gravity along z.
     gravity: f64,
     /// The last collision pass the bound may cover: [`TRACK_DECISION_STEPS`] × hold.
@@ -405,6 +407,7 @@ impl Scene {
                 arm: ArmReach::new(config),
                 link_radii: [l1.radius, l2.radius],
                 extents: [config.ball.radius, 0.5 * (p.width.powi(2) + p.depth.powi(2) + p.height.powi(2)).sqrt()],
+                pin_sides: [p.width, p.depth, p.height],
                 gravity: config.world.gravity,
                 last_pass: TRACK_DECISION_STEPS * config.step.hold,
             },
@@ -581,7 +584,8 @@ impl Scene {
             return;
         }
         let Some([ball, pin]) = self.ball_and_pin_reach() else { return };
-        if detachable(&ball, &pin, &self.bound.arm, f64::from(passes_left) * self.dt) {
+        let for_good = self.ball_motion().is_some_and(|m| detachable_for_good(&m, &pin, &self.bound.arm));
+        if for_good || detachable(&ball, &pin, &self.bound.arm, f64::from(passes_left) * self.dt) {
             self.sim.set_body_enabled(self.ball, false);
             self.sim.set_body_enabled(self.pin, false);
             if let Some(d) = self.detachment.as_mut() {
@@ -592,11 +596,21 @@ impl Scene {
 
     /// The reach of ball and pin from their state now (`None` when the bound does not apply).
     pub fn ball_and_pin_reach(&self) -> Option<[BodyReach; 2]> {
-        let reach = |body: Body, extent: f64| {
+        let reach = |body: Body, extent: f64, rest: &dyn Fn(&BodyState) -> f64| {
             let (mass, inertia) = self.sim.body_mass(body);
-            BodyReach::new(&self.sim.body_state(body), mass, &inertia, extent, self.bound.gravity)
+            let state = self.sim.body_state(body);
+            BodyReach::new(&state, mass, &inertia, extent, rest(&state), self.bound.gravity)
         };
-        Some([reach(self.ball, self.bound.extents[0])?, reach(self.pin, self.bound.extents[1])?])
+        let [w, d, h] = self.bound.pin_sides;
+        // The pin's half-height along z in its orientation: row 3 of its rotation matrix.
+        let pin_rest = |s: &BodyState| 0.5 * (s.rotation[8].abs() * w + s.rotation[9].abs() * d + s.rotation[10].abs() * h);
+        Some([reach(self.ball, self.bound.extents[0], &|_| self.bound.extents[0])?, reach(self.pin, self.bound.extents[1], &pin_rest)?])
+    }
+
+    /// The ball's motion from its state now (`None` when the bound does not apply).
+    pub fn ball_motion(&self) -> Option<BallMotion> {
+        let (mass, inertia) = self.sim.body_mass(self.ball);
+        BallMotion::new(&self.sim.body_state(self.ball), mass, inertia[(0, 0)], self.bound.extents[0], self.bound.gravity)
     }
 
     /// Detached, before a pass: the bound covers this pass only while the arm is inside its reach
