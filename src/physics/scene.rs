@@ -12,9 +12,11 @@
 //! After the first hit the arm's island is again solved on its own in every sub-step whose pass
 //! joins no contact between it and ball or pin (issue 10). A scene that
 //! [`Scene::allow_detachment`] takes ball and pin out of the dynamics once the bound of
-//! [`super::reach`] proves they cannot reach the arm before the episode's last pass (a rewarded
-//! episode first waits for the landing, which fixes its carry), and flies a ball still in the air
-//! after the last decision step without the arm while ball and pin stay clear of the arm's reach.
+//! [`super::reach`] proves they cannot reach the arm before the episode's last pass, or for good
+//! (a rewarded episode detaches before the landing only for good, and flies its ball alone when
+//! the reward is asked for, from where it left the dynamics to the landing), and flies a ball still
+//! in the air after the last decision step without the arm while ball and pin stay clear of the
+//! arm's reach.
 //! Should a check of that bound fail, the scene says so ([`Scene::needs_full_simulation`]) and its
 //! owner simulates the episode again without detachment.
 
@@ -105,6 +107,8 @@ enum PairMode {
     ArmProbe,
     /// Ball and pin are detached: only the arm's pairs without them (arm–ground).
     ArmOnly,
+    /// The ball's deferred flight: only its pairs without arm and pin (ball–ground).
+    BallOnly,
 }
 
 /// The batting contact policy: the surfaces of SPEC §3.1 and what one collision pass found.
@@ -134,6 +138,10 @@ impl ContactPolicy for BattingContacts {
                 PairMode::WithoutArm => !arm,
                 PairMode::ArmProbe => arm && !self.arm_touched_ball_or_pin,
                 PairMode::ArmOnly => arm && !self.geoms.is_ball_or_pin(g1) && !self.geoms.is_ball_or_pin(g2),
+                PairMode::BallOnly => {
+                    let ball = g1 == self.geoms.ball || g2 == self.geoms.ball;
+                    ball && !arm && g1 != self.geoms.pin && g2 != self.geoms.pin
+                }
             }
     }
 
@@ -204,7 +212,7 @@ impl PreHitTrack {
             }
             states.push(state);
         }
-        Ok(PreHitTrack { config: config.clone(), states, world_steps: scene.world_steps() })
+        Ok(PreHitTrack { config: config.clone(), states, world_steps: scene.sim.world_steps() })
     }
 
     /// The track of `config`, built once per process and shared by every caller (the table is a
@@ -280,6 +288,8 @@ pub struct Scene {
     bound: Bound,
     /// Detachment: `None` unless allowed.
     detachment: Option<Detachment>,
+    /// The `dWorldStep` calls the full simulation makes for the sub-steps so far.
+    full_steps: u64,
     /// Sub-steps per phase (and their wall time when timing is on).
     phases: PhaseLog,
     timing: bool,
@@ -308,6 +318,9 @@ struct Detachment {
     rewarded: bool,
     /// Ball and pin are out of the dynamics.
     detached: bool,
+    /// They left before the landing, for good: the ball's flight is flown alone when the reward
+    /// is asked for, from the passes so far at that moment on.
+    deferred_from: Option<u32>,
     /// The arm is out of the dynamics (the flight).
     arm_out: bool,
     /// A check of the bound failed: the episode must be simulated again without detachment.
@@ -412,6 +425,7 @@ impl Scene {
                 last_pass: TRACK_DECISION_STEPS * config.step.hold,
             },
             detachment: None,
+            full_steps: 0,
             phases: PhaseLog::default(),
             timing: false,
         })
@@ -477,6 +491,7 @@ impl Scene {
         self.sim.add_hinge_torque(self.joint2, torques[1]);
         let phase = self.collision_pass();
         self.sim.step_world(self.dt);
+        self.full_steps += 1;
         self.try_detach();
         self.log(phase, start);
     }
@@ -490,9 +505,10 @@ impl Scene {
         if self.first_hit.is_none() || self.landing.is_some() {
             return;
         }
-        if self.detached_now() {
-            self.fail_detachment();
-            return;
+        match self.detachment {
+            Some(Detachment { detached: true, deferred_from: Some(from), .. }) => return self.fly_ball_alone(from),
+            Some(Detachment { detached: true, .. }) => return self.fail_detachment(),
+            _ => {}
         }
         for _ in 0..self.flight_cap {
             let start = self.timing.then(Instant::now);
@@ -504,8 +520,39 @@ impl Scene {
                 return;
             }
             self.sim.step_world(self.dt);
+            self.full_steps += 1;
             self.log(phase, start);
             observe(self);
+        }
+    }
+
+    /// The deferred flight of a ball that left the dynamics for good after `from` passes: the
+    /// arm out, the ball back in, the pin left out (the ball provably never touches it), and the
+    /// passes from `from` + 1 on with the ball's pairs alone until the landing, at most to the
+    /// full simulation's last flight pass. Each pass first checks that the ball is clear of the
+    /// arm's reach, which the bound proved; a failure is a broken proof, not a case to handle.
+    fn fly_ball_alone(&mut self, from: u32) {
+        self.sim.set_body_enabled(self.link1, false);
+        self.sim.set_body_enabled(self.link2, false);
+        self.sim.set_body_enabled(self.ball, true);
+        let in_episode = self.substeps - from;
+        for pass in 1..=in_episode + self.flight_cap {
+            let start = self.timing.then(Instant::now);
+            let clear = self.ball_and_pin_reach().is_some_and(|[ball, _]| ball.clear_of_arm(&self.bound.arm, 0.0));
+            assert!(clear, "the detachment bound failed: the ball reached the arm's cylinder after it left for good");
+            self.collide(PairMode::BallOnly);
+            if pass > in_episode {
+                self.substeps += 1;
+            }
+            if self.contacts.ball_ground_touched {
+                self.landing = Some(self.sim.position(self.ball));
+                return;
+            }
+            self.sim.step_world(self.dt);
+            if pass > in_episode {
+                self.full_steps += 1;
+            }
+            self.log(Phase::BallAlone, start);
         }
     }
 
@@ -576,7 +623,7 @@ impl Scene {
     /// up to the bound's last, takes them out of the dynamics (`dBodyDisable`).
     fn try_detach(&mut self) {
         let Some(d) = self.detachment else { return };
-        if d.detached || self.first_hit.is_none() || (d.rewarded && self.landing.is_none()) {
+        if d.detached || self.first_hit.is_none() {
             return;
         }
         let passes_left = self.bound.last_pass.saturating_sub(self.substeps);
@@ -585,11 +632,14 @@ impl Scene {
         }
         let Some([ball, pin]) = self.ball_and_pin_reach() else { return };
         let for_good = self.ball_motion().is_some_and(|m| detachable_for_good(&m, &pin, &self.bound.arm));
-        if for_good || detachable(&ball, &pin, &self.bound.arm, f64::from(passes_left) * self.dt) {
+        let waiting = d.rewarded && self.landing.is_none();
+        let provable = for_good || (!waiting && detachable(&ball, &pin, &self.bound.arm, f64::from(passes_left) * self.dt));
+        if provable {
             self.sim.set_body_enabled(self.ball, false);
             self.sim.set_body_enabled(self.pin, false);
+            let from = waiting.then_some(self.substeps);
             if let Some(d) = self.detachment.as_mut() {
-                d.detached = true;
+                (d.detached, d.deferred_from) = (true, from);
             }
         }
     }
@@ -717,9 +767,11 @@ impl Scene {
         self.substeps
     }
 
-    /// `dWorldStep` calls so far.
+    /// The `dWorldStep` calls the full simulation makes for the sub-steps so far (one per
+    /// sub-step and flight sub-step; what a detached scene actually ran is in
+    /// [`Scene::phases`]).
     pub fn world_steps(&self) -> u64 {
-        self.sim.world_steps()
+        self.full_steps
     }
 
     /// Times `dWorldStep`, and every sub-step by phase, from now on (benchmark).
