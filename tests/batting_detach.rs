@@ -220,6 +220,10 @@ fn the_reach_cylinder_and_the_energy_bound_are_as_stated() {
     let (a, b) = (Vector3::new(0.05, 0.0, 0.4), Vector3::new(0.6, 0.0, 0.4));
     assert!(arm.holds_capsule(a, b, 0.05));
     assert!(!arm.holds_capsule(a + Vector3::new(0.0, 0.0, 0.03), b, 0.05));
+    // A ball rolling under the arm is clear of it; 5 cm higher it is not.
+    assert!(arm.clear_of_sphere(Vector3::new(0.5, 0.0, 0.2), 0.1));
+    assert!(!arm.clear_of_sphere(Vector3::new(0.5, 0.0, 0.25), 0.1));
+    assert!(arm.clear_of_sphere(Vector3::new(1.2, 0.0, 0.4), 0.1));
     let inertia = Matrix3::identity() * 4e-4;
     // A ball at rest on the ground: speed bound √(2·g·(0.1 + SINK)), never above 0.11 + 0.1.
     let ball = BodyReach::new(&state(Vector3::new(2.0, 0.0, 0.1), Vector3::zeros()), 0.1, &inertia, 0.1, 0.1, -9.8).unwrap();

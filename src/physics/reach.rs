@@ -63,6 +63,12 @@ impl ArmReach {
         ArmReach { radius: l1.length + l2.length + ARM_SLACK, bottom: config.arm.height - half, top: config.arm.height + half }
     }
 
+    /// Whether the sphere of `radius` around `centre` lies wholly outside: beyond the radius,
+    /// below the bottom or above the top.
+    pub fn clear_of_sphere(&self, centre: Vector3<f64>, radius: f64) -> bool {
+        centre.xy().norm() - radius > self.radius || centre.z + radius < self.bottom || centre.z - radius > self.top
+    }
+
     /// Whether the capsule of `radius` around the segment from `a` to `b` lies inside: both ends
     /// inside the cylinder shrunk by `radius` (it is convex).
     pub fn holds_capsule(&self, a: Vector3<f64>, b: Vector3<f64>, radius: f64) -> bool {

@@ -463,8 +463,8 @@ impl Scene {
     }
 
     /// Lets this episode take ball and pin out of the dynamics once the bound proves it exact
-    /// (issue 10); a `rewarded` episode waits for the landing first. Call before the first
-    /// sub-step.
+    /// (issue 10); a `rewarded` episode does so before the landing only when they leave for good,
+    /// and then flies the ball alone in [`Scene::finish_flight`]. Call before the first sub-step.
     pub fn allow_detachment(&mut self, rewarded: bool) {
         self.detachment = Some(Detachment { rewarded, ..Detachment::default() });
     }
@@ -500,7 +500,9 @@ impl Scene {
     /// and has not landed, sub-steps with zero commanded torque until it lands, at most
     /// `step.flight_cap` sub-steps. `observe` sees the scene after each flight sub-step. With
     /// detachment allowed the arm leaves the dynamics as soon as ball and pin are clear of its
-    /// reach, and each later pass checks that they still are.
+    /// reach, and each later pass checks that they still are; a ball that left for good flies
+    /// alone from where it left; a scene detached for the episode only cannot fly (it asks to be
+    /// simulated again).
     pub fn finish_flight(&mut self, mut observe: impl FnMut(&Scene)) {
         if self.first_hit.is_none() || self.landing.is_some() {
             return;
@@ -538,7 +540,7 @@ impl Scene {
         let in_episode = self.substeps - from;
         for pass in 1..=in_episode + self.flight_cap {
             let start = self.timing.then(Instant::now);
-            let clear = self.ball_and_pin_reach().is_some_and(|[ball, _]| ball.clear_of_arm(&self.bound.arm, 0.0));
+            let clear = self.bound.arm.clear_of_sphere(self.sim.position(self.ball), self.bound.extents[0]);
             assert!(clear, "the detachment bound failed: the ball reached the arm's cylinder after it left for good");
             self.collide(PairMode::BallOnly);
             if pass > in_episode {
@@ -618,9 +620,10 @@ impl Scene {
         phase
     }
 
-    /// After a sub-step: when detachment is allowed, the ball was hit (and, in a rewarded episode,
-    /// has landed), and the bound proves that ball and pin cannot reach the arm in the passes left
-    /// up to the bound's last, takes them out of the dynamics (`dBodyDisable`).
+    /// After a sub-step: when detachment is allowed, the ball was hit, and the bound proves that
+    /// ball and pin cannot reach the arm for good, or (unless the episode still waits for its
+    /// landing) in the passes left up to the bound's last, takes them out of the dynamics
+    /// (`dBodyDisable`); a rewarded episode without its landing defers the ball's flight.
     fn try_detach(&mut self) {
         let Some(d) = self.detachment else { return };
         if d.detached || self.first_hit.is_none() {
@@ -688,9 +691,9 @@ impl Scene {
     /// cylinder: [`super::reach`] point 1). Returns false when that check failed.
     fn take_arm_out(&mut self) -> bool {
         let Some(d) = self.detachment else { return true };
-        let clear = self.ball_and_pin_reach().is_some_and(|[ball, pin]| {
-            ball.clear_of_arm(&self.bound.arm, 0.0) && pin.clear_of_arm(&self.bound.arm, 0.0)
-        });
+        let arm = &self.bound.arm;
+        let clear = arm.clear_of_sphere(self.sim.position(self.ball), self.bound.extents[0])
+            && arm.clear_of_sphere(self.sim.position(self.pin), self.bound.extents[1]);
         match (d.arm_out, clear) {
             (false, true) if self.arm_within_reach() => {
                 self.sim.set_body_enabled(self.link1, false);
