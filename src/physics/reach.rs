@@ -24,9 +24,16 @@
 //!    velocity each step), and every point of the body lies within its extent (radius,
 //!    half-diagonal) of its centre.
 //!
-//! By induction over the passes: while the reachable sets of (3, 4) meet neither each other nor
-//! the cylinder, no contact joins ball, pin and arm, so (2) holds for each and the sets still bound
-//! the bodies at the next pass.
+//! 5. For good ([`BallMotion`], [`detachable_for_good`]): a ball touching nothing but the ground
+//!    keeps each horizontal velocity component between its value now and its rolling value, and
+//!    its vertical energy bounds its height; a ball outside the cylinder that cannot move towards
+//!    its axis (or that stays below it), and that moves away from the pin faster than the pin can
+//!    move at all (while the pin stays below the arm), never touches either.
+//!
+//! By induction over the passes: while the reachable sets of (3–5) meet neither each other nor
+//! the cylinder, no contact joins ball, pin and arm, so (2) and (5) hold for each and the sets
+//! still bound the bodies at the next pass. Ball and pin may touch each other when both stay
+//! clear of the cylinder on their pooled energy.
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 

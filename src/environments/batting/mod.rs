@@ -79,10 +79,12 @@ pub enum PostHit {
     /// In the dynamics with the arm until the episode ends, as SPEC §3.1 builds the scene.
     Attached,
     /// Out of the dynamics once the bound of [`crate::physics::reach`] proves they cannot reach
-    /// the arm before the episode ends (a rewarded episode after the landing), and a flight after
-    /// the last decision step without the arm; an episode whose bound check fails is simulated
-    /// again attached. Bit-identical results, less physics (tests/batting_detach.rs proves the
-    /// identity). A traced episode stays attached: the trace draws the ball every sub-step.
+    /// the arm before the episode ends, or for good (a rewarded episode before its landing only
+    /// for good, and then it flies the ball alone when the reward is asked for), and a flight
+    /// after the last decision step without the arm; an episode whose bound check fails is
+    /// simulated again attached. Bit-identical results, less physics (tests/batting_detach.rs
+    /// proves the identity). A traced episode stays attached: the trace draws the ball every
+    /// sub-step.
     Detached,
 }
 
@@ -339,8 +341,8 @@ impl Environment for Batting {
 
     /// A fresh scene in the initial state (π/4, 0, 0, 0) and the episode stream of `seed`. A
     /// reward-free episode never simulates the flight (only `settle_rewards` does), and with
-    /// [`PostHit::Detached`] lets ball and pin go as soon as the bound allows; a rewarded one
-    /// after the landing.
+    /// [`PostHit::Detached`] lets ball and pin go as soon as the bound allows (a rewarded one
+    /// before its landing only for good).
     fn reset(&mut self, seed: u64, observe_rewards: bool) -> BattingState {
         self.retire_scene(true);
         let mut scene = self.fresh_scene();
