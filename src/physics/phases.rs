@@ -17,10 +17,10 @@ pub enum Phase {
     /// After the first hit, every body in the dynamics, no arm contact in this pass.
     Attached,
     /// After the first hit, ball and pin out of the dynamics (they provably cannot reach the arm
-    /// before the episode ends): the arm alone.
+    /// before the episode ends, or ever): the arm alone.
     Detached,
-    /// The flight after the last decision step with the arm out of the dynamics: ball and pin
-    /// alone.
+    /// The ball's flight with the arm out of the dynamics: after the last decision step (ball
+    /// and pin), or deferred from where a rewarded episode's ball left for good (the ball alone).
     BallAlone,
 }
 
