@@ -1,4 +1,4 @@
-//! The linked ODE is the double-precision build (docs/batting-scene.md §3; ODE.md "Packages and linking").
+//! The linked ODE is the double-precision build (docs/batting-scene.md §3; Debian's libode-dev is built with dDOUBLE).
 
 use activepi::physics::sim::{reports_double_precision, REAL_BYTES, CONTACT_MODE};
 

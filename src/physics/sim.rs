@@ -1,13 +1,16 @@
 //! The one safe wrapper around the raw ODE bindings (docs/batting-scene.md §3, §3.1, docs/choices.md §4).
 //!
 //! A [`Sim`] owns one ODE world with its own threading implementation, one simple space and one
-//! contact joint group, and destroys them in ODE.md's order (contact group, space, world,
+//! contact joint group, and destroys them in the order ODE requires (contact group, space, world,
 //! threading implementation). Bodies, geoms and joints are small `Copy` handles: indices into the
 //! `Sim`'s own tables, so a handle only ever reaches a live object of the `Sim` it is used with
 //! (an out-of-range handle panics) and ODE frees them all with their world and space.
 //! Collisions are handled by a [`ContactPolicy`] reached from `dSpaceCollide` through a
 //! monomorphised `extern "C"` trampoline that catches panics and re-raises them after ODE returns.
 //! This is the only module of the crate that writes `unsafe`.
+// The one module that calls into ODE (docs/choices.md §4): every `unsafe` block carries a
+// `// SAFETY:` comment.
+#![allow(unsafe_code)]
 
 use std::any::Any;
 use std::ffi::{c_int, c_void, CStr};
@@ -588,7 +591,7 @@ unsafe fn read3(p: *const ode::dReal) -> Vector3<f64> {
 
 impl Drop for Sim {
     fn drop(&mut self) {
-        // SAFETY: each object is destroyed once, in ODE.md's order: contact group, space (with its
+        // SAFETY: each object is destroyed once, in the order ODE requires: contact group, space (with its
         // geoms), world (with its bodies and joints), then the threading implementation it used.
         unsafe {
             ode::dJointGroupDestroy(self.contact_group);
