@@ -7,9 +7,10 @@ use std::time::Instant;
 use clap::Args;
 
 use super::flags::{load, IterationFlags, LearningFlags};
-use super::output::{read_config, write_run, write_shard, RunInfo, RunOptions};
+use super::output::{read_config, JobFormat, Opened, RunDir, RunInfo, RunOptions};
 use super::CliError;
-use crate::experiments::api_runner::{job_count, trial_table, Shard};
+use crate::experiments::api_runner::{shard_jobs, trial_table, Job, JobStore, Shard, TrialRow};
+use crate::experiments::RunOutput;
 use crate::experiments::batting_fig6::{self, Fig6Config, TestPolicy};
 use crate::experiments::batting_sweep::{self, Axis, SweepConfig, SHORT_FORMS};
 use crate::experiments::keys;
@@ -34,9 +35,14 @@ pub struct BattingRunFlags {
     /// (default: the paper's k=1,k=2,k=3,AL).
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_strategy)]
     strategies: Option<Vec<Strategy>>,
-    /// Run only shard I of N (1 <= I <= N): every N-th job; `activepi merge` combines the shards.
+    /// Run only shard I of N (1 <= I <= N): every N-th trial, all its strategies;
+    /// `activepi merge` combines the shards.
     #[arg(long, value_name = "I/N", value_parser = parse_shard)]
     shard: Option<Shard>,
+    /// Continue the run that `--out` holds: keep its finished jobs and run only the missing ones
+    /// (an empty or missing `--out` starts the run).
+    #[arg(long)]
+    resume: bool,
     #[command(flatten)]
     run: RunOptions,
 }
@@ -111,6 +117,38 @@ fn apply_sets(mut cfg: Fig6Config, sets: &[String]) -> Result<Fig6Config, CliErr
     Ok(cfg)
 }
 
+/// Runs the jobs of one batting run (or of its `--shard`) into `--out`, keeping each finished
+/// job so that `--resume` continues a stopped run, and writes the run's files (a shard's:
+/// `trials.csv`) from its rows.
+fn run_batting<C: serde::Serialize>(
+    common: &BattingRunFlags,
+    info: &RunInfo,
+    config: &C,
+    out: &std::path::Path,
+    jobs: Vec<Job>,
+    candidates: usize,
+    rows: impl FnOnce(&dyn JobStore, &Progress) -> Result<Vec<TrialRow>, String> + Send,
+    output: impl FnOnce(&[TrialRow]) -> RunOutput + Send,
+) -> Result<(), CliError> {
+    let shard = common.shard.unwrap_or(Shard::ALL);
+    let format = JobFormat { names: batting_fig6::METRICS.to_vec(), candidates };
+    let ids = jobs.iter().map(|j| j.id).collect();
+    let run = match RunDir::open(out, info, config, shard, ids, Some(format), common.run.force, common.resume)? {
+        Opened::Run(run) => run,
+        Opened::Complete => return Ok(()),
+    };
+    let progress = Progress::new(info.experiment, jobs.len() as u64, common.run.quiet);
+    let rows = common.run.in_pool(|| rows(&run, &progress))?.map_err(CliError::Failed)?;
+    progress.finish();
+    if common.shard.is_some() {
+        let trials = trial_table(&rows, &batting_fig6::METRICS, candidates, true);
+        run.finish(info, &[("trials.csv".to_string(), trials.to_csv().into_bytes())], None)
+    } else {
+        let output = common.run.in_pool(|| output(&rows))?;
+        run.finish(info, &output.files, Some(&output.summary))
+    }
+}
+
 /// Runs `activepi batting fig6`.
 pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     let started = Instant::now();
@@ -119,18 +157,18 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
     let out = common.run.out.clone().unwrap_or_else(|| PathBuf::from("results/batting-fig6"));
     let shard = common.shard.unwrap_or(Shard::ALL);
-    let jobs = job_count(&[cfg.strategies.len()], cfg.trials, shard);
-    let progress = Progress::new("batting fig6", jobs as u64, common.run.quiet);
-    let rows = common.run.in_pool(|| batting_fig6::run_rows(&cfg, shard, &progress))?;
-    progress.finish();
+    let jobs = shard_jobs(&[cfg.strategies.clone()], cfg.trials, shard);
     let info = RunInfo { experiment: "batting-fig6", seed: cfg.seed, threads: common.run.thread_count(), started, quiet: common.run.quiet };
-    match common.shard {
-        Some(shard) => write_shard(&out, &info, &cfg, shard, &trial_table(&rows, &batting_fig6::METRICS, cfg.candidates.len(), true)),
-        None => {
-            let output = common.run.in_pool(|| batting_fig6::output(&cfg, &rows))?;
-            write_run(&out, &info, &cfg, &output)
-        }
-    }
+    run_batting(
+        common,
+        &info,
+        &cfg,
+        &out,
+        jobs,
+        cfg.candidates.len(),
+        |store, progress| batting_fig6::run_rows(&cfg, shard, store, progress),
+        |rows| batting_fig6::output(&cfg, rows),
+    )
 }
 
 /// Runs `activepi batting sweep`.
@@ -159,16 +197,16 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
     let points = cfg.configs().map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
     let out = common.run.out.clone().unwrap_or_else(|| PathBuf::from("results/batting-sweep"));
     let shard = common.shard.unwrap_or(Shard::ALL);
-    let per_point = vec![cfg.base.strategies.len(); points.len()];
-    let progress = Progress::new("batting sweep", job_count(&per_point, cfg.base.trials, shard) as u64, common.run.quiet);
-    let rows = common.run.in_pool(|| batting_sweep::run_rows(&cfg, &points, shard, &progress))?;
-    progress.finish();
+    let jobs = shard_jobs(&vec![cfg.base.strategies.clone(); points.len()], cfg.base.trials, shard);
     let info = RunInfo { experiment: "batting-sweep", seed: cfg.base.seed, threads: common.run.thread_count(), started, quiet: common.run.quiet };
-    match common.shard {
-        Some(shard) => write_shard(&out, &info, &cfg, shard, &trial_table(&rows, &batting_fig6::METRICS, cfg.base.candidates.len(), true)),
-        None => {
-            let output = common.run.in_pool(|| batting_sweep::output(&cfg, &points, &rows))?;
-            write_run(&out, &info, &cfg, &output)
-        }
-    }
+    run_batting(
+        common,
+        &info,
+        &cfg,
+        &out,
+        jobs,
+        cfg.base.candidates.len(),
+        |store, progress| batting_sweep::run_rows(&cfg, &points, shard, store, progress),
+        |rows| batting_sweep::output(&cfg, &points, rows),
+    )
 }

@@ -11,7 +11,7 @@ use crate::environments::batting::bench as physics_bench;
 use std::sync::Arc;
 
 use crate::environments::batting::Batting;
-use crate::experiments::api_runner::{run_jobs, Point, Shard};
+use crate::experiments::api_runner::{run_jobs, NoStore, Point, Shard};
 use crate::experiments::batting_fig6::Fig6Config;
 use crate::experiments::chain_fig23::{self, Fig23Config};
 use crate::experiments::chain_fig4::{self, Fig4Config};
@@ -70,7 +70,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             ..cfg.point()
         };
         let t = Instant::now();
-        let rows = run_jobs(&[point], cfg.seed, cfg.trials, Shard::ALL, &quiet);
+        let rows = run_jobs(&[point], cfg.seed, cfg.trials, Shard::ALL, &NoStore, &quiet).expect("a store that keeps nothing never fails");
         let wall = t.elapsed().as_secs_f64();
         let last: Vec<_> = rows.iter().filter(|r| r.iteration == cfg.iterations).collect();
         let steps: u64 = last.iter().map(|r| r.physics_steps).sum();

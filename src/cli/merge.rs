@@ -1,18 +1,22 @@
 //! `activepi merge DIR... --out DIR`: combines the shards of a batting run (`--shard I/N`) into
-//! exactly the files the unsharded run writes (only the timing in `summary.json` differs).
+//! exactly the files the unsharded run writes (only the timing in `summary.json` differs), after
+//! checking every shard against its manifest: complete, each file of the size and digest it
+//! records, the jobs its run deals it and no others, and one run's configuration throughout.
 
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::Args;
 
-use super::output::{write_run, RunInfo, SHARD_FILE};
+use super::output::{config_difference, Manifest, RunDir, RunInfo, MANIFEST_FILE};
 use super::CliError;
-use crate::experiments::api_runner::{parse_trial_table, Shard, TrialRow};
+use crate::experiments::api_runner::{parse_trial_table, shard_jobs, Job, Shard, TrialRow};
 use crate::experiments::batting_fig6::{self, Fig6Config, METRICS};
 use crate::experiments::batting_sweep::{self, SweepConfig};
+use crate::experiments::RunOutput;
 use crate::learning::iteration::Strategy;
-use crate::report::files::Table;
+use crate::report::files::{digest, Table};
 
 /// `activepi merge`.
 #[derive(Debug, Args)]
@@ -20,34 +24,70 @@ pub struct MergeArgs {
     /// The shard directories (each written by `--shard I/N --out DIR`), all N of them.
     #[arg(required = true, value_name = "DIR")]
     shards: Vec<PathBuf>,
-    /// Output directory of the merged run.
+    /// Output directory of the merged run (neither a shard nor one of the inputs).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+    /// Replace the results in an existing, non-empty `--out`.
+    #[arg(long)]
+    force: bool,
     /// No progress output.
     #[arg(long)]
     quiet: bool,
 }
 
 struct ShardDir {
-    experiment: String,
-    seed: u64,
-    shard: Shard,
+    dir: PathBuf,
+    manifest: Manifest,
     config: String,
     trials: Table,
 }
 
+fn invalid(dir: &Path, what: String) -> CliError {
+    CliError::Invalid(format!("invalid value for `DIR`: {} ({what})", dir.display()))
+}
+
+/// Reads one shard and checks it against its manifest: a complete shard whose files have the
+/// sizes and digests it records.
 fn read_shard(dir: &Path) -> Result<ShardDir, CliError> {
-    let bad = |what: String| CliError::Invalid(format!("invalid value for `DIR`: {} ({what})", dir.display()));
-    let text = |name: &str| std::fs::read_to_string(dir.join(name)).map_err(|e| bad(format!("cannot read {name}: {e}")));
-    let info: serde_json::Value = serde_json::from_str(&text(SHARD_FILE)?).map_err(|e| bad(format!("{SHARD_FILE}: {e}")))?;
-    let shard: Shard = serde_json::from_value(info["shard"].clone()).map_err(|e| bad(format!("{SHARD_FILE}: {e}")))?;
-    Ok(ShardDir {
-        experiment: info["experiment"].as_str().unwrap_or_default().to_string(),
-        seed: info["seed"].as_u64().ok_or_else(|| bad(format!("{SHARD_FILE} has no seed")))?,
-        shard,
-        config: text("config.toml")?,
-        trials: Table::read(&dir.join("trials.csv")).map_err(bad)?,
-    })
+    let bad = |what: String| invalid(dir, what);
+    let manifest = Manifest::read(dir)
+        .map_err(&bad)?
+        .ok_or_else(|| bad(format!("no {MANIFEST_FILE}: not a directory written by `--shard I/N --out DIR`")))?;
+    if !manifest.complete {
+        return Err(bad(format!(
+            "shard {}/{} is incomplete; finish it by rerunning its command with --resume",
+            manifest.shard.index, manifest.shard.count
+        )));
+    }
+    for name in ["trials.csv", "config.toml"] {
+        if !manifest.files.contains_key(name) {
+            return Err(bad(format!("its {MANIFEST_FILE} lists no {name}: not a shard directory")));
+        }
+    }
+    let mut texts = Vec::new();
+    for (name, entry) in &manifest.files {
+        let bytes = std::fs::read(dir.join(name)).map_err(|e| bad(format!("cannot read {name}: {e}")))?;
+        let now = super::output::FileEntry::of(name, &bytes);
+        if now != *entry {
+            return Err(bad(format!(
+                "{name} was altered or truncated since the shard was written: {} bytes, {} rows, {} instead of the manifest's {} bytes, {} rows, {}",
+                now.bytes,
+                now.rows.unwrap_or(0),
+                now.digest,
+                entry.bytes,
+                entry.rows.unwrap_or(0),
+                entry.digest
+            )));
+        }
+        texts.push((name.clone(), String::from_utf8(bytes).map_err(|e| bad(format!("{name}: {e}")))?));
+    }
+    let text = |name: &str| texts.iter().find(|(n, _)| n == name).map(|(_, t)| t.clone()).expect("listed and read");
+    let config = text("config.toml");
+    if digest(config.as_bytes()) != manifest.config_digest {
+        return Err(bad(format!("config.toml does not match the config_digest of its {MANIFEST_FILE}")));
+    }
+    let trials = Table::parse(&text("trials.csv")).map_err(|e| bad(format!("trials.csv: {e}")))?;
+    Ok(ShardDir { dir: dir.to_path_buf(), manifest, config, trials })
 }
 
 /// Puts rows back into the order of the unsharded run: point, trial, strategy, iteration.
@@ -56,52 +96,163 @@ fn canonical_order(rows: &mut [TrialRow], strategies: &[Strategy]) {
     rows.sort_by_key(|r| (r.point, r.trial, index(r.strategy), r.iteration));
 }
 
+/// Checks that every shard holds the same run, and each of shards 1..=N once.
+fn check_one_run(shards: &[ShardDir]) -> Result<(), CliError> {
+    let first = &shards[0];
+    let count = first.manifest.shard.count;
+    for s in &shards[1..] {
+        let (a, b) = (&first.manifest, &s.manifest);
+        let differs = |what: &str, x: String, y: String| {
+            invalid(&s.dir, format!("shards disagree: {what} is {y} here but {x} in {}; all must come from one run", first.dir.display()))
+        };
+        if a.experiment != b.experiment {
+            return Err(differs("the experiment", a.experiment.clone(), b.experiment.clone()));
+        }
+        if a.shard.count != b.shard.count {
+            return Err(differs("the shard count N", a.shard.count.to_string(), b.shard.count.to_string()));
+        }
+        if a.version != b.version {
+            return Err(differs("the activepi version", a.version.clone(), b.version.clone()));
+        }
+        if let Some(why) = config_difference(&first.config, &first.dir.display().to_string(), &s.config, &s.dir.display().to_string()) {
+            return Err(invalid(&s.dir, format!("shards disagree: {why}; all must come from one run")));
+        }
+    }
+    let mut seen: Vec<usize> = shards.iter().map(|s| s.manifest.shard.index).collect();
+    seen.sort_unstable();
+    if seen != (1..=count).collect::<Vec<_>>() {
+        return Err(invalid(&first.dir, format!("got shards {seen:?} of {count}, need each of 1..={count} exactly once")));
+    }
+    Ok(())
+}
+
+/// Checks that each shard holds exactly the jobs its run deals it, each with every iteration
+/// `0..=iterations[point]` once, and returns the rows of all shards in the unsharded order.
+fn checked_rows(
+    shards: &[ShardDir],
+    strategies: &[Vec<Strategy>],
+    trials: usize,
+    iterations: &[usize],
+    candidates: usize,
+) -> Result<Vec<TrialRow>, CliError> {
+    let mut all = Vec::new();
+    for s in shards {
+        let dealt: Vec<Job> = shard_jobs(strategies, trials, s.manifest.shard);
+        let ids: Vec<usize> = dealt.iter().map(|j| j.id).collect();
+        let label = format!("shard {}/{}", s.manifest.shard.index, s.manifest.shard.count);
+        if ids != s.manifest.jobs {
+            let listed: BTreeSet<usize> = s.manifest.jobs.iter().copied().collect();
+            let missing: Vec<usize> = ids.iter().filter(|j| !listed.contains(j)).copied().collect();
+            let extra: Vec<usize> = listed.iter().filter(|j| !ids.contains(j)).copied().collect();
+            return Err(invalid(&s.dir, format!("{label} lists the wrong jobs: missing {missing:?}, extra {extra:?}")));
+        }
+        let rows = parse_trial_table(&s.trials, &METRICS, candidates).map_err(|e| invalid(&s.dir, e))?;
+        let mut expected: BTreeSet<(usize, usize, String, usize)> = BTreeSet::new();
+        for j in &dealt {
+            expected.extend((0..=iterations[j.point]).map(|i| (j.point, j.trial, j.strategy.label(), i)));
+        }
+        let mut got = BTreeSet::new();
+        for r in &rows {
+            let key = (r.point, r.trial, r.strategy.label(), r.iteration);
+            if !expected.contains(&key) || !got.insert(key.clone()) {
+                return Err(invalid(
+                    &s.dir,
+                    format!("{label}: trials.csv has an extra or repeated row for point {} trial {} strategy {} iteration {}", key.0, key.1, key.2, key.3),
+                ));
+            }
+        }
+        if let Some(k) = expected.difference(&got).next() {
+            return Err(invalid(
+                &s.dir,
+                format!(
+                    "{label}: trials.csv lacks {} of its {} rows, the first for point {} trial {} strategy {} iteration {}",
+                    expected.len() - got.len(),
+                    expected.len(),
+                    k.0,
+                    k.1,
+                    k.2,
+                    k.3
+                ),
+            ));
+        }
+        all.extend(rows);
+    }
+    Ok(all)
+}
+
+/// Refuses an `--out` that is one of the inputs or another shard's directory.
+fn check_out(out: &Path, inputs: &[PathBuf]) -> Result<(), CliError> {
+    let bad = |what: String| CliError::Invalid(format!("invalid value for `--out`: {} ({what})", out.display()));
+    if let Ok(out_real) = out.canonicalize() {
+        for input in inputs {
+            if input.canonicalize().is_ok_and(|i| i == out_real) {
+                return Err(bad("it is one of the shards being merged; give a new directory".into()));
+            }
+        }
+    }
+    if let Ok(Some(m)) = Manifest::read(out) {
+        if m.shard != Shard::ALL {
+            return Err(bad(format!("it holds shard {}/{} of a run; give a new directory", m.shard.index, m.shard.count)));
+        }
+    }
+    Ok(())
+}
+
+/// The merged summary's timing: the merge's own wall time, and the shards' wall and compute
+/// (summed job) times.
+fn merged_timing(shards: &[ShardDir], started: Instant) -> serde_json::Value {
+    let mut ordered: Vec<&ShardDir> = shards.iter().collect();
+    ordered.sort_by_key(|s| s.manifest.shard.index);
+    let wall: Vec<f64> = ordered.iter().map(|s| s.manifest.timing.wall_time_s).collect();
+    let compute: Vec<f64> = ordered.iter().map(|s| s.manifest.compute_time_s()).collect();
+    let total: f64 = compute.iter().sum();
+    let max = compute.iter().copied().fold(0.0, f64::max);
+    serde_json::json!({
+        "merge_wall_time_s": started.elapsed().as_secs_f64(),
+        "shards": ordered.len(),
+        "shard_wall_time_s": wall,
+        "shard_compute_time_s": compute,
+        "compute_time_s": total,
+        "max_over_mean_shard_compute": if total > 0.0 { max / (total / compute.len() as f64) } else { 1.0 },
+    })
+}
+
 /// Runs `activepi merge`.
 pub fn run(args: MergeArgs) -> Result<(), CliError> {
     let started = Instant::now();
+    check_out(&args.out, &args.shards)?;
     let shards = args.shards.iter().map(|d| read_shard(d)).collect::<Result<Vec<_>, _>>()?;
+    check_one_run(&shards)?;
     let first = &shards[0];
-    let count = first.shard.count;
-    for s in &shards {
-        if s.experiment != first.experiment || s.config != first.config || s.shard.count != count || s.seed != first.seed {
-            return Err(CliError::Invalid(format!(
-                "invalid value for `DIR`: shards disagree (experiment {:?} vs {:?}, shard count {} vs {count}, or config.toml differs); all must come from one run",
-                s.experiment, first.experiment, s.shard.count
-            )));
-        }
-    }
-    let mut seen: Vec<usize> = shards.iter().map(|s| s.shard.index).collect();
-    seen.sort_unstable();
-    if seen != (1..=count).collect::<Vec<_>>() {
-        return Err(CliError::Invalid(format!(
-            "invalid value for `DIR`: got shards {seen:?}, need each of 1..={count} exactly once"
-        )));
-    }
-    let parse = |cfg: &Fig6Config| -> Result<Vec<TrialRow>, CliError> {
-        let mut rows = Vec::new();
-        for s in &shards {
-            rows.extend(parse_trial_table(&s.trials, &METRICS, cfg.candidates.len()).map_err(CliError::Invalid)?);
-        }
-        canonical_order(&mut rows, &cfg.strategies);
-        Ok(rows)
+    let config_error = |e: String| CliError::Invalid(format!("invalid value for `config.toml` of the shards: {e}"));
+    let write = |experiment: &'static str, seed: u64, config: &dyn Fn(&RunInfo) -> Result<RunDir, CliError>, output: RunOutput| {
+        let info = RunInfo { experiment, seed, threads: rayon::current_num_threads(), started, quiet: args.quiet };
+        let dir = config(&info)?;
+        let mut summary = output.summary;
+        summary["timing"] = merged_timing(&shards, started);
+        dir.finish(&info, &output.files, Some(&summary))
     };
-    let config_error = |e: toml::de::Error| CliError::Invalid(format!("invalid value for `config.toml` of the shards: {e}"));
-    match first.experiment.as_str() {
+    match first.manifest.experiment.as_str() {
         "batting-fig6" => {
-            let cfg: Fig6Config = toml::from_str(&first.config).map_err(config_error)?;
-            let rows = parse(&cfg)?;
-            let info = RunInfo { experiment: "batting-fig6", seed: cfg.seed, threads: rayon::current_num_threads(), started, quiet: args.quiet };
-            write_run(&args.out, &info, &cfg, &batting_fig6::output(&cfg, &rows))
+            let cfg: Fig6Config = toml::from_str(&first.config).map_err(|e| config_error(e.to_string()))?;
+            let strategies = vec![cfg.strategies.clone()];
+            let mut rows = checked_rows(&shards, &strategies, cfg.trials, &[cfg.iterations], cfg.candidates.len())?;
+            canonical_order(&mut rows, &cfg.strategies);
+            let jobs = cfg.trials * cfg.strategies.len();
+            let open = |info: &RunInfo| RunDir::fresh(&args.out, info, &cfg, (0..jobs).collect(), args.force);
+            write("batting-fig6", cfg.seed, &open, batting_fig6::output(&cfg, &rows))
         }
         "batting-sweep" => {
-            let cfg: SweepConfig = toml::from_str(&first.config).map_err(config_error)?;
-            let rows = parse(&cfg.base)?;
-            let points = cfg.configs().map_err(|e| CliError::Invalid(format!("invalid value for `config.toml` of the shards: {e}")))?;
-            let info = RunInfo { experiment: "batting-sweep", seed: cfg.base.seed, threads: rayon::current_num_threads(), started, quiet: args.quiet };
-            write_run(&args.out, &info, &cfg, &batting_sweep::output(&cfg, &points, &rows))
+            let cfg: SweepConfig = toml::from_str(&first.config).map_err(|e| config_error(e.to_string()))?;
+            let points = cfg.configs().map_err(|e| config_error(e.to_string()))?;
+            let strategies = vec![cfg.base.strategies.clone(); points.len()];
+            let iterations: Vec<usize> = points.iter().map(|p| p.iterations).collect();
+            let mut rows = checked_rows(&shards, &strategies, cfg.base.trials, &iterations, cfg.base.candidates.len())?;
+            canonical_order(&mut rows, &cfg.base.strategies);
+            let jobs = points.len() * cfg.base.trials * cfg.base.strategies.len();
+            let open = |info: &RunInfo| RunDir::fresh(&args.out, info, &cfg, (0..jobs).collect(), args.force);
+            write("batting-sweep", cfg.base.seed, &open, batting_sweep::output(&cfg, &points, &rows))
         }
-        other => Err(CliError::Invalid(format!(
-            "invalid value for `DIR`: experiment {other:?} cannot be merged (allowed: batting-fig6, batting-sweep)"
-        ))),
+        other => Err(invalid(&first.dir, format!("experiment {other:?} cannot be merged (allowed: batting-fig6, batting-sweep)"))),
     }
 }

@@ -1,21 +1,25 @@
 //! Writing a run's results (docs/choices.md §4): `curves.csv`, `trials.csv`, the resolved `config.toml`,
-//! `summary.json` and the figures, each atomically, into the output directory.
+//! `summary.json` and the figures, each atomically, into the output directory, with a
+//! `manifest.json` that names the run (experiment, config digest, shard, jobs), says whether the
+//! directory is complete and gives each file's size, rows and digest. While a batting run goes,
+//! every finished job is kept under `jobs/`, so `--resume` reruns only the jobs that are missing.
 
-use std::path::Path;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::CliError;
-use crate::experiments::api_runner::Shard;
-use crate::experiments::RunOutput;
-use crate::report::files::{OutputDir, Table};
+use crate::experiments::api_runner::{parse_trial_table, trial_table, Job, JobStore, Shard, TrialRow};
+use crate::report::files::{digest, OutputDir};
 
 /// Options every experiment command shares.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunOptions {
-    /// Worker threads for the trials (default: all cores); results do not depend on it.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    /// Worker threads for the trials, 1 to 1024 (default: all cores); results do not depend on it.
+    #[arg(long, value_parser = parse_threads, allow_negative_numbers = true)]
     pub threads: Option<u64>,
     /// Output directory (default: results/<experiment>).
     #[arg(long, value_name = "DIR")]
@@ -26,6 +30,21 @@ pub struct RunOptions {
     /// A TOML file of configuration values; flags given on the command line override it.
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<std::path::PathBuf>,
+    /// Replace the results in an existing, non-empty `--out` (the files its manifest lists).
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Parses `--threads`: an integer in 1..=1024.
+pub fn parse_threads(s: &str) -> Result<u64, String> {
+    if s.trim().is_empty() {
+        return Err("empty (allowed: an integer from 1 to 1024; under Slurm, $SLURM_CPUS_PER_TASK is empty unless the job sets --cpus-per-task)".into());
+    }
+    match s.trim().parse::<i128>() {
+        Ok(n) if (1..=1024).contains(&n) => Ok(n as u64),
+        Ok(n) => Err(format!("{n} is outside 1..=1024")),
+        Err(_) => Err(format!("`{s}` is not an integer from 1 to 1024")),
+    }
 }
 
 impl RunOptions {
@@ -79,48 +98,357 @@ impl RunInfo<'_> {
     }
 }
 
-fn config_toml<C: Serialize>(config: &C) -> Result<String, CliError> {
+/// The resolved configuration as `config.toml` text.
+pub fn config_toml<C: Serialize>(config: &C) -> Result<String, CliError> {
     toml::to_string(config).map_err(|e| CliError::Failed(format!("cannot serialise the configuration: {e}")))
 }
 
-/// Writes every file of a finished run and prints where they went.
-pub fn write_run<C: Serialize>(dir: &Path, info: &RunInfo, config: &C, output: &RunOutput) -> Result<(), CliError> {
-    let io = |e: std::io::Error| CliError::Failed(format!("cannot write results to {}: {e}", dir.display()));
-    let config_toml = config_toml(config)?;
-    let mut summary = info.header();
-    if let (Some(all), Some(extra)) = (summary.as_object_mut(), output.summary.as_object()) {
-        all.extend(extra.clone());
-    }
-    let out = OutputDir::create(dir).map_err(io)?;
-    for (name, contents) in &output.files {
-        out.write(name, contents).map_err(io)?;
-    }
-    out.write("config.toml", config_toml.as_bytes()).map_err(io)?;
-    let json = serde_json::to_string_pretty(&summary).expect("JSON of plain values");
-    out.write("summary.json", format!("{json}\n").as_bytes()).map_err(io)?;
-    if !info.quiet {
-        eprintln!("{}: wrote {} in {:.2} s", info.experiment, out.path().display(), info.started.elapsed().as_secs_f64());
-    }
-    Ok(())
+/// The file that names the run a directory holds and says whether it is complete.
+pub const MANIFEST_FILE: &str = "manifest.json";
+
+/// The folder of a directory's finished jobs while its run is under way (one `ID.csv` each).
+pub const JOBS_DIR: &str = "jobs";
+
+/// One file of a directory as its manifest records it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FileEntry {
+    /// Size in bytes.
+    pub bytes: u64,
+    /// Lines after the header (CSV files only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rows: Option<u64>,
+    /// [`digest`] of the contents.
+    pub digest: String,
 }
 
-/// Writes one shard of a run: its `trials.csv`, the resolved `config.toml` and `shard.json`
-/// (experiment, shard, seed, timing); `activepi merge` turns the shards into the run's files.
-pub fn write_shard<C: Serialize>(dir: &Path, info: &RunInfo, config: &C, shard: Shard, trials: &Table) -> Result<(), CliError> {
-    let io = |e: std::io::Error| CliError::Failed(format!("cannot write results to {}: {e}", dir.display()));
-    let config_toml = config_toml(config)?;
-    let mut header = info.header();
-    header["shard"] = serde_json::json!(shard);
-    let out = OutputDir::create(dir).map_err(io)?;
-    out.write("trials.csv", trials.to_csv().as_bytes()).map_err(io)?;
-    out.write("config.toml", config_toml.as_bytes()).map_err(io)?;
-    let json = serde_json::to_string_pretty(&header).expect("JSON of plain values");
-    out.write(SHARD_FILE, format!("{json}\n").as_bytes()).map_err(io)?;
-    if !info.quiet {
-        eprintln!("{}: wrote shard {}/{} to {}", info.experiment, shard.index, shard.count, out.path().display());
+impl FileEntry {
+    /// The entry of a file with these contents.
+    pub fn of(name: &str, contents: &[u8]) -> Self {
+        let rows = name.ends_with(".csv").then(|| contents.iter().filter(|&&b| b == b'\n').count().saturating_sub(1) as u64);
+        Self { bytes: contents.len() as u64, rows, digest: digest(contents) }
     }
-    Ok(())
 }
 
-/// The file that marks a directory as one shard of a run.
-pub const SHARD_FILE: &str = "shard.json";
+/// `manifest.json`: the identity of the run a directory holds, the jobs it holds, whether it is
+/// complete, and every file of a complete directory with its size, rows and digest.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Manifest {
+    /// The experiment's name.
+    pub experiment: String,
+    /// The version of activepi that wrote it.
+    pub version: String,
+    /// [`digest`] of `config.toml`.
+    pub config_digest: String,
+    /// Which shard of the run the directory holds (1/1: the whole run).
+    pub shard: Shard,
+    /// The ids of the jobs (positions in the whole run's job order) the directory holds.
+    pub jobs: Vec<usize>,
+    /// True once every file is written; false while the run is under way or after it stopped.
+    pub complete: bool,
+    /// The files of a complete directory (the manifest excluded).
+    pub files: BTreeMap<String, FileEntry>,
+    /// Wall time of the last attempt, worker threads, and the wall time of every finished job
+    /// (timing only: it differs from run to run).
+    pub timing: Timing,
+}
+
+/// The timing a manifest records.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Timing {
+    /// Worker threads of the last attempt.
+    pub threads: usize,
+    /// Wall time of the last attempt, seconds.
+    pub wall_time_s: f64,
+    /// Wall time of every finished job by id, seconds, whichever attempt ran it.
+    pub job_seconds: BTreeMap<usize, f64>,
+}
+
+impl Manifest {
+    /// Reads `dir/manifest.json`; `None` when there is none.
+    pub fn read(dir: &Path) -> Result<Option<Manifest>, String> {
+        let path = dir.join(MANIFEST_FILE);
+        match std::fs::read_to_string(&path) {
+            Ok(text) => serde_json::from_str(&text).map(Some).map_err(|e| format!("{}: {e}", path.display())),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(format!("cannot read {}: {e}", path.display())),
+        }
+    }
+
+    /// The summed wall time of its jobs, seconds.
+    pub fn compute_time_s(&self) -> f64 {
+        self.timing.job_seconds.values().sum()
+    }
+
+    fn json(&self) -> Vec<u8> {
+        let json = serde_json::to_string_pretty(self).expect("JSON of plain values");
+        format!("{json}\n").into_bytes()
+    }
+}
+
+/// The first dotted key whose value differs between two configurations, with both values
+/// (`None` when they are equal).
+pub fn first_difference(a: &toml::Value, b: &toml::Value) -> Option<(String, String, String)> {
+    fn walk(key: &str, a: Option<&toml::Value>, b: Option<&toml::Value>) -> Option<(String, String, String)> {
+        let show = |v: Option<&toml::Value>| v.map_or_else(|| "(absent)".to_string(), |v| v.to_string());
+        let child = |k: &str| if key.is_empty() { k.to_string() } else { format!("{key}.{k}") };
+        match (a, b) {
+            (Some(toml::Value::Table(x)), Some(toml::Value::Table(y))) => {
+                let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+                keys.sort();
+                keys.dedup();
+                keys.into_iter().find_map(|k| walk(&child(k), x.get(k), y.get(k)))
+            }
+            (Some(toml::Value::Array(x)), Some(toml::Value::Array(y))) => {
+                (0..x.len().max(y.len())).find_map(|i| walk(&child(&(i + 1).to_string()), x.get(i), y.get(i)))
+            }
+            (x, y) if x == y => None,
+            (x, y) => Some((key.to_string(), show(x), show(y))),
+        }
+    }
+    walk("", Some(a), Some(b))
+}
+
+/// Where `config.toml` texts `a` (`what_a`) and `b` (`what_b`) first differ, as a sentence.
+pub fn config_difference(a: &str, what_a: &str, b: &str, what_b: &str) -> Option<String> {
+    let parse = |t: &str| t.parse::<toml::Value>().unwrap_or_else(|_| toml::Value::String(t.to_string()));
+    first_difference(&parse(a), &parse(b)).map(|(key, x, y)| format!("config key `{key}` is {x} in {what_a} but {y} in {what_b}"))
+}
+
+/// What a run finds in its `--out` directory.
+enum Found {
+    /// Nothing, or an empty directory: a fresh start.
+    Nothing,
+    /// The same run, stopped before it finished (its manifest).
+    Unfinished(Manifest),
+    /// The same run, complete.
+    Complete,
+}
+
+/// Checks `dir` before a run writes anything: it must not exist, be empty, or (with `resume`) hold
+/// the same run (experiment, shard, configuration), or (with `force`) its old results are
+/// removed (the files its manifest lists, its jobs and the manifest).
+fn inspect(dir: &Path, manifest: &Manifest, config: &str, force: bool, resume: bool) -> Result<Found, CliError> {
+    let invalid = |what: String| CliError::Invalid(format!("invalid value for `--out`: {} ({what})", dir.display()));
+    if dir.exists() && !dir.is_dir() {
+        return Err(invalid("it is not a directory".into()));
+    }
+    let empty = match std::fs::read_dir(dir) {
+        Ok(mut entries) => entries.next().is_none(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => true,
+        Err(e) => return Err(invalid(format!("cannot read it: {e}"))),
+    };
+    if empty {
+        return Ok(Found::Nothing);
+    }
+    let old = Manifest::read(dir).map_err(invalid)?;
+    if resume {
+        let old = old.ok_or_else(|| invalid(format!("it is not empty and has no {MANIFEST_FILE}, so it holds no run to resume")))?;
+        let mismatch = |what: &str, was: String, now: String| {
+            invalid(format!("it holds another run: its {what} is {was}, this run's is {now}; give another --out, or --force to replace it"))
+        };
+        if old.experiment != manifest.experiment {
+            return Err(mismatch("experiment", old.experiment, manifest.experiment.clone()));
+        }
+        if old.shard != manifest.shard {
+            let show = |s: Shard| format!("shard {}/{}", s.index, s.count);
+            return Err(mismatch("shard", show(old.shard), show(manifest.shard)));
+        }
+        if old.config_digest != manifest.config_digest {
+            let stored = std::fs::read_to_string(dir.join("config.toml")).unwrap_or_default();
+            let why = config_difference(&stored, "the directory", config, "this run")
+                .unwrap_or_else(|| "its config.toml differs from its manifest".to_string());
+            return Err(invalid(format!("it holds another run: {why}; give another --out, or --force to replace it")));
+        }
+        return Ok(if old.complete { Found::Complete } else { Found::Unfinished(old) });
+    }
+    if !force {
+        return Err(invalid(
+            "it exists and is not empty; give --force to replace its results, or --resume to continue the run it holds".into(),
+        ));
+    }
+    if let Some(old) = old {
+        let remove = |p: PathBuf| match std::fs::remove_file(&p) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(CliError::Failed(format!("cannot remove {}: {e}", p.display()))),
+            _ => Ok(()),
+        };
+        for name in old.files.keys().filter(|n| !n.contains('/') && !n.starts_with('.')) {
+            remove(dir.join(name))?;
+        }
+        remove_jobs(dir)?;
+        remove(dir.join(MANIFEST_FILE))?;
+    }
+    Ok(Found::Nothing)
+}
+
+fn remove_jobs(dir: &Path) -> Result<(), CliError> {
+    match std::fs::remove_dir_all(dir.join(JOBS_DIR)) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            Err(CliError::Failed(format!("cannot remove {}: {e}", dir.join(JOBS_DIR).display())))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// How the rows of one job are kept under `jobs/`: `trials.csv` columns of the experiment.
+pub struct JobFormat {
+    /// The measurement's metric names.
+    pub names: Vec<&'static str>,
+    /// The number of candidates (J columns).
+    pub candidates: usize,
+}
+
+/// A run's output directory while the run goes: its manifest, and the finished jobs under
+/// `jobs/` (the run's [`JobStore`]).
+pub struct RunDir {
+    out: OutputDir,
+    manifest: Mutex<Manifest>,
+    format: Option<JobFormat>,
+    config: String,
+}
+
+/// What [`RunDir::open`] finds.
+pub enum Opened {
+    /// The run goes on in this directory.
+    Run(RunDir),
+    /// `--resume` found the same run complete: nothing to do.
+    Complete,
+}
+
+impl RunDir {
+    /// Claims `dir` for the run `info` of `config` that holds `jobs` of `shard`, after every input
+    /// was validated: refuses a non-empty directory unless `force` (its old results are removed)
+    /// or `resume` (it must hold the same run; its finished jobs are kept), then writes
+    /// `config.toml` and an incomplete manifest. `format` says how jobs are kept (`None`: the run
+    /// has no jobs to keep).
+    pub fn open<C: Serialize>(
+        dir: &Path,
+        info: &RunInfo,
+        config: &C,
+        shard: Shard,
+        jobs: Vec<usize>,
+        format: Option<JobFormat>,
+        force: bool,
+        resume: bool,
+    ) -> Result<Opened, CliError> {
+        let config = config_toml(config)?;
+        let mut manifest = Manifest {
+            experiment: info.experiment.to_string(),
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            config_digest: digest(config.as_bytes()),
+            shard,
+            jobs,
+            complete: false,
+            files: BTreeMap::new(),
+            timing: Timing { threads: info.threads, ..Timing::default() },
+        };
+        match inspect(dir, &manifest, &config, force, resume)? {
+            Found::Complete => {
+                if !info.quiet {
+                    eprintln!("{}: {} is already complete; nothing to resume", info.experiment, dir.display());
+                }
+                return Ok(Opened::Complete);
+            }
+            Found::Unfinished(old) => manifest.timing.job_seconds = old.timing.job_seconds,
+            Found::Nothing => {}
+        }
+        let io = |e: std::io::Error| CliError::Failed(format!("cannot write results to {}: {e}", dir.display()));
+        let out = OutputDir::create(dir).map_err(io)?;
+        if format.is_some() {
+            std::fs::create_dir_all(dir.join(JOBS_DIR)).map_err(io)?;
+        }
+        remove_temporaries(dir);
+        remove_temporaries(&dir.join(JOBS_DIR));
+        manifest.timing.job_seconds.retain(|id, _| dir.join(JOBS_DIR).join(format!("{id}.csv")).exists());
+        out.write("config.toml", config.as_bytes()).map_err(io)?;
+        out.write(MANIFEST_FILE, &manifest.json()).map_err(io)?;
+        Ok(Opened::Run(RunDir { out, manifest: Mutex::new(manifest), format, config }))
+    }
+
+    /// The directory.
+    pub fn path(&self) -> &Path {
+        self.out.path()
+    }
+
+    fn job_path(&self, job: &Job) -> PathBuf {
+        self.out.path().join(JOBS_DIR).join(format!("{}.csv", job.id))
+    }
+
+    /// Writes `files` and `summary.json` (the summary extends `info`'s header), then the complete
+    /// manifest, then removes `jobs/`; prints where they went.
+    pub fn finish(self, info: &RunInfo, files: &[(String, Vec<u8>)], summary: Option<&serde_json::Value>) -> Result<(), CliError> {
+        let dir = self.out.path().to_path_buf();
+        let io = |e: std::io::Error| CliError::Failed(format!("cannot write results to {}: {e}", dir.display()));
+        let mut manifest = self.manifest.into_inner().expect("no job panicked while holding the manifest");
+        let mut written: Vec<(String, Vec<u8>)> = files.to_vec();
+        if let Some(extra) = summary {
+            let mut all = info.header();
+            if let (Some(all), Some(extra)) = (all.as_object_mut(), extra.as_object()) {
+                all.extend(extra.clone());
+            }
+            let json = serde_json::to_string_pretty(&all).expect("JSON of plain values");
+            written.push(("summary.json".to_string(), format!("{json}\n").into_bytes()));
+        }
+        for (name, contents) in &written {
+            self.out.write(name, contents).map_err(io)?;
+        }
+        written.push(("config.toml".to_string(), self.config.into_bytes()));
+        manifest.files = written.iter().map(|(n, c)| (n.clone(), FileEntry::of(n, c))).collect();
+        manifest.complete = true;
+        manifest.timing.wall_time_s = info.started.elapsed().as_secs_f64();
+        self.out.write(MANIFEST_FILE, &manifest.json()).map_err(io)?;
+        remove_jobs(&dir)?;
+        if !info.quiet {
+            let what = if manifest.shard == Shard::ALL {
+                String::new()
+            } else {
+                format!("shard {}/{} ", manifest.shard.index, manifest.shard.count)
+            };
+            eprintln!("{}: wrote {what}{} in {:.2} s", info.experiment, dir.display(), info.started.elapsed().as_secs_f64());
+        }
+        Ok(())
+    }
+}
+
+/// Removes the temporary files an interrupted atomic write left in `dir`.
+fn remove_temporaries(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for entry in entries.filter_map(Result::ok) {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') && name.contains(".tmp-") {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+}
+
+impl JobStore for RunDir {
+    fn finished(&self, job: &Job) -> Option<Vec<TrialRow>> {
+        let format = self.format.as_ref()?;
+        let table = crate::report::files::Table::read(&self.job_path(job)).ok()?;
+        let rows = parse_trial_table(&table, &format.names, format.candidates).ok()?;
+        let ours = rows.iter().enumerate().all(|(i, r)| {
+            (r.point, r.trial, r.strategy, r.iteration) == (job.point, job.trial, job.strategy, i)
+        });
+        (ours && !rows.is_empty()).then_some(rows)
+    }
+
+    fn record(&self, job: &Job, rows: &[TrialRow], seconds: f64) -> Result<(), String> {
+        let Some(format) = &self.format else { return Ok(()) };
+        let csv = trial_table(rows, &format.names, format.candidates, true).to_csv();
+        let path = self.job_path(job);
+        crate::report::files::write_atomic(&path, csv.as_bytes()).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        let mut manifest = self.manifest.lock().map_err(|_| "a job panicked while holding the manifest".to_string())?;
+        manifest.timing.job_seconds.insert(job.id, seconds);
+        self.out.write(MANIFEST_FILE, &manifest.json()).map_err(|e| format!("cannot write {MANIFEST_FILE}: {e}"))
+    }
+}
+
+impl RunDir {
+    /// Claims `dir` for a run that keeps no jobs and cannot resume (the chain walk, a merge): as
+    /// [`RunDir::open`] without `resume`.
+    pub fn fresh<C: Serialize>(dir: &Path, info: &RunInfo, config: &C, jobs: Vec<usize>, force: bool) -> Result<RunDir, CliError> {
+        match RunDir::open(dir, info, config, Shard::ALL, jobs, None, force, false)? {
+            Opened::Run(run) => Ok(run),
+            Opened::Complete => unreachable!("only --resume finds a complete run"),
+        }
+    }
+}

@@ -1,8 +1,10 @@
 //! The shared runner of the policy-iteration experiments (Figures 4 and 6, and batting sweeps):
 //! every (grid point, trial, strategy) is one job of docs/method.md §1.7's loop on common random numbers,
 //! measured after every iteration by test episodes. Jobs run in parallel and come back in job
-//! order, so results do not depend on the thread count; a shard runs every N-th job, and the
-//! tables are a pure function of the per-trial rows, so merged shards equal the unsharded run.
+//! order, so results do not depend on the thread count; a shard runs every N-th trial (all the
+//! strategies of a trial together, so every shard gets the same mix of cheap and costly jobs), a
+//! [`JobStore`] keeps each finished job so an interrupted run can resume, and the tables are a
+//! pure function of the per-trial rows, so merged or resumed runs equal the uninterrupted one.
 
 use std::sync::Arc;
 
@@ -31,9 +33,59 @@ impl Shard {
     /// The whole run.
     pub const ALL: Shard = Shard { index: 1, count: 1 };
 
-    /// True when job `job` belongs to this shard (jobs are dealt round-robin).
-    pub fn owns(&self, job: usize) -> bool {
-        job % self.count == self.index - 1
+    /// True when `job` belongs to this shard. Trials are dealt round-robin over (point × trial),
+    /// point-major, with all the strategies of a trial in one shard: every shard holds the same
+    /// mix of strategies (AL costs several fixed-strategy jobs), and when N divides the trials,
+    /// the same number of trials of every point.
+    pub fn owns(&self, job: &Job, trials: usize) -> bool {
+        (job.point * trials + job.trial) % self.count == self.index - 1
+    }
+}
+
+/// One job: a strategy's whole run of one trial at one grid point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Job {
+    /// Its position in the whole run's job order (point, trial, strategy), whatever the shard.
+    pub id: usize,
+    /// Grid point index.
+    pub point: usize,
+    /// Trial index.
+    pub trial: usize,
+    /// The strategy.
+    pub strategy: Strategy,
+}
+
+/// The jobs of `shard`, in job order, for `trials` trials at points running `strategies[p]`.
+pub fn shard_jobs(strategies: &[Vec<Strategy>], trials: usize, shard: Shard) -> Vec<Job> {
+    let mut jobs = Vec::new();
+    for (point, list) in strategies.iter().enumerate() {
+        for trial in 0..trials {
+            for &strategy in list {
+                jobs.push(Job { id: jobs.len(), point, trial, strategy });
+            }
+        }
+    }
+    jobs.retain(|j| shard.owns(j, trials));
+    jobs
+}
+
+/// Where the jobs of a run are kept as they finish, so an interrupted run can resume.
+pub trait JobStore: Sync {
+    /// The rows of `job` if an earlier attempt finished it.
+    fn finished(&self, job: &Job) -> Option<Vec<TrialRow>>;
+    /// Keeps the rows of `job`, which took `seconds` of wall time.
+    fn record(&self, job: &Job, rows: &[TrialRow], seconds: f64) -> Result<(), String>;
+}
+
+/// A store that keeps nothing: every job runs.
+pub struct NoStore;
+
+impl JobStore for NoStore {
+    fn finished(&self, _: &Job) -> Option<Vec<TrialRow>> {
+        None
+    }
+    fn record(&self, _: &Job, _: &[TrialRow], _: f64) -> Result<(), String> {
+        Ok(())
     }
 }
 
@@ -119,43 +171,39 @@ pub struct TrialRow {
     pub physics_time: std::time::Duration,
 }
 
-/// Runs every job of `shard` (`trials` trials × every strategy at every point), ticking
-/// `progress` once per job.
+/// Runs every job of `shard` (`trials` trials × every strategy at every point) that `store` has
+/// not finished yet, records each as it finishes, and ticks `progress` once per job; the rows
+/// come back in job order. Fails with the store's first error.
 pub fn run_jobs<E: Environment + 'static>(
     points: &[Point<E>],
     seed: u64,
     trials: usize,
     shard: Shard,
+    store: &dyn JobStore,
     progress: &Progress,
-) -> Vec<TrialRow>
+) -> Result<Vec<TrialRow>, String>
 where
     E::State: 'static,
 {
-    let jobs: Vec<(usize, usize, Strategy)> = points
-        .iter()
-        .enumerate()
-        .flat_map(|(p, point)| (0..trials).flat_map(move |t| point.strategies.iter().map(move |&s| (p, t, s))))
-        .enumerate()
-        .filter(|(j, _)| shard.owns(*j))
-        .map(|(_, job)| job)
-        .collect();
-    jobs.par_iter()
-        .map(|&(p, t, s)| {
-            let rows = run_job(&points[p], seed, p, t, s);
+    let strategies: Vec<Vec<Strategy>> = points.iter().map(|p| p.strategies.clone()).collect();
+    let jobs = shard_jobs(&strategies, trials, shard);
+    let per_job = jobs
+        .par_iter()
+        .map(|job| {
+            let rows = match store.finished(job) {
+                Some(rows) => rows,
+                None => {
+                    let started = std::time::Instant::now();
+                    let rows = run_job(&points[job.point], seed, job.point, job.trial, job.strategy);
+                    store.record(job, &rows, started.elapsed().as_secs_f64())?;
+                    rows
+                }
+            };
             progress.tick();
-            rows
+            Ok(rows)
         })
-        .collect::<Vec<_>>()
-        .into_iter()
-        .flatten()
-        .collect()
-}
-
-/// The number of jobs of `trials` trials at points running `strategies_per_point` strategies,
-/// in one shard.
-pub fn job_count(strategies_per_point: &[usize], trials: usize, shard: Shard) -> usize {
-    let total: usize = strategies_per_point.iter().map(|k| k * trials).sum();
-    (0..total).filter(|j| shard.owns(*j)).count()
+        .collect::<Result<Vec<_>, String>>()?;
+    Ok(per_job.into_iter().flatten().collect())
 }
 
 fn run_job<E: Environment + 'static>(

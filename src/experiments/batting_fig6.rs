@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::api_runner::{
-    policy_table, rollout_summary, run_jobs, single_point_output, FigureSpec, GreedyRollout, Measurement, Point, Shard,
+    policy_table, rollout_summary, run_jobs, single_point_output, FigureSpec, GreedyRollout, JobStore, Measurement, Point, Shard,
     TrialRow,
 };
 use super::batting_basis::BasisConfig;
@@ -253,9 +253,10 @@ pub fn figure(references: &References) -> FigureSpec {
     }
 }
 
-/// Runs `shard` of the experiment on the current rayon pool and returns its per-trial rows.
-pub fn run_rows(cfg: &Fig6Config, shard: Shard, progress: &Progress) -> Vec<TrialRow> {
-    run_jobs(&[cfg.point()], cfg.seed, cfg.trials, shard, progress)
+/// Runs the jobs of `shard` that `store` has not finished on the current rayon pool and returns
+/// the shard's per-trial rows.
+pub fn run_rows(cfg: &Fig6Config, shard: Shard, store: &dyn JobStore, progress: &Progress) -> Result<Vec<TrialRow>, String> {
+    run_jobs(&[cfg.point()], cfg.seed, cfg.trials, shard, store, progress)
 }
 
 /// The files of a whole run from its rows (also used to merge shards): those of every

@@ -7,7 +7,7 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::api_runner::{point_curves, policy_table, run_jobs, totals, trial_table, Shard, TrialRow};
+use super::api_runner::{point_curves, policy_table, run_jobs, totals, trial_table, JobStore, Shard, TrialRow};
 use super::batting_fig6::{Fig6Config, References, METRICS};
 use super::keys::{self, KeyError};
 use super::validate::ConfigError;
@@ -189,10 +189,17 @@ impl SweepConfig {
     }
 }
 
-/// Runs `shard` of the sweep (points from [`SweepConfig::configs`]) and returns its rows.
-pub fn run_rows(cfg: &SweepConfig, points: &[Fig6Config], shard: Shard, progress: &Progress) -> Vec<TrialRow> {
+/// Runs the jobs of `shard` of the sweep (points from [`SweepConfig::configs`]) that `store` has
+/// not finished and returns the shard's rows.
+pub fn run_rows(
+    cfg: &SweepConfig,
+    points: &[Fig6Config],
+    shard: Shard,
+    store: &dyn JobStore,
+    progress: &Progress,
+) -> Result<Vec<TrialRow>, String> {
     let points: Vec<_> = points.iter().map(Fig6Config::point).collect();
-    run_jobs(&points, cfg.base.seed, cfg.base.trials, shard, progress)
+    run_jobs(&points, cfg.base.seed, cfg.base.trials, shard, store, progress)
 }
 
 /// Per trial, the final-iteration performance of `strategy` at `point` (and at iteration 1).

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use super::api_runner::{run_jobs, single_point_output, FigureSpec, Measurement, Point, Shard};
+use super::api_runner::{run_jobs, single_point_output, FigureSpec, Measurement, NoStore, Point, Shard};
 use super::validate::{self, InvalidParameter};
 use super::RunOutput;
 use crate::environments::chain_walk::{ChainBasis, ChainModel, ChainWalk, FailedMove, LEFT, NUM_ACTIONS, RIGHT};
@@ -145,6 +145,6 @@ pub fn run(cfg: &Fig4Config, progress: &Progress) -> RunOutput {
             rollout: None,
         },
     };
-    let rows = run_jobs(&[point], cfg.seed, cfg.trials, Shard::ALL, progress);
+    let rows = run_jobs(&[point], cfg.seed, cfg.trials, Shard::ALL, &NoStore, progress).expect("a store that keeps nothing never fails");
     single_point_output(&rows, &METRICS, cfg.candidates.len(), &Strategy::paper(cfg.candidates.len()), &figure())
 }

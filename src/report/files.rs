@@ -61,6 +61,13 @@ pub fn num(x: f64) -> String {
     format!("{x}")
 }
 
+/// A file's digest for the manifest of its directory: FNV-1a over its bytes (64 bits, hex). It
+/// catches truncation and accidental edits; it is not a defence against a forger.
+pub fn digest(bytes: &[u8]) -> String {
+    let hash = bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3));
+    format!("fnv1a64:{hash:016x}")
+}
+
 /// Writes `contents` to `path` atomically.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
@@ -99,5 +106,16 @@ impl OutputDir {
     pub fn write(&self, name: &str, contents: &[u8]) -> std::io::Result<()> {
         write_atomic(&self.dir.join(name), contents)
     }
+}
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_digest_is_fnv1a_and_changes_when_a_file_is_cut() {
+        assert_eq!(digest(b""), "fnv1a64:cbf29ce484222325");
+        assert_eq!(digest(b"a"), "fnv1a64:af63dc4c8601ec8c");
+        assert_ne!(digest(b"h\n1\n2\n"), digest(b"h\n1\n"));
+    }
 }
