@@ -20,7 +20,7 @@ build: deps
 
 ## run: the main job, the paper-scale batting reproduction (Figure 6) into results/batting-fig6
 run: build
-	$(BIN) batting fig6 --out results/batting-fig6
+	$(BIN) batting fig6 --out results/batting-fig6 --force
 
 ## test: the whole test suite
 test: deps
@@ -34,9 +34,9 @@ bench: build
 ## results: regenerate every stored result (CI-scale regression files and paper-scale runs)
 results: build
 	$(BIN) regress --update
-	$(BIN) chain fig23 --out results/chain-fig23
-	$(BIN) chain fig4 --out results/chain-fig4
-	$(BIN) batting fig6 --out results/batting-fig6
+	$(BIN) chain fig23 --out results/chain-fig23 --force
+	$(BIN) chain fig4 --out results/chain-fig4 --force
+	$(BIN) batting fig6 --out results/batting-fig6 --force
 
 ## study: the batting study of docs/batting-study.md (every run of studies/batting/run.sh) into results/studies/batting
 study: build

@@ -15,6 +15,9 @@ use crate::physics::scene_config::SceneConfig;
 /// Decision steps per batting episode (docs/batting-scene.md §3: N = 12).
 const EPISODE_STEPS: usize = 12;
 
+/// The most episodes `batting bench` runs.
+const MAX_BENCH_EPISODES: usize = 10_000_000;
+
 /// Draw every this many sub-steps' arm pose in the SVG.
 const SVG_POSE_EVERY: usize = 5;
 
@@ -52,22 +55,23 @@ pub struct CeilingArgs {
     /// Print the best sequences as JSON.
     #[arg(long)]
     json: bool,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    /// Worker threads, 1 to 1024 (default: all cores).
+    #[arg(long, value_parser = super::output::parse_threads, allow_negative_numbers = true)]
     threads: Option<u64>,
 }
 
 /// `activepi batting simulate`.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
-    /// 12 comma-separated actions, each 1 (a1 = (50, −35) N·m) or 2 (a2 = (−50, 10) N·m).
+    /// 12 comma-separated actions, each 1 (a1 = (50, −35) N·m) or 2 (a2 = (−50, 10) N·m);
+    /// required unless `--set list` asks for the keys.
     #[arg(long)]
-    actions: String,
+    actions: Option<String>,
     /// Torque noise δ: `zero`, a seed (u64, the episode stream of that seed), or a file of
     /// 12 lines `δ1 δ2`.
     #[arg(long, default_value = "zero")]
     noise: String,
-    /// Sets a scene parameter (repeatable); `--set list` is refused with the list of keys.
+    /// Sets a scene parameter (repeatable); `--set list` prints the keys.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
     /// Print every decision step, the hit, the landing and the carry as JSON.
@@ -81,8 +85,8 @@ pub struct SimulateArgs {
 /// `activepi batting bench`.
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// Episodes per run (each run: serial, then all cores).
-    #[arg(long, default_value_t = 2000)]
+    /// Episodes per run (each run: serial, then all cores), 1 to 10^7.
+    #[arg(long, default_value_t = 2000, allow_negative_numbers = true)]
     episodes: usize,
     /// Sets a scene parameter (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -174,8 +178,25 @@ fn parse_noise(text: &str) -> Result<Noise, CliError> {
     Ok(Noise::Given(deltas))
 }
 
+/// True when `--set list` asks for the keys; prints `keys`, one a line.
+pub fn lists_keys(sets: &[String], keys: &[impl AsRef<str>]) -> bool {
+    let asked = sets.iter().any(|s| s.trim() == "list");
+    if asked {
+        for key in keys {
+            println!("{}", key.as_ref());
+        }
+    }
+    asked
+}
+
 fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
-    let actions = parse_actions(&args.actions)?;
+    if lists_keys(&args.set, &SceneConfig::keys()) {
+        return Ok(());
+    }
+    let text = args.actions.as_deref().ok_or_else(|| {
+        CliError::Invalid(format!("--actions: required: {EPISODE_STEPS} comma-separated actions, each 1 or 2 (e.g. 2,2,2,2,1,1,1,1,1,1,1,1)"))
+    })?;
+    let actions = parse_actions(text)?;
     let noise = parse_noise(&args.noise)?;
     let config = scene_config(&args.set)?;
     if let Some(svg) = &args.svg {
@@ -195,7 +216,7 @@ fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
         print_summary(&r);
     }
     if let Some(svg) = &args.svg {
-        write_atomically(svg, &top_view_svg(&r, &config, &args.actions))?;
+        write_atomically(svg, &top_view_svg(&r, &config, text))?;
     }
     Ok(())
 }
@@ -325,8 +346,11 @@ fn top_view_svg(r: &Replay, config: &SceneConfig, actions: &str) -> String {
 }
 
 fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
-    if args.episodes == 0 {
-        return Err(CliError::Invalid("--episodes 0: allowed 1 or more".to_string()));
+    if lists_keys(&args.set, &SceneConfig::keys()) {
+        return Ok(());
+    }
+    if !(1..=MAX_BENCH_EPISODES).contains(&args.episodes) {
+        return Err(CliError::Invalid(format!("--episodes {}: allowed 1 to {MAX_BENCH_EPISODES}", args.episodes)));
     }
     let config = scene_config(&args.set)?;
     let report = bench(&config, args.episodes, EPISODE_STEPS).map_err(|e| CliError::Invalid(e.to_string()))?;
@@ -382,6 +406,9 @@ fn print_run(pre_hit: PreHit, run: &BenchRun) {
 }
 
 fn run_ceiling(args: &CeilingArgs) -> Result<(), CliError> {
+    if lists_keys(&args.set, &SceneConfig::keys()) {
+        return Ok(());
+    }
     if !(1..=MAX_CEILING_STEPS).contains(&args.steps) {
         return Err(CliError::Invalid(format!(
             "invalid value for `--steps`: {} (allowed: an integer in 1..={MAX_CEILING_STEPS})",

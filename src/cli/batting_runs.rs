@@ -37,7 +37,7 @@ pub struct BattingRunFlags {
     strategies: Option<Vec<Strategy>>,
     /// Run only shard I of N (1 <= I <= N): every N-th trial, all its strategies;
     /// `activepi merge` combines the shards.
-    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    #[arg(long, value_name = "I/N", value_parser = parse_shard, allow_hyphen_values = true)]
     shard: Option<Shard>,
     /// Continue the run that `--out` holds: keep its finished jobs and run only the missing ones
     /// (an empty or missing `--out` starts the run).
@@ -52,7 +52,7 @@ pub struct BattingRunFlags {
 pub struct Fig6Args {
     /// Sets any numeric value of the run's `config.toml` by its dotted key (repeatable):
     /// `--set ball.distance=0.9` (scene keys may drop `scene.`), `--set episodes=50`,
-    /// `--set basis.sigma=1.5`, `--set candidates.1.mu=0.5`; `--set list` lists the keys.
+    /// `--set basis.sigma=1.5`, `--set candidates.1.mu=0.5`; `--set list` prints the keys.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
     #[command(flatten)]
@@ -104,7 +104,7 @@ fn resolve(base: Fig6Config, common: &BattingRunFlags) -> Fig6Config {
     cfg
 }
 
-/// `cfg` with every `--set KEY=VALUE` applied (`--set list` is refused with every key).
+/// `cfg` with every `--set KEY=VALUE` applied.
 fn apply_sets(mut cfg: Fig6Config, sets: &[String]) -> Result<Fig6Config, CliError> {
     for kv in sets {
         let invalid = |e: String| CliError::Invalid(format!("--set {kv}: {e}"));
@@ -153,7 +153,11 @@ fn run_batting<C: serde::Serialize>(
 pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     let started = Instant::now();
     let common = &args.common;
-    let cfg = apply_sets(resolve(load(&common.run)?, common), &args.set)?;
+    let base = resolve(load(&common.run)?, common);
+    if super::batting::lists_keys(&args.set, &keys::numeric_keys(&base)) {
+        return Ok(());
+    }
+    let cfg = apply_sets(base, &args.set)?;
     cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
     let out = common.run.out.clone().unwrap_or_else(|| PathBuf::from("results/batting-fig6"));
     let shard = common.shard.unwrap_or(Shard::ALL);
@@ -180,6 +184,9 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
         None => SweepConfig { base: Fig6Config::default(), axes: Vec::new() },
     };
     let base = resolve(file.base, common);
+    if super::batting::lists_keys(&args.set, &keys::numeric_keys(&base)) {
+        return Ok(());
+    }
     base.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
     let given = args
         .set

@@ -21,7 +21,7 @@ use crate::report::progress::Progress;
 #[derive(Debug, Args)]
 pub struct BenchArgs {
     /// Runs of each chain experiment (>= 1).
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000), allow_negative_numbers = true)]
     repeats: u64,
     /// Also run Figure 6 at paper scale once (about a minute or more) and relate its wall time
     /// to the physics floor: ODE steps × the single-step cost measured just before ÷ cores.

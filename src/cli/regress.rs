@@ -1,7 +1,7 @@
 //! `activepi regress [--update]`: reruns the CI-scale suite and compares it with the files stored
 //! under `results/ci/` to 1e-9 relative; `--update` regenerates them.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 
@@ -15,22 +15,43 @@ pub struct RegressArgs {
     /// Rewrite the stored files from this run instead of comparing.
     #[arg(long)]
     update: bool,
-    /// Directory of the stored CI-scale results.
-    #[arg(long, value_name = "DIR", default_value = "results/ci")]
-    dir: PathBuf,
+    /// Directory of the stored CI-scale results (default: `results/ci` under the current
+    /// directory, else under the source tree this binary was built from).
+    #[arg(long, visible_alias = "dir", value_name = "DIR")]
+    results: Option<PathBuf>,
+}
+
+/// The stored results `regress` compares with: `--results`, else `results/ci` here, else in the
+/// source tree the binary was built from.
+fn results_dir(given: Option<PathBuf>, update: bool) -> Result<PathBuf, CliError> {
+    if let Some(dir) = given {
+        if !update && !dir.is_dir() {
+            return Err(CliError::Invalid(format!("invalid value for `--results`: {} is not a directory of stored CI-scale results", dir.display())));
+        }
+        return Ok(dir);
+    }
+    let here = PathBuf::from("results/ci");
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/ci");
+    [here.clone(), source].into_iter().find(|d| d.is_dir()).or(update.then_some(here)).ok_or_else(|| {
+        CliError::Invalid(format!(
+            "invalid value for `--results`: none given and no results/ci here ({}) or in the source tree; run from the repository root or give --results DIR",
+            std::env::current_dir().map(|d| d.display().to_string()).unwrap_or_default()
+        ))
+    })
 }
 
 /// Runs `activepi regress`.
 pub fn run(args: RegressArgs) -> Result<(), CliError> {
+    let dir = results_dir(args.results, args.update)?;
     let runs = run_suite();
     if args.update {
-        store(&args.dir, &runs).map_err(|e| CliError::Failed(format!("cannot write {}: {e}", args.dir.display())))?;
-        eprintln!("regress: stored {} CI-scale runs under {}", runs.len(), args.dir.display());
+        store(&dir, &runs).map_err(|e| CliError::Failed(format!("cannot write {}: {e}", dir.display())))?;
+        eprintln!("regress: stored {} CI-scale runs under {}", runs.len(), dir.display());
         return Ok(());
     }
-    let differences = compare(&args.dir, &runs).map_err(CliError::Failed)?;
+    let differences = compare(&dir, &runs).map_err(CliError::Failed)?;
     if differences.is_empty() {
-        eprintln!("regress: {} CI-scale runs match {} to {TOLERANCE:e} relative", runs.len(), args.dir.display());
+        eprintln!("regress: {} CI-scale runs match {} to {TOLERANCE:e} relative", runs.len(), dir.display());
         return Ok(());
     }
     Err(CliError::Failed(format!(

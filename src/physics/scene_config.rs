@@ -25,6 +25,9 @@ pub enum SceneError {
     /// A key that names no parameter.
     #[error("unknown scene parameter {key:?}; valid keys: {valid}")]
     UnknownKey { key: String, valid: String },
+    /// Two bodies that overlap at the initial pose (`keys`: the values that place them).
+    #[error("the {what} overlap at rest ({keys}): {gap} m apart where they need at least {needed} m; move them apart")]
+    Overlap { what: String, keys: String, gap: f64, needed: f64 },
 }
 
 /// World settings (docs/batting-scene.md §3.1 "world").
@@ -450,8 +453,79 @@ impl SceneConfig {
                 });
             }
         }
+        self.check_clearance()
+    }
+
+    /// Refuses a scene whose bodies overlap at the initial pose: the ball or the pin inside link 1
+    /// or link 2, or a link inside the ground (the ball rests on the pin, which stands on the
+    /// ground, so those pairs touch by construction).
+    fn check_clearance(&self) -> Result<(), SceneError> {
+        let (z, phi1, phi2) = (self.arm.height, self.arm.phi1, self.arm.phi2);
+        let (l1, l2) = (&self.link1, &self.link2);
+        let elbow = [l1.length * phi1.cos(), l1.length * phi1.sin(), z];
+        let links = [("link1", l1, [0.0, 0.0, z], phi1), ("link2", l2, elbow, phi1 + phi2)];
+        let (r, beta) = (self.ball.distance, self.ball.angle);
+        let (x, y) = (r * beta.cos(), r * beta.sin());
+        let ball = [x, y, self.pin.height + self.ball.radius];
+        let pin_half = [self.pin.width / 2.0, self.pin.depth / 2.0, self.pin.height / 2.0];
+        let pin_centre = [x, y, self.pin.height / 2.0];
+        let placement = format!("ball.distance = {r}, ball.angle = {beta}, pin.height = {}", self.pin.height);
+        for (name, link, start, theta) in links {
+            let (s, c) = theta.sin_cos();
+            let axis = |t: f64| {
+                let d = link.radius + t * (link.length - 2.0 * link.radius);
+                [start[0] + d * c, start[1] + d * s, start[2]]
+            };
+            let pose = format!("arm.height = {z}, arm.phi1 = {phi1}, arm.phi2 = {phi2}, {name}.length = {}, {name}.radius = {}", link.length, link.radius);
+            let ball_gap = min_along(|t| distance(axis(t), ball));
+            if ball_gap < link.radius + self.ball.radius {
+                return Err(SceneError::Overlap {
+                    what: format!("ball and {name}"),
+                    keys: format!("{placement}, ball.radius = {}, {pose}", self.ball.radius),
+                    gap: ball_gap,
+                    needed: link.radius + self.ball.radius,
+                });
+            }
+            let pin_gap = min_along(|t| box_distance(axis(t), pin_centre, pin_half));
+            if pin_gap < link.radius {
+                return Err(SceneError::Overlap {
+                    what: format!("pin and {name}"),
+                    keys: format!("{placement}, pin.width = {}, pin.depth = {}, {pose}", self.pin.width, self.pin.depth),
+                    gap: pin_gap,
+                    needed: link.radius,
+                });
+            }
+            if z < link.radius {
+                return Err(SceneError::Overlap { what: format!("ground and {name}"), keys: pose, gap: z, needed: link.radius });
+            }
+        }
         Ok(())
     }
+}
+
+/// The minimum of a convex function of t over [0, 1] (golden-section search; distances from a
+/// segment to a ball or a box are convex along it).
+fn min_along(f: impl Fn(f64) -> f64) -> f64 {
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut a, mut b) = (0.0, 1.0);
+    for _ in 0..80 {
+        let (c, d) = (b - g * (b - a), a + g * (b - a));
+        if f(c) < f(d) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    f(0.0).min(f(1.0)).min(f((a + b) / 2.0))
+}
+
+fn distance(p: [f64; 3], q: [f64; 3]) -> f64 {
+    (0..3).map(|i| (p[i] - q[i]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// Distance from `p` to the axis-aligned box of `centre` and half-sides `half` (0 inside).
+fn box_distance(p: [f64; 3], centre: [f64; 3], half: [f64; 3]) -> f64 {
+    (0..3).map(|i| ((p[i] - centre[i]).abs() - half[i]).max(0.0).powi(2)).sum::<f64>().sqrt()
 }
 
 fn check(key: &str, x: f64, allowed: Allowed) -> Result<(), SceneError> {

@@ -19,7 +19,7 @@ study() {
     shift
     if [ ${#SELECTED[@]} -eq 0 ] || [[ " ${SELECTED[*]} " == *" $name "* ]]; then
         echo "== $name: activepi $*" >&2
-        "$BIN" "$@" --out "$OUT/$name" --quiet
+        "$BIN" "$@" --out "$OUT/$name" --force --quiet
     fi
 }
 SELECTED=("$@")
