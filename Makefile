@@ -4,7 +4,7 @@ DEBIAN_PACKAGES := libode-dev libclang-dev pkg-config libfontconfig1-dev libfree
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/activepi
 
-.PHONY: deps build run test bench results study
+.PHONY: deps build run test slurm-test bench results study
 
 ## deps: install the Debian packages the build needs, only when some are missing
 deps:
@@ -25,6 +25,11 @@ run: build
 ## test: the whole test suite
 test: deps
 	cargo test --locked
+
+## slurm-test: the README's Slurm recipe (job array, SIGKILL, requeue with --resume, merge) on a one-node cluster started here
+slurm-test: deps
+	cargo build --locked
+	tests/slurm/run.sh
 
 ## bench: wall-time benchmark of the paper-scale experiments, physics included
 bench: build

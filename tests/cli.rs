@@ -191,3 +191,104 @@ fn a_runs_resolved_config_toml_reproduces_it_through_config() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(read(&stored, "sweep.csv") == read(&sweep, "sweep.csv"), "the sweep rerun from its config.toml differs");
 }
+
+/// A tiny batting run's arguments.
+const TINY: [&str; 9] = ["--trials", "4", "--iterations", "2", "--criterion-repeats", "1", "--test-episodes", "2", "--quiet"];
+
+#[test]
+fn a_run_killed_by_sigkill_and_resumed_writes_the_files_of_an_uninterrupted_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = |name: &str| tmp.path().join(name);
+    let args = |out: &Path, extra: &[&str]| {
+        let mut a = vec!["batting", "sweep", "--set", "ball.angle=0.05,0.1", "--threads", "1"];
+        a.extend(TINY);
+        a.extend(extra);
+        a.extend(["--out", out.to_str().unwrap()]);
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let whole = dir("whole");
+    assert!(activepi(&args(&whole, &[]).iter().map(String::as_str).collect::<Vec<_>>()).status.success());
+    let killed = dir("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_activepi")).args(args(&killed, &[])).spawn().unwrap();
+    let jobs = killed.join("jobs");
+    while std::fs::read_dir(&jobs).map_or(0, |d| d.filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".csv")).count()) < 3 {
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before it could be killed");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let manifest: serde_json::Value = serde_json::from_slice(&read(&killed, "manifest.json")).unwrap();
+    assert_eq!(manifest["complete"], false, "a killed run's manifest says it is incomplete");
+    let kept = std::fs::read_dir(&jobs).unwrap().count();
+    assert!((3..32).contains(&kept), "{kept} of 32 jobs were kept");
+    let refused = activepi(&args(&killed, &[]).iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(refused.status.code(), Some(2), "a run into a non-empty --out without --resume or --force is refused");
+    let resumed = activepi(&args(&killed, &["--resume"]).iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    for f in ["sweep.csv", "grid.csv", "finals.csv", "trials.csv", "policies.csv", "config.toml", "sweep.svg"] {
+        assert!(read(&whole, f) == read(&killed, f), "{f} differs after kill and resume");
+    }
+    let manifest: serde_json::Value = serde_json::from_slice(&read(&killed, "manifest.json")).unwrap();
+    assert_eq!(manifest["complete"], true);
+    assert_eq!(manifest["jobs"].as_array().unwrap().len(), 32, "the manifest lists the run's 2 x 4 x 4 jobs");
+    assert_eq!(manifest["timing"]["job_seconds"].as_object().unwrap().len(), 32, "every job's time is kept across the kill");
+    assert!(!jobs.exists(), "a complete run removes its jobs/ folder");
+    let again = activepi(&args(&killed, &["--resume"]).iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(again.status.success() && read(&whole, "trials.csv") == read(&killed, "trials.csv"), "resuming a complete run changes nothing");
+}
+
+#[test]
+fn shards_hold_whole_trials_so_each_gets_the_same_mix_of_strategies() {
+    use activepi::experiments::api_runner::{shard_jobs, Shard};
+    use activepi::learning::iteration::Strategy;
+    let paper: Vec<Strategy> = ["k=1", "k=2", "k=3", "AL"].iter().map(|s| s.parse().unwrap()).collect();
+    let strategies = vec![paper.clone(); 12];
+    let all = shard_jobs(&strategies, 20, Shard::ALL);
+    for count in [4, 16] {
+        let mut seen = Vec::new();
+        for index in 1..=count {
+            let jobs = shard_jobs(&strategies, 20, Shard { index, count });
+            let al = jobs.iter().filter(|j| j.strategy == Strategy::Active).count();
+            assert_eq!(jobs.len(), 4 * al, "shard {index}/{count} holds AL in one job of four");
+            assert!((12 * 20 / count..=12 * 20 / count + 1).contains(&al), "shard {index}/{count} holds {al} AL jobs");
+            seen.extend(jobs.iter().map(|j| j.id));
+        }
+        seen.sort_unstable();
+        assert_eq!(seen, all.iter().map(|j| j.id).collect::<Vec<_>>(), "the {count} shards hold every job once");
+    }
+}
+
+#[test]
+fn merge_refuses_a_damaged_shard_and_an_out_that_is_an_input() {
+    let tmp = tempfile::tempdir().unwrap();
+    let shard = |i: usize| {
+        let dir = tmp.path().join(format!("s{i}"));
+        let mut args = vec!["batting", "fig6", "--shard"];
+        let spec = format!("{i}/2");
+        args.push(&spec);
+        args.extend(TINY);
+        args.extend(["--out", dir.to_str().unwrap()]);
+        assert!(activepi(&args).status.success());
+        dir
+    };
+    let (s1, s2) = (shard(1), shard(2));
+    let merged = tmp.path().join("merged");
+    let merge = |out: &Path| activepi(&["merge", s1.to_str().unwrap(), s2.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+    let into_input = merge(&s2);
+    assert_eq!(into_input.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&into_input.stderr).contains("one of the shards"));
+    let trials = String::from_utf8(read(&s1, "trials.csv")).unwrap();
+    let cut: Vec<&str> = trials.lines().collect();
+    std::fs::write(s1.join("trials.csv"), format!("{}\n", cut[..cut.len() - 3].join("\n"))).unwrap();
+    let truncated = merge(&merged);
+    assert_eq!(truncated.status.code(), Some(2), "a trials.csv cut at a line boundary is refused");
+    assert!(String::from_utf8_lossy(&truncated.stderr).contains("truncated"), "{}", String::from_utf8_lossy(&truncated.stderr));
+    assert!(!merged.exists());
+    std::fs::write(s1.join("trials.csv"), &trials).unwrap();
+    assert!(merge(&merged).status.success());
+    let s = summary(&merged);
+    let compute = s["timing"]["shard_compute_time_s"].as_array().unwrap();
+    assert_eq!(compute.len(), 2);
+    let total: f64 = compute.iter().map(|c| c.as_f64().unwrap()).sum();
+    assert!((s["timing"]["compute_time_s"].as_f64().unwrap() - total).abs() < 1e-9, "the merged summary reports the shards' compute time");
+}

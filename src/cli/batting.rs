@@ -69,7 +69,7 @@ pub struct SimulateArgs {
     actions: Option<String>,
     /// Torque noise δ: `zero`, a seed (u64, the episode stream of that seed), or a file of
     /// 12 lines `δ1 δ2`.
-    #[arg(long, default_value = "zero")]
+    #[arg(long, default_value = "zero", allow_hyphen_values = true)]
     noise: String,
     /// Sets a scene parameter (repeatable); `--set list` prints the keys.
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -121,7 +121,7 @@ pub fn apply_sets(mut config: SceneConfig, sets: &[String]) -> Result<SceneConfi
         })?;
         let key = key.trim();
         let key = key.strip_prefix("scene.").unwrap_or(key);
-        config.set(key, value).map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
+        config.set(key, value).map_err(|e| CliError::Invalid(format!("--set {kv}: {e}")))?;
     }
     config.validate().map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
     Ok(config)
@@ -179,10 +179,10 @@ fn parse_noise(text: &str) -> Result<Noise, CliError> {
 }
 
 /// True when `--set list` asks for the keys; prints `keys`, one a line.
-pub fn lists_keys(sets: &[String], keys: &[impl AsRef<str>]) -> bool {
+pub fn lists_keys<K: AsRef<str>>(sets: &[String], keys: impl FnOnce() -> Vec<K>) -> bool {
     let asked = sets.iter().any(|s| s.trim() == "list");
     if asked {
-        for key in keys {
+        for key in keys() {
             println!("{}", key.as_ref());
         }
     }
@@ -190,7 +190,7 @@ pub fn lists_keys(sets: &[String], keys: &[impl AsRef<str>]) -> bool {
 }
 
 fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
-    if lists_keys(&args.set, &SceneConfig::keys()) {
+    if lists_keys(&args.set, SceneConfig::keys) {
         return Ok(());
     }
     let text = args.actions.as_deref().ok_or_else(|| {
@@ -346,7 +346,7 @@ fn top_view_svg(r: &Replay, config: &SceneConfig, actions: &str) -> String {
 }
 
 fn run_bench(args: &BenchArgs) -> Result<(), CliError> {
-    if lists_keys(&args.set, &SceneConfig::keys()) {
+    if lists_keys(&args.set, SceneConfig::keys) {
         return Ok(());
     }
     if !(1..=MAX_BENCH_EPISODES).contains(&args.episodes) {
@@ -406,7 +406,7 @@ fn print_run(pre_hit: PreHit, run: &BenchRun) {
 }
 
 fn run_ceiling(args: &CeilingArgs) -> Result<(), CliError> {
-    if lists_keys(&args.set, &SceneConfig::keys()) {
+    if lists_keys(&args.set, SceneConfig::keys) {
         return Ok(());
     }
     if !(1..=MAX_CEILING_STEPS).contains(&args.steps) {

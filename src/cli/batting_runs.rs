@@ -130,10 +130,9 @@ fn run_batting<C: serde::Serialize>(
     rows: impl FnOnce(&dyn JobStore, &Progress) -> Result<Vec<TrialRow>, String> + Send,
     output: impl FnOnce(&[TrialRow]) -> RunOutput + Send,
 ) -> Result<(), CliError> {
-    let shard = common.shard.unwrap_or(Shard::ALL);
     let format = JobFormat { names: batting_fig6::METRICS.to_vec(), candidates };
     let ids = jobs.iter().map(|j| j.id).collect();
-    let run = match RunDir::open(out, info, config, shard, ids, Some(format), common.run.force, common.resume)? {
+    let run = match RunDir::open(out, info, config, common.shard, ids, Some(format), common.run.force, common.resume)? {
         Opened::Run(run) => run,
         Opened::Complete => return Ok(()),
     };
@@ -154,7 +153,7 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     let started = Instant::now();
     let common = &args.common;
     let base = resolve(load(&common.run)?, common);
-    if super::batting::lists_keys(&args.set, &keys::numeric_keys(&base)) {
+    if super::batting::lists_keys(&args.set, || keys::numeric_keys(&base)) {
         return Ok(());
     }
     let cfg = apply_sets(base, &args.set)?;
@@ -184,7 +183,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
         None => SweepConfig { base: Fig6Config::default(), axes: Vec::new() },
     };
     let base = resolve(file.base, common);
-    if super::batting::lists_keys(&args.set, &keys::numeric_keys(&base)) {
+    if super::batting::lists_keys(&args.set, || keys::numeric_keys(&base)) {
         return Ok(());
     }
     base.validate().map_err(|e| CliError::Invalid(e.to_string()))?;

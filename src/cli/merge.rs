@@ -9,9 +9,9 @@ use std::time::Instant;
 
 use clap::Args;
 
-use super::output::{config_difference, Manifest, RunDir, RunInfo, MANIFEST_FILE};
+use super::output::{config_difference, DirKind, Manifest, RunDir, RunInfo, MANIFEST_FILE};
 use super::CliError;
-use crate::experiments::api_runner::{parse_trial_table, shard_jobs, Job, Shard, TrialRow};
+use crate::experiments::api_runner::{parse_trial_table, shard_jobs, Job, TrialRow};
 use crate::experiments::batting_fig6::{self, Fig6Config, METRICS};
 use crate::experiments::batting_sweep::{self, SweepConfig};
 use crate::experiments::RunOutput;
@@ -53,6 +53,9 @@ fn read_shard(dir: &Path) -> Result<ShardDir, CliError> {
     let manifest = Manifest::read(dir)
         .map_err(&bad)?
         .ok_or_else(|| bad(format!("no {MANIFEST_FILE}: not a directory written by `--shard I/N --out DIR`")))?;
+    if manifest.kind != DirKind::Shard {
+        return Err(bad("it holds a whole run, not a shard written by `--shard I/N`".into()));
+    }
     if !manifest.complete {
         return Err(bad(format!(
             "shard {}/{} is incomplete; finish it by rerunning its command with --resume",
@@ -191,7 +194,7 @@ fn check_out(out: &Path, inputs: &[PathBuf]) -> Result<(), CliError> {
         }
     }
     if let Ok(Some(m)) = Manifest::read(out) {
-        if m.shard != Shard::ALL {
+        if m.kind == DirKind::Shard {
             return Err(bad(format!("it holds shard {}/{} of a run; give a new directory", m.shard.index, m.shard.count)));
         }
     }
@@ -225,9 +228,8 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
     check_one_run(&shards)?;
     let first = &shards[0];
     let config_error = |e: String| CliError::Invalid(format!("invalid value for `config.toml` of the shards: {e}"));
-    let write = |experiment: &'static str, seed: u64, config: &dyn Fn(&RunInfo) -> Result<RunDir, CliError>, output: RunOutput| {
-        let info = RunInfo { experiment, seed, threads: rayon::current_num_threads(), started, quiet: args.quiet };
-        let dir = config(&info)?;
+    let info = |experiment| RunInfo { experiment, seed: 0, threads: rayon::current_num_threads(), started, quiet: args.quiet };
+    let finish = |dir: RunDir, info: RunInfo, output: RunOutput| {
         let mut summary = output.summary;
         summary["timing"] = merged_timing(&shards, started);
         dir.finish(&info, &output.files, Some(&summary))
@@ -238,9 +240,9 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
             let strategies = vec![cfg.strategies.clone()];
             let mut rows = checked_rows(&shards, &strategies, cfg.trials, &[cfg.iterations], cfg.candidates.len())?;
             canonical_order(&mut rows, &cfg.strategies);
-            let jobs = cfg.trials * cfg.strategies.len();
-            let open = |info: &RunInfo| RunDir::fresh(&args.out, info, &cfg, (0..jobs).collect(), args.force);
-            write("batting-fig6", cfg.seed, &open, batting_fig6::output(&cfg, &rows))
+            let info = RunInfo { seed: cfg.seed, ..info("batting-fig6") };
+            let dir = RunDir::fresh(&args.out, &info, &cfg, (0..cfg.trials * cfg.strategies.len()).collect(), args.force)?;
+            finish(dir, info, batting_fig6::output(&cfg, &rows))
         }
         "batting-sweep" => {
             let cfg: SweepConfig = toml::from_str(&first.config).map_err(|e| config_error(e.to_string()))?;
@@ -249,9 +251,10 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
             let iterations: Vec<usize> = points.iter().map(|p| p.iterations).collect();
             let mut rows = checked_rows(&shards, &strategies, cfg.base.trials, &iterations, cfg.base.candidates.len())?;
             canonical_order(&mut rows, &cfg.base.strategies);
+            let info = RunInfo { seed: cfg.base.seed, ..info("batting-sweep") };
             let jobs = points.len() * cfg.base.trials * cfg.base.strategies.len();
-            let open = |info: &RunInfo| RunDir::fresh(&args.out, info, &cfg, (0..jobs).collect(), args.force);
-            write("batting-sweep", cfg.base.seed, &open, batting_sweep::output(&cfg, &points, &rows))
+            let dir = RunDir::fresh(&args.out, &info, &cfg, (0..jobs).collect(), args.force)?;
+            finish(dir, info, batting_sweep::output(&cfg, &points, &rows))
         }
         other => Err(invalid(&first.dir, format!("experiment {other:?} cannot be merged (allowed: batting-fig6, batting-sweep)"))),
     }

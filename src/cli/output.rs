@@ -139,6 +139,8 @@ pub struct Manifest {
     pub version: String,
     /// [`digest`] of `config.toml`.
     pub config_digest: String,
+    /// What the directory holds: a run's own files, or a shard's rows for `merge`.
+    pub kind: DirKind,
     /// Which shard of the run the directory holds (1/1: the whole run).
     pub shard: Shard,
     /// The ids of the jobs (positions in the whole run's job order) the directory holds.
@@ -150,6 +152,16 @@ pub struct Manifest {
     /// Wall time of the last attempt, worker threads, and the wall time of every finished job
     /// (timing only: it differs from run to run).
     pub timing: Timing,
+}
+
+/// What a result directory holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DirKind {
+    /// The files of a whole run (or of a merge).
+    Run,
+    /// One shard's `trials.csv`, to be merged.
+    Shard,
 }
 
 /// The timing a manifest records.
@@ -249,9 +261,12 @@ fn inspect(dir: &Path, manifest: &Manifest, config: &str, force: bool, resume: b
         if old.experiment != manifest.experiment {
             return Err(mismatch("experiment", old.experiment, manifest.experiment.clone()));
         }
-        if old.shard != manifest.shard {
-            let show = |s: Shard| format!("shard {}/{}", s.index, s.count);
-            return Err(mismatch("shard", show(old.shard), show(manifest.shard)));
+        if (old.kind, old.shard) != (manifest.kind, manifest.shard) {
+            let show = |m: &Manifest| match m.kind {
+                DirKind::Shard => format!("shard {}/{}", m.shard.index, m.shard.count),
+                DirKind::Run => "the whole run (no --shard)".to_string(),
+            };
+            return Err(mismatch("shard", show(&old), show(manifest)));
         }
         if old.config_digest != manifest.config_digest {
             let stored = std::fs::read_to_string(dir.join("config.toml")).unwrap_or_default();
@@ -324,7 +339,7 @@ impl RunDir {
         dir: &Path,
         info: &RunInfo,
         config: &C,
-        shard: Shard,
+        shard: Option<Shard>,
         jobs: Vec<usize>,
         format: Option<JobFormat>,
         force: bool,
@@ -335,7 +350,8 @@ impl RunDir {
             experiment: info.experiment.to_string(),
             version: env!("CARGO_PKG_VERSION").to_string(),
             config_digest: digest(config.as_bytes()),
-            shard,
+            kind: if shard.is_some() { DirKind::Shard } else { DirKind::Run },
+            shard: shard.unwrap_or(Shard::ALL),
             jobs,
             complete: false,
             files: BTreeMap::new(),
@@ -398,7 +414,7 @@ impl RunDir {
         self.out.write(MANIFEST_FILE, &manifest.json()).map_err(io)?;
         remove_jobs(&dir)?;
         if !info.quiet {
-            let what = if manifest.shard == Shard::ALL {
+            let what = if manifest.kind == DirKind::Run {
                 String::new()
             } else {
                 format!("shard {}/{} ", manifest.shard.index, manifest.shard.count)
@@ -434,11 +450,15 @@ impl JobStore for RunDir {
     fn record(&self, job: &Job, rows: &[TrialRow], seconds: f64) -> Result<(), String> {
         let Some(format) = &self.format else { return Ok(()) };
         let csv = trial_table(rows, &format.names, format.candidates, true).to_csv();
+        {
+            // The time goes first: a kill between the two writes leaves a time without a job
+            // file, which the next attempt drops, never a finished job without its time.
+            let mut manifest = self.manifest.lock().map_err(|_| "a job panicked while holding the manifest".to_string())?;
+            manifest.timing.job_seconds.insert(job.id, seconds);
+            self.out.write(MANIFEST_FILE, &manifest.json()).map_err(|e| format!("cannot write {MANIFEST_FILE}: {e}"))?;
+        }
         let path = self.job_path(job);
-        crate::report::files::write_atomic(&path, csv.as_bytes()).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-        let mut manifest = self.manifest.lock().map_err(|_| "a job panicked while holding the manifest".to_string())?;
-        manifest.timing.job_seconds.insert(job.id, seconds);
-        self.out.write(MANIFEST_FILE, &manifest.json()).map_err(|e| format!("cannot write {MANIFEST_FILE}: {e}"))
+        crate::report::files::write_atomic(&path, csv.as_bytes()).map_err(|e| format!("cannot write {}: {e}", path.display()))
     }
 }
 
@@ -446,9 +466,35 @@ impl RunDir {
     /// Claims `dir` for a run that keeps no jobs and cannot resume (the chain walk, a merge): as
     /// [`RunDir::open`] without `resume`.
     pub fn fresh<C: Serialize>(dir: &Path, info: &RunInfo, config: &C, jobs: Vec<usize>, force: bool) -> Result<RunDir, CliError> {
-        match RunDir::open(dir, info, config, Shard::ALL, jobs, None, force, false)? {
+        match RunDir::open(dir, info, config, None, jobs, None, force, false)? {
             Opened::Run(run) => Ok(run),
             Opened::Complete => unreachable!("only --resume finds a complete run"),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_first_difference_names_the_dotted_key_and_both_values() {
+        let a = "seed = 1\n[base]\ntrials = 4\n[[base.candidates]]\nmu = 0.5\n";
+        let b = "seed = 1\n[base]\ntrials = 4\n[[base.candidates]]\nmu = 0.75\n";
+        assert_eq!(
+            config_difference(a, "one", b, "two").as_deref(),
+            Some("config key `base.candidates.1.mu` is 0.5 in one but 0.75 in two")
+        );
+        assert_eq!(config_difference(a, "one", a, "two"), None);
+        let c = "seed = 1\n[base]\ntrials = 4\nextra = true\n[[base.candidates]]\nmu = 0.5\n";
+        assert_eq!(config_difference(a, "one", c, "two").as_deref(), Some("config key `base.extra` is (absent) in one but true in two"));
+    }
+
+    #[test]
+    fn threads_name_the_flag_for_empty_negative_and_huge_values() {
+        assert!(parse_threads("").unwrap_err().contains("SLURM_CPUS_PER_TASK"));
+        assert_eq!(parse_threads("-2").unwrap_err(), "-2 is outside 1..=1024");
+        assert_eq!(parse_threads("1025").unwrap_err(), "1025 is outside 1..=1024");
+        assert_eq!(parse_threads("4"), Ok(4));
     }
 }

@@ -98,6 +98,7 @@ impl Fig23Config {
     /// Checks every parameter against its allowed range.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
         validate::api_params(&self.api_params(), self.trials, NUM_ACTIONS)?;
+        validate::seed("seed", self.seed)?;
         validate::in_range("evaluation-epsilon", self.evaluation_epsilon, 0.0, 1.0)?;
         validate::in_range("success", self.success, 0.0, 1.0)?;
         if self.base_policies.is_empty() {

@@ -88,6 +88,7 @@ impl Fig4Config {
     /// Checks every parameter against its allowed range.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
         validate::api_params(&self.api_params(), self.trials, NUM_ACTIONS)?;
+        validate::seed("seed", self.seed)?;
         validate::improvement(self.improvement)?;
         validate::count("test-episodes", self.test_episodes)?;
         validate::count("test-steps", self.test_steps)?;

@@ -35,10 +35,24 @@ pub fn invalid(param: &str, value: impl ToString, allowed: &str) -> InvalidParam
     InvalidParameter { param: param.to_string(), value: value.to_string(), allowed: allowed.to_string() }
 }
 
-/// A count ≥ 1.
+/// The largest count (trials, episodes, steps, …) a run takes.
+pub const MAX_COUNT: usize = 1_000_000;
+
+/// The most transitions one data set holds (episodes × steps), so that a run fits in memory.
+pub const MAX_TRANSITIONS: usize = 10_000_000;
+
+/// A count in 1..=[`MAX_COUNT`].
 pub fn count(param: &str, value: usize) -> Result<(), InvalidParameter> {
-    if value == 0 {
-        return Err(invalid(param, value, "an integer >= 1"));
+    if !(1..=MAX_COUNT).contains(&value) {
+        return Err(invalid(param, value, &format!("an integer in 1..={MAX_COUNT}")));
+    }
+    Ok(())
+}
+
+/// A master seed: any integer a `config.toml` can hold, 0..=2^63 − 1.
+pub fn seed(param: &str, value: u64) -> Result<(), InvalidParameter> {
+    if i64::try_from(value).is_err() {
+        return Err(invalid(param, value, &format!("an integer in 0..={}", i64::MAX)));
     }
     Ok(())
 }
@@ -94,6 +108,10 @@ pub fn api_params(p: &ApiParams, trials: usize, num_actions: usize) -> Result<()
         ("criterion-repeats", p.criterion_repeats),
     ] {
         count(name, v)?;
+    }
+    if p.episodes * p.steps > MAX_TRANSITIONS {
+        let value = format!("{} episodes x {} steps", p.episodes, p.steps);
+        return Err(invalid("episodes", value, &format!("episodes x steps <= {MAX_TRANSITIONS}")));
     }
     discount("gamma", p.fit.gamma)?;
     non_negative("ridge", p.fit.ridge)?;

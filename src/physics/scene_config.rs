@@ -457,8 +457,8 @@ impl SceneConfig {
     }
 
     /// Refuses a scene whose bodies overlap at the initial pose: the ball or the pin inside link 1
-    /// or link 2, or a link inside the ground (the ball rests on the pin, which stands on the
-    /// ground, so those pairs touch by construction).
+    /// or link 2 (the ball rests on the pin, which stands on the ground, so those pairs touch by
+    /// construction; an arm low enough to drag on the ground is a scene of its own).
     fn check_clearance(&self) -> Result<(), SceneError> {
         let (z, phi1, phi2) = (self.arm.height, self.arm.phi1, self.arm.phi2);
         let (l1, l2) = (&self.link1, &self.link2);
@@ -494,9 +494,6 @@ impl SceneConfig {
                     gap: pin_gap,
                     needed: link.radius,
                 });
-            }
-            if z < link.radius {
-                return Err(SceneError::Overlap { what: format!("ground and {name}"), keys: pose, gap: z, needed: link.radius });
             }
         }
         Ok(())

@@ -1,0 +1,169 @@
+#!/usr/bin/env bash
+# `make slurm-test`: the README's Slurm recipe ("Splitting a run over machines") on a real
+# one-node Slurm cluster started here. Installs slurm-wlm and munge if missing, starts munged,
+# slurmctld and slurmd with a configuration in a temporary directory (one node: this machine's
+# hostname, 2 CPUs), submits the README's job script as a 4-task array of a small sweep with
+# --cpus-per-task=1, SIGKILLs one task midway and requeues it (its --resume continues the
+# shard), merges the shards with the README's merge command, compares every CSV with the
+# unsharded run, and stops every daemon it started, by PID.
+#
+# Exit codes: 0 passed; 1 failed; 77 Slurm cannot run on this machine (the reason is printed).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+ROOT=$PWD
+BIN_DIR=${BIN_DIR:-$ROOT/target/debug}
+SMALL=(--trials 4 --iterations 2 --criterion-repeats 1 --test-episodes 2)
+TASKS=4
+KILLED=2
+
+cannot_run() {
+    echo "slurm-test: cannot run Slurm here: $*" >&2
+    exit 77
+}
+
+[ -x "$BIN_DIR/activepi" ] || { echo "slurm-test: no $BIN_DIR/activepi; build it first (cargo build --locked)" >&2; exit 1; }
+SUDO=$([ "$(id -u)" = 0 ] || echo sudo)
+if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null || ! command -v munged >/dev/null; then
+    echo "slurm-test: installing slurm-wlm and munge" >&2
+    $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq slurm-wlm munge >/dev/null \
+        || cannot_run "apt-get could not install slurm-wlm and munge"
+fi
+
+T=$(mktemp -d /tmp/activepi-slurm.XXXXXX)
+PIDS=()
+stop_daemons() {
+    local pid
+    for pid in "${PIDS[@]}"; do
+        kill "$pid" 2>/dev/null || true
+    done
+    for pid in "${PIDS[@]}"; do
+        for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+        kill -9 "$pid" 2>/dev/null || true
+    done
+}
+trap stop_daemons EXIT
+
+# munge, on a socket and key of its own.
+mkdir -p "$T/munge" "$T/state" "$T/spool" "$T/work"
+chmod 700 "$T/munge"
+dd if=/dev/urandom of="$T/munge/munge.key" bs=1024 count=1 status=none
+chmod 400 "$T/munge/munge.key"
+munged --foreground --force --key-file="$T/munge/munge.key" --socket="$T/munge/socket" \
+    --pid-file="$T/munge/munged.pid" --log-file="$T/munge/munged.log" --seed-file="$T/munge/seed" 2>>"$T/munge/munged.log" &
+PIDS+=($!)
+for _ in $(seq 50); do [ -S "$T/munge/socket" ] && break; sleep 0.1; done
+[ -S "$T/munge/socket" ] || cannot_run "munged did not start: $(tail -n 3 "$T/munge/munged.log" 2>/dev/null)"
+
+# A one-node cluster: this host, 2 CPUs, ports nobody else uses.
+NODE=$(hostname -s)
+PORT=$((20000 + RANDOM % 20000))
+export SLURM_CONF=$T/slurm.conf
+cat >"$SLURM_CONF" <<EOF
+ClusterName=activepi
+SlurmctldHost=$NODE
+SlurmctldPort=$PORT
+SlurmdPort=$((PORT + 1))
+SlurmUser=$(id -un)
+SlurmdUser=root
+AuthType=auth/munge
+CredType=cred/munge
+AuthInfo=socket=$T/munge/socket
+StateSaveLocation=$T/state
+SlurmdSpoolDir=$T/spool
+SlurmctldPidFile=$T/slurmctld.pid
+SlurmdPidFile=$T/slurmd.pid
+SlurmctldLogFile=$T/slurmctld.log
+SlurmdLogFile=$T/slurmd.log
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_CPU
+SchedulerType=sched/builtin
+ReturnToService=2
+MpiDefault=none
+JobRequeue=1
+AccountingStorageType=accounting_storage/none
+JobAcctGatherType=jobacct_gather/none
+NodeName=$NODE CPUs=2 State=UNKNOWN
+PartitionName=test Nodes=$NODE Default=YES MaxTime=INFINITE State=UP
+EOF
+slurmctld -D -i -f "$SLURM_CONF" 2>>"$T/slurmctld.log" &
+PIDS+=($!)
+slurmd -D -f "$SLURM_CONF" 2>>"$T/slurmd.log" &
+PIDS+=($!)
+for _ in $(seq 100); do
+    sinfo -h -N -o '%T' 2>/dev/null | grep -Eq '^idle' && break
+    sleep 0.2
+done
+sinfo -h -N -o '%T' 2>/dev/null | grep -Eq '^idle' \
+    || cannot_run "the node did not come up: $(tail -n 3 "$T/slurmctld.log" "$T/slurmd.log" 2>/dev/null)"
+echo "slurm-test: cluster up (slurmctld, slurmd and munged as PIDs ${PIDS[*]}; config $SLURM_CONF)" >&2
+
+# The README's job script, verbatim (the first ```sh block after its Slurm heading).
+awk '/^### Splitting a run over machines/ {on = 1} on && /^```sh$/ {grab = 1; next} grab && /^```$/ {exit} grab {print}' \
+    README.md >"$T/work/job.sh"
+grep -q -- '--resume' "$T/work/job.sh" || { echo "slurm-test: the README's job script has no --resume" >&2; exit 1; }
+export PATH=$BIN_DIR:$PATH
+cd "$T/work"
+JOB=$(sbatch --parsable --array=1-$TASKS --cpus-per-task=1 job.sh "${SMALL[@]}")
+echo "slurm-test: submitted job array $JOB: sbatch --array=1-$TASKS --cpus-per-task=1 job.sh ${SMALL[*]}" >&2
+
+state() { scontrol show job "${JOB}_$1" 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' | head -n 1; }
+jobs_kept() { find "shards/$1/jobs" -name '*.csv' 2>/dev/null | wc -l; }
+deadline=$((SECONDS + 240))
+until [ "$(jobs_kept $KILLED)" -ge 2 ]; do
+    [ $SECONDS -lt $deadline ] || { echo "slurm-test: task $KILLED never started" >&2; exit 1; }
+    [ "$(state $KILLED)" != COMPLETED ] || { echo "slurm-test: task $KILLED finished before it could be killed" >&2; exit 1; }
+    sleep 0.05
+done
+# SIGKILL the task's activepi process, as an out-of-memory killer or a lost node would.
+VICTIM=""
+TASK_ID=$(scontrol show job "${JOB}_$KILLED" | sed -n 's/^JobId=\([0-9]*\) .*/\1/p' | head -n 1)
+for pid in $(scontrol listpids "$TASK_ID" 2>/dev/null | awk 'NR > 1 {print $1}'); do
+    [ "$(cat "/proc/$pid/comm" 2>/dev/null)" = activepi ] && VICTIM=$pid
+done
+[ -n "$VICTIM" ] || { echo "slurm-test: no activepi process in task $KILLED: $(scontrol listpids "$TASK_ID" 2>&1)" >&2; exit 1; }
+kill -KILL "$VICTIM"
+until [ "$(state $KILLED)" = FAILED ]; do
+    [ $SECONDS -lt $deadline ] || { echo "slurm-test: task $KILLED did not fail after SIGKILL: $(state $KILLED)" >&2; exit 1; }
+    sleep 0.1
+done
+KEPT=$(jobs_kept $KILLED)
+TOTAL=$(python3 -c 'import json,sys; print(len(json.load(open(sys.argv[1]))["jobs"]))' "shards/$KILLED/manifest.json")
+echo "slurm-test: task $KILLED SIGKILLed with $KEPT of its $TOTAL jobs kept; requeueing it" >&2
+scontrol requeue "${JOB}_$KILLED"
+for task in $(seq $TASKS); do
+    until [ "$(state "$task")" = COMPLETED ]; do
+        s=$(state "$task")
+        case $s in FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY) echo "slurm-test: task $task ended $s" >&2; cat slurm-*"_$task".out >&2 || true; exit 1 ;; esac
+        [ $SECONDS -lt $deadline ] || { echo "slurm-test: task $task not done in time: $s" >&2; exit 1; }
+        sleep 0.2
+    done
+done
+RESTARTS=$(scontrol show job "${JOB}_$KILLED" | sed -n 's/.*Restarts=\([0-9]*\).*/\1/p')
+echo "slurm-test: all $TASKS tasks completed; task $KILLED restarted $RESTARTS time(s)" >&2
+
+# The README's merge command, then the unsharded run, file by file.
+awk '/^### Splitting a run over machines/ {on = 1} on && /^```sh$/ {n++; if (n == 2) {grab = 1; next}} grab && /^```$/ {exit} grab {print}' \
+    "$ROOT/README.md" >merge.sh
+bash -eu merge.sh
+SWEEP=$(sed -n 's/^activepi \(batting sweep .*\) \\$/\1/p' job.sh)
+# shellcheck disable=SC2086
+activepi $SWEEP "${SMALL[@]}" --quiet --out whole
+status=0
+for f in whole/*.csv; do
+    name=$(basename "$f")
+    if cmp "$f" "results/my-sweep/$name"; then
+        echo "slurm-test: $name identical ($(wc -l <"$f") lines)" >&2
+    else
+        status=1
+    fi
+done
+[ "$RESTARTS" -ge 1 ] || { echo "slurm-test: task $KILLED was not requeued" >&2; status=1; }
+if [ $status = 0 ]; then
+    echo "slurm-test: passed: merged shards equal the unsharded run after SIGKILL and requeue with --resume" >&2
+    rm -rf "$T"
+else
+    echo "slurm-test: FAILED (files kept in $T)" >&2
+fi
+exit $status
