@@ -368,3 +368,30 @@ fn every_bad_invocation_exits_2_names_the_parameter_and_writes_nothing() {
     }
     assert!(failures.is_empty(), "{} of {} bad invocations misbehaved:\n{}", failures.len(), cases.len(), failures.join("\n"));
 }
+
+#[test]
+fn the_canonical_scene_and_the_study_placements_are_not_refused_as_overlapping() {
+    use activepi::physics::scene_config::SceneConfig;
+    let scene = |sets: &[(&str, f64)]| {
+        let mut config = SceneConfig::default();
+        for (key, value) in sets {
+            config.set(key, &value.to_string()).unwrap();
+        }
+        config.validate()
+    };
+    assert_eq!(scene(&[]), Ok(()), "the canonical scene (r = 0.95, beta = 0.05, phi1 = pi/4)");
+    for distance in [0.7, 0.85, 0.95, 1.05] {
+        for angle in [0.05, 0.25, 0.45] {
+            assert_eq!(scene(&[("ball.distance", distance), ("ball.angle", angle)]), Ok(()), "r = {distance}, beta = {angle}");
+        }
+    }
+    for (pin, arm) in [(0.3, 0.4), (0.6, 0.7), (0.9, 1.0)] {
+        for angle in [0.05, 0.25] {
+            assert_eq!(scene(&[("pin.height", pin), ("arm.height", arm), ("ball.angle", angle)]), Ok(()), "pin {pin}, arm {arm}");
+        }
+    }
+    let refused = scene(&[("ball.distance", 0.0)]).unwrap_err().to_string();
+    assert!(refused.contains("ball and link1") && refused.contains("ball.distance = 0"), "{refused}");
+    let pin = scene(&[("ball.distance", 0.5), ("ball.angle", 0.785), ("pin.height", 0.5), ("ball.radius", 0.01)]).unwrap_err().to_string();
+    assert!(pin.contains("pin and link1") && pin.contains("pin.height = 0.5"), "{pin}");
+}

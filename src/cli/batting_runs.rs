@@ -9,7 +9,7 @@ use clap::Args;
 use super::flags::{load, IterationFlags, LearningFlags};
 use super::output::{read_config, JobFormat, Opened, RunDir, RunInfo, RunOptions};
 use super::CliError;
-use crate::experiments::api_runner::{shard_jobs, trial_table, Job, JobStore, Shard, TrialRow};
+use crate::experiments::api_runner::{shard_jobs, trial_table, JobStore, Shard, TrialRow};
 use crate::experiments::RunOutput;
 use crate::experiments::batting_fig6::{self, Fig6Config, TestPolicy};
 use crate::experiments::batting_sweep::{self, Axis, SweepConfig, SHORT_FORMS};
@@ -117,34 +117,50 @@ fn apply_sets(mut cfg: Fig6Config, sets: &[String]) -> Result<Fig6Config, CliErr
     Ok(cfg)
 }
 
+/// What [`run_batting`] needs to know of a batting run.
+struct Plan {
+    /// The experiment's name; the default `--out` is `results/<experiment>`.
+    experiment: &'static str,
+    /// The master seed.
+    seed: u64,
+    /// The strategies of every grid point.
+    strategies: Vec<Vec<Strategy>>,
+    /// Trials per point.
+    trials: usize,
+    /// Candidates (J columns of `trials.csv`).
+    candidates: usize,
+}
+
 /// Runs the jobs of one batting run (or of its `--shard`) into `--out`, keeping each finished
 /// job so that `--resume` continues a stopped run, and writes the run's files (a shard's:
 /// `trials.csv`) from its rows.
 fn run_batting<C: serde::Serialize>(
     common: &BattingRunFlags,
-    info: &RunInfo,
+    started: Instant,
+    plan: Plan,
     config: &C,
-    out: &std::path::Path,
-    jobs: Vec<Job>,
-    candidates: usize,
-    rows: impl FnOnce(&dyn JobStore, &Progress) -> Result<Vec<TrialRow>, String> + Send,
+    rows: impl FnOnce(Shard, &dyn JobStore, &Progress) -> Result<Vec<TrialRow>, String> + Send,
     output: impl FnOnce(&[TrialRow]) -> RunOutput + Send,
 ) -> Result<(), CliError> {
-    let format = JobFormat { names: batting_fig6::METRICS.to_vec(), candidates };
+    let out = common.run.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/{}", plan.experiment)));
+    let shard = common.shard.unwrap_or(Shard::ALL);
+    let jobs = shard_jobs(&plan.strategies, plan.trials, shard);
+    let info = RunInfo { experiment: plan.experiment, seed: plan.seed, threads: common.run.thread_count(), started, quiet: common.run.quiet };
+    let format = JobFormat { names: batting_fig6::METRICS.to_vec(), candidates: plan.candidates };
     let ids = jobs.iter().map(|j| j.id).collect();
-    let run = match RunDir::open(out, info, config, common.shard, ids, Some(format), common.run.force, common.resume)? {
+    let run = match RunDir::open(&out, &info, config, common.shard, ids, Some(format), common.run.force, common.resume)? {
         Opened::Run(run) => run,
         Opened::Complete => return Ok(()),
     };
-    let progress = Progress::new(info.experiment, jobs.len() as u64, common.run.quiet);
-    let rows = common.run.in_pool(|| rows(&run, &progress))?.map_err(CliError::Failed)?;
+    let progress = Progress::new(plan.experiment, jobs.len() as u64, common.run.quiet);
+    let rows = common.run.in_pool(|| rows(shard, &run, &progress))?.map_err(CliError::Failed)?;
     progress.finish();
     if common.shard.is_some() {
-        let trials = trial_table(&rows, &batting_fig6::METRICS, candidates, true);
-        run.finish(info, &[("trials.csv".to_string(), trials.to_csv().into_bytes())], None)
+        let trials = trial_table(&rows, &batting_fig6::METRICS, plan.candidates, true);
+        run.finish(&info, &[("trials.csv".to_string(), trials.to_csv().into_bytes())], None)
     } else {
         let output = common.run.in_pool(|| output(&rows))?;
-        run.finish(info, &output.files, Some(&output.summary))
+        run.finish(&info, &output.files, Some(&output.summary))
     }
 }
 
@@ -158,18 +174,19 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     }
     let cfg = apply_sets(base, &args.set)?;
     cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
-    let out = common.run.out.clone().unwrap_or_else(|| PathBuf::from("results/batting-fig6"));
-    let shard = common.shard.unwrap_or(Shard::ALL);
-    let jobs = shard_jobs(&[cfg.strategies.clone()], cfg.trials, shard);
-    let info = RunInfo { experiment: "batting-fig6", seed: cfg.seed, threads: common.run.thread_count(), started, quiet: common.run.quiet };
+    let plan = Plan {
+        experiment: "batting-fig6",
+        seed: cfg.seed,
+        strategies: vec![cfg.strategies.clone()],
+        trials: cfg.trials,
+        candidates: cfg.candidates.len(),
+    };
     run_batting(
         common,
-        &info,
+        started,
+        plan,
         &cfg,
-        &out,
-        jobs,
-        cfg.candidates.len(),
-        |store, progress| batting_fig6::run_rows(&cfg, shard, store, progress),
+        |shard, store, progress| batting_fig6::run_rows(&cfg, shard, store, progress),
         |rows| batting_fig6::output(&cfg, rows),
     )
 }
@@ -201,18 +218,19 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
     }
     let cfg = SweepConfig { base, axes };
     let points = cfg.configs().map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
-    let out = common.run.out.clone().unwrap_or_else(|| PathBuf::from("results/batting-sweep"));
-    let shard = common.shard.unwrap_or(Shard::ALL);
-    let jobs = shard_jobs(&vec![cfg.base.strategies.clone(); points.len()], cfg.base.trials, shard);
-    let info = RunInfo { experiment: "batting-sweep", seed: cfg.base.seed, threads: common.run.thread_count(), started, quiet: common.run.quiet };
+    let plan = Plan {
+        experiment: "batting-sweep",
+        seed: cfg.base.seed,
+        strategies: vec![cfg.base.strategies.clone(); points.len()],
+        trials: cfg.base.trials,
+        candidates: cfg.base.candidates.len(),
+    };
     run_batting(
         common,
-        &info,
+        started,
+        plan,
         &cfg,
-        &out,
-        jobs,
-        cfg.base.candidates.len(),
-        |store, progress| batting_sweep::run_rows(&cfg, &points, shard, store, progress),
+        |shard, store, progress| batting_sweep::run_rows(&cfg, &points, shard, store, progress),
         |rows| batting_sweep::output(&cfg, &points, rows),
     )
 }

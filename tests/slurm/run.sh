@@ -130,6 +130,7 @@ until [ "$(state $KILLED)" = FAILED ]; do
 done
 KEPT=$(jobs_kept $KILLED)
 TOTAL=$(python3 -c 'import json,sys; print(len(json.load(open(sys.argv[1]))["jobs"]))' "shards/$KILLED/manifest.json")
+cp "shards/$KILLED/manifest.json" killed-manifest.json
 echo "slurm-test: task $KILLED SIGKILLed with $KEPT of its $TOTAL jobs kept; requeueing it" >&2
 scontrol requeue "${JOB}_$KILLED"
 for task in $(seq $TASKS); do
@@ -141,7 +142,13 @@ for task in $(seq $TASKS); do
     done
 done
 RESTARTS=$(scontrol show job "${JOB}_$KILLED" | sed -n 's/.*Restarts=\([0-9]*\).*/\1/p')
-echo "slurm-test: all $TASKS tasks completed; task $KILLED restarted $RESTARTS time(s)" >&2
+# The jobs the killed attempt finished keep the times it measured: the requeued one reran none.
+REUSED=$(python3 -c '
+import json, sys
+before, after = (json.load(open(f))["timing"]["job_seconds"] for f in sys.argv[1:])
+print(sum(1 for k, v in before.items() if after.get(k) == v))' killed-manifest.json "shards/$KILLED/manifest.json")
+echo "slurm-test: all $TASKS tasks completed; task $KILLED restarted $RESTARTS time(s) and reused the $REUSED jobs its killed attempt finished" >&2
+[ "$REUSED" -ge "$KEPT" ] || { echo "slurm-test: the requeued task reran jobs its killed attempt had finished" >&2; exit 1; }
 
 # The README's merge command, then the unsharded run, file by file.
 awk '/^### Splitting a run over machines/ {on = 1} on && /^```sh$/ {n++; if (n == 2) {grab = 1; next}} grab && /^```$/ {exit} grab {print}' \
