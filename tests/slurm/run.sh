@@ -12,27 +12,39 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 ROOT=$PWD
 BIN_DIR=${BIN_DIR:-$ROOT/target/debug}
-SMALL=(--trials 4 --iterations 2 --criterion-repeats 1 --test-episodes 2)
+SMALL=(--trials 4 --iterations 2 --criterion-repeats 1 --test-episodes 2 --steps 6)
 TASKS=4
 KILLED=2
 
 cannot_run() {
-    echo "slurm-test: cannot run Slurm here: $*" >&2
+    echo "slurm-test [${SECONDS} s]: cannot run Slurm here: $*" >&2
     exit 77
 }
 
-[ -x "$BIN_DIR/activepi" ] || { echo "slurm-test: no $BIN_DIR/activepi; build it first (cargo build --locked)" >&2; exit 1; }
+[ -x "$BIN_DIR/activepi" ] || { echo "slurm-test [${SECONDS} s]: no $BIN_DIR/activepi; build it first (cargo build --locked)" >&2; exit 1; }
 SUDO=$([ "$(id -u)" = 0 ] || echo sudo)
 if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null || ! command -v munged >/dev/null; then
-    echo "slurm-test: installing slurm-wlm and munge" >&2
+    echo "slurm-test [${SECONDS} s]: installing slurm-wlm and munge" >&2
     $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq slurm-wlm munge >/dev/null \
         || cannot_run "apt-get could not install slurm-wlm and munge"
 fi
 
 T=$(mktemp -d /tmp/activepi-slurm.XXXXXX)
+export SLURM_CONF=$T/slurm.conf
 PIDS=()
+JOB=""
+FINISHED=0
 stop_daemons() {
     local pid
+    if [ -n "$JOB" ] && [ "$FINISHED" != 1 ]; then
+        timeout 10 scancel "$JOB" 2>/dev/null || true
+        for _ in $(seq 20); do [ -z "$(timeout 2 squeue -h -j "$JOB" -t PD,R,CG,CF,S 2>/dev/null)" ] && break; sleep 0.5; done
+    fi
+    # The step daemons slurmd started for this cluster's jobs carry its SLURM_CONF.
+    for pid in $(ls /proc | grep -E '^[0-9]+$'); do
+        [ "$(cat "/proc/$pid/comm" 2>/dev/null)" = slurmstepd ] || continue
+        tr '\0' '\n' <"/proc/$pid/environ" 2>/dev/null | grep -qx "SLURM_CONF=$SLURM_CONF" && PIDS+=("$pid")
+    done
     for pid in "${PIDS[@]}"; do
         kill "$pid" 2>/dev/null || true
     done
@@ -40,6 +52,7 @@ stop_daemons() {
         for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
         kill -9 "$pid" 2>/dev/null || true
     done
+    echo "slurm-test [${SECONDS} s]: stopped PIDs ${PIDS[*]}" >&2
 }
 trap stop_daemons EXIT
 
@@ -57,7 +70,6 @@ for _ in $(seq 50); do [ -S "$T/munge/socket" ] && break; sleep 0.1; done
 # A one-node cluster: this host, 2 CPUs, ports nobody else uses.
 NODE=$(hostname -s)
 PORT=$((20000 + RANDOM % 20000))
-export SLURM_CONF=$T/slurm.conf
 cat >"$SLURM_CONF" <<EOF
 ClusterName=activepi
 SlurmctldHost=$NODE
@@ -97,23 +109,23 @@ for _ in $(seq 100); do
 done
 sinfo -h -N -o '%T' 2>/dev/null | grep -Eq '^idle' \
     || cannot_run "the node did not come up: $(tail -n 3 "$T/slurmctld.log" "$T/slurmd.log" 2>/dev/null)"
-echo "slurm-test: cluster up (slurmctld, slurmd and munged as PIDs ${PIDS[*]}; config $SLURM_CONF)" >&2
+echo "slurm-test [${SECONDS} s]: cluster up (slurmctld, slurmd and munged as PIDs ${PIDS[*]}; config $SLURM_CONF)" >&2
 
 # The README's job script, verbatim (the first ```sh block after its Slurm heading).
 awk '/^### Splitting a run over machines/ {on = 1} on && /^```sh$/ {grab = 1; next} grab && /^```$/ {exit} grab {print}' \
     README.md >"$T/work/job.sh"
-grep -q -- '--resume' "$T/work/job.sh" || { echo "slurm-test: the README's job script has no --resume" >&2; exit 1; }
+grep -q -- '--resume' "$T/work/job.sh" || { echo "slurm-test [${SECONDS} s]: the README's job script has no --resume" >&2; exit 1; }
 export PATH=$BIN_DIR:$PATH
 cd "$T/work"
 JOB=$(sbatch --parsable --array=1-$TASKS --cpus-per-task=1 job.sh "${SMALL[@]}")
-echo "slurm-test: submitted job array $JOB: sbatch --array=1-$TASKS --cpus-per-task=1 job.sh ${SMALL[*]}" >&2
+echo "slurm-test [${SECONDS} s]: submitted job array $JOB: sbatch --array=1-$TASKS --cpus-per-task=1 job.sh ${SMALL[*]}" >&2
 
 state() { scontrol show job "${JOB}_$1" 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' | head -n 1; }
 jobs_kept() { find "shards/$1/jobs" -name '*.csv' 2>/dev/null | wc -l; }
 deadline=$((SECONDS + 240))
 until [ "$(jobs_kept $KILLED)" -ge 2 ]; do
-    [ $SECONDS -lt $deadline ] || { echo "slurm-test: task $KILLED never started" >&2; exit 1; }
-    [ "$(state $KILLED)" != COMPLETED ] || { echo "slurm-test: task $KILLED finished before it could be killed" >&2; exit 1; }
+    [ $SECONDS -lt $deadline ] || { echo "slurm-test [${SECONDS} s]: task $KILLED never started" >&2; exit 1; }
+    [ "$(state $KILLED)" != COMPLETED ] || { echo "slurm-test [${SECONDS} s]: task $KILLED finished before it could be killed" >&2; exit 1; }
     sleep 0.05
 done
 # SIGKILL the task's activepi process, as an out-of-memory killer or a lost node would.
@@ -122,22 +134,24 @@ TASK_ID=$(scontrol show job "${JOB}_$KILLED" | sed -n 's/^JobId=\([0-9]*\) .*/\1
 for pid in $(scontrol listpids "$TASK_ID" 2>/dev/null | awk 'NR > 1 {print $1}'); do
     [ "$(cat "/proc/$pid/comm" 2>/dev/null)" = activepi ] && VICTIM=$pid
 done
-[ -n "$VICTIM" ] || { echo "slurm-test: no activepi process in task $KILLED: $(scontrol listpids "$TASK_ID" 2>&1)" >&2; exit 1; }
+[ -n "$VICTIM" ] || { echo "slurm-test [${SECONDS} s]: no activepi process in task $KILLED: $(scontrol listpids "$TASK_ID" 2>&1)" >&2; exit 1; }
 kill -KILL "$VICTIM"
 until [ "$(state $KILLED)" = FAILED ]; do
-    [ $SECONDS -lt $deadline ] || { echo "slurm-test: task $KILLED did not fail after SIGKILL: $(state $KILLED)" >&2; exit 1; }
+    [ $SECONDS -lt $deadline ] || { echo "slurm-test [${SECONDS} s]: task $KILLED did not fail after SIGKILL: $(state $KILLED)" >&2; exit 1; }
     sleep 0.1
 done
 KEPT=$(jobs_kept $KILLED)
 TOTAL=$(python3 -c 'import json,sys; print(len(json.load(open(sys.argv[1]))["jobs"]))' "shards/$KILLED/manifest.json")
 cp "shards/$KILLED/manifest.json" killed-manifest.json
-echo "slurm-test: task $KILLED SIGKILLed with $KEPT of its $TOTAL jobs kept; requeueing it" >&2
+echo "slurm-test [${SECONDS} s]: task $KILLED SIGKILLed with $KEPT of its $TOTAL jobs kept; requeueing it" >&2
 scontrol requeue "${JOB}_$KILLED"
+# A requeued job waits for its begin time (Slurm holds it back a while); let it start now.
+scontrol update JobId="${JOB}_$KILLED" StartTime=now
 for task in $(seq $TASKS); do
     until [ "$(state "$task")" = COMPLETED ]; do
         s=$(state "$task")
-        case $s in FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY) echo "slurm-test: task $task ended $s" >&2; cat slurm-*"_$task".out >&2 || true; exit 1 ;; esac
-        [ $SECONDS -lt $deadline ] || { echo "slurm-test: task $task not done in time: $s" >&2; exit 1; }
+        case $s in FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY) echo "slurm-test [${SECONDS} s]: task $task ended $s" >&2; cat slurm-*"_$task".out >&2 || true; exit 1 ;; esac
+        [ $SECONDS -lt $deadline ] || { echo "slurm-test [${SECONDS} s]: task $task not done in time: $s" >&2; exit 1; }
         sleep 0.2
     done
 done
@@ -147,8 +161,9 @@ REUSED=$(python3 -c '
 import json, sys
 before, after = (json.load(open(f))["timing"]["job_seconds"] for f in sys.argv[1:])
 print(sum(1 for k, v in before.items() if after.get(k) == v))' killed-manifest.json "shards/$KILLED/manifest.json")
-echo "slurm-test: all $TASKS tasks completed; task $KILLED restarted $RESTARTS time(s) and reused the $REUSED jobs its killed attempt finished" >&2
-[ "$REUSED" -ge "$KEPT" ] || { echo "slurm-test: the requeued task reran jobs its killed attempt had finished" >&2; exit 1; }
+FINISHED=1
+echo "slurm-test [${SECONDS} s]: all $TASKS tasks completed; task $KILLED restarted $RESTARTS time(s) and reused the $REUSED jobs its killed attempt finished" >&2
+[ "$REUSED" -ge "$KEPT" ] || { echo "slurm-test [${SECONDS} s]: the requeued task reran jobs its killed attempt had finished" >&2; exit 1; }
 
 # The README's merge command, then the unsharded run, file by file.
 awk '/^### Splitting a run over machines/ {on = 1} on && /^```sh$/ {n++; if (n == 2) {grab = 1; next}} grab && /^```$/ {exit} grab {print}' \
@@ -161,16 +176,16 @@ status=0
 for f in whole/*.csv; do
     name=$(basename "$f")
     if cmp "$f" "results/my-sweep/$name"; then
-        echo "slurm-test: $name identical ($(wc -l <"$f") lines)" >&2
+        echo "slurm-test [${SECONDS} s]: $name identical ($(wc -l <"$f") lines)" >&2
     else
         status=1
     fi
 done
-[ "$RESTARTS" -ge 1 ] || { echo "slurm-test: task $KILLED was not requeued" >&2; status=1; }
+[ "$RESTARTS" -ge 1 ] || { echo "slurm-test [${SECONDS} s]: task $KILLED was not requeued" >&2; status=1; }
 if [ $status = 0 ]; then
-    echo "slurm-test: passed: merged shards equal the unsharded run after SIGKILL and requeue with --resume" >&2
+    echo "slurm-test [${SECONDS} s]: passed: merged shards equal the unsharded run after SIGKILL and requeue with --resume" >&2
     rm -rf "$T"
 else
-    echo "slurm-test: FAILED (files kept in $T)" >&2
+    echo "slurm-test [${SECONDS} s]: FAILED (files kept in $T)" >&2
 fi
 exit $status
