@@ -7,7 +7,7 @@ use std::time::Instant;
 use clap::Args;
 
 use super::flags::{load, IterationFlags, LearningFlags};
-use super::output::{read_config, JobFormat, Opened, RunDir, RunInfo, RunOptions};
+use super::output::{read_config, Existing, JobFormat, RunDir, RunInfo, RunOptions};
 use super::CliError;
 use crate::experiments::api_runner::{shard_jobs, trial_table, JobStore, Shard, TrialRow};
 use crate::experiments::RunOutput;
@@ -148,9 +148,9 @@ fn run_batting<C: serde::Serialize>(
     let info = RunInfo { experiment: plan.experiment, seed: plan.seed, threads: common.run.thread_count(), started, quiet: common.run.quiet };
     let format = JobFormat { names: batting_fig6::METRICS.to_vec(), candidates: plan.candidates };
     let ids = jobs.iter().map(|j| j.id).collect();
-    let run = match RunDir::open(&out, &info, config, common.shard, ids, Some(format), common.run.force, common.resume)? {
-        Opened::Run(run) => run,
-        Opened::Complete => return Ok(()),
+    let existing = Existing::from_flags(common.run.force, common.resume);
+    let Some(run) = RunDir::open(&out, &info, config, common.shard, ids, Some(format), existing)? else {
+        return Ok(());
     };
     let progress = Progress::new(plan.experiment, jobs.len() as u64, common.run.quiet);
     let rows = common.run.in_pool(|| rows(shard, &run, &progress))?.map_err(CliError::Failed)?;

@@ -236,10 +236,10 @@ enum Found {
     Complete,
 }
 
-/// Checks `dir` before a run writes anything: it must not exist, be empty, or (with `resume`) hold
-/// the same run (experiment, shard, configuration), or (with `force`) its old results are
-/// removed (the files its manifest lists, its jobs and the manifest).
-fn inspect(dir: &Path, manifest: &Manifest, config: &str, force: bool, resume: bool) -> Result<Found, CliError> {
+/// Checks `dir` before a run writes anything: it must not exist, be empty, or (resumed) hold the
+/// same run (experiment, shard, configuration), or (replaced) its old results are removed (the
+/// files its manifest lists, its jobs and the manifest).
+fn inspect(dir: &Path, manifest: &Manifest, config: &str, existing: Existing) -> Result<Found, CliError> {
     let invalid = |what: String| CliError::Invalid(format!("invalid value for `--out`: {} ({what})", dir.display()));
     if dir.exists() && !dir.is_dir() {
         return Err(invalid("it is not a directory".into()));
@@ -253,7 +253,7 @@ fn inspect(dir: &Path, manifest: &Manifest, config: &str, force: bool, resume: b
         return Ok(Found::Nothing);
     }
     let old = Manifest::read(dir).map_err(invalid)?;
-    if resume {
+    if existing == Existing::Resume {
         let old = old.ok_or_else(|| invalid(format!("it is not empty and has no {MANIFEST_FILE}, so it holds no run to resume")))?;
         let mismatch = |what: &str, was: String, now: String| {
             invalid(format!("it holds another run: its {what} is {was}, this run's is {now}; give another --out, or --force to replace it"))
@@ -276,7 +276,7 @@ fn inspect(dir: &Path, manifest: &Manifest, config: &str, force: bool, resume: b
         }
         return Ok(if old.complete { Found::Complete } else { Found::Unfinished(old) });
     }
-    if !force {
+    if existing == Existing::Refuse {
         return Err(invalid(
             "it exists and is not empty; give --force to replace its results, or --resume to continue the run it holds".into(),
         ));
@@ -321,20 +321,34 @@ pub struct RunDir {
     config: String,
 }
 
-/// What [`RunDir::open`] finds.
-pub enum Opened {
-    /// The run goes on in this directory.
-    Run(RunDir),
-    /// `--resume` found the same run complete: nothing to do.
-    Complete,
+/// What a run does with a non-empty `--out`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Existing {
+    /// Refuse it.
+    Refuse,
+    /// Replace its results (`--force`).
+    Replace,
+    /// Continue the run it holds (`--resume`).
+    Resume,
+}
+
+impl Existing {
+    /// From the `--force` and `--resume` flags (`--resume` wins).
+    pub fn from_flags(force: bool, resume: bool) -> Self {
+        match (force, resume) {
+            (_, true) => Existing::Resume,
+            (true, false) => Existing::Replace,
+            (false, false) => Existing::Refuse,
+        }
+    }
 }
 
 impl RunDir {
-    /// Claims `dir` for the run `info` of `config` that holds `jobs` of `shard`, after every input
-    /// was validated: refuses a non-empty directory unless `force` (its old results are removed)
-    /// or `resume` (it must hold the same run; its finished jobs are kept), then writes
-    /// `config.toml` and an incomplete manifest. `format` says how jobs are kept (`None`: the run
-    /// has no jobs to keep).
+    /// Claims `dir` for the run `info` of `config` that holds `jobs` of `shard` (`None`: the whole
+    /// run), after every input was validated: refuses a non-empty directory unless `existing`
+    /// replaces its old results or resumes it (it must hold the same run; its finished jobs are
+    /// kept), then writes `config.toml` and an incomplete manifest. `format` says how jobs are
+    /// kept (`None`: the run has no jobs to keep). `None` when `--resume` finds the run complete.
     pub fn open<C: Serialize>(
         dir: &Path,
         info: &RunInfo,
@@ -342,9 +356,8 @@ impl RunDir {
         shard: Option<Shard>,
         jobs: Vec<usize>,
         format: Option<JobFormat>,
-        force: bool,
-        resume: bool,
-    ) -> Result<Opened, CliError> {
+        existing: Existing,
+    ) -> Result<Option<RunDir>, CliError> {
         let config = config_toml(config)?;
         let mut manifest = Manifest {
             experiment: info.experiment.to_string(),
@@ -357,12 +370,12 @@ impl RunDir {
             files: BTreeMap::new(),
             timing: Timing { threads: info.threads, ..Timing::default() },
         };
-        match inspect(dir, &manifest, &config, force, resume)? {
+        match inspect(dir, &manifest, &config, existing)? {
             Found::Complete => {
                 if !info.quiet {
                     eprintln!("{}: {} is already complete; nothing to resume", info.experiment, dir.display());
                 }
-                return Ok(Opened::Complete);
+                return Ok(None);
             }
             Found::Unfinished(old) => manifest.timing.job_seconds = old.timing.job_seconds,
             Found::Nothing => {}
@@ -377,7 +390,7 @@ impl RunDir {
         manifest.timing.job_seconds.retain(|id, _| dir.join(JOBS_DIR).join(format!("{id}.csv")).exists());
         out.write("config.toml", config.as_bytes()).map_err(io)?;
         out.write(MANIFEST_FILE, &manifest.json()).map_err(io)?;
-        Ok(Opened::Run(RunDir { out, manifest: Mutex::new(manifest), format, config }))
+        Ok(Some(RunDir { out, manifest: Mutex::new(manifest), format, config }))
     }
 
     /// The directory.
@@ -466,10 +479,8 @@ impl RunDir {
     /// Claims `dir` for a run that keeps no jobs and cannot resume (the chain walk, a merge): as
     /// [`RunDir::open`] without `resume`.
     pub fn fresh<C: Serialize>(dir: &Path, info: &RunInfo, config: &C, jobs: Vec<usize>, force: bool) -> Result<RunDir, CliError> {
-        match RunDir::open(dir, info, config, None, jobs, None, force, false)? {
-            Opened::Run(run) => Ok(run),
-            Opened::Complete => unreachable!("only --resume finds a complete run"),
-        }
+        let existing = Existing::from_flags(force, false);
+        Ok(RunDir::open(dir, info, config, None, jobs, None, existing)?.expect("only --resume finds a complete run"))
     }
 }
 
