@@ -4,7 +4,7 @@ DEBIAN_PACKAGES := libode-dev libclang-dev pkg-config libfontconfig1-dev libfree
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/activepi
 
-.PHONY: deps build run test bench results study
+.PHONY: deps build run test slurm-test bench results study
 
 ## deps: install the Debian packages the build needs, only when some are missing
 deps:
@@ -20,11 +20,16 @@ build: deps
 
 ## run: the main job, the paper-scale batting reproduction (Figure 6) into results/batting-fig6
 run: build
-	$(BIN) batting fig6 --out results/batting-fig6
+	$(BIN) batting fig6 --out results/batting-fig6 --force
 
 ## test: the whole test suite
 test: deps
 	cargo test --locked
+
+## slurm-test: the README's Slurm recipe (job array, SIGKILL, requeue with --resume, merge) on a one-node cluster started here
+slurm-test: deps
+	cargo build --locked
+	tests/slurm/run.sh
 
 ## bench: wall-time benchmark of the paper-scale experiments, physics included
 bench: build
@@ -34,9 +39,9 @@ bench: build
 ## results: regenerate every stored result (CI-scale regression files and paper-scale runs)
 results: build
 	$(BIN) regress --update
-	$(BIN) chain fig23 --out results/chain-fig23
-	$(BIN) chain fig4 --out results/chain-fig4
-	$(BIN) batting fig6 --out results/batting-fig6
+	$(BIN) chain fig23 --out results/chain-fig23 --force
+	$(BIN) chain fig4 --out results/chain-fig4 --force
+	$(BIN) batting fig6 --out results/batting-fig6 --force
 
 ## study: the batting study of docs/batting-study.md (every run of studies/batting/run.sh) into results/studies/batting
 study: build

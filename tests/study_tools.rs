@@ -177,7 +177,7 @@ fn a_sweep_over_a_learning_key_has_its_column_and_runs_each_point_with_its_value
 
 #[test]
 fn a_basis_that_covers_the_visited_states_lifts_active_learning_above_the_papers_basis() {
-    use activepi::experiments::api_runner::Shard;
+    use activepi::experiments::api_runner::{NoStore, Shard};
     use activepi::experiments::batting_fig6::run_rows;
     use activepi::report::progress::Progress;
     use activepi::report::stats::Stats;
@@ -187,7 +187,7 @@ fn a_basis_that_covers_the_visited_states_lifts_active_learning_above_the_papers
     let visited = Fig6Config { trials: 12, strategies: vec![Strategy::Active], ..toml::from_str(&text).unwrap() };
     visited.validate().unwrap();
     let finals = |cfg: &Fig6Config| -> Vec<f64> {
-        run_rows(cfg, Shard::ALL, &Progress::hidden()).iter().filter(|r| r.iteration == cfg.iterations).map(|r| r.metrics[0]).collect()
+        run_rows(cfg, Shard::ALL, &NoStore, &Progress::hidden()).expect("no store, no failure").iter().filter(|r| r.iteration == cfg.iterations).map(|r| r.metrics[0]).collect()
     };
     let (a, b) = (finals(&paper), finals(&visited));
     let diff: Vec<f64> = b.iter().zip(&a).map(|(v, p)| v - p).collect();

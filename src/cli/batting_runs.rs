@@ -7,9 +7,10 @@ use std::time::Instant;
 use clap::Args;
 
 use super::flags::{load, IterationFlags, LearningFlags};
-use super::output::{read_config, write_run, write_shard, RunInfo, RunOptions};
+use super::output::{read_config, Existing, JobFormat, RunDir, RunInfo, RunOptions};
 use super::CliError;
-use crate::experiments::api_runner::{job_count, trial_table, Shard};
+use crate::experiments::api_runner::{shard_jobs, trial_table, JobStore, Shard, TrialRow};
+use crate::experiments::RunOutput;
 use crate::experiments::batting_fig6::{self, Fig6Config, TestPolicy};
 use crate::experiments::batting_sweep::{self, Axis, SweepConfig, SHORT_FORMS};
 use crate::experiments::keys;
@@ -34,9 +35,14 @@ pub struct BattingRunFlags {
     /// (default: the paper's k=1,k=2,k=3,AL).
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_strategy)]
     strategies: Option<Vec<Strategy>>,
-    /// Run only shard I of N (1 <= I <= N): every N-th job; `activepi merge` combines the shards.
-    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    /// Run only shard I of N (1 <= I <= N): every N-th trial, all its strategies;
+    /// `activepi merge` combines the shards.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard, allow_hyphen_values = true)]
     shard: Option<Shard>,
+    /// Continue the run that `--out` holds: keep its finished jobs and run only the missing ones
+    /// (an empty or missing `--out` starts the run).
+    #[arg(long)]
+    resume: bool,
     #[command(flatten)]
     run: RunOptions,
 }
@@ -46,7 +52,7 @@ pub struct BattingRunFlags {
 pub struct Fig6Args {
     /// Sets any numeric value of the run's `config.toml` by its dotted key (repeatable):
     /// `--set ball.distance=0.9` (scene keys may drop `scene.`), `--set episodes=50`,
-    /// `--set basis.sigma=1.5`, `--set candidates.1.mu=0.5`; `--set list` lists the keys.
+    /// `--set basis.sigma=1.5`, `--set candidates.1.mu=0.5`; `--set list` prints the keys.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
     #[command(flatten)]
@@ -98,7 +104,7 @@ fn resolve(base: Fig6Config, common: &BattingRunFlags) -> Fig6Config {
     cfg
 }
 
-/// `cfg` with every `--set KEY=VALUE` applied (`--set list` is refused with every key).
+/// `cfg` with every `--set KEY=VALUE` applied.
 fn apply_sets(mut cfg: Fig6Config, sets: &[String]) -> Result<Fig6Config, CliError> {
     for kv in sets {
         let invalid = |e: String| CliError::Invalid(format!("--set {kv}: {e}"));
@@ -111,26 +117,78 @@ fn apply_sets(mut cfg: Fig6Config, sets: &[String]) -> Result<Fig6Config, CliErr
     Ok(cfg)
 }
 
+/// What [`run_batting`] needs to know of a batting run.
+struct Plan {
+    /// The experiment's name; the default `--out` is `results/<experiment>`.
+    experiment: &'static str,
+    /// The master seed.
+    seed: u64,
+    /// The strategies of every grid point.
+    strategies: Vec<Vec<Strategy>>,
+    /// Trials per point.
+    trials: usize,
+    /// Candidates (J columns of `trials.csv`).
+    candidates: usize,
+}
+
+/// Runs the jobs of one batting run (or of its `--shard`) into `--out`, keeping each finished
+/// job so that `--resume` continues a stopped run, and writes the run's files (a shard's:
+/// `trials.csv`) from its rows.
+fn run_batting<C: serde::Serialize>(
+    common: &BattingRunFlags,
+    started: Instant,
+    plan: Plan,
+    config: &C,
+    rows: impl FnOnce(Shard, &dyn JobStore, &Progress) -> Result<Vec<TrialRow>, String> + Send,
+    output: impl FnOnce(&[TrialRow]) -> RunOutput + Send,
+) -> Result<(), CliError> {
+    let out = common.run.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/{}", plan.experiment)));
+    let shard = common.shard.unwrap_or(Shard::ALL);
+    let jobs = shard_jobs(&plan.strategies, plan.trials, shard);
+    let info = RunInfo { experiment: plan.experiment, seed: plan.seed, threads: common.run.thread_count(), started, quiet: common.run.quiet };
+    let format = JobFormat { names: batting_fig6::METRICS.to_vec(), candidates: plan.candidates };
+    let ids = jobs.iter().map(|j| j.id).collect();
+    let existing = Existing::from_flags(common.run.force, common.resume);
+    let Some(run) = RunDir::open(&out, &info, config, common.shard, ids, Some(format), existing)? else {
+        return Ok(());
+    };
+    let progress = Progress::new(plan.experiment, jobs.len() as u64, common.run.quiet);
+    let rows = common.run.in_pool(|| rows(shard, &run, &progress))?.map_err(CliError::Failed)?;
+    progress.finish();
+    if common.shard.is_some() {
+        let trials = trial_table(&rows, &batting_fig6::METRICS, plan.candidates, true);
+        run.finish(&info, &[("trials.csv".to_string(), trials.to_csv().into_bytes())], None)
+    } else {
+        let output = common.run.in_pool(|| output(&rows))?;
+        run.finish(&info, &output.files, Some(&output.summary))
+    }
+}
+
 /// Runs `activepi batting fig6`.
 pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     let started = Instant::now();
     let common = &args.common;
-    let cfg = apply_sets(resolve(load(&common.run)?, common), &args.set)?;
-    cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
-    let out = common.run.out.clone().unwrap_or_else(|| PathBuf::from("results/batting-fig6"));
-    let shard = common.shard.unwrap_or(Shard::ALL);
-    let jobs = job_count(&[cfg.strategies.len()], cfg.trials, shard);
-    let progress = Progress::new("batting fig6", jobs as u64, common.run.quiet);
-    let rows = common.run.in_pool(|| batting_fig6::run_rows(&cfg, shard, &progress))?;
-    progress.finish();
-    let info = RunInfo { experiment: "batting-fig6", seed: cfg.seed, threads: common.run.thread_count(), started, quiet: common.run.quiet };
-    match common.shard {
-        Some(shard) => write_shard(&out, &info, &cfg, shard, &trial_table(&rows, &batting_fig6::METRICS, cfg.candidates.len(), true)),
-        None => {
-            let output = common.run.in_pool(|| batting_fig6::output(&cfg, &rows))?;
-            write_run(&out, &info, &cfg, &output)
-        }
+    let base = resolve(load(&common.run)?, common);
+    if super::batting::lists_keys(&args.set, || keys::numeric_keys(&base)) {
+        return Ok(());
     }
+    let cfg = apply_sets(base, &args.set)?;
+    cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
+    let plan = Plan {
+        experiment: "batting-fig6",
+        seed: cfg.seed,
+        strategies: vec![cfg.strategies.clone()],
+        trials: cfg.trials,
+        candidates: cfg.candidates.len(),
+    };
+    run_batting(
+        common,
+        started,
+        plan,
+        &cfg,
+        |shard, store, progress| batting_fig6::run_rows(&cfg, shard, store, progress),
+        |rows| batting_fig6::output(&cfg, rows),
+    )
 }
 
 /// Runs `activepi batting sweep`.
@@ -142,6 +200,9 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
         None => SweepConfig { base: Fig6Config::default(), axes: Vec::new() },
     };
     let base = resolve(file.base, common);
+    if super::batting::lists_keys(&args.set, || keys::numeric_keys(&base)) {
+        return Ok(());
+    }
     base.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
     let given = args
         .set
@@ -157,18 +218,19 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
     }
     let cfg = SweepConfig { base, axes };
     let points = cfg.configs().map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
-    let out = common.run.out.clone().unwrap_or_else(|| PathBuf::from("results/batting-sweep"));
-    let shard = common.shard.unwrap_or(Shard::ALL);
-    let per_point = vec![cfg.base.strategies.len(); points.len()];
-    let progress = Progress::new("batting sweep", job_count(&per_point, cfg.base.trials, shard) as u64, common.run.quiet);
-    let rows = common.run.in_pool(|| batting_sweep::run_rows(&cfg, &points, shard, &progress))?;
-    progress.finish();
-    let info = RunInfo { experiment: "batting-sweep", seed: cfg.base.seed, threads: common.run.thread_count(), started, quiet: common.run.quiet };
-    match common.shard {
-        Some(shard) => write_shard(&out, &info, &cfg, shard, &trial_table(&rows, &batting_fig6::METRICS, cfg.base.candidates.len(), true)),
-        None => {
-            let output = common.run.in_pool(|| batting_sweep::output(&cfg, &points, &rows))?;
-            write_run(&out, &info, &cfg, &output)
-        }
-    }
+    let plan = Plan {
+        experiment: "batting-sweep",
+        seed: cfg.base.seed,
+        strategies: vec![cfg.base.strategies.clone(); points.len()],
+        trials: cfg.base.trials,
+        candidates: cfg.base.candidates.len(),
+    };
+    run_batting(
+        common,
+        started,
+        plan,
+        &cfg,
+        |shard, store, progress| batting_sweep::run_rows(&cfg, &points, shard, store, progress),
+        |rows| batting_sweep::output(&cfg, &points, rows),
+    )
 }

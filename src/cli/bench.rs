@@ -15,7 +15,7 @@ use crate::report::progress::Progress;
 #[derive(Debug, Args)]
 pub struct BenchArgs {
     /// Runs of each chain experiment (>= 1).
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000), allow_negative_numbers = true)]
     repeats: u64,
     /// Also run Figure 6 at paper scale on the old and the new path (a few minutes) and relate
     /// each wall time to its physics floor: Σ sub-steps × µs per sub-step by phase ÷ cores.

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use super::CliError;
 use crate::environments::batting::{bench, Batting, BattingState, Path};
-use crate::experiments::api_runner::{run_jobs, Measurement, Point, Shard, TrialRow};
+use crate::experiments::api_runner::{run_jobs, Measurement, NoStore, Point, Shard, TrialRow};
 use crate::experiments::batting_fig6::Fig6Config;
 use crate::learning::environment::{Environment, Step};
 use crate::physics::phases::{Phase, PhaseLog};
@@ -98,7 +98,8 @@ fn run_both(cfg: &Fig6Config) -> [PathRun; 2] {
         let shard = Shard { index, count: PARTS };
         for (p, point) in points.iter().enumerate() {
             let start = Instant::now();
-            rows[p].push(run_jobs(std::slice::from_ref(point), cfg.seed, cfg.trials, shard, &quiet));
+            let part = run_jobs(std::slice::from_ref(point), cfg.seed, cfg.trials, shard, &NoStore, &quiet);
+            rows[p].push(part.expect("a store that keeps nothing never fails"));
             walls[p] += start.elapsed();
         }
     }
