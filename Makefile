@@ -4,7 +4,7 @@ DEBIAN_PACKAGES := libode-dev libclang-dev pkg-config libfontconfig1-dev libfree
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/activepi
 
-.PHONY: deps build run test slurm-test bench results study
+.PHONY: deps build run test lint slurm-test bench results study
 
 ## deps: install the Debian packages the build needs, only when some are missing
 deps:
@@ -22,9 +22,16 @@ build: deps
 run: build
 	$(BIN) batting fig6 --out results/batting-fig6 --force
 
-## test: the whole test suite
-test: deps
+## test: the whole test suite: lints, unit, property, CLI and regression tests, doctests, the example
+test: deps lint
 	cargo test --locked
+	cargo run --locked --example custom_mdp
+
+## lint: formatting, clippy and the API docs, each with warnings as errors
+lint: deps
+	cargo fmt --check
+	cargo clippy --all-targets --locked -- -D warnings
+	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --locked
 
 ## slurm-test: the README's Slurm recipe (job array, SIGKILL, requeue with --resume, merge) on a one-node cluster started here
 slurm-test: deps

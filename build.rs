@@ -6,7 +6,8 @@
 use std::env;
 use std::path::PathBuf;
 
-const INSTALL_HINT: &str = "install the Debian packages with `apt-get install -y libode-dev libclang-dev pkg-config` (or run `make deps`)";
+const INSTALL_HINT: &str =
+    "install the Debian packages with `apt-get install -y libode-dev libclang-dev pkg-config` (or run `make deps`)";
 
 fn fail(what: &str) -> ! {
     eprintln!("error: {what}; {INSTALL_HINT}");
@@ -54,7 +55,5 @@ fn main() {
         .unwrap_or_else(|_| fail("bindgen could not run (is libclang installed?)"))
         .unwrap_or_else(|e| fail(&format!("bindgen failed on ode/ode.h ({e})")));
     let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("ode_bindings.rs");
-    bindings
-        .write_to_file(&out)
-        .unwrap_or_else(|e| fail(&format!("cannot write {} ({e})", out.display())));
+    bindings.write_to_file(&out).unwrap_or_else(|e| fail(&format!("cannot write {} ({e})", out.display())));
 }

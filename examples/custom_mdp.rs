@@ -84,11 +84,20 @@ fn main() {
         for trial in 0..trials {
             let (mut env, mut test_env) = (Grid::new(), Grid::new());
             let mut last = 0.0;
-            let records = run_trial(&mut env, Arc::clone(&basis), Policy::Uniform { num_actions: ACTIONS }, &params, strategy, 7, trial, |rec, pi| {
-                // Every strategy of a trial tests on the same stream (common random numbers).
-                let mut rng = trial_stream(7, trial, Purpose::Test, rec.iteration as u64);
-                last = measure(&mut test_env, pi, 50, 8, params.fit.gamma, &mut rng).mean_discounted;
-            });
+            let records = run_trial(
+                &mut env,
+                Arc::clone(&basis),
+                Policy::Uniform { num_actions: ACTIONS },
+                &params,
+                strategy,
+                7,
+                trial,
+                |rec, pi| {
+                    // Every strategy of a trial tests on the same stream (common random numbers).
+                    let mut rng = trial_stream(7, trial, Purpose::Test, rec.iteration as u64);
+                    last = measure(&mut test_env, pi, 50, 8, params.fit.gamma, &mut rng).mean_discounted;
+                },
+            );
             assert_eq!(records.len(), params.iterations + 1);
             finals.push(last);
         }

@@ -17,8 +17,8 @@
 
 pub mod cli;
 pub mod environments;
-pub mod learning;
 pub mod experiments;
+pub mod learning;
 pub mod physics;
 pub mod prelude;
 pub mod report;

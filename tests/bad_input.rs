@@ -17,7 +17,13 @@ fn bin() -> Command {
 /// Runs the binary in `cwd`; a case that is still running after a minute has accepted its input
 /// and is killed (and fails the battery).
 fn run_in(cwd: &Path, args: &[String]) -> Output {
-    let mut child = bin().args(args).current_dir(cwd).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("the binary runs");
+    let mut child = bin()
+        .args(args)
+        .current_dir(cwd)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
     let start = Instant::now();
     while child.try_wait().expect("waiting for the binary").is_none() {
         if start.elapsed() > Duration::from_secs(60) {
@@ -84,7 +90,11 @@ fn flag_cases(inputs: &Path) -> Vec<Case> {
     let mut cases = Vec::new();
     for (command, iterations, batting) in RUNS {
         let mut counts = vec!["--trials", "--episodes", "--steps", "--criterion-repeats", "--threads"];
-        let mut reals = vec![("--gamma", vec!["0", "1", "-0.5", "NaN", "1e400", "x"]), ("--ridge", vec!["-0.1", "NaN", "inf", "1e400", "x"]), ("--nu", vec!["-0.1", "1.5", "NaN", "x"])];
+        let mut reals = vec![
+            ("--gamma", vec!["0", "1", "-0.5", "NaN", "1e400", "x"]),
+            ("--ridge", vec!["-0.1", "NaN", "inf", "1e400", "x"]),
+            ("--nu", vec!["-0.1", "1.5", "NaN", "x"]),
+        ];
         if iterations {
             counts.push("--iterations");
             cases.push(case(&[command, &["--j-mode", "sideways"]].concat(), "--j-mode"));
@@ -102,7 +112,8 @@ fn flag_cases(inputs: &Path) -> Vec<Case> {
         }
         for flag in counts {
             for v in BAD_COUNTS {
-                let name = if flag == "--threads" || v.is_empty() || v.parse::<u64>().is_err() { flag } else { &flag[2..] };
+                let name =
+                    if flag == "--threads" || v.is_empty() || v.parse::<u64>().is_err() { flag } else { &flag[2..] };
                 cases.push(case(&[command, &[flag, v]].concat(), name));
             }
         }
@@ -155,12 +166,18 @@ fn key_cases() -> Vec<Case> {
     let scene_keys = keys_of(&["batting", "simulate", "--set", "list"]);
     for (i, key) in scene_keys.iter().enumerate() {
         let value = ["-1e400", "1e400", "nan", "x"][i % 4];
-        cases.push(case(&["batting", "simulate", "--actions", "2,2,2,2,1,1,1,1,1,1,1,1", "--set", &format!("{key}={value}")], key));
+        cases.push(case(
+            &["batting", "simulate", "--actions", "2,2,2,2,1,1,1,1,1,1,1,1", "--set", &format!("{key}={value}")],
+            key,
+        ));
         cases.push(case(&["batting", "ceiling", "-N", "2", "--set", &format!("{key}=-1e400")], key));
     }
     for key in ["no.such", "ball", "scene.ball.nope"] {
         cases.push(case(&["batting", "fig6", "--set", &format!("{key}=1")], key));
-        cases.push(case(&["batting", "simulate", "--actions", "2,2,2,2,1,1,1,1,1,1,1,1", "--set", &format!("{key}=1")], key));
+        cases.push(case(
+            &["batting", "simulate", "--actions", "2,2,2,2,1,1,1,1,1,1,1,1", "--set", &format!("{key}=1")],
+            key,
+        ));
     }
     cases.push(case(&["batting", "fig6", "--set", "episodes"], "--set"));
     cases.push(case(&["batting", "sweep", "--set", "ball.distance="], "ball.distance"));
@@ -204,8 +221,24 @@ fn other_cases(inputs: &Path) -> Vec<Case> {
         simulate(&["--actions", ""], "--actions"),
         simulate(&["--actions", "2,2,2,2,1,1,1,1,1,1,1,1", "--noise", &noise("empty.txt", "")], "--noise"),
         simulate(&["--actions", "2,2,2,2,1,1,1,1,1,1,1,1", "--noise", &noise("cut.txt", &twelve[..20])], "--noise"),
-        simulate(&["--actions", "2,2,2,2,1,1,1,1,1,1,1,1", "--noise", &noise("nan.txt", &twelve.replacen("0 0", "NaN 0", 1))], "--noise"),
-        simulate(&["--actions", "2,2,2,2,1,1,1,1,1,1,1,1", "--noise", &noise("words.txt", &twelve.replacen("0 0", "a b", 1))], "--noise"),
+        simulate(
+            &[
+                "--actions",
+                "2,2,2,2,1,1,1,1,1,1,1,1",
+                "--noise",
+                &noise("nan.txt", &twelve.replacen("0 0", "NaN 0", 1)),
+            ],
+            "--noise",
+        ),
+        simulate(
+            &[
+                "--actions",
+                "2,2,2,2,1,1,1,1,1,1,1,1",
+                "--noise",
+                &noise("words.txt", &twelve.replacen("0 0", "a b", 1)),
+            ],
+            "--noise",
+        ),
         simulate(&["--actions", "2,2,2,2,1,1,1,1,1,1,1,1", "--noise", "-1"], "--noise"),
         simulate(&["--actions", "2,2,2,2,1,1,1,1,1,1,1,1", "--noise", inputs.to_str().unwrap()], "--noise"),
         simulate(&["--actions", "2,2,2,2,1,1,1,1,1,1,1,1", "--svg", "/no/such/dir/swing.svg"], "--svg"),
@@ -262,7 +295,9 @@ fn merge_cases(inputs: &Path) -> Vec<Case> {
     };
     let trials = fs::read_to_string(inputs.join("s1/trials.csv")).unwrap();
     let lines: Vec<&str> = trials.lines().collect();
-    let cut = copy("cut", &|d| fs::write(d.join("trials.csv"), format!("{}\n", lines[..lines.len() - 1].join("\n"))).unwrap());
+    let cut = copy("cut", &|d| {
+        fs::write(d.join("trials.csv"), format!("{}\n", lines[..lines.len() - 1].join("\n"))).unwrap()
+    });
     let header = copy("header", &|d| fs::write(d.join("trials.csv"), format!("{}\n", lines[0])).unwrap());
     let empty = copy("empty-trials", &|d| fs::write(d.join("trials.csv"), "").unwrap());
     let altered = copy("altered", &|d| fs::write(d.join("trials.csv"), trials.replacen(",0,", ",1,", 1)).unwrap());
@@ -271,10 +306,16 @@ fn merge_cases(inputs: &Path) -> Vec<Case> {
     let manifest = fs::read_to_string(inputs.join("s1/manifest.json")).unwrap();
     let half = copy("half-manifest", &|d| fs::write(d.join("manifest.json"), &manifest[..manifest.len() / 2]).unwrap());
     let empty_manifest = copy("empty-manifest", &|d| fs::write(d.join("manifest.json"), "").unwrap());
-    let incomplete = copy("incomplete", &|d| fs::write(d.join("manifest.json"), manifest.replace("\"complete\": true", "\"complete\": false")).unwrap());
-    let extra_job = copy("extra-job", &|d| fs::write(d.join("manifest.json"), manifest.replacen("\"jobs\": [", "\"jobs\": [99, ", 1)).unwrap());
+    let incomplete = copy("incomplete", &|d| {
+        fs::write(d.join("manifest.json"), manifest.replace("\"complete\": true", "\"complete\": false")).unwrap()
+    });
+    let extra_job = copy("extra-job", &|d| {
+        fs::write(d.join("manifest.json"), manifest.replacen("\"jobs\": [", "\"jobs\": [99, ", 1)).unwrap()
+    });
     let config = fs::read_to_string(inputs.join("s1/config.toml")).unwrap();
-    let edited = copy("edited-config", &|d| fs::write(d.join("config.toml"), config.replacen("trials = 2", "trials = 3", 1)).unwrap());
+    let edited = copy("edited-config", &|d| {
+        fs::write(d.join("config.toml"), config.replacen("trials = 2", "trials = 3", 1)).unwrap()
+    });
     let (s1, s2) = (dir("s1"), dir("s2"));
     let out = dir("merged");
     let merge = |shards: &[&str], out: &str, names: &str| {
@@ -300,7 +341,19 @@ fn merge_cases(inputs: &Path) -> Vec<Case> {
         case(&["merge", "--out", &out], "DIR"),
         case(&["merge", &s1, &s2], "--out"),
     ];
-    for damaged in [&cut, &header, &empty, &altered, &no_trials, &no_manifest, &half, &empty_manifest, &incomplete, &extra_job, &edited] {
+    for damaged in [
+        &cut,
+        &header,
+        &empty,
+        &altered,
+        &no_trials,
+        &no_manifest,
+        &half,
+        &empty_manifest,
+        &incomplete,
+        &extra_job,
+        &edited,
+    ] {
         cases.push(merge(&[damaged, &s2], &out, "DIR"));
     }
     let whole = dir("whole");
@@ -341,7 +394,8 @@ fn every_bad_invocation_exits_2_names_the_parameter_and_writes_nothing() {
     let mut failures = Vec::new();
     for c in &cases {
         let mut args = c.args.clone();
-        let runs_experiment = RUNS.iter().any(|(cmd, _, _)| args.starts_with(&cmd.iter().map(|s| s.to_string()).collect::<Vec<_>>()));
+        let runs_experiment =
+            RUNS.iter().any(|(cmd, _, _)| args.starts_with(&cmd.iter().map(|s| s.to_string()).collect::<Vec<_>>()));
         if runs_experiment && !args.iter().any(|a| a == "--out") {
             args.extend(["--out".to_string(), out.to_str().unwrap().to_string()]);
         }
@@ -366,7 +420,13 @@ fn every_bad_invocation_exits_2_names_the_parameter_and_writes_nothing() {
             failures.push(format!("{args:?}: {}: {}", why.join(", "), stderr.trim()));
         }
     }
-    assert!(failures.is_empty(), "{} of {} bad invocations misbehaved:\n{}", failures.len(), cases.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {} bad invocations misbehaved:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
 }
 
 #[test]
@@ -382,16 +442,26 @@ fn the_canonical_scene_and_the_study_placements_are_not_refused_as_overlapping()
     assert_eq!(scene(&[]), Ok(()), "the canonical scene (r = 0.95, beta = 0.05, phi1 = pi/4)");
     for distance in [0.7, 0.85, 0.95, 1.05] {
         for angle in [0.05, 0.25, 0.45] {
-            assert_eq!(scene(&[("ball.distance", distance), ("ball.angle", angle)]), Ok(()), "r = {distance}, beta = {angle}");
+            assert_eq!(
+                scene(&[("ball.distance", distance), ("ball.angle", angle)]),
+                Ok(()),
+                "r = {distance}, beta = {angle}"
+            );
         }
     }
     for (pin, arm) in [(0.3, 0.4), (0.6, 0.7), (0.9, 1.0)] {
         for angle in [0.05, 0.25] {
-            assert_eq!(scene(&[("pin.height", pin), ("arm.height", arm), ("ball.angle", angle)]), Ok(()), "pin {pin}, arm {arm}");
+            assert_eq!(
+                scene(&[("pin.height", pin), ("arm.height", arm), ("ball.angle", angle)]),
+                Ok(()),
+                "pin {pin}, arm {arm}"
+            );
         }
     }
     let refused = scene(&[("ball.distance", 0.0)]).unwrap_err().to_string();
     assert!(refused.contains("ball and link1") && refused.contains("ball.distance = 0"), "{refused}");
-    let pin = scene(&[("ball.distance", 0.5), ("ball.angle", 0.785), ("pin.height", 0.5), ("ball.radius", 0.01)]).unwrap_err().to_string();
+    let pin = scene(&[("ball.distance", 0.5), ("ball.angle", 0.785), ("pin.height", 0.5), ("ball.radius", 0.01)])
+        .unwrap_err()
+        .to_string();
     assert!(pin.contains("pin and link1") && pin.contains("pin.height = 0.5"), "{pin}");
 }

@@ -1,6 +1,6 @@
 //! The linked ODE is the double-precision build (docs/batting-scene.md §3; Debian's libode-dev is built with dDOUBLE).
 
-use activepi::physics::sim::{reports_double_precision, REAL_BYTES, CONTACT_MODE};
+use activepi::physics::sim::{reports_double_precision, CONTACT_MODE, REAL_BYTES};
 
 #[test]
 fn dreal_is_an_f64() {

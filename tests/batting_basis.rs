@@ -76,7 +76,10 @@ fn invalid_basis_tables_name_their_key() {
     let cases = [
         (BasisConfig { sigma: Width::Common(0.0), ..BasisConfig::default() }, "basis.sigma"),
         (BasisConfig { sigma: Width::PerDimension(vec![1.0, 2.0]), ..BasisConfig::default() }, "basis.sigma"),
-        (BasisConfig { sigma: Width::PerDimension(vec![1.0, 2.0, f64::NAN, 1.0]), ..BasisConfig::default() }, "basis.sigma"),
+        (
+            BasisConfig { sigma: Width::PerDimension(vec![1.0, 2.0, f64::NAN, 1.0]), ..BasisConfig::default() },
+            "basis.sigma",
+        ),
         (BasisConfig { grid: vec![vec![0.0]; 3], ..BasisConfig::default() }, "basis.grid"),
         (BasisConfig { grid: vec![vec![0.0], vec![], vec![0.0], vec![0.0]], ..BasisConfig::default() }, "basis.grid.2"),
         (BasisConfig { grid: vec![(0..9).map(f64::from).collect(); 4], ..BasisConfig::default() }, "basis.grid"),

@@ -34,7 +34,14 @@ fn a_noise_file_and_an_svg_are_used_and_written_whole() {
     fs::write(&noise, "0 0\n".repeat(12)).unwrap();
     let svg = dir.path().join("swing.svg");
     let out = activepi(&[
-        "batting", "simulate", "--actions", BEST, "--noise", noise.to_str().unwrap(), "--svg", svg.to_str().unwrap(),
+        "batting",
+        "simulate",
+        "--actions",
+        BEST,
+        "--noise",
+        noise.to_str().unwrap(),
+        "--svg",
+        svg.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stdout).contains("carry 2.703 m"));

@@ -108,12 +108,8 @@ fn a_thousand_random_episodes_are_bit_identical_with_detachment() {
 #[test]
 fn the_spec_fact_episodes_are_bit_identical_with_detachment() {
     let config = SceneConfig::default();
-    let facts: [[usize; 12]; 4] = [
-        [1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0],
-        [1; 12],
-        [0; 12],
-        [0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1],
-    ];
+    let facts: [[usize; 12]; 4] =
+        [[1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0], [1; 12], [0; 12], [0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1]];
     let (mut full, mut fast) = environments(&config);
     for actions in facts {
         for noise in [Noise::Zero, Noise::Seeded] {
@@ -191,7 +187,10 @@ fn a_reward_asked_for_after_detaching_before_the_landing_is_simulated_again_exac
         let (mut r1, mut r2) = (vec![0.0; STEPS], vec![0.0; STEPS]);
         full.settle_rewards(&mut r1);
         env.settle_rewards(&mut r2);
-        assert_eq!(r1.iter().map(|r| r.to_bits()).collect::<Vec<_>>(), r2.iter().map(|r| r.to_bits()).collect::<Vec<_>>());
+        assert_eq!(
+            r1.iter().map(|r| r.to_bits()).collect::<Vec<_>>(),
+            r2.iter().map(|r| r.to_bits()).collect::<Vec<_>>()
+        );
         assert!(r1.iter().any(|&r| r > 0.0), "seed {seed} hit: {r1:?}");
         tried += 1;
         assert_eq!(env.simulated_again(), tried);
@@ -226,15 +225,20 @@ fn the_reach_cylinder_and_the_energy_bound_are_as_stated() {
     assert!(arm.clear_of_sphere(Vector3::new(1.2, 0.0, 0.4), 0.1));
     let inertia = Matrix3::identity() * 4e-4;
     // A ball at rest on the ground: speed bound √(2·g·(0.1 + SINK)), never above 0.11 + 0.1.
-    let ball = BodyReach::new(&state(Vector3::new(2.0, 0.0, 0.1), Vector3::zeros()), 0.1, &inertia, 0.1, 0.1, -9.8).unwrap();
+    let ball =
+        BodyReach::new(&state(Vector3::new(2.0, 0.0, 0.1), Vector3::zeros()), 0.1, &inertia, 0.1, 0.1, -9.8).unwrap();
     assert!((ball.speed() - (2.0 * 9.8 * 0.11f64).sqrt()).abs() < 1e-12);
     assert!((ball.highest() - 0.21).abs() < 1e-12);
     assert!(ball.clear_of_arm(&arm, 10.0), "below the arm's bottom whatever the time");
     // Flying at 5 m/s 1.5 m out: clear for 0.05 s, not for 0.2 s.
-    let flying = BodyReach::new(&state(Vector3::new(1.5, 0.0, 0.4), Vector3::new(5.0, 0.0, 0.0)), 0.1, &inertia, 0.1, 0.1, -9.8).unwrap();
+    let flying =
+        BodyReach::new(&state(Vector3::new(1.5, 0.0, 0.4), Vector3::new(5.0, 0.0, 0.0)), 0.1, &inertia, 0.1, 0.1, -9.8)
+            .unwrap();
     assert!(flying.clear_of_arm(&arm, 0.05));
     assert!(!flying.clear_of_arm(&arm, 0.2));
-    assert!(BodyReach::new(&state(Vector3::new(2.0, 0.0, 0.1), Vector3::zeros()), 0.1, &inertia, 0.1, 0.1, 0.0).is_none());
+    assert!(
+        BodyReach::new(&state(Vector3::new(2.0, 0.0, 0.1), Vector3::zeros()), 0.1, &inertia, 0.1, 0.1, 0.0).is_none()
+    );
 }
 
 #[test]

@@ -29,7 +29,8 @@ fn the_same_actions_and_noise_give_bit_identical_trajectories() {
     let a = replay(&SceneConfig::default(), &actions, &Noise::Seed(11)).unwrap();
     let b = replay(&SceneConfig::default(), &actions, &Noise::Seed(11)).unwrap();
     let bits = |r: &activepi::environments::batting::Replay| -> Vec<u64> {
-        let mut v: Vec<u64> = r.trace.ball.iter().flat_map(|p| p.iter().map(|x| x.to_bits()).collect::<Vec<_>>()).collect();
+        let mut v: Vec<u64> =
+            r.trace.ball.iter().flat_map(|p| p.iter().map(|x| x.to_bits()).collect::<Vec<_>>()).collect();
         v.extend(r.steps.iter().flat_map(|s| s.next_state.0.map(f64::to_bits)));
         v.push(r.carry.to_bits());
         v

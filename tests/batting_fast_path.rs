@@ -101,12 +101,8 @@ fn three_hundred_random_episodes_are_bit_identical_with_the_pre_hit_track() {
 #[test]
 fn the_spec_fact_episodes_are_bit_identical_with_the_pre_hit_track() {
     let config = SceneConfig::default();
-    let facts: [[usize; 12]; 4] = [
-        [1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0],
-        [1; 12],
-        [0; 12],
-        [0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1],
-    ];
+    let facts: [[usize; 12]; 4] =
+        [[1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0], [1; 12], [0; 12], [0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1]];
     for actions in facts {
         for noise in [Noise::Zero, Noise::Seed(3)] {
             let a = replay_on(&config, PreHit::Simulated, &actions, &noise);

@@ -116,9 +116,20 @@ fn an_unknown_key_is_refused_with_the_list_of_valid_keys() {
 fn every_table_value_is_a_key_and_set_reaches_it() {
     let keys = SceneConfig::keys();
     assert_eq!(keys.len(), 41);
-    for key in ["ball.distance", "ball.angle", "noise.std", "link1.mass", "link1.length", "contact.arm_ball.bounce",
-        "contact.arm_ball.mu", "step.dt", "step.hold", "joint2.lo_stop", "actions.a1.torque2", "contact.max_points"]
-    {
+    for key in [
+        "ball.distance",
+        "ball.angle",
+        "noise.std",
+        "link1.mass",
+        "link1.length",
+        "contact.arm_ball.bounce",
+        "contact.arm_ball.mu",
+        "step.dt",
+        "step.hold",
+        "joint2.lo_stop",
+        "actions.a1.torque2",
+        "contact.max_points",
+    ] {
         assert!(keys.contains(&key), "{key}");
     }
     let mut c = SceneConfig::default();
@@ -132,7 +143,8 @@ fn every_table_value_is_a_key_and_set_reaches_it() {
 
 #[test]
 fn a_partial_toml_scene_keeps_the_spec_defaults_elsewhere() {
-    let c: SceneConfig = toml::from_str("[ball]\ndistance = 1.1\n[contact.arm_ball]\nmu = 0.2\nbounce = 0.7\n").unwrap();
+    let c: SceneConfig =
+        toml::from_str("[ball]\ndistance = 1.1\n[contact.arm_ball]\nmu = 0.2\nbounce = 0.7\n").unwrap();
     assert_eq!(c.ball.distance, 1.1);
     assert_eq!(c.ball.angle, 0.05);
     assert_eq!(c.contact.arm_ball.mu, 0.2);

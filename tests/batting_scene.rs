@@ -76,7 +76,6 @@ fn a_hit_episode_has_exactly_one_nonzero_reward_on_the_hit_step_and_a_miss_none(
     assert!(hits > 0 && misses > 0, "hits {hits}, misses {misses}");
 }
 
-
 #[test]
 fn a_hit_on_the_last_step_is_carried_through_the_flight_past_step_12() {
     let r = zero_noise(&[1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 2]);

@@ -3,7 +3,9 @@
 
 use std::sync::Arc;
 
-use activepi::environments::chain_walk::{parse_base_policy, ChainBasis, ChainModel, ChainState, TrueErrorPsi, NUM_STATES};
+use activepi::environments::chain_walk::{
+    parse_base_policy, ChainBasis, ChainModel, ChainState, TrueErrorPsi, NUM_STATES,
+};
 use activepi::learning::basis::Basis;
 use activepi::learning::criterion::{generalization_error_estimate, second_moment};
 use activepi::learning::dataset::{Dataset, Episode};
@@ -204,7 +206,12 @@ fn training_fit_true_error_and_model_error_match_the_vectors() {
     let g = model.true_generalization_error(&basis, &pi, GAMMA, &psi, TrueErrorPsi::Exact, &fit.theta, 5);
     assert_close("train_G_true", &[g], &[v["train_G_true"].as_f64().unwrap()], TOL);
     let g = model.true_generalization_error(&basis, &pi, GAMMA, &psi, TrueErrorPsi::Empirical, &fit.theta, 5);
-    assert_close("G with the training pool's psi-hat", &[g], &[extra()["A_section3_train_G_empirical_psi"].as_f64().unwrap()], TOL);
+    assert_close(
+        "G with the training pool's psi-hat",
+        &[g],
+        &[extra()["A_section3_train_G_empirical_psi"].as_f64().unwrap()],
+        TOL,
+    );
     let c = model.model_error(&basis, &pi, GAMMA, 5);
     assert_close("model_error_C", &[c], &[v["model_error_C"].as_f64().unwrap()], TOL);
 }
@@ -215,16 +222,15 @@ fn sample_reuse_fit_greedy_policy_and_exact_performance_match_the_vectors() {
     let basis = ChainBasis::paper();
     let model = ChainModel::paper();
     let pi = table_policy(&v["pi_eval"]);
-    let sets: Vec<Dataset<ChainState>> = v["datasets"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|d| dataset(d, table_policy(&d["pi_b_LR"])))
-        .collect();
+    let sets: Vec<Dataset<ChainState>> =
+        v["datasets"].as_array().unwrap().iter().map(|d| dataset(d, table_policy(&d["pi_b_LR"]))).collect();
     let refs: Vec<&Dataset<ChainState>> = sets.iter().collect();
     let psi = PsiHat::pool(&basis, GAMMA, &pi, &refs);
     let x = DMatrix::from_rows(
-        &sets.iter().flat_map(|d| psi.design_matrix(d).row_iter().map(|r| r.into_owned()).collect::<Vec<_>>()).collect::<Vec<_>>(),
+        &sets
+            .iter()
+            .flat_map(|d| psi.design_matrix(d).row_iter().map(|r| r.into_owned()).collect::<Vec<_>>())
+            .collect::<Vec<_>>(),
     );
     assert_close("X", &rows(&x), &f64s(&v["X"]), TOL);
     let w: Vec<f64> = sets.iter().flat_map(|d| importance_weights(d, &pi)).collect();

@@ -20,9 +20,15 @@ fn summary(dir: &Path) -> serde_json::Value {
 fn serial_and_two_thread_runs_write_byte_identical_csv_files() {
     let tmp = tempfile::tempdir().unwrap();
     for (cmd, files) in [
-        (vec!["chain", "fig4", "--trials", "8"], vec!["curves.csv", "trials.csv", "config.toml", "figure4.svg", "figure4.png"]),
+        (
+            vec!["chain", "fig4", "--trials", "8"],
+            vec!["curves.csv", "trials.csv", "config.toml", "figure4.svg", "figure4.png"],
+        ),
         (vec!["chain", "fig23", "--trials", "6"], vec!["curves.csv", "trials.csv", "config.toml"]),
-        (vec!["batting", "fig6", "--trials", "2", "--iterations", "1", "--criterion-repeats", "2"], vec!["curves.csv", "trials.csv"]),
+        (
+            vec!["batting", "fig6", "--trials", "2", "--iterations", "1", "--criterion-repeats", "2"],
+            vec!["curves.csv", "trials.csv"],
+        ),
     ] {
         let mut dirs = Vec::new();
         for threads in ["1", "2"] {
@@ -36,7 +42,10 @@ fn serial_and_two_thread_runs_write_byte_identical_csv_files() {
         for f in &files {
             assert!(read(&dirs[0], f) == read(&dirs[1], f), "{} {f} differs between 1 and 2 threads", cmd[1]);
         }
-        let figure = std::fs::read_dir(&dirs[0]).unwrap().filter_map(Result::ok).find(|e| e.file_name().to_string_lossy().ends_with(".png"));
+        let figure = std::fs::read_dir(&dirs[0])
+            .unwrap()
+            .filter_map(Result::ok)
+            .find(|e| e.file_name().to_string_lossy().ends_with(".png"));
         let png = read(&dirs[0], &figure.expect("a PNG figure is written").file_name().to_string_lossy());
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "the PNG figure has the PNG signature");
         let (a, b) = (summary(&dirs[0]), summary(&dirs[1]));
@@ -91,14 +100,27 @@ fn bad_input_exits_2_names_the_parameter_and_creates_no_output() {
 fn merged_shards_equal_the_unsharded_run() {
     let tmp = tempfile::tempdir().unwrap();
     let experiments: [(&[&str], &[&str]); 2] = [
-        (&["batting", "sweep", "--set", "ball.angle=0.0,0.05"], &["sweep.csv", "grid.csv", "trials.csv", "config.toml", "sweep.svg"]),
+        (
+            &["batting", "sweep", "--set", "ball.angle=0.0,0.05"],
+            &["sweep.csv", "grid.csv", "trials.csv", "config.toml", "sweep.svg"],
+        ),
         (&["batting", "fig6"], &["curves.csv", "trials.csv", "config.toml", "figure6.svg"]),
     ];
     for (command, files) in experiments {
         let run = |extra: &[&str], dir: &str| {
             let dir = tmp.path().join(format!("{}-{dir}", command[1]));
             let mut args = command.to_vec();
-            args.extend(["--trials", "2", "--iterations", "1", "--criterion-repeats", "1", "--quiet", "--out", dir.to_str().unwrap()]);
+            args.extend([
+                "--trials",
+                "2",
+                "--iterations",
+                "1",
+                "--criterion-repeats",
+                "1",
+                "--quiet",
+                "--out",
+                dir.to_str().unwrap(),
+            ]);
             args.extend_from_slice(extra);
             let out = activepi(&args);
             assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -115,7 +137,8 @@ fn merged_shards_equal_the_unsharded_run() {
         for f in files {
             assert!(read(&whole, f) == read(&merged, f), "{} {f} differs after merging", command[1]);
         }
-        let missing = activepi(&["merge", shards[0].to_str().unwrap(), "--out", tmp.path().join("m2").to_str().unwrap()]);
+        let missing =
+            activepi(&["merge", shards[0].to_str().unwrap(), "--out", tmp.path().join("m2").to_str().unwrap()]);
         assert_eq!(missing.status.code(), Some(2), "merging 1 of 3 shards must be refused");
     }
 }
@@ -123,7 +146,8 @@ fn merged_shards_equal_the_unsharded_run() {
 #[test]
 fn figure4_claim_active_learning_ends_above_both_fixed_strategies() {
     let tmp = tempfile::tempdir().unwrap();
-    let out = activepi(&["chain", "fig4", "--trials", "40", "--seed", "7", "--quiet", "--out", tmp.path().to_str().unwrap()]);
+    let out =
+        activepi(&["chain", "fig4", "--trials", "40", "--seed", "7", "--quiet", "--out", tmp.path().to_str().unwrap()]);
     assert!(out.status.success());
     let s = summary(tmp.path());
     let paired = &s["paired_final_AL_minus_fixed"];
@@ -141,7 +165,17 @@ fn figure4_claim_active_learning_ends_above_both_fixed_strategies() {
 #[test]
 fn figures23_claim_j_follows_g_across_the_candidates() {
     let tmp = tempfile::tempdir().unwrap();
-    let out = activepi(&["chain", "fig23", "--trials", "30", "--seed", "7", "--quiet", "--out", tmp.path().to_str().unwrap()]);
+    let out = activepi(&[
+        "chain",
+        "fig23",
+        "--trials",
+        "30",
+        "--seed",
+        "7",
+        "--quiet",
+        "--out",
+        tmp.path().to_str().unwrap(),
+    ]);
     assert!(out.status.success());
     let s = summary(tmp.path());
     for base in ["RRRRRLLLLL", "RRRLLLRRRR", "LLLLLRRRRR"] {
@@ -153,11 +187,25 @@ fn figures23_claim_j_follows_g_across_the_candidates() {
 #[test]
 fn figure6_at_reduced_scale_is_finite_non_negative_and_learning_does_not_lower_it() {
     let tmp = tempfile::tempdir().unwrap();
-    let out = activepi(&["batting", "fig6", "--trials", "4", "--iterations", "2", "--seed", "3", "--quiet", "--out", tmp.path().to_str().unwrap()]);
+    let out = activepi(&[
+        "batting",
+        "fig6",
+        "--trials",
+        "4",
+        "--iterations",
+        "2",
+        "--seed",
+        "3",
+        "--quiet",
+        "--out",
+        tmp.path().to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let curves = activepi::report::files::Table::read(&tmp.path().join("curves.csv")).unwrap();
     let mean = |strategy: &str, iteration: &str| -> f64 {
-        curves.rows.iter().find(|r| r[0] == strategy && r[1] == iteration && r[2] == "performance").unwrap()[3].parse().unwrap()
+        curves.rows.iter().find(|r| r[0] == strategy && r[1] == iteration && r[2] == "performance").unwrap()[3]
+            .parse()
+            .unwrap()
     };
     for strategy in ["k=1", "k=2", "k=3", "AL"] {
         for it in ["0", "1", "2"] {
@@ -176,24 +224,46 @@ fn figure6_at_reduced_scale_is_finite_non_negative_and_learning_does_not_lower_i
 fn a_runs_resolved_config_toml_reproduces_it_through_config() {
     let tmp = tempfile::tempdir().unwrap();
     let first = tmp.path().join("first");
-    let out = activepi(&["chain", "fig4", "--trials", "4", "--seed", "9", "--ridge", "0.01", "--quiet", "--out", first.to_str().unwrap()]);
+    let out = activepi(&[
+        "chain",
+        "fig4",
+        "--trials",
+        "4",
+        "--seed",
+        "9",
+        "--ridge",
+        "0.01",
+        "--quiet",
+        "--out",
+        first.to_str().unwrap(),
+    ]);
     assert!(out.status.success());
     let again = tmp.path().join("again");
     let config = first.join("config.toml");
-    let out = activepi(&["chain", "fig4", "--config", config.to_str().unwrap(), "--quiet", "--out", again.to_str().unwrap()]);
+    let out =
+        activepi(&["chain", "fig4", "--config", config.to_str().unwrap(), "--quiet", "--out", again.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(read(&first, "trials.csv") == read(&again, "trials.csv"), "fig4 rerun from its config.toml differs");
 
     let stored = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/ci/batting-sweep");
     let sweep = tmp.path().join("sweep");
     let config = stored.join("config.toml");
-    let out = activepi(&["batting", "sweep", "--config", config.to_str().unwrap(), "--quiet", "--out", sweep.to_str().unwrap()]);
+    let out = activepi(&[
+        "batting",
+        "sweep",
+        "--config",
+        config.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        sweep.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(read(&stored, "sweep.csv") == read(&sweep, "sweep.csv"), "the sweep rerun from its config.toml differs");
 }
 
 /// A tiny batting run's arguments.
-const TINY: [&str; 9] = ["--trials", "4", "--iterations", "2", "--criterion-repeats", "1", "--test-episodes", "2", "--quiet"];
+const TINY: [&str; 9] =
+    ["--trials", "4", "--iterations", "2", "--criterion-repeats", "1", "--test-episodes", "2", "--quiet"];
 
 #[test]
 fn a_run_killed_by_sigkill_and_resumed_writes_the_files_of_an_uninterrupted_run() {
@@ -211,7 +281,10 @@ fn a_run_killed_by_sigkill_and_resumed_writes_the_files_of_an_uninterrupted_run(
     let killed = dir("killed");
     let mut child = Command::new(env!("CARGO_BIN_EXE_activepi")).args(args(&killed, &[])).spawn().unwrap();
     let jobs = killed.join("jobs");
-    while std::fs::read_dir(&jobs).map_or(0, |d| d.filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".csv")).count()) < 3 {
+    while std::fs::read_dir(&jobs)
+        .map_or(0, |d| d.filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".csv")).count())
+        < 3
+    {
         assert!(child.try_wait().unwrap().is_none(), "the run ended before it could be killed");
         std::thread::sleep(std::time::Duration::from_millis(2));
     }
@@ -231,10 +304,17 @@ fn a_run_killed_by_sigkill_and_resumed_writes_the_files_of_an_uninterrupted_run(
     let manifest: serde_json::Value = serde_json::from_slice(&read(&killed, "manifest.json")).unwrap();
     assert_eq!(manifest["complete"], true);
     assert_eq!(manifest["jobs"].as_array().unwrap().len(), 32, "the manifest lists the run's 2 x 4 x 4 jobs");
-    assert_eq!(manifest["timing"]["job_seconds"].as_object().unwrap().len(), 32, "every job's time is kept across the kill");
+    assert_eq!(
+        manifest["timing"]["job_seconds"].as_object().unwrap().len(),
+        32,
+        "every job's time is kept across the kill"
+    );
     assert!(!jobs.exists(), "a complete run removes its jobs/ folder");
     let again = activepi(&args(&killed, &["--resume"]).iter().map(String::as_str).collect::<Vec<_>>());
-    assert!(again.status.success() && read(&whole, "trials.csv") == read(&killed, "trials.csv"), "resuming a complete run changes nothing");
+    assert!(
+        again.status.success() && read(&whole, "trials.csv") == read(&killed, "trials.csv"),
+        "resuming a complete run changes nothing"
+    );
 }
 
 #[test]
@@ -273,7 +353,9 @@ fn merge_refuses_a_damaged_shard_and_an_out_that_is_an_input() {
     };
     let (s1, s2) = (shard(1), shard(2));
     let merged = tmp.path().join("merged");
-    let merge = |out: &Path| activepi(&["merge", s1.to_str().unwrap(), s2.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+    let merge = |out: &Path| {
+        activepi(&["merge", s1.to_str().unwrap(), s2.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
+    };
     let into_input = merge(&s2);
     assert_eq!(into_input.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&into_input.stderr).contains("one of the shards"));
@@ -282,7 +364,11 @@ fn merge_refuses_a_damaged_shard_and_an_out_that_is_an_input() {
     std::fs::write(s1.join("trials.csv"), format!("{}\n", cut[..cut.len() - 3].join("\n"))).unwrap();
     let truncated = merge(&merged);
     assert_eq!(truncated.status.code(), Some(2), "a trials.csv cut at a line boundary is refused");
-    assert!(String::from_utf8_lossy(&truncated.stderr).contains("truncated"), "{}", String::from_utf8_lossy(&truncated.stderr));
+    assert!(
+        String::from_utf8_lossy(&truncated.stderr).contains("truncated"),
+        "{}",
+        String::from_utf8_lossy(&truncated.stderr)
+    );
     assert!(!merged.exists());
     std::fs::write(s1.join("trials.csv"), &trials).unwrap();
     assert!(merge(&merged).status.success());
@@ -290,5 +376,8 @@ fn merge_refuses_a_damaged_shard_and_an_out_that_is_an_input() {
     let compute = s["timing"]["shard_compute_time_s"].as_array().unwrap();
     assert_eq!(compute.len(), 2);
     let total: f64 = compute.iter().map(|c| c.as_f64().unwrap()).sum();
-    assert!((s["timing"]["compute_time_s"].as_f64().unwrap() - total).abs() < 1e-9, "the merged summary reports the shards' compute time");
+    assert!(
+        (s["timing"]["compute_time_s"].as_f64().unwrap() - total).abs() < 1e-9,
+        "the merged summary reports the shards' compute time"
+    );
 }

@@ -2,7 +2,9 @@
 
 use std::sync::Arc;
 
-use activepi::environments::chain_walk::{parse_base_policy, ChainBasis, ChainModel, ChainState, ChainWalk, LEFT, RIGHT};
+use activepi::environments::chain_walk::{
+    parse_base_policy, ChainBasis, ChainModel, ChainState, ChainWalk, LEFT, RIGHT,
+};
 use activepi::learning::dataset::collect;
 use activepi::learning::evaluation::{evaluate_policy, iwcv_nu, Estimator, FitParams, Nu};
 use activepi::learning::least_squares::{iw_least_squares, Solver, WeightedBlock};
@@ -165,7 +167,12 @@ fn iwcv_reports_a_grid_value_off_policy() {
     let cand = pi.candidate(&CandidateSpec { epsilon: 0.9, alpha: Some(LEFT), mu: 0.5 });
     let data = collect(&mut env(), &cand, 10, 5, true, &mut stream(13, &[2]));
     let basis = ChainBasis::paper();
-    let params = FitParams { gamma: GAMMA, ridge: 1e-3, nu: Nu::Iwcv(activepi::learning::evaluation::IwcvTag::Iwcv), estimator: Estimator::Bellman };
+    let params = FitParams {
+        gamma: GAMMA,
+        ridge: 1e-3,
+        nu: Nu::Iwcv(activepi::learning::evaluation::IwcvTag::Iwcv),
+        estimator: Estimator::Bellman,
+    };
     let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params);
     assert!((0..=10).any(|i| (evaluation.nu - i as f64 / 10.0).abs() < 1e-12), "nu = {}", evaluation.nu);
 }
@@ -183,14 +190,14 @@ fn lstd_q_with_huge_on_policy_data_approaches_the_exact_fixed_point() {
     let mut a = nalgebra::DMatrix::<f64>::zeros(12, 12);
     let mut b = nalgebra::DVector::<f64>::zeros(12);
     let mut phi = vec![0.0; 12];
-    for s in 0..10 {
-        for act in 0..2 {
+    for (s, visits) in d.iter().enumerate() {
+        for (act, &visit) in visits.iter().enumerate() {
             use activepi::learning::basis::Basis;
             basis.features(&ChainState(s), act, &mut phi);
             let psi = model.exact_psi(&basis, &pi, GAMMA, s, act);
             let f = nalgebra::DVector::from_column_slice(&phi);
-            a += d[s][act] * &f * nalgebra::DVector::from_column_slice(&psi).transpose();
-            b += d[s][act] * model.expected_reward[s][act] * &f;
+            a += visit * &f * nalgebra::DVector::from_column_slice(&psi).transpose();
+            b += visit * model.expected_reward[s][act] * &f;
         }
     }
     let exact = a.lu().solve(&b).unwrap();
@@ -247,9 +254,14 @@ fn exact_q_agrees_with_the_exact_long_horizon_performance_and_the_bellman_equati
     for s in 0..10 {
         for a in 0..2 {
             let next: f64 = (0..10)
-                .map(|s2| model.transition[s][a][s2] * (0..2).map(|a2| pi.prob(&ChainState(s2), a2) * q[s2][a2]).sum::<f64>())
+                .map(|s2| {
+                    model.transition[s][a][s2] * (0..2).map(|a2| pi.prob(&ChainState(s2), a2) * q[s2][a2]).sum::<f64>()
+                })
                 .sum();
-            assert!((q[s][a] - model.expected_reward[s][a] - GAMMA * next).abs() < 1e-10, "Bellman residual at ({s}, {a})");
+            assert!(
+                (q[s][a] - model.expected_reward[s][a] - GAMMA * next).abs() < 1e-10,
+                "Bellman residual at ({s}, {a})"
+            );
         }
     }
 }
@@ -268,7 +280,11 @@ impl activepi::learning::environment::Environment for Corridor {
     }
     fn step(&mut self, action: usize) -> activepi::learning::environment::Step<ChainState> {
         let terminal = action == 1;
-        activepi::learning::environment::Step { state: ChainState(action), reward: if terminal { 1.0 } else { 0.0 }, terminated: terminal }
+        activepi::learning::environment::Step {
+            state: ChainState(action),
+            reward: if terminal { 1.0 } else { 0.0 },
+            terminated: terminal,
+        }
     }
 }
 

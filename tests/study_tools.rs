@@ -77,7 +77,13 @@ fn random_draws_its_candidate_from_its_own_stream_and_then_shares_that_fixed_str
 
 #[test]
 fn strategies_print_and_parse_with_one_based_fixed_indices() {
-    for (text, s) in [("AL", Strategy::Active), ("k=1", Strategy::Fixed(0)), ("k=3", Strategy::Fixed(2)), ("on-policy", Strategy::OnPolicy), ("random", Strategy::Random)] {
+    for (text, s) in [
+        ("AL", Strategy::Active),
+        ("k=1", Strategy::Fixed(0)),
+        ("k=3", Strategy::Fixed(2)),
+        ("on-policy", Strategy::OnPolicy),
+        ("random", Strategy::Random),
+    ] {
         assert_eq!(s.to_string(), text);
         assert_eq!(text.parse::<Strategy>().unwrap(), s);
     }
@@ -94,7 +100,8 @@ fn the_greedy_rollout_of_a_policy_that_always_prefers_a2_swings_a2_twelve_times_
     let mut theta = vec![0.0; point.basis.len()];
     theta[108 + 1] = 1.0;
     let q = LinearQ { theta, basis: Arc::clone(&point.basis) };
-    let pi: Policy<BattingState> = Policy::EpsilonGreedy { greedy: Greedy::Linear(q), epsilon: 0.5, num_actions: NUM_ACTIONS };
+    let pi: Policy<BattingState> =
+        Policy::EpsilonGreedy { greedy: Greedy::Linear(q), epsilon: 0.5, num_actions: NUM_ACTIONS };
     let rollout = (point.measurement.rollout.as_ref().expect("batting records rollouts"))(&pi);
     assert_eq!(rollout.actions, "222222222222");
     assert_eq!(rollout.hit_step, Some(5));
@@ -123,9 +130,27 @@ fn set_reaches_learning_and_basis_keys_and_refuses_unknown_keys_and_zero_widths(
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let o = activepi(&[
-        "batting", "fig6", "--trials", "1", "--iterations", "1", "--criterion-repeats", "1", "--test-episodes", "2",
-        "--set", "episodes=3", "--set", "basis.sigma=2", "--set", "candidates.1.mu=0.5", "--set", "scene.ball.distance=0.9",
-        "--quiet", "--out", out.to_str().unwrap(),
+        "batting",
+        "fig6",
+        "--trials",
+        "1",
+        "--iterations",
+        "1",
+        "--criterion-repeats",
+        "1",
+        "--test-episodes",
+        "2",
+        "--set",
+        "episodes=3",
+        "--set",
+        "basis.sigma=2",
+        "--set",
+        "candidates.1.mu=0.5",
+        "--set",
+        "scene.ball.distance=0.9",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let cfg: Fig6Config = toml::from_str(&std::fs::read_to_string(out.join("config.toml")).unwrap()).unwrap();
@@ -136,9 +161,15 @@ fn set_reaches_learning_and_basis_keys_and_refuses_unknown_keys_and_zero_widths(
     let policies = std::fs::read_to_string(out.join("policies.csv")).unwrap();
     assert_eq!(policies.lines().count(), 1 + 4 * 2, "one row per strategy and iteration");
 
-    for (set, key) in [("basis.sigma=0", "basis.sigma"), ("episodes=0", "episodes"), ("no.such.key=1", "no.such.key"), ("gamma=nan", "gamma")] {
+    for (set, key) in [
+        ("basis.sigma=0", "basis.sigma"),
+        ("episodes=0", "episodes"),
+        ("no.such.key=1", "no.such.key"),
+        ("gamma=nan", "gamma"),
+    ] {
         let bad = dir.path().join("bad");
-        let o = activepi(&["batting", "fig6", "--trials", "1", "--set", set, "--quiet", "--out", bad.to_str().unwrap()]);
+        let o =
+            activepi(&["batting", "fig6", "--trials", "1", "--set", set, "--quiet", "--out", bad.to_str().unwrap()]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{set}: {err}");
         assert!(err.contains(key), "{set}: {err}");
@@ -151,8 +182,23 @@ fn a_sweep_over_a_learning_key_has_its_column_and_runs_each_point_with_its_value
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("sweep");
     let o = activepi(&[
-        "batting", "sweep", "--set", "episodes=2,3", "--trials", "1", "--iterations", "1", "--criterion-repeats", "1",
-        "--test-episodes", "2", "--strategies", "k=2,on-policy", "--quiet", "--out", out.to_str().unwrap(),
+        "batting",
+        "sweep",
+        "--set",
+        "episodes=2,3",
+        "--trials",
+        "1",
+        "--iterations",
+        "1",
+        "--criterion-repeats",
+        "1",
+        "--test-episodes",
+        "2",
+        "--strategies",
+        "k=2,on-policy",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let sweep = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
@@ -183,11 +229,17 @@ fn a_basis_that_covers_the_visited_states_lifts_active_learning_above_the_papers
     use activepi::report::stats::Stats;
     // The study's main finding at reduced scale (docs/batting-study.md §2): AL only, 12 trials.
     let paper = Fig6Config { trials: 12, strategies: vec![Strategy::Active], ..Fig6Config::default() };
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/studies/batting/basis-visited-grid.toml")).unwrap();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/studies/batting/basis-visited-grid.toml"))
+        .unwrap();
     let visited = Fig6Config { trials: 12, strategies: vec![Strategy::Active], ..toml::from_str(&text).unwrap() };
     visited.validate().unwrap();
     let finals = |cfg: &Fig6Config| -> Vec<f64> {
-        run_rows(cfg, Shard::ALL, &NoStore, &Progress::hidden()).expect("no store, no failure").iter().filter(|r| r.iteration == cfg.iterations).map(|r| r.metrics[0]).collect()
+        run_rows(cfg, Shard::ALL, &NoStore, &Progress::hidden())
+            .expect("no store, no failure")
+            .iter()
+            .filter(|r| r.iteration == cfg.iterations)
+            .map(|r| r.metrics[0])
+            .collect()
     };
     let (a, b) = (finals(&paper), finals(&visited));
     let diff: Vec<f64> = b.iter().zip(&a).map(|(v, p)| v - p).collect();

@@ -21,7 +21,10 @@ fn an_axis_parses_its_key_and_values_in_order() {
 
 #[test]
 fn the_grid_is_cartesian_with_the_first_axis_slowest() {
-    let cfg = SweepConfig { base: Fig6Config::default(), axes: vec![axis("ball.distance=0.9,1.0").unwrap(), axis("noise.std=0.5,1,2").unwrap()] };
+    let cfg = SweepConfig {
+        base: Fig6Config::default(),
+        axes: vec![axis("ball.distance=0.9,1.0").unwrap(), axis("noise.std=0.5,1,2").unwrap()],
+    };
     let grid = cfg.grid();
     assert_eq!(grid.len(), 6);
     assert_eq!(grid[0], vec![0.9, 0.5]);
@@ -65,7 +68,9 @@ fn unknown_keys_and_out_of_range_values_are_refused_with_their_name() {
     assert!(matches!(axis("noise.std=nan"), Err(SweepError::Key(KeyError::Unparsable { .. }))));
     assert!(matches!(axis("scene.step.hold=1.5"), Err(SweepError::Key(KeyError::Unparsable { .. }))));
     assert!(matches!(axis("episodes=0"), Err(SweepError::Invalid(ConfigError::Parameter(p))) if p.param == "episodes"));
-    assert!(matches!(axis("basis.sigma=0"), Err(SweepError::Invalid(ConfigError::Parameter(p))) if p.param == "basis.sigma"));
+    assert!(
+        matches!(axis("basis.sigma=0"), Err(SweepError::Invalid(ConfigError::Parameter(p))) if p.param == "basis.sigma")
+    );
     assert!(matches!(axis("seed=1,2"), Err(SweepError::NotSweepable(k)) if k == "seed"));
     assert!(matches!(axis("ball.distance"), Err(SweepError::Malformed(_))), "an axis needs KEY=VALUES");
 }
@@ -77,7 +82,9 @@ fn a_grid_point_that_breaks_a_relation_between_parameters_is_refused_before_runn
         base: Fig6Config::default(),
         axes: vec![axis("link2.radius=0.05,0.15").unwrap(), axis("link2.length=0.35,0.25").unwrap()],
     };
-    assert!(matches!(cfg.configs(), Err(SweepError::Invalid(ConfigError::Scene(SceneError::OutOfRange { key, .. }))) if key == "link2.radius"));
+    assert!(
+        matches!(cfg.configs(), Err(SweepError::Invalid(ConfigError::Scene(SceneError::OutOfRange { key, .. }))) if key == "link2.radius")
+    );
     let twice = SweepConfig {
         base: Fig6Config::default(),
         axes: vec![axis("ball.distance=0.9").unwrap(), axis("scene.ball.distance=1.0").unwrap()],

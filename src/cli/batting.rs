@@ -135,7 +135,9 @@ fn parse_actions(text: &str) -> Result<Vec<usize>, CliError> {
         .map(|a| match a.trim() {
             "1" => Ok(0),
             "2" => Ok(1),
-            other => Err(CliError::Invalid(format!("--actions: action {other:?} is not allowed: each action is 1 or 2"))),
+            other => {
+                Err(CliError::Invalid(format!("--actions: action {other:?} is not allowed: each action is 1 or 2")))
+            }
         })
         .collect::<Result<Vec<_>, _>>()?;
     if actions.len() != EPISODE_STEPS {
@@ -195,7 +197,9 @@ fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
         return Ok(());
     }
     let text = args.actions.as_deref().ok_or_else(|| {
-        CliError::Invalid(format!("--actions: required: {EPISODE_STEPS} comma-separated actions, each 1 or 2 (e.g. 2,2,2,2,1,1,1,1,1,1,1,1)"))
+        CliError::Invalid(format!(
+            "--actions: required: {EPISODE_STEPS} comma-separated actions, each 1 or 2 (e.g. 2,2,2,2,1,1,1,1,1,1,1,1)"
+        ))
     })?;
     let actions = parse_actions(text)?;
     let noise = parse_noise(&args.noise)?;
@@ -308,7 +312,10 @@ fn top_view_svg(r: &Replay, config: &SceneConfig, actions: &str) -> String {
     let px = |x: f64| (x - lo[0] + margin) * scale;
     let py = |y: f64| (hi[1] + margin - y) * scale + 30.0;
     let mut s = String::new();
-    let _ = writeln!(s, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{pw:.0}" height="{ph:.0}" viewBox="0 0 {pw:.1} {ph:.1}">"#);
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{pw:.0}" height="{ph:.0}" viewBox="0 0 {pw:.1} {ph:.1}">"#
+    );
     let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
     let title = match r.hit {
         Some(hit) => format!("actions {actions}: hit at step {}, carry {:.3} m", hit.decision_step, r.carry),
@@ -321,7 +328,12 @@ fn top_view_svg(r: &Replay, config: &SceneConfig, actions: &str) -> String {
         let _ = writeln!(
             s,
             r#"<polyline points="{:.1},{:.1} {:.1},{:.1} {:.1},{:.1}" fill="none" stroke="gray" stroke-width="3" stroke-opacity="{opacity:.2}"/>"#,
-            px(arm[0].x), py(arm[0].y), px(arm[1].x), py(arm[1].y), px(arm[3].x), py(arm[3].y)
+            px(arm[0].x),
+            py(arm[0].y),
+            px(arm[1].x),
+            py(arm[1].y),
+            px(arm[3].x),
+            py(arm[3].y)
         );
     }
     let path: Vec<String> = t.ball.iter().map(|p| format!("{:.1},{:.1}", px(p.x), py(p.y))).collect();
@@ -336,7 +348,9 @@ fn top_view_svg(r: &Replay, config: &SceneConfig, actions: &str) -> String {
     let _ = writeln!(
         s,
         r#"<circle cx="{:.1}" cy="{:.1}" r="{:.1}" fill="none" stroke="steelblue" stroke-dasharray="3,2"/>"#,
-        px(r.ball_start.x), py(r.ball_start.y), config.ball.radius * scale
+        px(r.ball_start.x),
+        py(r.ball_start.y),
+        config.ball.radius * scale
     );
     let _ = writeln!(s, r#"<circle cx="{:.1}" cy="{:.1}" r="4" fill="black"/>"#, px(0.0), py(0.0));
     if let Some(p) = r.landing {

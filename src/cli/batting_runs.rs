@@ -10,10 +10,10 @@ use super::flags::{load, IterationFlags, LearningFlags};
 use super::output::{read_config, Existing, JobFormat, RunDir, RunInfo, RunOptions};
 use super::CliError;
 use crate::experiments::api_runner::{shard_jobs, trial_table, JobStore, Shard, TrialRow};
-use crate::experiments::RunOutput;
 use crate::experiments::batting_fig6::{self, Fig6Config, TestPolicy};
 use crate::experiments::batting_sweep::{self, Axis, SweepConfig, SHORT_FORMS};
 use crate::experiments::keys;
+use crate::experiments::RunOutput;
 use crate::learning::iteration::Strategy;
 use crate::report::progress::Progress;
 
@@ -145,7 +145,13 @@ fn run_batting<C: serde::Serialize>(
     let out = common.run.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/{}", plan.experiment)));
     let shard = common.shard.unwrap_or(Shard::ALL);
     let jobs = shard_jobs(&plan.strategies, plan.trials, shard);
-    let info = RunInfo { experiment: plan.experiment, seed: plan.seed, threads: common.run.thread_count(), started, quiet: common.run.quiet };
+    let info = RunInfo {
+        experiment: plan.experiment,
+        seed: plan.seed,
+        threads: common.run.thread_count(),
+        started,
+        quiet: common.run.quiet,
+    };
     let format = JobFormat { names: batting_fig6::METRICS.to_vec(), candidates: plan.candidates };
     let ids = jobs.iter().map(|j| j.id).collect();
     let existing = Existing::from_flags(common.run.force, common.resume);

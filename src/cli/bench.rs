@@ -44,12 +44,23 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let (min, median) = timed(args.repeats, || {
         chain_fig23::run(&fig23, &quiet);
     });
-    println!("chain fig23 (3 bases x 10 candidates x {} trials): {:8.3} s / {:8.3} s", fig23.trials, min.as_secs_f64(), median.as_secs_f64());
+    println!(
+        "chain fig23 (3 bases x 10 candidates x {} trials): {:8.3} s / {:8.3} s",
+        fig23.trials,
+        min.as_secs_f64(),
+        median.as_secs_f64()
+    );
     let fig4 = Fig4Config::default();
     let (min, median) = timed(args.repeats, || {
         chain_fig4::run(&fig4, &quiet);
     });
-    println!("chain fig4  (3 strategies x {} trials x {} iterations): {:8.3} s / {:8.3} s", fig4.trials, fig4.iterations, min.as_secs_f64(), median.as_secs_f64());
+    println!(
+        "chain fig4  (3 strategies x {} trials x {} iterations): {:8.3} s / {:8.3} s",
+        fig4.trials,
+        fig4.iterations,
+        min.as_secs_f64(),
+        median.as_secs_f64()
+    );
     if args.fig6 {
         super::bench_fig6::run(cores)?;
     }

@@ -142,7 +142,9 @@ pub fn run(cores: usize) -> Result<(), CliError> {
         "batting fig6 (4 strategies x {} trials x {} iterations), old path (pre-hit track) and new path (+ detachment), alternating quarters of the jobs:",
         cfg.trials, cfg.iterations
     );
-    println!("phase                  us/sub-step  sub-steps old  sub-steps new  work old (s)  work new (s)  share of new");
+    println!(
+        "phase                  us/sub-step  sub-steps old  sub-steps new  work old (s)  work new (s)  share of new"
+    );
     for phase in Phase::ALL {
         let (o, n) = (old_steps.steps(phase), new_steps.steps(phase));
         let us = cost.us_per_step(phase).unwrap_or(0.0);
@@ -168,7 +170,10 @@ pub fn run(cores: usize) -> Result<(), CliError> {
     for (name, run, w) in [("old", &old, old_work), ("new", &new, new_work)] {
         let wall = run.wall.as_secs_f64();
         let floor = w / cores as f64;
-        println!("  {name}: {wall:.3} s wall; floor = work / {cores} cores = {floor:.3} s; wall / floor = {:.3}", wall / floor);
+        println!(
+            "  {name}: {wall:.3} s wall; floor = work / {cores} cores = {floor:.3} s; wall / floor = {:.3}",
+            wall / floor
+        );
     }
     println!("  wall new / old = {:.3}", new.wall.as_secs_f64() / old.wall.as_secs_f64());
     println!("  rows bit-identical on both paths: {}", if identical { "yes" } else { "NO" });

@@ -51,7 +51,13 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
             crate::set_flags!(cfg, f, seed, trials, episodes, steps, ridge, criterion_repeats, nu, estimator, gamma);
             cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
             let out = args.run.out.clone().unwrap_or_else(|| PathBuf::from("results/chain-fig23"));
-            let info = RunInfo { experiment: "chain-fig23", seed: cfg.seed, threads: args.run.thread_count(), started, quiet: args.run.quiet };
+            let info = RunInfo {
+                experiment: "chain-fig23",
+                seed: cfg.seed,
+                threads: args.run.thread_count(),
+                started,
+                quiet: args.run.quiet,
+            };
             let dir = RunDir::fresh(&out, &info, &cfg, Vec::new(), args.run.force)?;
             let progress = Progress::new("chain fig23", (cfg.trials * cfg.base_policies.len()) as u64, args.run.quiet);
             let output = args.run.in_pool(|| chain_fig23::run(&cfg, &progress))?;
@@ -65,7 +71,13 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
             crate::set_flags!(cfg, args.iteration, iterations, j_mode);
             cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
             let out = args.run.out.clone().unwrap_or_else(|| PathBuf::from("results/chain-fig4"));
-            let info = RunInfo { experiment: "chain-fig4", seed: cfg.seed, threads: args.run.thread_count(), started, quiet: args.run.quiet };
+            let info = RunInfo {
+                experiment: "chain-fig4",
+                seed: cfg.seed,
+                threads: args.run.thread_count(),
+                started,
+                quiet: args.run.quiet,
+            };
             let dir = RunDir::fresh(&out, &info, &cfg, Vec::new(), args.run.force)?;
             let progress = Progress::new("chain fig4", cfg.trials as u64, args.run.quiet);
             let output = args.run.in_pool(|| chain_fig4::run(&cfg, &progress))?;

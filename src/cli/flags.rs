@@ -85,4 +85,3 @@ macro_rules! set_flags {
         $( if let Some(v) = $flags.$field.clone() { $cfg.$field = v; } )*
     };
 }
-

@@ -106,7 +106,13 @@ fn check_one_run(shards: &[ShardDir]) -> Result<(), CliError> {
     for s in &shards[1..] {
         let (a, b) = (&first.manifest, &s.manifest);
         let differs = |what: &str, x: String, y: String| {
-            invalid(&s.dir, format!("shards disagree: {what} is {y} here but {x} in {}; all must come from one run", first.dir.display()))
+            invalid(
+                &s.dir,
+                format!(
+                    "shards disagree: {what} is {y} here but {x} in {}; all must come from one run",
+                    first.dir.display()
+                ),
+            )
         };
         if a.experiment != b.experiment {
             return Err(differs("the experiment", a.experiment.clone(), b.experiment.clone()));
@@ -117,14 +123,19 @@ fn check_one_run(shards: &[ShardDir]) -> Result<(), CliError> {
         if a.version != b.version {
             return Err(differs("the activepi version", a.version.clone(), b.version.clone()));
         }
-        if let Some(why) = config_difference(&first.config, &first.dir.display().to_string(), &s.config, &s.dir.display().to_string()) {
+        if let Some(why) =
+            config_difference(&first.config, &first.dir.display().to_string(), &s.config, &s.dir.display().to_string())
+        {
             return Err(invalid(&s.dir, format!("shards disagree: {why}; all must come from one run")));
         }
     }
     let mut seen: Vec<usize> = shards.iter().map(|s| s.manifest.shard.index).collect();
     seen.sort_unstable();
     if seen != (1..=count).collect::<Vec<_>>() {
-        return Err(invalid(&first.dir, format!("got shards {seen:?} of {count}, need each of 1..={count} exactly once")));
+        return Err(invalid(
+            &first.dir,
+            format!("got shards {seen:?} of {count}, need each of 1..={count} exactly once"),
+        ));
     }
     Ok(())
 }
@@ -195,7 +206,10 @@ fn check_out(out: &Path, inputs: &[PathBuf]) -> Result<(), CliError> {
     }
     if let Ok(Some(m)) = Manifest::read(out) {
         if m.kind == DirKind::Shard {
-            return Err(bad(format!("it holds shard {}/{} of a run; give a new directory", m.shard.index, m.shard.count)));
+            return Err(bad(format!(
+                "it holds shard {}/{} of a run; give a new directory",
+                m.shard.index, m.shard.count
+            )));
         }
     }
     Ok(())
@@ -228,7 +242,8 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
     check_one_run(&shards)?;
     let first = &shards[0];
     let config_error = |e: String| CliError::Invalid(format!("invalid value for `config.toml` of the shards: {e}"));
-    let info = |experiment| RunInfo { experiment, seed: 0, threads: rayon::current_num_threads(), started, quiet: args.quiet };
+    let info =
+        |experiment| RunInfo { experiment, seed: 0, threads: rayon::current_num_threads(), started, quiet: args.quiet };
     let finish = |dir: RunDir, info: RunInfo, output: RunOutput| {
         let mut summary = output.summary;
         summary["timing"] = merged_timing(&shards, started);
@@ -241,7 +256,8 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
             let mut rows = checked_rows(&shards, &strategies, cfg.trials, &[cfg.iterations], cfg.candidates.len())?;
             canonical_order(&mut rows, &cfg.strategies);
             let info = RunInfo { seed: cfg.seed, ..info("batting-fig6") };
-            let dir = RunDir::fresh(&args.out, &info, &cfg, (0..cfg.trials * cfg.strategies.len()).collect(), args.force)?;
+            let dir =
+                RunDir::fresh(&args.out, &info, &cfg, (0..cfg.trials * cfg.strategies.len()).collect(), args.force)?;
             finish(dir, info, batting_fig6::output(&cfg, &rows))
         }
         "batting-sweep" => {
@@ -256,6 +272,9 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
             let dir = RunDir::fresh(&args.out, &info, &cfg, (0..jobs).collect(), args.force)?;
             finish(dir, info, batting_sweep::output(&cfg, &points, &rows))
         }
-        other => Err(invalid(&first.dir, format!("experiment {other:?} cannot be merged (allowed: batting-fig6, batting-sweep)"))),
+        other => Err(invalid(
+            &first.dir,
+            format!("experiment {other:?} cannot be merged (allowed: batting-fig6, batting-sweep)"),
+        )),
     }
 }

@@ -21,7 +21,7 @@ pub struct RunOptions {
     /// Worker threads for the trials, 1 to 1024 (default: all cores); results do not depend on it.
     #[arg(long, value_parser = parse_threads, allow_negative_numbers = true)]
     pub threads: Option<u64>,
-    /// Output directory (default: results/<experiment>).
+    /// Output directory (default: `results/<experiment>`).
     #[arg(long, value_name = "DIR")]
     pub out: Option<std::path::PathBuf>,
     /// No progress output.
@@ -66,8 +66,9 @@ impl RunOptions {
 
 /// Reads a TOML configuration file into `T` (unknown keys are refused).
 pub fn read_config<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, CliError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CliError::Invalid(format!("invalid value for `--config`: {} (cannot read it: {e})", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        CliError::Invalid(format!("invalid value for `--config`: {} (cannot read it: {e})", path.display()))
+    })?;
     toml::from_str(&text).map_err(|e| {
         CliError::Invalid(format!("invalid value for `--config`: {} ({})", path.display(), e.to_string().trim()))
     })
@@ -124,7 +125,8 @@ pub struct FileEntry {
 impl FileEntry {
     /// The entry of a file with these contents.
     pub fn of(name: &str, contents: &[u8]) -> Self {
-        let rows = name.ends_with(".csv").then(|| contents.iter().filter(|&&b| b == b'\n').count().saturating_sub(1) as u64);
+        let rows =
+            name.ends_with(".csv").then(|| contents.iter().filter(|&&b| b == b'\n').count().saturating_sub(1) as u64);
         Self { bytes: contents.len() as u64, rows, digest: digest(contents) }
     }
 }
@@ -223,7 +225,8 @@ pub fn first_difference(a: &toml::Value, b: &toml::Value) -> Option<(String, Str
 /// Where `config.toml` texts `a` (`what_a`) and `b` (`what_b`) first differ, as a sentence.
 pub fn config_difference(a: &str, what_a: &str, b: &str, what_b: &str) -> Option<String> {
     let parse = |t: &str| t.parse::<toml::Value>().unwrap_or_else(|_| toml::Value::String(t.to_string()));
-    first_difference(&parse(a), &parse(b)).map(|(key, x, y)| format!("config key `{key}` is {x} in {what_a} but {y} in {what_b}"))
+    first_difference(&parse(a), &parse(b))
+        .map(|(key, x, y)| format!("config key `{key}` is {x} in {what_a} but {y} in {what_b}"))
 }
 
 /// What a run finds in its `--out` directory.
@@ -254,7 +257,9 @@ fn inspect(dir: &Path, manifest: &Manifest, config: &str, existing: Existing) ->
     }
     let old = Manifest::read(dir).map_err(invalid)?;
     if existing == Existing::Resume {
-        let old = old.ok_or_else(|| invalid(format!("it is not empty and has no {MANIFEST_FILE}, so it holds no run to resume")))?;
+        let old = old.ok_or_else(|| {
+            invalid(format!("it is not empty and has no {MANIFEST_FILE}, so it holds no run to resume"))
+        })?;
         let mismatch = |what: &str, was: String, now: String| {
             invalid(format!("it holds another run: its {what} is {was}, this run's is {now}; give another --out, or --force to replace it"))
         };
@@ -278,12 +283,15 @@ fn inspect(dir: &Path, manifest: &Manifest, config: &str, existing: Existing) ->
     }
     if existing == Existing::Refuse {
         return Err(invalid(
-            "it exists and is not empty; give --force to replace its results, or --resume to continue the run it holds".into(),
+            "it exists and is not empty; give --force to replace its results, or --resume to continue the run it holds"
+                .into(),
         ));
     }
     if let Some(old) = old {
         let remove = |p: PathBuf| match std::fs::remove_file(&p) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(CliError::Failed(format!("cannot remove {}: {e}", p.display()))),
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                Err(CliError::Failed(format!("cannot remove {}: {e}", p.display())))
+            }
             _ => Ok(()),
         };
         for name in old.files.keys().filter(|n| !n.contains('/') && !n.starts_with('.')) {
@@ -404,7 +412,12 @@ impl RunDir {
 
     /// Writes `files` and `summary.json` (the summary extends `info`'s header), then the complete
     /// manifest, then removes `jobs/`; prints where they went.
-    pub fn finish(self, info: &RunInfo, files: &[(String, Vec<u8>)], summary: Option<&serde_json::Value>) -> Result<(), CliError> {
+    pub fn finish(
+        self,
+        info: &RunInfo,
+        files: &[(String, Vec<u8>)],
+        summary: Option<&serde_json::Value>,
+    ) -> Result<(), CliError> {
         let dir = self.out.path().to_path_buf();
         let io = |e: std::io::Error| CliError::Failed(format!("cannot write results to {}: {e}", dir.display()));
         let mut manifest = self.manifest.into_inner().expect("no job panicked while holding the manifest");
@@ -432,7 +445,12 @@ impl RunDir {
             } else {
                 format!("shard {}/{} ", manifest.shard.index, manifest.shard.count)
             };
-            eprintln!("{}: wrote {what}{} in {:.2} s", info.experiment, dir.display(), info.started.elapsed().as_secs_f64());
+            eprintln!(
+                "{}: wrote {what}{} in {:.2} s",
+                info.experiment,
+                dir.display(),
+                info.started.elapsed().as_secs_f64()
+            );
         }
         Ok(())
     }
@@ -454,9 +472,10 @@ impl JobStore for RunDir {
         let format = self.format.as_ref()?;
         let table = crate::report::files::Table::read(&self.job_path(job)).ok()?;
         let rows = parse_trial_table(&table, &format.names, format.candidates).ok()?;
-        let ours = rows.iter().enumerate().all(|(i, r)| {
-            (r.point, r.trial, r.strategy, r.iteration) == (job.point, job.trial, job.strategy, i)
-        });
+        let ours = rows
+            .iter()
+            .enumerate()
+            .all(|(i, r)| (r.point, r.trial, r.strategy, r.iteration) == (job.point, job.trial, job.strategy, i));
         (ours && !rows.is_empty()).then_some(rows)
     }
 
@@ -466,19 +485,29 @@ impl JobStore for RunDir {
         {
             // The time goes first: a kill between the two writes leaves a time without a job
             // file, which the next attempt drops, never a finished job without its time.
-            let mut manifest = self.manifest.lock().map_err(|_| "a job panicked while holding the manifest".to_string())?;
+            let mut manifest =
+                self.manifest.lock().map_err(|_| "a job panicked while holding the manifest".to_string())?;
             manifest.timing.job_seconds.insert(job.id, seconds);
-            self.out.write(MANIFEST_FILE, &manifest.json()).map_err(|e| format!("cannot write {MANIFEST_FILE}: {e}"))?;
+            self.out
+                .write(MANIFEST_FILE, &manifest.json())
+                .map_err(|e| format!("cannot write {MANIFEST_FILE}: {e}"))?;
         }
         let path = self.job_path(job);
-        crate::report::files::write_atomic(&path, csv.as_bytes()).map_err(|e| format!("cannot write {}: {e}", path.display()))
+        crate::report::files::write_atomic(&path, csv.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))
     }
 }
 
 impl RunDir {
     /// Claims `dir` for a run that keeps no jobs and cannot resume (the chain walk, a merge): as
     /// [`RunDir::open`] without `resume`.
-    pub fn fresh<C: Serialize>(dir: &Path, info: &RunInfo, config: &C, jobs: Vec<usize>, force: bool) -> Result<RunDir, CliError> {
+    pub fn fresh<C: Serialize>(
+        dir: &Path,
+        info: &RunInfo,
+        config: &C,
+        jobs: Vec<usize>,
+        force: bool,
+    ) -> Result<RunDir, CliError> {
         let existing = Existing::from_flags(force, false);
         Ok(RunDir::open(dir, info, config, None, jobs, None, existing)?.expect("only --resume finds a complete run"))
     }
@@ -498,7 +527,10 @@ mod tests {
         );
         assert_eq!(config_difference(a, "one", a, "two"), None);
         let c = "seed = 1\n[base]\ntrials = 4\nextra = true\n[[base.candidates]]\nmu = 0.5\n";
-        assert_eq!(config_difference(a, "one", c, "two").as_deref(), Some("config key `base.extra` is (absent) in one but true in two"));
+        assert_eq!(
+            config_difference(a, "one", c, "two").as_deref(),
+            Some("config key `base.extra` is (absent) in one but true in two")
+        );
     }
 
     #[test]

@@ -26,7 +26,10 @@ pub struct RegressArgs {
 fn results_dir(given: Option<PathBuf>, update: bool) -> Result<PathBuf, CliError> {
     if let Some(dir) = given {
         if !update && !dir.is_dir() {
-            return Err(CliError::Invalid(format!("invalid value for `--results`: {} is not a directory of stored CI-scale results", dir.display())));
+            return Err(CliError::Invalid(format!(
+                "invalid value for `--results`: {} is not a directory of stored CI-scale results",
+                dir.display()
+            )));
         }
         return Ok(dir);
     }

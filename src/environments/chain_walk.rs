@@ -33,7 +33,7 @@ impl State for ChainState {
     }
 }
 
-/// Where a failed move goes (docs/chain-walk.md §2 [choice]).
+/// Where a failed move goes (docs/chain-walk.md §2, a choice).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum FailedMove {
@@ -43,7 +43,7 @@ pub enum FailedMove {
     Stay,
 }
 
-/// Which ψ the true generalisation error G uses (docs/chain-walk.md §2.1 [choice]).
+/// Which ψ the true generalisation error G uses (docs/chain-walk.md §2.1, a choice).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TrueErrorPsi {
@@ -62,7 +62,7 @@ pub struct ChainModel {
     pub expected_reward: Vec<[f64; NUM_ACTIONS]>,
 }
 
-/// `R(s, a, s')` for the 0-based next state (docs/chain-walk.md §2 [choice]: the reward depends on s').
+/// `R(s, a, s')` for the 0-based next state (docs/chain-walk.md §2, a choice: the reward depends on s').
 pub fn reward(next: usize) -> f64 {
     0.3 * (7.0 - ((next as f64 + 1.0) - 7.0).abs())
 }
@@ -118,8 +118,7 @@ impl ChainModel {
     /// `p₁ = P_I·π`, `p_{n+1}(s',a') = Σ p_n(s,a) P_T(s'|s,a) π(a'|s')` (docs/chain-walk.md §2.1).
     pub fn visitation(&self, pi: &Policy<ChainState>, steps: usize) -> Vec<Vec<[f64; NUM_ACTIONS]>> {
         let table = Self::policy_table(pi);
-        let mut p: Vec<[f64; NUM_ACTIONS]> =
-            table.iter().map(|pa| pa.map(|x| x / NUM_STATES as f64)).collect();
+        let mut p: Vec<[f64; NUM_ACTIONS]> = table.iter().map(|pa| pa.map(|x| x / NUM_STATES as f64)).collect();
         let mut all = Vec::with_capacity(steps);
         for _ in 0..steps {
             let mut next_state = [0.0; NUM_STATES];
@@ -139,11 +138,7 @@ impl ChainModel {
     /// The exact expected performance `Σ_{n=1}^{N} γ^{n−1} E[r_n]` of following π for N steps
     /// from the uniform start (docs/chain-walk.md §2.2).
     pub fn expected_performance(&self, pi: &Policy<ChainState>, steps: usize, gamma: f64) -> f64 {
-        self.visitation(pi, steps)
-            .iter()
-            .enumerate()
-            .map(|(n, p)| gamma.powi(n as i32) * self.expected_value(p))
-            .sum()
+        self.visitation(pi, steps).iter().enumerate().map(|(n, p)| gamma.powi(n as i32) * self.expected_value(p)).sum()
     }
 
     fn expected_value(&self, p: &[[f64; NUM_ACTIONS]]) -> f64 {
@@ -185,7 +180,7 @@ impl ChainModel {
         psi
     }
 
-    /// The exact true generalisation error of a fitted θ̂ (docs/chain-walk.md §2.1 [choice]):
+    /// The exact true generalisation error of a fitted θ̂ (docs/chain-walk.md §2.1, a choice):
     /// `G = (1/N) Σ_n Σ_{s,a} p_n(s,a) (θ̂ᵀψ(s,a) − R̄(s,a))²`. With [`TrueErrorPsi::Empirical`]
     /// (the default) ψ is ψ̂(s,a;D) of the training pool, and the exact ψ where (s, a) never
     /// occurs in D; with [`TrueErrorPsi::Exact`] it is the exact ψ everywhere (the paper's G(θ)).
@@ -205,7 +200,8 @@ impl ChainModel {
         let mut g = 0.0;
         for (s, da) in d.iter().enumerate() {
             for (a, &mass) in da.iter().enumerate() {
-                let empirical = psi_source == TrueErrorPsi::Empirical && psi_hat.psi(&ChainState(s), a, &mut psi).is_some();
+                let empirical =
+                    psi_source == TrueErrorPsi::Empirical && psi_hat.psi(&ChainState(s), a, &mut psi).is_some();
                 if !empirical {
                     psi = self.exact_psi(basis, pi, gamma, s, a);
                 }
@@ -238,11 +234,11 @@ impl ChainModel {
         let mut x = nalgebra::DMatrix::<f64>::zeros(rows, basis.len());
         let mut w = Vec::with_capacity(rows);
         let mut r = Vec::with_capacity(rows);
-        for s in 0..NUM_STATES {
-            for a in 0..NUM_ACTIONS {
+        for (s, visits) in d.iter().enumerate() {
+            for (a, &visit) in visits.iter().enumerate() {
                 let psi = self.exact_psi(basis, pi, gamma, s, a);
                 x.row_mut(s * NUM_ACTIONS + a).copy_from_slice(&psi);
-                w.push(d[s][a]);
+                w.push(visit);
                 r.push(self.expected_reward[s][a]);
             }
         }

@@ -115,14 +115,23 @@ pub struct Measurement<S> {
     /// Metric names, in `trials.csv` column order; `metrics[0]` is the curve of the figure.
     pub names: Vec<&'static str>,
     /// The metric values of a measured policy.
-    pub metrics: Arc<dyn Fn(&Performance, &Policy<S>) -> Vec<f64> + Send + Sync>,
+    pub metrics: MetricsFn<S>,
     /// The policy the test episodes follow instead of the learned one: an equivalent, cheaper
     /// form (the chain walk tabulates it) or its greedy version; `None` tests the policy as it is.
-    pub test_policy: Option<Arc<dyn Fn(&Policy<S>) -> Policy<S> + Send + Sync>>,
+    pub test_policy: Option<PolicyMap<S>>,
     /// What the learned policy's greedy actions do from the initial state without noise
     /// (`policies.csv`); `None` records nothing.
-    pub rollout: Option<Arc<dyn Fn(&Policy<S>) -> GreedyRollout + Send + Sync>>,
+    pub rollout: Option<RolloutFn<S>>,
 }
+
+/// The metric values of a measured policy, from its test episodes' performance.
+pub type MetricsFn<S> = Arc<dyn Fn(&Performance, &Policy<S>) -> Vec<f64> + Send + Sync>;
+
+/// A policy built from another (the form the test episodes follow).
+pub type PolicyMap<S> = Arc<dyn Fn(&Policy<S>) -> Policy<S> + Send + Sync>;
+
+/// A policy's greedy zero-noise rollout.
+pub type RolloutFn<S> = Arc<dyn Fn(&Policy<S>) -> GreedyRollout + Send + Sync>;
 
 /// A learned policy's greedy zero-noise episode from the initial state (`policies.csv`).
 #[derive(Clone, Debug, PartialEq)]
@@ -220,30 +229,40 @@ where
     let mut env = (point.make_env)();
     let mut test_env = (point.make_env)();
     let mut rows = Vec::new();
-    run_trial(&mut env, point.basis.clone(), point.initial.clone(), &point.params, strategy, seed, trial as u64, |rec, pi| {
-        let mut rng = trial_stream(seed, trial as u64, Purpose::Test, rec.iteration as u64);
-        let rollout = measurement.rollout.as_ref().map(|f| f(pi));
-        let tested = measurement.test_policy.as_ref().map(|f| f(pi));
-        let pi = tested.as_ref().unwrap_or(pi);
-        let perf = measure(&mut test_env, pi, measurement.episodes, measurement.steps, point.params.fit.gamma, &mut rng);
-        rows.push(TrialRow {
-            point: p,
-            trial,
-            strategy,
-            iteration: rec.iteration,
-            metrics: (measurement.metrics)(&perf, pi),
-            scoring_episodes: perf.scoring_episodes,
-            rollout,
-            chosen: rec.chosen.map(|k| k + 1),
-            criterion: rec.criterion.clone(),
-            solver: rec.solver.map(|s| s.name().to_string()),
-            nu: rec.nu,
-            reward_samples: rec.reward_samples,
-            transitions: rec.transitions,
-            physics_steps: rec.physics_steps + test_env.physics_steps(),
-            physics_time: std::time::Duration::ZERO,
-        });
-    });
+    run_trial(
+        &mut env,
+        point.basis.clone(),
+        point.initial.clone(),
+        &point.params,
+        strategy,
+        seed,
+        trial as u64,
+        |rec, pi| {
+            let mut rng = trial_stream(seed, trial as u64, Purpose::Test, rec.iteration as u64);
+            let rollout = measurement.rollout.as_ref().map(|f| f(pi));
+            let tested = measurement.test_policy.as_ref().map(|f| f(pi));
+            let pi = tested.as_ref().unwrap_or(pi);
+            let perf =
+                measure(&mut test_env, pi, measurement.episodes, measurement.steps, point.params.fit.gamma, &mut rng);
+            rows.push(TrialRow {
+                point: p,
+                trial,
+                strategy,
+                iteration: rec.iteration,
+                metrics: (measurement.metrics)(&perf, pi),
+                scoring_episodes: perf.scoring_episodes,
+                rollout,
+                chosen: rec.chosen.map(|k| k + 1),
+                criterion: rec.criterion.clone(),
+                solver: rec.solver.map(|s| s.name().to_string()),
+                nu: rec.nu,
+                reward_samples: rec.reward_samples,
+                transitions: rec.transitions,
+                physics_steps: rec.physics_steps + test_env.physics_steps(),
+                physics_time: std::time::Duration::ZERO,
+            });
+        },
+    );
     if let Some(last) = rows.last_mut() {
         last.physics_time = env.physics_time() + test_env.physics_time();
     }
@@ -336,7 +355,11 @@ pub fn parse_trial_table(table: &Table, names: &[&str], candidates: usize) -> Re
                 scoring_episodes: int("scoring_episodes")?,
                 rollout,
                 chosen: opt_int("chosen_k")?,
-                criterion: j_cols.iter().filter(|&&j| !c[j].is_empty()).map(|&j| real(&c[j], "J")).collect::<Result<_, _>>()?,
+                criterion: j_cols
+                    .iter()
+                    .filter(|&&j| !c[j].is_empty())
+                    .map(|&j| real(&c[j], "J"))
+                    .collect::<Result<_, _>>()?,
                 solver: (!cell("solver").is_empty()).then(|| cell("solver").to_string()),
                 nu: opt_real("nu")?,
                 reward_samples: int("reward_samples")?,
@@ -427,7 +450,8 @@ const ROLLOUTS_LISTED: usize = 5;
 /// common action strings with their share of trials, hit step and carry.
 pub fn rollout_summary(rows: &[TrialRow], point: usize) -> serde_json::Value {
     let last = rows.iter().filter(|r| r.point == point).map(|r| r.iteration).max().unwrap_or(0);
-    let finals: Vec<&TrialRow> = rows.iter().filter(|r| r.point == point && r.iteration == last && r.rollout.is_some()).collect();
+    let finals: Vec<&TrialRow> =
+        rows.iter().filter(|r| r.point == point && r.iteration == last && r.rollout.is_some()).collect();
     let mut out = serde_json::Map::new();
     let mut order: Vec<Strategy> = Vec::new();
     for r in &finals {
@@ -436,7 +460,8 @@ pub fn rollout_summary(rows: &[TrialRow], point: usize) -> serde_json::Value {
         }
     }
     for strategy in order {
-        let mine: Vec<&GreedyRollout> = finals.iter().filter(|r| r.strategy == strategy).filter_map(|r| r.rollout.as_ref()).collect();
+        let mine: Vec<&GreedyRollout> =
+            finals.iter().filter(|r| r.strategy == strategy).filter_map(|r| r.rollout.as_ref()).collect();
         let mut kinds: Vec<(&GreedyRollout, usize)> = Vec::new();
         for g in &mine {
             match kinds.iter_mut().find(|(k, _)| k.actions == g.actions) {

@@ -6,8 +6,8 @@ use std::f64::consts::{FRAC_PI_4, PI};
 
 use serde::{Deserialize, Serialize};
 
-use crate::environments::batting::NUM_ACTIONS;
 use super::validate::{invalid, InvalidParameter};
+use crate::environments::batting::NUM_ACTIONS;
 use crate::learning::basis::GaussianBasis;
 
 /// The number of state coordinates (φ1, φ̇1, φ2, φ̇2).
@@ -53,12 +53,7 @@ impl Default for BasisConfig {
     fn default() -> Self {
         Self {
             sigma: Width::Common(1.5 * PI),
-            grid: vec![
-                vec![-FRAC_PI_4, 0.0],
-                vec![-PI, 0.0, PI],
-                vec![-FRAC_PI_4, 0.0, FRAC_PI_4],
-                vec![-PI, 0.0, PI],
-            ],
+            grid: vec![vec![-FRAC_PI_4, 0.0], vec![-PI, 0.0, PI], vec![-FRAC_PI_4, 0.0, FRAC_PI_4], vec![-PI, 0.0, PI]],
         }
     }
 }
@@ -85,7 +80,11 @@ impl BasisConfig {
         }
         let widths = self.sigma.values();
         if widths.len() != 1 && widths.len() != STATE_DIM {
-            return Err(invalid("basis.sigma", format!("{} values", widths.len()), "one number, or 4 (one per coordinate)"));
+            return Err(invalid(
+                "basis.sigma",
+                format!("{} values", widths.len()),
+                "one number, or 4 (one per coordinate)",
+            ));
         }
         if let Some(s) = widths.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
             return Err(invalid("basis.sigma", s, "finite numbers > 0"));
@@ -95,7 +94,8 @@ impl BasisConfig {
 
     /// The basis this table describes (call [`BasisConfig::validate`] first).
     pub fn basis(&self) -> GaussianBasis {
-        GaussianBasis::grid_with_widths(&self.grid, &self.sigma.values(), NUM_ACTIONS).expect("the basis table was validated")
+        GaussianBasis::grid_with_widths(&self.grid, &self.sigma.values(), NUM_ACTIONS)
+            .expect("the basis table was validated")
     }
 
     /// B, the number of basis functions: (centres + 1) × |A|.

@@ -11,8 +11,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::api_runner::{
-    policy_table, rollout_summary, run_jobs, single_point_output, FigureSpec, GreedyRollout, JobStore, Measurement, Point, Shard,
-    TrialRow,
+    policy_table, rollout_summary, run_jobs, single_point_output, FigureSpec, GreedyRollout, JobStore, Measurement,
+    Point, Shard, TrialRow,
 };
 use super::batting_basis::BasisConfig;
 use super::validate::{self, ConfigError};
@@ -166,7 +166,9 @@ impl Fig6Config {
                 rollout: Some(Arc::new(move |pi: &Policy<BattingState>| {
                     let mut env = Batting::new(rollout_scene.clone()).expect("the scene was validated");
                     let greedy = pi.greedy();
-                    let r = zero_noise_rollout(&mut env, steps, |s| greedy.as_ref().map_or(0, |g| g.action(s, NUM_ACTIONS)));
+                    let r = zero_noise_rollout(&mut env, steps, |s| {
+                        greedy.as_ref().map_or(0, |g| g.action(s, NUM_ACTIONS))
+                    });
                     GreedyRollout { actions: r.action_string(), hit_step: r.hit_step, carry: r.carry }
                 })),
             },
@@ -219,7 +221,8 @@ impl References {
 
     /// The levels as (label, value) lines for a figure.
     pub fn lines(&self) -> Vec<(String, f64)> {
-        let mut lines: Vec<(String, f64)> = self.ceiling_performance.map(|c| ("ceiling".to_string(), c)).into_iter().collect();
+        let mut lines: Vec<(String, f64)> =
+            self.ceiling_performance.map(|c| ("ceiling".to_string(), c)).into_iter().collect();
         lines.push(("uniform random".to_string(), self.random_policy));
         lines
     }
@@ -262,7 +265,12 @@ pub fn figure(references: &References) -> FigureSpec {
 
 /// Runs the jobs of `shard` that `store` has not finished on the current rayon pool and returns
 /// the shard's per-trial rows.
-pub fn run_rows(cfg: &Fig6Config, shard: Shard, store: &dyn JobStore, progress: &Progress) -> Result<Vec<TrialRow>, String> {
+pub fn run_rows(
+    cfg: &Fig6Config,
+    shard: Shard,
+    store: &dyn JobStore,
+    progress: &Progress,
+) -> Result<Vec<TrialRow>, String> {
     run_jobs(&[cfg.point()], cfg.seed, cfg.trials, shard, store, progress)
 }
 

@@ -62,7 +62,9 @@ pub enum SweepError {
     #[error("parameter {0} is swept twice; give its values once")]
     Twice(String),
     /// Linked keys with a different number of values.
-    #[error("linked parameter {key} has {got} values, but {axis} has {expected}; linked keys need one value per grid value")]
+    #[error(
+        "linked parameter {key} has {got} values, but {axis} has {expected}; linked keys need one value per grid value"
+    )]
     LinkedLength { key: String, got: usize, axis: String, expected: usize },
 }
 
@@ -212,8 +214,7 @@ fn per_trial(rows: &[TrialRow], point: usize, strategy: Strategy, iteration: usi
 
 /// Statistics of the per-trial differences a − b over the trials both have.
 fn paired(a: &[(usize, f64)], b: &[(usize, f64)]) -> Option<Stats> {
-    let diffs: Vec<f64> =
-        a.iter().filter_map(|(t, x)| b.iter().find(|(u, _)| u == t).map(|(_, y)| x - y)).collect();
+    let diffs: Vec<f64> = a.iter().filter_map(|(t, x)| b.iter().find(|(u, _)| u == t).map(|(_, y)| x - y)).collect();
     (!diffs.is_empty()).then(|| Stats::of(&diffs))
 }
 
@@ -239,9 +240,9 @@ fn point_finals(rows: &[TrialRow], point: usize, last: usize, strategies: &[Stra
         .filter(|(s, f, _)| s.is_fixed() && f.is_some())
         .max_by(|a, b| a.1.as_ref().map(|x| x.mean).partial_cmp(&b.1.as_ref().map(|x| x.mean)).expect("finite means"))
         .map(|(s, _, _)| *s);
-    let best_fixed = best.filter(|_| strategies.contains(&Strategy::Active)).map(|b| {
-        (b, paired(&per_trial(rows, point, Strategy::Active, last), &per_trial(rows, point, b, last)))
-    });
+    let best_fixed = best
+        .filter(|_| strategies.contains(&Strategy::Active))
+        .map(|b| (b, paired(&per_trial(rows, point, Strategy::Active, last), &per_trial(rows, point, b, last))));
     PointFinals { strategies: list, best_fixed }
 }
 
@@ -306,7 +307,10 @@ pub fn output(cfg: &SweepConfig, points: &[Fig6Config], rows: &[TrialRow]) -> Ru
             }
         }
         let same_scene = |c: &Fig6Config| {
-            c.scene == point.scene && c.steps == point.steps && c.test_episodes == point.test_episodes && c.gamma == point.gamma
+            c.scene == point.scene
+                && c.steps == point.steps
+                && c.test_episodes == point.test_episodes
+                && c.gamma == point.gamma
         };
         if !references.iter().any(|(c, _)| same_scene(c)) {
             references.push((point, References::of(point)));
@@ -321,7 +325,7 @@ pub fn output(cfg: &SweepConfig, points: &[Fig6Config], rows: &[TrialRow]) -> Ru
             num(refs.random_policy),
             finals.best_fixed.as_ref().map(|b| b.0.label()).unwrap_or_default(),
         ]);
-        row.extend(mean_se(&finals.best_fixed.as_ref().and_then(|b| b.1.clone())));
+        row.extend(mean_se(&finals.best_fixed.as_ref().and_then(|b| b.1)));
         grid_table.push(row);
         for (s, fin, rise) in &finals.strategies {
             let mut row = cells.clone();
@@ -341,7 +345,10 @@ pub fn output(cfg: &SweepConfig, points: &[Fig6Config], rows: &[TrialRow]) -> Ru
         ("sweep.csv".to_string(), sweep.to_csv().into_bytes()),
         ("grid.csv".to_string(), grid_table.to_csv().into_bytes()),
         ("finals.csv".to_string(), finals_table.to_csv().into_bytes()),
-        ("trials.csv".to_string(), trial_table(rows, &METRICS, cfg.base.candidates.len(), rollouts).to_csv().into_bytes()),
+        (
+            "trials.csv".to_string(),
+            trial_table(rows, &METRICS, cfg.base.candidates.len(), rollouts).to_csv().into_bytes(),
+        ),
         ("policies.csv".to_string(), policy_table(rows, |p| points[p].test_episodes).to_csv().into_bytes()),
     ];
     files.extend(figure_files("sweep", "Batting sweep: final performance", &marginals(cfg, &grid, &all_finals)));
@@ -406,7 +413,9 @@ fn heatmaps(cfg: &SweepConfig, finals: &[PointFinals]) -> Option<Vec<Heatmap>> {
         y_label: cfg.axes[ya].key.clone(),
         xs: xs.clone(),
         ys: ys.clone(),
-        cells: (0..ys.len()).map(|i| (0..xs.len()).map(|j| value(cell(i, j)).map_or(f64::NAN, |s| s.mean)).collect()).collect(),
+        cells: (0..ys.len())
+            .map(|i| (0..xs.len()).map(|j| value(cell(i, j)).map_or(f64::NAN, |s| s.mean)).collect())
+            .collect(),
         marked: (0..ys.len())
             .map(|i| {
                 (0..xs.len())
@@ -421,12 +430,12 @@ fn heatmaps(cfg: &SweepConfig, finals: &[PointFinals]) -> Option<Vec<Heatmap>> {
         .strategies
         .iter()
         .enumerate()
-        .map(|(k, s)| map(format!("{s}: final"), &|f: &PointFinals| f.strategies[k].1.clone(), false))
+        .map(|(k, s)| map(format!("{s}: final"), &|f: &PointFinals| f.strategies[k].1, false))
         .collect();
     if cfg.base.strategies.contains(&Strategy::Active) && cfg.base.strategies.iter().any(Strategy::is_fixed) {
         maps.push(map(
             format!("AL − best fixed (* beyond {SIGNIFICANT_SE} SE)"),
-            &|f: &PointFinals| f.best_fixed.as_ref().and_then(|b| b.1.clone()),
+            &|f: &PointFinals| f.best_fixed.as_ref().and_then(|b| b.1),
             true,
         ));
     }

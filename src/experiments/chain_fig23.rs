@@ -12,7 +12,8 @@ use super::curves::Curves;
 use super::validate::{self, invalid, InvalidParameter};
 use super::RunOutput;
 use crate::environments::chain_walk::{
-    parse_base_policy, ChainBasis, ChainModel, ChainState, ChainWalk, FailedMove, TrueErrorPsi, LEFT, NUM_ACTIONS, RIGHT,
+    parse_base_policy, ChainBasis, ChainModel, ChainState, ChainWalk, FailedMove, TrueErrorPsi, LEFT, NUM_ACTIONS,
+    RIGHT,
 };
 use crate::learning::dataset::collect;
 use crate::learning::evaluation::{evaluate_policy, Estimator, FitParams, Nu};
@@ -158,7 +159,15 @@ fn run_one(cfg: &Fig23Config, model: &Arc<ChainModel>, basis: &ChainBasis, base:
             let mut rng = trial_stream(cfg.seed, trial as u64, Purpose::Collect, base as u64);
             let data = collect(&mut env, cand, cfg.episodes, cfg.steps, true, &mut rng);
             let (evaluation, psi) = evaluate_policy(basis, &pi, &[&data], &params.fit);
-            let g = model.true_generalization_error(basis, &pi, cfg.gamma, &psi, cfg.true_error_psi, &evaluation.fit.theta, cfg.steps);
+            let g = model.true_generalization_error(
+                basis,
+                &pi,
+                cfg.gamma,
+                &psi,
+                cfg.true_error_psi,
+                &evaluation.fit.theta,
+                cfg.steps,
+            );
             TrialRow { base, trial, k, g, j: j[k], solver: evaluation.fit.solver.name() }
         })
         .collect()
@@ -188,7 +197,14 @@ pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
         let base = &cfg.base_policies[r.base];
         curves.add(base, r.k + 1, "G", r.g);
         curves.add(base, r.k + 1, "J", r.j);
-        trials.push(vec![r.trial.to_string(), base.clone(), (r.k + 1).to_string(), num(r.g), num(r.j), r.solver.to_string()]);
+        trials.push(vec![
+            r.trial.to_string(),
+            base.clone(),
+            (r.k + 1).to_string(),
+            num(r.g),
+            num(r.j),
+            r.solver.to_string(),
+        ]);
     }
     let ks = 1..=cfg.candidates.len();
     let mut claims = serde_json::Map::new();

@@ -146,6 +146,7 @@ pub fn run(cfg: &Fig4Config, progress: &Progress) -> RunOutput {
             rollout: None,
         },
     };
-    let rows = run_jobs(&[point], cfg.seed, cfg.trials, Shard::ALL, &NoStore, progress).expect("a store that keeps nothing never fails");
+    let rows = run_jobs(&[point], cfg.seed, cfg.trials, Shard::ALL, &NoStore, progress)
+        .expect("a store that keeps nothing never fails");
     single_point_output(&rows, &METRICS, cfg.candidates.len(), &Strategy::paper(cfg.candidates.len()), &figure())
 }

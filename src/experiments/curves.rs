@@ -38,7 +38,15 @@ impl Curves {
         let mut t = Table::new(&CURVE_COLUMNS);
         for key in &self.order {
             let s = Stats::of(&self.values[key]);
-            t.push(vec![key.0.clone(), key.1.to_string(), key.2.clone(), num(s.mean), num(s.std), num(s.se), s.n.to_string()]);
+            t.push(vec![
+                key.0.clone(),
+                key.1.to_string(),
+                key.2.clone(),
+                num(s.mean),
+                num(s.std),
+                num(s.se),
+                s.n.to_string(),
+            ]);
         }
         t
     }
@@ -46,7 +54,15 @@ impl Curves {
     /// A plot panel of `metric` against x, one line per series in `series`; error bars are the
     /// standard deviation (`std = true`, the paper's Figures 2–3) or the standard error. Fixed
     /// strategies (`k=…`) are dashed, as the paper draws them.
-    pub fn panel(&self, title: &str, x_label: &str, y_label: &str, metric: &str, series: &[String], std: bool) -> Panel {
+    pub fn panel(
+        &self,
+        title: &str,
+        x_label: &str,
+        y_label: &str,
+        metric: &str,
+        series: &[String],
+        std: bool,
+    ) -> Panel {
         let lines = series
             .iter()
             .map(|name| {

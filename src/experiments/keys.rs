@@ -121,7 +121,12 @@ mod tests {
     }
 
     fn config() -> Config {
-        Config { episodes: 20, name: "x".into(), items: vec![Inner { mu: 0.5 }, Inner { mu: 0.25 }], scene: Inner { mu: 2.0 } }
+        Config {
+            episodes: 20,
+            name: "x".into(),
+            items: vec![Inner { mu: 0.5 }, Inner { mu: 0.25 }],
+            scene: Inner { mu: 2.0 },
+        }
     }
 
     #[test]

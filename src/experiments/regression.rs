@@ -48,12 +48,21 @@ pub fn run_suite() -> Vec<CiRun> {
         CiRun {
             name: "batting-fig6",
             config: toml_of(&fig6),
-            output: batting_fig6::output(&fig6, &batting_fig6::run_rows(&fig6, Shard::ALL, &NoStore, &quiet).expect("a store that keeps nothing never fails")),
+            output: batting_fig6::output(
+                &fig6,
+                &batting_fig6::run_rows(&fig6, Shard::ALL, &NoStore, &quiet)
+                    .expect("a store that keeps nothing never fails"),
+            ),
         },
         CiRun {
             name: "batting-sweep",
             config: toml_of(&sweep),
-            output: batting_sweep::output(&sweep, &points, &batting_sweep::run_rows(&sweep, &points, Shard::ALL, &NoStore, &quiet).expect("a store that keeps nothing never fails")),
+            output: batting_sweep::output(
+                &sweep,
+                &points,
+                &batting_sweep::run_rows(&sweep, &points, Shard::ALL, &NoStore, &quiet)
+                    .expect("a store that keeps nothing never fails"),
+            ),
         },
     ]
 }

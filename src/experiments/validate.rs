@@ -92,7 +92,11 @@ pub fn nu(param: &str, value: Nu) -> Result<(), InvalidParameter> {
 /// IWCV chooses ν for the paper's estimator only: LSTD-Q takes a fixed ν.
 pub fn nu_for_estimator(nu: Nu, estimator: crate::learning::evaluation::Estimator) -> Result<(), InvalidParameter> {
     if matches!(nu, Nu::Iwcv(_)) && estimator == crate::learning::evaluation::Estimator::LstdQ {
-        return Err(invalid("nu", "iwcv", "a number in [0, 1] with --estimator lstd-q (iwcv needs the bellman estimator)"));
+        return Err(invalid(
+            "nu",
+            "iwcv",
+            "a number in [0, 1] with --estimator lstd-q (iwcv needs the bellman estimator)",
+        ));
     }
     Ok(())
 }
@@ -143,9 +147,7 @@ pub fn candidates(param: &str, specs: &[CandidateSpec], num_actions: usize) -> R
             Some(a) if a >= num_actions => {
                 return Err(invalid(&key("alpha"), a, &format!("an action index in 0..{num_actions}")))
             }
-            None if c.mu > 0.0 => {
-                return Err(invalid(&key("alpha"), "none", "an action index when mu > 0"))
-            }
+            None if c.mu > 0.0 => return Err(invalid(&key("alpha"), "none", "an action index when mu > 0")),
             _ => {}
         }
     }

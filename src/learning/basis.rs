@@ -11,6 +11,10 @@ use thiserror::Error;
 pub trait Basis<S>: Send + Sync {
     /// B, the number of basis functions.
     fn len(&self) -> usize;
+    /// True for a basis without functions (B = 0).
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
     /// |A|, the number of actions the features are indicator-coded for.
     fn num_actions(&self) -> usize;
     /// Writes φ(s, a) into `out` (length B; every entry is written).

@@ -156,10 +156,7 @@ pub fn iwcv_nu<S>(
         for fold in 0..folds {
             let (train, test): (Vec<usize>, Vec<usize>) =
                 (0..x.nrows()).partition(|&i| episode_of_row[i] % folds != fold);
-            let block = WeightedBlock::new(
-                x.select_rows(&train),
-                train.iter().map(|&i| w[i].powf(nu)).collect(),
-            );
+            let block = WeightedBlock::new(x.select_rows(&train), train.iter().map(|&i| w[i].powf(nu)).collect());
             let r: Vec<f64> = train.iter().map(|&i| rewards[i]).collect();
             let fit = iw_least_squares(&[&block], &r, ridge);
             let residual: f64 = test

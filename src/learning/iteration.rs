@@ -18,7 +18,7 @@ use super::weights::importance_weights;
 
 use std::sync::Arc;
 
-/// Which estimator J scores (docs/method.md §1.7 [choice]).
+/// Which estimator J scores (docs/method.md §1.7, a choice).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum JMode {
@@ -206,10 +206,8 @@ where
     let mut transitions = 0;
     for r in 0..params.criterion_repeats {
         let mut rng = draw_stream(r);
-        let fresh: Vec<Dataset<E::State>> = candidates
-            .iter()
-            .map(|c| collect(env, c, params.episodes, params.steps, false, &mut rng))
-            .collect();
+        let fresh: Vec<Dataset<E::State>> =
+            candidates.iter().map(|c| collect(env, c, params.episodes, params.steps, false, &mut rng)).collect();
         transitions += fresh.iter().map(Dataset::transitions).sum::<usize>();
         let j = criterion_draw(basis, pi, &fresh, stored, params);
         total.iter_mut().zip(j).for_each(|(t, j)| *t += j);
@@ -233,7 +231,8 @@ pub fn criterion_draw<S: super::environment::State + 'static>(
     let psi = PsiHat::pool(basis, params.fit.gamma, pi, &pool);
     let block = |d: &Dataset<S>| WeightedBlock::new(psi.design_matrix(d), importance_weights(d, pi));
     let fresh_blocks: Vec<WeightedBlock> = fresh.iter().map(block).collect();
-    let stored_blocks: Vec<WeightedBlock> = if cumulative { stored.iter().map(|d| block(d)).collect() } else { Vec::new() };
+    let stored_blocks: Vec<WeightedBlock> =
+        if cumulative { stored.iter().map(|d| block(d)).collect() } else { Vec::new() };
     let u = second_moment(&fresh_blocks.iter().collect::<Vec<_>>());
     fresh_blocks
         .iter()

@@ -31,7 +31,7 @@ impl<S> LinearQ<S> {
 
 /// How a policy picks its greedy action b(s).
 pub enum Greedy<S> {
-    /// argmax_a Q̂(s, a), ties to the lowest action index (docs/method.md §1.1 [choice]).
+    /// argmax_a Q̂(s, a), ties to the lowest action index (docs/method.md §1.1, a choice).
     Linear(LinearQ<S>),
     /// A fixed deterministic rule, e.g. the chain walk's base policies of Figures 2 and 3.
     Fixed(Arc<dyn Fn(&S) -> usize + Send + Sync>),
@@ -96,17 +96,13 @@ impl<S> Clone for Policy<S> {
     fn clone(&self) -> Self {
         match self {
             Policy::Uniform { num_actions } => Policy::Uniform { num_actions: *num_actions },
-            Policy::EpsilonGreedy { greedy, epsilon, num_actions } => Policy::EpsilonGreedy {
-                greedy: greedy.clone(),
-                epsilon: *epsilon,
-                num_actions: *num_actions,
-            },
+            Policy::EpsilonGreedy { greedy, epsilon, num_actions } => {
+                Policy::EpsilonGreedy { greedy: greedy.clone(), epsilon: *epsilon, num_actions: *num_actions }
+            }
             Policy::Softmax { q, tau, num_actions } => {
                 Policy::Softmax { q: q.clone(), tau: *tau, num_actions: *num_actions }
             }
-            Policy::Mixture { mu, alpha, rest } => {
-                Policy::Mixture { mu: *mu, alpha: *alpha, rest: rest.clone() }
-            }
+            Policy::Mixture { mu, alpha, rest } => Policy::Mixture { mu: *mu, alpha: *alpha, rest: rest.clone() },
             Policy::Fixed { probs, num_actions } => {
                 Policy::Fixed { probs: Arc::clone(probs), num_actions: *num_actions }
             }

@@ -67,7 +67,11 @@ impl ArmReach {
     pub fn new(config: &SceneConfig) -> Self {
         let (l1, l2) = (&config.link1, &config.link2);
         let half = l1.radius.max(l2.radius) + ARM_SLACK;
-        ArmReach { radius: l1.length + l2.length + ARM_SLACK, bottom: config.arm.height - half, top: config.arm.height + half }
+        ArmReach {
+            radius: l1.length + l2.length + ARM_SLACK,
+            bottom: config.arm.height - half,
+            top: config.arm.height + half,
+        }
     }
 
     /// Whether the sphere of `radius` around `centre` lies wholly outside: beyond the radius,
@@ -79,9 +83,9 @@ impl ArmReach {
     /// Whether the capsule of `radius` around the segment from `a` to `b` lies inside: both ends
     /// inside the cylinder shrunk by `radius` (it is convex).
     pub fn holds_capsule(&self, a: Vector3<f64>, b: Vector3<f64>, radius: f64) -> bool {
-        [a, b].iter().all(|p| {
-            p.xy().norm() <= self.radius - radius && p.z >= self.bottom + radius && p.z <= self.top - radius
-        })
+        [a, b]
+            .iter()
+            .all(|p| p.xy().norm() <= self.radius - radius && p.z >= self.bottom + radius && p.z <= self.top - radius)
     }
 }
 
@@ -106,7 +110,14 @@ impl BodyReach {
     /// The reach of a body of `mass` and body-frame `inertia` in `state`, whose points lie within
     /// `extent` of its centre and whose resting height is `rest`, under gravity `gravity` along z.
     /// `None` when the bound does not apply: gravity not downward, or the centre below the ground.
-    pub fn new(state: &BodyState, mass: f64, inertia: &Matrix3<f64>, extent: f64, rest: f64, gravity: f64) -> Option<Self> {
+    pub fn new(
+        state: &BodyState,
+        mass: f64,
+        inertia: &Matrix3<f64>,
+        extent: f64,
+        rest: f64,
+        gravity: f64,
+    ) -> Option<Self> {
         let g = -gravity;
         if !(g > 0.0 && state.position.z >= 0.0) {
             return None;
@@ -206,7 +217,8 @@ impl BallMotion {
         let momentum = inertia * w.xy() + mass * radius * Vector2::new(-v.y, v.x);
         // Rolling: ω_h = (ẑ × v)/r, so the momentum is (I/r + m·r)·(ẑ × v).
         let zv = momentum / (inertia / radius + mass * radius);
-        let vertical = 0.5 * mass * v.z * v.z * (1.0 + ENERGY_MARGIN) + mass * g * (state.position.z.max(radius) + SINK);
+        let vertical =
+            0.5 * mass * v.z * v.z * (1.0 + ENERGY_MARGIN) + mass * g * (state.position.z.max(radius) + SINK);
         let motion = BallMotion {
             centre: state.position,
             radius,
@@ -235,7 +247,8 @@ impl BallMotion {
     /// outside its radius and cannot move towards its axis.
     pub fn leaves_arm(&self, arm: &ArmReach) -> bool {
         let p = self.centre.xy();
-        self.highest < arm.bottom || (p.norm() - self.radius > arm.radius && self.least_speed_along(p.normalize()) >= 0.0)
+        self.highest < arm.bottom
+            || (p.norm() - self.radius > arm.radius && self.least_speed_along(p.normalize()) >= 0.0)
     }
 
     /// Whether the ball can never touch the pin of reach `pin`: it is apart from it and moves away

@@ -636,7 +636,8 @@ impl Scene {
         let Some([ball, pin]) = self.ball_and_pin_reach() else { return };
         let for_good = self.ball_motion().is_some_and(|m| detachable_for_good(&m, &pin, &self.bound.arm));
         let waiting = d.rewarded && self.landing.is_none();
-        let provable = for_good || (!waiting && detachable(&ball, &pin, &self.bound.arm, f64::from(passes_left) * self.dt));
+        let provable =
+            for_good || (!waiting && detachable(&ball, &pin, &self.bound.arm, f64::from(passes_left) * self.dt));
         if provable {
             self.sim.set_body_enabled(self.ball, false);
             self.sim.set_body_enabled(self.pin, false);
@@ -656,14 +657,24 @@ impl Scene {
         };
         let [w, d, h] = self.bound.pin_sides;
         // The pin's half-height along z in its orientation: row 3 of its rotation matrix.
-        let pin_rest = |s: &BodyState| 0.5 * (s.rotation[8].abs() * w + s.rotation[9].abs() * d + s.rotation[10].abs() * h);
-        Some([reach(self.ball, self.bound.extents[0], &|_| self.bound.extents[0])?, reach(self.pin, self.bound.extents[1], &pin_rest)?])
+        let pin_rest =
+            |s: &BodyState| 0.5 * (s.rotation[8].abs() * w + s.rotation[9].abs() * d + s.rotation[10].abs() * h);
+        Some([
+            reach(self.ball, self.bound.extents[0], &|_| self.bound.extents[0])?,
+            reach(self.pin, self.bound.extents[1], &pin_rest)?,
+        ])
     }
 
     /// The ball's motion from its state now (`None` when the bound does not apply).
     pub fn ball_motion(&self) -> Option<BallMotion> {
         let (mass, inertia) = self.sim.body_mass(self.ball);
-        BallMotion::new(&self.sim.body_state(self.ball), mass, inertia[(0, 0)], self.bound.extents[0], self.bound.gravity)
+        BallMotion::new(
+            &self.sim.body_state(self.ball),
+            mass,
+            inertia[(0, 0)],
+            self.bound.extents[0],
+            self.bound.gravity,
+        )
     }
 
     /// Detached, before a pass: the bound covers this pass only while the arm is inside its reach

@@ -435,9 +435,10 @@ impl SceneConfig {
                 });
             }
         }
-        for (name, stops, phi) in
-            [("joint1", &self.joint1, ("arm.phi1", self.arm.phi1)), ("joint2", &self.joint2, ("arm.phi2", self.arm.phi2))]
-        {
+        for (name, stops, phi) in [
+            ("joint1", &self.joint1, ("arm.phi1", self.arm.phi1)),
+            ("joint2", &self.joint2, ("arm.phi2", self.arm.phi2)),
+        ] {
             if stops.lo_stop > stops.hi_stop {
                 return Err(SceneError::OutOfRange {
                     key: format!("{name}.lo_stop"),
@@ -476,7 +477,10 @@ impl SceneConfig {
                 let d = link.radius + t * (link.length - 2.0 * link.radius);
                 [start[0] + d * c, start[1] + d * s, start[2]]
             };
-            let pose = format!("arm.height = {z}, arm.phi1 = {phi1}, arm.phi2 = {phi2}, {name}.length = {}, {name}.radius = {}", link.length, link.radius);
+            let pose = format!(
+                "arm.height = {z}, arm.phi1 = {phi1}, arm.phi2 = {phi2}, {name}.length = {}, {name}.radius = {}",
+                link.length, link.radius
+            );
             let ball_gap = min_along(|t| distance(axis(t), ball));
             if ball_gap < link.radius + self.ball.radius {
                 return Err(SceneError::Overlap {
@@ -490,7 +494,10 @@ impl SceneConfig {
             if pin_gap < link.radius {
                 return Err(SceneError::Overlap {
                     what: format!("pin and {name}"),
-                    keys: format!("{placement}, pin.width = {}, pin.depth = {}, {pose}", self.pin.width, self.pin.depth),
+                    keys: format!(
+                        "{placement}, pin.width = {}, pin.depth = {}, {pose}",
+                        self.pin.width, self.pin.depth
+                    ),
                     gap: pin_gap,
                     needed: link.radius,
                 });

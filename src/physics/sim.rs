@@ -146,10 +146,11 @@ pub struct BodyState {
 impl BodyState {
     /// All 25 reals: position, linear and angular velocity, quaternion, rotation matrix.
     pub fn reals(&self) -> [f64; 25] {
-        let (p, v, w, q, r) = (&self.position, &self.linear_velocity, &self.angular_velocity, &self.quaternion, &self.rotation);
+        let (p, v, w, q, r) =
+            (&self.position, &self.linear_velocity, &self.angular_velocity, &self.quaternion, &self.rotation);
         [
-            p.x, p.y, p.z, v.x, v.y, v.z, w.x, w.y, w.z, q[0], q[1], q[2], q[3],
-            r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11],
+            p.x, p.y, p.z, v.x, v.y, v.z, w.x, w.y, w.z, q[0], q[1], q[2], q[3], r[0], r[1], r[2], r[3], r[4], r[5],
+            r[6], r[7], r[8], r[9], r[10], r[11],
         ]
     }
 
@@ -281,9 +282,18 @@ impl Sim {
     pub fn set_rotation(&mut self, body: Body, r: Matrix3<f64>) {
         assert!(r.iter().all(|x| x.is_finite()), "rotation {r:?} must be finite");
         let m: ode::dMatrix3 = [
-            r[(0, 0)], r[(0, 1)], r[(0, 2)], 0.0,
-            r[(1, 0)], r[(1, 1)], r[(1, 2)], 0.0,
-            r[(2, 0)], r[(2, 1)], r[(2, 2)], 0.0,
+            r[(0, 0)],
+            r[(0, 1)],
+            r[(0, 2)],
+            0.0,
+            r[(1, 0)],
+            r[(1, 1)],
+            r[(1, 2)],
+            0.0,
+            r[(2, 0)],
+            r[(2, 1)],
+            r[(2, 2)],
+            0.0,
         ];
         // SAFETY: the body is alive and `m` holds the 12 reals ODE reads.
         unsafe { ode::dBodySetRotation(self.bodies[body.0], m.as_ptr()) }
@@ -429,10 +439,7 @@ impl Sim {
 
     /// Sets a hinge parameter (`dJointSetHingeParam`); stops must lie in [−π, π].
     pub fn set_hinge_param(&mut self, joint: Joint, param: HingeParam, value: f64) {
-        assert!(
-            value.is_finite() && value.abs() <= std::f64::consts::PI,
-            "hinge stop {value} must be in [-pi, pi]"
-        );
+        assert!(value.is_finite() && value.abs() <= std::f64::consts::PI, "hinge stop {value} must be in [-pi, pi]");
         let p = match param {
             HingeParam::LoStop => ode::dParamLoStop,
             HingeParam::HiStop => ode::dParamHiStop,
@@ -543,9 +550,7 @@ impl Sim {
         let stride = std::mem::size_of::<ode::dContact>() as c_int;
         // SAFETY: `contacts` holds `max_contacts` dContact records; ODE writes at most that many
         // dContactGeom entries `stride` bytes apart, starting at the first record's `geom` field.
-        let n = unsafe {
-            ode::dCollide(o1, o2, self.max_contacts as c_int, &mut self.contacts[0].geom, stride)
-        };
+        let n = unsafe { ode::dCollide(o1, o2, self.max_contacts as c_int, &mut self.contacts[0].geom, stride) };
         let points = n.max(0) as usize;
         if points == 0 {
             return;

@@ -65,7 +65,8 @@ pub fn compare_tables(file: &str, stored: &Table, fresh: &Table, rel_tol: f64) -
 
 /// A readable table of differences (at most `limit` lines, then a count of the rest).
 pub fn render(differences: &[Difference], limit: usize) -> String {
-    let mut s = format!("{:<28} {:>5}  {:<22} {:>24} {:>24} {:>10}\n", "file", "row", "column", "stored", "now", "rel.diff");
+    let mut s =
+        format!("{:<28} {:>5}  {:<22} {:>24} {:>24} {:>10}\n", "file", "row", "column", "stored", "now", "rel.diff");
     for d in differences.iter().take(limit) {
         let rel = d.relative().map_or("-".to_string(), |r| format!("{r:.3e}"));
         s += &format!("{:<28} {:>5}  {:<22} {:>24} {:>24} {:>10}\n", d.file, d.row, d.column, d.stored, d.fresh, rel);

@@ -49,19 +49,28 @@ pub trait Drawable {
     /// The width of one cell, pixels.
     const WIDTH: u32;
     /// Draws itself into `area`.
-    fn draw_on<DB: DrawingBackend>(&self, area: &DrawingArea<DB, plotters::coord::Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>;
+    fn draw_on<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>;
 }
 
 impl Drawable for Panel {
     const WIDTH: u32 = 480;
-    fn draw_on<DB: DrawingBackend>(&self, area: &DrawingArea<DB, plotters::coord::Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    fn draw_on<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         draw_panel(area, self)
     }
 }
 
 impl Drawable for Heatmap {
     const WIDTH: u32 = 420;
-    fn draw_on<DB: DrawingBackend>(&self, area: &DrawingArea<DB, plotters::coord::Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    fn draw_on<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         draw_heatmap(area, self)
     }
 }
@@ -72,7 +81,11 @@ fn size<T: Drawable>(items: &[T]) -> (u32, u32) {
 }
 
 /// Draws the title and the items side by side (one row) onto `root`.
-fn draw<DB: DrawingBackend, T: Drawable>(root: DrawingArea<DB, plotters::coord::Shift>, title: &str, items: &[T]) -> Result<(), String> {
+fn draw<DB: DrawingBackend, T: Drawable>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    items: &[T],
+) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let root = root.titled(title, ("sans-serif", 20)).map_err(|e| e.to_string())?;
     for (item, area) in items.iter().zip(root.split_evenly((1, items.len()))) {
@@ -124,7 +137,11 @@ fn x_padding(distinct: &[f64]) -> f64 {
 /// The corner of the panel whose quarter holds the fewest points (ties in the order lower right,
 /// upper left, upper right, lower left), so that the legend hides as little as possible.
 fn legend_corner(panel: &Panel, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) -> SeriesLabelPosition {
-    let points: Vec<(f64, f64)> = panel.lines.iter().flat_map(|l| l.points.iter().map(|p| ((p.0 - x0) / (x1 - x0), (p.1 - y0) / (y1 - y0)))).collect();
+    let points: Vec<(f64, f64)> = panel
+        .lines
+        .iter()
+        .flat_map(|l| l.points.iter().map(|p| ((p.0 - x0) / (x1 - x0), (p.1 - y0) / (y1 - y0))))
+        .collect();
     let corners = [
         (SeriesLabelPosition::LowerRight, true, false),
         (SeriesLabelPosition::UpperLeft, false, true),
@@ -132,13 +149,22 @@ fn legend_corner(panel: &Panel, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) -> S
         (SeriesLabelPosition::LowerLeft, false, false),
     ];
     let count = |right: bool, upper: bool| {
-        points.iter().filter(|(x, y)| (if right { *x > 0.55 } else { *x < 0.45 }) && (if upper { *y > 0.5 } else { *y < 0.5 })).count()
+        points
+            .iter()
+            .filter(|(x, y)| (if right { *x > 0.55 } else { *x < 0.45 }) && (if upper { *y > 0.5 } else { *y < 0.5 }))
+            .count()
     };
-    let (best, _) = corners.into_iter().map(|(pos, r, u)| (pos, count(r, u))).fold((SeriesLabelPosition::LowerRight, usize::MAX), |best, c| if c.1 < best.1 { c } else { best });
+    let (best, _) = corners
+        .into_iter()
+        .map(|(pos, r, u)| (pos, count(r, u)))
+        .fold((SeriesLabelPosition::LowerRight, usize::MAX), |best, c| if c.1 < best.1 { c } else { best });
     best
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, panel: &Panel) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    panel: &Panel,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let xs = panel.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0));
     let (x_min, x_max) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
     let ys = panel.lines.iter().flat_map(|l| l.points.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2]));
@@ -209,7 +235,7 @@ pub struct Heatmap {
     pub xs: Vec<f64>,
     /// The y values, bottom to top.
     pub ys: Vec<f64>,
-    /// `cells[i][j]`: the value at (xs[j], ys[i]); NaN leaves a cell blank.
+    /// `cells[i][j]`: the value at (`xs[j]`, `ys[i]`); NaN leaves a cell blank.
     pub cells: Vec<Vec<f64>>,
     /// `marked[i][j]`: draw a `*` after the value (a significant difference).
     pub marked: Vec<Vec<bool>>,
@@ -221,11 +247,7 @@ pub struct Heatmap {
 fn heat_colour(v: f64, lo: f64, hi: f64, diverging: bool) -> RGBColor {
     let mix = |a: (f64, f64, f64), b: (f64, f64, f64), t: f64| {
         let t = t.clamp(0.0, 1.0);
-        RGBColor(
-            (a.0 + (b.0 - a.0) * t) as u8,
-            (a.1 + (b.1 - a.1) * t) as u8,
-            (a.2 + (b.2 - a.2) * t) as u8,
-        )
+        RGBColor((a.0 + (b.0 - a.0) * t) as u8, (a.1 + (b.1 - a.1) * t) as u8, (a.2 + (b.2 - a.2) * t) as u8)
     };
     let white = (255.0, 255.0, 255.0);
     if diverging {
@@ -240,7 +262,10 @@ fn heat_colour(v: f64, lo: f64, hi: f64, diverging: bool) -> RGBColor {
     }
 }
 
-fn draw_heatmap<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, map: &Heatmap) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+fn draw_heatmap<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    map: &Heatmap,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (nx, ny) = (map.xs.len(), map.ys.len());
     let mut chart = ChartBuilder::on(area)
         .caption(&map.title, ("sans-serif", 15))
@@ -249,7 +274,7 @@ fn draw_heatmap<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shif
         .y_label_area_size(56)
         .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)?;
     let (xs, ys) = (map.xs.clone(), map.ys.clone());
-    let at = move |values: &[f64], t: f64| values.get(t.floor() as usize).map(|v| tick_label(v)).unwrap_or_default();
+    let at = move |values: &[f64], t: f64| values.get(t.floor() as usize).map(tick_label).unwrap_or_default();
     chart
         .configure_mesh()
         .disable_mesh()
@@ -286,4 +311,3 @@ fn draw_heatmap<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shif
     }
     Ok(())
 }
-

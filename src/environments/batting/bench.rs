@@ -209,9 +209,9 @@ fn run_all(config: &SceneConfig, episodes: usize, steps: usize, parallel: bool) 
 /// Whether every path's episodes agree with the first path's bit for bit.
 fn same_results(runs: &[(BenchRun, Vec<EpisodeRun>)]) -> bool {
     let (_, first) = &runs[0];
-    runs[1..].iter().all(|(_, other)| {
-        first.iter().zip(other).all(|(x, y)| x.results == y.results && x.substeps == y.substeps)
-    })
+    runs[1..]
+        .iter()
+        .all(|(_, other)| first.iter().zip(other).all(|(x, y)| x.results == y.results && x.substeps == y.substeps))
 }
 
 /// Builds `config`'s pre-hit track once, timed (`None` when it has no exact track).
