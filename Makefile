@@ -22,10 +22,11 @@ build: deps
 run: build
 	$(BIN) batting fig6 --out results/batting-fig6 --force
 
-## test: the whole test suite: lints, unit, property, CLI and regression tests, doctests, the example
+## test: the whole test suite: lints, unit, property, CLI and regression tests, doctests, the examples
 test: deps lint
 	cargo test --locked
 	cargo run --locked --example custom_mdp
+	cargo run --locked --example replay_swing
 
 ## lint: formatting, clippy and the API docs, each with warnings as errors
 lint: deps

@@ -1,7 +1,6 @@
 //! `activepi batting …`: replay one batting episode (`simulate`) and benchmark the ODE scene
 //! (`bench`) (docs/batting-scene.md §3, §3.1).
 
-use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -9,18 +8,16 @@ use clap::{Args, Subcommand};
 use serde_json::json;
 
 use super::CliError;
-use crate::environments::batting::{bench, ceiling, replay, BenchReport, BenchRun, Noise, Replay, MAX_CEILING_STEPS};
+use crate::environments::batting::{
+    bench, ceiling, replay, BenchReport, BenchRun, Noise, Replay, EPISODE_STEPS, MAX_CEILING_STEPS,
+};
 use crate::physics::phases::Phase;
 use crate::physics::scene_config::SceneConfig;
-
-/// Decision steps per batting episode (docs/batting-scene.md §3: N = 12).
-const EPISODE_STEPS: usize = 12;
+use crate::report::files::write_atomic;
+use crate::report::swing::swing_svg;
 
 /// The most episodes `batting bench` runs.
 const MAX_BENCH_EPISODES: usize = 10_000_000;
-
-/// Draw every this many sub-steps' arm pose in the SVG.
-const SVG_POSE_EVERY: usize = 5;
 
 /// The batting subcommands.
 #[derive(Debug, Subcommand)]
@@ -221,7 +218,9 @@ fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
         print_summary(&r);
     }
     if let Some(svg) = &args.svg {
-        write_atomically(svg, &top_view_svg(&r, &config, text))?;
+        let picture = swing_svg(&r, &config, text);
+        write_atomic(svg, picture.as_bytes())
+            .map_err(|e| CliError::Failed(format!("cannot write {} ({e})", svg.display())))?;
     }
     Ok(())
 }
@@ -273,91 +272,6 @@ fn parent_dir(path: &Path) -> PathBuf {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     }
-}
-
-/// Writes `text` to `path` through a temporary file in the same directory and a rename, so an
-/// interrupted run leaves no partial file (docs/choices.md §4).
-fn write_atomically(path: &Path, text: &str) -> Result<(), CliError> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = parent_dir(path).join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = fs::write(&tmp, text).and_then(|()| fs::rename(&tmp, path));
-    result.map_err(|e| {
-        let _ = fs::remove_file(&tmp);
-        CliError::Failed(format!("cannot write {} ({e})", path.display()))
-    })
-}
-
-/// A top view of the swing: arm poses every few sub-steps, the ball's path, the pin and the
-/// landing point.
-fn top_view_svg(r: &Replay, config: &SceneConfig, actions: &str) -> String {
-    let t = &r.trace;
-    let mut points: Vec<[f64; 2]> = t.arm.iter().flatten().map(|p| [p.x, p.y]).collect();
-    points.extend(t.ball.iter().map(|p| [p.x, p.y]));
-    points.push([0.0, 0.0]);
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for p in &points {
-        for k in 0..2 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    let margin = 0.2;
-    let (mut w, h) = (hi[0] - lo[0] + 2.0 * margin, hi[1] - lo[1] + 2.0 * margin);
-    if w < 0.75 * h {
-        lo[0] -= (0.75 * h - w) / 2.0;
-        w = 0.75 * h;
-    }
-    let scale = 700.0 / w.max(h);
-    let (pw, ph) = (w * scale, h * scale + 30.0);
-    let px = |x: f64| (x - lo[0] + margin) * scale;
-    let py = |y: f64| (hi[1] + margin - y) * scale + 30.0;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{pw:.0}" height="{ph:.0}" viewBox="0 0 {pw:.1} {ph:.1}">"#
-    );
-    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let title = match r.hit {
-        Some(hit) => format!("actions {actions}: hit at step {}, carry {:.3} m", hit.decision_step, r.carry),
-        None => format!("actions {actions}: no hit"),
-    };
-    let _ = writeln!(s, r#"<text x="10" y="20" font-family="sans-serif" font-size="14">{title}</text>"#);
-    let poses = t.arm.len().max(1) as f64;
-    for (i, arm) in t.arm.iter().enumerate().step_by(SVG_POSE_EVERY) {
-        let opacity = 0.15 + 0.85 * i as f64 / poses;
-        let _ = writeln!(
-            s,
-            r#"<polyline points="{:.1},{:.1} {:.1},{:.1} {:.1},{:.1}" fill="none" stroke="gray" stroke-width="3" stroke-opacity="{opacity:.2}"/>"#,
-            px(arm[0].x),
-            py(arm[0].y),
-            px(arm[1].x),
-            py(arm[1].y),
-            px(arm[3].x),
-            py(arm[3].y)
-        );
-    }
-    let path: Vec<String> = t.ball.iter().map(|p| format!("{:.1},{:.1}", px(p.x), py(p.y))).collect();
-    let _ = writeln!(s, r#"<polyline points="{}" fill="none" stroke="steelblue" stroke-width="2"/>"#, path.join(" "));
-    let (pin_w, pin_d) = (config.pin.width * scale, config.pin.depth * scale);
-    let _ = writeln!(
-        s,
-        r#"<rect x="{:.1}" y="{:.1}" width="{pin_w:.1}" height="{pin_d:.1}" fill="saddlebrown"/>"#,
-        px(r.pin.x) - pin_w / 2.0,
-        py(r.pin.y) - pin_d / 2.0
-    );
-    let _ = writeln!(
-        s,
-        r#"<circle cx="{:.1}" cy="{:.1}" r="{:.1}" fill="none" stroke="steelblue" stroke-dasharray="3,2"/>"#,
-        px(r.ball_start.x),
-        py(r.ball_start.y),
-        config.ball.radius * scale
-    );
-    let _ = writeln!(s, r#"<circle cx="{:.1}" cy="{:.1}" r="4" fill="black"/>"#, px(0.0), py(0.0));
-    if let Some(p) = r.landing {
-        let _ = writeln!(s, r#"<circle cx="{:.1}" cy="{:.1}" r="6" fill="crimson"/>"#, px(p.x), py(p.y));
-    }
-    s.push_str("</svg>\n");
-    s
 }
 
 fn run_bench(args: &BenchArgs) -> Result<(), CliError> {

@@ -17,7 +17,9 @@ use super::api_runner::{
 use super::batting_basis::BasisConfig;
 use super::validate::{self, ConfigError};
 use super::RunOutput;
-use crate::environments::batting::{ceiling, zero_noise_rollout, Batting, BattingState, Rollout, NUM_ACTIONS};
+use crate::environments::batting::{
+    ceiling, zero_noise_rollout, Batting, BattingState, Rollout, EPISODE_STEPS, NUM_ACTIONS,
+};
 use crate::learning::basis::Basis;
 use crate::learning::evaluation::{Estimator, FitParams, Nu};
 use crate::learning::iteration::{ApiParams, Improvement, JMode, Strategy};
@@ -90,7 +92,7 @@ impl Default for Fig6Config {
             trials: 100,
             iterations: 4,
             episodes: 20,
-            steps: 12,
+            steps: EPISODE_STEPS,
             gamma: 0.95,
             ridge: 1e-3,
             criterion_repeats: 5,

@@ -7,3 +7,4 @@ pub mod files;
 pub mod plot;
 pub mod progress;
 pub mod stats;
+pub mod swing;

@@ -30,6 +30,10 @@ pub use bench::{bench, BenchReport, BenchRun, Path, PathRuns};
 pub use replay::{replay, replay_with_pre_hit, Noise, Replay, ReplayStep};
 pub use rollout::{ceiling, zero_noise_rollout, Rollout, MAX_CEILING_STEPS};
 
+/// N, decision steps per episode of the paper's batting task (docs/batting-scene.md §3): the
+/// length the pre-hit track covers.
+pub const EPISODE_STEPS: usize = crate::physics::scene::TRACK_DECISION_STEPS as usize;
+
 /// The number of actions |A| = 2 (docs/batting-scene.md §3).
 pub const NUM_ACTIONS: usize = 2;
 
