@@ -137,8 +137,8 @@ fn every_table_value_is_a_key_and_set_reaches_it() {
     c.set("step.hold", "5").unwrap();
     c.set("contact.arm_ball.bounce", "0.5").unwrap();
     assert_eq!((c.ball.distance, c.step.hold, c.contact.arm_ball.bounce), (1.0, 5, 0.5));
-    let values = c.values();
-    assert!(values.contains(&("ball.distance", 1.0)) && values.contains(&("step.hold", 5.0)));
+    let get = |key: &str| activepi::experiments::keys::get(&c, key);
+    assert_eq!((get("ball.distance"), get("step.hold")), (Some(1.0), Some(5.0)));
 }
 
 #[test]

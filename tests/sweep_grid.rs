@@ -5,7 +5,7 @@ use activepi::experiments::batting_fig6::Fig6Config;
 use activepi::experiments::batting_sweep::{Axis, SweepConfig, SweepError};
 use activepi::experiments::keys::KeyError;
 use activepi::experiments::validate::ConfigError;
-use activepi::physics::scene_config::SceneError;
+use activepi::physics::scene_config::{SceneConfig, SceneError};
 
 fn axis(text: &str) -> Result<Axis, SweepError> {
     Axis::parse(&Fig6Config::default(), text)
@@ -90,4 +90,15 @@ fn a_grid_point_that_breaks_a_relation_between_parameters_is_refused_before_runn
         axes: vec![axis("ball.distance=0.9").unwrap(), axis("scene.ball.distance=1.0").unwrap()],
     };
     assert!(matches!(twice.configs(), Err(SweepError::Twice(k)) if k == "scene.ball.distance"));
+}
+
+#[test]
+fn the_scene_table_holds_every_numeric_field_of_the_serialised_scene() {
+    use activepi::experiments::keys::numeric_keys;
+    // A new scene field missing from the range table would fail here, not vanish from --set.
+    let mut table: Vec<String> = SceneConfig::keys().iter().map(|k| k.to_string()).collect();
+    let mut serialised = numeric_keys(&SceneConfig::default());
+    table.sort();
+    serialised.sort();
+    assert_eq!(table, serialised);
 }

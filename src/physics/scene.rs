@@ -31,6 +31,9 @@ use super::reach::{detachable, detachable_for_good, ArmReach, BallMotion, BodyRe
 use super::scene_config::{LinkConfig, SceneConfig, SceneError, SurfaceConfig};
 use super::sim::{Body, BodyState, ContactPolicy, Geom, HingeParam, Joint, Shape, Sim, Surface};
 
+/// At most this many pre-hit tracks stay cached per process (a sweep builds one per scene).
+pub const SHARED_TRACKS: usize = 64;
+
 /// Decision steps a [`PreHitTrack`] and a detachment cover: docs/batting-scene.md §3's episode length N = 12 (a
 /// longer episode leaves the track, and simulates ball and pin, from sub-step 12 × hold + 1 on; a
 /// detached one is simulated again without detachment).
@@ -216,16 +219,21 @@ impl PreHitTrack {
     }
 
     /// The track of `config`, built once per process and shared by every caller (the table is a
-    /// pure function of the configuration's bits, so sharing it keeps runs deterministic).
+    /// pure function of the configuration's bits, so sharing it keeps runs deterministic). The
+    /// cache is keyed on the whole serialised configuration, so every field, present or future,
+    /// tells two scenes apart, and it keeps the [`SHARED_TRACKS`] most recently built tracks.
     pub fn shared(config: &SceneConfig) -> Result<Arc<Self>, TrackError> {
-        type Cache = Vec<(Vec<u64>, Result<Arc<PreHitTrack>, TrackError>)>;
+        type Cache = Vec<(String, Result<Arc<PreHitTrack>, TrackError>)>;
         static TRACKS: Mutex<Cache> = Mutex::new(Vec::new());
-        let key: Vec<u64> = config.values().iter().map(|(_, v)| v.to_bits()).collect();
+        let key = toml::to_string(config).expect("a scene configuration serialises to TOML");
         let mut tracks = TRACKS.lock().unwrap_or_else(PoisonError::into_inner);
         if let Some((_, track)) = tracks.iter().find(|(k, _)| *k == key) {
             return track.clone();
         }
         let track = Self::new(config).map(Arc::new);
+        if tracks.len() == SHARED_TRACKS {
+            drop(tracks.remove(0));
+        }
         tracks.push((key, track.clone()));
         track
     }

@@ -394,11 +394,6 @@ impl SceneConfig {
         Self::default().fields().iter().map(|f| f.key).collect()
     }
 
-    /// Every `(key, value)` pair of this configuration, in table order.
-    pub fn values(&self) -> Vec<(&'static str, f64)> {
-        self.clone().fields().iter().map(|f| (f.key, f.slot.value())).collect()
-    }
-
     /// Sets the parameter `key` from its text form, checking the parameter's own range
     /// (relations between parameters are checked by [`SceneConfig::validate`]).
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), SceneError> {
