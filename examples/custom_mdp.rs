@@ -97,7 +97,8 @@ fn main() {
                     let mut rng = trial_stream(7, trial, Purpose::Test, rec.iteration as u64);
                     last = measure(&mut test_env, pi, 50, 8, params.fit.gamma, &mut rng).mean_discounted;
                 },
-            );
+            )
+            .expect("the parameters are valid");
             assert_eq!(records.len(), params.iterations + 1);
             finals.push(last);
         }

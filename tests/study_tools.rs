@@ -40,7 +40,8 @@ fn first_fit(strategy: Strategy, initial: &Policy<ChainState>) -> (Vec<f64>, Opt
         if let (1, Policy::EpsilonGreedy { greedy: Greedy::Linear(q), .. }) = (rec.iteration, pi) {
             out = (q.theta.clone(), rec.chosen);
         }
-    });
+    })
+    .expect("valid parameters");
     out
 }
 
@@ -245,4 +246,25 @@ fn a_basis_that_covers_the_visited_states_lifts_active_learning_above_the_papers
     let diff: Vec<f64> = b.iter().zip(&a).map(|(v, p)| v - p).collect();
     let s = Stats::of(&diff);
     assert!(s.mean > 2.0 * s.se && s.mean > 5.0, "visited − paper basis = {} ± {}", s.mean, s.se);
+}
+
+#[test]
+fn run_trial_refuses_bad_parameters_with_a_named_error_instead_of_panicking() {
+    let initial = chain_initial();
+    let basis: Arc<dyn Basis<ChainState>> = Arc::new(ChainBasis::paper());
+    let refused = |params: ApiParams, strategy: Strategy| {
+        let mut env = ChainWalk::new(Arc::new(ChainModel::paper()));
+        run_trial(&mut env, Arc::clone(&basis), initial.clone(), &params, strategy, 1, 0, |_, _| {})
+            .expect_err("refused")
+            .param
+    };
+    let iwcv = Nu::Iwcv(activepi::learning::evaluation::IwcvTag::Iwcv);
+    let lstd_iwcv =
+        ApiParams { fit: FitParams { nu: iwcv, estimator: Estimator::LstdQ, ..chain_params().fit }, ..chain_params() };
+    assert_eq!(refused(lstd_iwcv, Strategy::Active), "nu");
+    assert_eq!(refused(chain_params(), Strategy::Fixed(3)), "strategy");
+    assert_eq!(refused(ApiParams { episodes: 0, ..chain_params() }, Strategy::Active), "episodes");
+    let softmax = ApiParams { improvement: Improvement::Softmax { tau: 0.0 }, ..chain_params() };
+    assert_eq!(refused(softmax, Strategy::OnPolicy), "improvement.tau");
+    assert_eq!(ApiParams::paper(chain_params().candidates).check(17).unwrap_err().param, "num_actions");
 }

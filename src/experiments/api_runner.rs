@@ -262,7 +262,8 @@ where
                 physics_time: std::time::Duration::ZERO,
             });
         },
-    );
+    )
+    .expect("the experiment validated its parameters and strategies");
     if let Some(last) = rows.last_mut() {
         last.physics_time = env.physics_time() + test_env.physics_time();
     }

@@ -123,7 +123,6 @@ impl Fig6Config {
     pub fn validate(&self) -> Result<(), ConfigError> {
         validate::api_params(&self.api_params(), self.trials, NUM_ACTIONS)?;
         validate::seed("seed", self.seed)?;
-        validate::improvement(self.improvement)?;
         validate::count("test-episodes", self.test_episodes)?;
         validate::in_range("initial_epsilon", self.initial_epsilon, 0.0, 1.0)?;
         validate::strategies("strategies", &self.strategies, self.candidates.len())?;

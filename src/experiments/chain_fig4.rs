@@ -89,7 +89,6 @@ impl Fig4Config {
     pub fn validate(&self) -> Result<(), InvalidParameter> {
         validate::api_params(&self.api_params(), self.trials, NUM_ACTIONS)?;
         validate::seed("seed", self.seed)?;
-        validate::improvement(self.improvement)?;
         validate::count("test-episodes", self.test_episodes)?;
         validate::count("test-steps", self.test_steps)?;
         validate::in_range("success", self.success, 0.0, 1.0)

@@ -11,6 +11,7 @@ use super::dataset::{collect, Dataset};
 use super::environment::Environment;
 use super::evaluation::{evaluate_policy, Evaluation, FitParams};
 use super::least_squares::{Solver, WeightedBlock};
+use super::params::InvalidParameter;
 use super::policy::{CandidateSpec, Greedy, LinearQ, Policy};
 use super::psi::PsiHat;
 use super::rng::{trial_stream, Purpose};
@@ -257,7 +258,9 @@ pub fn argmin_lowest(values: &[f64]) -> usize {
 
 /// One trial of (active) sample-reuse policy iteration (docs/method.md §1.7). `observe` sees every
 /// iteration's record and the policy it produced (iteration 0: the initial policy); the records
-/// are also returned, one per iteration from 0 to L. All random numbers come from streams of
+/// are also returned, one per iteration from 0 to L. Parameters are checked first
+/// ([`ApiParams::check`]; a fixed strategy must name a candidate), so bad ones come back as an
+/// [`InvalidParameter`] before anything runs. All random numbers come from streams of
 /// (`master`, `trial`, purpose), so every strategy of a trial shares them (common random numbers).
 ///
 /// ```
@@ -274,10 +277,14 @@ pub fn argmin_lowest(values: &[f64]) -> usize {
 /// ];
 /// let params = ApiParams { iterations: 2, ..ApiParams::paper(candidates) };
 /// let uniform = Policy::Uniform { num_actions: 2 };
-/// let records = run_trial(&mut env, Arc::new(TabularBasis::new(10, 2)), uniform, &params, Strategy::Active, 1, 0, |_, _| {});
+/// let basis = Arc::new(TabularBasis::new(10, 2));
+/// let records = run_trial(&mut env, basis.clone(), uniform.clone(), &params, Strategy::Active, 1, 0, |_, _| {}).unwrap();
 /// assert_eq!(records.len(), 3);
 /// assert_eq!(records[2].reward_samples, 2 * 5 * 5);
 /// assert!(records[1].chosen.is_some() && records[1].criterion.len() == 2);
+/// // A fixed strategy must name one of the candidates: k=3 of two is refused, not a panic.
+/// let refused = run_trial(&mut env, basis, uniform, &params, Strategy::Fixed(2), 1, 0, |_, _| {});
+/// assert_eq!(refused.unwrap_err().param, "strategy");
 /// ```
 #[allow(clippy::too_many_arguments)]
 pub fn run_trial<E: Environment>(
@@ -289,10 +296,18 @@ pub fn run_trial<E: Environment>(
     master: u64,
     trial: u64,
     mut observe: impl FnMut(&IterationRecord, &Policy<E::State>),
-) -> Vec<IterationRecord>
+) -> Result<Vec<IterationRecord>, InvalidParameter>
 where
     E::State: 'static,
 {
+    params.check(env.num_actions())?;
+    if let Strategy::Fixed(k) = strategy {
+        if k >= params.candidates.len() {
+            let allowed =
+                format!("k=1..=k={} (one of the {} candidates)", params.candidates.len(), params.candidates.len());
+            return Err(super::params::invalid("strategy", strategy, &allowed));
+        }
+    }
     let mut pi = initial;
     let mut stored: Vec<Dataset<E::State>> = Vec::new();
     let mut record = IterationRecord {
@@ -344,5 +359,5 @@ where
         observe(&record, &pi);
         records.push(record.clone());
     }
-    records
+    Ok(records)
 }

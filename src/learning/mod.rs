@@ -11,6 +11,7 @@ pub mod environment;
 pub mod evaluation;
 pub mod iteration;
 pub mod least_squares;
+pub mod params;
 pub mod performance;
 pub mod policy;
 pub mod psi;
