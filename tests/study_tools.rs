@@ -126,33 +126,35 @@ fn activepi(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_activepi")).args(args).output().expect("the binary runs")
 }
 
+/// The smallest batting run: one trial of one iteration, one J draw, two test episodes.
+const TINY: [&str; 8] = ["--trials", "1", "--iterations", "1", "--criterion-repeats", "1", "--test-episodes", "2"];
+
+/// `activepi batting COMMAND` with [`TINY`] and `args`.
+fn tiny_batting(command: &str, args: &[&str]) -> std::process::Output {
+    let all: Vec<&str> = ["batting", command].into_iter().chain(TINY).chain(args.iter().copied()).collect();
+    activepi(&all)
+}
+
 #[test]
 fn set_reaches_learning_and_basis_keys_and_refuses_unknown_keys_and_zero_widths() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let o = activepi(&[
-        "batting",
+    let o = tiny_batting(
         "fig6",
-        "--trials",
-        "1",
-        "--iterations",
-        "1",
-        "--criterion-repeats",
-        "1",
-        "--test-episodes",
-        "2",
-        "--set",
-        "episodes=3",
-        "--set",
-        "basis.sigma=2",
-        "--set",
-        "candidates.1.mu=0.5",
-        "--set",
-        "scene.ball.distance=0.9",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+        &[
+            "--set",
+            "episodes=3",
+            "--set",
+            "basis.sigma=2",
+            "--set",
+            "candidates.1.mu=0.5",
+            "--set",
+            "scene.ball.distance=0.9",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let cfg: Fig6Config = toml::from_str(&std::fs::read_to_string(out.join("config.toml")).unwrap()).unwrap();
     assert_eq!(cfg.episodes, 3);
@@ -182,25 +184,10 @@ fn set_reaches_learning_and_basis_keys_and_refuses_unknown_keys_and_zero_widths(
 fn a_sweep_over_a_learning_key_has_its_column_and_runs_each_point_with_its_value() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("sweep");
-    let o = activepi(&[
-        "batting",
+    let o = tiny_batting(
         "sweep",
-        "--set",
-        "episodes=2,3",
-        "--trials",
-        "1",
-        "--iterations",
-        "1",
-        "--criterion-repeats",
-        "1",
-        "--test-episodes",
-        "2",
-        "--strategies",
-        "k=2,on-policy",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+        &["--set", "episodes=2,3", "--strategies", "k=2,on-policy", "--quiet", "--out", out.to_str().unwrap()],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let sweep = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     assert!(sweep.starts_with("point,episodes,strategy,iteration,"), "{sweep}");
