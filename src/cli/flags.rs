@@ -50,6 +50,7 @@ pub struct IterationFlags {
     pub j_mode: Option<JMode>,
 }
 
+/// Parses `--nu`: a number (checked later against [0, 1]) or `iwcv`.
 pub fn parse_nu(s: &str) -> Result<Nu, String> {
     if s == "iwcv" {
         return Ok(Nu::Iwcv(IwcvTag::Iwcv));
@@ -57,6 +58,7 @@ pub fn parse_nu(s: &str) -> Result<Nu, String> {
     s.parse::<f64>().map(Nu::Fixed).map_err(|_| format!("`{s}` is neither a number in [0, 1] nor `iwcv`"))
 }
 
+/// Parses `--estimator`: `bellman` or `lstd-q`.
 pub fn parse_estimator(s: &str) -> Result<Estimator, String> {
     match s {
         "bellman" => Ok(Estimator::Bellman),
@@ -65,6 +67,7 @@ pub fn parse_estimator(s: &str) -> Result<Estimator, String> {
     }
 }
 
+/// Parses `--j-mode`: `cumulative` or `candidate`.
 pub fn parse_j_mode(s: &str) -> Result<JMode, String> {
     match s {
         "cumulative" => Ok(JMode::Cumulative),

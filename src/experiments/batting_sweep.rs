@@ -65,7 +65,16 @@ pub enum SweepError {
     #[error(
         "linked parameter {key} has {got} values, but {axis} has {expected}; linked keys need one value per grid value"
     )]
-    LinkedLength { key: String, got: usize, axis: String, expected: usize },
+    LinkedLength {
+        /// The linked key.
+        key: String,
+        /// Its number of values.
+        got: usize,
+        /// The axis it is linked to.
+        axis: String,
+        /// The axis's number of values.
+        expected: usize,
+    },
 }
 
 /// Keys whose value is shared by the whole grid: they define the jobs.

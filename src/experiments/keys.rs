@@ -14,13 +14,32 @@ use toml::Value;
 pub enum KeyError {
     /// The key names no numeric value of the configuration.
     #[error("unknown parameter {key:?}; valid keys: {valid}")]
-    Unknown { key: String, valid: String },
+    Unknown {
+        /// The key as given.
+        key: String,
+        /// Every valid key, comma-separated.
+        valid: String,
+    },
     /// The text is not a value of the key's type.
     #[error("invalid value for `{key}`: {value:?} (allowed: {allowed})")]
-    Unparsable { key: String, value: String, allowed: &'static str },
+    Unparsable {
+        /// The key.
+        key: String,
+        /// The text given.
+        value: String,
+        /// What the key's type admits.
+        allowed: &'static str,
+    },
     /// The configuration does not accept the value (its own type check failed).
     #[error("invalid value for `{key}`: {value:?} ({reason})")]
-    Rejected { key: String, value: String, reason: String },
+    Rejected {
+        /// The key.
+        key: String,
+        /// The text given.
+        value: String,
+        /// The configuration's own reason.
+        reason: String,
+    },
 }
 
 /// The serialised configuration as a TOML tree.

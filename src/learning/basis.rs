@@ -43,14 +43,35 @@ pub trait Basis<S>: Send + Sync {
 /// Invalid basis parameters.
 #[derive(Debug, Error, PartialEq)]
 pub enum BasisError {
+    /// A width that is not finite and > 0.
     #[error("basis width sigma = {0} must be finite and > 0")]
     Sigma(f64),
+    /// No centre or no action.
     #[error("basis needs at least one centre and one action (got {centres} centres, {actions} actions)")]
-    Empty { centres: usize, actions: usize },
+    Empty {
+        /// Centres given.
+        centres: usize,
+        /// Actions given.
+        actions: usize,
+    },
+    /// Centres of different dimensions.
     #[error("basis centre {index} has dimension {got}, expected {expected}")]
-    Dimension { index: usize, got: usize, expected: usize },
+    Dimension {
+        /// The offending centre (0-based).
+        index: usize,
+        /// Its dimension.
+        got: usize,
+        /// The first centre's dimension.
+        expected: usize,
+    },
+    /// Neither one width nor one per grid axis.
     #[error("basis has {got} widths for {axes} grid axes (allowed: one common width, or one per axis)")]
-    Widths { got: usize, axes: usize },
+    Widths {
+        /// Widths given.
+        got: usize,
+        /// Grid axes.
+        axes: usize,
+    },
 }
 
 /// Gaussian RBFs `exp(−‖s − cᵢ‖²/(2σ²))` times action indicators, plus per-action constants, for

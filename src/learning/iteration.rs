@@ -35,9 +35,15 @@ pub enum JMode {
 #[serde(rename_all = "kebab-case", tag = "kind")]
 pub enum Improvement {
     /// ε_l-greedy with `ε_l = 2^−(l + offset)` after iteration l (chain walk: offset 0; batting: 1).
-    EpsilonGreedy { offset: i32 },
+    EpsilonGreedy {
+        /// The exponent offset: ε_l = 2^−(l + offset).
+        offset: i32,
+    },
     /// Softmax with temperature τ.
-    Softmax { tau: f64 },
+    Softmax {
+        /// The temperature τ > 0.
+        tau: f64,
+    },
 }
 
 impl Improvement {

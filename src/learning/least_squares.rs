@@ -108,7 +108,16 @@ pub enum Regression {
     Cholesky(nalgebra::Cholesky<f64, nalgebra::Dyn>),
     /// The fallback: thin SVD `U Σ Vᵀ` of `[√W X; √(nλ) I]`, the singular-value cut-off, √w and
     /// n (the first n rows of U belong to the data).
-    Svd { svd: nalgebra::SVD<f64, nalgebra::Dyn, nalgebra::Dyn>, tol: f64, sqrt_w: Vec<f64>, n: usize },
+    Svd {
+        /// The SVD of the weighted, augmented design.
+        svd: nalgebra::SVD<f64, nalgebra::Dyn, nalgebra::Dyn>,
+        /// Singular values at or below this are treated as zero.
+        tol: f64,
+        /// √w of every row.
+        sqrt_w: Vec<f64>,
+        /// Rows in the fit.
+        n: usize,
+    },
 }
 
 impl Regression {

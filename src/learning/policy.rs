@@ -77,16 +77,45 @@ pub fn argmax_lowest(values: &[f64]) -> usize {
 /// A stochastic policy over `num_actions` discrete actions.
 pub enum Policy<S> {
     /// π(a|s) = 1/|A|.
-    Uniform { num_actions: usize },
+    Uniform {
+        /// |A|.
+        num_actions: usize,
+    },
     /// π(a|s) = ε/|A| + (1−ε)·I(a = b(s)) (docs/method.md §1.1); ε = 0 is the greedy policy.
-    EpsilonGreedy { greedy: Greedy<S>, epsilon: f64, num_actions: usize },
+    EpsilonGreedy {
+        /// The greedy action rule.
+        greedy: Greedy<S>,
+        /// ε ∈ [0, 1].
+        epsilon: f64,
+        /// |A|.
+        num_actions: usize,
+    },
     /// π(a|s) ∝ exp(Q̂(s, a)/τ) (docs/method.md §1.1).
-    Softmax { q: LinearQ<S>, tau: f64, num_actions: usize },
+    Softmax {
+        /// The Q̂ the probabilities follow.
+        q: LinearQ<S>,
+        /// The temperature τ > 0.
+        tau: f64,
+        /// |A|.
+        num_actions: usize,
+    },
     /// π(a|s) = μ·I(a = α) + (1−μ)·rest(a|s): the candidate sampling policy of docs/method.md §1.6.
-    Mixture { mu: f64, alpha: usize, rest: Box<Policy<S>> },
+    Mixture {
+        /// μ, the probability of the fixed action.
+        mu: f64,
+        /// α, the fixed action.
+        alpha: usize,
+        /// The policy followed otherwise.
+        rest: Box<Policy<S>>,
+    },
     /// Any fixed stochastic policy, given by a function that writes π(·|s) (for example a table);
     /// its greedy action is its most probable one.
-    Fixed { probs: FixedProbs<S>, num_actions: usize },
+    Fixed {
+        /// Writes π(·|s) into its slice.
+        probs: FixedProbs<S>,
+        /// |A|.
+        num_actions: usize,
+    },
 }
 
 /// The probability function of [`Policy::Fixed`].

@@ -181,7 +181,12 @@ pub enum TrackError {
     /// Writing a tabulated state back into its body does not reproduce it bit for bit, so the
     /// track could not stand in for the simulation.
     #[error("the {body} state after sub-step {substep} does not survive being written back bit for bit")]
-    InexactRestore { body: &'static str, substep: usize },
+    InexactRestore {
+        /// `ball` or `pin`.
+        body: &'static str,
+        /// The first sub-step whose state did not read back bit for bit.
+        substep: usize,
+    },
 }
 
 /// The ball and pin states after every sub-step of the canonical scene while the arm cannot touch

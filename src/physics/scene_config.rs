@@ -18,16 +18,44 @@ use super::sim::MAX_CONTACTS_PER_PAIR;
 pub enum SceneError {
     /// A value outside its allowed range (NaN and infinities are always outside).
     #[error("scene parameter {key} = {value} is out of range: allowed {allowed}")]
-    OutOfRange { key: String, value: f64, allowed: String },
+    OutOfRange {
+        /// The dotted key.
+        key: String,
+        /// The value given.
+        value: f64,
+        /// The allowed range.
+        allowed: String,
+    },
     /// A value that does not parse as the parameter's type.
     #[error("scene parameter {key} = {value:?} is not a valid value: allowed {allowed}")]
-    Unparsable { key: String, value: String, allowed: String },
+    Unparsable {
+        /// The dotted key.
+        key: String,
+        /// The text given.
+        value: String,
+        /// The allowed range.
+        allowed: String,
+    },
     /// A key that names no parameter.
     #[error("unknown scene parameter {key:?}; valid keys: {valid}")]
-    UnknownKey { key: String, valid: String },
+    UnknownKey {
+        /// The key as given.
+        key: String,
+        /// Every valid key, comma-separated.
+        valid: String,
+    },
     /// Two bodies that overlap at the initial pose (`keys`: the values that place them).
     #[error("the {what} overlap at rest ({keys}): {gap} m apart where they need at least {needed} m; move them apart")]
-    Overlap { what: String, keys: String, gap: f64, needed: f64 },
+    Overlap {
+        /// The two bodies that overlap.
+        what: String,
+        /// The keys that place them, with their values.
+        keys: String,
+        /// Their distance at rest, m.
+        gap: f64,
+        /// The distance they need, m.
+        needed: f64,
+    },
 }
 
 /// World settings (docs/batting-scene.md §3.1 "world").
@@ -174,17 +202,29 @@ pub struct NoiseConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SceneConfig {
+    /// Gravity (`world.*`).
     pub world: WorldConfig,
+    /// Step size, hold and flight cap (`step.*`).
     pub step: StepConfig,
+    /// Arm height and initial angles (`arm.*`).
     pub arm: ArmConfig,
+    /// Link 1, the upper arm (`link1.*`).
     pub link1: LinkConfig,
+    /// Link 2, the forearm (`link2.*`).
     pub link2: LinkConfig,
+    /// Joint 1's stops, the shoulder (`joint1.*`).
     pub joint1: StopsConfig,
+    /// Joint 2's stops, the elbow (`joint2.*`).
     pub joint2: StopsConfig,
+    /// The pin (`pin.*`).
     pub pin: PinConfig,
+    /// The ball and its placement (`ball.*`).
     pub ball: BallConfig,
+    /// Contact parameters and surfaces (`contact.*`).
     pub contact: ContactConfig,
+    /// The two actions' torques (`actions.*`).
     pub actions: ActionsConfig,
+    /// Torque noise (`noise.*`).
     pub noise: NoiseConfig,
 }
 

@@ -82,11 +82,22 @@ pub struct Joint(usize);
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Shape {
     /// A capsule along its local z axis: `length` is the cylinder part (total length − 2·radius).
-    Capsule { radius: f64, length: f64 },
+    Capsule {
+        /// Radius, m.
+        radius: f64,
+        /// Length of the cylinder between the caps, m.
+        length: f64,
+    },
     /// A sphere.
-    Sphere { radius: f64 },
+    Sphere {
+        /// Radius, m.
+        radius: f64,
+    },
     /// An axis-aligned box with side lengths `sides`.
-    Cuboid { sides: Vector3<f64> },
+    Cuboid {
+        /// Side lengths along x, y and z, m.
+        sides: Vector3<f64>,
+    },
 }
 
 impl Shape {
