@@ -1,13 +1,14 @@
 //! Finds Debian's Open Dynamics Engine, generates its raw bindings and links it (docs/batting-scene.md §3).
 //!
-//! The ladder: `ODE_NO_PKG_CONFIG`/`ODE_INCLUDE_DIR`/`ODE_LIB_DIR` overrides → pkg-config probe
-//! (ODE ≥ 0.16, double precision) → one clear line naming the Debian packages to install.
+//! The ladder: `ODE_INCLUDE_DIR` and `ODE_LIB_DIR` together override the search (required, and the
+//! only way, when `ODE_NO_PKG_CONFIG` is set) → pkg-config probe (ODE ≥ 0.16, double precision)
+//! → one clear line naming the Debian packages to install.
 
 use std::env;
 use std::path::PathBuf;
 
 const INSTALL_HINT: &str =
-    "install the Debian packages with `apt-get install -y libode-dev libclang-dev pkg-config` (or run `make deps`)";
+    "install the Debian packages with `apt-get install -y libode-dev libclang-dev pkg-config libfontconfig1-dev libfreetype-dev` (or run `make deps`)";
 
 fn fail(what: &str) -> ! {
     eprintln!("error: {what}; {INSTALL_HINT}");
@@ -18,12 +19,17 @@ fn main() {
     println!("cargo:rerun-if-changed=ode-wrapper/wrapper.h");
     println!("cargo:rerun-if-env-changed=ODE_INCLUDE_DIR");
     println!("cargo:rerun-if-env-changed=ODE_LIB_DIR");
+    println!("cargo:rerun-if-env-changed=ODE_NO_PKG_CONFIG");
 
+    let no_pkg_config = env::var_os("ODE_NO_PKG_CONFIG").is_some();
     let include_paths: Vec<PathBuf> = match (env::var_os("ODE_INCLUDE_DIR"), env::var_os("ODE_LIB_DIR")) {
         (Some(inc), Some(lib)) => {
             println!("cargo:rustc-link-search=native={}", PathBuf::from(lib).display());
             println!("cargo:rustc-link-lib=dylib=ode");
             vec![PathBuf::from(inc)]
+        }
+        _ if no_pkg_config => {
+            fail("ODE_NO_PKG_CONFIG is set, so ODE_INCLUDE_DIR and ODE_LIB_DIR must both name ODE's headers and library")
         }
         _ => {
             let lib = pkg_config::Config::new()
