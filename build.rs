@@ -28,9 +28,9 @@ fn main() {
             println!("cargo:rustc-link-lib=dylib=ode");
             vec![PathBuf::from(inc)]
         }
-        _ if no_pkg_config => {
-            fail("ODE_NO_PKG_CONFIG is set, so ODE_INCLUDE_DIR and ODE_LIB_DIR must both name ODE's headers and library")
-        }
+        _ if no_pkg_config => fail(
+            "ODE_NO_PKG_CONFIG is set, so ODE_INCLUDE_DIR and ODE_LIB_DIR must both name ODE's headers and library",
+        ),
         _ => {
             let lib = pkg_config::Config::new()
                 .atleast_version("0.16")
