@@ -503,28 +503,41 @@ pub fn rollout_summary(rows: &[TrialRow], point: usize) -> serde_json::Value {
 /// paired).
 pub fn paired_final(rows: &[TrialRow], metric: usize, point: usize) -> serde_json::Value {
     let last = rows.iter().filter(|r| r.point == point).map(|r| r.iteration).max().unwrap_or(0);
-    let finals: Vec<&TrialRow> = rows.iter().filter(|r| r.point == point && r.iteration == last).collect();
-    let value = |strategy: Strategy, trial: usize| {
-        finals.iter().find(|r| r.strategy == strategy && r.trial == trial).map(|r| r.metrics[metric])
-    };
     let mut others: Vec<Strategy> = Vec::new();
-    for r in finals.iter().filter(|r| r.strategy != Strategy::Active) {
+    for r in rows.iter().filter(|r| r.point == point && r.iteration == last && r.strategy != Strategy::Active) {
         if !others.contains(&r.strategy) {
             others.push(r.strategy);
         }
     }
-    let trials: Vec<usize> = finals.iter().filter(|r| r.strategy == Strategy::Active).map(|r| r.trial).collect();
+    let active = per_trial(rows, point, Strategy::Active, last, metric);
     let mut out = serde_json::Map::new();
     for other in others {
-        let diffs: Vec<f64> =
-            trials.iter().filter_map(|&t| Some(value(Strategy::Active, t)? - value(other, t)?)).collect();
-        if diffs.is_empty() {
-            continue;
+        if let Some(s) = paired(&active, &per_trial(rows, point, other, last, metric)) {
+            out.insert(format!("AL-{other}"), serde_json::json!({"mean": s.mean, "se": s.se, "n": s.n}));
         }
-        let s = crate::report::stats::Stats::of(&diffs);
-        out.insert(format!("AL-{other}"), serde_json::json!({"mean": s.mean, "se": s.se, "n": s.n}));
     }
     serde_json::Value::Object(out)
+}
+
+/// Per trial, `metric` of `strategy` at `point` after `iteration`, in row order.
+pub fn per_trial(
+    rows: &[TrialRow],
+    point: usize,
+    strategy: Strategy,
+    iteration: usize,
+    metric: usize,
+) -> Vec<(usize, f64)> {
+    rows.iter()
+        .filter(|r| r.point == point && r.strategy == strategy && r.iteration == iteration)
+        .map(|r| (r.trial, r.metrics[metric]))
+        .collect()
+}
+
+/// Statistics of the per-trial differences a − b over the trials both have (in `a`'s order);
+/// `None` when they share no trial.
+pub fn paired(a: &[(usize, f64)], b: &[(usize, f64)]) -> Option<crate::report::stats::Stats> {
+    let diffs: Vec<f64> = a.iter().filter_map(|(t, x)| b.iter().find(|(u, _)| u == t).map(|(_, y)| x - y)).collect();
+    (!diffs.is_empty()).then(|| crate::report::stats::Stats::of(&diffs))
 }
 
 /// The output files of a single-point experiment from its rows: curves, trials, figure and the

@@ -7,7 +7,9 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::api_runner::{point_curves, policy_table, run_jobs, totals, trial_table, JobStore, Shard, TrialRow};
+use super::api_runner::{
+    paired, per_trial, point_curves, policy_table, run_jobs, totals, trial_table, JobStore, Shard, TrialRow,
+};
 use super::batting_fig6::{Fig6Config, References, METRICS};
 use super::keys::{self, KeyError};
 use super::validate::ConfigError;
@@ -213,20 +215,6 @@ pub fn run_rows(
     run_jobs(&points, cfg.base.seed, cfg.base.trials, shard, store, progress)
 }
 
-/// Per trial, the final-iteration performance of `strategy` at `point` (and at iteration 1).
-fn per_trial(rows: &[TrialRow], point: usize, strategy: Strategy, iteration: usize) -> Vec<(usize, f64)> {
-    rows.iter()
-        .filter(|r| r.point == point && r.strategy == strategy && r.iteration == iteration)
-        .map(|r| (r.trial, r.metrics[0]))
-        .collect()
-}
-
-/// Statistics of the per-trial differences a − b over the trials both have.
-fn paired(a: &[(usize, f64)], b: &[(usize, f64)]) -> Option<Stats> {
-    let diffs: Vec<f64> = a.iter().filter_map(|(t, x)| b.iter().find(|(u, _)| u == t).map(|(_, y)| x - y)).collect();
-    (!diffs.is_empty()).then(|| Stats::of(&diffs))
-}
-
 /// What one grid point shows at its last iteration.
 struct PointFinals {
     /// Per strategy: final performance, and its rise from iteration 1 (paired), if present.
@@ -237,12 +225,12 @@ struct PointFinals {
 
 fn point_finals(rows: &[TrialRow], point: usize, last: usize, strategies: &[Strategy]) -> PointFinals {
     let stats = |s: Strategy| {
-        let v: Vec<f64> = per_trial(rows, point, s, last).iter().map(|x| x.1).collect();
+        let v: Vec<f64> = per_trial(rows, point, s, last, 0).iter().map(|x| x.1).collect();
         (!v.is_empty()).then(|| Stats::of(&v))
     };
     let list: Vec<_> = strategies
         .iter()
-        .map(|&s| (s, stats(s), paired(&per_trial(rows, point, s, last), &per_trial(rows, point, s, 1))))
+        .map(|&s| (s, stats(s), paired(&per_trial(rows, point, s, last, 0), &per_trial(rows, point, s, 1, 0))))
         .collect();
     let best = list
         .iter()
@@ -251,7 +239,7 @@ fn point_finals(rows: &[TrialRow], point: usize, last: usize, strategies: &[Stra
         .map(|(s, _, _)| *s);
     let best_fixed = best
         .filter(|_| strategies.contains(&Strategy::Active))
-        .map(|b| (b, paired(&per_trial(rows, point, Strategy::Active, last), &per_trial(rows, point, b, last))));
+        .map(|b| (b, paired(&per_trial(rows, point, Strategy::Active, last, 0), &per_trial(rows, point, b, last, 0))));
     PointFinals { strategies: list, best_fixed }
 }
 
