@@ -157,7 +157,7 @@ fn set_reaches_learning_and_basis_keys_and_refuses_unknown_keys_and_zero_widths(
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let cfg: Fig6Config = toml::from_str(&std::fs::read_to_string(out.join("config.toml")).unwrap()).unwrap();
-    assert_eq!(cfg.episodes, 3);
+    assert_eq!(cfg.learning.episodes, 3);
     assert_eq!(cfg.basis.sigma, activepi::experiments::batting_basis::Width::Common(2.0));
     assert_eq!(cfg.candidates[0].mu, 0.5);
     assert_eq!(cfg.scene.ball.distance, 0.9);
@@ -216,16 +216,20 @@ fn a_basis_that_covers_the_visited_states_lifts_active_learning_above_the_papers
     use activepi::report::progress::Progress;
     use activepi::report::stats::Stats;
     // The study's main finding at reduced scale (docs/batting-study.md §2): AL only, 12 trials.
-    let paper = Fig6Config { trials: 12, strategies: vec![Strategy::Active], ..Fig6Config::default() };
+    use activepi::experiments::config_file::Layered;
     let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/studies/batting/basis-visited-grid.toml"))
         .unwrap();
-    let visited = Fig6Config { trials: 12, strategies: vec![Strategy::Active], ..toml::from_str(&text).unwrap() };
+    let [paper, visited] = [Fig6Config::default(), Fig6Config::from_toml(&text).unwrap()].map(|mut cfg| {
+        cfg.learning.trials = 12;
+        cfg.strategies = vec![Strategy::Active];
+        cfg
+    });
     visited.validate().unwrap();
     let finals = |cfg: &Fig6Config| -> Vec<f64> {
         run_rows(cfg, Shard::ALL, &NoStore, &Progress::hidden())
             .expect("no store, no failure")
             .iter()
-            .filter(|r| r.iteration == cfg.iterations)
+            .filter(|r| r.iteration == cfg.iteration.iterations)
             .map(|r| r.metrics[0])
             .collect()
     };

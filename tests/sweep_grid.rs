@@ -51,11 +51,11 @@ fn learning_and_basis_keys_are_axes_too() {
     };
     let points = cfg.configs().unwrap();
     assert_eq!(points.len(), 4);
-    assert_eq!(points[2].episodes, 50);
+    assert_eq!(points[2].learning.episodes, 50);
     assert_eq!(points[2].basis.sigma, activepi::experiments::batting_basis::Width::Common(1.0));
     assert_eq!(points[3].candidates[1].epsilon, 0.2);
     assert_eq!(points[3].candidates[0].epsilon, 0.1, "other candidates keep their values");
-    assert_eq!(points[0].gamma, 0.9);
+    assert_eq!(points[0].learning.gamma, 0.9);
 }
 
 #[test]

@@ -6,13 +6,14 @@ use std::time::Instant;
 
 use clap::Args;
 
-use super::flags::{load, IterationFlags, LearningFlags};
+use super::flags::load;
 use super::output::{read_config, Existing, JobFormat, RunDir, RunInfo, RunOptions};
 use super::CliError;
 use crate::experiments::api_runner::{shard_jobs, trial_table, JobStore, Shard, TrialRow};
 use crate::experiments::batting_fig6::{self, Fig6Config, TestPolicy};
 use crate::experiments::batting_sweep::{self, Axis, SweepConfig, SHORT_FORMS};
 use crate::experiments::keys;
+use crate::experiments::learning_config::{IterationFlags, LearningFlags};
 use crate::experiments::RunOutput;
 use crate::learning::iteration::Strategy;
 use crate::report::progress::Progress;
@@ -29,11 +30,11 @@ pub struct BattingRunFlags {
     test_episodes: Option<usize>,
     /// The policy the test episodes follow: `evaluation` (the learned ε-greedy policy, the
     /// paper's) or `greedy`.
-    #[arg(long, value_parser = parse_test_policy)]
+    #[arg(long)]
     test_policy: Option<TestPolicy>,
     /// The strategies to run, comma-separated, from AL, k=1, k=2, k=3, on-policy, random
     /// (default: the paper's k=1,k=2,k=3,AL).
-    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_strategy)]
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
     strategies: Option<Vec<Strategy>>,
     /// Run only shard I of N (1 <= I <= N): every N-th trial, all its strategies;
     /// `activepi merge` combines the shards.
@@ -83,24 +84,18 @@ fn parse_shard(s: &str) -> Result<Shard, String> {
     Ok(Shard { index, count })
 }
 
-fn parse_test_policy(s: &str) -> Result<TestPolicy, String> {
-    match s {
-        "evaluation" => Ok(TestPolicy::Evaluation),
-        "greedy" => Ok(TestPolicy::Greedy),
-        _ => Err(format!("`{s}` is not one of: evaluation, greedy")),
+fn resolve(mut cfg: Fig6Config, common: &BattingRunFlags) -> Fig6Config {
+    common.flags.apply(&mut cfg.learning);
+    common.iteration.apply(&mut cfg.iteration);
+    if let Some(n) = common.test_episodes {
+        cfg.test_episodes = n;
     }
-}
-
-fn parse_strategy(s: &str) -> Result<Strategy, String> {
-    s.parse()
-}
-
-fn resolve(base: Fig6Config, common: &BattingRunFlags) -> Fig6Config {
-    let mut cfg = base;
-    let f = &common.flags;
-    crate::set_flags!(cfg, f, seed, trials, episodes, steps, ridge, criterion_repeats, nu, estimator, gamma);
-    crate::set_flags!(cfg, common.iteration, iterations, j_mode);
-    crate::set_flags!(cfg, common, test_episodes, test_policy, strategies);
+    if let Some(p) = common.test_policy {
+        cfg.test_policy = p;
+    }
+    if let Some(list) = &common.strategies {
+        cfg.strategies = list.clone();
+    }
     cfg
 }
 
@@ -182,9 +177,9 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
     let plan = Plan {
         experiment: "batting-fig6",
-        seed: cfg.seed,
+        seed: cfg.learning.seed,
         strategies: vec![cfg.strategies.clone()],
-        trials: cfg.trials,
+        trials: cfg.learning.trials,
         candidates: cfg.candidates.len(),
     };
     run_batting(
@@ -203,7 +198,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
     let common = &args.common;
     let file: SweepConfig = match &common.run.config {
         Some(path) => read_config(path)?,
-        None => SweepConfig { base: Fig6Config::default(), axes: Vec::new() },
+        None => SweepConfig::default(),
     };
     let base = resolve(file.base, common);
     if super::batting::lists_keys(&args.set, || keys::numeric_keys(&base)) {
@@ -226,9 +221,9 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
     let points = cfg.configs().map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
     let plan = Plan {
         experiment: "batting-sweep",
-        seed: cfg.base.seed,
+        seed: cfg.base.learning.seed,
         strategies: vec![cfg.base.strategies.clone(); points.len()],
-        trials: cfg.base.trials,
+        trials: cfg.base.learning.trials,
         candidates: cfg.base.candidates.len(),
     };
     run_batting(

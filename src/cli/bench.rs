@@ -46,7 +46,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     });
     println!(
         "chain fig23 (3 bases x 10 candidates x {} trials): {:8.3} s / {:8.3} s",
-        fig23.trials,
+        fig23.learning.trials,
         min.as_secs_f64(),
         median.as_secs_f64()
     );
@@ -56,8 +56,8 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     });
     println!(
         "chain fig4  (3 strategies x {} trials x {} iterations): {:8.3} s / {:8.3} s",
-        fig4.trials,
-        fig4.iterations,
+        fig4.learning.trials,
+        fig4.iteration.iterations,
         min.as_secs_f64(),
         median.as_secs_f64()
     );

@@ -98,7 +98,8 @@ fn run_both(cfg: &Fig6Config) -> [PathRun; 2] {
         let shard = Shard { index, count: PARTS };
         for (p, point) in points.iter().enumerate() {
             let start = Instant::now();
-            let part = run_jobs(std::slice::from_ref(point), cfg.seed, cfg.trials, shard, &NoStore, &quiet);
+            let part =
+                run_jobs(std::slice::from_ref(point), cfg.learning.seed, cfg.learning.trials, shard, &NoStore, &quiet);
             rows[p].push(part.expect("a store that keeps nothing never fails"));
             walls[p] += start.elapsed();
         }
@@ -131,7 +132,7 @@ fn work(steps: &PhaseLog, cost: &PhaseLog) -> f64 {
 /// Runs the Figure 6 part of `activepi bench`.
 pub fn run(cores: usize) -> Result<(), CliError> {
     let cfg = Fig6Config::default();
-    let report = bench(&cfg.scene, 2000, cfg.steps).map_err(|e| CliError::Invalid(e.to_string()))?;
+    let report = bench(&cfg.scene, 2000, cfg.learning.steps).map_err(|e| CliError::Invalid(e.to_string()))?;
     let mut cost = report.paths[1].serial.phases;
     cost += report.paths[2].serial.phases;
     let [old, new] = run_both(&cfg);
@@ -140,7 +141,7 @@ pub fn run(cores: usize) -> Result<(), CliError> {
     let (old_work, new_work) = (work(&old_steps, &cost), work(&new_steps, &cost));
     println!(
         "batting fig6 (4 strategies x {} trials x {} iterations), old path (pre-hit track) and new path (+ detachment), alternating quarters of the jobs:",
-        cfg.trials, cfg.iterations
+        cfg.learning.trials, cfg.iteration.iterations
     );
     println!(
         "phase                  us/sub-step  sub-steps old  sub-steps new  work old (s)  work new (s)  share of new"

@@ -5,9 +5,10 @@ use std::time::Instant;
 
 use clap::{Args, Subcommand};
 
-use super::flags::{load, IterationFlags, LearningFlags};
+use super::flags::load;
 use super::output::{RunDir, RunInfo, RunOptions};
 use super::CliError;
+use crate::experiments::learning_config::{IterationFlags, LearningFlags};
 use crate::experiments::{chain_fig23, chain_fig4};
 use crate::report::progress::Progress;
 
@@ -47,39 +48,38 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
     match command {
         ChainCommand::Fig23(args) => {
             let mut cfg: chain_fig23::Fig23Config = load(&args.run)?;
-            let f = &args.flags;
-            crate::set_flags!(cfg, f, seed, trials, episodes, steps, ridge, criterion_repeats, nu, estimator, gamma);
+            args.flags.apply(&mut cfg.learning);
             cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
             let out = args.run.out.clone().unwrap_or_else(|| PathBuf::from("results/chain-fig23"));
             let info = RunInfo {
                 experiment: "chain-fig23",
-                seed: cfg.seed,
+                seed: cfg.learning.seed,
                 threads: args.run.thread_count(),
                 started,
                 quiet: args.run.quiet,
             };
             let dir = RunDir::fresh(&out, &info, &cfg, Vec::new(), args.run.force)?;
-            let progress = Progress::new("chain fig23", (cfg.trials * cfg.base_policies.len()) as u64, args.run.quiet);
+            let progress =
+                Progress::new("chain fig23", (cfg.learning.trials * cfg.base_policies.len()) as u64, args.run.quiet);
             let output = args.run.in_pool(|| chain_fig23::run(&cfg, &progress))?;
             progress.finish();
             dir.finish(&info, &output.files, Some(&output.summary))
         }
         ChainCommand::Fig4(args) => {
             let mut cfg: chain_fig4::Fig4Config = load(&args.run)?;
-            let f = &args.flags;
-            crate::set_flags!(cfg, f, seed, trials, episodes, steps, ridge, criterion_repeats, nu, estimator, gamma);
-            crate::set_flags!(cfg, args.iteration, iterations, j_mode);
+            args.flags.apply(&mut cfg.learning);
+            args.iteration.apply(&mut cfg.iteration);
             cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
             let out = args.run.out.clone().unwrap_or_else(|| PathBuf::from("results/chain-fig4"));
             let info = RunInfo {
                 experiment: "chain-fig4",
-                seed: cfg.seed,
+                seed: cfg.learning.seed,
                 threads: args.run.thread_count(),
                 started,
                 quiet: args.run.quiet,
             };
             let dir = RunDir::fresh(&out, &info, &cfg, Vec::new(), args.run.force)?;
-            let progress = Progress::new("chain fig4", cfg.trials as u64, args.run.quiet);
+            let progress = Progress::new("chain fig4", cfg.learning.trials as u64, args.run.quiet);
             let output = args.run.in_pool(|| chain_fig4::run(&cfg, &progress))?;
             progress.finish();
             dir.finish(&info, &output.files, Some(&output.summary))

@@ -14,6 +14,7 @@ use super::CliError;
 use crate::experiments::api_runner::{parse_trial_table, shard_jobs, Job, TrialRow};
 use crate::experiments::batting_fig6::{self, Fig6Config, METRICS};
 use crate::experiments::batting_sweep::{self, SweepConfig};
+use crate::experiments::config_file::Layered;
 use crate::experiments::RunOutput;
 use crate::learning::iteration::Strategy;
 use crate::report::files::{digest, Table};
@@ -251,24 +252,36 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
     };
     match first.manifest.experiment.as_str() {
         "batting-fig6" => {
-            let cfg: Fig6Config = toml::from_str(&first.config).map_err(|e| config_error(e.to_string()))?;
+            let cfg = Fig6Config::from_toml(&first.config).map_err(|e| config_error(e.to_string()))?;
             let strategies = vec![cfg.strategies.clone()];
-            let mut rows = checked_rows(&shards, &strategies, cfg.trials, &[cfg.iterations], cfg.candidates.len())?;
+            let mut rows = checked_rows(
+                &shards,
+                &strategies,
+                cfg.learning.trials,
+                &[cfg.iteration.iterations],
+                cfg.candidates.len(),
+            )?;
             canonical_order(&mut rows, &cfg.strategies);
-            let info = RunInfo { seed: cfg.seed, ..info("batting-fig6") };
-            let dir =
-                RunDir::fresh(&args.out, &info, &cfg, (0..cfg.trials * cfg.strategies.len()).collect(), args.force)?;
+            let info = RunInfo { seed: cfg.learning.seed, ..info("batting-fig6") };
+            let dir = RunDir::fresh(
+                &args.out,
+                &info,
+                &cfg,
+                (0..cfg.learning.trials * cfg.strategies.len()).collect(),
+                args.force,
+            )?;
             finish(dir, info, batting_fig6::output(&cfg, &rows))
         }
         "batting-sweep" => {
-            let cfg: SweepConfig = toml::from_str(&first.config).map_err(|e| config_error(e.to_string()))?;
+            let cfg = SweepConfig::from_toml(&first.config).map_err(|e| config_error(e.to_string()))?;
             let points = cfg.configs().map_err(|e| config_error(e.to_string()))?;
             let strategies = vec![cfg.base.strategies.clone(); points.len()];
-            let iterations: Vec<usize> = points.iter().map(|p| p.iterations).collect();
-            let mut rows = checked_rows(&shards, &strategies, cfg.base.trials, &iterations, cfg.base.candidates.len())?;
+            let iterations: Vec<usize> = points.iter().map(|p| p.iteration.iterations).collect();
+            let mut rows =
+                checked_rows(&shards, &strategies, cfg.base.learning.trials, &iterations, cfg.base.candidates.len())?;
             canonical_order(&mut rows, &cfg.base.strategies);
-            let info = RunInfo { seed: cfg.base.seed, ..info("batting-sweep") };
-            let jobs = points.len() * cfg.base.trials * cfg.base.strategies.len();
+            let info = RunInfo { seed: cfg.base.learning.seed, ..info("batting-sweep") };
+            let jobs = points.len() * cfg.base.learning.trials * cfg.base.strategies.len();
             let dir = RunDir::fresh(&args.out, &info, &cfg, (0..jobs).collect(), args.force)?;
             finish(dir, info, batting_sweep::output(&cfg, &points, &rows))
         }

@@ -11,6 +11,8 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::experiments::config_file::Layered;
+
 use super::CliError;
 use crate::experiments::api_runner::{parse_trial_table, trial_table, Job, JobStore, Shard, TrialRow};
 use crate::report::files::{digest, OutputDir};
@@ -64,14 +66,13 @@ impl RunOptions {
     }
 }
 
-/// Reads a TOML configuration file into `T` (unknown keys are refused).
-pub fn read_config<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, CliError> {
+/// Reads a TOML configuration file into `T` over its defaults (unknown keys are refused).
+pub fn read_config<T: Layered>(path: &Path) -> Result<T, CliError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         CliError::Invalid(format!("invalid value for `--config`: {} (cannot read it: {e})", path.display()))
     })?;
-    toml::from_str(&text).map_err(|e| {
-        CliError::Invalid(format!("invalid value for `--config`: {} ({})", path.display(), e.to_string().trim()))
-    })
+    T::from_toml(&text)
+        .map_err(|e| CliError::Invalid(format!("invalid value for `--config`: {} ({e})", path.display())))
 }
 
 /// What every result directory records about the run that wrote it.

@@ -15,13 +15,15 @@ use super::api_runner::{
     Point, Shard, TrialRow,
 };
 use super::batting_basis::BasisConfig;
+use super::config_file::Layered;
+use super::learning_config::{IterationConfig, LearningConfig};
 use super::validate::{self, ConfigError};
 use super::RunOutput;
 use crate::environments::batting::{
     ceiling, zero_noise_rollout, Batting, BattingState, Rollout, EPISODE_STEPS, NUM_ACTIONS,
 };
 use crate::learning::basis::Basis;
-use crate::learning::evaluation::{Estimator, FitParams, Nu};
+use crate::learning::evaluation::{Estimator, Nu};
 use crate::learning::iteration::{ApiParams, Improvement, JMode, Strategy};
 use crate::learning::performance::measure;
 use crate::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
@@ -39,33 +41,23 @@ pub enum TestPolicy {
     Greedy,
 }
 
+impl std::str::FromStr for TestPolicy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        crate::learning::params::parse_variant(s)
+    }
+}
+
 /// Every learning parameter of the Figure 6 experiment (the scene is a separate
 /// [`SceneConfig`]); defaults are docs/batting-scene.md §3.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
 pub struct Fig6Config {
-    /// Master seed.
-    pub seed: u64,
-    /// Trials.
-    pub trials: usize,
-    /// L, policy-iteration steps.
-    pub iterations: usize,
-    /// M, episodes per data set.
-    pub episodes: usize,
-    /// N, decision steps per episode.
-    pub steps: usize,
-    /// γ.
-    pub gamma: f64,
-    /// Ridge λ.
-    pub ridge: f64,
-    /// R_J, reward-free draws per J̄.
-    pub criterion_repeats: usize,
-    /// J-mode.
-    pub j_mode: JMode,
-    /// Flattening ν (a number in [0, 1] or "iwcv").
-    pub nu: Nu,
-    /// Estimator.
-    pub estimator: Estimator,
+    /// Seed, trials, M, N (decision steps per episode), γ, λ, R_J, ν and the estimator.
+    #[serde(flatten)]
+    pub learning: LearningConfig,
+    /// L and the J-mode.
+    #[serde(flatten)]
+    pub iteration: IterationConfig,
     /// ε of the initial policy π₁ (built on the constant-Q greedy action a1).
     pub initial_epsilon: f64,
     /// Policy improvement: ε-greedy with `ε_l = 2^−(l + offset)` (the paper's schedule) or softmax
@@ -88,17 +80,18 @@ pub struct Fig6Config {
 impl Default for Fig6Config {
     fn default() -> Self {
         Self {
-            seed: 1,
-            trials: 100,
-            iterations: 4,
-            episodes: 20,
-            steps: EPISODE_STEPS,
-            gamma: 0.95,
-            ridge: 1e-3,
-            criterion_repeats: 5,
-            j_mode: JMode::Cumulative,
-            nu: Nu::Fixed(1.0),
-            estimator: Estimator::Bellman,
+            learning: LearningConfig {
+                seed: 1,
+                trials: 100,
+                episodes: 20,
+                steps: EPISODE_STEPS,
+                gamma: 0.95,
+                ridge: 1e-3,
+                criterion_repeats: 5,
+                nu: Nu::Fixed(1.0),
+                estimator: Estimator::Bellman,
+            },
+            iteration: IterationConfig { iterations: 4, j_mode: JMode::Cumulative },
             improvement: Improvement::EpsilonGreedy { offset: 1 },
             initial_epsilon: 0.5,
             candidates: vec![
@@ -118,11 +111,13 @@ impl Default for Fig6Config {
 /// The metrics of `trials.csv`: the paper's undiscounted total and the discounted total.
 pub const METRICS: [&str; 2] = ["performance", "discounted_performance"];
 
+impl Layered for Fig6Config {}
+
 impl Fig6Config {
     /// Checks every parameter, the scene included, against its allowed range.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        validate::api_params(&self.api_params(), self.trials, NUM_ACTIONS)?;
-        validate::seed("seed", self.seed)?;
+        self.learning.validate()?;
+        self.api_params().check(NUM_ACTIONS)?;
         validate::count("test-episodes", self.test_episodes)?;
         validate::in_range("initial_epsilon", self.initial_epsilon, 0.0, 1.0)?;
         validate::strategies("strategies", &self.strategies, self.candidates.len())?;
@@ -132,23 +127,14 @@ impl Fig6Config {
 
     /// The loop's parameters (docs/batting-scene.md §3).
     pub fn api_params(&self) -> ApiParams {
-        ApiParams {
-            iterations: self.iterations,
-            episodes: self.episodes,
-            steps: self.steps,
-            criterion_repeats: self.criterion_repeats,
-            j_mode: self.j_mode,
-            fit: FitParams { gamma: self.gamma, ridge: self.ridge, nu: self.nu, estimator: self.estimator },
-            candidates: self.candidates.clone(),
-            improvement: self.improvement,
-        }
+        self.learning.api_params(&self.iteration, &self.candidates, self.improvement)
     }
 
     /// This configuration's grid point: its scene, basis, strategies and measurement.
     pub fn point(&self) -> Point<Batting> {
         let basis: Arc<dyn Basis<BattingState>> = Arc::new(self.basis.basis());
         let (scene, rollout_scene) = (self.scene.clone(), self.scene.clone());
-        let steps = self.steps;
+        let steps = self.learning.steps;
         Point {
             make_env: Arc::new(move || Batting::new(scene.clone()).expect("the scene was validated")),
             initial: initial_policy(&basis, self.initial_epsilon),
@@ -157,7 +143,7 @@ impl Fig6Config {
             strategies: self.strategies.clone(),
             measurement: Measurement {
                 episodes: self.test_episodes,
-                steps: self.steps,
+                steps: self.learning.steps,
                 names: METRICS.to_vec(),
                 metrics: Arc::new(|perf, _| vec![perf.total, perf.total_discounted]),
                 test_policy: match self.test_policy {
@@ -201,16 +187,24 @@ pub struct References {
 impl References {
     /// The reference levels of `cfg`'s scene, on the current rayon pool.
     pub fn of(cfg: &Fig6Config) -> References {
-        let ceiling = (cfg.steps <= REFERENCE_CEILING_STEPS)
-            .then(|| ceiling(&cfg.scene, cfg.steps).expect("the scene was validated").swap_remove(0));
+        let ceiling = (cfg.learning.steps <= REFERENCE_CEILING_STEPS)
+            .then(|| ceiling(&cfg.scene, cfg.learning.steps).expect("the scene was validated").swap_remove(0));
         const CHUNKS: usize = 10;
         let totals: Vec<f64> = (0..CHUNKS)
             .into_par_iter()
             .map(|c| {
                 let mut env = Batting::new(cfg.scene.clone()).expect("the scene was validated");
-                let mut rng = trial_stream(cfg.seed, 0, Purpose::Reference, c as u64);
+                let mut rng = trial_stream(cfg.learning.seed, 0, Purpose::Reference, c as u64);
                 let uniform = Policy::Uniform { num_actions: NUM_ACTIONS };
-                measure(&mut env, &uniform, REFERENCE_EPISODES / CHUNKS, cfg.steps, cfg.gamma, &mut rng).total
+                measure(
+                    &mut env,
+                    &uniform,
+                    REFERENCE_EPISODES / CHUNKS,
+                    cfg.learning.steps,
+                    cfg.learning.gamma,
+                    &mut rng,
+                )
+                .total
             })
             .collect();
         References {
@@ -272,7 +266,7 @@ pub fn run_rows(
     store: &dyn JobStore,
     progress: &Progress,
 ) -> Result<Vec<TrialRow>, String> {
-    run_jobs(&[cfg.point()], cfg.seed, cfg.trials, shard, store, progress)
+    run_jobs(&[cfg.point()], cfg.learning.seed, cfg.learning.trials, shard, store, progress)
 }
 
 /// The files of a whole run from its rows (also used to merge shards): those of every

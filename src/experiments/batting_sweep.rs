@@ -11,6 +11,7 @@ use super::api_runner::{
     paired, per_trial, point_curves, policy_table, run_jobs, totals, trial_table, JobStore, Shard, TrialRow,
 };
 use super::batting_fig6::{Fig6Config, References, METRICS};
+use super::config_file::{layered, Layered};
 use super::keys::{self, KeyError};
 use super::validate::ConfigError;
 use super::RunOutput;
@@ -36,10 +37,10 @@ pub struct Axis {
 }
 
 /// A sweep: Figure 6's configuration and the grid axes (the first axis varies slowest).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SweepConfig {
-    /// The learning parameters and the base scene.
+    /// The learning parameters and the base scene (a `[base]` table over Figure 6's defaults).
+    #[serde(deserialize_with = "layered")]
     pub base: Fig6Config,
     /// The grid.
     pub axes: Vec<Axis>,
@@ -139,6 +140,8 @@ impl Axis {
     }
 }
 
+impl Layered for SweepConfig {}
+
 impl SweepConfig {
     /// The grid points in order (first axis slowest), each as its values, one per axis.
     pub fn grid(&self) -> Vec<Vec<f64>> {
@@ -198,7 +201,7 @@ impl SweepConfig {
 
     /// The number of jobs of the whole sweep.
     pub fn jobs(&self) -> usize {
-        self.grid().len() * self.base.trials * self.base.strategies.len()
+        self.grid().len() * self.base.learning.trials * self.base.strategies.len()
     }
 }
 
@@ -212,7 +215,7 @@ pub fn run_rows(
     progress: &Progress,
 ) -> Result<Vec<TrialRow>, String> {
     let points: Vec<_> = points.iter().map(Fig6Config::point).collect();
-    run_jobs(&points, cfg.base.seed, cfg.base.trials, shard, store, progress)
+    run_jobs(&points, cfg.base.learning.seed, cfg.base.learning.trials, shard, store, progress)
 }
 
 /// What one grid point shows at its last iteration.
@@ -292,7 +295,7 @@ pub fn output(cfg: &SweepConfig, points: &[Fig6Config], rows: &[TrialRow]) -> Ru
     let mut all_finals = Vec::new();
     for (p, (values, point)) in cells_of.iter().zip(points).enumerate() {
         let cells: Vec<String> = std::iter::once(p.to_string()).chain(values.iter().map(|&v| num(v))).collect();
-        let last = point.iterations;
+        let last = point.iteration.iterations;
         let curves = point_curves(rows, p, &METRICS);
         for s in strategies {
             for l in 0..=last {
@@ -305,9 +308,9 @@ pub fn output(cfg: &SweepConfig, points: &[Fig6Config], rows: &[TrialRow]) -> Ru
         }
         let same_scene = |c: &Fig6Config| {
             c.scene == point.scene
-                && c.steps == point.steps
+                && c.learning.steps == point.learning.steps
                 && c.test_episodes == point.test_episodes
-                && c.gamma == point.gamma
+                && c.learning.gamma == point.learning.gamma
         };
         if !references.iter().any(|(c, _)| same_scene(c)) {
             references.push((point, References::of(point)));

@@ -8,7 +8,9 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::config_file::Layered;
 use super::curves::Curves;
+use super::learning_config::{IterationConfig, LearningConfig};
 use super::validate::{self, invalid, InvalidParameter};
 use super::RunOutput;
 use crate::environments::chain_walk::{
@@ -16,7 +18,7 @@ use crate::environments::chain_walk::{
     RIGHT,
 };
 use crate::learning::dataset::collect;
-use crate::learning::evaluation::{evaluate_policy, Estimator, FitParams, Nu};
+use crate::learning::evaluation::{evaluate_policy, Estimator, Nu};
 use crate::learning::iteration::{argmin_lowest, mean_criterion, ApiParams, Improvement, JMode};
 use crate::learning::policy::{CandidateSpec, Greedy, Policy};
 use crate::learning::rng::{trial_stream, Purpose};
@@ -27,26 +29,11 @@ use crate::report::stats::spearman;
 
 /// Every parameter of the Figures 2–3 experiment; defaults are docs/chain-walk.md §2.1.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
 pub struct Fig23Config {
-    /// Master seed.
-    pub seed: u64,
-    /// Trials per base policy.
-    pub trials: usize,
-    /// M, episodes per data set.
-    pub episodes: usize,
-    /// N, steps per episode.
-    pub steps: usize,
-    /// γ.
-    pub gamma: f64,
-    /// Ridge λ.
-    pub ridge: f64,
-    /// R_J, reward-free draws per J̄.
-    pub criterion_repeats: usize,
-    /// Flattening ν of the fit (J always uses ν = 1).
-    pub nu: Nu,
-    /// Estimator of θ̂.
-    pub estimator: Estimator,
+    /// Seed, trials per base policy, M, N, γ, λ, R_J, ν (of the fit; J always uses ν = 1) and the
+    /// estimator.
+    #[serde(flatten)]
+    pub learning: LearningConfig,
     /// Base policies, letter i = action at state i.
     pub base_policies: Vec<String>,
     /// ε of the evaluation policy built on each base policy.
@@ -76,15 +63,17 @@ pub fn table1() -> Vec<CandidateSpec> {
 impl Default for Fig23Config {
     fn default() -> Self {
         Self {
-            seed: 1,
-            trials: 100,
-            episodes: 10,
-            steps: 5,
-            gamma: 0.9,
-            ridge: 1e-3,
-            criterion_repeats: 5,
-            nu: Nu::Fixed(1.0),
-            estimator: Estimator::Bellman,
+            learning: LearningConfig {
+                seed: 1,
+                trials: 100,
+                episodes: 10,
+                steps: 5,
+                gamma: 0.9,
+                ridge: 1e-3,
+                criterion_repeats: 5,
+                nu: Nu::Fixed(1.0),
+                estimator: Estimator::Bellman,
+            },
             base_policies: ["RRRRRLLLLL", "RRRLLLRRRR", "LLLLLRRRRR"].map(String::from).to_vec(),
             evaluation_epsilon: 0.1,
             candidates: table1(),
@@ -95,11 +84,13 @@ impl Default for Fig23Config {
     }
 }
 
+impl Layered for Fig23Config {}
+
 impl Fig23Config {
     /// Checks every parameter against its allowed range.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
-        validate::api_params(&self.api_params(), self.trials, NUM_ACTIONS)?;
-        validate::seed("seed", self.seed)?;
+        self.learning.validate()?;
+        self.api_params().check(NUM_ACTIONS)?;
         validate::in_range("evaluation-epsilon", self.evaluation_epsilon, 0.0, 1.0)?;
         validate::in_range("success", self.success, 0.0, 1.0)?;
         if self.base_policies.is_empty() {
@@ -121,16 +112,8 @@ impl Fig23Config {
     }
 
     fn api_params(&self) -> ApiParams {
-        ApiParams {
-            iterations: 1,
-            episodes: self.episodes,
-            steps: self.steps,
-            criterion_repeats: self.criterion_repeats,
-            j_mode: JMode::Candidate,
-            fit: FitParams { gamma: self.gamma, ridge: self.ridge, nu: self.nu, estimator: self.estimator },
-            candidates: self.candidates.clone(),
-            improvement: Improvement::EpsilonGreedy { offset: 0 },
-        }
+        let one_step = IterationConfig { iterations: 1, j_mode: JMode::Candidate };
+        self.learning.api_params(&one_step, &self.candidates, Improvement::EpsilonGreedy { offset: 0 })
     }
 }
 
@@ -148,25 +131,25 @@ fn run_one(cfg: &Fig23Config, model: &Arc<ChainModel>, basis: &ChainBasis, base:
     let pi = cfg.evaluation_policy(&cfg.base_policies[base]);
     let candidates: Vec<Policy<ChainState>> = cfg.candidates.iter().map(|c| pi.candidate(c)).collect();
     let mut env = ChainWalk::new(Arc::clone(model));
-    let index = (base * cfg.criterion_repeats) as u64;
+    let index = (base * cfg.learning.criterion_repeats) as u64;
     let (j, _) = mean_criterion(&mut env, basis, &pi, &candidates, &[], &params, |r| {
-        trial_stream(cfg.seed, trial as u64, Purpose::Criterion, index + r as u64)
+        trial_stream(cfg.learning.seed, trial as u64, Purpose::Criterion, index + r as u64)
     });
     candidates
         .iter()
         .enumerate()
         .map(|(k, cand)| {
-            let mut rng = trial_stream(cfg.seed, trial as u64, Purpose::Collect, base as u64);
-            let data = collect(&mut env, cand, cfg.episodes, cfg.steps, true, &mut rng);
+            let mut rng = trial_stream(cfg.learning.seed, trial as u64, Purpose::Collect, base as u64);
+            let data = collect(&mut env, cand, cfg.learning.episodes, cfg.learning.steps, true, &mut rng);
             let (evaluation, psi) = evaluate_policy(basis, &pi, &[&data], &params.fit);
             let g = model.true_generalization_error(
                 basis,
                 &pi,
-                cfg.gamma,
+                cfg.learning.gamma,
                 &psi,
                 cfg.true_error_psi,
                 &evaluation.fit.theta,
-                cfg.steps,
+                cfg.learning.steps,
             );
             TrialRow { base, trial, k, g, j: j[k], solver: evaluation.fit.solver.name() }
         })
@@ -178,7 +161,7 @@ pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
     let model = Arc::new(ChainModel::new(cfg.success, cfg.failed_move));
     let basis = ChainBasis::paper();
     let jobs: Vec<(usize, usize)> =
-        (0..cfg.base_policies.len()).flat_map(|b| (0..cfg.trials).map(move |t| (b, t))).collect();
+        (0..cfg.base_policies.len()).flat_map(|b| (0..cfg.learning.trials).map(move |t| (b, t))).collect();
     let rows: Vec<TrialRow> = jobs
         .par_iter()
         .map(|&(b, t)| {
@@ -231,7 +214,7 @@ pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
             .collect()
     };
 
-    let transitions = rows.len() * cfg.episodes * cfg.steps * (1 + cfg.criterion_repeats);
+    let transitions = rows.len() * cfg.learning.episodes * cfg.learning.steps * (1 + cfg.learning.criterion_repeats);
     let mut files = vec![
         ("curves.csv".to_string(), curves.table().to_csv().into_bytes()),
         ("trials.csv".to_string(), trials.to_csv().into_bytes()),
@@ -241,7 +224,7 @@ pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
     RunOutput {
         files,
         summary: serde_json::json!({
-            "reward_samples": rows.len() * cfg.episodes * cfg.steps,
+            "reward_samples": rows.len() * cfg.learning.episodes * cfg.learning.steps,
             "transitions": transitions,
             "claims": claims,
         }),

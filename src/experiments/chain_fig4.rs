@@ -8,40 +8,25 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use super::api_runner::{run_jobs, single_point_output, FigureSpec, Measurement, NoStore, Point, Shard};
+use super::config_file::Layered;
+use super::learning_config::{IterationConfig, LearningConfig};
 use super::validate::{self, InvalidParameter};
 use super::RunOutput;
 use crate::environments::chain_walk::{ChainBasis, ChainModel, ChainWalk, FailedMove, LEFT, NUM_ACTIONS, RIGHT};
-use crate::learning::evaluation::{Estimator, FitParams, Nu};
+use crate::learning::evaluation::{Estimator, Nu};
 use crate::learning::iteration::{ApiParams, Improvement, JMode, Strategy};
 use crate::learning::policy::{CandidateSpec, Policy};
 use crate::report::progress::Progress;
 
 /// Every parameter of the Figure 4 experiment; defaults are docs/chain-walk.md §2.2.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
 pub struct Fig4Config {
-    /// Master seed.
-    pub seed: u64,
-    /// Trials.
-    pub trials: usize,
-    /// L, policy-iteration steps.
-    pub iterations: usize,
-    /// M, episodes per data set.
-    pub episodes: usize,
-    /// N, steps per episode.
-    pub steps: usize,
-    /// γ.
-    pub gamma: f64,
-    /// Ridge λ.
-    pub ridge: f64,
-    /// R_J, reward-free draws per J̄.
-    pub criterion_repeats: usize,
-    /// J-mode.
-    pub j_mode: JMode,
-    /// Flattening ν (a number in [0, 1] or "iwcv").
-    pub nu: Nu,
-    /// Estimator.
-    pub estimator: Estimator,
+    /// Seed, trials, M, N, γ, λ, R_J, ν and the estimator.
+    #[serde(flatten)]
+    pub learning: LearningConfig,
+    /// L and the J-mode.
+    #[serde(flatten)]
+    pub iteration: IterationConfig,
     /// Policy improvement: ε-greedy with `ε_l = 2^−(l + offset)` (the paper's schedule) or softmax
     /// with temperature τ (docs/method.md §1.1), e.g. `improvement = { kind = "softmax", tau = 0.5 }`.
     pub improvement: Improvement,
@@ -60,17 +45,18 @@ pub struct Fig4Config {
 impl Default for Fig4Config {
     fn default() -> Self {
         Self {
-            seed: 1,
-            trials: 150,
-            iterations: 5,
-            episodes: 5,
-            steps: 5,
-            gamma: 0.9,
-            ridge: 1e-3,
-            criterion_repeats: 5,
-            j_mode: JMode::Cumulative,
-            nu: Nu::Fixed(1.0),
-            estimator: Estimator::Bellman,
+            learning: LearningConfig {
+                seed: 1,
+                trials: 150,
+                episodes: 5,
+                steps: 5,
+                gamma: 0.9,
+                ridge: 1e-3,
+                criterion_repeats: 5,
+                nu: Nu::Fixed(1.0),
+                estimator: Estimator::Bellman,
+            },
+            iteration: IterationConfig { iterations: 5, j_mode: JMode::Cumulative },
             improvement: Improvement::EpsilonGreedy { offset: 0 },
             candidates: vec![
                 CandidateSpec { epsilon: 0.4, alpha: Some(RIGHT), mu: 0.8 },
@@ -84,27 +70,20 @@ impl Default for Fig4Config {
     }
 }
 
+impl Layered for Fig4Config {}
+
 impl Fig4Config {
     /// Checks every parameter against its allowed range.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
-        validate::api_params(&self.api_params(), self.trials, NUM_ACTIONS)?;
-        validate::seed("seed", self.seed)?;
+        self.learning.validate()?;
+        self.api_params().check(NUM_ACTIONS)?;
         validate::count("test-episodes", self.test_episodes)?;
         validate::count("test-steps", self.test_steps)?;
         validate::in_range("success", self.success, 0.0, 1.0)
     }
 
     fn api_params(&self) -> ApiParams {
-        ApiParams {
-            iterations: self.iterations,
-            episodes: self.episodes,
-            steps: self.steps,
-            criterion_repeats: self.criterion_repeats,
-            j_mode: self.j_mode,
-            fit: FitParams { gamma: self.gamma, ridge: self.ridge, nu: self.nu, estimator: self.estimator },
-            candidates: self.candidates.clone(),
-            improvement: self.improvement,
-        }
+        self.learning.api_params(&self.iteration, &self.candidates, self.improvement)
     }
 }
 
@@ -129,7 +108,7 @@ pub fn figure() -> FigureSpec {
 pub fn run(cfg: &Fig4Config, progress: &Progress) -> RunOutput {
     let model = Arc::new(ChainModel::new(cfg.success, cfg.failed_move));
     let env_model = Arc::clone(&model);
-    let (steps, gamma) = (cfg.test_steps, cfg.gamma);
+    let (steps, gamma) = (cfg.test_steps, cfg.learning.gamma);
     let point = Point {
         make_env: Arc::new(move || ChainWalk::new(Arc::clone(&env_model))),
         basis: Arc::new(ChainBasis::paper()),
@@ -145,7 +124,7 @@ pub fn run(cfg: &Fig4Config, progress: &Progress) -> RunOutput {
             rollout: None,
         },
     };
-    let rows = run_jobs(&[point], cfg.seed, cfg.trials, Shard::ALL, &NoStore, progress)
+    let rows = run_jobs(&[point], cfg.learning.seed, cfg.learning.trials, Shard::ALL, &NoStore, progress)
         .expect("a store that keeps nothing never fails");
     single_point_output(&rows, &METRICS, cfg.candidates.len(), &Strategy::paper(cfg.candidates.len()), &figure())
 }

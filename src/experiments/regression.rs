@@ -35,10 +35,15 @@ fn toml_of<T: serde::Serialize>(cfg: &T) -> String {
 /// Runs the whole CI-scale suite (a few seconds of work on two cores).
 pub fn run_suite() -> Vec<CiRun> {
     let quiet = Progress::hidden();
-    let fig23 = Fig23Config { trials: 10, seed: 11, ..Fig23Config::default() };
-    let fig4 = Fig4Config { trials: 12, seed: 12, ..Fig4Config::default() };
-    let fig6 = Fig6Config { trials: 8, iterations: 2, seed: 13, ..Fig6Config::default() };
-    let base = Fig6Config { trials: 2, iterations: 1, criterion_repeats: 2, seed: 14, ..Fig6Config::default() };
+    let mut fig23 = Fig23Config::default();
+    (fig23.learning.seed, fig23.learning.trials) = (11, 10);
+    let mut fig4 = Fig4Config::default();
+    (fig4.learning.seed, fig4.learning.trials) = (12, 12);
+    let mut fig6 = Fig6Config::default();
+    (fig6.learning.seed, fig6.learning.trials, fig6.iteration.iterations) = (13, 8, 2);
+    let mut base = Fig6Config::default();
+    (base.learning.seed, base.learning.trials, base.iteration.iterations) = (14, 2, 1);
+    base.learning.criterion_repeats = 2;
     let axes = vec![Axis::parse(&base, "ball.distance=0.9,1.0").expect("a valid axis")];
     let sweep = SweepConfig { base, axes };
     let points = sweep.configs().expect("valid grid points");

@@ -40,6 +40,24 @@ pub enum IwcvTag {
     Iwcv,
 }
 
+impl std::str::FromStr for Estimator {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        super::params::parse_variant(s)
+    }
+}
+
+impl std::str::FromStr for Nu {
+    type Err = String;
+    /// A number (checked later against [0, 1]) or `iwcv`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "iwcv" => Ok(Nu::Iwcv(IwcvTag::Iwcv)),
+            t => t.parse::<f64>().map(Nu::Fixed).map_err(|_| format!("`{s}` is neither a number in [0, 1] nor `iwcv`")),
+        }
+    }
+}
+
 /// Folds of the importance-weighted cross-validation for ν (over episodes).
 pub const IWCV_FOLDS: usize = 5;
 

@@ -30,6 +30,13 @@ pub enum JMode {
     Candidate,
 }
 
+impl std::str::FromStr for JMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        super::params::parse_variant(s)
+    }
+}
+
 /// How the next policy is built from θ̂ (docs/method.md §1.1).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case", tag = "kind")]

@@ -3,6 +3,7 @@
 //! so a library user gets an [`InvalidParameter`] instead of a panic; the experiments check their
 //! configurations with the same functions.
 
+use serde::de::{value::Error as ValueError, DeserializeOwned, IntoDeserializer};
 use thiserror::Error;
 
 use super::evaluation::Nu;
@@ -122,12 +123,6 @@ impl ApiParams {
     }
 }
 
-/// The loop's parameters ([`ApiParams::check`]) plus the trial count, shared by every experiment.
-pub fn api_params(p: &ApiParams, trials: usize, num_actions: usize) -> Result<(), InvalidParameter> {
-    count("trials", trials)?;
-    p.check(num_actions)
-}
-
 /// A softmax improvement needs τ > 0; the ε schedule's offset may be any integer.
 pub fn improvement(rule: Improvement) -> Result<(), InvalidParameter> {
     match rule {
@@ -170,4 +165,10 @@ pub fn strategies(param: &str, list: &[Strategy], candidates: usize) -> Result<(
         }
     }
     Ok(())
+}
+
+/// Parses a unit variant by the name configuration files give it (its serde name), so that flags
+/// and files spell every label one way: `"lstd-q"` → [`Estimator::LstdQ`](super::evaluation::Estimator).
+pub fn parse_variant<T: DeserializeOwned>(s: &str) -> Result<T, String> {
+    T::deserialize(IntoDeserializer::<ValueError>::into_deserializer(s.trim())).map_err(|e| format!("`{s}`: {e}"))
 }

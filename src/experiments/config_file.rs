@@ -1,0 +1,82 @@
+//! Reading an experiment's `config.toml` (docs/choices.md §4.1): the file's top-level keys replace
+//! the experiment's defaults, so a file that sets only `gamma` keeps every other value of *that*
+//! experiment, and a key the experiment does not have is refused with the list of those it has.
+//! Nested tables (`[scene]`, `[basis]`, …) are read by their own types, which refuse unknown keys
+//! themselves.
+//!
+//! The experiments share [`super::learning_config::LearningConfig`] through `#[serde(flatten)]`,
+//! which serde cannot combine with `deny_unknown_fields`; this module is the check that replaces it.
+
+use serde::de::{DeserializeOwned, Error as _};
+use serde::{Deserialize, Deserializer, Serialize};
+
+/// A configuration read over its defaults: `Self::default()` serialised to TOML gives the known
+/// keys and the value of every key the file leaves out.
+pub trait Layered: Serialize + DeserializeOwned + Default {
+    /// The configuration `table` describes over [`Default::default`].
+    fn from_table(table: toml::Table) -> Result<Self, String> {
+        let defaults = match toml::Value::try_from(Self::default()) {
+            Ok(toml::Value::Table(t)) => t,
+            _ => unreachable!("configurations serialise to a TOML table"),
+        };
+        let over = |entries: &mut dyn Iterator<Item = (&String, &toml::Value)>| {
+            let mut merged = defaults.clone();
+            merged.extend(entries.map(|(k, v)| (k.clone(), v.clone())));
+            Self::deserialize(toml::Value::Table(merged)).map_err(|e| e.to_string().trim().to_string())
+        };
+        if let Some(key) = table.keys().find(|k| !defaults.contains_key(*k)) {
+            let known: Vec<&str> = defaults.keys().map(String::as_str).collect();
+            return Err(format!("unknown field `{key}`, expected one of {}", known.join(", ")));
+        }
+        over(&mut table.iter()).map_err(|e| {
+            // Name the key: the first that fails on its own over the defaults.
+            let culprit = table.iter().find_map(|(k, v)| over(&mut std::iter::once((k, v))).err().map(|e| (k, e)));
+            culprit.map_or(e, |(key, e)| format!("`{key}`: {e}"))
+        })
+    }
+
+    /// The configuration a TOML text describes over [`Default::default`].
+    fn from_toml(text: &str) -> Result<Self, String> {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string().trim().to_string())?;
+        Self::from_table(table)
+    }
+}
+
+/// `#[serde(deserialize_with = "layered")]` for a field whose type is [`Layered`] (a sweep's `base`).
+pub fn layered<'de, D: Deserializer<'de>, T: Layered>(deserializer: D) -> Result<T, D::Error> {
+    T::from_table(toml::Table::deserialize(deserializer)?).map_err(D::Error::custom)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiments::batting_fig6::Fig6Config;
+    use crate::experiments::batting_sweep::SweepConfig;
+    use crate::experiments::chain_fig4::Fig4Config;
+
+    #[test]
+    fn a_partial_file_keeps_the_defaults_of_its_own_experiment() {
+        // Figure 4 and Figure 6 share LearningConfig but not its values: γ alone must leave
+        // each experiment's own M, N and L in place.
+        let fig6 = Fig6Config::from_toml("gamma = 0.8\n[scene.ball]\ndistance = 0.9\n").unwrap();
+        let fig4 = Fig4Config::from_toml("gamma = 0.8\n").unwrap();
+        assert_eq!((fig6.learning.gamma, fig6.learning.episodes, fig6.iteration.iterations), (0.8, 20, 4));
+        assert_eq!((fig4.learning.gamma, fig4.learning.episodes, fig4.iteration.iterations), (0.8, 5, 5));
+        assert_eq!(fig6.scene.ball.distance, 0.9);
+        let sweep = SweepConfig::from_toml("[base]\ntrials = 3\n[[axes]]\nkey = \"gamma\"\nvalues = [0.9]\n").unwrap();
+        assert_eq!((sweep.base.learning.trials, sweep.base.learning.episodes, sweep.axes.len()), (3, 20, 1));
+    }
+
+    #[test]
+    fn unknown_and_mistyped_keys_are_named() {
+        let unknown = Fig6Config::from_toml("gama = 0.9\n").unwrap_err();
+        assert!(
+            unknown.starts_with("unknown field `gama`, expected one of ") && unknown.contains("gamma"),
+            "{unknown}"
+        );
+        let nested = SweepConfig::from_toml("[base]\ngama = 0.9\n").unwrap_err();
+        assert!(nested.contains("unknown field `gama`"), "{nested}");
+        let typed = Fig4Config::from_toml("seed = 3\ntrials = \"many\"\n").unwrap_err();
+        assert!(typed.starts_with("`trials`: invalid type: string \"many\""), "{typed}");
+    }
+}
