@@ -12,12 +12,14 @@
 //! - [`learning`]: basis, policies, data sets, importance-weighted least squares, the criterion J
 //!   and (active) policy iteration (docs/method.md §1);
 //! - [`experiments`], [`report`] and [`cli`]: the paper's figures, result files and the command line;
+//! - [`keys`]: dotted keys (`scene.ball.distance`) over any serialised configuration;
 //! - [`prelude`]: one import for running the method on an MDP of your own (see
 //!   `examples/custom_mdp.rs`).
 
 pub mod cli;
 pub mod environments;
 pub mod experiments;
+pub mod keys;
 pub mod learning;
 pub mod physics;
 pub mod prelude;

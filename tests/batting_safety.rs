@@ -130,14 +130,14 @@ fn every_table_value_is_a_key_and_set_reaches_it() {
         "actions.a1.torque2",
         "contact.max_points",
     ] {
-        assert!(keys.contains(&key), "{key}");
+        assert!(keys.iter().any(|k| k == key), "{key}");
     }
     let mut c = SceneConfig::default();
     c.set("ball.distance", "1.0").unwrap();
     c.set("step.hold", "5").unwrap();
     c.set("contact.arm_ball.bounce", "0.5").unwrap();
     assert_eq!((c.ball.distance, c.step.hold, c.contact.arm_ball.bounce), (1.0, 5, 0.5));
-    let get = |key: &str| activepi::experiments::keys::get(&c, key);
+    let get = |key: &str| activepi::keys::get(&c, key);
     assert_eq!((get("ball.distance"), get("step.hold")), (Some(1.0), Some(5.0)));
 }
 

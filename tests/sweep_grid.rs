@@ -3,8 +3,8 @@
 
 use activepi::experiments::batting_fig6::Fig6Config;
 use activepi::experiments::batting_sweep::{Axis, SweepConfig, SweepError};
-use activepi::experiments::keys::KeyError;
 use activepi::experiments::validate::ConfigError;
+use activepi::keys::KeyError;
 use activepi::physics::scene_config::{SceneConfig, SceneError};
 
 fn axis(text: &str) -> Result<Axis, SweepError> {
@@ -93,12 +93,16 @@ fn a_grid_point_that_breaks_a_relation_between_parameters_is_refused_before_runn
 }
 
 #[test]
-fn the_scene_table_holds_every_numeric_field_of_the_serialised_scene() {
-    use activepi::experiments::keys::numeric_keys;
-    // A new scene field missing from the range table would fail here, not vanish from --set.
-    let mut table: Vec<String> = SceneConfig::keys().iter().map(|k| k.to_string()).collect();
-    let mut serialised = numeric_keys(&SceneConfig::default());
-    table.sort();
-    serialised.sort();
-    assert_eq!(table, serialised);
+fn every_serialised_scene_field_is_a_key_with_a_range_that_refuses_nan() {
+    use activepi::keys::numeric_keys;
+    use activepi::physics::scene_config::SceneError;
+    // The keys are derived from the serialised scene; each must also have a range, or a new field
+    // would reach ODE unchecked.
+    let keys = SceneConfig::keys();
+    assert_eq!(keys, numeric_keys(&SceneConfig::default()));
+    SceneConfig::default().validate().expect("every field of the default scene has a range");
+    for key in &keys {
+        let err = SceneConfig::default().set(key, "NaN").unwrap_err();
+        assert!(matches!(&err, SceneError::OutOfRange { key: k, .. } if k == key), "{key}: {err}");
+    }
 }

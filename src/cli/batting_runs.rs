@@ -12,9 +12,9 @@ use super::CliError;
 use crate::experiments::api_runner::{shard_jobs, trial_table, JobStore, Shard, TrialRow};
 use crate::experiments::batting_fig6::{self, Fig6Config, TestPolicy};
 use crate::experiments::batting_sweep::{self, Axis, SweepConfig, SHORT_FORMS};
-use crate::experiments::keys;
 use crate::experiments::learning_config::{IterationFlags, LearningFlags};
 use crate::experiments::RunOutput;
+use crate::keys;
 use crate::learning::iteration::Strategy;
 use crate::report::progress::Progress;
 

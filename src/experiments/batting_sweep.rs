@@ -12,9 +12,9 @@ use super::api_runner::{
 };
 use super::batting_fig6::{Fig6Config, References, METRICS};
 use super::config_file::{layered, Layered};
-use super::keys::{self, KeyError};
 use super::validate::ConfigError;
 use super::RunOutput;
+use crate::keys::{self, KeyError};
 use crate::learning::iteration::Strategy;
 use crate::report::files::{num, Table};
 use crate::report::plot::{figure_files, Heatmap, Line, Panel};

@@ -9,7 +9,6 @@ pub mod chain_fig23;
 pub mod chain_fig4;
 pub mod config_file;
 pub mod curves;
-pub mod keys;
 pub mod learning_config;
 pub mod regression;
 pub mod validate;

@@ -349,6 +349,11 @@ impl Scene {
     /// ODE unless every parameter is valid).
     pub fn new(config: &SceneConfig) -> Result<Self, SceneError> {
         config.validate()?;
+        Ok(Self::build(config))
+    }
+
+    /// Builds the scene of a `config` that has passed [`SceneConfig::validate`].
+    fn build(config: &SceneConfig) -> Self {
         let z = config.arm.height;
         let mut sim = Sim::new(Vector3::new(0.0, 0.0, config.world.gravity), config.contact.max_points as usize);
         let ground = sim.create_plane(Vector3::new(0.0, 0.0, 1.0), 0.0);
@@ -410,7 +415,7 @@ impl Scene {
             ball_ground_touched: false,
             arm_touched_ball_or_pin: false,
         };
-        Ok(Scene {
+        Scene {
             sim,
             link1,
             link2,
@@ -441,15 +446,17 @@ impl Scene {
             full_steps: 0,
             phases: PhaseLog::default(),
             timing: false,
-        })
+        }
     }
 
     /// The scene of `track`'s configuration with ball and pin on the track: out of the dynamics
     /// (`dBodyDisable`) and placed at their tabulated state before every `dWorldStep`, until the
     /// arm first touches either of them (or the track ends); then simulated as in [`Scene::new`].
     /// Every state, hit, landing and carry is bit-identical to [`Scene::new`]'s.
+    /// The track's configuration was validated when the track was built, so no episode pays for
+    /// checking it again.
     pub fn on_track(track: &Arc<PreHitTrack>) -> Result<Self, SceneError> {
-        let mut scene = Scene::new(&track.config)?;
+        let mut scene = Scene::build(&track.config);
         scene.sim.set_body_enabled(scene.ball, false);
         scene.sim.set_body_enabled(scene.pin, false);
         scene.track = Some(Arc::clone(track));

@@ -1,7 +1,7 @@
 //! The parameters of the canonical ball-batting scene (docs/batting-scene.md §3, §3.1), their defaults (its table), validation, and dotted-key access for sweeps and `--set`.
 //!
-//! Every value of the docs/batting-scene.md §3.1 table is one key (`link1.mass`, `ball.distance`,
-//! `contact.arm_ball.bounce`, …; [`SceneConfig::keys`] lists them). [`SceneConfig::validate`]
+//! Every numeric field of the serialised struct is one dotted key (`link1.mass`, `ball.distance`,
+//! `contact.arm_ball.bounce`, …; [`SceneConfig::keys`] derives them), and each has its allowed range. [`SceneConfig::validate`]
 //! checks every value and the relations between them before anything reaches ODE, which aborts
 //! the process on bad input (docs/choices.md §4).
 
@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::sim::MAX_CONTACTS_PER_PAIR;
+use crate::keys;
 
 /// A scene parameter that cannot be used.
 #[derive(Clone, Debug, Error, PartialEq)]
@@ -43,6 +44,13 @@ pub enum SceneError {
         key: String,
         /// Every valid key, comma-separated.
         valid: String,
+    },
+    /// A field of the scene that has no allowed range yet (a programming error: every field
+    /// needs one in `SceneConfig::allowed`).
+    #[error("scene parameter {key} has no allowed range; give it one in SceneConfig::allowed")]
+    NoRange {
+        /// The dotted key.
+        key: String,
     },
     /// Two bodies that overlap at the initial pose (`keys`: the values that place them).
     #[error("the {what} overlap at rest ({keys}): {gap} m apart where they need at least {needed} m; move them apart")]
@@ -349,117 +357,70 @@ impl fmt::Display for Allowed {
     }
 }
 
-/// A mutable view of one parameter.
-enum Slot<'a> {
-    Real(&'a mut f64),
-    Count(&'a mut u32),
-}
-
-impl Slot<'_> {
-    fn value(&self) -> f64 {
-        match self {
-            Slot::Real(x) => **x,
-            Slot::Count(n) => f64::from(**n),
-        }
-    }
-}
-
-/// One parameter: its dotted key, its storage and its allowed range.
-struct Field<'a> {
-    key: &'static str,
-    slot: Slot<'a>,
-    allowed: Allowed,
-}
-
-fn real<'a>(key: &'static str, x: &'a mut f64, allowed: Allowed) -> Field<'a> {
-    Field { key, slot: Slot::Real(x), allowed }
-}
-
-fn count<'a>(key: &'static str, n: &'a mut u32, lo: u32, hi: u32) -> Field<'a> {
-    Field { key, slot: Slot::Count(n), allowed: Allowed::Count(lo, hi) }
-}
-
 impl SceneConfig {
-    /// The one table of parameters: key, storage and allowed range (docs/batting-scene.md §3.1 "validate each").
-    fn fields(&mut self) -> Vec<Field<'_>> {
+    /// The allowed range of each dotted key (docs/batting-scene.md §3.1 "validate each"). The keys
+    /// themselves come from the serialised struct ([`SceneConfig::keys`]); a field added to the
+    /// struct without a range here makes [`SceneConfig::validate`] refuse every scene, the default
+    /// one included, so it cannot go unchecked.
+    fn allowed(key: &str) -> Option<Allowed> {
         use Allowed::*;
-        let c = &mut self.contact;
-        vec![
-            real("world.gravity", &mut self.world.gravity, Finite),
-            real("step.dt", &mut self.step.dt, Positive),
-            count("step.hold", &mut self.step.hold, 1, 10_000),
-            count("step.flight_cap", &mut self.step.flight_cap, 0, 1_000_000),
-            real("arm.height", &mut self.arm.height, Positive),
-            real("arm.phi1", &mut self.arm.phi1, Angle),
-            real("arm.phi2", &mut self.arm.phi2, Angle),
-            real("link1.length", &mut self.link1.length, Positive),
-            real("link1.radius", &mut self.link1.radius, Positive),
-            real("link1.mass", &mut self.link1.mass, Positive),
-            real("link2.length", &mut self.link2.length, Positive),
-            real("link2.radius", &mut self.link2.radius, Positive),
-            real("link2.mass", &mut self.link2.mass, Positive),
-            real("joint1.lo_stop", &mut self.joint1.lo_stop, Angle),
-            real("joint1.hi_stop", &mut self.joint1.hi_stop, Angle),
-            real("joint2.lo_stop", &mut self.joint2.lo_stop, Angle),
-            real("joint2.hi_stop", &mut self.joint2.hi_stop, Angle),
-            real("pin.width", &mut self.pin.width, Positive),
-            real("pin.depth", &mut self.pin.depth, Positive),
-            real("pin.height", &mut self.pin.height, Positive),
-            real("pin.mass", &mut self.pin.mass, Positive),
-            real("ball.radius", &mut self.ball.radius, Positive),
-            real("ball.mass", &mut self.ball.mass, Positive),
-            real("ball.distance", &mut self.ball.distance, NonNegative),
-            real("ball.angle", &mut self.ball.angle, Angle),
-            real("contact.soft_cfm", &mut c.soft_cfm, NonNegative),
-            real("contact.bounce_vel", &mut c.bounce_vel, NonNegative),
-            count("contact.max_points", &mut c.max_points, 1, MAX_CONTACTS_PER_PAIR as u32),
-            real("contact.arm_ball.mu", &mut c.arm_ball.mu, NonNegative),
-            real("contact.arm_ball.bounce", &mut c.arm_ball.bounce, Unit),
-            real("contact.ball_pin.mu", &mut c.ball_pin.mu, NonNegative),
-            real("contact.ball_pin.bounce", &mut c.ball_pin.bounce, Unit),
-            real("contact.ground.mu", &mut c.ground.mu, NonNegative),
-            real("contact.ground.bounce", &mut c.ground.bounce, Unit),
-            real("contact.arm_pin.mu", &mut c.arm_pin.mu, NonNegative),
-            real("contact.arm_pin.bounce", &mut c.arm_pin.bounce, Unit),
-            real("actions.a1.torque1", &mut self.actions.a1.torque1, Finite),
-            real("actions.a1.torque2", &mut self.actions.a1.torque2, Finite),
-            real("actions.a2.torque1", &mut self.actions.a2.torque1, Finite),
-            real("actions.a2.torque2", &mut self.actions.a2.torque2, Finite),
-            real("noise.std", &mut self.noise.std, NonNegative),
-        ]
+        Some(match key {
+            "world.gravity" | "actions.a1.torque1" | "actions.a1.torque2" | "actions.a2.torque1"
+            | "actions.a2.torque2" => Finite,
+            "step.dt" | "arm.height" | "link1.length" | "link1.radius" | "link1.mass" | "link2.length"
+            | "link2.radius" | "link2.mass" | "pin.width" | "pin.depth" | "pin.height" | "pin.mass" | "ball.radius"
+            | "ball.mass" => Positive,
+            "arm.phi1" | "arm.phi2" | "joint1.lo_stop" | "joint1.hi_stop" | "joint2.lo_stop" | "joint2.hi_stop"
+            | "ball.angle" => Angle,
+            "ball.distance"
+            | "contact.soft_cfm"
+            | "contact.bounce_vel"
+            | "contact.arm_ball.mu"
+            | "contact.ball_pin.mu"
+            | "contact.ground.mu"
+            | "contact.arm_pin.mu"
+            | "noise.std" => NonNegative,
+            "contact.arm_ball.bounce"
+            | "contact.ball_pin.bounce"
+            | "contact.ground.bounce"
+            | "contact.arm_pin.bounce" => Unit,
+            "step.hold" => Count(1, 10_000),
+            "step.flight_cap" => Count(0, 1_000_000),
+            "contact.max_points" => Count(1, MAX_CONTACTS_PER_PAIR as u32),
+            _ => return None,
+        })
     }
 
-    /// Every dotted key, in table order (sweeps and `--set` use exactly these).
-    pub fn keys() -> Vec<&'static str> {
-        Self::default().fields().iter().map(|f| f.key).collect()
+    /// Every dotted key: every numeric value of the serialised scene, in document order (sweeps
+    /// and `--set` use exactly these).
+    pub fn keys() -> Vec<String> {
+        keys::numeric_keys(&Self::default())
     }
 
     /// Sets the parameter `key` from its text form, checking the parameter's own range
     /// (relations between parameters are checked by [`SceneConfig::validate`]).
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), SceneError> {
-        let mut fields = self.fields();
-        let Some(field) = fields.iter_mut().find(|f| f.key == key) else {
-            return Err(SceneError::UnknownKey { key: key.to_string(), valid: Self::keys().join(", ") });
-        };
-        let unparsable = || SceneError::Unparsable {
-            key: key.to_string(),
-            value: value.to_string(),
-            allowed: field.allowed.to_string(),
-        };
-        let x: f64 = value.trim().parse().map_err(|_| unparsable())?;
-        check(field.key, x, field.allowed)?;
-        match &mut field.slot {
-            Slot::Real(r) => **r = x,
-            Slot::Count(n) => **n = x as u32,
+        let unknown = || SceneError::UnknownKey { key: key.to_string(), valid: Self::keys().join(", ") };
+        if keys::get(self, key).is_none() {
+            return Err(unknown());
         }
+        let allowed = Self::allowed(key).ok_or_else(|| SceneError::NoRange { key: key.to_string() })?;
+        let unparsable =
+            || SceneError::Unparsable { key: key.to_string(), value: value.to_string(), allowed: allowed.to_string() };
+        let x: f64 = value.trim().parse().map_err(|_| unparsable())?;
+        check(key, x, allowed)?;
+        // Counts are stored as integers: write the checked integer, not the text ("5.0").
+        let text = if matches!(allowed, Allowed::Count(..)) { (x as u32).to_string() } else { x.to_string() };
+        *self = keys::set(self, key, &text).map_err(|_| unparsable())?;
         Ok(())
     }
 
     /// Checks every parameter and the relations between them (a capsule at least as long as its
     /// two caps, lo_stop ≤ hi_stop, the initial angles inside the stops).
     pub fn validate(&self) -> Result<(), SceneError> {
-        for f in self.clone().fields() {
-            check(f.key, f.slot.value(), f.allowed)?;
+        for (key, value) in keys::numeric_values(self) {
+            let allowed = Self::allowed(&key).ok_or_else(|| SceneError::NoRange { key: key.clone() })?;
+            check(&key, value, allowed)?;
         }
         for (name, link) in [("link1", &self.link1), ("link2", &self.link2)] {
             if 2.0 * link.radius > link.length {

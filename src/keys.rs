@@ -1,5 +1,5 @@
-//! Dotted keys into an experiment's configuration, derived from its serialised form
-//! (docs/choices.md §5): `episodes`, `candidates.1.mu` (list entries are 1-based),
+//! Dotted keys into a configuration (an experiment's, or the batting scene's), derived from its
+//! serialised form (docs/choices.md §5): `episodes`, `candidates.1.mu` (list entries are 1-based),
 //! `basis.sigma`, `scene.ball.distance`. Every numeric value of a command's `config.toml` is a
 //! key; `--set KEY=VALUE` and sweep axes use them, so a new configuration field is settable
 //! without being listed anywhere.
@@ -47,22 +47,28 @@ fn tree<T: Serialize>(config: &T) -> Value {
     Value::try_from(config).expect("an experiment configuration serialises to TOML")
 }
 
-/// Every numeric leaf of `value` as a dotted key, in document order.
-fn numeric_leaves(value: &Value, prefix: &str, out: &mut Vec<String>) {
+/// Every numeric leaf of `value` as a dotted key with its value, in document order.
+fn numeric_leaves(value: &Value, prefix: &str, out: &mut Vec<(String, f64)>) {
     let join = |k: &str| if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
     match value {
-        Value::Integer(_) | Value::Float(_) => out.push(prefix.to_string()),
+        Value::Integer(i) => out.push((prefix.to_string(), *i as f64)),
+        Value::Float(x) => out.push((prefix.to_string(), *x)),
         Value::Table(t) => t.iter().for_each(|(k, v)| numeric_leaves(v, &join(k), out)),
         Value::Array(a) => a.iter().enumerate().for_each(|(i, v)| numeric_leaves(v, &join(&(i + 1).to_string()), out)),
         _ => {}
     }
 }
 
+/// Every dotted key of `config` that holds a number, with its number, in document order.
+pub fn numeric_values<T: Serialize>(config: &T) -> Vec<(String, f64)> {
+    let mut leaves = Vec::new();
+    numeric_leaves(&tree(config), "", &mut leaves);
+    leaves
+}
+
 /// Every dotted key of `config` that holds a number.
 pub fn numeric_keys<T: Serialize>(config: &T) -> Vec<String> {
-    let mut keys = Vec::new();
-    numeric_leaves(&tree(config), "", &mut keys);
-    keys
+    numeric_values(config).into_iter().map(|(k, _)| k).collect()
 }
 
 fn leaf_mut<'a>(root: &'a mut Value, key: &str) -> Option<&'a mut Value> {
