@@ -9,11 +9,12 @@ use clap::Args;
 use super::flags::load;
 use super::output::{read_config, Existing, JobFormat, RunDir, RunInfo, RunOptions};
 use super::CliError;
-use crate::experiments::api_runner::{shard_jobs, trial_table, JobStore, Shard, TrialRow};
+use crate::experiments::api_runner::{shard_jobs, JobStore, Shard, TrialRow};
 use crate::experiments::batting_fig6::{self, Fig6Config, TestPolicy};
 use crate::experiments::batting_sweep::{self, Axis, SweepConfig, SHORT_FORMS};
 use crate::experiments::learning_config::{IterationFlags, LearningFlags};
-use crate::experiments::RunOutput;
+use crate::experiments::trial_files::TrialColumns;
+use crate::experiments::{Experiment, RunOutput};
 use crate::keys;
 use crate::learning::iteration::Strategy;
 use crate::report::progress::Progress;
@@ -115,7 +116,7 @@ fn apply_sets(mut cfg: Fig6Config, sets: &[String]) -> Result<Fig6Config, CliErr
 /// What [`run_batting`] needs to know of a batting run.
 struct Plan {
     /// The experiment's name; the default `--out` is `results/<experiment>`.
-    experiment: &'static str,
+    experiment: Experiment,
     /// The master seed.
     seed: u64,
     /// The strategies of every grid point.
@@ -153,12 +154,12 @@ fn run_batting<C: serde::Serialize>(
     let Some(run) = RunDir::open(&out, &info, config, common.shard, ids, Some(format), existing)? else {
         return Ok(());
     };
-    let progress = Progress::new(plan.experiment, jobs.len() as u64, common.run.quiet);
+    let progress = Progress::new(plan.experiment.name(), jobs.len() as u64, common.run.quiet);
     let rows = common.run.in_pool(|| rows(shard, &run, &progress))?.map_err(CliError::Failed)?;
     progress.finish();
     if common.shard.is_some() {
-        let trials = trial_table(&rows, &batting_fig6::METRICS, plan.candidates, true);
-        run.finish(&info, &[("trials.csv".to_string(), trials.to_csv().into_bytes())], None)
+        let columns = TrialColumns { names: &batting_fig6::METRICS, candidates: plan.candidates, rollouts: true };
+        run.finish(&info, &[("trials.csv".to_string(), columns.write(&rows).into_bytes())], None)
     } else {
         let output = common.run.in_pool(|| output(&rows))?;
         run.finish(&info, &output.files, Some(&output.summary))
@@ -176,7 +177,7 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     let cfg = apply_sets(base, &args.set)?;
     cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
     let plan = Plan {
-        experiment: "batting-fig6",
+        experiment: Experiment::BattingFig6,
         seed: cfg.learning.seed,
         strategies: vec![cfg.strategies.clone()],
         trials: cfg.learning.trials,
@@ -220,7 +221,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
     let cfg = SweepConfig { base, axes };
     let points = cfg.configs().map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
     let plan = Plan {
-        experiment: "batting-sweep",
+        experiment: Experiment::BattingSweep,
         seed: cfg.base.learning.seed,
         strategies: vec![cfg.base.strategies.clone(); points.len()],
         trials: cfg.base.learning.trials,

@@ -7,8 +7,11 @@ use std::time::{Duration, Instant};
 use clap::Args;
 
 use super::CliError;
+use crate::experiments::batting_bench::bench_fig6;
+use crate::experiments::batting_fig6::Fig6Config;
 use crate::experiments::chain_fig23::{self, Fig23Config};
 use crate::experiments::chain_fig4::{self, Fig4Config};
+use crate::physics::phases::Phase;
 use crate::report::progress::Progress;
 
 /// `activepi bench`.
@@ -62,7 +65,55 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         median.as_secs_f64()
     );
     if args.fig6 {
-        super::bench_fig6::run(cores)?;
+        fig6(cores)?;
     }
+    Ok(())
+}
+
+/// Prints the Figure 6 part of `activepi bench` (paper scale).
+fn fig6(cores: usize) -> Result<(), CliError> {
+    let cfg = Fig6Config::default();
+    let b = bench_fig6(&cfg).map_err(|e| CliError::Invalid(e.to_string()))?;
+    let (old_steps, new_steps) = (b.old.tally.phases, b.new.tally.phases);
+    println!(
+        "batting fig6 (4 strategies x {} trials x {} iterations), old path (pre-hit track) and new path (+ detachment), alternating quarters of the jobs:",
+        cfg.learning.trials, cfg.iteration.iterations
+    );
+    println!(
+        "phase                  us/sub-step  sub-steps old  sub-steps new  work old (s)  work new (s)  share of new"
+    );
+    for phase in Phase::ALL {
+        let (o, n) = (old_steps.steps(phase), new_steps.steps(phase));
+        let us = b.cost.us_per_step(phase).unwrap_or(0.0);
+        println!(
+            "{:<22} {us:>11.2}  {o:>13}  {n:>13}  {:>12.2}  {:>12.2}  {:>10.1} %",
+            phase.name(),
+            o as f64 * us * 1e-6,
+            n as f64 * us * 1e-6,
+            100.0 * n as f64 * us * 1e-6 / b.new.work
+        );
+    }
+    println!(
+        "total                               {:>13}  {:>13}  {:>12.2}  {:>12.2}",
+        old_steps.total_steps(),
+        new_steps.total_steps(),
+        b.old.work,
+        b.new.work
+    );
+    println!(
+        "  (us per sub-step: batting bench just before, serial, tabulated and detached runs pooled; \
+         episodes simulated again on the new path: {})",
+        b.new.tally.simulated_again
+    );
+    println!("  physics work new / old = {:.3}", b.new.work / b.old.work);
+    for (name, run) in [("old", &b.old), ("new", &b.new)] {
+        let (wall, floor) = (run.wall.as_secs_f64(), run.floor(cores));
+        println!(
+            "  {name}: {wall:.3} s wall; floor = work / {cores} cores = {floor:.3} s; wall / floor = {:.3}",
+            wall / floor
+        );
+    }
+    println!("  wall new / old = {:.3}", b.new.wall.as_secs_f64() / b.old.wall.as_secs_f64());
+    println!("  rows bit-identical on both paths: {}", if b.identical { "yes" } else { "NO" });
     Ok(())
 }

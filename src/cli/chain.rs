@@ -9,7 +9,7 @@ use super::flags::load;
 use super::output::{RunDir, RunInfo, RunOptions};
 use super::CliError;
 use crate::experiments::learning_config::{IterationFlags, LearningFlags};
-use crate::experiments::{chain_fig23, chain_fig4};
+use crate::experiments::{chain_fig23, chain_fig4, Experiment};
 use crate::report::progress::Progress;
 
 /// The chain-walk experiments.
@@ -52,7 +52,7 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
             cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
             let out = args.run.out.clone().unwrap_or_else(|| PathBuf::from("results/chain-fig23"));
             let info = RunInfo {
-                experiment: "chain-fig23",
+                experiment: Experiment::ChainFig23,
                 seed: cfg.learning.seed,
                 threads: args.run.thread_count(),
                 started,
@@ -72,7 +72,7 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
             cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
             let out = args.run.out.clone().unwrap_or_else(|| PathBuf::from("results/chain-fig4"));
             let info = RunInfo {
-                experiment: "chain-fig4",
+                experiment: Experiment::ChainFig4,
                 seed: cfg.learning.seed,
                 threads: args.run.thread_count(),
                 started,

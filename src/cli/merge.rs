@@ -11,13 +11,14 @@ use clap::Args;
 
 use super::output::{config_difference, DirKind, Manifest, RunDir, RunInfo, MANIFEST_FILE};
 use super::CliError;
-use crate::experiments::api_runner::{parse_trial_table, shard_jobs, Job, TrialRow};
+use crate::experiments::api_runner::{shard_jobs, Job, TrialRow};
 use crate::experiments::batting_fig6::{self, Fig6Config, METRICS};
 use crate::experiments::batting_sweep::{self, SweepConfig};
 use crate::experiments::config_file::Layered;
-use crate::experiments::RunOutput;
+use crate::experiments::trial_files::TrialColumns;
+use crate::experiments::{Experiment, RunOutput};
 use crate::learning::iteration::Strategy;
-use crate::report::files::{digest, Table};
+use crate::report::files::digest;
 
 /// `activepi merge`.
 #[derive(Debug, Args)]
@@ -40,7 +41,7 @@ struct ShardDir {
     dir: PathBuf,
     manifest: Manifest,
     config: String,
-    trials: Table,
+    trials: String,
 }
 
 fn invalid(dir: &Path, what: String) -> CliError {
@@ -90,7 +91,7 @@ fn read_shard(dir: &Path) -> Result<ShardDir, CliError> {
     if digest(config.as_bytes()) != manifest.config_digest {
         return Err(bad(format!("config.toml does not match the config_digest of its {MANIFEST_FILE}")));
     }
-    let trials = Table::parse(&text("trials.csv")).map_err(|e| bad(format!("trials.csv: {e}")))?;
+    let trials = text("trials.csv");
     Ok(ShardDir { dir: dir.to_path_buf(), manifest, config, trials })
 }
 
@@ -116,7 +117,7 @@ fn check_one_run(shards: &[ShardDir]) -> Result<(), CliError> {
             )
         };
         if a.experiment != b.experiment {
-            return Err(differs("the experiment", a.experiment.clone(), b.experiment.clone()));
+            return Err(differs("the experiment", a.experiment.to_string(), b.experiment.to_string()));
         }
         if a.shard.count != b.shard.count {
             return Err(differs("the shard count N", a.shard.count.to_string(), b.shard.count.to_string()));
@@ -161,15 +162,15 @@ fn checked_rows(
             let extra: Vec<usize> = listed.iter().filter(|j| !ids.contains(j)).copied().collect();
             return Err(invalid(&s.dir, format!("{label} lists the wrong jobs: missing {missing:?}, extra {extra:?}")));
         }
-        let rows = parse_trial_table(&s.trials, &METRICS, candidates).map_err(|e| invalid(&s.dir, e))?;
-        let mut expected: BTreeSet<(usize, usize, String, usize)> = BTreeSet::new();
+        let rows = TrialColumns::read(&METRICS, candidates, &s.trials).map_err(|e| invalid(&s.dir, e))?;
+        let mut expected: BTreeSet<(usize, usize, Strategy, usize)> = BTreeSet::new();
         for j in &dealt {
-            expected.extend((0..=iterations[j.point]).map(|i| (j.point, j.trial, j.strategy.label(), i)));
+            expected.extend((0..=iterations[j.point]).map(|i| (j.point, j.trial, j.strategy, i)));
         }
         let mut got = BTreeSet::new();
         for r in &rows {
-            let key = (r.point, r.trial, r.strategy.label(), r.iteration);
-            if !expected.contains(&key) || !got.insert(key.clone()) {
+            let key = (r.point, r.trial, r.strategy, r.iteration);
+            if !expected.contains(&key) || !got.insert(key) {
                 return Err(invalid(
                     &s.dir,
                     format!("{label}: trials.csv has an extra or repeated row for point {} trial {} strategy {} iteration {}", key.0, key.1, key.2, key.3),
@@ -250,8 +251,8 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
         summary["timing"] = merged_timing(&shards, started);
         dir.finish(&info, &output.files, Some(&summary))
     };
-    match first.manifest.experiment.as_str() {
-        "batting-fig6" => {
+    match first.manifest.experiment {
+        Experiment::BattingFig6 => {
             let cfg = Fig6Config::from_toml(&first.config).map_err(|e| config_error(e.to_string()))?;
             let strategies = vec![cfg.strategies.clone()];
             let mut rows = checked_rows(
@@ -262,7 +263,7 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
                 cfg.candidates.len(),
             )?;
             canonical_order(&mut rows, &cfg.strategies);
-            let info = RunInfo { seed: cfg.learning.seed, ..info("batting-fig6") };
+            let info = RunInfo { seed: cfg.learning.seed, ..info(Experiment::BattingFig6) };
             let dir = RunDir::fresh(
                 &args.out,
                 &info,
@@ -272,7 +273,7 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
             )?;
             finish(dir, info, batting_fig6::output(&cfg, &rows))
         }
-        "batting-sweep" => {
+        Experiment::BattingSweep => {
             let cfg = SweepConfig::from_toml(&first.config).map_err(|e| config_error(e.to_string()))?;
             let points = cfg.configs().map_err(|e| config_error(e.to_string()))?;
             let strategies = vec![cfg.base.strategies.clone(); points.len()];
@@ -280,14 +281,14 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
             let mut rows =
                 checked_rows(&shards, &strategies, cfg.base.learning.trials, &iterations, cfg.base.candidates.len())?;
             canonical_order(&mut rows, &cfg.base.strategies);
-            let info = RunInfo { seed: cfg.base.learning.seed, ..info("batting-sweep") };
+            let info = RunInfo { seed: cfg.base.learning.seed, ..info(Experiment::BattingSweep) };
             let jobs = points.len() * cfg.base.learning.trials * cfg.base.strategies.len();
             let dir = RunDir::fresh(&args.out, &info, &cfg, (0..jobs).collect(), args.force)?;
             finish(dir, info, batting_sweep::output(&cfg, &points, &rows))
         }
-        other => Err(invalid(
+        other @ (Experiment::ChainFig23 | Experiment::ChainFig4) => Err(invalid(
             &first.dir,
-            format!("experiment {other:?} cannot be merged (allowed: batting-fig6, batting-sweep)"),
+            format!("experiment {other} cannot be merged (allowed: batting-fig6, batting-sweep)"),
         )),
     }
 }

@@ -5,7 +5,6 @@
 pub mod batting;
 pub mod batting_runs;
 pub mod bench;
-mod bench_fig6;
 pub mod chain;
 pub mod flags;
 pub mod merge;

@@ -12,9 +12,11 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::experiments::config_file::Layered;
+use crate::experiments::Experiment;
 
 use super::CliError;
-use crate::experiments::api_runner::{parse_trial_table, trial_table, Job, JobStore, Shard, TrialRow};
+use crate::experiments::api_runner::{Job, JobStore, Shard, TrialRow};
+use crate::experiments::trial_files::TrialColumns;
 use crate::report::files::{digest, OutputDir};
 
 /// Options every experiment command shares.
@@ -76,9 +78,9 @@ pub fn read_config<T: Layered>(path: &Path) -> Result<T, CliError> {
 }
 
 /// What every result directory records about the run that wrote it.
-pub struct RunInfo<'a> {
-    /// The experiment's name (`chain-fig4`, …).
-    pub experiment: &'a str,
+pub struct RunInfo {
+    /// The experiment.
+    pub experiment: Experiment,
     /// The master seed.
     pub seed: u64,
     /// Worker threads (timing only: results do not depend on it).
@@ -89,7 +91,7 @@ pub struct RunInfo<'a> {
     pub quiet: bool,
 }
 
-impl RunInfo<'_> {
+impl RunInfo {
     fn header(&self) -> serde_json::Value {
         serde_json::json!({
             "experiment": self.experiment,
@@ -136,8 +138,8 @@ impl FileEntry {
 /// complete, and every file of a complete directory with its size, rows and digest.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Manifest {
-    /// The experiment's name.
-    pub experiment: String,
+    /// The experiment.
+    pub experiment: Experiment,
     /// The version of activepi that wrote it.
     pub version: String,
     /// [`digest`] of `config.toml`.
@@ -265,7 +267,7 @@ fn inspect(dir: &Path, manifest: &Manifest, config: &str, existing: Existing) ->
             invalid(format!("it holds another run: its {what} is {was}, this run's is {now}; give another --out, or --force to replace it"))
         };
         if old.experiment != manifest.experiment {
-            return Err(mismatch("experiment", old.experiment, manifest.experiment.clone()));
+            return Err(mismatch("experiment", old.experiment.to_string(), manifest.experiment.to_string()));
         }
         if (old.kind, old.shard) != (manifest.kind, manifest.shard) {
             let show = |m: &Manifest| match m.kind {
@@ -369,7 +371,7 @@ impl RunDir {
     ) -> Result<Option<RunDir>, CliError> {
         let config = config_toml(config)?;
         let mut manifest = Manifest {
-            experiment: info.experiment.to_string(),
+            experiment: info.experiment,
             version: env!("CARGO_PKG_VERSION").to_string(),
             config_digest: digest(config.as_bytes()),
             kind: if shard.is_some() { DirKind::Shard } else { DirKind::Run },
@@ -471,8 +473,8 @@ fn remove_temporaries(dir: &Path) {
 impl JobStore for RunDir {
     fn finished(&self, job: &Job) -> Option<Vec<TrialRow>> {
         let format = self.format.as_ref()?;
-        let table = crate::report::files::Table::read(&self.job_path(job)).ok()?;
-        let rows = parse_trial_table(&table, &format.names, format.candidates).ok()?;
+        let text = std::fs::read_to_string(self.job_path(job)).ok()?;
+        let rows = TrialColumns::read(&format.names, format.candidates, &text).ok()?;
         let ours = rows
             .iter()
             .enumerate()
@@ -482,7 +484,7 @@ impl JobStore for RunDir {
 
     fn record(&self, job: &Job, rows: &[TrialRow], seconds: f64) -> Result<(), String> {
         let Some(format) = &self.format else { return Ok(()) };
-        let csv = trial_table(rows, &format.names, format.candidates, true).to_csv();
+        let csv = TrialColumns { names: &format.names, candidates: format.candidates, rollouts: true }.write(rows);
         {
             // The time goes first: a kill between the two writes leaves a time without a job
             // file, which the next attempt drops, never a finished job without its time.

@@ -11,13 +11,14 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use super::curves::Curves;
+use super::trial_files::TrialColumns;
 use crate::learning::basis::Basis;
 use crate::learning::environment::Environment;
 use crate::learning::iteration::{run_trial, ApiParams, Strategy};
+use crate::learning::least_squares::Solver;
 use crate::learning::performance::{measure, Performance};
 use crate::learning::policy::Policy;
 use crate::learning::rng::{trial_stream, Purpose};
-use crate::report::files::{num, Table};
 use crate::report::progress::Progress;
 
 /// A shard `index` of `count` (1-based index, as `--shard I/N` spells it).
@@ -166,7 +167,7 @@ pub struct TrialRow {
     /// J̄ per candidate (AL only).
     pub criterion: Vec<f64>,
     /// The fit's solver branch.
-    pub solver: Option<String>,
+    pub solver: Option<Solver>,
     /// ν of the fit.
     pub nu: Option<f64>,
     /// Reward samples used so far.
@@ -254,7 +255,7 @@ where
                 rollout,
                 chosen: rec.chosen.map(|k| k + 1),
                 criterion: rec.criterion.clone(),
-                solver: rec.solver.map(|s| s.name().to_string()),
+                solver: rec.solver,
                 nu: rec.nu,
                 reward_samples: rec.reward_samples,
                 transitions: rec.transitions,
@@ -268,108 +269,6 @@ where
         last.physics_time = env.physics_time() + test_env.physics_time();
     }
     rows
-}
-
-/// The fixed columns of `trials.csv` before the metrics.
-const LEADING: [&str; 4] = ["point", "trial", "strategy", "iteration"];
-
-/// The rollout columns of `trials.csv`, present when the rows carry rollouts.
-const ROLLOUT_COLUMNS: [&str; 3] = ["greedy_actions", "greedy_hit_step", "greedy_carry"];
-
-/// `trials.csv`: one row per job and iteration (`candidates` J columns), with the greedy
-/// rollout's columns when the rows carry one.
-pub fn trial_table(rows: &[TrialRow], names: &[&str], candidates: usize, rollouts: bool) -> Table {
-    let j_cols: Vec<String> = (1..=candidates).map(|i| format!("J_{i}")).collect();
-    let mut header: Vec<&str> = LEADING.to_vec();
-    header.extend_from_slice(names);
-    header.extend(["scoring_episodes", "chosen_k"]);
-    header.extend(j_cols.iter().map(String::as_str));
-    header.extend(["solver", "nu", "reward_samples", "transitions", "physics_steps"]);
-    if rollouts {
-        header.extend(ROLLOUT_COLUMNS);
-    }
-    let mut table = Table::new(&header);
-    let opt = |x: Option<String>| x.unwrap_or_default();
-    for r in rows {
-        let mut cells = vec![r.point.to_string(), r.trial.to_string(), r.strategy.label(), r.iteration.to_string()];
-        cells.extend(r.metrics.iter().map(|&m| num(m)));
-        cells.push(r.scoring_episodes.to_string());
-        cells.push(opt(r.chosen.map(|c| c.to_string())));
-        cells.extend((0..candidates).map(|i| opt(r.criterion.get(i).map(|&j| num(j)))));
-        cells.extend([
-            opt(r.solver.clone()),
-            opt(r.nu.map(num)),
-            r.reward_samples.to_string(),
-            r.transitions.to_string(),
-            r.physics_steps.to_string(),
-        ]);
-        if rollouts {
-            let g = r.rollout.as_ref();
-            cells.extend([
-                opt(g.map(|g| g.actions.clone())),
-                opt(g.and_then(|g| g.hit_step).map(|h| h.to_string())),
-                opt(g.map(|g| num(g.carry))),
-            ]);
-        }
-        table.push(cells);
-    }
-    table
-}
-
-/// Reads rows back from a `trials.csv` written by [`trial_table`] (numbers round-trip exactly);
-/// columns are found by name.
-pub fn parse_trial_table(table: &Table, names: &[&str], candidates: usize) -> Result<Vec<TrialRow>, String> {
-    let rollouts = table.header.iter().any(|h| h == ROLLOUT_COLUMNS[0]);
-    let expected = trial_table(&[], names, candidates, rollouts).header;
-    if table.header != expected {
-        return Err(format!("unexpected trials.csv columns {:?} (expected {:?})", table.header, expected));
-    }
-    let column = |name: &str| table.header.iter().position(|h| h == name).expect("the header was checked");
-    let j_cols: Vec<usize> = (1..=candidates).map(|i| column(&format!("J_{i}"))).collect();
-    let metric_cols: Vec<usize> = names.iter().map(|n| column(n)).collect();
-    table
-        .rows
-        .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            let bad = |what: &str| format!("trials.csv row {}: bad {what}", i + 2);
-            let cell = |name: &str| c[column(name)].as_str();
-            let int = |name: &str| cell(name).parse::<usize>().map_err(|_| bad(name));
-            let real = |s: &str, what: &str| s.parse::<f64>().map_err(|_| bad(what));
-            let opt_int = |name: &str| if cell(name).is_empty() { Ok(None) } else { int(name).map(Some) };
-            let opt_real = |name: &str| if cell(name).is_empty() { Ok(None) } else { real(cell(name), name).map(Some) };
-            let rollout = if rollouts {
-                Some(GreedyRollout {
-                    actions: cell("greedy_actions").to_string(),
-                    hit_step: opt_int("greedy_hit_step")?,
-                    carry: real(cell("greedy_carry"), "greedy_carry")?,
-                })
-            } else {
-                None
-            };
-            Ok(TrialRow {
-                point: int("point")?,
-                trial: int("trial")?,
-                strategy: cell("strategy").parse().map_err(|e: String| bad(&e))?,
-                iteration: int("iteration")?,
-                metrics: metric_cols.iter().map(|&m| real(&c[m], "metric")).collect::<Result<_, _>>()?,
-                scoring_episodes: int("scoring_episodes")?,
-                rollout,
-                chosen: opt_int("chosen_k")?,
-                criterion: j_cols
-                    .iter()
-                    .filter(|&&j| !c[j].is_empty())
-                    .map(|&j| real(&c[j], "J"))
-                    .collect::<Result<_, _>>()?,
-                solver: (!cell("solver").is_empty()).then(|| cell("solver").to_string()),
-                nu: opt_real("nu")?,
-                reward_samples: int("reward_samples")?,
-                transitions: int("transitions")?,
-                physics_steps: cell("physics_steps").parse().map_err(|_| bad("physics_steps"))?,
-                physics_time: std::time::Duration::ZERO,
-            })
-        })
-        .collect()
 }
 
 /// The curves of one grid point: series = strategy, x = iteration, one metric per name.
@@ -412,36 +311,6 @@ pub struct FigureSpec {
     pub panels: Vec<(&'static str, &'static str, &'static str)>,
     /// Reference levels (label, value) drawn across the first panel.
     pub references: Vec<(String, f64)>,
-}
-
-/// `policies.csv`: per trial × strategy × iteration, the greedy policy's zero-noise rollout
-/// (actions, hit step, carry) and the share of scoring test episodes (`test_episodes(point)` per
-/// measurement).
-pub fn policy_table(rows: &[TrialRow], test_episodes: impl Fn(usize) -> usize) -> Table {
-    let mut table = Table::new(&[
-        "point",
-        "trial",
-        "strategy",
-        "iteration",
-        "greedy_actions",
-        "greedy_hit_step",
-        "greedy_carry",
-        "scoring_fraction",
-    ]);
-    for r in rows {
-        let Some(g) = &r.rollout else { continue };
-        table.push(vec![
-            r.point.to_string(),
-            r.trial.to_string(),
-            r.strategy.label(),
-            r.iteration.to_string(),
-            g.actions.clone(),
-            g.hit_step.map(|h| h.to_string()).unwrap_or_default(),
-            num(g.carry),
-            num(r.scoring_episodes as f64 / test_episodes(r.point) as f64),
-        ]);
-    }
-    table
 }
 
 /// How many rollouts [`rollout_summary`] lists per strategy.
@@ -574,7 +443,7 @@ pub fn single_point_output(
     let rollouts = rows.iter().any(|r| r.rollout.is_some());
     let mut files = vec![
         ("curves.csv".to_string(), curves.table().to_csv().into_bytes()),
-        ("trials.csv".to_string(), trial_table(rows, names, candidates, rollouts).to_csv().into_bytes()),
+        ("trials.csv".to_string(), TrialColumns { names, candidates, rollouts }.write(rows).into_bytes()),
     ];
     files.extend(crate::report::plot::figure_files(figure.file, figure.title, &panels));
     super::RunOutput { files, summary }

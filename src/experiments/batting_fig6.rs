@@ -11,12 +11,13 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::api_runner::{
-    policy_table, rollout_summary, run_jobs, single_point_output, FigureSpec, GreedyRollout, JobStore, Measurement,
-    Point, Shard, TrialRow,
+    rollout_summary, run_jobs, single_point_output, FigureSpec, GreedyRollout, JobStore, Measurement, Point, Shard,
+    TrialRow,
 };
 use super::batting_basis::BasisConfig;
 use super::config_file::Layered;
 use super::learning_config::{IterationConfig, LearningConfig};
+use super::trial_files::PolicyRow;
 use super::validate::{self, ConfigError};
 use super::RunOutput;
 use crate::environments::batting::{
@@ -275,7 +276,8 @@ pub fn run_rows(
 pub fn output(cfg: &Fig6Config, rows: &[TrialRow]) -> RunOutput {
     let references = References::of(cfg);
     let mut out = single_point_output(rows, &METRICS, cfg.candidates.len(), &cfg.strategies, &figure(&references));
-    out.files.push(("policies.csv".to_string(), policy_table(rows, |_| cfg.test_episodes).to_csv().into_bytes()));
+    out.files
+        .push(("policies.csv".to_string(), PolicyRow::write(&PolicyRow::of(rows, |_| cfg.test_episodes)).into_bytes()));
     out.summary["greedy_rollouts_final"] = rollout_summary(rows, 0);
     out.summary["reference"] = references.json();
     out

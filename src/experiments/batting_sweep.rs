@@ -7,11 +7,10 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::api_runner::{
-    paired, per_trial, point_curves, policy_table, run_jobs, totals, trial_table, JobStore, Shard, TrialRow,
-};
+use super::api_runner::{paired, per_trial, point_curves, run_jobs, totals, JobStore, Shard, TrialRow};
 use super::batting_fig6::{Fig6Config, References, METRICS};
 use super::config_file::{layered, Layered};
+use super::trial_files::{PolicyRow, TrialColumns};
 use super::validate::ConfigError;
 use super::RunOutput;
 use crate::keys::{self, KeyError};
@@ -347,9 +346,9 @@ pub fn output(cfg: &SweepConfig, points: &[Fig6Config], rows: &[TrialRow]) -> Ru
         ("finals.csv".to_string(), finals_table.to_csv().into_bytes()),
         (
             "trials.csv".to_string(),
-            trial_table(rows, &METRICS, cfg.base.candidates.len(), rollouts).to_csv().into_bytes(),
+            TrialColumns { names: &METRICS, candidates: cfg.base.candidates.len(), rollouts }.write(rows).into_bytes(),
         ),
-        ("policies.csv".to_string(), policy_table(rows, |p| points[p].test_episodes).to_csv().into_bytes()),
+        ("policies.csv".to_string(), PolicyRow::write(&PolicyRow::of(rows, |p| points[p].test_episodes)).into_bytes()),
     ];
     files.extend(figure_files("sweep", "Batting sweep: final performance", &marginals(cfg, &grid, &all_finals)));
     if let Some(maps) = heatmaps(cfg, &all_finals) {

@@ -20,9 +20,10 @@ use crate::environments::chain_walk::{
 use crate::learning::dataset::collect;
 use crate::learning::evaluation::{evaluate_policy, Estimator, Nu};
 use crate::learning::iteration::{argmin_lowest, mean_criterion, ApiParams, Improvement, JMode};
+use crate::learning::least_squares::Solver;
 use crate::learning::policy::{CandidateSpec, Greedy, Policy};
 use crate::learning::rng::{trial_stream, Purpose};
-use crate::report::files::{num, Table};
+use crate::report::files::Num;
 use crate::report::plot::figure_files;
 use crate::report::progress::Progress;
 use crate::report::stats::spearman;
@@ -123,7 +124,20 @@ struct TrialRow {
     k: usize,
     g: f64,
     j: f64,
-    solver: &'static str,
+    solver: Solver,
+}
+
+/// One row of this experiment's `trials.csv` (k is 1-based).
+#[derive(Serialize)]
+struct TrialRecord<'a> {
+    trial: usize,
+    base_policy: &'a str,
+    k: usize,
+    #[serde(rename = "G")]
+    g: Num,
+    #[serde(rename = "J")]
+    j: Num,
+    solver: Solver,
 }
 
 fn run_one(cfg: &Fig23Config, model: &Arc<ChainModel>, basis: &ChainBasis, base: usize, trial: usize) -> Vec<TrialRow> {
@@ -151,7 +165,7 @@ fn run_one(cfg: &Fig23Config, model: &Arc<ChainModel>, basis: &ChainBasis, base:
                 &evaluation.fit.theta,
                 cfg.learning.steps,
             );
-            TrialRow { base, trial, k, g, j: j[k], solver: evaluation.fit.solver.name() }
+            TrialRow { base, trial, k, g, j: j[k], solver: evaluation.fit.solver }
         })
         .collect()
 }
@@ -175,20 +189,16 @@ pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
         .collect();
 
     let mut curves = Curves::default();
-    let mut trials = Table::new(&["trial", "base_policy", "k", "G", "J", "solver"]);
+    let mut trials = csv::Writer::from_writer(Vec::new());
     for r in &rows {
         let base = &cfg.base_policies[r.base];
         curves.add(base, r.k + 1, "G", r.g);
         curves.add(base, r.k + 1, "J", r.j);
-        trials.push(vec![
-            r.trial.to_string(),
-            base.clone(),
-            (r.k + 1).to_string(),
-            num(r.g),
-            num(r.j),
-            r.solver.to_string(),
-        ]);
+        let record =
+            TrialRecord { trial: r.trial, base_policy: base, k: r.k + 1, g: Num(r.g), j: Num(r.j), solver: r.solver };
+        trials.serialize(record).expect("writing to memory");
     }
+    let trials = trials.into_inner().expect("writing to memory");
     let ks = 1..=cfg.candidates.len();
     let mut claims = serde_json::Map::new();
     for base in &cfg.base_policies {
@@ -215,10 +225,8 @@ pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
     };
 
     let transitions = rows.len() * cfg.learning.episodes * cfg.learning.steps * (1 + cfg.learning.criterion_repeats);
-    let mut files = vec![
-        ("curves.csv".to_string(), curves.table().to_csv().into_bytes()),
-        ("trials.csv".to_string(), trials.to_csv().into_bytes()),
-    ];
+    let mut files =
+        vec![("curves.csv".to_string(), curves.table().to_csv().into_bytes()), ("trials.csv".to_string(), trials)];
     files.extend(figure_files("figure2", "True generalisation error G (Figure 2)", &panels("G", "G")));
     files.extend(figure_files("figure3", "Estimated generalisation error J (Figure 3)", &panels("J", "J")));
     RunOutput {

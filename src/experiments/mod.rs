@@ -3,6 +3,7 @@
 
 pub mod api_runner;
 pub mod batting_basis;
+pub mod batting_bench;
 pub mod batting_fig6;
 pub mod batting_sweep;
 pub mod chain_fig23;
@@ -11,7 +12,40 @@ pub mod config_file;
 pub mod curves;
 pub mod learning_config;
 pub mod regression;
+pub mod trial_files;
 pub mod validate;
+
+/// The experiments, as result directories and manifests name them (docs/choices.md §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Experiment {
+    /// Figures 2 and 3 (`activepi chain fig23`).
+    ChainFig23,
+    /// Figure 4 (`activepi chain fig4`).
+    ChainFig4,
+    /// Figure 6 (`activepi batting fig6`).
+    BattingFig6,
+    /// A physics sweep (`activepi batting sweep`).
+    BattingSweep,
+}
+
+impl Experiment {
+    /// The name of result files: `chain-fig23`, `chain-fig4`, `batting-fig6`, `batting-sweep`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Experiment::ChainFig23 => "chain-fig23",
+            Experiment::ChainFig4 => "chain-fig4",
+            Experiment::BattingFig6 => "batting-fig6",
+            Experiment::BattingSweep => "batting-sweep",
+        }
+    }
+}
+
+impl std::fmt::Display for Experiment {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// What an experiment produces (docs/choices.md §4): its result files (name, contents) — tidy curves, the
 /// per-trial rows, figures — and the experiment-specific part of `summary.json`. The command line

@@ -69,7 +69,7 @@ impl Improvement {
 
 /// A sampling strategy: active learning, a fixed candidate (docs/method.md §1.7), or one of the passive
 /// baselines of docs/batting-scene.md §3.2. Written as `AL`, `k=<1-based index>`, `on-policy` and `random`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(try_from = "String", into = "String")]
 pub enum Strategy {
     /// k* = argmin_k J̄_k each iteration.

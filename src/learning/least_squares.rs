@@ -23,17 +23,6 @@ pub enum Solver {
     Svd,
 }
 
-impl Solver {
-    /// The lower-case name used in result files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Solver::Cholesky => "cholesky",
-            Solver::Lu => "lu",
-            Solver::Svd => "svd",
-        }
-    }
-}
-
 /// A fitted parameter vector θ̂ with the branch that produced it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Fit {

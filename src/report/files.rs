@@ -61,6 +61,23 @@ pub fn num(x: f64) -> String {
     format!("{x}")
 }
 
+/// A number in a result file's form ([`num`]) for serde rows: `Num(1.0)` is written `1`, as
+/// every hand-built table writes it, and read back exactly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Num(pub f64);
+
+impl serde::Serialize for Num {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(&self.0)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Num {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        f64::deserialize(deserializer).map(Num)
+    }
+}
+
 /// A file's digest for the manifest of its directory: FNV-1a over its bytes (64 bits, hex). It
 /// catches truncation and accidental edits; it is not a defence against a forger.
 pub fn digest(bytes: &[u8]) -> String {

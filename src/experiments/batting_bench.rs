@@ -1,5 +1,6 @@
-//! `activepi bench --fig6`: paper-scale Figure 6 on the old path (pre-hit track, ball and pin
-//! attached after the hit) and the new one (with detachment), side by side in one run.
+//! The Figure 6 benchmark (`activepi bench --fig6`, docs/batting-scene.md §3): paper-scale Figure 6
+//! on the old path (pre-hit track, ball and pin attached after the hit) and the new one (with
+//! detachment), side by side in one run.
 //! The two run in alternating quarters of the jobs, so a change in the machine's load affects
 //! both alike; their rows must agree bit for bit. The physics work of each is Σ over phases of its
 //! sub-steps × the µs per sub-step of that phase measured by the batting benchmark just before;
@@ -8,22 +9,24 @@
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
-use super::CliError;
+use super::api_runner::{run_jobs, Measurement, NoStore, Point, Shard, TrialRow};
+use super::batting_fig6::Fig6Config;
 use crate::environments::batting::{bench, Batting, BattingState, Path};
-use crate::experiments::api_runner::{run_jobs, Measurement, NoStore, Point, Shard, TrialRow};
-use crate::experiments::batting_fig6::Fig6Config;
 use crate::learning::environment::{Environment, Step};
 use crate::physics::phases::{Phase, PhaseLog};
+use crate::physics::scene_config::SceneError;
 use crate::report::progress::Progress;
 
 /// Quarters of the jobs the two paths alternate over.
 const PARTS: usize = 4;
 
 /// What the environments of one path did: phases and episodes simulated again.
-#[derive(Default)]
-struct Tally {
-    phases: PhaseLog,
-    simulated_again: u64,
+#[derive(Clone, Debug, Default)]
+pub struct Tally {
+    /// Sub-steps by phase.
+    pub phases: PhaseLog,
+    /// Episodes simulated again (new path only).
+    pub simulated_again: u64,
 }
 
 /// A batting environment that adds what it did to a shared [`Tally`] when it is dropped.
@@ -63,10 +66,47 @@ impl Drop for Tallied {
 }
 
 /// One path's Figure 6: rows (in job order), wall time and tally.
-struct PathRun {
-    rows: Vec<TrialRow>,
-    wall: Duration,
-    tally: Tally,
+pub struct PathRun {
+    /// The rows, in job order.
+    pub rows: Vec<TrialRow>,
+    /// Wall time over its quarters.
+    pub wall: Duration,
+    /// What its environments simulated.
+    pub tally: Tally,
+    /// Σ sub-steps × µs per sub-step over the phases, in seconds.
+    pub work: f64,
+}
+
+impl PathRun {
+    /// The physics floor: work ÷ `cores`, in seconds.
+    pub fn floor(&self, cores: usize) -> f64 {
+        self.work / cores as f64
+    }
+}
+
+/// The benchmark's outcome: the cost of a sub-step per phase and both paths' runs.
+pub struct Fig6Bench {
+    /// µs per sub-step by phase (the batting benchmark, serial, tabulated and detached runs pooled).
+    pub cost: PhaseLog,
+    /// The old path (pre-hit track, ball and pin attached after the hit).
+    pub old: PathRun,
+    /// The new path (with detachment).
+    pub new: PathRun,
+    /// Whether both paths' rows agree bit for bit (they must).
+    pub identical: bool,
+}
+
+/// Runs the Figure 6 benchmark of `cfg` (the CLI uses the paper's): the batting benchmark for
+/// the cost of each phase, then both paths in alternating quarters of the jobs.
+pub fn bench_fig6(cfg: &Fig6Config) -> Result<Fig6Bench, SceneError> {
+    let report = bench(&cfg.scene, 2000, cfg.learning.steps)?;
+    let mut cost = report.paths[1].serial.phases;
+    cost += report.paths[2].serial.phases;
+    let [mut old, mut new] = run_both(cfg);
+    old.work = work(&old.tally.phases, &cost);
+    new.work = work(&new.tally.phases, &cost);
+    let identical = row_bits(&old.rows) == row_bits(&new.rows);
+    Ok(Fig6Bench { cost, old, new, identical })
 }
 
 fn point(cfg: &Fig6Config, path: Path, tally: &Arc<Mutex<Tally>>) -> Point<Tallied> {
@@ -108,8 +148,8 @@ fn run_both(cfg: &Fig6Config) -> [PathRun; 2] {
     let [a, b] = rows;
     let [ta, tb] = tallies.map(|t| std::mem::take(&mut *t.lock().unwrap_or_else(PoisonError::into_inner)));
     [
-        PathRun { rows: a.into_iter().flatten().collect(), wall: walls[0], tally: ta },
-        PathRun { rows: b.into_iter().flatten().collect(), wall: walls[1], tally: tb },
+        PathRun { rows: a.into_iter().flatten().collect(), wall: walls[0], tally: ta, work: 0.0 },
+        PathRun { rows: b.into_iter().flatten().collect(), wall: walls[1], tally: tb, work: 0.0 },
     ]
 }
 
@@ -125,58 +165,6 @@ fn row_bits(rows: &[TrialRow]) -> Vec<Vec<u64>> {
 }
 
 /// Σ sub-steps × µs per sub-step over the phases, in seconds.
-fn work(steps: &PhaseLog, cost: &PhaseLog) -> f64 {
+pub fn work(steps: &PhaseLog, cost: &PhaseLog) -> f64 {
     Phase::ALL.iter().map(|&p| steps.steps(p) as f64 * cost.us_per_step(p).unwrap_or(0.0) * 1e-6).sum()
-}
-
-/// Runs the Figure 6 part of `activepi bench`.
-pub fn run(cores: usize) -> Result<(), CliError> {
-    let cfg = Fig6Config::default();
-    let report = bench(&cfg.scene, 2000, cfg.learning.steps).map_err(|e| CliError::Invalid(e.to_string()))?;
-    let mut cost = report.paths[1].serial.phases;
-    cost += report.paths[2].serial.phases;
-    let [old, new] = run_both(&cfg);
-    let identical = row_bits(&old.rows) == row_bits(&new.rows);
-    let (old_steps, new_steps) = (old.tally.phases, new.tally.phases);
-    let (old_work, new_work) = (work(&old_steps, &cost), work(&new_steps, &cost));
-    println!(
-        "batting fig6 (4 strategies x {} trials x {} iterations), old path (pre-hit track) and new path (+ detachment), alternating quarters of the jobs:",
-        cfg.learning.trials, cfg.iteration.iterations
-    );
-    println!(
-        "phase                  us/sub-step  sub-steps old  sub-steps new  work old (s)  work new (s)  share of new"
-    );
-    for phase in Phase::ALL {
-        let (o, n) = (old_steps.steps(phase), new_steps.steps(phase));
-        let us = cost.us_per_step(phase).unwrap_or(0.0);
-        println!(
-            "{:<22} {us:>11.2}  {o:>13}  {n:>13}  {:>12.2}  {:>12.2}  {:>10.1} %",
-            phase.name(),
-            o as f64 * us * 1e-6,
-            n as f64 * us * 1e-6,
-            100.0 * n as f64 * us * 1e-6 / new_work
-        );
-    }
-    println!(
-        "total                               {:>13}  {:>13}  {old_work:>12.2}  {new_work:>12.2}",
-        old_steps.total_steps(),
-        new_steps.total_steps()
-    );
-    println!(
-        "  (us per sub-step: batting bench just before, serial, tabulated and detached runs pooled; \
-         episodes simulated again on the new path: {})",
-        new.tally.simulated_again
-    );
-    println!("  physics work new / old = {:.3}", new_work / old_work);
-    for (name, run, w) in [("old", &old, old_work), ("new", &new, new_work)] {
-        let wall = run.wall.as_secs_f64();
-        let floor = w / cores as f64;
-        println!(
-            "  {name}: {wall:.3} s wall; floor = work / {cores} cores = {floor:.3} s; wall / floor = {:.3}",
-            wall / floor
-        );
-    }
-    println!("  wall new / old = {:.3}", new.wall.as_secs_f64() / old.wall.as_secs_f64());
-    println!("  rows bit-identical on both paths: {}", if identical { "yes" } else { "NO" });
-    Ok(())
 }
