@@ -82,7 +82,8 @@ fn main() {
     for strategy in [Strategy::Fixed(2), Strategy::Active] {
         let mut finals = Vec::new();
         for trial in 0..trials {
-            let (mut env, mut test_env) = (Grid::new(), Grid::new());
+            let mut env = Grid::new();
+            let test = TestEpisodes { episodes: 50, steps: 8, gamma: params.fit.gamma };
             let mut last = 0.0;
             let records = run_trial(
                 &mut env,
@@ -92,11 +93,9 @@ fn main() {
                 strategy,
                 7,
                 trial,
-                |rec, pi| {
-                    // Every strategy of a trial tests on the same stream (common random numbers).
-                    let mut rng = trial_stream(7, trial, Purpose::Test, rec.iteration as u64);
-                    last = measure(&mut test_env, pi, 50, 8, params.fit.gamma, &mut rng).mean_discounted;
-                },
+                // Each iteration's policy, tested on the training environment itself; every strategy
+                // of a trial is tested on the same stream (common random numbers).
+                |rec, env| last = test.measure(env, &rec.policy, 7, trial, rec.iteration).mean_discounted,
             )
             .expect("the parameters are valid");
             assert_eq!(records.len(), params.iterations + 1);

@@ -15,7 +15,7 @@ pub use crate::learning::basis::{Basis, GaussianBasis, TabularBasis};
 pub use crate::learning::environment::{Environment, State, Step};
 pub use crate::learning::evaluation::{Estimator, FitParams, Nu};
 pub use crate::learning::iteration::{run_trial, ApiParams, Improvement, IterationRecord, JMode, Strategy};
-pub use crate::learning::performance::{measure, Performance};
+pub use crate::learning::performance::{measure, Performance, TestEpisodes};
 pub use crate::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
 pub use crate::learning::rng::{episode_stream, stream, trial_stream, Purpose, Stream};
 pub use rand::Rng;

@@ -35,14 +35,12 @@ fn chain_params() -> ApiParams {
 fn first_fit(strategy: Strategy, initial: &Policy<ChainState>) -> (Vec<f64>, Option<usize>) {
     let mut env = ChainWalk::new(Arc::new(ChainModel::paper()));
     let basis: Arc<dyn Basis<ChainState>> = Arc::new(ChainBasis::paper());
-    let mut out = (Vec::new(), None);
-    run_trial(&mut env, basis, initial.clone(), &chain_params(), strategy, 5, 3, |rec, pi| {
-        if let (1, Policy::EpsilonGreedy { greedy: Greedy::Linear(q), .. }) = (rec.iteration, pi) {
-            out = (q.theta.clone(), rec.chosen);
-        }
-    })
-    .expect("valid parameters");
-    out
+    let records = run_trial(&mut env, basis, initial.clone(), &chain_params(), strategy, 5, 3, |_, _| {})
+        .expect("valid parameters");
+    match &records[1].policy {
+        Policy::EpsilonGreedy { greedy: Greedy::Linear(q), .. } => (q.theta.clone(), records[1].chosen),
+        other => panic!("iteration 1 gives an ε-greedy policy on Q̂, not {other:?}"),
+    }
 }
 
 fn chain_initial() -> Policy<ChainState> {

@@ -16,9 +16,8 @@ use crate::learning::basis::Basis;
 use crate::learning::environment::Environment;
 use crate::learning::iteration::{run_trial, ApiParams, Strategy};
 use crate::learning::least_squares::Solver;
-use crate::learning::performance::{measure, Performance};
+use crate::learning::performance::{Performance, TestEpisodes};
 use crate::learning::policy::Policy;
-use crate::learning::rng::{trial_stream, Purpose};
 use crate::report::progress::Progress;
 
 /// A shard `index` of `count` (1-based index, as `--shard I/N` spells it).
@@ -238,13 +237,16 @@ where
         strategy,
         seed,
         trial as u64,
-        |rec, pi| {
-            let mut rng = trial_stream(seed, trial as u64, Purpose::Test, rec.iteration as u64);
-            let rollout = measurement.rollout.as_ref().map(|f| f(pi));
-            let tested = measurement.test_policy.as_ref().map(|f| f(pi));
-            let pi = tested.as_ref().unwrap_or(pi);
-            let perf =
-                measure(&mut test_env, pi, measurement.episodes, measurement.steps, point.params.fit.gamma, &mut rng);
+        |rec, _| {
+            let rollout = measurement.rollout.as_ref().map(|f| f(&rec.policy));
+            let tested = measurement.test_policy.as_ref().map(|f| f(&rec.policy));
+            let pi = tested.as_ref().unwrap_or(&rec.policy);
+            let test = TestEpisodes {
+                episodes: measurement.episodes,
+                steps: measurement.steps,
+                gamma: point.params.fit.gamma,
+            };
+            let perf = test.measure(&mut test_env, pi, seed, trial as u64, rec.iteration);
             rows.push(TrialRow {
                 point: p,
                 trial,

@@ -179,11 +179,14 @@ impl ApiParams {
     }
 }
 
-/// What one iteration did, for observers (progress, result rows).
+/// What one iteration did and the policy it produced, for observers (progress, result rows) and
+/// as [`run_trial`]'s result.
 #[derive(Clone, Debug)]
-pub struct IterationRecord {
+pub struct IterationRecord<S> {
     /// l (0 is the initial policy, before any data).
     pub iteration: usize,
+    /// π_{l+1}, the policy this iteration produced (iteration 0: the initial policy).
+    pub policy: Policy<S>,
     /// The candidate that collected this iteration's rewarded set (0-based); `None` at iteration 0
     /// and when the evaluation policy itself sampled (`on-policy`).
     pub chosen: Option<usize>,
@@ -270,8 +273,11 @@ pub fn argmin_lowest(values: &[f64]) -> usize {
 }
 
 /// One trial of (active) sample-reuse policy iteration (docs/method.md §1.7). `observe` sees every
-/// iteration's record and the policy it produced (iteration 0: the initial policy); the records
-/// are also returned, one per iteration from 0 to L. Parameters are checked first
+/// iteration's record, with the policy it produced (iteration 0: the initial policy), and the
+/// environment itself, so that it can measure the policy there
+/// ([`TestEpisodes::measure`](super::performance::TestEpisodes::measure)); the records are also
+/// returned, one per iteration from 0 to L. Test episodes an observer runs on `env` count in later
+/// records' `physics_steps`; nothing else of the trial depends on them. Parameters are checked first
 /// ([`ApiParams::check`]; a fixed strategy must name a candidate), so bad ones come back as an
 /// [`InvalidParameter`] before anything runs. All random numbers come from streams of
 /// (`master`, `trial`, purpose), so every strategy of a trial shares them (common random numbers).
@@ -281,6 +287,7 @@ pub fn argmin_lowest(values: &[f64]) -> usize {
 /// use activepi::environments::chain_walk::{ChainModel, ChainWalk, LEFT, RIGHT};
 /// use activepi::learning::basis::TabularBasis;
 /// use activepi::learning::iteration::{run_trial, ApiParams, Strategy};
+/// use activepi::learning::performance::TestEpisodes;
 /// use activepi::learning::policy::{CandidateSpec, Policy};
 ///
 /// let mut env = ChainWalk::new(Arc::new(ChainModel::paper()));
@@ -291,8 +298,13 @@ pub fn argmin_lowest(values: &[f64]) -> usize {
 /// let params = ApiParams { iterations: 2, ..ApiParams::paper(candidates) };
 /// let uniform = Policy::Uniform { num_actions: 2 };
 /// let basis = Arc::new(TabularBasis::new(10, 2));
-/// let records = run_trial(&mut env, basis.clone(), uniform.clone(), &params, Strategy::Active, 1, 0, |_, _| {}).unwrap();
-/// assert_eq!(records.len(), 3);
+/// let test = TestEpisodes { episodes: 20, steps: 20, gamma: params.fit.gamma };
+/// let mut returns = Vec::new();
+/// let records = run_trial(&mut env, basis.clone(), uniform.clone(), &params, Strategy::Active, 1, 0, |rec, env| {
+///     returns.push(test.measure(env, &rec.policy, 1, 0, rec.iteration).mean_discounted);
+/// })
+/// .unwrap();
+/// assert_eq!((records.len(), returns.len()), (3, 3));
 /// assert_eq!(records[2].reward_samples, 2 * 5 * 5);
 /// assert!(records[1].chosen.is_some() && records[1].criterion.len() == 2);
 /// // A fixed strategy must name one of the candidates: k=3 of two is refused, not a panic.
@@ -308,8 +320,8 @@ pub fn run_trial<E: Environment>(
     strategy: Strategy,
     master: u64,
     trial: u64,
-    mut observe: impl FnMut(&IterationRecord, &Policy<E::State>),
-) -> Result<Vec<IterationRecord>, InvalidParameter>
+    mut observe: impl FnMut(&IterationRecord<E::State>, &mut E),
+) -> Result<Vec<IterationRecord<E::State>>, InvalidParameter>
 where
     E::State: 'static,
 {
@@ -325,6 +337,7 @@ where
     let mut stored: Vec<Dataset<E::State>> = Vec::new();
     let mut record = IterationRecord {
         iteration: 0,
+        policy: pi.clone(),
         chosen: None,
         criterion: Vec::new(),
         solver: None,
@@ -333,7 +346,7 @@ where
         transitions: 0,
         physics_steps: env.physics_steps(),
     };
-    observe(&record, &pi);
+    observe(&record, env);
     let mut records = vec![record.clone()];
     for l in 1..=params.iterations {
         let candidates: Vec<Policy<E::State>> = params.candidates.iter().map(|c| pi.candidate(c)).collect();
@@ -369,7 +382,8 @@ where
         record.physics_steps = env.physics_steps();
         let q = LinearQ { theta: fit.theta, basis: Arc::clone(&basis) };
         pi = params.improvement.improve(q, l, env.num_actions());
-        observe(&record, &pi);
+        record.policy = pi.clone();
+        observe(&record, env);
         records.push(record.clone());
     }
     Ok(records)

@@ -5,6 +5,7 @@ use rand::Rng;
 use super::dataset::run_episode;
 use super::environment::Environment;
 use super::policy::Policy;
+use super::rng::{trial_stream, Purpose};
 
 /// Returns of `episodes` test episodes of `steps` steps following a policy.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -43,4 +44,32 @@ pub fn measure<E: Environment>(
         }
     }
     Performance { mean_discounted: total_discounted / episodes as f64, total, total_discounted, scoring_episodes }
+}
+
+/// The test measurement of one iteration: `episodes` × `steps` rewarded episodes, discounted by
+/// `gamma`, drawn from the iteration's test stream (master, trial, [`Purpose::Test`], l), so
+/// every strategy of a trial is tested on the same numbers (docs/choices.md §4, "Determinism").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TestEpisodes {
+    /// Test episodes per measurement.
+    pub episodes: usize,
+    /// Steps per test episode.
+    pub steps: usize,
+    /// γ of the discounted totals.
+    pub gamma: f64,
+}
+
+impl TestEpisodes {
+    /// Measures `pi` on `env` for iteration `iteration` of trial `trial` of run `master`.
+    pub fn measure<E: Environment>(
+        &self,
+        env: &mut E,
+        pi: &Policy<E::State>,
+        master: u64,
+        trial: u64,
+        iteration: usize,
+    ) -> Performance {
+        let mut rng = trial_stream(master, trial, Purpose::Test, iteration as u64);
+        measure(env, pi, self.episodes, self.steps, self.gamma, &mut rng)
+    }
 }
