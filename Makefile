@@ -4,7 +4,7 @@ DEBIAN_PACKAGES := libode-dev libclang-dev pkg-config libfontconfig1-dev libfree
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/activepi
 
-.PHONY: deps build run test lint slurm-test bench results study
+.PHONY: deps build run test lint core slurm-test bench results study
 
 ## deps: install the Debian packages the build needs, only when some are missing
 deps:
@@ -22,8 +22,8 @@ build: deps
 run: build
 	$(BIN) batting fig6 --out results/batting-fig6 --force
 
-## test: the whole test suite: lints, unit, property, CLI and regression tests, doctests, the examples
-test: deps lint
+## test: the whole test suite: lints, the learning core alone, unit, property, CLI and regression tests, doctests, the examples
+test: deps lint core
 	cargo test --locked
 	cargo run --locked --example custom_mdp
 	cargo run --locked --example replay_swing
@@ -33,6 +33,14 @@ lint: deps
 	cargo fmt --check
 	cargo clippy --all-targets --locked -- -D warnings
 	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --locked
+
+## core: the learning core as a library user with `default-features = false` builds it (no ODE,
+## bindgen, clap or plotters): linted, unit- and doc-tested, and running the custom-MDP example
+core:
+	cargo clippy --lib --locked --no-default-features -- -D warnings
+	cargo test --lib --locked --no-default-features
+	cargo test --doc --locked --no-default-features
+	cargo run --locked --no-default-features --example custom_mdp
 
 ## slurm-test: the README's Slurm recipe (job array, SIGKILL, requeue with --resume, merge) on a one-node cluster started here
 slurm-test: deps

@@ -2,20 +2,30 @@
 //!
 //! The ladder: `ODE_INCLUDE_DIR` and `ODE_LIB_DIR` together override the search (required, and the
 //! only way, when `ODE_NO_PKG_CONFIG` is set) → pkg-config probe (ODE ≥ 0.16, double precision)
-//! → one clear line naming the Debian packages to install.
+//! → one clear line naming the Debian packages to install. Without the `physics` feature there is
+//! nothing to find: the learning core needs no system package.
 
-use std::env;
-use std::path::PathBuf;
+#[cfg(feature = "physics")]
+use std::{env, path::PathBuf};
 
+#[cfg(feature = "physics")]
 const INSTALL_HINT: &str =
     "install the Debian packages with `apt-get install -y libode-dev libclang-dev pkg-config libfontconfig1-dev libfreetype-dev` (or run `make deps`)";
 
+#[cfg(feature = "physics")]
 fn fail(what: &str) -> ! {
     eprintln!("error: {what}; {INSTALL_HINT}");
     panic!("{what}; {INSTALL_HINT}");
 }
 
 fn main() {
+    #[cfg(feature = "physics")]
+    bind_ode();
+}
+
+/// Finds ODE, links it and writes its bindings to `OUT_DIR/ode_bindings.rs`.
+#[cfg(feature = "physics")]
+fn bind_ode() {
     println!("cargo:rerun-if-changed=ode-wrapper/wrapper.h");
     println!("cargo:rerun-if-env-changed=ODE_INCLUDE_DIR");
     println!("cargo:rerun-if-env-changed=ODE_LIB_DIR");

@@ -47,7 +47,8 @@ pub fn layered<'de, D: Deserializer<'de>, T: Layered>(deserializer: D) -> Result
     T::from_table(toml::Table::deserialize(deserializer)?).map_err(D::Error::custom)
 }
 
-#[cfg(test)]
+// These tests read Figure 6 configurations and stored batting rows.
+#[cfg(all(test, feature = "physics"))]
 mod tests {
     use super::*;
     use crate::experiments::batting_fig6::Fig6Config;

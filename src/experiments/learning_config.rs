@@ -1,7 +1,7 @@
 //! The learning parameters every experiment shares (docs/choices.md §4.1), defined once: each is a
 //! field of [`LearningConfig`] (or [`IterationConfig`] for the experiments that iterate), a key of
 //! the experiment's `config.toml` at its top level, a dotted `--set` key, and a command-line flag of
-//! [`LearningFlags`] (or [`IterationFlags`]) that overrides the file. The experiments embed these
+//! `LearningFlags` (or `IterationFlags`, with the `cli` feature) that overrides the file. The experiments embed these
 //! structs with `#[serde(flatten)]` and give them their own defaults; [`super::config_file`]
 //! reads a file over those defaults and refuses unknown keys.
 

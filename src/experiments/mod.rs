@@ -2,15 +2,20 @@
 //! and 4 (active policy iteration), docs/chain-walk.md §2.
 
 pub mod api_runner;
+#[cfg(feature = "physics")]
 pub mod batting_basis;
+#[cfg(feature = "physics")]
 pub mod batting_bench;
+#[cfg(feature = "physics")]
 pub mod batting_fig6;
+#[cfg(feature = "physics")]
 pub mod batting_sweep;
 pub mod chain_fig23;
 pub mod chain_fig4;
 pub mod config_file;
 pub mod curves;
 pub mod learning_config;
+#[cfg(feature = "physics")]
 pub mod regression;
 pub mod trial_files;
 pub mod validate;

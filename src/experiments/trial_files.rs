@@ -240,7 +240,8 @@ impl PolicyRow {
     }
 }
 
-#[cfg(test)]
+// These tests read Figure 6 configurations and stored batting rows.
+#[cfg(all(test, feature = "physics"))]
 mod tests {
     use super::*;
     use crate::experiments::batting_fig6::METRICS;

@@ -12,6 +12,7 @@ pub enum ConfigError {
     #[error(transparent)]
     Parameter(#[from] InvalidParameter),
     /// A scene parameter (docs/batting-scene.md §3.1).
+    #[cfg(feature = "physics")]
     #[error(transparent)]
     Scene(#[from] crate::physics::scene_config::SceneError),
 }

@@ -6,5 +6,8 @@ pub mod compare;
 pub mod files;
 pub mod plot;
 pub mod progress;
+#[cfg(feature = "plots")]
+pub mod render;
 pub mod stats;
+#[cfg(feature = "physics")]
 pub mod swing;
