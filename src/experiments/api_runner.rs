@@ -422,6 +422,7 @@ pub fn single_point_output(
 ) -> super::RunOutput {
     let curves = point_curves(rows, 0, names);
     let labels: Vec<String> = strategies.iter().map(Strategy::label).collect();
+    let series: Vec<(String, bool)> = strategies.iter().map(|s| (s.label(), s.is_fixed())).collect();
     let last = rows.iter().map(|r| r.iteration).max().unwrap_or(0);
     let final_means: serde_json::Map<String, serde_json::Value> = labels
         .iter()
@@ -433,7 +434,7 @@ pub fn single_point_output(
     let mut panels: Vec<_> = figure
         .panels
         .iter()
-        .map(|(metric, title, y)| curves.panel(title, "iteration", y, metric, &labels, false))
+        .map(|(metric, title, y)| curves.panel(title, "iteration", y, metric, &series, false))
         .collect();
     if let Some(first) = panels.first_mut() {
         first.references = figure.references.clone();

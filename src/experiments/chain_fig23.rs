@@ -220,7 +220,7 @@ pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
     let panels = |metric: &str, label: &str| -> Vec<crate::report::plot::Panel> {
         cfg.base_policies
             .iter()
-            .map(|b| curves.panel(&format!("'{b}'"), "sampling policy k", label, metric, std::slice::from_ref(b), true))
+            .map(|b| curves.panel(&format!("'{b}'"), "sampling policy k", label, metric, &[(b.clone(), false)], true))
             .collect()
     };
 

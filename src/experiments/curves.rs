@@ -51,21 +51,21 @@ impl Curves {
         t
     }
 
-    /// A plot panel of `metric` against x, one line per series in `series`; error bars are the
-    /// standard deviation (`std = true`, the paper's Figures 2–3) or the standard error. Fixed
-    /// strategies (`k=…`) are dashed, as the paper draws them.
+    /// A plot panel of `metric` against x, one line per series in `series` (name, drawn dashed:
+    /// the paper dashes its fixed strategies); error bars are the standard deviation
+    /// (`std = true`, the paper's Figures 2–3) or the standard error.
     pub fn panel(
         &self,
         title: &str,
         x_label: &str,
         y_label: &str,
         metric: &str,
-        series: &[String],
+        series: &[(String, bool)],
         std: bool,
     ) -> Panel {
         let lines = series
             .iter()
-            .map(|name| {
+            .map(|(name, dashed)| {
                 let points = self
                     .order
                     .iter()
@@ -75,7 +75,7 @@ impl Curves {
                         (k.1 as f64, s.mean, if std { s.std } else { s.se })
                     })
                     .collect();
-                Line { label: name.clone(), points, dashed: name.starts_with("k=") }
+                Line { label: name.clone(), points, dashed: *dashed }
             })
             .collect();
         Panel { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), lines, references: Vec::new() }
