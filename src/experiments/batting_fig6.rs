@@ -24,7 +24,6 @@ use crate::environments::batting::{
     ceiling, zero_noise_rollout, Batting, BattingState, Rollout, EPISODE_STEPS, NUM_ACTIONS,
 };
 use crate::learning::basis::Basis;
-use crate::learning::evaluation::{Estimator, Nu};
 use crate::learning::iteration::{ApiParams, Improvement, JMode, Strategy};
 use crate::learning::performance::measure;
 use crate::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
@@ -82,15 +81,11 @@ impl Default for Fig6Config {
     fn default() -> Self {
         Self {
             learning: LearningConfig {
-                seed: 1,
                 trials: 100,
                 episodes: 20,
                 steps: EPISODE_STEPS,
                 gamma: 0.95,
-                ridge: 1e-3,
-                criterion_repeats: 5,
-                nu: Nu::Fixed(1.0),
-                estimator: Estimator::Bellman,
+                ..LearningConfig::paper()
             },
             iteration: IterationConfig { iterations: 4, j_mode: JMode::Cumulative },
             improvement: Improvement::EpsilonGreedy { offset: 1 },

@@ -18,7 +18,7 @@ use crate::environments::chain_walk::{
     RIGHT,
 };
 use crate::learning::dataset::collect;
-use crate::learning::evaluation::{evaluate_policy, Estimator, Nu};
+use crate::learning::evaluation::evaluate_policy;
 use crate::learning::iteration::{argmin_lowest, mean_criterion, ApiParams, Improvement, JMode};
 use crate::learning::least_squares::Solver;
 use crate::learning::policy::{CandidateSpec, Greedy, Policy};
@@ -64,17 +64,7 @@ pub fn table1() -> Vec<CandidateSpec> {
 impl Default for Fig23Config {
     fn default() -> Self {
         Self {
-            learning: LearningConfig {
-                seed: 1,
-                trials: 100,
-                episodes: 10,
-                steps: 5,
-                gamma: 0.9,
-                ridge: 1e-3,
-                criterion_repeats: 5,
-                nu: Nu::Fixed(1.0),
-                estimator: Estimator::Bellman,
-            },
+            learning: LearningConfig { trials: 100, episodes: 10, ..LearningConfig::paper() },
             base_policies: ["RRRRRLLLLL", "RRRLLLRRRR", "LLLLLRRRRR"].map(String::from).to_vec(),
             evaluation_epsilon: 0.1,
             candidates: table1(),

@@ -13,7 +13,6 @@ use super::learning_config::{IterationConfig, LearningConfig};
 use super::validate::{self, InvalidParameter};
 use super::RunOutput;
 use crate::environments::chain_walk::{ChainBasis, ChainModel, ChainWalk, FailedMove, LEFT, NUM_ACTIONS, RIGHT};
-use crate::learning::evaluation::{Estimator, Nu};
 use crate::learning::iteration::{ApiParams, Improvement, JMode, Strategy};
 use crate::learning::policy::{CandidateSpec, Policy};
 use crate::report::progress::Progress;
@@ -45,17 +44,7 @@ pub struct Fig4Config {
 impl Default for Fig4Config {
     fn default() -> Self {
         Self {
-            learning: LearningConfig {
-                seed: 1,
-                trials: 150,
-                episodes: 5,
-                steps: 5,
-                gamma: 0.9,
-                ridge: 1e-3,
-                criterion_repeats: 5,
-                nu: Nu::Fixed(1.0),
-                estimator: Estimator::Bellman,
-            },
+            learning: LearningConfig::paper(),
             iteration: IterationConfig { iterations: 5, j_mode: JMode::Cumulative },
             improvement: Improvement::EpsilonGreedy { offset: 0 },
             candidates: vec![

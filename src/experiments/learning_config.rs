@@ -51,7 +51,8 @@ macro_rules! config_with_flags {
 
 config_with_flags! {
     /// The parameters of sample collection and of the fit, shared by every experiment
-    /// (docs/method.md §1.4–§1.7). There is no `Default`: each experiment states its own values.
+    /// (docs/method.md §1.4–§1.7). Each experiment starts from [`LearningConfig::paper`] and
+    /// states what differs.
     pub struct LearningConfig, flags LearningFlags {
         /// Master seed.
         #[arg(long, allow_negative_numbers = true)]
@@ -97,6 +98,24 @@ config_with_flags! {
 }
 
 impl LearningConfig {
+    /// The paper's chain-walk values (docs/chain-walk.md §2.2, as [`ApiParams::paper`]): seed 1,
+    /// 150 trials, M = N = 5, γ = 0.9, λ = 1e-3, R_J = 5, ν = 1 and the Bellman-residual
+    /// estimator. Each experiment changes what differs with struct update syntax, so a new field
+    /// gets its default here, once.
+    pub fn paper() -> Self {
+        LearningConfig {
+            seed: 1,
+            trials: 150,
+            episodes: 5,
+            steps: 5,
+            gamma: 0.9,
+            ridge: 1e-3,
+            criterion_repeats: 5,
+            nu: Nu::Fixed(1.0),
+            estimator: Estimator::Bellman,
+        }
+    }
+
     /// The fit's parameters.
     pub fn fit(&self) -> FitParams {
         FitParams { gamma: self.gamma, ridge: self.ridge, nu: self.nu, estimator: self.estimator }
