@@ -96,7 +96,7 @@ fn with_huge_data_and_zero_ridge_theta_approaches_the_weighted_projection_of_the
     let pi = base_policy("RRRLLLRRRR", 0.1);
     let cand = pi.candidate(&CandidateSpec { epsilon: 0.4, alpha: Some(RIGHT), mu: 0.2 });
     let data = collect(&mut env(), &cand, 40_000, 5, true, &mut stream(11, &[1]));
-    let params = FitParams { gamma: GAMMA, ridge: 0.0, nu: Nu::Fixed(1.0), estimator: Estimator::Bellman };
+    let params = FitParams { ridge: 0.0, ..FitParams::paper(GAMMA) };
     let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params);
     let (theta_star, _) = model.projection(&basis, &pi, GAMMA, 5);
     // Compare the fitted and exact Q̂-residual functions θᵀψ on every (s, a) (θ itself is poorly
@@ -167,12 +167,7 @@ fn iwcv_reports_a_grid_value_off_policy() {
     let cand = pi.candidate(&CandidateSpec { epsilon: 0.9, alpha: Some(LEFT), mu: 0.5 });
     let data = collect(&mut env(), &cand, 10, 5, true, &mut stream(13, &[2]));
     let basis = ChainBasis::paper();
-    let params = FitParams {
-        gamma: GAMMA,
-        ridge: 1e-3,
-        nu: Nu::Iwcv(activepi::learning::evaluation::IwcvTag::Iwcv),
-        estimator: Estimator::Bellman,
-    };
+    let params = FitParams { nu: Nu::Iwcv(activepi::learning::evaluation::IwcvTag::Iwcv), ..FitParams::paper(GAMMA) };
     let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params);
     assert!((0..=10).any(|i| (evaluation.nu - i as f64 / 10.0).abs() < 1e-12), "nu = {}", evaluation.nu);
 }
@@ -183,7 +178,7 @@ fn lstd_q_with_huge_on_policy_data_approaches_the_exact_fixed_point() {
     let basis = ChainBasis::paper();
     let pi = base_policy("RRRRRRLLLL", 0.2);
     let data = collect(&mut env(), &pi, 40_000, 5, true, &mut stream(17, &[1]));
-    let params = FitParams { gamma: GAMMA, ridge: 0.0, nu: Nu::Fixed(1.0), estimator: Estimator::LstdQ };
+    let params = FitParams { ridge: 0.0, estimator: Estimator::LstdQ, ..FitParams::paper(GAMMA) };
     let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params);
     // Exact LSTD-Q fixed point: Σ d φ (φ − γ E φ')ᵀ θ = Σ d φ R̄.
     let d = model.mean_visitation(&pi, 5);

@@ -21,7 +21,7 @@ fn chain_params() -> ApiParams {
         steps: 5,
         criterion_repeats: 2,
         j_mode: JMode::Cumulative,
-        fit: FitParams { gamma: 0.9, ridge: 1e-3, nu: Nu::Fixed(1.0), estimator: Estimator::Bellman },
+        fit: FitParams::paper(0.9),
         candidates: vec![
             CandidateSpec { epsilon: 0.4, alpha: Some(1), mu: 0.8 },
             CandidateSpec { epsilon: 0.4, alpha: Some(0), mu: 0.8 },
