@@ -102,6 +102,14 @@ pub fn get<T: Serialize>(config: &T, key: &str) -> Option<f64> {
 /// `config` with the number at `key` (canonical spelling) replaced by `text`: an integer for an
 /// integer value, a finite number for a real one. Ranges are the configuration's own
 /// `validate`'s business.
+///
+/// ```
+/// use activepi::experiments::chain_fig4::Fig4Config;
+/// let cfg = activepi::keys::set(&Fig4Config::default(), "candidates.2.mu", "0.3").unwrap();
+/// assert_eq!(cfg.candidates[1].mu, 0.3);
+/// assert_eq!(activepi::keys::get(&cfg, "episodes"), Some(5.0));
+/// assert!(activepi::keys::set(&cfg, "episodes", "2.5").is_err());
+/// ```
 pub fn set<T: Serialize + DeserializeOwned>(config: &T, key: &str, text: &str) -> Result<T, KeyError> {
     let mut root = tree(config);
     let unknown = || KeyError::Unknown { key: key.to_string(), valid: numeric_keys(config).join(", ") };

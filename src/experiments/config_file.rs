@@ -12,6 +12,15 @@ use serde::{Deserialize, Deserializer, Serialize};
 
 /// A configuration read over its defaults: `Self::default()` serialised to TOML gives the known
 /// keys and the value of every key the file leaves out.
+///
+/// ```
+/// use activepi::experiments::chain_fig4::Fig4Config;
+/// use activepi::experiments::config_file::Layered;
+/// let cfg = Fig4Config::from_toml("gamma = 0.8\niterations = 3\n").unwrap();
+/// assert_eq!((cfg.learning.gamma, cfg.iteration.iterations), (0.8, 3));
+/// assert_eq!(cfg.learning.episodes, Fig4Config::default().learning.episodes);
+/// assert!(Fig4Config::from_toml("gama = 0.8\n").unwrap_err().starts_with("unknown field `gama`"));
+/// ```
 pub trait Layered: Serialize + DeserializeOwned + Default {
     /// The configuration `table` describes over [`Default::default`].
     fn from_table(table: toml::Table) -> Result<Self, String> {

@@ -69,6 +69,15 @@ impl Improvement {
 
 /// A sampling strategy: active learning, a fixed candidate (docs/method.md §1.7), or one of the passive
 /// baselines of docs/batting-scene.md §3.2. Written as `AL`, `k=<1-based index>`, `on-policy` and `random`.
+///
+/// ```
+/// use activepi::learning::iteration::Strategy;
+/// // Labels agree with indices: candidate 0 is written k=1.
+/// assert_eq!(Strategy::Fixed(0).to_string(), "k=1");
+/// assert_eq!("k=2".parse::<Strategy>(), Ok(Strategy::Fixed(1)));
+/// assert_eq!(Strategy::paper(2), ["k=1", "k=2", "AL"].map(|s| s.parse().unwrap()));
+/// assert!("k=0".parse::<Strategy>().is_err());
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(try_from = "String", into = "String")]
 pub enum Strategy {
