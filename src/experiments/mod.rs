@@ -62,3 +62,18 @@ pub struct RunOutput {
     /// Experiment-specific summary fields.
     pub summary: serde_json::Value,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Experiment;
+
+    #[test]
+    fn an_experiment_is_written_by_its_name_in_manifests() {
+        use Experiment::*;
+        for e in [ChainFig23, ChainFig4, BattingFig6, BattingSweep] {
+            assert_eq!(serde_json::to_value(e).unwrap(), serde_json::json!(e.name()));
+            assert_eq!(serde_json::from_value::<Experiment>(serde_json::json!(e.name())).unwrap(), e);
+        }
+        assert!(serde_json::from_value::<Experiment>(serde_json::json!("chain-fig5")).is_err());
+    }
+}

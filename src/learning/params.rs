@@ -170,5 +170,5 @@ pub fn strategies(param: &str, list: &[Strategy], candidates: usize) -> Result<(
 /// Parses a unit variant by the name configuration files give it (its serde name), so that flags
 /// and files spell every label one way: `"lstd-q"` → [`Estimator::LstdQ`](super::evaluation::Estimator).
 pub fn parse_variant<T: DeserializeOwned>(s: &str) -> Result<T, String> {
-    T::deserialize(IntoDeserializer::<ValueError>::into_deserializer(s.trim())).map_err(|e| format!("`{s}`: {e}"))
+    T::deserialize(IntoDeserializer::<ValueError>::into_deserializer(s.trim())).map_err(|e| e.to_string())
 }
