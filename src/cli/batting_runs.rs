@@ -1,7 +1,6 @@
 //! `activepi batting fig6` and `activepi batting sweep` (docs/batting-scene.md §3), with `--shard I/N`
 //! for splitting a run over machines and `activepi merge` to put the shards back together.
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
@@ -138,7 +137,7 @@ fn run_batting<C: serde::Serialize>(
     rows: impl FnOnce(Shard, &dyn JobStore, &Progress) -> Result<Vec<TrialRow>, String> + Send,
     output: impl FnOnce(&[TrialRow]) -> RunOutput + Send,
 ) -> Result<(), CliError> {
-    let out = common.run.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/{}", plan.experiment)));
+    let out = common.run.out_dir(plan.experiment);
     let shard = common.shard.unwrap_or(Shard::ALL);
     let jobs = shard_jobs(&plan.strategies, plan.trials, shard);
     let info = RunInfo {

@@ -1,6 +1,5 @@
 //! `activepi chain fig23` and `activepi chain fig4`: the chain-walk reproduction (docs/chain-walk.md §2).
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::{Args, Subcommand};
@@ -50,7 +49,7 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
             let mut cfg: chain_fig23::Fig23Config = load(&args.run)?;
             args.flags.apply(&mut cfg.learning);
             cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
-            let out = args.run.out.clone().unwrap_or_else(|| PathBuf::from("results/chain-fig23"));
+            let out = args.run.out_dir(Experiment::ChainFig23);
             let info = RunInfo {
                 experiment: Experiment::ChainFig23,
                 seed: cfg.learning.seed,
@@ -70,7 +69,7 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
             args.flags.apply(&mut cfg.learning);
             args.iteration.apply(&mut cfg.iteration);
             cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
-            let out = args.run.out.clone().unwrap_or_else(|| PathBuf::from("results/chain-fig4"));
+            let out = args.run.out_dir(Experiment::ChainFig4);
             let info = RunInfo {
                 experiment: Experiment::ChainFig4,
                 seed: cfg.learning.seed,

@@ -39,6 +39,13 @@ pub struct RunOptions {
     pub force: bool,
 }
 
+impl RunOptions {
+    /// `--out`, or `results/<experiment>`.
+    pub fn out_dir(&self, experiment: Experiment) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| Path::new("results").join(experiment.name()))
+    }
+}
+
 /// Parses `--threads`: an integer in 1..=1024.
 pub fn parse_threads(s: &str) -> Result<u64, String> {
     if s.trim().is_empty() {
