@@ -8,7 +8,7 @@ use super::flags::load;
 use super::output::{RunDir, RunInfo, RunOptions};
 use super::CliError;
 use crate::experiments::learning_config::{IterationFlags, LearningFlags};
-use crate::experiments::{chain_fig23, chain_fig4, Experiment};
+use crate::experiments::{chain_fig23, chain_fig4, Experiment, RunOutput};
 use crate::report::progress::Progress;
 
 /// The chain-walk experiments.
@@ -49,39 +49,34 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
             let mut cfg: chain_fig23::Fig23Config = load(&args.run)?;
             args.flags.apply(&mut cfg.learning);
             cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
-            let out = args.run.out_dir(Experiment::ChainFig23);
-            let info = RunInfo {
-                experiment: Experiment::ChainFig23,
-                seed: cfg.learning.seed,
-                threads: args.run.thread_count(),
-                started,
-                quiet: args.run.quiet,
-            };
-            let dir = RunDir::fresh(&out, &info, &cfg, Vec::new(), args.run.force)?;
-            let progress =
-                Progress::new("chain fig23", (cfg.learning.trials * cfg.base_policies.len()) as u64, args.run.quiet);
-            let output = args.run.in_pool(|| chain_fig23::run(&cfg, &progress))?;
-            progress.finish();
-            dir.finish(&info, &output.files, Some(&output.summary))
+            let jobs = cfg.learning.trials * cfg.base_policies.len();
+            run_into_dir(Experiment::ChainFig23, &args.run, started, &cfg, cfg.learning.seed, jobs, chain_fig23::run)
         }
         ChainCommand::Fig4(args) => {
             let mut cfg: chain_fig4::Fig4Config = load(&args.run)?;
             args.flags.apply(&mut cfg.learning);
             args.iteration.apply(&mut cfg.iteration);
             cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
-            let out = args.run.out_dir(Experiment::ChainFig4);
-            let info = RunInfo {
-                experiment: Experiment::ChainFig4,
-                seed: cfg.learning.seed,
-                threads: args.run.thread_count(),
-                started,
-                quiet: args.run.quiet,
-            };
-            let dir = RunDir::fresh(&out, &info, &cfg, Vec::new(), args.run.force)?;
-            let progress = Progress::new("chain fig4", cfg.learning.trials as u64, args.run.quiet);
-            let output = args.run.in_pool(|| chain_fig4::run(&cfg, &progress))?;
-            progress.finish();
-            dir.finish(&info, &output.files, Some(&output.summary))
+            let jobs = cfg.learning.trials;
+            run_into_dir(Experiment::ChainFig4, &args.run, started, &cfg, cfg.learning.seed, jobs, chain_fig4::run)
         }
     }
+}
+
+/// Runs a validated chain experiment (`jobs` progress units) and writes its result directory.
+fn run_into_dir<C: serde::Serialize + Sync>(
+    experiment: Experiment,
+    run: &RunOptions,
+    started: Instant,
+    cfg: &C,
+    seed: u64,
+    jobs: usize,
+    body: fn(&C, &Progress) -> RunOutput,
+) -> Result<(), CliError> {
+    let info = RunInfo { experiment, seed, threads: run.thread_count(), started, quiet: run.quiet };
+    let dir = RunDir::fresh(&run.out_dir(experiment), &info, cfg, Vec::new(), run.force)?;
+    let progress = Progress::new(experiment.name(), jobs as u64, run.quiet);
+    let output = run.in_pool(|| body(cfg, &progress))?;
+    progress.finish();
+    dir.finish(&info, &output.files, Some(&output.summary))
 }
