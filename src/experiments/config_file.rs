@@ -11,7 +11,8 @@ use serde::de::{DeserializeOwned, Error as _};
 use serde::{Deserialize, Deserializer, Serialize};
 
 /// A configuration read over its defaults: `Self::default()` serialised to TOML gives the known
-/// keys and the value of every key the file leaves out.
+/// keys and the value of every key the file leaves out. Every top-level field must therefore
+/// serialise (no `skip_serializing_if` at the top level), or its key would be refused.
 ///
 /// ```
 /// use activepi::experiments::chain_fig4::Fig4Config;
