@@ -5,8 +5,7 @@ use std::time::Instant;
 
 use clap::Args;
 
-use super::flags::load;
-use super::output::{read_config, Existing, JobFormat, RunDir, RunInfo, RunOptions};
+use super::output::{Existing, JobFormat, RunDir, RunInfo, RunOptions};
 use super::CliError;
 use crate::experiments::api_runner::{shard_jobs, JobStore, Shard, TrialRow};
 use crate::experiments::batting_fig6::{self, Fig6Config, TestPolicy};
@@ -169,7 +168,7 @@ fn run_batting<C: serde::Serialize>(
 pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     let started = Instant::now();
     let common = &args.common;
-    let base = resolve(load(&common.run)?, common);
+    let base = resolve(common.run.load_config()?, common);
     if super::batting::lists_keys(&args.set, || keys::numeric_keys(&base)) {
         return Ok(());
     }
@@ -196,10 +195,7 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
 pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
     let started = Instant::now();
     let common = &args.common;
-    let file: SweepConfig = match &common.run.config {
-        Some(path) => read_config(path)?,
-        None => SweepConfig::default(),
-    };
+    let file: SweepConfig = common.run.load_config()?;
     let base = resolve(file.base, common);
     if super::batting::lists_keys(&args.set, || keys::numeric_keys(&base)) {
         return Ok(());

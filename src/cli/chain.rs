@@ -4,7 +4,6 @@ use std::time::Instant;
 
 use clap::{Args, Subcommand};
 
-use super::flags::load;
 use super::output::{RunDir, RunInfo, RunOptions};
 use super::CliError;
 use crate::experiments::learning_config::{IterationFlags, LearningFlags};
@@ -46,14 +45,14 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
     let started = Instant::now();
     match command {
         ChainCommand::Fig23(args) => {
-            let mut cfg: chain_fig23::Fig23Config = load(&args.run)?;
+            let mut cfg: chain_fig23::Fig23Config = args.run.load_config()?;
             args.flags.apply(&mut cfg.learning);
             cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
             let jobs = cfg.learning.trials * cfg.base_policies.len();
             run_into_dir(Experiment::ChainFig23, &args.run, started, &cfg, cfg.learning.seed, jobs, chain_fig23::run)
         }
         ChainCommand::Fig4(args) => {
-            let mut cfg: chain_fig4::Fig4Config = load(&args.run)?;
+            let mut cfg: chain_fig4::Fig4Config = args.run.load_config()?;
             args.flags.apply(&mut cfg.learning);
             args.iteration.apply(&mut cfg.iteration);
             cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;

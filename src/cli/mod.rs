@@ -6,7 +6,6 @@ pub mod batting;
 pub mod batting_runs;
 pub mod bench;
 pub mod chain;
-pub mod flags;
 pub mod merge;
 pub mod output;
 pub mod regress;

@@ -40,6 +40,11 @@ pub struct RunOptions {
 }
 
 impl RunOptions {
+    /// The configuration file of `--config` read over `T`'s defaults, or the defaults.
+    pub fn load_config<T: Layered>(&self) -> Result<T, CliError> {
+        self.config.as_deref().map_or_else(|| Ok(T::default()), read_config)
+    }
+
     /// `--out`, or `results/<experiment>`.
     pub fn out_dir(&self, experiment: Experiment) -> PathBuf {
         self.out.clone().unwrap_or_else(|| Path::new("results").join(experiment.name()))

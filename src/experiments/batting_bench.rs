@@ -102,9 +102,7 @@ pub fn bench_fig6(cfg: &Fig6Config) -> Result<Fig6Bench, SceneError> {
     let report = bench(&cfg.scene, 2000, cfg.learning.steps)?;
     let mut cost = report.paths[1].serial.phases;
     cost += report.paths[2].serial.phases;
-    let [mut old, mut new] = run_both(cfg);
-    old.work = work(&old.tally.phases, &cost);
-    new.work = work(&new.tally.phases, &cost);
+    let [old, new] = run_both(cfg, &cost);
     let identical = row_bits(&old.rows) == row_bits(&new.rows);
     Ok(Fig6Bench { cost, old, new, identical })
 }
@@ -127,8 +125,9 @@ fn point(cfg: &Fig6Config, path: Path, tally: &Arc<Mutex<Tally>>) -> Point<Talli
     }
 }
 
-/// Runs Figure 6 on both paths in alternating quarters of the jobs.
-fn run_both(cfg: &Fig6Config) -> [PathRun; 2] {
+/// Runs Figure 6 on both paths in alternating quarters of the jobs, pricing each path's physics
+/// work at `cost` (µs per sub-step by phase).
+fn run_both(cfg: &Fig6Config, cost: &PhaseLog) -> [PathRun; 2] {
     let quiet = Progress::hidden();
     let tallies = [Arc::new(Mutex::new(Tally::default())), Arc::new(Mutex::new(Tally::default()))];
     let points = [point(cfg, Path::TABULATED, &tallies[0]), point(cfg, Path::DETACHED, &tallies[1])];
@@ -148,8 +147,8 @@ fn run_both(cfg: &Fig6Config) -> [PathRun; 2] {
     let [a, b] = rows;
     let [ta, tb] = tallies.map(|t| std::mem::take(&mut *t.lock().unwrap_or_else(PoisonError::into_inner)));
     [
-        PathRun { rows: a.into_iter().flatten().collect(), wall: walls[0], tally: ta, work: 0.0 },
-        PathRun { rows: b.into_iter().flatten().collect(), wall: walls[1], tally: tb, work: 0.0 },
+        PathRun { rows: a.into_iter().flatten().collect(), wall: walls[0], work: work(&ta.phases, cost), tally: ta },
+        PathRun { rows: b.into_iter().flatten().collect(), wall: walls[1], work: work(&tb.phases, cost), tally: tb },
     ]
 }
 
@@ -165,6 +164,6 @@ fn row_bits(rows: &[TrialRow]) -> Vec<Vec<u64>> {
 }
 
 /// Σ sub-steps × µs per sub-step over the phases, in seconds.
-pub fn work(steps: &PhaseLog, cost: &PhaseLog) -> f64 {
+fn work(steps: &PhaseLog, cost: &PhaseLog) -> f64 {
     Phase::ALL.iter().map(|&p| steps.steps(p) as f64 * cost.us_per_step(p).unwrap_or(0.0) * 1e-6).sum()
 }
