@@ -1,8 +1,9 @@
-//! Importance-weighted, ridge-regularised least squares (docs/method.md §1.4):
-//! `θ̂ = (XᵀWX + nλI)⁻¹ XᵀW r = L̂ r`, solved by Cholesky of the normal matrix when it is well
-//! conditioned, otherwise by the SVD of the weighted, augmented design `[√W X; √(nλ) I]`
-//! (minimum-norm least squares for λ = 0). The branch taken is recorded. LSTD-Q is offered beside
-//! it as an alternative estimator.
+//! Importance-weighted least squares (docs/method.md §1.4): `θ̂ = (XᵀWX + nλI)⁻¹ XᵀW r = L̂ r`.
+//! At λ = 0 (the paper's estimator, the default) it is the minimum-norm least-squares solution,
+//! computed from the SVD of the weighted design `W^½X` ([`MinNorm`]). For λ > 0 it is solved by
+//! Cholesky of the normal matrix when that is well conditioned, otherwise by [`MinNorm`] of the
+//! augmented design `[√W X; √(nλ) I]`. The branch taken is recorded. LSTD-Q is offered beside it
+//! as an alternative estimator.
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -19,7 +20,8 @@ pub enum Solver {
     Cholesky,
     /// LU of a non-symmetric system (LSTD-Q).
     Lu,
-    /// SVD (pseudo-inverse, minimum-norm least squares), used when the fast path is unsafe.
+    /// Minimum-norm least squares through the SVD of the weighted design ([`MinNorm`]): always
+    /// at λ = 0, and for λ > 0 when the normal matrix is ill conditioned.
     Svd,
 }
 
@@ -91,21 +93,96 @@ pub fn scale_rows(x: &DMatrix<f64>, w: &[f64]) -> DMatrix<f64> {
     wx
 }
 
-/// The factorised regularised regression over stacked blocks: `L̂ = (XᵀWX + nλI)⁻¹XᵀW`.
+/// The multiple of `σ_max · (rows + B) · ε` below which a singular value of the weighted design
+/// counts as zero: the cut-off that defines the minimum-norm solution (docs/method.md §1.4). The
+/// solution does not depend on it over many orders of magnitude (tests/min_norm.rs).
+pub const DEFAULT_CUTOFF: f64 = 1.0;
+
+/// Minimum-norm least squares of a weighted design `Z` (docs/method.md §1.4): `Z⁺ = R⁺ Qᵀ` from
+/// the Householder QR `Z = Q R` and the SVD of the small triangle `R = U Σ Vᵀ`, so
+/// `R⁺ = V Σ⁺ Uᵀ` with every singular value at or below the cut-off treated as zero. The singular
+/// values are those of `Z` itself (Q has orthonormal columns), never of `ZᵀZ`, whose condition
+/// number is the square. Deterministic: no threads, no random pivoting.
+pub struct MinNorm {
+    qr: nalgebra::QR<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    /// `R⁺`, B × min(rows, B).
+    pinv_r: DMatrix<f64>,
+    rank: usize,
+}
+
+impl MinNorm {
+    /// Factorises `z` with the default cut-off.
+    pub fn new(z: DMatrix<f64>) -> Self {
+        Self::with_cutoff(z, DEFAULT_CUTOFF)
+    }
+
+    /// Factorises `z`; singular values at or below `cutoff · σ_max · (rows + B) · ε` count as zero.
+    pub fn with_cutoff(z: DMatrix<f64>, cutoff: f64) -> Self {
+        let (rows, b) = z.shape();
+        let qr = z.qr();
+        let svd = qr.r().svd(true, true);
+        let tol = cutoff * svd.singular_values.max() * (rows + b) as f64 * f64::EPSILON;
+        let mut v_sigma = svd.v_t.as_ref().expect("SVD computed with Vᵀ").transpose();
+        let mut rank = 0;
+        for (j, s) in svd.singular_values.iter().enumerate() {
+            let inv = if *s > tol {
+                rank += 1;
+                1.0 / s
+            } else {
+                0.0
+            };
+            v_sigma.column_mut(j).scale_mut(inv);
+        }
+        let pinv_r = v_sigma * svd.u.as_ref().expect("SVD computed with U").transpose();
+        MinNorm { qr, pinv_r, rank }
+    }
+
+    /// The numerical rank of the design.
+    pub fn rank(&self) -> usize {
+        self.rank
+    }
+
+    /// `Z⁺ y` for a right-hand side `y` of one entry per design row.
+    pub fn solve(&self, y: &[f64]) -> DVector<f64> {
+        let mut qty = DVector::from_column_slice(y);
+        self.qr.q_tr_mul(&mut qty);
+        let m = self.pinv_r.ncols();
+        &self.pinv_r * qty.rows(0, m)
+    }
+
+    /// `Z⁺ D Z⁺ᵀ` with `D = diag(d)` over the first `d.len()` design rows (the other rows get 0):
+    /// `R⁺ (Q₁ᵀ D Q₁) R⁺ᵀ` with `Q₁` those rows of Q.
+    fn pinv_diag_pinv_t(&self, sqrt_d: &[f64]) -> DMatrix<f64> {
+        let q = self.qr.q();
+        let p = scale_rows(&q.rows(0, sqrt_d.len()).into_owned(), sqrt_d);
+        let c = p.transpose() * &p;
+        &self.pinv_r * c * self.pinv_r.transpose()
+    }
+}
+
+/// Minimum-norm least squares through the SVD of the whole design, the path before
+/// [`MinNorm`] (docs/method.md §1.4): kept as the reference that `MinNorm` is tested and
+/// benchmarked against. Returns `Z⁺ y` and the rank, with the same cut-off rule.
+pub fn reference_min_norm(z: DMatrix<f64>, y: &[f64], cutoff: f64) -> (DVector<f64>, usize) {
+    let (rows, b) = z.shape();
+    let svd = z.svd(true, true);
+    let tol = cutoff * svd.singular_values.max() * (rows + b) as f64 * f64::EPSILON;
+    let rank = svd.singular_values.iter().filter(|&&s| s > tol).count();
+    (svd.solve(&DVector::from_column_slice(y), tol).expect("SVD computed with both U and Vᵀ"), rank)
+}
+
+/// The factorised regression over stacked blocks: `L̂ = (XᵀWX + nλI)⁻¹XᵀW`, or for λ = 0 the
+/// minimum-norm `L̂ = (W^½X)⁺ W^½` (docs/method.md §1.4).
 pub enum Regression {
-    /// The fast path: Cholesky of `A = XᵀWX + nλI`.
+    /// λ > 0, well conditioned: Cholesky of `A = XᵀWX + nλI`.
     Cholesky(nalgebra::Cholesky<f64, nalgebra::Dyn>),
-    /// The fallback: thin SVD `U Σ Vᵀ` of `[√W X; √(nλ) I]`, the singular-value cut-off, √w and
-    /// n (the first n rows of U belong to the data).
-    Svd {
-        /// The SVD of the weighted, augmented design.
-        svd: nalgebra::SVD<f64, nalgebra::Dyn, nalgebra::Dyn>,
-        /// Singular values at or below this are treated as zero.
-        tol: f64,
-        /// √w of every row.
+    /// λ = 0 always, and λ > 0 when the normal matrix is ill conditioned: minimum-norm least
+    /// squares of the weighted (for λ > 0, augmented) design `[√W X; √(nλ) I]`.
+    MinNorm {
+        /// The factorised design.
+        design: MinNorm,
+        /// √w of every data row (the first n rows of the design).
         sqrt_w: Vec<f64>,
-        /// Rows in the fit.
-        n: usize,
     },
 }
 
@@ -114,18 +191,21 @@ impl Regression {
     pub fn new(blocks: &[&WeightedBlock], ridge: f64) -> Self {
         let b = blocks[0].x.ncols();
         let n: usize = blocks.iter().map(|blk| blk.len()).sum();
-        let mut a = DMatrix::<f64>::zeros(b, b);
-        for blk in blocks {
-            a += &blk.xtwx;
-        }
-        for i in 0..b {
-            a[(i, i)] += n as f64 * ridge;
-        }
-        if let Some(chol) = well_conditioned_cholesky(a) {
-            return Regression::Cholesky(chol);
+        if ridge > 0.0 {
+            let mut a = DMatrix::<f64>::zeros(b, b);
+            for blk in blocks {
+                a += &blk.xtwx;
+            }
+            for i in 0..b {
+                a[(i, i)] += n as f64 * ridge;
+            }
+            if let Some(chol) = well_conditioned_cholesky(a) {
+                return Regression::Cholesky(chol);
+            }
         }
         let sqrt_w: Vec<f64> = blocks.iter().flat_map(|blk| blk.w.iter().map(|w| w.sqrt())).collect();
-        let mut z = DMatrix::<f64>::zeros(n + b, b);
+        let extra = if ridge > 0.0 { b } else { 0 };
+        let mut z = DMatrix::<f64>::zeros(n + extra, b);
         let mut row = 0;
         for blk in blocks {
             for i in 0..blk.len() {
@@ -135,20 +215,20 @@ impl Regression {
                 row += 1;
             }
         }
-        let root_ridge = (n as f64 * ridge).sqrt();
-        for i in 0..b {
-            z[(n + i, i)] = root_ridge;
+        if ridge > 0.0 {
+            let root_ridge = (n as f64 * ridge).sqrt();
+            for i in 0..b {
+                z[(n + i, i)] = root_ridge;
+            }
         }
-        let svd = z.svd(true, true);
-        let tol = svd.singular_values.max() * (n + b) as f64 * f64::EPSILON;
-        Regression::Svd { svd, tol, sqrt_w, n }
+        Regression::MinNorm { design: MinNorm::new(z), sqrt_w }
     }
 
     /// The branch taken.
     pub fn solver(&self) -> Solver {
         match self {
             Regression::Cholesky(_) => Solver::Cholesky,
-            Regression::Svd { .. } => Solver::Svd,
+            Regression::MinNorm { .. } => Solver::Svd,
         }
     }
 
@@ -156,23 +236,8 @@ impl Regression {
     pub fn rank(&self) -> usize {
         match self {
             Regression::Cholesky(chol) => chol.l_dirty().nrows(),
-            Regression::Svd { svd, tol, .. } => svd.singular_values.iter().filter(|&&s| s > *tol).count(),
+            Regression::MinNorm { design, .. } => design.rank(),
         }
-    }
-
-    /// `V Σ⁺` and `U₁ᵀ` of the SVD branch (U₁: the data rows of U).
-    fn svd_factors(
-        svd: &nalgebra::SVD<f64, nalgebra::Dyn, nalgebra::Dyn>,
-        tol: f64,
-        n: usize,
-    ) -> (DMatrix<f64>, DMatrix<f64>) {
-        let mut v_sigma = svd.v_t.as_ref().expect("SVD computed with Vᵀ").transpose();
-        for (j, s) in svd.singular_values.iter().enumerate() {
-            let inv = if *s > tol { 1.0 / s } else { 0.0 };
-            v_sigma.column_mut(j).scale_mut(inv);
-        }
-        let u1_t = svd.u.as_ref().expect("SVD computed with U").rows(0, n).transpose();
-        (v_sigma, u1_t)
     }
 
     /// `L̂ L̂ᵀ = A⁻¹ (XᵀW²X) A⁻¹` (B × B), the variance operator of the criterion J, for the
@@ -188,21 +253,37 @@ impl Regression {
                 let a_inv = chol.inverse();
                 &a_inv * xtw2x * &a_inv
             }
-            Regression::Svd { svd, tol, sqrt_w, n } => {
-                let (v_sigma, u1_t) = Self::svd_factors(svd, *tol, *n);
-                let lhat = v_sigma * scale_columns(&u1_t, sqrt_w);
-                &lhat * lhat.transpose()
+            Regression::MinNorm { design, sqrt_w } => design.pinv_diag_pinv_t(sqrt_w),
+        }
+    }
+
+    /// θ̂ for the stacked rewards `r`.
+    fn theta(&self, blocks: &[&WeightedBlock], r: &[f64]) -> Vec<f64> {
+        match self {
+            Regression::Cholesky(chol) => {
+                let b = blocks[0].x.ncols();
+                let mut xtwr = DVector::<f64>::zeros(b);
+                let mut offset = 0;
+                for blk in blocks {
+                    let wr = DVector::from_iterator(
+                        blk.len(),
+                        blk.w.iter().zip(&r[offset..offset + blk.len()]).map(|(w, ri)| w * ri),
+                    );
+                    xtwr += blk.x.tr_mul(&wr);
+                    offset += blk.len();
+                }
+                chol.solve(&xtwr).iter().copied().collect()
+            }
+            Regression::MinNorm { design, sqrt_w } => {
+                let rows = design.qr.qr_internal().nrows();
+                let mut y = vec![0.0; rows];
+                for ((yi, ri), sw) in y.iter_mut().zip(r).zip(sqrt_w) {
+                    *yi = ri * sw;
+                }
+                design.solve(&y).iter().copied().collect()
             }
         }
     }
-}
-
-fn scale_columns(x: &DMatrix<f64>, w: &[f64]) -> DMatrix<f64> {
-    let mut out = x.clone();
-    for (mut col, wi) in out.column_iter_mut().zip(w) {
-        col *= *wi;
-    }
-    out
 }
 
 /// Cholesky of `a`, accepted only when it exists and its pivots bound the condition number below
@@ -218,28 +299,7 @@ fn well_conditioned_cholesky(a: DMatrix<f64>) -> Option<nalgebra::Cholesky<f64, 
 /// θ̂ = (XᵀWX + nλI)⁻¹ XᵀW r over the stacked `blocks` with stacked rewards `r` (docs/method.md §1.4).
 pub fn iw_least_squares(blocks: &[&WeightedBlock], r: &[f64], ridge: f64) -> Fit {
     let regression = Regression::new(blocks, ridge);
-    let theta = match &regression {
-        Regression::Cholesky(chol) => {
-            let b = blocks[0].x.ncols();
-            let mut xtwr = DVector::<f64>::zeros(b);
-            let mut offset = 0;
-            for blk in blocks {
-                let wr = DVector::from_iterator(
-                    blk.len(),
-                    blk.w.iter().zip(&r[offset..offset + blk.len()]).map(|(w, ri)| w * ri),
-                );
-                xtwr += blk.x.tr_mul(&wr);
-                offset += blk.len();
-            }
-            chol.solve(&xtwr).iter().copied().collect()
-        }
-        Regression::Svd { svd, tol, sqrt_w, n } => {
-            let (v_sigma, u1_t) = Regression::svd_factors(svd, *tol, *n);
-            let wr = DVector::from_iterator(r.len(), r.iter().zip(sqrt_w).map(|(ri, sw)| ri * sw));
-            (v_sigma * (u1_t * wr)).iter().copied().collect()
-        }
-    };
-    Fit { theta, solver: regression.solver(), rank: regression.rank() }
+    Fit { theta: regression.theta(blocks, r), solver: regression.solver(), rank: regression.rank() }
 }
 
 /// LSTD-Q (docs/method.md §1.4): `A = Σ w φ(φ − γφ̄')ᵀ`, `b = Σ w φ r`, θ̂ = (A + nλI)⁻¹ b; `phi` holds
