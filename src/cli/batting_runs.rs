@@ -11,15 +11,35 @@ use crate::experiments::api_runner::{shard_jobs, JobStore, Shard, TrialRow};
 use crate::experiments::batting_fig6::{self, Fig6Config, TestPolicy};
 use crate::experiments::batting_sweep::{self, Axis, SweepConfig, SHORT_FORMS};
 use crate::experiments::learning_config::{IterationFlags, LearningFlags};
+use crate::experiments::presets::Preset;
 use crate::experiments::trial_files::TrialColumns;
 use crate::experiments::{Experiment, RunOutput};
 use crate::keys;
 use crate::learning::iteration::Strategy;
 use crate::report::progress::Progress;
 
+/// `--preset`: a built-in configuration, or `list`.
+#[derive(Clone, Copy, Debug)]
+enum PresetArg {
+    List,
+    Named(Preset),
+}
+
+fn parse_preset(s: &str) -> Result<PresetArg, String> {
+    if s.trim() == "list" {
+        Ok(PresetArg::List)
+    } else {
+        s.parse().map(PresetArg::Named)
+    }
+}
+
 /// Options of both batting experiments.
 #[derive(Debug, Args)]
 pub struct BattingRunFlags {
+    /// Start from a built-in configuration (docs/choices.md §4.3): `paper` (the default), `ridge`,
+    /// `visited-basis`; `--preset list` prints them. `--config`, the flags and `--set` apply on top.
+    #[arg(long, value_name = "NAME", value_parser = parse_preset)]
+    preset: Option<PresetArg>,
     #[command(flatten)]
     flags: LearningFlags,
     #[command(flatten)]
@@ -81,6 +101,27 @@ fn parse_shard(s: &str) -> Result<Shard, String> {
         return Err(bad());
     }
     Ok(Shard { index, count })
+}
+
+impl BattingRunFlags {
+    /// Prints the presets when `--preset list` was given, and says so.
+    fn lists_presets(&self) -> bool {
+        let asked = matches!(self.preset, Some(PresetArg::List));
+        if asked {
+            for p in Preset::ALL {
+                println!("{:<14} {}", p.name(), p.about());
+            }
+        }
+        asked
+    }
+
+    /// The preset's configuration (the paper's without `--preset`).
+    fn preset_config(&self) -> Fig6Config {
+        match self.preset {
+            Some(PresetArg::Named(p)) => p.fig6(),
+            _ => Preset::Paper.fig6(),
+        }
+    }
 }
 
 fn resolve(mut cfg: Fig6Config, common: &BattingRunFlags) -> Fig6Config {
@@ -168,7 +209,10 @@ fn run_batting<C: serde::Serialize>(
 pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     let started = Instant::now();
     let common = &args.common;
-    let base = resolve(common.run.load_config()?, common);
+    if common.lists_presets() {
+        return Ok(());
+    }
+    let base = resolve(common.run.load_config_over(common.preset_config())?, common);
     if super::batting::lists_keys(&args.set, || keys::numeric_keys(&base)) {
         return Ok(());
     }
@@ -195,7 +239,10 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
 pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
     let started = Instant::now();
     let common = &args.common;
-    let file: SweepConfig = common.run.load_config()?;
+    if common.lists_presets() {
+        return Ok(());
+    }
+    let file: SweepConfig = common.run.load_sweep_config(common.preset_config())?;
     let base = resolve(file.base, common);
     if super::batting::lists_keys(&args.set, || keys::numeric_keys(&base)) {
         return Ok(());

@@ -11,6 +11,8 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::experiments::batting_fig6::Fig6Config;
+use crate::experiments::batting_sweep::SweepConfig;
 use crate::experiments::config_file::Layered;
 use crate::experiments::Experiment;
 
@@ -43,6 +45,22 @@ impl RunOptions {
     /// The configuration file of `--config` read over `T`'s defaults, or the defaults.
     pub fn load_config<T: Layered>(&self) -> Result<T, CliError> {
         self.config.as_deref().map_or_else(|| Ok(T::default()), read_config)
+    }
+
+    /// The configuration file of `--config` read over `base`, or `base`.
+    pub fn load_config_over<T: Layered>(&self, base: T) -> Result<T, CliError> {
+        match self.config.as_deref() {
+            None => Ok(base),
+            Some(path) => read_config_with(path, |text| T::from_toml_over(text, base)),
+        }
+    }
+
+    /// A sweep's `--config` read with its `[base]` over `base`, or `base` with no axes.
+    pub fn load_sweep_config(&self, base: Fig6Config) -> Result<SweepConfig, CliError> {
+        match self.config.as_deref() {
+            None => Ok(SweepConfig { base, axes: Vec::new() }),
+            Some(path) => read_config_with(path, |text| SweepConfig::from_toml_with_base(text, base)),
+        }
     }
 
     /// `--out`, or `results/<experiment>`.
@@ -82,11 +100,14 @@ impl RunOptions {
 
 /// Reads a TOML configuration file into `T` over its defaults (unknown keys are refused).
 pub fn read_config<T: Layered>(path: &Path) -> Result<T, CliError> {
+    read_config_with(path, T::from_toml)
+}
+
+fn read_config_with<T>(path: &Path, parse: impl FnOnce(&str) -> Result<T, String>) -> Result<T, CliError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         CliError::Invalid(format!("invalid value for `--config`: {} (cannot read it: {e})", path.display()))
     })?;
-    T::from_toml(&text)
-        .map_err(|e| CliError::Invalid(format!("invalid value for `--config`: {} ({e})", path.display())))
+    parse(&text).map_err(|e| CliError::Invalid(format!("invalid value for `--config`: {} ({e})", path.display())))
 }
 
 /// What every result directory records about the run that wrote it.

@@ -87,7 +87,7 @@ impl Default for Fig6Config {
                 gamma: 0.95,
                 ..LearningConfig::paper()
             },
-            iteration: IterationConfig { iterations: 4, j_mode: JMode::Cumulative },
+            iteration: IterationConfig { iterations: 4, j_mode: JMode::Candidate },
             improvement: Improvement::EpsilonGreedy { offset: 1 },
             initial_epsilon: 0.5,
             candidates: vec![

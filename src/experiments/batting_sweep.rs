@@ -142,6 +142,19 @@ impl Axis {
 impl Layered for SweepConfig {}
 
 impl SweepConfig {
+    /// A sweep's TOML text with its `[base]` read over `base` (a preset) instead of Figure 6's
+    /// defaults.
+    pub fn from_toml_with_base(text: &str, base: Fig6Config) -> Result<SweepConfig, String> {
+        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string().trim().to_string())?;
+        let base = match table.remove("base") {
+            Some(toml::Value::Table(t)) => Fig6Config::from_table_over(t, base).map_err(|e| format!("[base]: {e}"))?,
+            Some(_) => return Err("`base`: expected a table".into()),
+            None => base,
+        };
+        let rest = SweepConfig::from_table(table)?;
+        Ok(SweepConfig { base, axes: rest.axes })
+    }
+
     /// The grid points in order (first axis slowest), each as its values, one per axis.
     pub fn grid(&self) -> Vec<Vec<f64>> {
         self.grid_indices().iter().map(|ix| self.axes.iter().zip(ix).map(|(a, &i)| a.values[i]).collect()).collect()

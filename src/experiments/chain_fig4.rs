@@ -45,7 +45,7 @@ impl Default for Fig4Config {
     fn default() -> Self {
         Self {
             learning: LearningConfig::paper(),
-            iteration: IterationConfig { iterations: 5, j_mode: JMode::Cumulative },
+            iteration: IterationConfig { iterations: 5, j_mode: JMode::Candidate },
             improvement: Improvement::EpsilonGreedy { offset: 0 },
             candidates: vec![
                 CandidateSpec { epsilon: 0.4, alpha: Some(RIGHT), mu: 0.8 },

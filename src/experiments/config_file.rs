@@ -25,7 +25,13 @@ use serde::{Deserialize, Deserializer, Serialize};
 pub trait Layered: Serialize + DeserializeOwned + Default {
     /// The configuration `table` describes over [`Default::default`].
     fn from_table(table: toml::Table) -> Result<Self, String> {
-        let defaults = match toml::Value::try_from(Self::default()) {
+        Self::from_table_over(table, Self::default())
+    }
+
+    /// The configuration `table` describes over `base` (a preset, say): every key the table
+    /// leaves out keeps `base`'s value.
+    fn from_table_over(table: toml::Table, base: Self) -> Result<Self, String> {
+        let defaults = match toml::Value::try_from(base) {
             Ok(toml::Value::Table(t)) => t,
             _ => unreachable!("configurations serialise to a TOML table"),
         };
@@ -47,8 +53,13 @@ pub trait Layered: Serialize + DeserializeOwned + Default {
 
     /// The configuration a TOML text describes over [`Default::default`].
     fn from_toml(text: &str) -> Result<Self, String> {
+        Self::from_toml_over(text, Self::default())
+    }
+
+    /// The configuration a TOML text describes over `base`.
+    fn from_toml_over(text: &str, base: Self) -> Result<Self, String> {
         let table: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string().trim().to_string())?;
-        Self::from_table(table)
+        Self::from_table_over(table, base)
     }
 }
 

@@ -91,7 +91,8 @@ config_with_flags! {
         /// L: policy-iteration steps (>= 1).
         #[arg(long, allow_negative_numbers = true)]
         pub iterations: usize,
-        /// J-mode: `cumulative` (score the estimator actually fitted) or `candidate` (one-step).
+        /// J-mode: `candidate` (the paper's one-step design at every iteration) or `cumulative`
+        /// (score the estimator actually fitted, with the stored sets).
         #[arg(long)]
         pub j_mode: JMode,
     }
@@ -99,7 +100,7 @@ config_with_flags! {
 
 impl LearningConfig {
     /// The paper's chain-walk values (docs/chain-walk.md §2.2, as [`ApiParams::paper`]): seed 1,
-    /// 150 trials, M = N = 5, γ = 0.9, λ = 1e-3, R_J = 5, ν = 1 and the Bellman-residual
+    /// 150 trials, M = N = 5, γ = 0.9, λ = 0, R_J = 5, ν = 1 and the Bellman-residual
     /// estimator. Each experiment changes what differs with struct update syntax, so a new field
     /// gets its default here, once.
     pub fn paper() -> Self {
@@ -109,7 +110,7 @@ impl LearningConfig {
             episodes: 5,
             steps: 5,
             gamma: 0.9,
-            ridge: 1e-3,
+            ridge: 0.0,
             criterion_repeats: 5,
             nu: Nu::Fixed(1.0),
             estimator: Estimator::Bellman,

@@ -16,6 +16,8 @@ pub mod config_file;
 pub mod curves;
 pub mod learning_config;
 #[cfg(feature = "physics")]
+pub mod presets;
+#[cfg(feature = "physics")]
 pub mod regression;
 pub mod trial_files;
 pub mod validate;

@@ -75,10 +75,10 @@ pub struct FitParams {
 }
 
 impl FitParams {
-    /// The paper's fit with discount `gamma`: the Bellman-residual estimator, ridge λ = 1e-3 on
-    /// the per-sample objective and unflattened weights (ν = 1) (docs/method.md §1.4).
+    /// The paper's fit with discount `gamma`: the Bellman-residual estimator with no ridge
+    /// (λ = 0, minimum-norm least squares) and unflattened weights (ν = 1) (docs/method.md §1.4).
     pub fn paper(gamma: f64) -> Self {
-        FitParams { gamma, ridge: 1e-3, nu: Nu::Fixed(1.0), estimator: Estimator::Bellman }
+        FitParams { gamma, ridge: 0.0, nu: Nu::Fixed(1.0), estimator: Estimator::Bellman }
     }
 }
 

@@ -24,9 +24,10 @@ use std::sync::Arc;
 #[serde(rename_all = "lowercase")]
 pub enum JMode {
     /// The estimator actually fitted at this iteration: the stored rewarded sets plus candidate k's
-    /// new reward-free samples (default).
+    /// new reward-free samples.
     Cumulative,
-    /// Only candidate k's new samples (the literal one-step algorithm).
+    /// Only candidate k's new samples: the paper's one-step design applied at every iteration, as
+    /// its text describes it (default; docs/method.md §1.7).
     Candidate,
 }
 
@@ -171,8 +172,8 @@ pub struct ApiParams {
 
 impl ApiParams {
     /// The paper's loop (docs/chain-walk.md §2.2) around `candidates`: L = 5 iterations of M = 5
-    /// episodes × N = 5 steps, J averaged over 5 reward-free draws in cumulative mode, the
-    /// Bellman-residual fit with γ = 0.9, ridge 1e-3 and ν = 1, and ε_l = 2^−l. Change the rest
+    /// episodes × N = 5 steps, J averaged over 5 reward-free draws in candidate mode, the
+    /// Bellman-residual fit with γ = 0.9, no ridge (λ = 0) and ν = 1, and ε_l = 2^−l. Change the rest
     /// with struct update syntax: `ApiParams { episodes: 20, ..ApiParams::paper(candidates) }`.
     pub fn paper(candidates: Vec<CandidateSpec>) -> Self {
         ApiParams {
@@ -180,7 +181,7 @@ impl ApiParams {
             episodes: 5,
             steps: 5,
             criterion_repeats: 5,
-            j_mode: JMode::Cumulative,
+            j_mode: JMode::Candidate,
             fit: FitParams::paper(0.9),
             candidates,
             improvement: Improvement::EpsilonGreedy { offset: 0 },
