@@ -177,10 +177,26 @@ fn figures23_claim_j_follows_g_across_the_candidates() {
         tmp.path().to_str().unwrap(),
     ]);
     assert!(out.status.success());
+    // At the default λ = 0 a few near-singular one-step fits dominate the means; the medians
+    // carry the claim (docs/chain-walk.md §2.1).
+    let s = summary(tmp.path());
+    for base in ["RRRRRLLLLL", "RRRLLLRRRR", "LLLLLRRRRR"] {
+        let rho = s["claims"][base]["spearman_median_J_G"].as_f64().unwrap();
+        assert!(rho >= 0.8, "{base}: rank correlation of median J and median G at λ = 0 is {rho}");
+    }
+}
+
+#[test]
+fn figures23_claim_holds_on_the_means_with_a_ridge() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_str().unwrap();
+    let out =
+        activepi(&["chain", "fig23", "--trials", "30", "--seed", "7", "--ridge", "1e-3", "--quiet", "--out", dir]);
+    assert!(out.status.success());
     let s = summary(tmp.path());
     for base in ["RRRRRLLLLL", "RRRLLLRRRR", "LLLLLRRRRR"] {
         let rho = s["claims"][base]["spearman_J_G"].as_f64().unwrap();
-        assert!(rho >= 0.6, "{base}: rank correlation of mean J and mean G is {rho}");
+        assert!(rho >= 0.6, "{base}: rank correlation of mean J and mean G at λ = 1e-3 is {rho}");
     }
 }
 

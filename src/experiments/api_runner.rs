@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::curves::Curves;
+use super::curves::{Band, Curves};
 use super::trial_files::TrialColumns;
 use crate::learning::basis::Basis;
 use crate::learning::environment::Environment;
@@ -434,7 +434,7 @@ pub fn single_point_output(
     let mut panels: Vec<_> = figure
         .panels
         .iter()
-        .map(|(metric, title, y)| curves.panel(title, "iteration", y, metric, &series, false))
+        .map(|(metric, title, y)| curves.panel(title, "iteration", y, metric, &series, Band::MeanSe))
         .collect();
     if let Some(first) = panels.first_mut() {
         first.references = figure.references.clone();

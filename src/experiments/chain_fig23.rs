@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::config_file::Layered;
-use super::curves::Curves;
+use super::curves::{Band, Curves};
 use super::learning_config::{IterationConfig, LearningConfig};
 use super::validate::{self, invalid, InvalidParameter};
 use super::RunOutput;
@@ -192,33 +192,57 @@ pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
     let ks = 1..=cfg.candidates.len();
     let mut claims = serde_json::Map::new();
     for base in &cfg.base_policies {
-        let g: Vec<f64> = ks.clone().map(|k| curves.stats(base, k, "G").expect("every k ran").mean).collect();
-        let j: Vec<f64> = ks.clone().map(|k| curves.stats(base, k, "J").expect("every k ran").mean).collect();
-        let chosen = argmin_lowest(&j);
-        let best = argmin_lowest(&g);
+        let stats = |metric: &str| -> Vec<_> {
+            ks.clone().map(|k| curves.stats(base, k, metric).expect("every k ran")).collect()
+        };
+        let (g, j) = (stats("G"), stats("J"));
+        let claim = |centre: fn(&crate::report::stats::Stats) -> f64| {
+            let g: Vec<f64> = g.iter().map(centre).collect();
+            let j: Vec<f64> = j.iter().map(centre).collect();
+            (spearman(&j, &g), argmin_lowest(&j), argmin_lowest(&g), g)
+        };
+        let (rho, chosen, best, g_mean) = claim(|s| s.mean);
+        let (rho_median, chosen_median, best_median, g_median) = claim(|s| s.median);
         claims.insert(
             base.clone(),
             serde_json::json!({
-                "spearman_J_G": spearman(&j, &g),
+                "spearman_J_G": rho,
                 "argmin_J": chosen + 1,
-                "G_at_argmin_J": g[chosen],
+                "G_at_argmin_J": g_mean[chosen],
                 "argmin_G": best + 1,
-                "min_G": g[best],
+                "min_G": g_mean[best],
+                "spearman_median_J_G": rho_median,
+                "argmin_median_J": chosen_median + 1,
+                "median_G_at_argmin_median_J": g_median[chosen_median],
+                "argmin_median_G": best_median + 1,
+                "min_median_G": g_median[best_median],
             }),
         );
     }
+    // At λ = 0 a few rank-deficient one-step fits make the mean explode; the median shows the
+    // trend (docs/chain-walk.md §2.1). With a ridge the paper's mean ± std is drawn.
+    let band = if cfg.learning.ridge == 0.0 { Band::Median } else { Band::MeanStd };
+    let what = if band == Band::Median { "median over trials" } else { "mean ± std over trials" };
     let panels = |metric: &str, label: &str| -> Vec<crate::report::plot::Panel> {
         cfg.base_policies
             .iter()
-            .map(|b| curves.panel(&format!("'{b}'"), "sampling policy k", label, metric, &[(b.clone(), false)], true))
+            .map(|b| curves.panel(&format!("'{b}'"), "sampling policy k", label, metric, &[(b.clone(), false)], band))
             .collect()
     };
 
     let transitions = rows.len() * cfg.learning.episodes * cfg.learning.steps * (1 + cfg.learning.criterion_repeats);
     let mut files =
         vec![("curves.csv".to_string(), curves.table().to_csv().into_bytes()), ("trials.csv".to_string(), trials)];
-    files.extend(figure_files("figure2", "True generalisation error G (Figure 2)", &panels("G", "G")));
-    files.extend(figure_files("figure3", "Estimated generalisation error J (Figure 3)", &panels("J", "J")));
+    files.extend(figure_files(
+        "figure2",
+        &format!("True generalisation error G (Figure 2), {what}"),
+        &panels("G", "G"),
+    ));
+    files.extend(figure_files(
+        "figure3",
+        &format!("Estimated generalisation error J (Figure 3), {what}"),
+        &panels("J", "J"),
+    ));
     RunOutput {
         files,
         summary: serde_json::json!({

@@ -8,7 +8,18 @@ use crate::report::plot::{Line, Panel};
 use crate::report::stats::Stats;
 
 /// The columns of `curves.csv`.
-pub const CURVE_COLUMNS: [&str; 7] = ["series", "x", "metric", "mean", "std", "se", "n"];
+pub const CURVE_COLUMNS: [&str; 8] = ["series", "x", "metric", "mean", "median", "std", "se", "n"];
+
+/// What a panel draws at each x.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Band {
+    /// The mean with the standard deviation as error bars (the paper's Figures 2–3).
+    MeanStd,
+    /// The mean with the standard error as error bars (the curves of Figures 4 and 6).
+    MeanSe,
+    /// The median alone (Figures 2–3 at λ = 0, where a few near-singular fits dominate the mean).
+    Median,
+}
 
 /// Per-trial values grouped by (series, x, metric), kept in first-seen order.
 #[derive(Clone, Debug, Default)]
@@ -43,6 +54,7 @@ impl Curves {
                 key.1.to_string(),
                 key.2.clone(),
                 num(s.mean),
+                num(s.median),
                 num(s.std),
                 num(s.se),
                 s.n.to_string(),
@@ -52,8 +64,7 @@ impl Curves {
     }
 
     /// A plot panel of `metric` against x, one line per series in `series` (name, drawn dashed:
-    /// the paper dashes its fixed strategies); error bars are the standard deviation
-    /// (`std = true`, the paper's Figures 2–3) or the standard error.
+    /// the paper dashes its fixed strategies), drawn as `band` says.
     pub fn panel(
         &self,
         title: &str,
@@ -61,7 +72,7 @@ impl Curves {
         y_label: &str,
         metric: &str,
         series: &[(String, bool)],
-        std: bool,
+        band: Band,
     ) -> Panel {
         let lines = series
             .iter()
@@ -72,7 +83,11 @@ impl Curves {
                     .filter(|k| &k.0 == name && k.2 == metric)
                     .map(|k| {
                         let s = Stats::of(&self.values[k]);
-                        (k.1 as f64, s.mean, if std { s.std } else { s.se })
+                        match band {
+                            Band::MeanStd => (k.1 as f64, s.mean, s.std),
+                            Band::MeanSe => (k.1 as f64, s.mean, s.se),
+                            Band::Median => (k.1 as f64, s.median, 0.0),
+                        }
                     })
                     .collect();
                 Line { label: name.clone(), points, dashed: *dashed }

@@ -1,4 +1,4 @@
-//! Mean, standard deviation, standard error and count of a sample (docs/choices.md §4 curve rows).
+//! Mean, median, standard deviation, standard error and count of a sample (docs/choices.md §4 curve rows).
 
 use serde::Serialize;
 
@@ -7,6 +7,9 @@ use serde::Serialize;
 pub struct Stats {
     /// Sample mean.
     pub mean: f64,
+    /// Sample median (the mean of the two middle values for even n): robust where a few
+    /// near-singular fits make the mean explode (docs/chain-walk.md §2.1).
+    pub median: f64,
     /// Sample standard deviation (n − 1 in the denominator; 0 for n = 1).
     pub std: f64,
     /// Standard error of the mean, std/√n.
@@ -23,7 +26,10 @@ impl Stats {
         let mean = values.iter().sum::<f64>() / n as f64;
         let var = if n > 1 { values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64 } else { 0.0 };
         let std = var.sqrt();
-        Self { mean, std, se: std / (n as f64).sqrt(), n }
+        let mut sorted = values.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let median = if n % 2 == 1 { sorted[n / 2] } else { (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0 };
+        Self { mean, median, std, se: std / (n as f64).sqrt(), n }
     }
 }
 
