@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# The decisive Figure 6 runs of docs/batting-study.md §5, through the README's Slurm recipe on a
+# one-node cluster started here (tests/slurm/cluster.sh): a job array of shards, one shard
+# SIGKILLed midway and requeued (its --resume keeps what it finished), then `activepi merge`.
+#
+#   studies/batting/decisive.sh PRESET TRIALS [activepi flags...]
+#   studies/batting/decisive.sh paper 2000
+#   NAME=paper-cumulative studies/batting/decisive.sh paper 500 --j-mode cumulative
+#
+# Writes results/studies/batting/decisive/${NAME:-PRESET}/ (curves, trials, summary with the
+# claims, figures and policies).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+ROOT=$PWD
+PRESET=$1
+TRIALS=$2
+shift 2
+NAME=${NAME:-$PRESET}
+SHARDS=${SHARDS:-8}
+BIN_DIR=${BIN_DIR:-$ROOT/target/release}
+OUT=$ROOT/results/studies/batting/decisive/$NAME
+TAG="decisive $NAME"
+[ -x "$BIN_DIR/activepi" ] || { echo "$TAG: no $BIN_DIR/activepi; build it first (make build)" >&2; exit 1; }
+# shellcheck source=tests/slurm/cluster.sh
+source "$ROOT/tests/slurm/cluster.sh"
+# Every shard, requeued ones too, runs this copy: a rebuild meanwhile cannot mix two binaries.
+mkdir -p "$T/bin"
+cp "$BIN_DIR/activepi" "$T/bin/activepi"
+BIN_DIR=$T/bin
+
+cat >"$T/work/job.sh" <<'JOB'
+#!/bin/bash
+#SBATCH --requeue
+#SBATCH --open-mode=append
+activepi batting fig6 \
+    --threads "${SLURM_CPUS_PER_TASK:-1}" --shard "$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT" \
+    --out "shards/$SLURM_ARRAY_TASK_ID" --resume --quiet "$@"
+JOB
+export PATH=$BIN_DIR:$PATH
+cd "$T/work"
+ARGS=(--preset "$PRESET" --trials "$TRIALS" --strategies k=1,k=2,k=3,AL,on-policy,random "$@")
+JOB=$(sbatch --parsable --array=1-$SHARDS --cpus-per-task=1 job.sh "${ARGS[@]}")
+echo "$TAG [${SECONDS} s]: submitted job array $JOB: activepi batting fig6 ${ARGS[*]} in $SHARDS shards" >&2
+
+state() { scontrol show job "${JOB}_$1" 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' | head -n 1; }
+jobs_kept() { find "shards/$1/jobs" -name '*.csv' 2>/dev/null | wc -l; }
+# Kill shard 1 once it has finished a few jobs, as a lost node would, and requeue it.
+until [ "$(jobs_kept 1)" -ge 12 ]; do sleep 1; done
+for pid in $(scontrol listpids "$(scontrol show job "${JOB}_1" | sed -n 's/^JobId=\([0-9]*\) .*/\1/p' | head -n 1)" 2>/dev/null | awk 'NR > 1 {print $1}'); do
+    [ "$(cat "/proc/$pid/comm" 2>/dev/null)" = activepi ] && kill -KILL "$pid" && echo "$TAG [${SECONDS} s]: shard 1 SIGKILLed with $(jobs_kept 1) jobs kept" >&2
+done
+until [ "$(state 1)" = FAILED ]; do sleep 0.5; done
+scontrol requeue "${JOB}_1"
+scontrol update JobId="${JOB}_1" StartTime=now
+for task in $(seq "$SHARDS"); do
+    until [ "$(state "$task")" = COMPLETED ]; do
+        case $(state "$task") in FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY)
+            echo "$TAG [${SECONDS} s]: shard $task ended $(state "$task")" >&2; cat slurm-*"_$task".out >&2 || true; exit 1 ;;
+        esac
+        sleep 2
+    done
+done
+FINISHED=1
+echo "$TAG [${SECONDS} s]: all $SHARDS shards completed; shard 1 restarted $(scontrol show job "${JOB}_1" | sed -n 's/.*Restarts=\([0-9]*\).*/\1/p') time(s)" >&2
+mkdir -p "$(dirname "$OUT")"
+activepi merge shards/* --out "$OUT" --force
+echo "$TAG [${SECONDS} s]: shards kept in $T/work/shards (activepi merge them again to rebuild the summary)" >&2
+echo "$TAG [${SECONDS} s]: merged into $OUT ($(du -sh "$OUT" | cut -f1))" >&2
