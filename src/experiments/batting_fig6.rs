@@ -104,6 +104,10 @@ impl Default for Fig6Config {
     }
 }
 
+/// The range of the paper's Figure 6 curves (total carry of 20 test episodes), which its claims
+/// test the final levels against (docs/batting-study.md §5).
+pub const PAPER_RANGE: (f64, f64) = (30.0, 90.0);
+
 /// The metrics of `trials.csv`: the paper's undiscounted total and the discounted total.
 pub const METRICS: [&str; 2] = ["performance", "discounted_performance"];
 
@@ -273,6 +277,9 @@ pub fn output(cfg: &Fig6Config, rows: &[TrialRow]) -> RunOutput {
     let mut out = single_point_output(rows, &METRICS, cfg.candidates.len(), &cfg.strategies, &figure(&references));
     out.files
         .push(("policies.csv".to_string(), PolicyRow::write(&PolicyRow::of(rows, |_| cfg.test_episodes)).into_bytes()));
+    let claims = super::claims::figure6(rows, 0, &cfg.strategies, PAPER_RANGE);
+    out.files.push(("claims.csv".to_string(), super::claims::table(&claims)));
+    out.summary["claims"] = super::claims::json(&claims);
     out.summary["greedy_rollouts_final"] = rollout_summary(rows, 0);
     out.summary["reference"] = references.json();
     out

@@ -115,5 +115,11 @@ pub fn run(cfg: &Fig4Config, progress: &Progress) -> RunOutput {
     };
     let rows = run_jobs(&[point], cfg.learning.seed, cfg.learning.trials, Shard::ALL, &NoStore, progress)
         .expect("a store that keeps nothing never fails");
-    single_point_output(&rows, &METRICS, cfg.candidates.len(), &Strategy::paper(cfg.candidates.len()), &figure())
+    let strategies = Strategy::paper(cfg.candidates.len());
+    let mut out = single_point_output(&rows, &METRICS, cfg.candidates.len(), &strategies, &figure());
+    // The claims are tested on the exact expected performance, free of test-episode noise.
+    let claims = super::claims::figure4(&rows, 1, &strategies);
+    out.files.push(("claims.csv".to_string(), super::claims::table(&claims)));
+    out.summary["claims"] = super::claims::json(&claims);
+    out
 }

@@ -12,6 +12,7 @@ pub mod batting_fig6;
 pub mod batting_sweep;
 pub mod chain_fig23;
 pub mod chain_fig4;
+pub mod claims;
 pub mod config_file;
 pub mod curves;
 pub mod learning_config;

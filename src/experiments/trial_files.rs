@@ -254,7 +254,7 @@ mod tests {
     fn stored_trials_and_policies_read_back_and_rewrite_byte_for_byte() {
         let text = stored("batting-sweep/trials.csv");
         let rows = TrialColumns::read(&METRICS, 3, &text).unwrap();
-        assert!(rows.iter().any(|r| r.solver == Some(Solver::Cholesky) && r.chosen.is_some()));
+        assert!(rows.iter().any(|r| r.solver == Some(Solver::Svd) && r.chosen.is_some()));
         assert!(rows.iter().any(|r| r.strategy == Strategy::Active && r.criterion.len() == 3));
         assert_eq!(TrialColumns { names: &METRICS, candidates: 3, rollouts: true }.write(&rows), text);
         let policies = stored("batting-sweep/policies.csv");
