@@ -1,0 +1,127 @@
+//! The minimum-norm least-squares solver of the λ = 0 default (docs/method.md §1.4): it agrees with
+//! the SVD of the whole design, its answer does not depend on the cut-off that defines "minimum
+//! norm", it is the minimum-norm solution where the design is rank-deficient, and λ = 0 always
+//! takes it. The designs are those the experiments meet: the paper's wide Gaussians on batting-like
+//! states (condition number about 1e7), and tabular chain-walk designs with unvisited pairs.
+
+use activepi::learning::basis::GaussianBasis;
+use activepi::learning::least_squares::{iw_least_squares, reference_min_norm, MinNorm, Regression, Solver, WeightedBlock};
+use nalgebra::{DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+
+/// The paper's batting basis (54 centres × 2 actions + 2 constants, σ = 3π/2) evaluated on `n`
+/// random states spread over a swing's range, each with a random action.
+fn batting_like_design(n: usize, seed: u64) -> DMatrix<f64> {
+    use std::f64::consts::{FRAC_PI_4, PI};
+    let axes = vec![vec![-FRAC_PI_4, 0.0], vec![-PI, 0.0, PI], vec![-FRAC_PI_4, 0.0, FRAC_PI_4], vec![-PI, 0.0, PI]];
+    let basis = GaussianBasis::grid(&axes, 1.5 * PI, 2).unwrap();
+    let b = 2 * (basis.num_centres() + 1);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut x = DMatrix::zeros(n, b);
+    let mut row = vec![0.0; b];
+    for i in 0..n {
+        let s = [rng.random_range(0.0..0.8), rng.random_range(-4.0..3.0), rng.random_range(-0.8..0.8), rng.random_range(-18.0..13.0)];
+        basis.eval(&s, rng.random_range(0..2), &mut row);
+        x.row_mut(i).copy_from_slice(&row);
+    }
+    x
+}
+
+/// A tabular design of 10 states × 2 actions in which some pairs never occur (zero columns) and
+/// two columns are equal: rank-deficient, as the chain walk's 50-sample fits often are.
+fn rank_deficient_design(seed: u64) -> DMatrix<f64> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut x = DMatrix::zeros(50, 21);
+    for i in 0..50 {
+        let col = rng.random_range(0..14); // columns 14..20 never occur
+        x[(i, col)] = 1.0;
+        x[(i, 20)] = x[(i, 3)]; // column 20 repeats column 3
+    }
+    x
+}
+
+fn rewards(n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    (0..n).map(|_| rng.random_range(-1.0..2.0)).collect()
+}
+
+fn max_rel_diff(a: &DVector<f64>, b: &DVector<f64>) -> f64 {
+    (a - b).amax() / b.amax().max(1e-300)
+}
+
+#[test]
+fn min_norm_agrees_with_the_svd_of_the_whole_design() {
+    // Tolerance: the designs' condition numbers times a few ε (1e7 × 1e-16 here), with margin.
+    for seed in 0..4 {
+        let z = batting_like_design(240, seed);
+        let y = rewards(240, seed + 100);
+        let fast = MinNorm::new(z.clone());
+        let (reference, rank) = reference_min_norm(z.clone(), &y, 1.0);
+        assert_eq!(fast.rank(), rank, "seed {seed}");
+        let theta = fast.solve(&y);
+        assert!(max_rel_diff(&theta, &reference) < 1e-6, "seed {seed}: {}", max_rel_diff(&theta, &reference));
+        // Both fit the data equally well: the residuals agree to rounding.
+        let (r_fast, r_ref) = ((&z * &theta) - DVector::from_column_slice(&y), (&z * &reference) - DVector::from_column_slice(&y));
+        assert!((r_fast.norm() - r_ref.norm()).abs() <= 1e-9 * r_ref.norm(), "seed {seed}");
+    }
+    let z = rank_deficient_design(5);
+    let y = rewards(50, 6);
+    let (reference, rank) = reference_min_norm(z.clone(), &y, 1.0);
+    let fast = MinNorm::new(z);
+    assert_eq!((fast.rank(), rank), (13, 13), "14 occurring columns, one repeated");
+    assert!(max_rel_diff(&fast.solve(&y), &reference) < 1e-12);
+}
+
+#[test]
+fn the_solution_does_not_depend_on_the_cut_off() {
+    for (name, z, y) in [
+        ("batting", batting_like_design(480, 11), rewards(480, 12)),
+        ("rank-deficient", rank_deficient_design(13), rewards(50, 14)),
+    ] {
+        let at_default = MinNorm::new(z.clone());
+        let theta = at_default.solve(&y);
+        for cutoff in [1e-4, 1e-2, 1e2, 1e4] {
+            let other = MinNorm::with_cutoff(z.clone(), cutoff);
+            assert_eq!(other.rank(), at_default.rank(), "{name}: rank at cut-off × {cutoff}");
+            assert!(max_rel_diff(&other.solve(&y), &theta) < 1e-12, "{name}: θ moves at cut-off × {cutoff}");
+        }
+        // A cut-off far above the spectrum's gap does change it: the test can fail.
+        if name == "rank-deficient" {
+            assert!(MinNorm::with_cutoff(z.clone(), 1e15).rank() < at_default.rank());
+        }
+    }
+}
+
+#[test]
+fn a_rank_deficient_fit_is_the_minimum_norm_solution() {
+    let z = rank_deficient_design(21);
+    let y = rewards(50, 22);
+    let theta = MinNorm::new(z.clone()).solve(&y);
+    // Columns that never occur get 0, and two equal columns share their weight equally.
+    assert!((14..20).all(|j| theta[j] == 0.0 || theta[j].abs() < 1e-14), "{theta}");
+    assert!((theta[3] - theta[20]).abs() < 1e-12, "{} vs {}", theta[3], theta[20]);
+    // The residual is orthogonal to every column (a least-squares solution).
+    let residual = &z * &theta - DVector::from_column_slice(&y);
+    assert!((z.transpose() * residual).amax() < 1e-12);
+}
+
+#[test]
+fn lambda_zero_always_takes_the_minimum_norm_path_and_j_uses_it() {
+    // A well-conditioned design: λ > 0 takes Cholesky, λ = 0 still the minimum-norm path.
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let x = DMatrix::from_fn(60, 4, |_, _| rng.random_range(-1.0..1.0));
+    let w: Vec<f64> = (0..60).map(|i| 0.5 + (i % 3) as f64 * 0.25).collect();
+    let y = rewards(60, 4);
+    let block = WeightedBlock::new(x.clone(), w.clone());
+    assert_eq!(iw_least_squares(&[&block], &y, 1e-3).solver, Solver::Cholesky);
+    let fit = iw_least_squares(&[&block], &y, 0.0);
+    assert_eq!((fit.solver, fit.rank), (Solver::Svd, 4));
+    // θ̂ = (XᵀWX)⁻¹XᵀWr for a full-rank design, and L̂L̂ᵀ = (XᵀWX)⁻¹XᵀW²X(XᵀWX)⁻¹.
+    let wm = DMatrix::from_diagonal(&DVector::from_vec(w));
+    let gram_inv = (x.transpose() * &wm * &x).try_inverse().unwrap();
+    let normal = &gram_inv * x.transpose() * &wm * DVector::from_column_slice(&y);
+    assert!(max_rel_diff(&DVector::from_vec(fit.theta), &normal) < 1e-12);
+    let lhat_lhat_t = Regression::new(&[&block], 0.0).lhat_lhat_t(&[&block]);
+    let expected = &gram_inv * x.transpose() * &wm * &wm * &x * &gram_inv;
+    assert!((lhat_lhat_t - &expected).amax() < 1e-12 * expected.amax());
+}
