@@ -165,11 +165,12 @@ fn figure4_claim_active_learning_ends_above_both_fixed_strategies() {
 #[test]
 fn figures23_claim_j_follows_g_across_the_candidates() {
     let tmp = tempfile::tempdir().unwrap();
+    // Paper scale (100 trials, well under a second): at 30 trials the median ranks are still noisy.
     let out = activepi(&[
         "chain",
         "fig23",
         "--trials",
-        "30",
+        "100",
         "--seed",
         "7",
         "--quiet",
