@@ -15,7 +15,7 @@ use activepi::environments::batting::{Batting, BattingState, NUM_ACTIONS};
 use activepi::experiments::batting_fig6::{initial_policy, Fig6Config};
 use activepi::learning::basis::Basis;
 use activepi::learning::dataset::collect;
-use activepi::learning::least_squares::{iw_least_squares, WeightedBlock};
+use activepi::learning::least_squares::{iw_least_squares, Regularisation, WeightedBlock};
 use activepi::learning::psi::PsiHat;
 use activepi::learning::rng::stream;
 use activepi::learning::weights::importance_weights;
@@ -30,7 +30,8 @@ fn main() {
     let ridges = [1e-10, 1e-8, 1e-6, 1e-3];
     println!("trial  n    B    cond(W^½X)  cond(XᵀWX)  | λ: damped directions, share of ‖θ₀‖, greedy flips");
     for trial in 0..trials {
-        let data = collect(&mut env, &sampler, cfg.learning.episodes, cfg.learning.steps, true, &mut stream(1, &[trial, 99]));
+        let data =
+            collect(&mut env, &sampler, cfg.learning.episodes, cfg.learning.steps, true, &mut stream(1, &[trial, 99]));
         let psi = PsiHat::pool(basis.as_ref(), cfg.learning.gamma, &pi, &[&data]);
         let x = psi.design_matrix(&data);
         let w = importance_weights(&data, &pi);
@@ -44,9 +45,11 @@ fn main() {
         let (max, min) = (s.max(), s.min());
         let rewards: Vec<f64> = data.episodes.iter().flat_map(|e| e.rewards.clone().expect("rewarded")).collect();
         let block = WeightedBlock::new(x, w);
-        let theta0 = nalgebra::DVector::from_vec(iw_least_squares(&[&block], &rewards, 0.0).theta);
+        let theta0 =
+            nalgebra::DVector::from_vec(iw_least_squares(&[&block], &rewards, Regularisation::ridge(0.0)).theta);
         let coords = svd.v_t.as_ref().expect("Vᵀ computed") * &theta0;
-        let states: Vec<&BattingState> = data.episodes.iter().flat_map(|e| e.states.iter().take(e.actions.len())).collect();
+        let states: Vec<&BattingState> =
+            data.episodes.iter().flat_map(|e| e.states.iter().take(e.actions.len())).collect();
         let greedy = |theta: &[f64], s: &BattingState| {
             let q: Vec<f64> = (0..NUM_ACTIONS)
                 .map(|a| {
@@ -57,14 +60,19 @@ fn main() {
                 .collect();
             usize::from(q[1] > q[0])
         };
-        let mut line = format!("{trial:>5}  {n:<4} {:<4} {:<11.2e} {:<11.2e} |", s.len(), max / min, (max / min).powi(2));
+        let mut line =
+            format!("{trial:>5}  {n:<4} {:<4} {:<11.2e} {:<11.2e} |", s.len(), max / min, (max / min).powi(2));
         for ridge in ridges {
             let damped: Vec<usize> = (0..s.len()).filter(|&i| s[i] * s[i] < n as f64 * ridge).collect();
             let share = damped.iter().map(|&i| coords[i] * coords[i]).sum::<f64>().sqrt() / coords.norm();
-            let theta = iw_least_squares(&[&block], &rewards, ridge).theta;
+            let theta = iw_least_squares(&[&block], &rewards, Regularisation::ridge(ridge)).theta;
             let flips = states.iter().filter(|st| greedy(&theta, st) != greedy(theta0.as_slice(), st)).count();
             line += &format!(" {ridge:.0e}: {:>3}, {share:.3}, {flips}/{} |", damped.len(), states.len());
         }
         println!("{line}");
+        if std::env::var_os("SPECTRUM").is_some() {
+            let logs: Vec<String> = s.iter().map(|v| format!("{:.1}", (v / max).log10())).collect();
+            println!("       log10(σ_i/σ_max): {}", logs.join(" "));
+        }
     }
 }

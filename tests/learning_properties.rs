@@ -7,7 +7,7 @@ use activepi::environments::chain_walk::{
 };
 use activepi::learning::dataset::collect;
 use activepi::learning::evaluation::{evaluate_policy, iwcv_nu, Estimator, FitParams, Nu};
-use activepi::learning::least_squares::{iw_least_squares, Solver, WeightedBlock};
+use activepi::learning::least_squares::{iw_least_squares, Regularisation, Solver, WeightedBlock};
 use activepi::learning::performance::measure;
 use activepi::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
 use activepi::learning::psi::PsiHat;
@@ -64,9 +64,9 @@ fn with_zero_ridge_scaling_all_weights_leaves_theta_unchanged() {
     let x = psi.design_matrix(&data);
     let w = importance_weights(&data, &pi);
     let r = rewards(&[&data]);
-    let fit = iw_least_squares(&[&WeightedBlock::new(x.clone(), w.clone())], &r, 0.0);
+    let fit = iw_least_squares(&[&WeightedBlock::new(x.clone(), w.clone())], &r, Regularisation::ridge(0.0));
     let scaled: Vec<f64> = w.iter().map(|x| x * 37.5).collect();
-    let fit_scaled = iw_least_squares(&[&WeightedBlock::new(x, scaled)], &r, 0.0);
+    let fit_scaled = iw_least_squares(&[&WeightedBlock::new(x, scaled)], &r, Regularisation::ridge(0.0));
     for (a, b) in fit.theta.iter().zip(&fit_scaled.theta) {
         assert!((a - b).abs() <= 1e-8 * a.abs().max(1.0), "{a} vs {b}");
     }
@@ -81,10 +81,10 @@ fn ridge_shrinks_theta_and_zero_ridge_on_rank_deficient_data_takes_the_svd_branc
     let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
     let block = WeightedBlock::new(psi.design_matrix(&data), importance_weights(&data, &pi));
     let r = rewards(&[&data]);
-    let literal = iw_least_squares(&[&block], &r, 0.0);
+    let literal = iw_least_squares(&[&block], &r, Regularisation::ridge(0.0));
     assert_eq!(literal.solver, Solver::Svd);
     assert!(literal.rank < 12, "rank {}", literal.rank);
-    let ridge = iw_least_squares(&[&block], &r, 1.0);
+    let ridge = iw_least_squares(&[&block], &r, Regularisation::ridge(1.0));
     let norm = |t: &[f64]| t.iter().map(|x| x * x).sum::<f64>().sqrt();
     assert!(norm(&ridge.theta) < norm(&literal.theta));
 }
@@ -157,7 +157,7 @@ fn iwcv_picks_the_smallest_nu_when_weights_are_all_one() {
     let basis = ChainBasis::paper();
     let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
     let w = importance_weights(&data, &pi);
-    let nu = iwcv_nu(&[&data], &[psi.design_matrix(&data)], &[w], &rewards(&[&data]), 1e-3);
+    let nu = iwcv_nu(&[&data], &[psi.design_matrix(&data)], &[w], &rewards(&[&data]), Regularisation::ridge(1e-3));
     assert_eq!(nu, 0.0);
 }
 

@@ -1,11 +1,13 @@
 //! The minimum-norm least-squares solver of the λ = 0 default (docs/method.md §1.4): it agrees with
-//! the SVD of the whole design, its answer does not depend on the cut-off that defines "minimum
-//! norm", it is the minimum-norm solution where the design is rank-deficient, and λ = 0 always
-//! takes it. The designs are those the experiments meet: the paper's wide Gaussians on batting-like
+//! the SVD of the whole design; its answer does not depend on the cut-off that defines "minimum
+//! norm" where the spectrum has a gap, and does on the paper's batting basis, whose spectrum has
+//! none; it is the minimum-norm solution where the design is rank-deficient; λ = 0 always takes it. The designs are those the experiments meet: the paper's wide Gaussians on batting-like
 //! states (condition number about 1e7), and tabular chain-walk designs with unvisited pairs.
 
 use activepi::learning::basis::GaussianBasis;
-use activepi::learning::least_squares::{iw_least_squares, reference_min_norm, MinNorm, Regression, Solver, WeightedBlock};
+use activepi::learning::least_squares::{
+    iw_least_squares, reference_min_norm, MinNorm, Regression, Regularisation, Solver, WeightedBlock,
+};
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 
@@ -20,7 +22,12 @@ fn batting_like_design(n: usize, seed: u64) -> DMatrix<f64> {
     let mut x = DMatrix::zeros(n, b);
     let mut row = vec![0.0; b];
     for i in 0..n {
-        let s = [rng.random_range(0.0..0.8), rng.random_range(-4.0..3.0), rng.random_range(-0.8..0.8), rng.random_range(-18.0..13.0)];
+        let s = [
+            rng.random_range(0.0..0.8),
+            rng.random_range(-4.0..3.0),
+            rng.random_range(-0.8..0.8),
+            rng.random_range(-18.0..13.0),
+        ];
         basis.eval(&s, rng.random_range(0..2), &mut row);
         x.row_mut(i).copy_from_slice(&row);
     }
@@ -61,35 +68,52 @@ fn min_norm_agrees_with_the_svd_of_the_whole_design() {
         let theta = fast.solve(&y);
         assert!(max_rel_diff(&theta, &reference) < 1e-6, "seed {seed}: {}", max_rel_diff(&theta, &reference));
         // Both fit the data equally well: the residuals agree to rounding.
-        let (r_fast, r_ref) = ((&z * &theta) - DVector::from_column_slice(&y), (&z * &reference) - DVector::from_column_slice(&y));
+        let (r_fast, r_ref) =
+            ((&z * &theta) - DVector::from_column_slice(&y), (&z * &reference) - DVector::from_column_slice(&y));
         assert!((r_fast.norm() - r_ref.norm()).abs() <= 1e-9 * r_ref.norm(), "seed {seed}");
     }
     let z = rank_deficient_design(5);
     let y = rewards(50, 6);
     let (reference, rank) = reference_min_norm(z.clone(), &y, 1.0);
     let fast = MinNorm::new(z);
-    assert_eq!((fast.rank(), rank), (13, 13), "14 occurring columns, one repeated");
+    assert_eq!((fast.rank(), rank), (14, 14), "14 occurring columns, one of them repeated");
     assert!(max_rel_diff(&fast.solve(&y), &reference) < 1e-12);
 }
 
 #[test]
-fn the_solution_does_not_depend_on_the_cut_off() {
-    for (name, z, y) in [
-        ("batting", batting_like_design(480, 11), rewards(480, 12)),
-        ("rank-deficient", rank_deficient_design(13), rewards(50, 14)),
-    ] {
-        let at_default = MinNorm::new(z.clone());
-        let theta = at_default.solve(&y);
-        for cutoff in [1e-4, 1e-2, 1e2, 1e4] {
-            let other = MinNorm::with_cutoff(z.clone(), cutoff);
-            assert_eq!(other.rank(), at_default.rank(), "{name}: rank at cut-off × {cutoff}");
-            assert!(max_rel_diff(&other.solve(&y), &theta) < 1e-12, "{name}: θ moves at cut-off × {cutoff}");
-        }
-        // A cut-off far above the spectrum's gap does change it: the test can fail.
-        if name == "rank-deficient" {
-            assert!(MinNorm::with_cutoff(z.clone(), 1e15).rank() < at_default.rank());
-        }
+fn where_the_spectrum_has_a_gap_the_cut_off_does_not_matter() {
+    // The chain walk's rank-deficient designs: exact zeros, then a gap of many decades.
+    let (z, y) = (rank_deficient_design(13), rewards(50, 14));
+    let at_default = MinNorm::new(z.clone());
+    let theta = at_default.solve(&y);
+    // Below × 0.1 the cut-off reaches the rounding noise of the exactly-zero directions (about ε
+    // σ_max); above the gap it reaches real ones.
+    for cutoff in [0.1, 10.0, 1e3, 1e5, 1e8] {
+        let other = MinNorm::with_cutoff(z.clone(), cutoff);
+        assert_eq!(other.rank(), at_default.rank(), "rank at cut-off × {cutoff}");
+        assert!(max_rel_diff(&other.solve(&y), &theta) < 1e-12, "θ moves at cut-off × {cutoff}");
     }
+    // A cut-off above the gap does change it: the test can fail.
+    assert!(MinNorm::with_cutoff(z, 1e15).rank() < at_default.rank());
+}
+
+#[test]
+fn on_the_paper_batting_basis_the_spectrum_has_no_gap() {
+    // docs/method.md §1.4: the singular values of W^½X fall steadily, about a decade per eight,
+    // from σ_max to the bottom of the spectrum (about 1e-13 σ_max on the designs of a Figure 6
+    // trial, 1e-11 on these uniformly spread states). The default cut-off (σ_max · (rows + B) · ε,
+    // about 8e-14 σ_max) sits at that bottom, and every larger one drops directions: θ̂ depends on
+    // it, and the fit of the data worsens as directions go.
+    let (z, y) = (batting_like_design(240, 11), rewards(240, 12));
+    let at_default = MinNorm::new(z.clone());
+    let residual = |m: &MinNorm| ((&z * m.solve(&y)) - DVector::from_column_slice(&y)).norm();
+    let ranks: Vec<usize> = [1e2, 1e4, 1e6, 1e8].iter().map(|&c| MinNorm::with_cutoff(z.clone(), c).rank()).collect();
+    assert!(ranks.windows(2).all(|w| w[1] < w[0]), "ranks {ranks:?} fall with every 100× of the cut-off");
+    // Dropping directions can only worsen the fit: the residual grows with the cut-off.
+    let residuals: Vec<f64> =
+        [1.0, 1e4, 1e6, 1e8].iter().map(|&c| residual(&MinNorm::with_cutoff(z.clone(), c))).collect();
+    assert!(residuals.windows(2).all(|w| w[1] >= w[0] * (1.0 - 1e-12)), "residuals {residuals:?}");
+    assert!(residuals[0] <= residual(&at_default) * (1.0 + 1e-12));
 }
 
 #[test]
@@ -113,15 +137,15 @@ fn lambda_zero_always_takes_the_minimum_norm_path_and_j_uses_it() {
     let w: Vec<f64> = (0..60).map(|i| 0.5 + (i % 3) as f64 * 0.25).collect();
     let y = rewards(60, 4);
     let block = WeightedBlock::new(x.clone(), w.clone());
-    assert_eq!(iw_least_squares(&[&block], &y, 1e-3).solver, Solver::Cholesky);
-    let fit = iw_least_squares(&[&block], &y, 0.0);
+    assert_eq!(iw_least_squares(&[&block], &y, Regularisation::ridge(1e-3)).solver, Solver::Cholesky);
+    let fit = iw_least_squares(&[&block], &y, Regularisation::ridge(0.0));
     assert_eq!((fit.solver, fit.rank), (Solver::Svd, 4));
     // θ̂ = (XᵀWX)⁻¹XᵀWr for a full-rank design, and L̂L̂ᵀ = (XᵀWX)⁻¹XᵀW²X(XᵀWX)⁻¹.
     let wm = DMatrix::from_diagonal(&DVector::from_vec(w));
     let gram_inv = (x.transpose() * &wm * &x).try_inverse().unwrap();
     let normal = &gram_inv * x.transpose() * &wm * DVector::from_column_slice(&y);
     assert!(max_rel_diff(&DVector::from_vec(fit.theta), &normal) < 1e-12);
-    let lhat_lhat_t = Regression::new(&[&block], 0.0).lhat_lhat_t(&[&block]);
+    let lhat_lhat_t = Regression::new(&[&block], Regularisation::ridge(0.0)).lhat_lhat_t(&[&block]);
     let expected = &gram_inv * x.transpose() * &wm * &wm * &x * &gram_inv;
     assert!((lhat_lhat_t - &expected).amax() < 1e-12 * expected.amax());
 }

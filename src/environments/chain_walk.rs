@@ -243,7 +243,12 @@ impl ChainModel {
             }
         }
         let block = crate::learning::least_squares::WeightedBlock::new(x.clone(), w.clone());
-        let theta = crate::learning::least_squares::iw_least_squares(&[&block], &r, 0.0).theta;
+        let theta = crate::learning::least_squares::iw_least_squares(
+            &[&block],
+            &r,
+            crate::learning::least_squares::Regularisation::ridge(0.0),
+        )
+        .theta;
         let c = (0..rows)
             .map(|i| {
                 let residual: f64 = x.row(i).iter().zip(&theta).map(|(p, t)| p * t).sum::<f64>() - r[i];

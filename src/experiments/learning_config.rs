@@ -72,6 +72,9 @@ config_with_flags! {
         /// λ: ridge on the per-sample least-squares objective (>= 0; 0 is the literal paper).
         #[arg(long, allow_negative_numbers = true)]
         pub ridge: f64,
+        /// Multiple of the minimum-norm cut-off σ_max · (rows + B) · ε (> 0; 1 is the default rule).
+        #[arg(long, allow_negative_numbers = true)]
+        pub cutoff: f64,
         /// R_J: reward-free draws averaged in J̄ (>= 1).
         #[arg(long, allow_negative_numbers = true)]
         pub criterion_repeats: usize,
@@ -111,6 +114,7 @@ impl LearningConfig {
             steps: 5,
             gamma: 0.9,
             ridge: 0.0,
+            cutoff: 1.0,
             criterion_repeats: 5,
             nu: Nu::Fixed(1.0),
             estimator: Estimator::Bellman,
@@ -119,7 +123,7 @@ impl LearningConfig {
 
     /// The fit's parameters.
     pub fn fit(&self) -> FitParams {
-        FitParams { gamma: self.gamma, ridge: self.ridge, nu: self.nu, estimator: self.estimator }
+        FitParams { gamma: self.gamma, ridge: self.ridge, cutoff: self.cutoff, nu: self.nu, estimator: self.estimator }
     }
 
     /// The loop's parameters with `iteration`, `candidates` and `improvement`.

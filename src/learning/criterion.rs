@@ -6,7 +6,7 @@
 
 use nalgebra::DMatrix;
 
-use super::least_squares::{Regression, Solver, WeightedBlock};
+use super::least_squares::{Regression, Regularisation, Solver, WeightedBlock};
 
 /// Û = (1/n) Σ w ψ̂ψ̂ᵀ over the stacked blocks (each row weighted against its own sampling policy).
 pub fn second_moment(blocks: &[&WeightedBlock]) -> DMatrix<f64> {
@@ -21,7 +21,11 @@ pub fn second_moment(blocks: &[&WeightedBlock]) -> DMatrix<f64> {
 
 /// `J = tr(Û L̂ L̂ᵀ)` for the estimator fitted on the stacked `blocks`, with the branch that
 /// factorised it.
-pub fn generalization_error_estimate(u: &DMatrix<f64>, blocks: &[&WeightedBlock], ridge: f64) -> (f64, Solver) {
-    let regression = Regression::new(blocks, ridge);
+pub fn generalization_error_estimate(
+    u: &DMatrix<f64>,
+    blocks: &[&WeightedBlock],
+    reg: Regularisation,
+) -> (f64, Solver) {
+    let regression = Regression::new(blocks, reg);
     (u.component_mul(&regression.lhat_lhat_t(blocks)).sum(), regression.solver())
 }

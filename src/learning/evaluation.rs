@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::basis::Basis;
 use super::dataset::Dataset;
 use super::environment::State;
-use super::least_squares::{iw_least_squares, lstd_q, Fit, WeightedBlock};
+use super::least_squares::{iw_least_squares, lstd_q, Fit, Regularisation, WeightedBlock, DEFAULT_CUTOFF};
 use super::policy::Policy;
 use super::psi::{feature_matrices, PsiHat};
 use super::weights::{flatten, importance_weights};
@@ -68,6 +68,8 @@ pub struct FitParams {
     pub gamma: f64,
     /// Ridge λ on the per-sample objective.
     pub ridge: f64,
+    /// The multiple of the minimum-norm path's default singular-value cut-off (1 by default).
+    pub cutoff: f64,
     /// Flattening ν.
     pub nu: Nu,
     /// The estimator.
@@ -78,7 +80,12 @@ impl FitParams {
     /// The paper's fit with discount `gamma`: the Bellman-residual estimator with no ridge
     /// (λ = 0, minimum-norm least squares) and unflattened weights (ν = 1) (docs/method.md §1.4).
     pub fn paper(gamma: f64) -> Self {
-        FitParams { gamma, ridge: 0.0, nu: Nu::Fixed(1.0), estimator: Estimator::Bellman }
+        FitParams { gamma, ridge: 0.0, cutoff: DEFAULT_CUTOFF, nu: Nu::Fixed(1.0), estimator: Estimator::Bellman }
+    }
+
+    /// The ridge and cut-off the least squares take.
+    pub fn regularisation(&self) -> Regularisation {
+        Regularisation { ridge: self.ridge, cutoff: self.cutoff }
     }
 }
 
@@ -110,12 +117,12 @@ pub fn evaluate_policy<'b, S: State + 'static>(
             let designs: Vec<_> = sets.iter().map(|d| psi.design_matrix(d)).collect();
             let nu = match params.nu {
                 Nu::Fixed(nu) => nu,
-                Nu::Iwcv(_) => iwcv_nu(sets, &designs, &weights, &rewards, params.ridge),
+                Nu::Iwcv(_) => iwcv_nu(sets, &designs, &weights, &rewards, params.regularisation()),
             };
             let blocks: Vec<WeightedBlock> =
                 designs.into_iter().zip(&weights).map(|(x, w)| WeightedBlock::new(x, flatten(w, nu))).collect();
             let refs: Vec<&WeightedBlock> = blocks.iter().collect();
-            Evaluation { fit: iw_least_squares(&refs, &rewards, params.ridge), nu }
+            Evaluation { fit: iw_least_squares(&refs, &rewards, params.regularisation()), nu }
         }
         Estimator::LstdQ => {
             let Nu::Fixed(nu) = params.nu else {
@@ -152,7 +159,7 @@ pub fn iwcv_nu<S>(
     designs: &[nalgebra::DMatrix<f64>],
     weights: &[Vec<f64>],
     rewards: &[f64],
-    ridge: f64,
+    reg: Regularisation,
 ) -> f64 {
     let x = stack(designs);
     let w: Vec<f64> = weights.concat();
@@ -176,7 +183,7 @@ pub fn iwcv_nu<S>(
                 (0..x.nrows()).partition(|&i| episode_of_row[i] % folds != fold);
             let block = WeightedBlock::new(x.select_rows(&train), train.iter().map(|&i| w[i].powf(nu)).collect());
             let r: Vec<f64> = train.iter().map(|&i| rewards[i]).collect();
-            let fit = iw_least_squares(&[&block], &r, ridge);
+            let fit = iw_least_squares(&[&block], &r, reg);
             let residual: f64 = test
                 .iter()
                 .map(|&i| {

@@ -266,7 +266,7 @@ pub fn criterion_draw<S: super::environment::State + 'static>(
         .map(|candidate| {
             let mut blocks: Vec<&WeightedBlock> = stored_blocks.iter().collect();
             blocks.push(candidate);
-            generalization_error_estimate(&u, &blocks, params.fit.ridge).0
+            generalization_error_estimate(&u, &blocks, params.fit.regularisation()).0
         })
         .collect()
 }

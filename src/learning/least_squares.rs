@@ -98,6 +98,23 @@ pub fn scale_rows(x: &DMatrix<f64>, w: &[f64]) -> DMatrix<f64> {
 /// solution does not depend on it over many orders of magnitude (tests/min_norm.rs).
 pub const DEFAULT_CUTOFF: f64 = 1.0;
 
+/// How a regression is regularised (docs/method.md §1.4): the ridge λ, and the multiple of the
+/// default singular-value cut-off of the minimum-norm path (1 is [`DEFAULT_CUTOFF`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Regularisation {
+    /// λ ≥ 0 on the per-sample objective.
+    pub ridge: f64,
+    /// The cut-off multiplier (> 0).
+    pub cutoff: f64,
+}
+
+impl Regularisation {
+    /// Ridge λ with the default cut-off; `ridge(0.0)` is the paper's unregularised estimator.
+    pub fn ridge(ridge: f64) -> Self {
+        Regularisation { ridge, cutoff: DEFAULT_CUTOFF }
+    }
+}
+
 /// Minimum-norm least squares of a weighted design `Z` (docs/method.md §1.4): `Z⁺ = R⁺ Qᵀ` from
 /// the Householder QR `Z = Q R` and the SVD of the small triangle `R = U Σ Vᵀ`, so
 /// `R⁺ = V Σ⁺ Uᵀ` with every singular value at or below the cut-off treated as zero. The singular
@@ -187,8 +204,9 @@ pub enum Regression {
 }
 
 impl Regression {
-    /// Factorises the regression of the stacked `blocks` with ridge λ (docs/method.md §1.4).
-    pub fn new(blocks: &[&WeightedBlock], ridge: f64) -> Self {
+    /// Factorises the regression of the stacked `blocks` (docs/method.md §1.4).
+    pub fn new(blocks: &[&WeightedBlock], reg: Regularisation) -> Self {
+        let ridge = reg.ridge;
         let b = blocks[0].x.ncols();
         let n: usize = blocks.iter().map(|blk| blk.len()).sum();
         if ridge > 0.0 {
@@ -221,7 +239,7 @@ impl Regression {
                 z[(n + i, i)] = root_ridge;
             }
         }
-        Regression::MinNorm { design: MinNorm::new(z), sqrt_w }
+        Regression::MinNorm { design: MinNorm::with_cutoff(z, reg.cutoff), sqrt_w }
     }
 
     /// The branch taken.
@@ -297,8 +315,8 @@ fn well_conditioned_cholesky(a: DMatrix<f64>) -> Option<nalgebra::Cholesky<f64, 
 }
 
 /// θ̂ = (XᵀWX + nλI)⁻¹ XᵀW r over the stacked `blocks` with stacked rewards `r` (docs/method.md §1.4).
-pub fn iw_least_squares(blocks: &[&WeightedBlock], r: &[f64], ridge: f64) -> Fit {
-    let regression = Regression::new(blocks, ridge);
+pub fn iw_least_squares(blocks: &[&WeightedBlock], r: &[f64], reg: Regularisation) -> Fit {
+    let regression = Regression::new(blocks, reg);
     Fit { theta: regression.theta(blocks, r), solver: regression.solver(), rank: regression.rank() }
 }
 

@@ -116,6 +116,7 @@ impl ApiParams {
         }
         discount("gamma", self.fit.gamma)?;
         non_negative("ridge", self.fit.ridge)?;
+        in_range("cutoff", self.fit.cutoff, 1e-6, 1e12)?;
         nu("nu", self.fit.nu)?;
         nu_for_estimator(self.fit.nu, self.fit.estimator)?;
         candidates("candidates", &self.candidates, num_actions)?;
