@@ -11,14 +11,14 @@ fn activepi(args: &[&str]) -> Output {
 const BEST: &str = "2,2,2,2,1,1,1,1,1,1,1,1";
 
 #[test]
-fn the_documented_replay_hits_at_step_4_and_carries_about_2_70_m() {
+fn the_documented_replay_hits_at_step_4_and_carries_about_6_68_m() {
     let out = activepi(&["batting", "simulate", "--actions", BEST, "--noise", "zero", "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["hit_step"], 4);
     assert_eq!(v["hit_substep"], 50);
     let carry = v["carry"].as_f64().unwrap();
-    assert!((carry - 2.70).abs() < 0.01, "carry {carry}");
+    assert!((carry - 6.68).abs() < 0.01, "carry {carry}");
     let steps = v["steps"].as_array().unwrap();
     assert_eq!(steps.len(), 12);
     assert_eq!(steps[4]["reward"].as_f64(), Some(carry));
@@ -44,7 +44,7 @@ fn a_noise_file_and_an_svg_are_used_and_written_whole() {
         svg.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("carry 2.703 m"));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("carry 6.680 m"));
     let text = fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg") && text.ends_with("</svg>\n"));
     assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 2, "no temporary file is left behind");

@@ -21,19 +21,29 @@ fn initial_state_reads_back_as_pi_over_4_and_rest() {
 }
 
 #[test]
-fn a2_four_times_then_a1_hits_at_step_4_and_carries_2_7_m() {
+fn a2_four_times_then_a1_hits_at_step_4_and_carries_6_7_m() {
     let r = zero_noise(&[2, 2, 2, 2, 1, 1, 1, 1, 1, 1, 1, 1]);
     eprintln!("hit {:?} carry {} landing {:?}", r.hit, r.carry, r.landing);
     assert_eq!(r.hit.expect("a hit").decision_step, 4);
-    assert!((r.carry - 2.7).abs() < 0.1, "carry {}", r.carry);
+    assert!((r.carry - 6.7).abs() < 0.1, "carry {}", r.carry);
 }
 
 #[test]
-fn a2_twelve_times_hits_at_step_5_and_carries_about_1_2_m() {
+fn a2_twelve_times_hits_at_step_5_and_carries_about_1_8_m() {
     let r = zero_noise(&[2; 12]);
     eprintln!("hit {:?} carry {} landing {:?}", r.hit, r.carry, r.landing);
     assert_eq!(r.hit.expect("a hit").decision_step, 5);
-    assert!((r.carry - 1.2).abs() < 0.1, "carry {}", r.carry);
+    assert!((r.carry - 1.8).abs() < 0.1, "carry {}", r.carry);
+}
+
+#[test]
+fn on_the_earlier_scene_the_same_swing_carries_2_7_m() {
+    // The arm plane through the ball's centre (preset `arm-0.40`) launches it flat.
+    let mut scene = SceneConfig::default();
+    scene.arm.height = activepi::physics::scene_config::EARLIER_ARM_HEIGHT;
+    let r = replay(&scene, &[1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0], &Noise::Zero).unwrap();
+    assert_eq!(r.hit.expect("a hit").decision_step, 4);
+    assert!((r.carry - 2.7031).abs() < 5e-5, "carry {}", r.carry);
 }
 
 #[test]

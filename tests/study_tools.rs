@@ -116,7 +116,7 @@ fn the_ceiling_of_the_canonical_scene_is_a2_four_times_then_a1() {
     assert_eq!(all.len(), 4096);
     assert_eq!(&all[0].action_string()[..5], "22221");
     assert_eq!(all[0].hit_step, Some(4));
-    assert!((all[0].carry - 2.7031).abs() < 5e-5, "carry {}", all[0].carry);
+    assert!((all[0].carry - 6.6798).abs() < 5e-5, "carry {}", all[0].carry);
     assert!(all.windows(2).all(|w| w[0].carry >= w[1].carry), "sorted best first");
 }
 

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::batting_basis::{BasisConfig, Width};
 use super::batting_fig6::Fig6Config;
+use crate::physics::scene_config::EARLIER_ARM_HEIGHT;
 
 /// A named Figure 6 configuration.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -21,11 +22,15 @@ pub enum Preset {
     /// The paper with the batting study's 81-centre basis over the visited state ranges
     /// (164 functions, docs/batting-study.md §2).
     VisitedBasis,
+    /// The paper on the earlier canonical scene, whose arm plane passes through the ball's centre
+    /// (0.40 m instead of 0.35 m; docs/batting-study.md §3).
+    #[serde(rename = "arm-0.40")]
+    Arm040,
 }
 
 impl Preset {
     /// Every preset, in the order `--preset list` prints them.
-    pub const ALL: [Preset; 3] = [Preset::Paper, Preset::Ridge, Preset::VisitedBasis];
+    pub const ALL: [Preset; 4] = [Preset::Paper, Preset::Ridge, Preset::VisitedBasis, Preset::Arm040];
 
     /// The name `--preset` takes.
     pub fn name(self) -> &'static str {
@@ -33,6 +38,7 @@ impl Preset {
             Preset::Paper => "paper",
             Preset::Ridge => "ridge",
             Preset::VisitedBasis => "visited-basis",
+            Preset::Arm040 => "arm-0.40",
         }
     }
 
@@ -45,6 +51,9 @@ impl Preset {
             }
             Preset::VisitedBasis => {
                 "the paper with the study's 81-centre basis over the visited state ranges (164 functions)"
+            }
+            Preset::Arm040 => {
+                "the paper on the earlier canonical scene: arm plane at 0.40 m, through the ball's centre"
             }
         }
     }
@@ -60,6 +69,11 @@ impl Preset {
                 cfg
             }
             Preset::VisitedBasis => Fig6Config { basis: visited_basis(), ..paper },
+            Preset::Arm040 => {
+                let mut cfg = paper;
+                cfg.scene.arm.height = EARLIER_ARM_HEIGHT;
+                cfg
+            }
         }
     }
 }
@@ -102,7 +116,7 @@ mod tests {
             assert_eq!(p.name().parse::<Preset>(), Ok(p));
             p.fig6().validate().unwrap();
         }
-        assert!("papr".parse::<Preset>().unwrap_err().contains("allowed: paper, ridge, visited-basis"));
+        assert!("papr".parse::<Preset>().unwrap_err().contains("allowed: paper, ridge, visited-basis, arm-0.40"));
     }
 
     #[test]
@@ -122,6 +136,10 @@ mod tests {
         let visited = Preset::VisitedBasis.fig6();
         assert_eq!(visited.basis.functions(), 164);
         assert_eq!(toml::to_string(&Fig6Config { basis: BasisConfig::default(), ..visited }).unwrap(), paper);
+        let mut earlier = Preset::Arm040.fig6();
+        assert_eq!(earlier.scene.arm.height, 0.40);
+        earlier.scene.arm.height = crate::physics::scene_config::ARM_HEIGHT;
+        assert_eq!(toml::to_string(&earlier).unwrap(), paper);
     }
 
     #[test]

@@ -90,7 +90,9 @@ pub struct StepConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ArmConfig {
-    /// Height of the arm plane and of joint 1's anchor, m (0.40).
+    /// Height of the arm plane and of joint 1's anchor, m (0.35: 5 cm below the ball's centre,
+    /// chosen by the calibration rule of docs/batting-scene.md §3.2; the earlier 0.40 passes
+    /// through the ball's centre and is the preset `arm-0.40`).
     pub height: f64,
     /// Initial φ1, rad (π/4).
     pub phi1: f64,
@@ -248,9 +250,16 @@ impl Default for StepConfig {
     }
 }
 
+/// The canonical arm-plane height, m (docs/batting-scene.md §3.2).
+pub const ARM_HEIGHT: f64 = 0.35;
+
+/// The arm-plane height of the canonical scene before the λ = 0 study, m: through the ball's
+/// centre (the preset `arm-0.40`, docs/batting-study.md §3).
+pub const EARLIER_ARM_HEIGHT: f64 = 0.40;
+
 impl Default for ArmConfig {
     fn default() -> Self {
-        Self { height: 0.40, phi1: FRAC_PI_4, phi2: 0.0 }
+        Self { height: ARM_HEIGHT, phi1: FRAC_PI_4, phi2: 0.0 }
     }
 }
 

@@ -52,6 +52,7 @@ done
 until [ "$(state 1)" = FAILED ]; do sleep 0.5; done
 scontrol requeue "${JOB}_1"
 scontrol update JobId="${JOB}_1" StartTime=now
+until [ "$(state 1)" != FAILED ]; do sleep 0.5; done
 for task in $(seq "$SHARDS"); do
     until [ "$(state "$task")" = COMPLETED ]; do
         case $(state "$task") in FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY)
