@@ -15,6 +15,15 @@ use rand::Rng;
 
 const STEPS: usize = 12;
 
+/// The scene these tests exercise detachment on: the arm plane at 0.40 m (preset `arm-0.40`). On
+/// the canonical 0.35 m scene the arm's reach cylinder reaches down to the pin's top, so ball and
+/// pin can never be proved out of reach and nothing detaches (tested below).
+fn earlier_scene() -> SceneConfig {
+    let mut config = SceneConfig::default();
+    config.arm.height = activepi::physics::scene_config::EARLIER_ARM_HEIGHT;
+    config
+}
+
 /// How an episode's torque noise is drawn.
 #[derive(Clone, Copy, Debug)]
 enum Noise {
@@ -98,7 +107,7 @@ fn assert_paths_agree(config: &SceneConfig, episodes: u64) -> PhaseLog {
 
 #[test]
 fn a_thousand_random_episodes_are_bit_identical_with_detachment() {
-    let phases = assert_paths_agree(&SceneConfig::default(), 1000);
+    let phases = assert_paths_agree(&earlier_scene(), 1000);
     let detached = phases.steps(Phase::Detached);
     eprintln!("{phases:?}");
     assert!(detached > 10_000, "detachment is exercised: {detached} detached sub-steps");
@@ -106,8 +115,17 @@ fn a_thousand_random_episodes_are_bit_identical_with_detachment() {
 }
 
 #[test]
-fn the_spec_fact_episodes_are_bit_identical_with_detachment() {
+fn on_the_canonical_scene_the_paths_agree_and_nothing_detaches() {
     let config = SceneConfig::default();
+    let arm = ArmReach::new(&config);
+    assert!(arm.bottom < config.pin.height, "the reach cylinder ({}) dips below the pin's top", arm.bottom);
+    let phases = assert_paths_agree(&config, 200);
+    assert_eq!(phases.steps(Phase::Detached) + phases.steps(Phase::BallAlone), 0, "{phases:?}");
+}
+
+#[test]
+fn the_spec_fact_episodes_are_bit_identical_with_detachment() {
+    let config = earlier_scene();
     let facts: [[usize; 12]; 4] =
         [[1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0], [1; 12], [0; 12], [0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1]];
     let (mut full, mut fast) = environments(&config);
@@ -149,7 +167,7 @@ fn other_scenes_are_bit_identical_with_detachment() {
         &[("step.flight_cap", "12")],
     ];
     for sets in variants {
-        let mut config = SceneConfig::default();
+        let mut config = earlier_scene();
         for (k, v) in *sets {
             config.set(k, v).unwrap();
         }
@@ -161,7 +179,7 @@ fn other_scenes_are_bit_identical_with_detachment() {
 
 #[test]
 fn flights_to_the_cap_fly_the_ball_alone() {
-    let mut config = SceneConfig::default();
+    let mut config = earlier_scene();
     config.set("world.gravity", "-1.5").unwrap();
     let phases = assert_paths_agree(&config, 60);
     assert!(phases.steps(Phase::BallAlone) > 100, "{phases:?}");
@@ -169,7 +187,7 @@ fn flights_to_the_cap_fly_the_ball_alone() {
 
 #[test]
 fn a_reward_asked_for_after_detaching_before_the_landing_is_simulated_again_exactly() {
-    let config = SceneConfig::default();
+    let config = earlier_scene();
     let (mut full, mut fast) = environments(&config);
     let env = &mut fast[2];
     let mut tried = 0;
@@ -212,7 +230,7 @@ fn state(position: Vector3<f64>, v: Vector3<f64>) -> BodyState {
 
 #[test]
 fn the_reach_cylinder_and_the_energy_bound_are_as_stated() {
-    let config = SceneConfig::default();
+    let config = earlier_scene();
     let arm = ArmReach::new(&config);
     assert!((arm.radius - 1.02).abs() < 1e-12 && (arm.bottom - 0.33).abs() < 1e-12 && (arm.top - 0.47).abs() < 1e-12);
     // The straight arm at φ = 0 fits; moved up by 3 cm it does not.
@@ -245,7 +263,7 @@ fn the_reach_cylinder_and_the_energy_bound_are_as_stated() {
 fn free_bodies_gain_less_energy_and_balls_turn_less_than_the_bounds_allow_in_simulated_episodes() {
     use activepi::physics::reach::{ENERGY_MARGIN, SINK};
     use activepi::physics::scene::Scene;
-    let config = SceneConfig::default();
+    let config = earlier_scene();
     let (a1, a2) = (&config.actions.a1, &config.actions.a2);
     let g = -config.world.gravity;
     // The energy a body has now, without the bound's allowances, and the allowance on top of an

@@ -94,7 +94,7 @@ fn a_hit_on_the_last_step_is_carried_through_the_flight_past_step_12() {
     assert!(r.landing.is_some(), "the flight ends in a landing");
     assert!(r.physics_steps > 120, "flight sub-steps after step 12: {}", r.physics_steps);
     assert_eq!(r.steps[11].reward, r.carry);
-    assert!((r.carry - 0.96).abs() < 0.05, "carry {}", r.carry);
+    assert!((r.carry - 1.26).abs() < 0.05, "carry {}", r.carry);
 }
 
 #[test]

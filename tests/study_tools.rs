@@ -104,7 +104,7 @@ fn the_greedy_rollout_of_a_policy_that_always_prefers_a2_swings_a2_twelve_times_
     let rollout = (point.measurement.rollout.as_ref().expect("batting records rollouts"))(&pi);
     assert_eq!(rollout.actions, "222222222222");
     assert_eq!(rollout.hit_step, Some(5));
-    assert!((rollout.carry - 1.2267).abs() < 1e-4, "carry {}", rollout.carry);
+    assert!((rollout.carry - 1.8203).abs() < 1e-4, "carry {}", rollout.carry);
     // π₁ prefers a1 by the tie rule and never reaches the ball.
     let r1 = (point.measurement.rollout.as_ref().unwrap())(&point.initial);
     assert_eq!((r1.actions.as_str(), r1.hit_step, r1.carry), ("111111111111", None, 0.0));
@@ -208,16 +208,20 @@ fn a_sweep_over_a_learning_key_has_its_column_and_runs_each_point_with_its_value
 }
 
 #[test]
-fn a_basis_that_covers_the_visited_states_lifts_active_learning_above_the_papers_basis() {
+fn with_a_ridge_a_basis_that_covers_the_visited_states_lifts_active_learning_above_the_papers_basis() {
     use activepi::experiments::api_runner::{NoStore, Shard};
     use activepi::experiments::batting_fig6::run_rows;
     use activepi::report::progress::Progress;
     use activepi::report::stats::Stats;
-    // The study's main finding at reduced scale (docs/batting-study.md §2): AL only, 12 trials.
-    use activepi::experiments::config_file::Layered;
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/studies/batting/basis-visited-grid.toml"))
-        .unwrap();
-    let [paper, visited] = [Fig6Config::default(), Fig6Config::from_toml(&text).unwrap()].map(|mut cfg| {
+    // The earlier study's main finding at reduced scale (docs/batting-study.md §6), under its own
+    // settings: λ = 1e-3, J cumulative, the arm plane at 0.40 m. AL only, 12 trials. (At λ = 0 the
+    // paper's basis needs no such help: §2.)
+    use activepi::experiments::presets::Preset;
+    let [paper, visited] = [Preset::Arm040, Preset::VisitedBasis].map(|preset| {
+        let mut cfg = preset.fig6();
+        cfg.scene.arm.height = activepi::physics::scene_config::EARLIER_ARM_HEIGHT;
+        cfg.learning.ridge = 1e-3;
+        cfg.iteration.j_mode = JMode::Cumulative;
         cfg.learning.trials = 12;
         cfg.strategies = vec![Strategy::Active];
         cfg
