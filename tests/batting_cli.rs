@@ -77,3 +77,54 @@ fn bad_input_exits_2_names_the_parameter_and_writes_nothing() {
     }
     assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1, "only the noise file exists");
 }
+
+/// A tiny Figure 6 (or sweep) run into `out`; returns its `config.toml` parsed.
+fn tiny(command: &str, args: &[&str], out: &std::path::Path) -> toml::Table {
+    let mut full = vec!["batting", command, "--trials", "1", "--iterations", "1", "-M", "1", "-N", "2"];
+    full.extend(["--strategies", "k=1", "--test-episodes", "1", "--quiet", "--out", out.to_str().unwrap()]);
+    full.extend(args);
+    let run = activepi(&full);
+    assert!(run.status.success(), "{args:?}: {}", String::from_utf8_lossy(&run.stderr));
+    fs::read_to_string(out.join("config.toml")).unwrap().parse().unwrap()
+}
+
+#[test]
+fn the_default_is_the_literal_paper_and_presets_compose_with_config_flags_and_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let default = tiny("fig6", &[], &dir.path().join("default"));
+    assert_eq!((default["ridge"].as_float(), default["j_mode"].as_str()), (Some(0.0), Some("candidate")));
+    assert_eq!(default["scene"]["arm"]["height"].as_float(), Some(0.35));
+    // preset, then --config, then flags, then --set: each later one wins where it speaks.
+    let file = dir.path().join("over.toml");
+    fs::write(&file, "gamma = 0.8\ncriterion_repeats = 2\n").unwrap();
+    let args =
+        ["--preset", "ridge", "--config", file.to_str().unwrap(), "--criterion-repeats", "3", "--set", "gamma=0.9"];
+    let cfg = tiny("fig6", &args, &dir.path().join("ridge"));
+    assert_eq!(cfg["ridge"].as_float(), Some(1e-3), "the preset");
+    assert_eq!(cfg["criterion_repeats"].as_integer(), Some(3), "the flag over the file");
+    assert_eq!(cfg["gamma"].as_float(), Some(0.9), "--set over the file");
+    let visited = tiny("fig6", &["--preset", "visited-basis", "--ridge", "1e-6"], &dir.path().join("visited"));
+    assert_eq!(visited["ridge"].as_float(), Some(1e-6));
+    assert_eq!(visited["basis"]["sigma"].as_array().map(Vec::len), Some(4), "the study's per-coordinate widths");
+    let sweep = tiny("sweep", &["--preset", "arm-0.40", "--set", "gamma=0.9,0.95"], &dir.path().join("sweep"));
+    assert_eq!(sweep["base"]["scene"]["arm"]["height"].as_float(), Some(0.4));
+    assert_eq!(sweep["base"]["ridge"].as_float(), Some(0.0));
+}
+
+#[test]
+fn preset_list_names_every_preset_and_an_unknown_one_exits_2() {
+    let out = activepi(&["batting", "fig6", "--preset", "list"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let names: Vec<&str> = text.lines().filter_map(|l| l.split_whitespace().next()).collect();
+    assert_eq!(names, ["paper", "ridge", "visited-basis", "arm-0.40"]);
+    let dir = tempfile::tempdir().unwrap();
+    let out = activepi(&["batting", "sweep", "--preset", "papr", "--out", dir.path().to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--preset") && stderr.contains("papr") && stderr.contains("allowed: paper, ridge"),
+        "{stderr}"
+    );
+    assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 0, "nothing written");
+}
