@@ -27,6 +27,7 @@ test: deps lint core
 	cargo test --locked
 	cargo run --locked --example custom_mdp
 	cargo run --locked --example replay_swing
+	cargo run --locked --example design_spectrum -- 2
 
 ## lint: formatting, clippy and the API docs, each with warnings as errors
 lint: deps

@@ -36,7 +36,7 @@ fn parse_preset(s: &str) -> Result<PresetArg, String> {
 /// Options of both batting experiments.
 #[derive(Debug, Args)]
 pub struct BattingRunFlags {
-    /// Start from a built-in configuration (docs/choices.md §4.3): `paper` (the default), `ridge`,
+    /// Start from a built-in configuration (docs/choices.md §4.2): `paper` (the default), `ridge`,
     /// `visited-basis`; `--preset list` prints them. `--config`, the flags and `--set` apply on top.
     #[arg(long, value_name = "NAME", value_parser = parse_preset)]
     preset: Option<PresetArg>,

@@ -1,4 +1,4 @@
-//! Built-in Figure 6 configurations (docs/choices.md §4.3): `--preset NAME` on `activepi batting
+//! Built-in Figure 6 configurations (docs/choices.md §4.2): `--preset NAME` on `activepi batting
 //! fig6` and `sweep` starts from one of these instead of the defaults; `--config`, the flags and
 //! `--set` then apply on top, in that order. Each run writes its whole configuration to
 //! `config.toml`, so a preset's run is reproducible without the binary that defined it.

@@ -30,9 +30,14 @@ LAMBDAS=ridge=0,1e-10,1e-8,1e-6,1e-3
 study lambda               batting sweep --set $LAMBDAS --trials 100
 study lambda-visited-basis batting sweep --preset visited-basis --set $LAMBDAS --trials 100
 study cutoff               batting sweep --set cutoff=1,1e2,1e4,1e6 --trials 100
+study repeats              batting sweep --set criterion_repeats=1,5,20 --trials 50
+study nu                   batting sweep --set nu=0,0.5,1 --trials 50
 # The geometry map with the paper's method and basis: the arm plane's height (the paper leaves it
 # open) × the ball's placement, MAP_TRIALS per point; its 0.40 m row is the earlier canonical scene.
 study map-arm batting sweep --set arm.height=0.30,0.33,0.35,0.37,0.40 --set ball.distance=0.85,0.95,1.05 --set ball.angle=0.05,0.25 --trials $MAP_TRIALS
+
+# The contact parameters the paper does not give, on the canonical scene.
+study contact batting sweep --set contact.arm_ball.bounce=0.5,0.8,1 --set contact.arm_ball.mu=0.3,1 --trials $MAP_TRIALS
 
 # The earlier study (λ = 1e-3, J cumulative, arm plane 0.40 m): kept as the record of what it
 # concluded (§6). EARLIER gives its settings; its stored results came from the fit before the
