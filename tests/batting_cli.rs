@@ -128,3 +128,24 @@ fn preset_list_names_every_preset_and_an_unknown_one_exits_2() {
     );
     assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 0, "nothing written");
 }
+
+#[test]
+fn a_reader_that_stops_early_ends_the_listing_quietly() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    // `activepi batting ceiling --top 4096 | head -1`: the pipe closes after one line, and the
+    // 4,097 lines (about 200 kB) overflow the pipe's buffer, so a later write must fail.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_activepi"))
+        .args(["batting", "ceiling", "--top", "4096", "-N", "12"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut first).unwrap();
+    assert!(!first.trim().is_empty());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}

@@ -398,3 +398,39 @@ fn merge_refuses_a_damaged_shard_and_an_out_that_is_an_input() {
         "the merged summary reports the shards' compute time"
     );
 }
+
+#[test]
+fn figure_titles_name_the_test_episodes_the_run_used() {
+    let tmp = tempfile::tempdir().unwrap();
+    let config = tmp.path().join("fig4.toml");
+    std::fs::write(&config, "test_episodes = 7\ntrials = 2\niterations = 1\n").unwrap();
+    let out4 = tmp.path().join("fig4");
+    let run =
+        activepi(&["chain", "fig4", "--config", config.to_str().unwrap(), "--quiet", "--out", out4.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let svg = std::fs::read_to_string(out4.join("figure4.svg")).unwrap();
+    assert!(svg.contains("Performance (7 test episodes)") && !svg.contains("50 test episodes"));
+    let out6 = tmp.path().join("fig6");
+    let run = activepi(&[
+        "batting",
+        "fig6",
+        "--trials",
+        "1",
+        "--iterations",
+        "1",
+        "-M",
+        "1",
+        "-N",
+        "2",
+        "--strategies",
+        "k=1",
+        "--test-episodes",
+        "3",
+        "--quiet",
+        "--out",
+        out6.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let svg = std::fs::read_to_string(out6.join("figure6.svg")).unwrap();
+    assert!(svg.contains("Total carry of 3 test episodes") && !svg.contains("20 test episodes"));
+}

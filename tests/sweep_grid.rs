@@ -106,3 +106,35 @@ fn every_serialised_scene_field_is_a_key_with_a_range_that_refuses_nan() {
         assert!(matches!(&err, SceneError::OutOfRange { key: k, .. } if k == key), "{key}: {err}");
     }
 }
+
+#[test]
+fn a_sweep_over_iterations_totals_every_job_at_its_own_last_iteration() {
+    // Points with L = 1 and L = 2: the summary's reward samples must count both, as trials.csv does.
+    let dir = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_activepi"))
+        .args(["batting", "sweep", "--set", "iterations=1,2", "--trials", "2", "-M", "2", "-N", "3"])
+        .args(["--test-episodes", "1", "--criterion-repeats", "1", "--quiet", "--out", dir.path().to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
+    let mut reader = csv::Reader::from_path(dir.path().join("trials.csv")).unwrap();
+    let header = reader.headers().unwrap().clone();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let mut last = std::collections::BTreeMap::new();
+    for rec in reader.records() {
+        let rec = rec.unwrap();
+        let job = (rec[col("point")].to_string(), rec[col("trial")].to_string(), rec[col("strategy")].to_string());
+        let (iteration, samples): (usize, u64) =
+            (rec[col("iteration")].parse().unwrap(), rec[col("reward_samples")].parse().unwrap());
+        let entry = last.entry(job).or_insert((iteration, samples));
+        if iteration >= entry.0 {
+            *entry = (iteration, samples);
+        }
+    }
+    let expected: u64 = last.values().map(|(_, s)| s).sum();
+    // 2 points × 2 trials × 4 strategies; L = 1 spends 6 reward samples per job, L = 2 spends 12.
+    assert_eq!(expected, 2 * 4 * 6 + 2 * 4 * 12);
+    assert_eq!(summary["reward_samples"].as_u64(), Some(expected));
+}

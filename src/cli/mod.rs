@@ -64,8 +64,28 @@ enum Command {
     Merge(merge::MergeArgs),
 }
 
+/// A reader that closes the output early (`activepi batting fig6 --set list | head -3`) makes the
+/// next `println!` fail with a broken pipe, which Rust reports as a panic. Like any Unix filter,
+/// the command then just stops: exit 0, no message. Every other panic keeps the default report.
+fn quiet_on_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(0);
+        }
+        default(info);
+    }));
+}
+
 /// Parses the command line, runs the command and returns the process exit code.
 pub fn main() -> ExitCode {
+    quiet_on_broken_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Chain { command } => chain::run(command),

@@ -287,8 +287,15 @@ pub fn point_curves(rows: &[TrialRow], point: usize, names: &[&str]) -> Curves {
 /// Totals over the last iteration of every job: reward samples, transitions, physics steps, and
 /// scoring test episodes per strategy.
 pub fn totals(rows: &[TrialRow]) -> serde_json::Value {
-    let last = rows.iter().map(|r| r.iteration).max().unwrap_or(0);
-    let finals: Vec<&TrialRow> = rows.iter().filter(|r| r.iteration == last).collect();
+    // Each job's totals are those of its own last iteration: grid points may differ in L.
+    let mut last: std::collections::BTreeMap<(usize, usize, Strategy), &TrialRow> = std::collections::BTreeMap::new();
+    for r in rows {
+        let entry = last.entry((r.point, r.trial, r.strategy)).or_insert(r);
+        if r.iteration > entry.iteration {
+            *entry = r;
+        }
+    }
+    let finals: Vec<&TrialRow> = last.into_values().collect();
     let mut scoring = serde_json::Map::new();
     for r in rows {
         let entry = scoring.entry(r.strategy.label()).or_insert(serde_json::json!(0));
@@ -310,7 +317,7 @@ pub struct FigureSpec {
     /// Figure title.
     pub title: &'static str,
     /// Panels.
-    pub panels: Vec<(&'static str, &'static str, &'static str)>,
+    pub panels: Vec<(&'static str, String, &'static str)>,
     /// Reference levels (label, value) drawn across the first panel.
     pub references: Vec<(String, f64)>,
 }

@@ -246,13 +246,13 @@ pub fn initial_policy(basis: &Arc<dyn Basis<BattingState>>, epsilon: f64) -> Pol
 
 /// The figure: total reward against iteration, one line per strategy, standard-error bars, and
 /// the reference levels.
-pub fn figure(references: &References) -> FigureSpec {
+pub fn figure(references: &References, test_episodes: usize) -> FigureSpec {
     FigureSpec {
         file: "figure6",
         title: "Ball batting: active policy iteration (Figure 6)",
         panels: vec![
-            ("performance", "Total carry of 20 test episodes", "performance"),
-            ("discounted_performance", "Discounted total", "discounted performance"),
+            ("performance", format!("Total carry of {test_episodes} test episodes"), "performance"),
+            ("discounted_performance", "Discounted total".to_string(), "discounted performance"),
         ],
         references: references.lines(),
     }
@@ -274,7 +274,13 @@ pub fn run_rows(
 /// summary. Computes the reference levels on the current rayon pool.
 pub fn output(cfg: &Fig6Config, rows: &[TrialRow]) -> RunOutput {
     let references = References::of(cfg);
-    let mut out = single_point_output(rows, &METRICS, cfg.candidates.len(), &cfg.strategies, &figure(&references));
+    let mut out = single_point_output(
+        rows,
+        &METRICS,
+        cfg.candidates.len(),
+        &cfg.strategies,
+        &figure(&references, cfg.test_episodes),
+    );
     out.files
         .push(("policies.csv".to_string(), PolicyRow::write(&PolicyRow::of(rows, |_| cfg.test_episodes)).into_bytes()));
     let claims = super::claims::figure6(rows, 0, &cfg.strategies, PAPER_RANGE);

@@ -79,14 +79,14 @@ impl Fig4Config {
 /// The metrics of `trials.csv`: the Monte-Carlo performance and its exact expectation.
 pub const METRICS: [&str; 2] = ["performance", "exact_performance"];
 
-/// The figure: Monte-Carlo and exact performance against iteration.
-pub fn figure() -> FigureSpec {
+/// The figure: Monte-Carlo and exact performance against iteration, `test_episodes` per point.
+pub fn figure(test_episodes: usize) -> FigureSpec {
     FigureSpec {
         file: "figure4",
         title: "Chain walk: active policy iteration (Figure 4)",
         panels: vec![
-            ("performance", "Performance (50 test episodes)", "performance"),
-            ("exact_performance", "Exact expected performance", "performance"),
+            ("performance", format!("Performance ({test_episodes} test episodes)"), "performance"),
+            ("exact_performance", "Exact expected performance".to_string(), "performance"),
         ],
         references: Vec::new(),
     }
@@ -116,7 +116,7 @@ pub fn run(cfg: &Fig4Config, progress: &Progress) -> RunOutput {
     let rows = run_jobs(&[point], cfg.learning.seed, cfg.learning.trials, Shard::ALL, &NoStore, progress)
         .expect("a store that keeps nothing never fails");
     let strategies = Strategy::paper(cfg.candidates.len());
-    let mut out = single_point_output(&rows, &METRICS, cfg.candidates.len(), &strategies, &figure());
+    let mut out = single_point_output(&rows, &METRICS, cfg.candidates.len(), &strategies, &figure(cfg.test_episodes));
     // The claims are tested on the exact expected performance, free of test-episode noise.
     let claims = super::claims::figure4(&rows, 1, &strategies);
     out.files.push(("claims.csv".to_string(), super::claims::table(&claims)));
