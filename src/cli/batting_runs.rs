@@ -37,7 +37,8 @@ fn parse_preset(s: &str) -> Result<PresetArg, String> {
 #[derive(Debug, Args)]
 pub struct BattingRunFlags {
     /// Start from a built-in configuration (docs/choices.md §4.2): `paper` (the default), `ridge`,
-    /// `visited-basis`; `--preset list` prints them. `--config`, the flags and `--set` apply on top.
+    /// `visited-basis`, `arm-0.40`; `--preset list` prints them. `--config`, the flags and `--set`
+    /// apply on top.
     #[arg(long, value_name = "NAME", value_parser = parse_preset)]
     preset: Option<PresetArg>,
     #[command(flatten)]

@@ -3,28 +3,24 @@
 //! `--set` then apply on top, in that order. Each run writes its whole configuration to
 //! `config.toml`, so a preset's run is reproducible without the binary that defined it.
 
-use serde::{Deserialize, Serialize};
-
 use super::batting_basis::{BasisConfig, Width};
 use super::batting_fig6::Fig6Config;
 use crate::physics::scene_config::EARLIER_ARM_HEIGHT;
 
-/// A named Figure 6 configuration.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+/// A named Figure 6 configuration; [`Preset::name`] is its one spelling.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Preset {
     /// The literal paper (the default): λ = 0, J in candidate mode, the paper's 110-function
     /// basis, the canonical scene.
     Paper,
-    /// The project's earlier estimator for comparison: the paper with ridge λ = 1e-3. Add
-    /// `--j-mode cumulative` for the earlier default run exactly.
+    /// The project's earlier estimator for comparison: the paper with ridge λ = 1e-3. The earlier
+    /// default run exactly is `--preset arm-0.40 --ridge 1e-3 --j-mode cumulative`.
     Ridge,
     /// The paper with the batting study's 81-centre basis over the visited state ranges
     /// (164 functions, docs/batting-study.md §2).
     VisitedBasis,
     /// The paper on the earlier canonical scene, whose arm plane passes through the ball's centre
     /// (0.40 m instead of 0.35 m; docs/batting-study.md §3).
-    #[serde(rename = "arm-0.40")]
     Arm040,
 }
 
@@ -46,9 +42,7 @@ impl Preset {
     pub fn about(self) -> &'static str {
         match self {
             Preset::Paper => "the literal paper (default): λ = 0, J in candidate mode, the paper's basis and scene",
-            Preset::Ridge => {
-                "the paper with ridge λ = 1e-3 (the earlier project default; add --j-mode cumulative for it exactly)"
-            }
+            Preset::Ridge => "the paper with ridge λ = 1e-3, the earlier project default estimator",
             Preset::VisitedBasis => {
                 "the paper with the study's 81-centre basis over the visited state ranges (164 functions)"
             }

@@ -94,8 +94,9 @@ pub fn scale_rows(x: &DMatrix<f64>, w: &[f64]) -> DMatrix<f64> {
 }
 
 /// The multiple of `σ_max · (rows + B) · ε` below which a singular value of the weighted design
-/// counts as zero: the cut-off that defines the minimum-norm solution (docs/method.md §1.4). The
-/// solution does not depend on it over many orders of magnitude (tests/min_norm.rs).
+/// counts as zero: the cut-off that defines the minimum-norm solution (docs/method.md §1.4). Where
+/// the design's spectrum has a gap (exactly rank-deficient designs) the solution does not depend on
+/// it; the paper's batting designs have none, so there it does (tests/min_norm.rs).
 pub const DEFAULT_CUTOFF: f64 = 1.0;
 
 /// How a regression is regularised (docs/method.md §1.4): the ridge λ, and the multiple of the
@@ -167,8 +168,8 @@ impl MinNorm {
         &self.pinv_r * qty.rows(0, m)
     }
 
-    /// `Z⁺ D Z⁺ᵀ` with `D = diag(d)` over the first `d.len()` design rows (the other rows get 0):
-    /// `R⁺ (Q₁ᵀ D Q₁) R⁺ᵀ` with `Q₁` those rows of Q.
+    /// `Z⁺ D Z⁺ᵀ` with `D = diag(sqrt_d)²` over the first `sqrt_d.len()` design rows (the other rows
+    /// get 0): `R⁺ (Q₁ᵀ D Q₁) R⁺ᵀ` with `Q₁` those rows of Q.
     fn pinv_diag_pinv_t(&self, sqrt_d: &[f64]) -> DMatrix<f64> {
         let q = self.qr.q();
         let p = scale_rows(&q.rows(0, sqrt_d.len()).into_owned(), sqrt_d);
