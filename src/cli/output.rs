@@ -44,7 +44,7 @@ pub struct RunOptions {
 impl RunOptions {
     /// The configuration file of `--config` read over `T`'s defaults, or the defaults.
     pub fn load_config<T: Layered>(&self) -> Result<T, CliError> {
-        self.config.as_deref().map_or_else(|| Ok(T::default()), read_config)
+        self.load_config_over(T::default())
     }
 
     /// The configuration file of `--config` read over `base`, or `base`.
@@ -98,11 +98,8 @@ impl RunOptions {
     }
 }
 
-/// Reads a TOML configuration file into `T` over its defaults (unknown keys are refused).
-pub fn read_config<T: Layered>(path: &Path) -> Result<T, CliError> {
-    read_config_with(path, T::from_toml)
-}
-
+/// Reads the TOML configuration file `path` with `parse` (which refuses unknown keys), naming the
+/// file in every error.
 fn read_config_with<T>(path: &Path, parse: impl FnOnce(&str) -> Result<T, String>) -> Result<T, CliError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         CliError::Invalid(format!("invalid value for `--config`: {} (cannot read it: {e})", path.display()))

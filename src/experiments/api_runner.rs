@@ -414,8 +414,13 @@ pub fn per_trial(
 /// Statistics of the per-trial differences a − b over the trials both have (in `a`'s order);
 /// `None` when they share no trial.
 pub fn paired(a: &[(usize, f64)], b: &[(usize, f64)]) -> Option<crate::report::stats::Stats> {
-    let diffs: Vec<f64> = a.iter().filter_map(|(t, x)| b.iter().find(|(u, _)| u == t).map(|(_, y)| x - y)).collect();
+    let diffs = paired_differences(a, b);
     (!diffs.is_empty()).then(|| crate::report::stats::Stats::of(&diffs))
+}
+
+/// The per-trial differences a − b over the trials both have, in `a`'s order.
+pub fn paired_differences(a: &[(usize, f64)], b: &[(usize, f64)]) -> Vec<f64> {
+    a.iter().filter_map(|(t, x)| b.iter().find(|(u, _)| u == t).map(|(_, y)| x - y)).collect()
 }
 
 /// The output files of a single-point experiment from its rows: curves, trials, figure and the

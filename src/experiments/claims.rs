@@ -10,7 +10,7 @@
 
 use serde::Serialize;
 
-use super::api_runner::{per_trial, TrialRow};
+use super::api_runner::{paired_differences, per_trial, TrialRow};
 use crate::learning::iteration::Strategy;
 use crate::report::files::Num;
 use crate::report::stats::Stats;
@@ -141,12 +141,9 @@ fn differences(
     (b, ib): (Strategy, usize),
     keep: impl Fn(usize) -> bool,
 ) -> Vec<f64> {
-    let bs = per_trial(rows, 0, b, ib, metric);
-    per_trial(rows, 0, a, ia, metric)
-        .into_iter()
-        .filter(|(t, _)| keep(*t))
-        .filter_map(|(t, x)| bs.iter().find(|(u, _)| *u == t).map(|(_, y)| x - y))
-        .collect()
+    let mut xs = per_trial(rows, 0, a, ia, metric);
+    xs.retain(|(t, _)| keep(*t));
+    paired_differences(&xs, &per_trial(rows, 0, b, ib, metric))
 }
 
 /// Holm-adjusted tests of `first` against each of `others` at iteration `at`: the claim holds

@@ -99,6 +99,12 @@ pub fn scale_rows(x: &DMatrix<f64>, w: &[f64]) -> DMatrix<f64> {
 /// it; the paper's batting designs have none, so there it does (tests/min_norm.rs).
 pub const DEFAULT_CUTOFF: f64 = 1.0;
 
+/// The singular value at or below which a direction of a `rows` × `b` design counts as zero:
+/// `cutoff · σ_max · (rows + b) · ε`, the one statement of the rule.
+fn cutoff_tolerance(sigma_max: f64, rows: usize, b: usize, cutoff: f64) -> f64 {
+    cutoff * sigma_max * (rows + b) as f64 * f64::EPSILON
+}
+
 /// How a regression is regularised (docs/method.md §1.4): the ridge λ, and the multiple of the
 /// default singular-value cut-off of the minimum-norm path (1 is [`DEFAULT_CUTOFF`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -139,7 +145,7 @@ impl MinNorm {
         let (rows, b) = z.shape();
         let qr = z.qr();
         let svd = qr.r().svd(true, true);
-        let tol = cutoff * svd.singular_values.max() * (rows + b) as f64 * f64::EPSILON;
+        let tol = cutoff_tolerance(svd.singular_values.max(), rows, b, cutoff);
         let mut v_sigma = svd.v_t.as_ref().expect("SVD computed with Vᵀ").transpose();
         let mut rank = 0;
         for (j, s) in svd.singular_values.iter().enumerate() {
@@ -184,7 +190,7 @@ impl MinNorm {
 pub fn reference_min_norm(z: DMatrix<f64>, y: &[f64], cutoff: f64) -> (DVector<f64>, usize) {
     let (rows, b) = z.shape();
     let svd = z.svd(true, true);
-    let tol = cutoff * svd.singular_values.max() * (rows + b) as f64 * f64::EPSILON;
+    let tol = cutoff_tolerance(svd.singular_values.max(), rows, b, cutoff);
     let rank = svd.singular_values.iter().filter(|&&s| s > tol).count();
     (svd.solve(&DVector::from_column_slice(y), tol).expect("SVD computed with both U and Vᵀ"), rank)
 }
