@@ -29,10 +29,11 @@ test: deps lint core
 	cargo run --locked --example replay_swing
 	cargo run --locked --example design_spectrum -- 2
 
-## lint: formatting, clippy and the API docs, each with warnings as errors
+## lint: formatting, clippy (all targets, and the physics feature without plots) and the API docs, each with warnings as errors
 lint: deps
 	cargo fmt --check
 	cargo clippy --all-targets --locked -- -D warnings
+	cargo clippy --lib --locked --no-default-features --features physics -- -D warnings
 	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --locked
 
 ## core: the learning core as a library user with `default-features = false` builds it (no ODE,
@@ -45,8 +46,7 @@ core:
 
 ## slurm-test: the README's Slurm recipe (job array, SIGKILL, requeue with --resume, merge) on a one-node cluster started here
 slurm-test: deps
-	cargo build --locked
-	tests/slurm/run.sh
+	tests/slurm/test.sh
 
 ## bench: wall-time benchmark of the paper-scale experiments, physics included
 bench: build

@@ -3,8 +3,9 @@
 //! The agent starts in a random cell and is paid 1 for every step it ends in the bottom-right
 //! corner. Each move (up, right, down, left) goes the intended way with probability 0.8 and to a
 //! random neighbour otherwise; walls keep it in place. The example implements `Environment`,
-//! uses the tabular basis, and compares active learning (AL) with one fixed sampling policy over
-//! 20 trials, measuring each learned policy on test episodes.
+//! uses the tabular basis, and compares active learning (AL) with the three fixed sampling
+//! policies and the two passive baselines over 40 trials on common random numbers, with standard
+//! errors and paired differences ([`activepi::experiments::compare`]).
 //!
 //! Run it with `cargo run --release --example custom_mdp`.
 
@@ -70,7 +71,7 @@ impl Environment for Grid {
     }
 }
 
-fn main() {
+fn main() -> Result<(), ExperimentError> {
     let candidates = vec![
         CandidateSpec { epsilon: 0.3, alpha: Some(1), mu: 0.5 }, // k=1: lean right
         CandidateSpec { epsilon: 0.3, alpha: Some(2), mu: 0.5 }, // k=2: lean down
@@ -78,30 +79,22 @@ fn main() {
     ];
     let params = ApiParams { episodes: 8, steps: 8, iterations: 4, ..ApiParams::paper(candidates) };
     let basis: Arc<dyn Basis<Cell>> = Arc::new(TabularBasis::new(CELLS, ACTIONS));
-    let trials = 20;
-    for strategy in [Strategy::Fixed(2), Strategy::Active] {
-        let mut finals = Vec::new();
-        for trial in 0..trials {
-            let mut env = Grid::new();
-            let test = TestEpisodes { episodes: 50, steps: 8, gamma: params.fit.gamma };
-            let mut last = 0.0;
-            let records = run_trial(
-                &mut env,
-                Arc::clone(&basis),
-                Policy::Uniform { num_actions: ACTIONS },
-                &params,
-                strategy,
-                7,
-                trial,
-                // Each iteration's policy, tested on the training environment itself; every strategy
-                // of a trial is tested on the same stream (common random numbers).
-                |rec, env| last = test.measure(env, &rec.policy, 7, trial, rec.iteration).mean_discounted,
-            )
-            .expect("the parameters are valid");
-            assert_eq!(records.len(), params.iterations + 1);
-            finals.push(last);
-        }
-        let mean = finals.iter().sum::<f64>() / trials as f64;
-        println!("{strategy:>4}: mean discounted return of the final policy over {trials} trials = {mean:.3}");
+    let learner = Learner::new(basis, Policy::Uniform { num_actions: ACTIONS }, params)?;
+    let strategies = ["k=1", "k=2", "k=3", "AL", "on-policy", "random"].map(|s| s.parse().unwrap()).to_vec();
+    let cfg = Comparison { strategies, trials: 40, seed: 7, test_episodes: 50, test_steps: 8 };
+    let result = compare(Grid::new, &learner, &cfg)?;
+    let last = result.last_iteration();
+    println!("mean discounted return of the final policy over {} trials (± standard error):", cfg.trials);
+    for &s in &result.strategies {
+        let stats = result.stats(s, last).expect("every strategy ran");
+        let versus = match s {
+            Strategy::Active => String::new(),
+            other => {
+                let d = result.paired(Strategy::Active, other, last).expect("paired trials");
+                format!("   AL − {other} = {:+.3} ± {:.3}", d.mean, d.se)
+            }
+        };
+        println!("{s:>9}: {:.3} ± {:.3}{versus}", stats.mean, stats.se);
     }
+    Ok(())
 }

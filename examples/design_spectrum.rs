@@ -23,7 +23,7 @@ use activepi::learning::weights::importance_weights;
 fn main() {
     let trials: u64 = std::env::args().nth(1).map_or(5, |s| s.parse().expect("TRIALS is a count"));
     let cfg = Fig6Config::default();
-    let basis: Arc<dyn Basis<BattingState>> = Arc::new(cfg.basis.basis());
+    let basis: Arc<dyn Basis<BattingState>> = Arc::new(cfg.basis.basis().expect("the paper's basis table is valid"));
     let pi = initial_policy(&basis, cfg.initial_epsilon);
     let sampler = pi.candidate(&cfg.candidates[1]);
     let mut env = Batting::new(cfg.scene.clone()).expect("the canonical scene is valid");
@@ -31,7 +31,8 @@ fn main() {
     println!("trial  n    B    cond(W^½X)  cond(XᵀWX)  | λ: damped directions, share of ‖θ₀‖, greedy flips");
     for trial in 0..trials {
         let data =
-            collect(&mut env, &sampler, cfg.learning.episodes, cfg.learning.steps, true, &mut stream(1, &[trial, 99]));
+            collect(&mut env, &sampler, cfg.learning.episodes, cfg.learning.steps, true, &mut stream(1, &[trial, 99]))
+                .expect("the batting scene's states and carries are finite");
         let psi = PsiHat::pool(basis.as_ref(), cfg.learning.gamma, &pi, &[&data]);
         let x = psi.design_matrix(&data);
         let w = importance_weights(&data, &pi);

@@ -30,6 +30,10 @@ pub enum KeyError {
         /// What the key's type admits.
         allowed: &'static str,
     },
+    /// The configuration cannot be written as TOML (a value outside what TOML holds, such as an
+    /// integer above 2^63 − 1).
+    #[error("the configuration cannot be written as TOML: {0}")]
+    Unserialisable(String),
     /// The configuration does not accept the value (its own type check failed).
     #[error("invalid value for `{key}`: {value:?} ({reason})")]
     Rejected {
@@ -43,8 +47,8 @@ pub enum KeyError {
 }
 
 /// The serialised configuration as a TOML tree.
-fn tree<T: Serialize>(config: &T) -> Value {
-    Value::try_from(config).expect("an experiment configuration serialises to TOML")
+fn tree<T: Serialize>(config: &T) -> Result<Value, KeyError> {
+    Value::try_from(config).map_err(|e| KeyError::Unserialisable(e.to_string()))
 }
 
 /// Every numeric leaf of `value` as a dotted key with its value, in document order.
@@ -59,10 +63,13 @@ fn numeric_leaves(value: &Value, prefix: &str, out: &mut Vec<(String, f64)>) {
     }
 }
 
-/// Every dotted key of `config` that holds a number, with its number, in document order.
+/// Every dotted key of `config` that holds a number, with its number, in document order (none
+/// for a configuration TOML cannot hold).
 pub fn numeric_values<T: Serialize>(config: &T) -> Vec<(String, f64)> {
     let mut leaves = Vec::new();
-    numeric_leaves(&tree(config), "", &mut leaves);
+    if let Ok(root) = tree(config) {
+        numeric_leaves(&root, "", &mut leaves);
+    }
     leaves
 }
 
@@ -82,7 +89,7 @@ fn leaf_mut<'a>(root: &'a mut Value, key: &str) -> Option<&'a mut Value> {
 /// The canonical spelling of `key` in `config`: the key itself, or `<prefix>.key` for the first
 /// of `short_forms` under which it exists (`ball.distance` is `scene.ball.distance`).
 pub fn resolve<T: Serialize>(config: &T, key: &str, short_forms: &[&str]) -> Result<String, KeyError> {
-    let mut root = tree(config);
+    let mut root = tree(config)?;
     let is_number = |v: Option<&mut Value>| matches!(v, Some(Value::Integer(_) | Value::Float(_)));
     std::iter::once(key.to_string())
         .chain(short_forms.iter().map(|p| format!("{p}.{key}")))
@@ -92,7 +99,7 @@ pub fn resolve<T: Serialize>(config: &T, key: &str, short_forms: &[&str]) -> Res
 
 /// The number at `key` (canonical spelling, see [`resolve`]).
 pub fn get<T: Serialize>(config: &T, key: &str) -> Option<f64> {
-    match leaf_mut(&mut tree(config), key)? {
+    match leaf_mut(&mut tree(config).ok()?, key)? {
         Value::Integer(i) => Some(*i as f64),
         Value::Float(x) => Some(*x),
         _ => None,
@@ -111,7 +118,7 @@ pub fn get<T: Serialize>(config: &T, key: &str) -> Option<f64> {
 /// assert!(activepi::keys::set(&cfg, "episodes", "2.5").is_err());
 /// ```
 pub fn set<T: Serialize + DeserializeOwned>(config: &T, key: &str, text: &str) -> Result<T, KeyError> {
-    let mut root = tree(config);
+    let mut root = tree(config)?;
     let unknown = || KeyError::Unknown { key: key.to_string(), valid: numeric_keys(config).join(", ") };
     let leaf = leaf_mut(&mut root, key).ok_or_else(unknown)?;
     let unparsable = |allowed| KeyError::Unparsable { key: key.to_string(), value: text.to_string(), allowed };
@@ -145,26 +152,39 @@ mod tests {
         mu: f64,
     }
 
+    // Fields out of alphabetical order, so that the key order is the document's.
     #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
     struct Config {
+        scene: Inner,
         episodes: usize,
         name: String,
         items: Vec<Inner>,
-        scene: Inner,
     }
 
     fn config() -> Config {
         Config {
+            scene: Inner { mu: 2.0 },
             episodes: 20,
             name: "x".into(),
             items: vec![Inner { mu: 0.5 }, Inner { mu: 0.25 }],
-            scene: Inner { mu: 2.0 },
         }
     }
 
     #[test]
-    fn numeric_keys_are_every_number_with_one_based_list_entries() {
-        assert_eq!(numeric_keys(&config()), ["episodes", "items.1.mu", "items.2.mu", "scene.mu"]);
+    fn numeric_keys_are_every_number_with_one_based_list_entries_in_document_order() {
+        assert_eq!(numeric_keys(&config()), ["scene.mu", "episodes", "items.1.mu", "items.2.mu"]);
+    }
+
+    #[test]
+    fn a_configuration_toml_cannot_hold_is_an_error_not_a_panic() {
+        #[derive(Serialize, Deserialize)]
+        struct Seeded {
+            seed: u64,
+        }
+        let huge = Seeded { seed: u64::MAX };
+        assert!(matches!(set(&huge, "seed", "1"), Err(KeyError::Unserialisable(_))));
+        assert!(matches!(resolve(&huge, "seed", &[]), Err(KeyError::Unserialisable(_))));
+        assert_eq!(get(&huge, "seed"), None);
     }
 
     #[test]

@@ -7,15 +7,19 @@
 //! use activepi::prelude::*;
 //! let params = ApiParams { episodes: 10, ..ApiParams::paper(vec![CandidateSpec { epsilon: 0.3, alpha: None, mu: 0.0 }]) };
 //! assert_eq!(params.fit, FitParams::paper(0.9));
-//! let x: f64 = trial_stream(1, 0, Purpose::Test, 0).random();
+//! let x: f64 = TrialSeed { master: 1, trial: 0 }.stream(Purpose::Test, 0).random();
 //! assert!((0.0..1.0).contains(&x));
 //! ```
 
+pub use crate::experiments::compare::{compare, Compared, Comparison};
+pub use crate::experiments::error::ExperimentError;
 pub use crate::learning::basis::{Basis, GaussianBasis, TabularBasis};
 pub use crate::learning::environment::{Environment, State, Step};
+pub use crate::learning::error::{Fault, LearningError, Phase, Place};
 pub use crate::learning::evaluation::{Estimator, FitParams, Nu};
-pub use crate::learning::iteration::{run_trial, ApiParams, Improvement, IterationRecord, JMode, Strategy};
+pub use crate::learning::iteration::{ApiParams, Improvement, IterationRecord, JMode, Learner, Strategy};
 pub use crate::learning::performance::{measure, Performance, TestEpisodes};
 pub use crate::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
-pub use crate::learning::rng::{episode_stream, stream, trial_stream, Purpose, Stream};
+pub use crate::learning::rng::{episode_stream, stream, Purpose, Stream, TrialSeed};
+pub use crate::report::stats::Stats;
 pub use rand::Rng;

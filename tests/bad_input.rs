@@ -112,8 +112,10 @@ fn flag_cases(inputs: &Path) -> Vec<Case> {
         }
         for flag in counts {
             for v in BAD_COUNTS {
+                // Refused by the parser: the flag; refused by the checks: the configuration key.
+                let key = flag[2..].replace('-', "_");
                 let name =
-                    if flag == "--threads" || v.is_empty() || v.parse::<u64>().is_err() { flag } else { &flag[2..] };
+                    if flag == "--threads" || v.is_empty() || v.parse::<u64>().is_err() { flag } else { key.as_str() };
                 cases.push(case(&[command, &[flag, v]].concat(), name));
             }
         }

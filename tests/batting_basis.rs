@@ -15,7 +15,7 @@ fn features(basis: &GaussianBasis, s: [f64; 4], a: usize) -> Vec<f64> {
 
 #[test]
 fn the_default_basis_is_the_papers_110_functions() {
-    let basis = BasisConfig::default().basis();
+    let basis = BasisConfig::default().basis().unwrap();
     assert_eq!(basis.num_centres(), 54);
     assert_eq!(Basis::<BattingState>::len(&basis), 110);
     assert_eq!(BasisConfig::default().functions(), 110);
@@ -53,7 +53,7 @@ fn a_variant_basis_has_the_dimension_its_grid_implies() {
         grid: vec![vec![0.0, 0.4, 0.8], vec![-6.0, 0.0], vec![-0.8, 0.0, 0.8], vec![-25.0, -10.0, 0.0, 10.0]],
     };
     cfg.validate().unwrap();
-    let basis = cfg.basis();
+    let basis = cfg.basis().unwrap();
     assert_eq!(basis.num_centres(), 3 * 2 * 3 * 4);
     assert_eq!(Basis::<BattingState>::len(&basis), (72 + 1) * 2);
     assert_eq!(cfg.functions(), 146);
@@ -65,8 +65,8 @@ fn a_variant_basis_has_the_dimension_its_grid_implies() {
 
 #[test]
 fn a_common_width_given_per_dimension_gives_the_same_basis_bit_for_bit() {
-    let common = BasisConfig::default().basis();
-    let per = BasisConfig { sigma: Width::PerDimension(vec![1.5 * PI; 4]), ..BasisConfig::default() }.basis();
+    let common = BasisConfig::default().basis().unwrap();
+    let per = BasisConfig { sigma: Width::PerDimension(vec![1.5 * PI; 4]), ..BasisConfig::default() }.basis().unwrap();
     let s = [0.61, -3.3, 0.2, 7.9];
     assert_eq!(features(&common, s, 1), features(&per, s, 1));
 }

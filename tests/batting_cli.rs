@@ -149,3 +149,20 @@ fn a_reader_that_stops_early_ends_the_listing_quietly() {
     assert_eq!(out.status.code(), Some(0), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+#[test]
+fn set_list_follows_the_order_of_config_toml_not_the_alphabet() {
+    let out = activepi(&["batting", "fig6", "--set", "list"]);
+    assert!(out.status.success());
+    let listed: Vec<String> = String::from_utf8(out.stdout).unwrap().lines().map(String::from).collect();
+    // config.toml opens with the learning parameters, in LearningConfig's field order; the basis
+    // grid and the scene come later.
+    assert_eq!(&listed[..4], ["seed", "trials", "episodes", "steps"]);
+    let position = |key: &str| listed.iter().position(|k| k == key).unwrap_or_else(|| panic!("{key} listed"));
+    assert!(position("basis.grid.1.1") > position("gamma"));
+    assert!(position("scene.ball.distance") > position("basis.grid.1.1"));
+    // A seed a config.toml cannot hold is refused by name before any key is set.
+    let out = activepi(&["batting", "fig6", "--seed", "9223372036854775808", "--set", "episodes=5"]);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--seed"));
+}

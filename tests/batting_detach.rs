@@ -51,7 +51,7 @@ fn episode(env: &mut Batting, seed: u64, actions: &[usize], noise: Noise, reward
     for &a in actions {
         let s = match noise {
             Noise::Seeded => env.step(a).state,
-            Noise::Zero => env.step_with_noise(a, [0.0, 0.0]).1,
+            Noise::Zero => env.step_with_noise(a, [0.0, 0.0]).unwrap().1,
         };
         states.push(s.0.map(f64::to_bits));
     }

@@ -1,5 +1,5 @@
 //! Every formula of docs/method.md §1 and docs/chain-walk.md §2 checked against the random-number-free vectors of
-//! `shared/fixtures/chainwalk-vectors.json` (copied to `tests/data/`), to ~1e-9.
+//! `tests/data/chainwalk-vectors.json` (tests/data/README.md says where they come from), to ~1e-9.
 
 use std::sync::Arc;
 

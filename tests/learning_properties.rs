@@ -33,7 +33,7 @@ fn rewards(sets: &[&activepi::learning::dataset::Dataset<ChainState>]) -> Vec<f6
 #[test]
 fn weights_are_exactly_one_when_sampling_equals_evaluation() {
     let pi = base_policy("RRRLLLRRRR", 0.3);
-    let data = collect(&mut env(), &pi, 20, 5, false, &mut stream(7, &[1]));
+    let data = collect(&mut env(), &pi, 20, 5, false, &mut stream(7, &[1])).unwrap();
     let w = importance_weights(&data, &pi);
     assert_eq!(w.len(), 100);
     assert!(w.iter().all(|&x| x == 1.0), "weights {w:?}");
@@ -43,7 +43,7 @@ fn weights_are_exactly_one_when_sampling_equals_evaluation() {
 fn weights_are_per_decision_products_of_probability_ratios() {
     let pi = base_policy("RRRLLLRRRR", 0.1);
     let cand = pi.candidate(&CandidateSpec { epsilon: 0.5, alpha: Some(LEFT), mu: 0.3 });
-    let data = collect(&mut env(), &cand, 3, 5, false, &mut stream(7, &[2]));
+    let data = collect(&mut env(), &cand, 3, 5, false, &mut stream(7, &[2])).unwrap();
     let w = importance_weights(&data, &pi);
     for (m, e) in data.episodes.iter().enumerate() {
         let mut product = 1.0;
@@ -58,7 +58,7 @@ fn weights_are_per_decision_products_of_probability_ratios() {
 fn with_zero_ridge_scaling_all_weights_leaves_theta_unchanged() {
     let pi = base_policy("RRRRRLLLLL", 0.1);
     let cand = pi.candidate(&CandidateSpec { epsilon: 0.3, alpha: Some(RIGHT), mu: 0.3 });
-    let data = collect(&mut env(), &cand, 10, 5, true, &mut stream(3, &[1]));
+    let data = collect(&mut env(), &cand, 10, 5, true, &mut stream(3, &[1])).unwrap();
     let basis = ChainBasis::paper();
     let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
     let x = psi.design_matrix(&data);
@@ -76,7 +76,7 @@ fn with_zero_ridge_scaling_all_weights_leaves_theta_unchanged() {
 fn ridge_shrinks_theta_and_zero_ridge_on_rank_deficient_data_takes_the_svd_branch() {
     let pi = base_policy("RRRRRRRRRR", 0.0);
     // A greedy-R sampling policy never tries L: half of the features never appear, X is rank deficient.
-    let data = collect(&mut env(), &pi, 5, 5, true, &mut stream(3, &[9]));
+    let data = collect(&mut env(), &pi, 5, 5, true, &mut stream(3, &[9])).unwrap();
     let basis = ChainBasis::paper();
     let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
     let block = WeightedBlock::new(psi.design_matrix(&data), importance_weights(&data, &pi));
@@ -95,7 +95,7 @@ fn with_huge_data_and_zero_ridge_theta_approaches_the_weighted_projection_of_the
     let basis = ChainBasis::paper();
     let pi = base_policy("RRRLLLRRRR", 0.1);
     let cand = pi.candidate(&CandidateSpec { epsilon: 0.4, alpha: Some(RIGHT), mu: 0.2 });
-    let data = collect(&mut env(), &cand, 40_000, 5, true, &mut stream(11, &[1]));
+    let data = collect(&mut env(), &cand, 40_000, 5, true, &mut stream(11, &[1])).unwrap();
     let params = FitParams { ridge: 0.0, ..FitParams::paper(GAMMA) };
     let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params);
     let (theta_star, _) = model.projection(&basis, &pi, GAMMA, 5);
@@ -119,8 +119,9 @@ fn monte_carlo_performance_agrees_with_the_exact_value_within_its_standard_error
     let exact = model.expected_performance(&pi, 50, GAMMA);
     let mut rng = stream(5, &[3]);
     let mut e = env();
-    let returns: Vec<f64> = (0..4000).map(|_| measure(&mut e, &pi, 1, 50, GAMMA, &mut rng).mean_discounted).collect();
-    let s = Stats::of(&returns);
+    let returns: Vec<f64> =
+        (0..4000).map(|_| measure(&mut e, &pi, 1, 50, GAMMA, &mut rng).unwrap().mean_discounted).collect();
+    let s = Stats::of(&returns).unwrap();
     assert!((s.mean - exact).abs() < 3.0 * s.se, "MC {} ± {} vs exact {exact}", s.mean, s.se);
     assert!(s.se < 0.05, "enough episodes for a sharp check: se {}", s.se);
 }
@@ -153,7 +154,7 @@ fn a_candidate_built_on_the_uniform_policy_mixes_the_fixed_action_with_uniform()
 #[test]
 fn iwcv_picks_the_smallest_nu_when_weights_are_all_one() {
     let pi = base_policy("RRRLLLRRRR", 0.2);
-    let data = collect(&mut env(), &pi, 10, 5, true, &mut stream(13, &[1]));
+    let data = collect(&mut env(), &pi, 10, 5, true, &mut stream(13, &[1])).unwrap();
     let basis = ChainBasis::paper();
     let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
     let w = importance_weights(&data, &pi);
@@ -165,7 +166,7 @@ fn iwcv_picks_the_smallest_nu_when_weights_are_all_one() {
 fn iwcv_reports_a_grid_value_off_policy() {
     let pi = base_policy("RRRLLLRRRR", 0.1);
     let cand = pi.candidate(&CandidateSpec { epsilon: 0.9, alpha: Some(LEFT), mu: 0.5 });
-    let data = collect(&mut env(), &cand, 10, 5, true, &mut stream(13, &[2]));
+    let data = collect(&mut env(), &cand, 10, 5, true, &mut stream(13, &[2])).unwrap();
     let basis = ChainBasis::paper();
     let params = FitParams { nu: Nu::Iwcv(activepi::learning::evaluation::IwcvTag::Iwcv), ..FitParams::paper(GAMMA) };
     let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params);
@@ -177,7 +178,7 @@ fn lstd_q_with_huge_on_policy_data_approaches_the_exact_fixed_point() {
     let model = ChainModel::paper();
     let basis = ChainBasis::paper();
     let pi = base_policy("RRRRRRLLLL", 0.2);
-    let data = collect(&mut env(), &pi, 40_000, 5, true, &mut stream(17, &[1]));
+    let data = collect(&mut env(), &pi, 40_000, 5, true, &mut stream(17, &[1])).unwrap();
     let params = FitParams { ridge: 0.0, estimator: Estimator::LstdQ, ..FitParams::paper(GAMMA) };
     let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params);
     // Exact LSTD-Q fixed point: Σ d φ (φ − γ E φ')ᵀ θ = Σ d φ R̄.
@@ -288,7 +289,7 @@ fn a_transition_into_a_terminal_state_has_no_future_in_psi_hat() {
     use activepi::learning::basis::Basis;
     let basis = ChainBasis::paper();
     let pi: Policy<ChainState> = Policy::Uniform { num_actions: 2 };
-    let data = collect(&mut Corridor, &pi, 30, 10, true, &mut stream(21, &[1]));
+    let data = collect(&mut Corridor, &pi, 30, 10, true, &mut stream(21, &[1])).unwrap();
     assert!(data.episodes.iter().all(|e| e.terminated && *e.actions.last().unwrap() == 1));
     assert!(data.episodes.iter().any(|e| e.len() < 10), "episodes end early at the terminal state");
     let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);

@@ -9,7 +9,7 @@ use activepi::report::compare::render;
 
 fn suite() -> &'static [CiRun] {
     static SUITE: OnceLock<Vec<CiRun>> = OnceLock::new();
-    SUITE.get_or_init(run_suite)
+    SUITE.get_or_init(|| run_suite().expect("the CI-scale suite runs"))
 }
 
 fn stored() -> PathBuf {
@@ -60,4 +60,21 @@ fn a_perturbed_stored_value_is_reported_with_its_place_and_size() {
     let rel = d.relative().unwrap();
     assert!((rel - 1e-6).abs() < 1e-8, "relative difference {rel}");
     assert!(render(&differences, 10).contains("batting-fig6/curves.csv"));
+}
+
+#[test]
+fn a_summary_number_that_moved_is_reported_by_its_dotted_path() {
+    // The sweep once wrote the wrong reward_samples to summary.json while every CSV was right.
+    let tmp = tempfile::tempdir().unwrap();
+    copy_dir(&stored(), tmp.path());
+    let path = tmp.path().join("batting-sweep/summary.json");
+    let mut summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let samples = summary["reward_samples"].as_u64().unwrap();
+    summary["reward_samples"] = serde_json::json!(samples * 2 / 3);
+    std::fs::write(&path, serde_json::to_string_pretty(&summary).unwrap()).unwrap();
+    let differences = compare(tmp.path(), suite()).unwrap();
+    assert_eq!(differences.len(), 1, "{}", render(&differences, 10));
+    let d = &differences[0];
+    assert_eq!((d.file.as_str(), d.column.as_str()), ("batting-sweep/summary.json", "reward_samples"));
+    assert_eq!(d.fresh, samples.to_string());
 }

@@ -7,12 +7,13 @@ use std::sync::Arc;
 use activepi::environments::batting::{ceiling, BattingState, NUM_ACTIONS};
 use activepi::environments::chain_walk::{ChainBasis, ChainModel, ChainState, ChainWalk};
 use activepi::experiments::batting_fig6::Fig6Config;
+use activepi::experiments::validate::Checked;
 use activepi::learning::basis::Basis;
 use activepi::learning::dataset::collect;
 use activepi::learning::evaluation::{evaluate_policy, Estimator, FitParams, Nu};
-use activepi::learning::iteration::{run_trial, ApiParams, Improvement, JMode, Strategy};
+use activepi::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
 use activepi::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
-use activepi::learning::rng::{trial_stream, Purpose};
+use activepi::learning::rng::{Purpose, TrialSeed};
 
 fn chain_params() -> ApiParams {
     ApiParams {
@@ -35,8 +36,9 @@ fn chain_params() -> ApiParams {
 fn first_fit(strategy: Strategy, initial: &Policy<ChainState>) -> (Vec<f64>, Option<usize>) {
     let mut env = ChainWalk::new(Arc::new(ChainModel::paper()));
     let basis: Arc<dyn Basis<ChainState>> = Arc::new(ChainBasis::paper());
-    let records = run_trial(&mut env, basis, initial.clone(), &chain_params(), strategy, 5, 3, |_, _| {})
-        .expect("valid parameters");
+    let learner = Learner::new(basis, initial.clone(), chain_params()).expect("valid parameters");
+    let records =
+        learner.run_trial(&mut env, strategy, TrialSeed { master: 5, trial: 3 }, |_, _| Ok(())).expect("a valid trial");
     match &records[1].policy {
         Policy::EpsilonGreedy { greedy: Greedy::Linear(q), .. } => (q.theta.clone(), records[1].chosen),
         other => panic!("iteration 1 gives an ε-greedy policy on Q̂, not {other:?}"),
@@ -56,7 +58,9 @@ fn on_policy_samples_with_exactly_the_evaluation_policy_on_the_shared_stream() {
     assert_eq!(chosen, None, "no candidate is chosen");
     // The same fit by hand: the evaluation policy's own rewarded set from the trial's Collect stream.
     let mut env = ChainWalk::new(Arc::new(ChainModel::paper()));
-    let data = collect(&mut env, &initial, 5, 5, true, &mut trial_stream(5, 3, Purpose::Collect, 1));
+    let data =
+        collect(&mut env, &initial, 5, 5, true, &mut TrialSeed { master: 5, trial: 3 }.stream(Purpose::Collect, 1))
+            .expect("the chain walk's rewards are finite");
     let basis = ChainBasis::paper();
     let (eval, _) = evaluate_policy(&basis, &initial, &[&data], &chain_params().fit);
     assert_eq!(theta, eval.fit.theta);
@@ -67,7 +71,7 @@ fn random_draws_its_candidate_from_its_own_stream_and_then_shares_that_fixed_str
     let initial = chain_initial();
     let (theta, chosen) = first_fit(Strategy::Random, &initial);
     let k = chosen.expect("random chooses a candidate");
-    let mut rng = trial_stream(5, 3, Purpose::StrategyChoice, 1);
+    let mut rng = TrialSeed { master: 5, trial: 3 }.stream(Purpose::StrategyChoice, 1);
     assert_eq!(k, rand::Rng::random_range(&mut rng, 0..3));
     let (fixed_theta, fixed_chosen) = first_fit(Strategy::Fixed(k), &initial);
     assert_eq!(fixed_chosen, Some(k));
@@ -93,12 +97,12 @@ fn strategies_print_and_parse_with_one_based_fixed_indices() {
 
 #[test]
 fn the_greedy_rollout_of_a_policy_that_always_prefers_a2_swings_a2_twelve_times_and_hits_at_step_5() {
-    let cfg = Fig6Config::default();
-    let point = cfg.point();
+    let cfg = Checked::new(Fig6Config::default()).unwrap();
+    let point = cfg.point().unwrap();
     // Only a2's constant feature (index 109) carries weight: Q(s, a2) = 1 > Q(s, a1) = 0 everywhere.
-    let mut theta = vec![0.0; point.basis.len()];
+    let mut theta = vec![0.0; point.learner.basis().len()];
     theta[108 + 1] = 1.0;
-    let q = LinearQ { theta, basis: Arc::clone(&point.basis) };
+    let q = LinearQ { theta, basis: Arc::clone(point.learner.basis()) };
     let pi: Policy<BattingState> =
         Policy::EpsilonGreedy { greedy: Greedy::Linear(q), epsilon: 0.5, num_actions: NUM_ACTIONS };
     let rollout = (point.measurement.rollout.as_ref().expect("batting records rollouts"))(&pi);
@@ -106,7 +110,7 @@ fn the_greedy_rollout_of_a_policy_that_always_prefers_a2_swings_a2_twelve_times_
     assert_eq!(rollout.hit_step, Some(5));
     assert!((rollout.carry - 1.8203).abs() < 1e-4, "carry {}", rollout.carry);
     // π₁ prefers a1 by the tie rule and never reaches the ball.
-    let r1 = (point.measurement.rollout.as_ref().unwrap())(&point.initial);
+    let r1 = (point.measurement.rollout.as_ref().unwrap())(point.learner.initial());
     assert_eq!((r1.actions.as_str(), r1.hit_step, r1.carry), ("111111111111", None, 0.0));
 }
 
@@ -226,8 +230,8 @@ fn with_a_ridge_a_basis_that_covers_the_visited_states_lifts_active_learning_abo
         cfg.strategies = vec![Strategy::Active];
         cfg
     });
-    visited.validate().unwrap();
-    let finals = |cfg: &Fig6Config| -> Vec<f64> {
+    let [paper, visited] = [paper, visited].map(|cfg| Checked::new(cfg).unwrap());
+    let finals = |cfg: &Checked<Fig6Config>| -> Vec<f64> {
         run_rows(cfg, Shard::ALL, &NoStore, &Progress::hidden())
             .expect("no store, no failure")
             .iter()
@@ -237,7 +241,7 @@ fn with_a_ridge_a_basis_that_covers_the_visited_states_lifts_active_learning_abo
     };
     let (a, b) = (finals(&paper), finals(&visited));
     let diff: Vec<f64> = b.iter().zip(&a).map(|(v, p)| v - p).collect();
-    let s = Stats::of(&diff);
+    let s = Stats::of(&diff).unwrap();
     assert!(s.mean > 2.0 * s.se && s.mean > 5.0, "visited − paper basis = {} ± {}", s.mean, s.se);
 }
 
@@ -247,9 +251,13 @@ fn run_trial_refuses_bad_parameters_with_a_named_error_instead_of_panicking() {
     let basis: Arc<dyn Basis<ChainState>> = Arc::new(ChainBasis::paper());
     let refused = |params: ApiParams, strategy: Strategy| {
         let mut env = ChainWalk::new(Arc::new(ChainModel::paper()));
-        run_trial(&mut env, Arc::clone(&basis), initial.clone(), &params, strategy, 1, 0, |_, _| {})
-            .expect_err("refused")
-            .param
+        let error = Learner::new(Arc::clone(&basis), initial.clone(), params)
+            .and_then(|l| l.run_trial(&mut env, strategy, TrialSeed { master: 1, trial: 0 }, |_, _| Ok(())))
+            .expect_err("refused");
+        match error {
+            activepi::learning::error::LearningError::Invalid(p) => p.param,
+            other => panic!("not a parameter error: {other}"),
+        }
     };
     let iwcv = Nu::Iwcv(activepi::learning::evaluation::IwcvTag::Iwcv);
     let lstd_iwcv =

@@ -99,7 +99,17 @@ fn every_serialised_scene_field_is_a_key_with_a_range_that_refuses_nan() {
     // The keys are derived from the serialised scene; each must also have a range, or a new field
     // would reach ODE unchecked.
     let keys = SceneConfig::keys();
-    assert_eq!(keys, numeric_keys(&SceneConfig::default()));
+    // In the scene's own order (world, step, arm, ... as config.toml writes them), each once, and
+    // every key the docs name among them.
+    assert_eq!(&keys[..4], ["world.gravity", "step.dt", "step.hold", "step.flight_cap"]);
+    let mut unique = keys.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(unique.len(), keys.len(), "no key twice");
+    for documented in ["arm.height", "ball.distance", "ball.angle", "pin.height", "noise.std"] {
+        assert!(keys.iter().any(|k| k == documented), "{documented} is a key");
+    }
+    assert!(numeric_keys(&SceneConfig::default()).len() == keys.len());
     SceneConfig::default().validate().expect("every field of the default scene has a range");
     for key in &keys {
         let err = SceneConfig::default().set(key, "NaN").unwrap_err();

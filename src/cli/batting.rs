@@ -8,13 +8,13 @@ use clap::{Args, Subcommand};
 use serde_json::json;
 
 use super::CliError;
-use crate::environments::batting::{
+use activepi::environments::batting::{
     bench, ceiling, replay, BenchReport, BenchRun, Noise, Replay, EPISODE_STEPS, MAX_CEILING_STEPS,
 };
-use crate::physics::phases::Phase;
-use crate::physics::scene_config::SceneConfig;
-use crate::report::files::write_atomic;
-use crate::report::swing::swing_svg;
+use activepi::physics::phases::Phase;
+use activepi::physics::scene_config::SceneConfig;
+use activepi::report::files::write_atomic;
+use activepi::report::swing::swing_svg;
 
 /// The most episodes `batting bench` runs.
 const MAX_BENCH_EPISODES: usize = 10_000_000;

@@ -1,22 +1,21 @@
 //! `activepi batting fig6` and `activepi batting sweep` (docs/batting-scene.md §3), with `--shard I/N`
 //! for splitting a run over machines and `activepi merge` to put the shards back together.
 
-use std::time::Instant;
-
 use clap::Args;
 
-use super::output::{Existing, JobFormat, RunDir, RunInfo, RunOptions};
+use super::output::{report, RunOptions};
 use super::CliError;
-use crate::experiments::api_runner::{shard_jobs, JobStore, Shard, TrialRow};
-use crate::experiments::batting_fig6::{self, Fig6Config, TestPolicy};
-use crate::experiments::batting_sweep::{self, Axis, SweepConfig, SHORT_FORMS};
-use crate::experiments::learning_config::{IterationFlags, LearningFlags};
-use crate::experiments::presets::Preset;
-use crate::experiments::trial_files::TrialColumns;
-use crate::experiments::{Experiment, RunOutput};
-use crate::keys;
-use crate::learning::iteration::Strategy;
-use crate::report::progress::Progress;
+use activepi::experiments::api_runner::Shard;
+use activepi::experiments::batting_fig6::{Fig6Config, TestPolicy};
+use activepi::experiments::batting_sweep::{Axis, SweepConfig, SHORT_FORMS};
+use activepi::experiments::learning_config::{IterationFlags, LearningFlags};
+use activepi::experiments::presets::Preset;
+use activepi::experiments::protocol::{self, Protocol};
+use activepi::experiments::store::Existing;
+use activepi::experiments::validate::Checked;
+use activepi::keys;
+use activepi::learning::iteration::Strategy;
+use activepi::report::progress::Progress;
 
 /// `--preset`: a built-in configuration, or `list`.
 #[derive(Clone, Copy, Debug)]
@@ -29,7 +28,9 @@ fn parse_preset(s: &str) -> Result<PresetArg, String> {
     if s.trim() == "list" {
         Ok(PresetArg::List)
     } else {
-        s.parse().map(PresetArg::Named)
+        s.parse().map(PresetArg::Named).map_err(|e: activepi::learning::params::InvalidParameter| {
+            format!("unknown preset `{}` (allowed: {})", e.value, e.allowed)
+        })
     }
 }
 
@@ -153,62 +154,24 @@ fn apply_sets(mut cfg: Fig6Config, sets: &[String]) -> Result<Fig6Config, CliErr
     Ok(cfg)
 }
 
-/// What [`run_batting`] needs to know of a batting run.
-struct Plan {
-    /// The experiment's name; the default `--out` is `results/<experiment>`.
-    experiment: Experiment,
-    /// The master seed.
-    seed: u64,
-    /// The strategies of every grid point.
-    strategies: Vec<Vec<Strategy>>,
-    /// Trials per point.
-    trials: usize,
-    /// Candidates (J columns of `trials.csv`).
-    candidates: usize,
-}
-
-/// Runs the jobs of one batting run (or of its `--shard`) into `--out`, keeping each finished
-/// job so that `--resume` continues a stopped run, and writes the run's files (a shard's:
-/// `trials.csv`) from its rows.
-fn run_batting<C: serde::Serialize>(
-    common: &BattingRunFlags,
-    started: Instant,
-    plan: Plan,
-    config: &C,
-    rows: impl FnOnce(Shard, &dyn JobStore, &Progress) -> Result<Vec<TrialRow>, String> + Send,
-    output: impl FnOnce(&[TrialRow]) -> RunOutput + Send,
-) -> Result<(), CliError> {
-    let out = common.run.out_dir(plan.experiment);
-    let shard = common.shard.unwrap_or(Shard::ALL);
-    let jobs = shard_jobs(&plan.strategies, plan.trials, shard);
-    let info = RunInfo {
-        experiment: plan.experiment,
-        seed: plan.seed,
-        threads: common.run.thread_count(),
-        started,
-        quiet: common.run.quiet,
-    };
-    let format = JobFormat { names: batting_fig6::METRICS.to_vec(), candidates: plan.candidates };
-    let ids = jobs.iter().map(|j| j.id).collect();
+/// Runs experiment `P` of `cfg` (or its `--shard`) into `--out` through the library's protocol,
+/// keeping each finished job so that `--resume` continues a stopped run.
+fn run_batting<P: Protocol>(common: &BattingRunFlags, cfg: &Checked<P::Config>) -> Result<(), CliError> {
+    let out = common.run.out_dir(P::EXPERIMENT);
     let existing = Existing::from_flags(common.run.force, common.resume);
-    let Some(run) = RunDir::open(&out, &info, config, common.shard, ids, Some(format), existing)? else {
-        return Ok(());
-    };
-    let progress = Progress::new(plan.experiment.name(), jobs.len() as u64, common.run.quiet);
-    let rows = common.run.in_pool(|| rows(shard, &run, &progress))?.map_err(CliError::Failed)?;
-    progress.finish();
-    if common.shard.is_some() {
-        let columns = TrialColumns { names: &batting_fig6::METRICS, candidates: plan.candidates, rollouts: true };
-        run.finish(&info, &[("trials.csv".to_string(), columns.write(&rows).into_bytes())], None)
-    } else {
-        let output = common.run.in_pool(|| output(&rows))?;
-        run.finish(&info, &output.files, Some(&output.summary))
-    }
+    let quiet = common.run.quiet;
+    let threads = common.run.thread_count();
+    let outcome = common.run.in_pool(|| {
+        protocol::run::<P>(cfg, &out, common.shard, existing, threads, |jobs| {
+            Progress::new(P::EXPERIMENT.name(), jobs as u64, quiet)
+        })
+    })??;
+    report(P::EXPERIMENT, &out, &outcome, quiet);
+    Ok(())
 }
 
 /// Runs `activepi batting fig6`.
 pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
-    let started = Instant::now();
     let common = &args.common;
     if common.lists_presets() {
         return Ok(());
@@ -217,28 +180,12 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     if super::batting::lists_keys(&args.set, || keys::numeric_keys(&base)) {
         return Ok(());
     }
-    let cfg = apply_sets(base, &args.set)?;
-    cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
-    let plan = Plan {
-        experiment: Experiment::BattingFig6,
-        seed: cfg.learning.seed,
-        strategies: vec![cfg.strategies.clone()],
-        trials: cfg.learning.trials,
-        candidates: cfg.candidates.len(),
-    };
-    run_batting(
-        common,
-        started,
-        plan,
-        &cfg,
-        |shard, store, progress| batting_fig6::run_rows(&cfg, shard, store, progress),
-        |rows| batting_fig6::output(&cfg, rows),
-    )
+    let cfg = Checked::new(apply_sets(base, &args.set)?)?;
+    run_batting::<protocol::Fig6>(common, &cfg)
 }
 
 /// Runs `activepi batting sweep`.
 pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
-    let started = Instant::now();
     let common = &args.common;
     if common.lists_presets() {
         return Ok(());
@@ -261,21 +208,6 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
             "invalid value for `--set`: none given (allowed: at least one KEY=V1,V2,... here or as [[axes]] in --config)".into(),
         ));
     }
-    let cfg = SweepConfig { base, axes };
-    let points = cfg.configs().map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
-    let plan = Plan {
-        experiment: Experiment::BattingSweep,
-        seed: cfg.base.learning.seed,
-        strategies: vec![cfg.base.strategies.clone(); points.len()],
-        trials: cfg.base.learning.trials,
-        candidates: cfg.base.candidates.len(),
-    };
-    run_batting(
-        common,
-        started,
-        plan,
-        &cfg,
-        |shard, store, progress| batting_sweep::run_rows(&cfg, &points, shard, store, progress),
-        |rows| batting_sweep::output(&cfg, &points, rows),
-    )
+    let cfg = Checked::new(SweepConfig { base, axes }).map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
+    run_batting::<protocol::Sweep>(common, &cfg)
 }

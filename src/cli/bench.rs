@@ -2,17 +2,18 @@
 //! (docs/chain-walk.md §2, docs/batting-scene.md §3). Each experiment runs `--repeats` times on all cores; the minimum
 //! and median are reported, since the machine is shared and noisy.
 
+use activepi::experiments::validate::Checked;
 use std::time::{Duration, Instant};
 
 use clap::Args;
 
 use super::CliError;
-use crate::experiments::batting_bench::bench_fig6;
-use crate::experiments::batting_fig6::Fig6Config;
-use crate::experiments::chain_fig23::{self, Fig23Config};
-use crate::experiments::chain_fig4::{self, Fig4Config};
-use crate::physics::phases::Phase;
-use crate::report::progress::Progress;
+use activepi::experiments::batting_bench::bench_fig6;
+use activepi::experiments::batting_fig6::Fig6Config;
+use activepi::experiments::chain_fig23::{self, Fig23Config};
+use activepi::experiments::chain_fig4::{self, Fig4Config};
+use activepi::physics::phases::Phase;
+use activepi::report::progress::Progress;
 
 /// `activepi bench`.
 #[derive(Debug, Args)]
@@ -43,9 +44,10 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let quiet = Progress::hidden();
     let cores = rayon::current_num_threads();
     println!("activepi bench: paper scale, {cores} worker threads, {} repeats (min / median wall time)", args.repeats);
-    let fig23 = Fig23Config::default();
+    let fig23 = Checked::new(Fig23Config::default())?;
+    chain_fig23::run(&fig23, &quiet)?;
     let (min, median) = timed(args.repeats, || {
-        chain_fig23::run(&fig23, &quiet);
+        let _ = chain_fig23::run(&fig23, &quiet);
     });
     println!(
         "chain fig23 (3 bases x 10 candidates x {} trials): {:8.3} s / {:8.3} s",
@@ -53,9 +55,10 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         min.as_secs_f64(),
         median.as_secs_f64()
     );
-    let fig4 = Fig4Config::default();
+    let fig4 = Checked::new(Fig4Config::default())?;
+    chain_fig4::run(&fig4, &quiet)?;
     let (min, median) = timed(args.repeats, || {
-        chain_fig4::run(&fig4, &quiet);
+        let _ = chain_fig4::run(&fig4, &quiet);
     });
     println!(
         "chain fig4  (3 strategies x {} trials x {} iterations): {:8.3} s / {:8.3} s",
@@ -72,8 +75,8 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
 
 /// Prints the Figure 6 part of `activepi bench` (paper scale).
 fn fig6(cores: usize) -> Result<(), CliError> {
-    let cfg = Fig6Config::default();
-    let b = bench_fig6(&cfg).map_err(|e| CliError::Invalid(e.to_string()))?;
+    let cfg = Checked::new(Fig6Config::default())?;
+    let b = bench_fig6(&cfg)?;
     let (old_steps, new_steps) = (b.old.tally.phases, b.new.tally.phases);
     println!(
         "batting fig6 (4 strategies x {} trials x {} iterations), old path (pre-hit track) and new path (+ detachment), alternating quarters of the jobs:",

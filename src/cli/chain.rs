@@ -4,11 +4,15 @@ use std::time::Instant;
 
 use clap::{Args, Subcommand};
 
-use super::output::{RunDir, RunInfo, RunOptions};
+use super::output::{report, RunOptions};
 use super::CliError;
-use crate::experiments::learning_config::{IterationFlags, LearningFlags};
-use crate::experiments::{chain_fig23, chain_fig4, Experiment, RunOutput};
-use crate::report::progress::Progress;
+use activepi::experiments::chain_fig23::{self, Fig23Config};
+use activepi::experiments::learning_config::{IterationFlags, LearningFlags};
+use activepi::experiments::protocol::{self, Outcome};
+use activepi::experiments::store::{Existing, RunDir};
+use activepi::experiments::validate::Checked;
+use activepi::experiments::{chain_fig4, Experiment};
+use activepi::report::progress::Progress;
 
 /// The chain-walk experiments.
 #[derive(Debug, Subcommand)]
@@ -47,35 +51,37 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
         ChainCommand::Fig23(args) => {
             let mut cfg: chain_fig23::Fig23Config = args.run.load_config()?;
             args.flags.apply(&mut cfg.learning);
-            cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
-            let jobs = cfg.learning.trials * cfg.base_policies.len();
-            run_into_dir(Experiment::ChainFig23, &args.run, started, &cfg, cfg.learning.seed, jobs, chain_fig23::run)
+            run_fig23(&args.run, started, &Checked::new(cfg)?)
         }
         ChainCommand::Fig4(args) => {
             let mut cfg: chain_fig4::Fig4Config = args.run.load_config()?;
             args.flags.apply(&mut cfg.learning);
             args.iteration.apply(&mut cfg.iteration);
-            cfg.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
-            let jobs = cfg.learning.trials;
-            run_into_dir(Experiment::ChainFig4, &args.run, started, &cfg, cfg.learning.seed, jobs, chain_fig4::run)
+            let cfg = Checked::new(cfg)?;
+            let out = args.run.out_dir(Experiment::ChainFig4);
+            let (quiet, threads) = (args.run.quiet, args.run.thread_count());
+            let existing = Existing::from_flags(args.run.force, false);
+            let outcome = args.run.in_pool(|| {
+                protocol::run::<protocol::Fig4>(&cfg, &out, None, existing, threads, |jobs| {
+                    Progress::new(Experiment::ChainFig4.name(), jobs as u64, quiet)
+                })
+            })??;
+            report(Experiment::ChainFig4, &out, &outcome, quiet);
+            Ok(())
         }
     }
 }
 
-/// Runs a validated chain experiment (`jobs` progress units) and writes its result directory.
-fn run_into_dir<C: serde::Serialize + Sync>(
-    experiment: Experiment,
-    run: &RunOptions,
-    started: Instant,
-    cfg: &C,
-    seed: u64,
-    jobs: usize,
-    body: fn(&C, &Progress) -> RunOutput,
-) -> Result<(), CliError> {
-    let info = RunInfo { experiment, seed, threads: run.thread_count(), started, quiet: run.quiet };
-    let dir = RunDir::fresh(&run.out_dir(experiment), &info, cfg, Vec::new(), run.force)?;
-    let progress = Progress::new(experiment.name(), jobs as u64, run.quiet);
-    let output = run.in_pool(|| body(cfg, &progress))?;
+/// Runs Figures 2 and 3 (a one-step design, run in one piece) and writes its result directory.
+fn run_fig23(run: &RunOptions, started: Instant, cfg: &Checked<Fig23Config>) -> Result<(), CliError> {
+    let experiment = Experiment::ChainFig23;
+    let info = run.info(experiment, cfg.learning.seed, started);
+    let out = run.out_dir(experiment);
+    let dir = RunDir::fresh(&out, &info, cfg, Vec::new(), run.force)?;
+    let progress = Progress::new(experiment.name(), chain_fig23::jobs(cfg) as u64, run.quiet);
+    let output = run.in_pool(|| chain_fig23::run(cfg, &progress))??;
     progress.finish();
-    dir.finish(&info, &output.files, Some(&output.summary))
+    let manifest = dir.finish(&info, &output.files, Some(&output.summary))?;
+    report(experiment, &out, &Outcome::Finished(manifest), run.quiet);
+    Ok(())
 }

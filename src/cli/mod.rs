@@ -2,16 +2,19 @@
 //! simulates anything: bad input exits with code 2 and a message naming the parameter, the value and
 //! the allowed range (docs/choices.md §4).
 
-pub mod batting;
-pub mod batting_runs;
-pub mod bench;
-pub mod chain;
-pub mod merge;
-pub mod output;
-pub mod regress;
+mod batting;
+mod batting_runs;
+mod bench;
+mod chain;
+mod merge;
+mod output;
+mod regress;
 
 use std::process::ExitCode;
 
+use activepi::experiments::error::ExperimentError;
+use activepi::experiments::store::{Role, StoreError};
+use activepi::experiments::validate::ConfigError;
 use clap::{Parser, Subcommand};
 use thiserror::Error;
 
@@ -24,6 +27,41 @@ pub enum CliError {
     /// The run itself failed (I/O while writing results, …). Exit code 1.
     #[error("{0}")]
     Failed(String),
+}
+
+/// The library's errors, each mapped to its exit code once: a refused configuration, value or
+/// directory is bad input (2); a trial the learning core stopped, or I/O, is a failure (1).
+impl From<ExperimentError> for CliError {
+    fn from(e: ExperimentError) -> Self {
+        match e {
+            ExperimentError::Store(e) => e.into(),
+            ExperimentError::Config(_) | ExperimentError::Sweep(_) | ExperimentError::Parts(_) => {
+                CliError::Invalid(e.to_string())
+            }
+            ExperimentError::Trial { .. } | ExperimentError::Design { .. } => CliError::Failed(e.to_string()),
+        }
+    }
+}
+
+impl From<StoreError> for CliError {
+    fn from(e: StoreError) -> Self {
+        match e {
+            StoreError::Refused { role, .. } => {
+                let flag = match role {
+                    Role::Out => "--out",
+                    Role::Shard => "DIR",
+                };
+                CliError::Invalid(format!("invalid value for `{flag}`: {e}"))
+            }
+            StoreError::Io { .. } | StoreError::Serialise(_) => CliError::Failed(e.to_string()),
+        }
+    }
+}
+
+impl From<ConfigError> for CliError {
+    fn from(e: ConfigError) -> Self {
+        CliError::Invalid(e.to_string())
+    }
 }
 
 impl CliError {

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::CliError;
-use crate::experiments::regression::{compare, run_suite, store, TOLERANCE};
-use crate::report::compare::render;
+use activepi::experiments::regression::{compare, run_suite, store, TOLERANCE};
+use activepi::report::compare::render;
 
 /// `activepi regress`.
 #[derive(Debug, Args)]
@@ -46,13 +46,13 @@ fn results_dir(given: Option<PathBuf>, update: bool) -> Result<PathBuf, CliError
 /// Runs `activepi regress`.
 pub fn run(args: RegressArgs) -> Result<(), CliError> {
     let dir = results_dir(args.results, args.update)?;
-    let runs = run_suite();
+    let runs = run_suite()?;
     if args.update {
         store(&dir, &runs).map_err(|e| CliError::Failed(format!("cannot write {}: {e}", dir.display())))?;
         eprintln!("regress: stored {} CI-scale runs under {}", runs.len(), dir.display());
         return Ok(());
     }
-    let differences = compare(&dir, &runs).map_err(CliError::Failed)?;
+    let differences = compare(&dir, &runs).map_err(|e| CliError::Failed(e.to_string()))?;
     if differences.is_empty() {
         eprintln!("regress: {} CI-scale runs match {} to {TOLERANCE:e} relative", runs.len(), dir.display());
         return Ok(());

@@ -303,6 +303,12 @@ impl Basis<ChainState> for ChainBasis {
     fn num_actions(&self) -> usize {
         NUM_ACTIONS
     }
+    fn check_state(&self, s: &ChainState) -> Result<(), crate::learning::error::Fault> {
+        match s.0 < self.table.len() {
+            true => Ok(()),
+            false => Err(crate::learning::error::Fault::StateOutside { index: s.0, states: self.table.len() }),
+        }
+    }
     fn features(&self, s: &ChainState, a: usize, out: &mut [f64]) {
         out.copy_from_slice(&self.table[s.0][a]);
     }
@@ -356,16 +362,18 @@ impl Environment for ChainWalk {
 }
 
 /// Parses a base policy such as `RRRLLLRRRR` (letter i = action at state i) into a greedy rule.
-pub fn parse_base_policy(letters: &str) -> Result<Vec<usize>, String> {
-    if letters.len() != NUM_STATES {
-        return Err(format!("base policy `{letters}` must have {NUM_STATES} letters L or R"));
+pub fn parse_base_policy(letters: &str) -> Result<Vec<usize>, crate::learning::params::InvalidParameter> {
+    let refused =
+        || crate::learning::params::invalid("base_policies", letters, &format!("{NUM_STATES} letters L or R"));
+    if letters.chars().count() != NUM_STATES {
+        return Err(refused());
     }
     letters
         .chars()
         .map(|c| match c {
             'L' | 'l' => Ok(LEFT),
             'R' | 'r' => Ok(RIGHT),
-            other => Err(format!("base policy `{letters}` has `{other}`; allowed letters are L and R")),
+            _ => Err(refused()),
         })
         .collect()
 }

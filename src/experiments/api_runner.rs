@@ -6,18 +6,21 @@
 //! [`JobStore`] keeps each finished job so an interrupted run can resume, and the tables are a
 //! pure function of the per-trial rows, so merged or resumed runs equal the uninterrupted one.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 use rayon::prelude::*;
 
 use super::curves::{Band, Curves};
+use super::error::ExperimentError;
+use super::store::StoreError;
 use super::trial_files::TrialColumns;
-use crate::learning::basis::Basis;
 use crate::learning::environment::Environment;
-use crate::learning::iteration::{run_trial, ApiParams, Strategy};
+use crate::learning::iteration::{Learner, Strategy};
 use crate::learning::least_squares::Solver;
 use crate::learning::performance::{Performance, TestEpisodes};
 use crate::learning::policy::Policy;
+use crate::learning::rng::TrialSeed;
 use crate::report::progress::Progress;
 
 /// A shard `index` of `count` (1-based index, as `--shard I/N` spells it).
@@ -74,7 +77,7 @@ pub trait JobStore: Sync {
     /// The rows of `job` if an earlier attempt finished it.
     fn finished(&self, job: &Job) -> Option<Vec<TrialRow>>;
     /// Keeps the rows of `job`, which took `seconds` of wall time.
-    fn record(&self, job: &Job, rows: &[TrialRow], seconds: f64) -> Result<(), String>;
+    fn record(&self, job: &Job, rows: &[TrialRow], seconds: f64) -> Result<(), StoreError>;
 }
 
 /// A store that keeps nothing: every job runs.
@@ -84,22 +87,19 @@ impl JobStore for NoStore {
     fn finished(&self, _: &Job) -> Option<Vec<TrialRow>> {
         None
     }
-    fn record(&self, _: &Job, _: &[TrialRow], _: f64) -> Result<(), String> {
+    fn record(&self, _: &Job, _: &[TrialRow], _: f64) -> Result<(), StoreError> {
         Ok(())
     }
 }
 
-/// One grid point of an experiment: its environment factory, basis, initial policy, parameters,
-/// strategies and measurement. Figures 4 and 6 have one point; a sweep has one per grid cell.
+/// One grid point of an experiment: its environment factory, the checked learner (basis, initial
+/// policy, parameters), strategies and measurement. Figures 4 and 6 have one point; a sweep has
+/// one per grid cell.
 pub struct Point<E: Environment> {
     /// Builds a fresh environment (one for training, one for testing, per job).
     pub make_env: Arc<dyn Fn() -> E + Send + Sync>,
-    /// φ.
-    pub basis: Arc<dyn Basis<E::State>>,
-    /// π₁.
-    pub initial: Policy<E::State>,
-    /// The loop's parameters.
-    pub params: ApiParams,
+    /// φ, π₁ and the loop's parameters.
+    pub learner: Learner<E::State>,
     /// The strategies each trial runs, in job order.
     pub strategies: Vec<Strategy>,
     /// What the test episodes measure.
@@ -122,6 +122,13 @@ pub struct Measurement<S> {
     /// What the learned policy's greedy actions do from the initial state without noise
     /// (`policies.csv`); `None` records nothing.
     pub rollout: Option<RolloutFn<S>>,
+}
+
+impl<S> Measurement<S> {
+    /// The test episodes of one measurement, discounted by `gamma`.
+    pub fn test(&self, gamma: f64) -> TestEpisodes {
+        TestEpisodes { episodes: self.episodes, steps: self.steps, gamma }
+    }
 }
 
 /// The metric values of a measured policy, from its test episodes' performance.
@@ -182,7 +189,9 @@ pub struct TrialRow {
 
 /// Runs every job of `shard` (`trials` trials × every strategy at every point) that `store` has
 /// not finished yet, records each as it finishes, and ticks `progress` once per job; the rows
-/// come back in job order. Fails with the store's first error.
+/// come back in job order. Refuses zero trials, a seed a configuration file cannot hold, and
+/// strategies or a measurement that do not fit a point before any job runs; then fails with the
+/// first job's error (a trial the learning core stopped, or the store).
 pub fn run_jobs<E: Environment + 'static>(
     points: &[Point<E>],
     seed: u64,
@@ -190,87 +199,101 @@ pub fn run_jobs<E: Environment + 'static>(
     shard: Shard,
     store: &dyn JobStore,
     progress: &Progress,
-) -> Result<Vec<TrialRow>, String>
+) -> Result<Vec<TrialRow>, ExperimentError>
 where
     E::State: 'static,
 {
+    crate::learning::params::count("trials", trials)?;
+    crate::learning::params::seed("seed", seed)?;
+    for p in points {
+        crate::learning::params::strategies("strategies", &p.strategies, p.learner.params().candidates.len())?;
+        p.measurement.test(p.learner.params().fit.gamma).check()?;
+    }
     let strategies: Vec<Vec<Strategy>> = points.iter().map(|p| p.strategies.clone()).collect();
     let jobs = shard_jobs(&strategies, trials, shard);
-    let per_job = jobs
+    // On a failure, the error reported is the one of the first failing job in job order, whatever
+    // the thread count: jobs after the first failure found so far are skipped, jobs before it run.
+    let first_failure = AtomicUsize::new(usize::MAX);
+    let per_job: Vec<Result<Option<Vec<TrialRow>>, ExperimentError>> = jobs
         .par_iter()
         .map(|job| {
+            if job.id > first_failure.load(Ordering::Relaxed) {
+                return Ok(None);
+            }
             let rows = match store.finished(job) {
                 Some(rows) => rows,
                 None => {
                     let started = std::time::Instant::now();
-                    let rows = run_job(&points[job.point], seed, job.point, job.trial, job.strategy);
-                    store.record(job, &rows, started.elapsed().as_secs_f64())?;
-                    rows
+                    let rows = run_job(&points[job.point], seed, job)
+                        .map_err(|source| ExperimentError::Trial {
+                            point: job.point,
+                            trial: job.trial,
+                            strategy: job.strategy,
+                            source,
+                        })
+                        .and_then(|rows| {
+                            store.record(job, &rows, started.elapsed().as_secs_f64())?;
+                            Ok(rows)
+                        });
+                    if rows.is_err() {
+                        first_failure.fetch_min(job.id, Ordering::Relaxed);
+                    }
+                    rows?
                 }
             };
             progress.tick();
-            Ok(rows)
+            Ok(Some(rows))
         })
-        .collect::<Result<Vec<_>, String>>()?;
-    Ok(per_job.into_iter().flatten().collect())
+        .collect();
+    let mut all = Vec::new();
+    for rows in per_job {
+        all.extend(rows?.into_iter().flatten());
+    }
+    Ok(all)
 }
 
 fn run_job<E: Environment + 'static>(
     point: &Point<E>,
     seed: u64,
-    p: usize,
-    trial: usize,
-    strategy: Strategy,
-) -> Vec<TrialRow>
+    job: &Job,
+) -> Result<Vec<TrialRow>, crate::learning::error::LearningError>
 where
     E::State: 'static,
 {
     let measurement = &point.measurement;
+    let test = measurement.test(point.learner.params().fit.gamma);
+    let trial_seed = TrialSeed { master: seed, trial: job.trial as u64 };
     let mut env = (point.make_env)();
     let mut test_env = (point.make_env)();
     let mut rows = Vec::new();
-    run_trial(
-        &mut env,
-        point.basis.clone(),
-        point.initial.clone(),
-        &point.params,
-        strategy,
-        seed,
-        trial as u64,
-        |rec, _| {
-            let rollout = measurement.rollout.as_ref().map(|f| f(&rec.policy));
-            let tested = measurement.test_policy.as_ref().map(|f| f(&rec.policy));
-            let pi = tested.as_ref().unwrap_or(&rec.policy);
-            let test = TestEpisodes {
-                episodes: measurement.episodes,
-                steps: measurement.steps,
-                gamma: point.params.fit.gamma,
-            };
-            let perf = test.measure(&mut test_env, pi, seed, trial as u64, rec.iteration);
-            rows.push(TrialRow {
-                point: p,
-                trial,
-                strategy,
-                iteration: rec.iteration,
-                metrics: (measurement.metrics)(&perf, pi),
-                scoring_episodes: perf.scoring_episodes,
-                rollout,
-                chosen: rec.chosen.map(|k| k + 1),
-                criterion: rec.criterion.clone(),
-                solver: rec.solver,
-                nu: rec.nu,
-                reward_samples: rec.reward_samples,
-                transitions: rec.transitions,
-                physics_steps: rec.physics_steps + test_env.physics_steps(),
-                physics_time: std::time::Duration::ZERO,
-            });
-        },
-    )
-    .expect("the experiment validated its parameters and strategies");
+    point.learner.run_trial(&mut env, job.strategy, trial_seed, |rec, _| {
+        let rollout = measurement.rollout.as_ref().map(|f| f(&rec.policy));
+        let tested = measurement.test_policy.as_ref().map(|f| f(&rec.policy));
+        let pi = tested.as_ref().unwrap_or(&rec.policy);
+        let perf = test.measure(&mut test_env, pi, trial_seed, rec.iteration)?;
+        rows.push(TrialRow {
+            point: job.point,
+            trial: job.trial,
+            strategy: job.strategy,
+            iteration: rec.iteration,
+            metrics: (measurement.metrics)(&perf, pi),
+            scoring_episodes: perf.scoring_episodes,
+            rollout,
+            chosen: rec.chosen.map(|k| k + 1),
+            criterion: rec.criterion.clone(),
+            solver: rec.solver,
+            nu: rec.nu,
+            reward_samples: rec.reward_samples,
+            transitions: rec.transitions,
+            physics_steps: rec.physics_steps + test_env.physics_steps(),
+            physics_time: std::time::Duration::ZERO,
+        });
+        Ok(())
+    })?;
     if let Some(last) = rows.last_mut() {
         last.physics_time = env.physics_time() + test_env.physics_time();
     }
-    rows
+    Ok(rows)
 }
 
 /// The curves of one grid point: series = strategy, x = iteration, one metric per name.
@@ -414,8 +437,7 @@ pub fn per_trial(
 /// Statistics of the per-trial differences a − b over the trials both have (in `a`'s order);
 /// `None` when they share no trial.
 pub fn paired(a: &[(usize, f64)], b: &[(usize, f64)]) -> Option<crate::report::stats::Stats> {
-    let diffs = paired_differences(a, b);
-    (!diffs.is_empty()).then(|| crate::report::stats::Stats::of(&diffs))
+    crate::report::stats::Stats::of(&paired_differences(a, b))
 }
 
 /// The per-trial differences a − b over the trials both have, in `a`'s order.

@@ -92,10 +92,11 @@ impl BasisConfig {
         Ok(())
     }
 
-    /// The basis this table describes (call [`BasisConfig::validate`] first).
-    pub fn basis(&self) -> GaussianBasis {
+    /// The basis this table describes, after [`BasisConfig::validate`].
+    pub fn basis(&self) -> Result<GaussianBasis, InvalidParameter> {
+        self.validate()?;
         GaussianBasis::grid_with_widths(&self.grid, &self.sigma.values(), NUM_ACTIONS)
-            .expect("the basis table was validated")
+            .map_err(|e| invalid("basis.grid", e, "a grid of finite centres on the 4 state coordinates"))
     }
 
     /// B, the number of basis functions: (centres + 1) × |A|.

@@ -11,10 +11,11 @@ use std::time::{Duration, Instant};
 
 use super::api_runner::{run_jobs, Measurement, NoStore, Point, Shard, TrialRow};
 use super::batting_fig6::Fig6Config;
+use super::error::ExperimentError;
+use super::validate::{Checked, ConfigError};
 use crate::environments::batting::{bench, Batting, BattingState, Path};
 use crate::learning::environment::{Environment, Step};
 use crate::physics::phases::{Phase, PhaseLog};
-use crate::physics::scene_config::SceneError;
 use crate::report::progress::Progress;
 
 /// Quarters of the jobs the two paths alternate over.
@@ -98,39 +99,37 @@ pub struct Fig6Bench {
 
 /// Runs the Figure 6 benchmark of `cfg` (the CLI uses the paper's): the batting benchmark for
 /// the cost of each phase, then both paths in alternating quarters of the jobs.
-pub fn bench_fig6(cfg: &Fig6Config) -> Result<Fig6Bench, SceneError> {
-    let report = bench(&cfg.scene, 2000, cfg.learning.steps)?;
+pub fn bench_fig6(cfg: &Checked<Fig6Config>) -> Result<Fig6Bench, ExperimentError> {
+    let report = bench(&cfg.scene, 2000, cfg.learning.steps).map_err(ConfigError::from)?;
     let mut cost = report.paths[1].serial.phases;
     cost += report.paths[2].serial.phases;
-    let [old, new] = run_both(cfg, &cost);
+    let [old, new] = run_both(cfg, &cost)?;
     let identical = row_bits(&old.rows) == row_bits(&new.rows);
     Ok(Fig6Bench { cost, old, new, identical })
 }
 
-fn point(cfg: &Fig6Config, path: Path, tally: &Arc<Mutex<Tally>>) -> Point<Tallied> {
-    let base = cfg.point();
+fn point(cfg: &Checked<Fig6Config>, path: Path, tally: &Arc<Mutex<Tally>>) -> Result<Point<Tallied>, ExperimentError> {
+    let base = cfg.point()?;
     let (scene, tally) = (cfg.scene.clone(), Arc::clone(tally));
-    Point {
+    Ok(Point {
         make_env: Arc::new(move || Tallied {
-            env: path.environment(&scene).expect("the default scene is valid"),
+            env: path.environment(&scene).expect("a checked scene builds"),
             tally: Arc::clone(&tally),
         }),
-        basis: base.basis,
-        initial: base.initial,
-        params: base.params,
+        learner: base.learner,
         strategies: base.strategies,
         // The greedy rollouts of policies.csv simulate outside the tallied environments: left
         // out, so that wall time and physics work describe the same episodes.
         measurement: Measurement { rollout: None, ..base.measurement },
-    }
+    })
 }
 
 /// Runs Figure 6 on both paths in alternating quarters of the jobs, pricing each path's physics
 /// work at `cost` (µs per sub-step by phase).
-fn run_both(cfg: &Fig6Config, cost: &PhaseLog) -> [PathRun; 2] {
+fn run_both(cfg: &Checked<Fig6Config>, cost: &PhaseLog) -> Result<[PathRun; 2], ExperimentError> {
     let quiet = Progress::hidden();
     let tallies = [Arc::new(Mutex::new(Tally::default())), Arc::new(Mutex::new(Tally::default()))];
-    let points = [point(cfg, Path::TABULATED, &tallies[0]), point(cfg, Path::DETACHED, &tallies[1])];
+    let points = [point(cfg, Path::TABULATED, &tallies[0])?, point(cfg, Path::DETACHED, &tallies[1])?];
     let mut rows: [Vec<Vec<TrialRow>>; 2] = [Vec::new(), Vec::new()];
     let mut walls = [Duration::ZERO; 2];
     for index in 1..=PARTS {
@@ -138,18 +137,18 @@ fn run_both(cfg: &Fig6Config, cost: &PhaseLog) -> [PathRun; 2] {
         for (p, point) in points.iter().enumerate() {
             let start = Instant::now();
             let part =
-                run_jobs(std::slice::from_ref(point), cfg.learning.seed, cfg.learning.trials, shard, &NoStore, &quiet);
-            rows[p].push(part.expect("a store that keeps nothing never fails"));
+                run_jobs(std::slice::from_ref(point), cfg.learning.seed, cfg.learning.trials, shard, &NoStore, &quiet)?;
+            rows[p].push(part);
             walls[p] += start.elapsed();
         }
     }
     drop(points);
     let [a, b] = rows;
     let [ta, tb] = tallies.map(|t| std::mem::take(&mut *t.lock().unwrap_or_else(PoisonError::into_inner)));
-    [
+    Ok([
         PathRun { rows: a.into_iter().flatten().collect(), wall: walls[0], work: work(&ta.phases, cost), tally: ta },
         PathRun { rows: b.into_iter().flatten().collect(), wall: walls[1], work: work(&tb.phases, cost), tally: tb },
-    ]
+    ])
 }
 
 /// The rows' results as bits (everything but the timing).

@@ -16,18 +16,19 @@ use super::api_runner::{
 };
 use super::batting_basis::BasisConfig;
 use super::config_file::Layered;
+use super::error::ExperimentError;
 use super::learning_config::{IterationConfig, LearningConfig};
 use super::trial_files::PolicyRow;
-use super::validate::{self, ConfigError};
+use super::validate::{self, Check, Checked, ConfigError};
 use super::RunOutput;
 use crate::environments::batting::{
     ceiling, zero_noise_rollout, Batting, BattingState, Rollout, EPISODE_STEPS, NUM_ACTIONS,
 };
 use crate::learning::basis::Basis;
-use crate::learning::iteration::{ApiParams, Improvement, JMode, Strategy};
+use crate::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
 use crate::learning::performance::measure;
 use crate::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
-use crate::learning::rng::{trial_stream, Purpose};
+use crate::learning::rng::{Purpose, TrialSeed};
 use crate::physics::scene_config::SceneConfig;
 use crate::report::progress::Progress;
 
@@ -42,14 +43,35 @@ pub enum TestPolicy {
 }
 
 impl std::str::FromStr for TestPolicy {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        crate::learning::params::parse_variant(s)
+    type Err = validate::InvalidParameter;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        crate::learning::params::parse_variant("test_policy", s)
     }
 }
 
 /// Every learning parameter of the Figure 6 experiment (the scene is a separate
-/// [`SceneConfig`]); defaults are docs/batting-scene.md §3.
+/// [`SceneConfig`]); defaults are docs/batting-scene.md §3, the literal paper.
+///
+/// ```
+/// use activepi::experiments::api_runner::{NoStore, Shard};
+/// use activepi::experiments::batting_fig6::{run_rows, Fig6Config};
+/// use activepi::experiments::config_file::Layered;
+/// use activepi::experiments::validate::Checked;
+/// use activepi::report::progress::Progress;
+///
+/// // A file's keys over the paper's defaults, then a change in code, then the checks.
+/// let mut cfg = Fig6Config::from_toml("trials = 2\niterations = 1\ntest_episodes = 2\n").unwrap();
+/// cfg.strategies = vec!["k=2".parse().unwrap()];
+/// cfg.learning.criterion_repeats = 1;
+/// assert_eq!(cfg.learning.ridge, 0.0); // the paper's unregularised estimator
+/// let cfg = Checked::new(cfg).unwrap();
+/// let rows = run_rows(&cfg, Shard::ALL, &NoStore, &Progress::hidden()).unwrap();
+/// assert_eq!(rows.len(), 2 * 2); // 2 trials × iterations 0 and 1
+/// // A value out of range never reaches a run.
+/// let mut bad = Fig6Config::default();
+/// bad.scene.ball.distance = f64::NAN;
+/// assert!(Checked::new(bad).is_err());
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Fig6Config {
     /// Seed, trials, M, N (decision steps per episode), γ, λ, R_J, ν and the estimator.
@@ -118,7 +140,7 @@ impl Fig6Config {
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.learning.validate()?;
         self.api_params().check(NUM_ACTIONS)?;
-        validate::count("test-episodes", self.test_episodes)?;
+        validate::count("test_episodes", self.test_episodes)?;
         validate::in_range("initial_epsilon", self.initial_epsilon, 0.0, 1.0)?;
         validate::strategies("strategies", &self.strategies, self.candidates.len())?;
         self.basis.validate()?;
@@ -129,17 +151,25 @@ impl Fig6Config {
     pub fn api_params(&self) -> ApiParams {
         self.learning.api_params(&self.iteration, &self.candidates, self.improvement)
     }
+}
 
+impl Check for Fig6Config {
+    fn check(&self) -> Result<(), ConfigError> {
+        self.validate()
+    }
+}
+
+impl Checked<Fig6Config> {
     /// This configuration's grid point: its scene, basis, strategies and measurement.
-    pub fn point(&self) -> Point<Batting> {
-        let basis: Arc<dyn Basis<BattingState>> = Arc::new(self.basis.basis());
+    pub fn point(&self) -> Result<Point<Batting>, ExperimentError> {
+        let basis: Arc<dyn Basis<BattingState>> = Arc::new(self.basis.basis()?);
         let (scene, rollout_scene) = (self.scene.clone(), self.scene.clone());
         let steps = self.learning.steps;
-        Point {
-            make_env: Arc::new(move || Batting::new(scene.clone()).expect("the scene was validated")),
-            initial: initial_policy(&basis, self.initial_epsilon),
-            basis,
-            params: self.api_params(),
+        // A checked scene builds: `Batting::new` refuses only what `SceneConfig::validate` refuses.
+        Batting::new(self.scene.clone()).map_err(ConfigError::from)?;
+        Ok(Point {
+            make_env: Arc::new(move || Batting::new(scene.clone()).expect("a checked scene builds")),
+            learner: Learner::new(Arc::clone(&basis), initial_policy(&basis, self.initial_epsilon), self.api_params())?,
             strategies: self.strategies.clone(),
             measurement: Measurement {
                 episodes: self.test_episodes,
@@ -151,7 +181,7 @@ impl Fig6Config {
                     TestPolicy::Greedy => Some(Arc::new(|pi: &Policy<BattingState>| pi.epsilon_greedy_version(0.0))),
                 },
                 rollout: Some(Arc::new(move |pi: &Policy<BattingState>| {
-                    let mut env = Batting::new(rollout_scene.clone()).expect("the scene was validated");
+                    let mut env = Batting::new(rollout_scene.clone()).expect("a checked scene builds");
                     let greedy = pi.greedy();
                     let r = zero_noise_rollout(&mut env, steps, |s| {
                         greedy.as_ref().map_or(0, |g| g.action(s, NUM_ACTIONS))
@@ -159,7 +189,7 @@ impl Fig6Config {
                     GreedyRollout { actions: r.action_string(), hit_step: r.hit_step, carry: r.carry }
                 })),
             },
-        }
+        })
     }
 }
 
@@ -186,32 +216,35 @@ pub struct References {
 
 impl References {
     /// The reference levels of `cfg`'s scene, on the current rayon pool.
-    pub fn of(cfg: &Fig6Config) -> References {
-        let ceiling = (cfg.learning.steps <= REFERENCE_CEILING_STEPS)
-            .then(|| ceiling(&cfg.scene, cfg.learning.steps).expect("the scene was validated").swap_remove(0));
+    pub fn of(cfg: &Checked<Fig6Config>) -> Result<References, ExperimentError> {
+        let ceiling = match cfg.learning.steps <= REFERENCE_CEILING_STEPS {
+            true => Some(ceiling(&cfg.scene, cfg.learning.steps).map_err(ConfigError::from)?.swap_remove(0)),
+            false => None,
+        };
         const CHUNKS: usize = 10;
         let totals: Vec<f64> = (0..CHUNKS)
             .into_par_iter()
             .map(|c| {
-                let mut env = Batting::new(cfg.scene.clone()).expect("the scene was validated");
-                let mut rng = trial_stream(cfg.learning.seed, 0, Purpose::Reference, c as u64);
+                let mut env = Batting::new(cfg.scene.clone()).expect("a checked scene builds");
+                let mut rng = TrialSeed { master: cfg.learning.seed, trial: 0 }.stream(Purpose::Reference, c as u64);
                 let uniform = Policy::Uniform { num_actions: NUM_ACTIONS };
-                measure(
+                let perf = measure(
                     &mut env,
                     &uniform,
                     REFERENCE_EPISODES / CHUNKS,
                     cfg.learning.steps,
                     cfg.learning.gamma,
                     &mut rng,
-                )
-                .total
+                );
+                // The batting scene's carry is always finite: a fault here is a bug of the scene.
+                perf.map(|p| p.total).unwrap_or(f64::NAN)
             })
             .collect();
-        References {
+        Ok(References {
             ceiling_performance: ceiling.as_ref().map(|c| c.carry * cfg.test_episodes as f64),
             ceiling,
             random_policy: totals.iter().sum::<f64>() / REFERENCE_EPISODES as f64 * cfg.test_episodes as f64,
-        }
+        })
     }
 
     /// The levels as (label, value) lines for a figure.
@@ -261,19 +294,19 @@ pub fn figure(references: &References, test_episodes: usize) -> FigureSpec {
 /// Runs the jobs of `shard` that `store` has not finished on the current rayon pool and returns
 /// the shard's per-trial rows.
 pub fn run_rows(
-    cfg: &Fig6Config,
+    cfg: &Checked<Fig6Config>,
     shard: Shard,
     store: &dyn JobStore,
     progress: &Progress,
-) -> Result<Vec<TrialRow>, String> {
-    run_jobs(&[cfg.point()], cfg.learning.seed, cfg.learning.trials, shard, store, progress)
+) -> Result<Vec<TrialRow>, ExperimentError> {
+    run_jobs(&[cfg.point()?], cfg.learning.seed, cfg.learning.trials, shard, store, progress)
 }
 
 /// The files of a whole run from its rows (also used to merge shards): those of every
 /// single-point experiment plus `policies.csv`, with the rollouts and reference levels in the
 /// summary. Computes the reference levels on the current rayon pool.
-pub fn output(cfg: &Fig6Config, rows: &[TrialRow]) -> RunOutput {
-    let references = References::of(cfg);
+pub fn output(cfg: &Checked<Fig6Config>, rows: &[TrialRow]) -> Result<RunOutput, ExperimentError> {
+    let references = References::of(cfg)?;
     let mut out = single_point_output(
         rows,
         &METRICS,
@@ -288,5 +321,5 @@ pub fn output(cfg: &Fig6Config, rows: &[TrialRow]) -> RunOutput {
     out.summary["claims"] = super::claims::json(&claims);
     out.summary["greedy_rollouts_final"] = rollout_summary(rows, 0);
     out.summary["reference"] = references.json();
-    out
+    Ok(out)
 }

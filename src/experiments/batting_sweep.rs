@@ -9,9 +9,10 @@ use thiserror::Error;
 
 use super::api_runner::{paired, per_trial, point_curves, run_jobs, totals, JobStore, Shard, TrialRow};
 use super::batting_fig6::{Fig6Config, References, METRICS};
-use super::config_file::{layered, Layered};
+use super::config_file::{layered, ConfigFileError, Layered};
+use super::error::ExperimentError;
 use super::trial_files::{PolicyRow, TrialColumns};
-use super::validate::ConfigError;
+use super::validate::{Check, Checked, ConfigError};
 use super::RunOutput;
 use crate::keys::{self, KeyError};
 use crate::learning::iteration::Strategy;
@@ -141,14 +142,29 @@ impl Axis {
 
 impl Layered for SweepConfig {}
 
+impl Check for SweepConfig {
+    /// The grid has at least one axis, and every grid point is a valid Figure 6 configuration.
+    fn check(&self) -> Result<(), ConfigError> {
+        if self.axes.is_empty() {
+            let e = crate::learning::params::invalid("axes", "[]", "at least one KEY=V1,V2,... axis");
+            return Err(e.into());
+        }
+        self.configs().map(|_| ()).map_err(|e| ConfigError::Sweep(Box::new(e)))
+    }
+}
+
 impl SweepConfig {
     /// A sweep's TOML text with its `[base]` read over `base` (a preset) instead of Figure 6's
     /// defaults.
-    pub fn from_toml_with_base(text: &str, base: Fig6Config) -> Result<SweepConfig, String> {
-        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string().trim().to_string())?;
+    pub fn from_toml_with_base(text: &str, base: Fig6Config) -> Result<SweepConfig, ConfigFileError> {
+        let mut table: toml::Table =
+            text.parse().map_err(|e: toml::de::Error| ConfigFileError::Syntax(e.to_string().trim().to_string()))?;
         let base = match table.remove("base") {
-            Some(toml::Value::Table(t)) => Fig6Config::from_table_over(t, base).map_err(|e| format!("[base]: {e}"))?,
-            Some(_) => return Err("`base`: expected a table".into()),
+            Some(toml::Value::Table(t)) => Fig6Config::from_table_over(t, base)
+                .map_err(|e| ConfigFileError::Table { table: "base", source: Box::new(e) })?,
+            Some(_) => {
+                return Err(ConfigFileError::Value { key: Some("base".into()), reason: "expected a table".into() })
+            }
             None => base,
         };
         let rest = SweepConfig::from_table(table)?;
@@ -162,7 +178,7 @@ impl SweepConfig {
 
     /// The configuration of every grid point, each validated as a whole (relations between
     /// parameters included) before anything runs.
-    pub fn configs(&self) -> Result<Vec<Fig6Config>, SweepError> {
+    pub fn configs(&self) -> Result<Vec<Checked<Fig6Config>>, SweepError> {
         let members: Vec<&Axis> = self.axes.iter().flat_map(Axis::members).collect();
         let canonical = members.iter().map(|a| a.canonical(&self.base)).collect::<Result<Vec<_>, _>>()?;
         if let Some(i) = (0..canonical.len()).find(|&i| canonical[..i].contains(&canonical[i])) {
@@ -179,8 +195,7 @@ impl SweepConfig {
                         cfg = keys::set(&cfg, key.next().expect("one key per member"), &member.values[i].to_string())?;
                     }
                 }
-                cfg.validate()?;
-                Ok(cfg)
+                Ok(Checked::new(cfg)?)
             })
             .collect()
     }
@@ -221,12 +236,12 @@ impl SweepConfig {
 /// not finished and returns the shard's rows.
 pub fn run_rows(
     cfg: &SweepConfig,
-    points: &[Fig6Config],
+    points: &[Checked<Fig6Config>],
     shard: Shard,
     store: &dyn JobStore,
     progress: &Progress,
-) -> Result<Vec<TrialRow>, String> {
-    let points: Vec<_> = points.iter().map(Fig6Config::point).collect();
+) -> Result<Vec<TrialRow>, ExperimentError> {
+    let points = points.iter().map(Checked::<Fig6Config>::point).collect::<Result<Vec<_>, _>>()?;
     run_jobs(&points, cfg.base.learning.seed, cfg.base.learning.trials, shard, store, progress)
 }
 
@@ -241,7 +256,7 @@ struct PointFinals {
 fn point_finals(rows: &[TrialRow], point: usize, last: usize, strategies: &[Strategy]) -> PointFinals {
     let stats = |s: Strategy| {
         let v: Vec<f64> = per_trial(rows, point, s, last, 0).iter().map(|x| x.1).collect();
-        (!v.is_empty()).then(|| Stats::of(&v))
+        Stats::of(&v)
     };
     let list: Vec<_> = strategies
         .iter()
@@ -280,7 +295,11 @@ pub const SIGNIFICANT_SE: f64 = 2.0;
 ///   performance per strategy and AL minus the best fixed strategy, significant cells starred.
 ///
 /// Computes the reference levels of every distinct scene on the current rayon pool.
-pub fn output(cfg: &SweepConfig, points: &[Fig6Config], rows: &[TrialRow]) -> RunOutput {
+pub fn output(
+    cfg: &SweepConfig,
+    points: &[Checked<Fig6Config>],
+    rows: &[TrialRow],
+) -> Result<RunOutput, ExperimentError> {
     let grid = cfg.grid();
     let cells_of = cfg.grid_cells();
     let keys: Vec<&str> = cfg.axes.iter().flat_map(Axis::members).map(|a| a.key.as_str()).collect();
@@ -325,7 +344,7 @@ pub fn output(cfg: &SweepConfig, points: &[Fig6Config], rows: &[TrialRow]) -> Ru
                 && c.learning.gamma == point.learning.gamma
         };
         if !references.iter().any(|(c, _)| same_scene(c)) {
-            references.push((point, References::of(point)));
+            references.push((point, References::of(point)?));
         }
         let refs = &references.iter().find(|(c, _)| same_scene(c)).expect("just added").1;
         let finals = point_finals(rows, p, last, strategies);
@@ -367,7 +386,7 @@ pub fn output(cfg: &SweepConfig, points: &[Fig6Config], rows: &[TrialRow]) -> Ru
     if let Some(maps) = heatmaps(cfg, &all_finals) {
         files.extend(figure_files("heatmap", "Batting sweep: final performance per grid point", &maps));
     }
-    RunOutput { files, summary }
+    Ok(RunOutput { files, summary })
 }
 
 /// One panel per axis: each strategy's final performance against the axis's values, averaged

@@ -10,19 +10,22 @@ use serde::{Deserialize, Serialize};
 
 use super::config_file::Layered;
 use super::curves::{Band, Curves};
+use super::error::ExperimentError;
 use super::learning_config::{IterationConfig, LearningConfig};
 use super::validate::{self, invalid, InvalidParameter};
+use super::validate::{Check, Checked, ConfigError};
 use super::RunOutput;
 use crate::environments::chain_walk::{
     parse_base_policy, ChainBasis, ChainModel, ChainState, ChainWalk, FailedMove, TrueErrorPsi, LEFT, NUM_ACTIONS,
     RIGHT,
 };
 use crate::learning::dataset::collect;
+use crate::learning::error::{LearningError, Phase};
 use crate::learning::evaluation::evaluate_policy;
 use crate::learning::iteration::{argmin_lowest, mean_criterion, ApiParams, Improvement, JMode};
 use crate::learning::least_squares::Solver;
 use crate::learning::policy::{CandidateSpec, Greedy, Policy};
-use crate::learning::rng::{trial_stream, Purpose};
+use crate::learning::rng::{Purpose, TrialSeed};
 use crate::report::files::Num;
 use crate::report::plot::figure_files;
 use crate::report::progress::Progress;
@@ -77,18 +80,24 @@ impl Default for Fig23Config {
 
 impl Layered for Fig23Config {}
 
+impl Check for Fig23Config {
+    fn check(&self) -> Result<(), ConfigError> {
+        Ok(self.validate()?)
+    }
+}
+
 impl Fig23Config {
     /// Checks every parameter against its allowed range.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
         self.learning.validate()?;
         self.api_params().check(NUM_ACTIONS)?;
-        validate::in_range("evaluation-epsilon", self.evaluation_epsilon, 0.0, 1.0)?;
+        validate::in_range("evaluation_epsilon", self.evaluation_epsilon, 0.0, 1.0)?;
         validate::in_range("success", self.success, 0.0, 1.0)?;
         if self.base_policies.is_empty() {
-            return Err(invalid("base-policies", "[]", "at least one policy of 10 letters L/R"));
+            return Err(invalid("base_policies", "[]", "at least one policy of 10 letters L/R"));
         }
         for p in &self.base_policies {
-            parse_base_policy(p).map_err(|why| invalid("base-policies", p, &why))?;
+            parse_base_policy(p)?;
         }
         Ok(())
     }
@@ -130,21 +139,29 @@ struct TrialRecord<'a> {
     solver: Solver,
 }
 
-fn run_one(cfg: &Fig23Config, model: &Arc<ChainModel>, basis: &ChainBasis, base: usize, trial: usize) -> Vec<TrialRow> {
+fn run_one(
+    cfg: &Fig23Config,
+    model: &Arc<ChainModel>,
+    basis: &ChainBasis,
+    base: usize,
+    trial: usize,
+) -> Result<Vec<TrialRow>, LearningError> {
     let params = cfg.api_params();
+    let seed = TrialSeed { master: cfg.learning.seed, trial: trial as u64 };
     let pi = cfg.evaluation_policy(&cfg.base_policies[base]);
     let candidates: Vec<Policy<ChainState>> = cfg.candidates.iter().map(|c| pi.candidate(c)).collect();
     let mut env = ChainWalk::new(Arc::clone(model));
     let index = (base * cfg.learning.criterion_repeats) as u64;
-    let (j, _) = mean_criterion(&mut env, basis, &pi, &candidates, &[], &params, |r| {
-        trial_stream(cfg.learning.seed, trial as u64, Purpose::Criterion, index + r as u64)
-    });
+    let (j, _) = mean_criterion(&mut env, basis, &pi, &candidates, &[], &params, 1, |r| {
+        seed.stream(Purpose::Criterion, index + r as u64)
+    })?;
     candidates
         .iter()
         .enumerate()
         .map(|(k, cand)| {
-            let mut rng = trial_stream(cfg.learning.seed, trial as u64, Purpose::Collect, base as u64);
-            let data = collect(&mut env, cand, cfg.learning.episodes, cfg.learning.steps, true, &mut rng);
+            let mut rng = seed.stream(Purpose::Collect, base as u64);
+            let data = collect(&mut env, cand, cfg.learning.episodes, cfg.learning.steps, true, &mut rng)
+                .map_err(|f| f.at(Phase::Collect, 1))?;
             let (evaluation, psi) = evaluate_policy(basis, &pi, &[&data], &params.fit);
             let g = model.true_generalization_error(
                 basis,
@@ -155,13 +172,18 @@ fn run_one(cfg: &Fig23Config, model: &Arc<ChainModel>, basis: &ChainBasis, base:
                 &evaluation.fit.theta,
                 cfg.learning.steps,
             );
-            TrialRow { base, trial, k, g, j: j[k], solver: evaluation.fit.solver }
+            Ok(TrialRow { base, trial, k, g, j: j[k], solver: evaluation.fit.solver })
         })
         .collect()
 }
 
+/// The jobs of a run (base policies × trials), one progress unit each.
+pub fn jobs(cfg: &Fig23Config) -> usize {
+    cfg.learning.trials * cfg.base_policies.len()
+}
+
 /// Runs the experiment on the current rayon pool (the result does not depend on the thread count).
-pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
+pub fn run(cfg: &Checked<Fig23Config>, progress: &Progress) -> Result<RunOutput, ExperimentError> {
     let model = Arc::new(ChainModel::new(cfg.success, cfg.failed_move));
     let basis = ChainBasis::paper();
     let jobs: Vec<(usize, usize)> =
@@ -169,11 +191,15 @@ pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
     let rows: Vec<TrialRow> = jobs
         .par_iter()
         .map(|&(b, t)| {
-            let rows = run_one(cfg, &model, &basis, b, t);
+            let rows = run_one(cfg, &model, &basis, b, t).map_err(|source| ExperimentError::Design {
+                base_policy: cfg.base_policies[b].clone(),
+                trial: t,
+                source,
+            })?;
             progress.tick();
-            rows
+            Ok(rows)
         })
-        .collect::<Vec<_>>()
+        .collect::<Result<Vec<_>, ExperimentError>>()?
         .into_iter()
         .flatten()
         .collect();
@@ -199,7 +225,7 @@ pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
         let claim = |centre: fn(&crate::report::stats::Stats) -> f64| {
             let g: Vec<f64> = g.iter().map(centre).collect();
             let j: Vec<f64> = j.iter().map(centre).collect();
-            (spearman(&j, &g), argmin_lowest(&j), argmin_lowest(&g), g)
+            (spearman(&j, &g).unwrap_or(f64::NAN), argmin_lowest(&j), argmin_lowest(&g), g)
         };
         let (rho, chosen, best, g_mean) = claim(|s| s.mean);
         let (rho_median, chosen_median, best_median, g_median) = claim(|s| s.median);
@@ -243,12 +269,12 @@ pub fn run(cfg: &Fig23Config, progress: &Progress) -> RunOutput {
         &format!("Estimated generalisation error J (Figure 3), {what}"),
         &panels("J", "J"),
     ));
-    RunOutput {
+    Ok(RunOutput {
         files,
         summary: serde_json::json!({
             "reward_samples": rows.len() * cfg.learning.episodes * cfg.learning.steps,
             "transitions": transitions,
             "claims": claims,
         }),
-    }
+    })
 }

@@ -7,13 +7,16 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use super::api_runner::{run_jobs, single_point_output, FigureSpec, Measurement, NoStore, Point, Shard};
+use super::api_runner::{
+    run_jobs, single_point_output, FigureSpec, JobStore, Measurement, NoStore, Point, Shard, TrialRow,
+};
 use super::config_file::Layered;
+use super::error::ExperimentError;
 use super::learning_config::{IterationConfig, LearningConfig};
-use super::validate::{self, InvalidParameter};
+use super::validate::{self, Check, Checked, ConfigError, InvalidParameter};
 use super::RunOutput;
 use crate::environments::chain_walk::{ChainBasis, ChainModel, ChainWalk, FailedMove, LEFT, NUM_ACTIONS, RIGHT};
-use crate::learning::iteration::{ApiParams, Improvement, JMode, Strategy};
+use crate::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
 use crate::learning::policy::{CandidateSpec, Policy};
 use crate::report::progress::Progress;
 
@@ -61,13 +64,19 @@ impl Default for Fig4Config {
 
 impl Layered for Fig4Config {}
 
+impl Check for Fig4Config {
+    fn check(&self) -> Result<(), ConfigError> {
+        Ok(self.validate()?)
+    }
+}
+
 impl Fig4Config {
     /// Checks every parameter against its allowed range.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
         self.learning.validate()?;
         self.api_params().check(NUM_ACTIONS)?;
-        validate::count("test-episodes", self.test_episodes)?;
-        validate::count("test-steps", self.test_steps)?;
+        validate::count("test_episodes", self.test_episodes)?;
+        validate::count("test_steps", self.test_steps)?;
         validate::in_range("success", self.success, 0.0, 1.0)
     }
 
@@ -92,18 +101,35 @@ pub fn figure(test_episodes: usize) -> FigureSpec {
     }
 }
 
-/// Runs the experiment on the current rayon pool (trials in parallel; the result does not depend
-/// on the thread count).
-pub fn run(cfg: &Fig4Config, progress: &Progress) -> RunOutput {
+/// The strategies of every trial: each fixed candidate, then AL (the paper's).
+pub fn strategies(cfg: &Fig4Config) -> Vec<Strategy> {
+    Strategy::paper(cfg.candidates.len())
+}
+
+/// The jobs of a run (trials × strategies), one progress unit each.
+pub fn jobs(cfg: &Fig4Config) -> usize {
+    cfg.learning.trials * strategies(cfg).len()
+}
+
+/// Runs the jobs of `shard` that `store` has not finished, on the current rayon pool (the result
+/// does not depend on the thread count), and returns their rows.
+pub fn run_rows(
+    cfg: &Checked<Fig4Config>,
+    shard: Shard,
+    store: &dyn JobStore,
+    progress: &Progress,
+) -> Result<Vec<TrialRow>, ExperimentError> {
     let model = Arc::new(ChainModel::new(cfg.success, cfg.failed_move));
     let env_model = Arc::clone(&model);
     let (steps, gamma) = (cfg.test_steps, cfg.learning.gamma);
     let point = Point {
         make_env: Arc::new(move || ChainWalk::new(Arc::clone(&env_model))),
-        basis: Arc::new(ChainBasis::paper()),
-        initial: Policy::Uniform { num_actions: NUM_ACTIONS },
-        params: cfg.api_params(),
-        strategies: Strategy::paper(cfg.candidates.len()),
+        learner: Learner::new(
+            Arc::new(ChainBasis::paper()),
+            Policy::Uniform { num_actions: NUM_ACTIONS },
+            cfg.api_params(),
+        )?,
+        strategies: strategies(cfg),
         measurement: Measurement {
             episodes: cfg.test_episodes,
             steps: cfg.test_steps,
@@ -113,13 +139,39 @@ pub fn run(cfg: &Fig4Config, progress: &Progress) -> RunOutput {
             rollout: None,
         },
     };
-    let rows = run_jobs(&[point], cfg.learning.seed, cfg.learning.trials, Shard::ALL, &NoStore, progress)
-        .expect("a store that keeps nothing never fails");
-    let strategies = Strategy::paper(cfg.candidates.len());
-    let mut out = single_point_output(&rows, &METRICS, cfg.candidates.len(), &strategies, &figure(cfg.test_episodes));
-    // The claims are tested on the exact expected performance, free of test-episode noise.
-    let claims = super::claims::figure4(&rows, 1, &strategies);
+    run_jobs(&[point], cfg.learning.seed, cfg.learning.trials, shard, store, progress)
+}
+
+/// The files of a whole run from its rows: curves, trials, the figure, the claims (tested on the
+/// exact expected performance, free of test-episode noise) and the summary.
+pub fn output(cfg: &Fig4Config, rows: &[TrialRow]) -> RunOutput {
+    let strategies = strategies(cfg);
+    let mut out = single_point_output(rows, &METRICS, cfg.candidates.len(), &strategies, &figure(cfg.test_episodes));
+    let claims = super::claims::figure4(rows, 1, &strategies);
     out.files.push(("claims.csv".to_string(), super::claims::table(&claims)));
     out.summary["claims"] = super::claims::json(&claims);
     out
+}
+
+/// Runs the whole experiment on the current rayon pool (trials in parallel; the result does not
+/// depend on the thread count).
+pub fn run(cfg: &Checked<Fig4Config>, progress: &Progress) -> Result<RunOutput, ExperimentError> {
+    Ok(output(cfg, &run_rows(cfg, Shard::ALL, &NoStore, progress)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_progress_total_counts_every_job_the_run_ticks() {
+        // A total of trials alone showed `30/10 (300%)` for three strategies.
+        let mut cfg = Fig4Config::default();
+        (cfg.learning.trials, cfg.iteration.iterations) = (4, 1);
+        let cfg = Checked::new(cfg).unwrap();
+        let progress = Progress::hidden();
+        run(&cfg, &progress).unwrap();
+        assert_eq!(progress.done(), jobs(&cfg) as u64);
+        assert_eq!(jobs(&cfg), 4 * 3);
+    }
 }

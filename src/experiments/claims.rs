@@ -68,9 +68,10 @@ struct Test {
 }
 
 impl Test {
-    fn of(values: &[f64]) -> Self {
-        let stats = Stats::of(values);
-        Test { stats, lo: stats.mean - Z95 * stats.se, hi: stats.mean + Z95 * stats.se }
+    /// The test of `values`; `None` for an empty sample (the claim is then left out).
+    fn of(values: &[f64]) -> Option<Self> {
+        let stats = Stats::of(values)?;
+        Some(Test { stats, lo: stats.mean - Z95 * stats.se, hi: stats.mean + Z95 * stats.se })
     }
 
     fn p(&self) -> f64 {
@@ -156,12 +157,14 @@ fn beats_each(
     others: &[Strategy],
     at: usize,
 ) -> Vec<ClaimRow> {
-    let tests: Vec<Test> =
-        others.iter().map(|&o| Test::of(&differences(rows, metric, (first, at), (o, at), |_| true))).collect();
+    let (tests, others): (Vec<Test>, Vec<Strategy>) = others
+        .iter()
+        .filter_map(|&o| Some((Test::of(&differences(rows, metric, (first, at), (o, at), |_| true))?, o)))
+        .unzip();
     let p = holm(&tests.iter().map(Test::p).collect::<Vec<_>>());
     tests
         .iter()
-        .zip(others)
+        .zip(&others)
         .zip(&p)
         .map(|((t, o), &p)| {
             let verdict = if p < 0.05 && t.stats.mean > 0.0 {
@@ -182,7 +185,7 @@ fn active_against_best_fixed(rows: &[TrialRow], metric: usize, fixed: &[Strategy
     let mean_on = |s: Strategy, half: usize| {
         let v: Vec<f64> =
             per_trial(rows, 0, s, last, metric).into_iter().filter(|(t, _)| t % 2 == half).map(|(_, x)| x).collect();
-        (!v.is_empty()).then(|| Stats::of(&v).mean)
+        Stats::of(&v).map(|s| s.mean)
     };
     let best = *fixed
         .iter()
@@ -192,7 +195,7 @@ fn active_against_best_fixed(rows: &[TrialRow], metric: usize, fixed: &[Strategy
     if diffs.len() < 2 {
         return None;
     }
-    let t = Test::of(&diffs);
+    let t = Test::of(&diffs)?;
     let margin = -COMPARABLE_MARGIN * mean_on(best, 1)?.abs();
     let p = t.p();
     let (verdict, needed) = t.above(margin);
@@ -215,7 +218,7 @@ pub fn figure6(rows: &[TrialRow], metric: usize, strategies: &[Strategy], range:
     let mut out = Vec::new();
     if last >= 2 {
         for &s in &paper {
-            let t = Test::of(&differences(rows, metric, (s, last), (s, 1), |_| true));
+            let Some(t) = Test::of(&differences(rows, metric, (s, last), (s, 1), |_| true)) else { continue };
             let p = t.p();
             out.push(t.row("curves rise", format!("{s}@{last} - {s}@1"), Some(p), t.above(0.0)));
         }
@@ -231,7 +234,7 @@ pub fn figure6(rows: &[TrialRow], metric: usize, strategies: &[Strategy], range:
     }
     for &s in &paper {
         let values: Vec<f64> = per_trial(rows, 0, s, last, metric).into_iter().map(|(_, x)| x).collect();
-        let t = Test::of(&values);
+        let Some(t) = Test::of(&values) else { continue };
         let verdict = match (t.above(range.0), t.above(range.1)) {
             ((Verdict::Holds, _), (Verdict::Fails, _)) => (Verdict::Holds, None),
             ((Verdict::Fails, _), _) | (_, (Verdict::Holds, _)) => (Verdict::Fails, None),
@@ -246,7 +249,10 @@ pub fn figure6(rows: &[TrialRow], metric: usize, strategies: &[Strategy], range:
     }
     for baseline in [Strategy::Random, Strategy::OnPolicy] {
         if strategies.contains(&baseline) && strategies.contains(&Strategy::Active) {
-            let t = Test::of(&differences(rows, metric, (Strategy::Active, last), (baseline, last), |_| true));
+            let Some(t) = Test::of(&differences(rows, metric, (Strategy::Active, last), (baseline, last), |_| true))
+            else {
+                continue;
+            };
             let p = t.p();
             out.push(t.row("AL beats a passive baseline", format!("AL - {baseline} @{last}"), Some(p), t.above(0.0)));
         }
@@ -261,9 +267,11 @@ pub fn figure4(rows: &[TrialRow], metric: usize, strategies: &[Strategy]) -> Vec
     let fixed: Vec<Strategy> = strategies.iter().copied().filter(Strategy::is_fixed).collect();
     let mut out = Vec::new();
     if fixed.contains(&Strategy::Fixed(1)) && fixed.contains(&Strategy::Fixed(0)) {
-        let t = Test::of(&differences(rows, metric, (Strategy::Fixed(1), last), (Strategy::Fixed(0), last), |_| true));
-        let p = t.p();
-        out.push(t.row("k=2 beats k=1", format!("k=2 - k=1 @{last}"), Some(p), t.above(0.0)));
+        let diffs = differences(rows, metric, (Strategy::Fixed(1), last), (Strategy::Fixed(0), last), |_| true);
+        if let Some(t) = Test::of(&diffs) {
+            let p = t.p();
+            out.push(t.row("k=2 beats k=1", format!("k=2 - k=1 @{last}"), Some(p), t.above(0.0)));
+        }
     }
     if strategies.contains(&Strategy::Active) {
         out.extend(beats_each(rows, metric, "AL beats every fixed strategy (Holm)", Strategy::Active, &fixed, last));
@@ -298,10 +306,11 @@ mod tests {
 
     #[test]
     fn a_test_decides_by_its_interval_and_says_how_many_trials_would_decide() {
-        let clear = Test::of(&[1.0, 1.2, 0.8, 1.1, 0.9]);
+        let clear = Test::of(&[1.0, 1.2, 0.8, 1.1, 0.9]).unwrap();
         assert_eq!(clear.above(0.0).0, Verdict::Holds);
         assert_eq!(clear.above(2.0).0, Verdict::Fails);
-        let noisy = Test::of(&[3.0, -2.0, 2.5, -1.5, 0.5, -0.5]);
+        let noisy = Test::of(&[3.0, -2.0, 2.5, -1.5, 0.5, -0.5]).unwrap();
+        assert!(Test::of(&[]).is_none());
         let (verdict, needed) = noisy.above(0.0);
         assert_eq!(verdict, Verdict::Undecided);
         assert!(needed.unwrap() > 6, "{needed:?}");

@@ -9,6 +9,39 @@
 
 use serde::de::{DeserializeOwned, Error as _};
 use serde::{Deserialize, Deserializer, Serialize};
+use thiserror::Error;
+
+/// Why a configuration file was refused.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum ConfigFileError {
+    /// Not TOML.
+    #[error("{0}")]
+    Syntax(String),
+    /// A top-level key the experiment does not have.
+    #[error("unknown field `{key}`, expected one of {known}")]
+    UnknownKey {
+        /// The key.
+        key: String,
+        /// Every key the experiment has, comma-separated.
+        known: String,
+    },
+    /// A value of the wrong type or shape, named by its key where one key alone is at fault.
+    #[error("{}{reason}", key.as_ref().map(|k| format!("`{k}`: ")).unwrap_or_default())]
+    Value {
+        /// The key at fault, if one is.
+        key: Option<String>,
+        /// The reader's reason.
+        reason: String,
+    },
+    /// A table of a sweep file (`[base]`) that was refused.
+    #[error("[{table}]: {source}")]
+    Table {
+        /// The table's name.
+        table: &'static str,
+        /// Why.
+        source: Box<ConfigFileError>,
+    },
+}
 
 /// A configuration read over its defaults: `Self::default()` serialised to TOML gives the known
 /// keys and the value of every key the file leaves out. Every top-level field must therefore
@@ -20,20 +53,21 @@ use serde::{Deserialize, Deserializer, Serialize};
 /// let cfg = Fig4Config::from_toml("gamma = 0.8\niterations = 3\n").unwrap();
 /// assert_eq!((cfg.learning.gamma, cfg.iteration.iterations), (0.8, 3));
 /// assert_eq!(cfg.learning.episodes, Fig4Config::default().learning.episodes);
-/// assert!(Fig4Config::from_toml("gama = 0.8\n").unwrap_err().starts_with("unknown field `gama`"));
+/// assert!(Fig4Config::from_toml("gama = 0.8\n").unwrap_err().to_string().starts_with("unknown field `gama`"));
 /// ```
 pub trait Layered: Serialize + DeserializeOwned + Default {
     /// The configuration `table` describes over [`Default::default`].
-    fn from_table(table: toml::Table) -> Result<Self, String> {
+    fn from_table(table: toml::Table) -> Result<Self, ConfigFileError> {
         Self::from_table_over(table, Self::default())
     }
 
     /// The configuration `table` describes over `base` (a preset, say): every key the table
     /// leaves out keeps `base`'s value.
-    fn from_table_over(table: toml::Table, base: Self) -> Result<Self, String> {
+    fn from_table_over(table: toml::Table, base: Self) -> Result<Self, ConfigFileError> {
         let defaults = match toml::Value::try_from(base) {
             Ok(toml::Value::Table(t)) => t,
-            _ => unreachable!("configurations serialise to a TOML table"),
+            Ok(_) => return Err(ConfigFileError::Value { key: None, reason: "not a table of keys".into() }),
+            Err(e) => return Err(ConfigFileError::Value { key: None, reason: e.to_string() }),
         };
         let over = |entries: &mut dyn Iterator<Item = (&String, &toml::Value)>| {
             let mut merged = defaults.clone();
@@ -42,23 +76,27 @@ pub trait Layered: Serialize + DeserializeOwned + Default {
         };
         if let Some(key) = table.keys().find(|k| !defaults.contains_key(*k)) {
             let known: Vec<&str> = defaults.keys().map(String::as_str).collect();
-            return Err(format!("unknown field `{key}`, expected one of {}", known.join(", ")));
+            return Err(ConfigFileError::UnknownKey { key: key.clone(), known: known.join(", ") });
         }
-        over(&mut table.iter()).map_err(|e| {
+        over(&mut table.iter()).map_err(|reason| {
             // Name the key: the first that fails on its own over the defaults.
             let culprit = table.iter().find_map(|(k, v)| over(&mut std::iter::once((k, v))).err().map(|e| (k, e)));
-            culprit.map_or(e, |(key, e)| format!("`{key}`: {e}"))
+            match culprit {
+                Some((key, reason)) => ConfigFileError::Value { key: Some(key.clone()), reason },
+                None => ConfigFileError::Value { key: None, reason },
+            }
         })
     }
 
     /// The configuration a TOML text describes over [`Default::default`].
-    fn from_toml(text: &str) -> Result<Self, String> {
+    fn from_toml(text: &str) -> Result<Self, ConfigFileError> {
         Self::from_toml_over(text, Self::default())
     }
 
     /// The configuration a TOML text describes over `base`.
-    fn from_toml_over(text: &str, base: Self) -> Result<Self, String> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string().trim().to_string())?;
+    fn from_toml_over(text: &str, base: Self) -> Result<Self, ConfigFileError> {
+        let table: toml::Table =
+            text.parse().map_err(|e: toml::de::Error| ConfigFileError::Syntax(e.to_string().trim().to_string()))?;
         Self::from_table_over(table, base)
     }
 }
@@ -93,12 +131,13 @@ mod tests {
     fn unknown_and_mistyped_keys_are_named() {
         let unknown = Fig6Config::from_toml("gama = 0.9\n").unwrap_err();
         assert!(
-            unknown.starts_with("unknown field `gama`, expected one of ") && unknown.contains("gamma"),
-            "{unknown}"
+            matches!(&unknown, ConfigFileError::UnknownKey { key, known } if key == "gama" && known.contains("gamma"))
         );
-        let nested = SweepConfig::from_toml("[base]\ngama = 0.9\n").unwrap_err();
+        assert!(unknown.to_string().starts_with("unknown field `gama`, expected one of "), "{unknown}");
+        let nested = SweepConfig::from_toml("[base]\ngama = 0.9\n").unwrap_err().to_string();
         assert!(nested.contains("unknown field `gama`"), "{nested}");
         let typed = Fig4Config::from_toml("seed = 3\ntrials = \"many\"\n").unwrap_err();
-        assert!(typed.starts_with("`trials`: invalid type: string \"many\""), "{typed}");
+        assert!(matches!(&typed, ConfigFileError::Value { key: Some(k), .. } if k == "trials"));
+        assert!(typed.to_string().starts_with("`trials`: invalid type: string \"many\""), "{typed}");
     }
 }

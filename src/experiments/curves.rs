@@ -41,14 +41,15 @@ impl Curves {
 
     /// The statistics of one curve point.
     pub fn stats(&self, series: &str, x: usize, metric: &str) -> Option<Stats> {
-        self.values.get(&(series.to_string(), x, metric.to_string())).map(|v| Stats::of(v))
+        self.values.get(&(series.to_string(), x, metric.to_string())).and_then(|v| Stats::of(v))
     }
 
     /// `curves.csv`.
     pub fn table(&self) -> Table {
         let mut t = Table::new(&CURVE_COLUMNS);
         for key in &self.order {
-            let s = Stats::of(&self.values[key]);
+            // Every key holds at least the value that created it.
+            let Some(s) = Stats::of(&self.values[key]) else { continue };
             t.push(vec![
                 key.0.clone(),
                 key.1.to_string(),
@@ -81,13 +82,13 @@ impl Curves {
                     .order
                     .iter()
                     .filter(|k| &k.0 == name && k.2 == metric)
-                    .map(|k| {
-                        let s = Stats::of(&self.values[k]);
-                        match band {
+                    .filter_map(|k| {
+                        let s = Stats::of(&self.values[k])?;
+                        Some(match band {
                             Band::MeanStd => (k.1 as f64, s.mean, s.std),
                             Band::MeanSe => (k.1 as f64, s.mean, s.se),
                             Band::Median => (k.1 as f64, s.median, 0.0),
-                        }
+                        })
                     })
                     .collect();
                 Line { label: name.clone(), points, dashed: *dashed }

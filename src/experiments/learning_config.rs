@@ -54,8 +54,8 @@ config_with_flags! {
     /// (docs/method.md §1.4–§1.7). Each experiment starts from [`LearningConfig::paper`] and
     /// states what differs.
     pub struct LearningConfig, flags LearningFlags {
-        /// Master seed.
-        #[arg(long, allow_negative_numbers = true)]
+        /// Master seed (0 to 2^63 − 1, what a config.toml can hold).
+        #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(0..=i64::MAX as u64))]
         pub seed: u64,
         /// Number of trials (>= 1).
         #[arg(long, allow_negative_numbers = true)]

@@ -13,13 +13,19 @@ pub mod batting_sweep;
 pub mod chain_fig23;
 pub mod chain_fig4;
 pub mod claims;
+pub mod compare;
 pub mod config_file;
 pub mod curves;
+pub mod error;
 pub mod learning_config;
 #[cfg(feature = "physics")]
+pub mod merge;
+#[cfg(feature = "physics")]
 pub mod presets;
+pub mod protocol;
 #[cfg(feature = "physics")]
 pub mod regression;
+pub mod store;
 pub mod trial_files;
 pub mod validate;
 

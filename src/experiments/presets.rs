@@ -73,11 +73,11 @@ impl Preset {
 }
 
 impl std::str::FromStr for Preset {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::learning::params::InvalidParameter;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         Preset::ALL.into_iter().find(|p| p.name() == s.trim()).ok_or_else(|| {
             let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
-            format!("unknown preset `{s}` (allowed: {}, or `list`)", names.join(", "))
+            crate::learning::params::invalid("preset", s, &format!("{}, or `list`", names.join(", ")))
         })
     }
 }
@@ -110,7 +110,11 @@ mod tests {
             assert_eq!(p.name().parse::<Preset>(), Ok(p));
             p.fig6().validate().unwrap();
         }
-        assert!("papr".parse::<Preset>().unwrap_err().contains("allowed: paper, ridge, visited-basis, arm-0.40"));
+        assert!("papr"
+            .parse::<Preset>()
+            .unwrap_err()
+            .to_string()
+            .contains("allowed: paper, ridge, visited-basis, arm-0.40"));
     }
 
     #[test]

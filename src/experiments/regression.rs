@@ -5,12 +5,16 @@
 use std::path::Path;
 
 use super::api_runner::{NoStore, Shard};
-use super::batting_fig6::{self, Fig6Config};
-use super::batting_sweep::{self, Axis, SweepConfig};
+use super::batting_fig6::Fig6Config;
+use super::batting_sweep::{Axis, SweepConfig};
 use super::chain_fig23::{self, Fig23Config};
-use super::chain_fig4::{self, Fig4Config};
+use super::chain_fig4::Fig4Config;
+use super::error::ExperimentError;
+use super::protocol::{Fig4, Fig6, Protocol, Sweep};
+use super::validate::Checked;
 use super::RunOutput;
-use crate::report::compare::{compare_tables, Difference};
+use crate::report::compare::{compare_json, compare_tables, Difference};
+use crate::report::error::ReportError;
 use crate::report::files::{OutputDir, Table};
 use crate::report::progress::Progress;
 
@@ -33,7 +37,7 @@ fn toml_of<T: serde::Serialize>(cfg: &T) -> String {
 }
 
 /// Runs the whole CI-scale suite (a few seconds of work on two cores).
-pub fn run_suite() -> Vec<CiRun> {
+pub fn run_suite() -> Result<Vec<CiRun>, ExperimentError> {
     let quiet = Progress::hidden();
     let mut fig23 = Fig23Config::default();
     (fig23.learning.seed, fig23.learning.trials) = (11, 10);
@@ -44,56 +48,60 @@ pub fn run_suite() -> Vec<CiRun> {
     let mut base = Fig6Config::default();
     (base.learning.seed, base.learning.trials, base.iteration.iterations) = (14, 2, 1);
     base.learning.criterion_repeats = 2;
-    let axes = vec![Axis::parse(&base, "ball.distance=0.9,1.0").expect("a valid axis")];
-    let sweep = SweepConfig { base, axes };
-    let points = sweep.configs().expect("valid grid points");
-    vec![
-        CiRun { name: "chain-fig23", config: toml_of(&fig23), output: chain_fig23::run(&fig23, &quiet) },
-        CiRun { name: "chain-fig4", config: toml_of(&fig4), output: chain_fig4::run(&fig4, &quiet) },
-        CiRun {
-            name: "batting-fig6",
-            config: toml_of(&fig6),
-            output: batting_fig6::output(
-                &fig6,
-                &batting_fig6::run_rows(&fig6, Shard::ALL, &NoStore, &quiet)
-                    .expect("a store that keeps nothing never fails"),
-            ),
-        },
-        CiRun {
-            name: "batting-sweep",
-            config: toml_of(&sweep),
-            output: batting_sweep::output(
-                &sweep,
-                &points,
-                &batting_sweep::run_rows(&sweep, &points, Shard::ALL, &NoStore, &quiet)
-                    .expect("a store that keeps nothing never fails"),
-            ),
-        },
-    ]
+    let axes = vec![Axis::parse(&base, "ball.distance=0.9,1.0")?];
+    let sweep = Checked::new(SweepConfig { base, axes })?;
+    let (fig23, fig4, fig6) = (Checked::new(fig23)?, Checked::new(fig4)?, Checked::new(fig6)?);
+    Ok(vec![
+        CiRun { name: "chain-fig23", config: toml_of(&fig23), output: chain_fig23::run(&fig23, &quiet)? },
+        CiRun { name: "chain-fig4", config: toml_of(&fig4), output: whole::<Fig4>(&fig4)? },
+        CiRun { name: "batting-fig6", config: toml_of(&fig6), output: whole::<Fig6>(&fig6)? },
+        CiRun { name: "batting-sweep", config: toml_of(&sweep), output: whole::<Sweep>(&sweep)? },
+    ])
+}
+
+/// The files of a whole run of `P`, with no store and no progress.
+fn whole<P: Protocol>(cfg: &Checked<P::Config>) -> Result<RunOutput, ExperimentError> {
+    P::output(cfg, &P::rows(cfg, Shard::ALL, &NoStore, &Progress::hidden())?)
 }
 
 /// Compares every CSV file of `runs` with the stored copy under `dir`.
-pub fn compare(dir: &Path, runs: &[CiRun]) -> Result<Vec<Difference>, String> {
+/// Compares every CSV file of `runs`, and every number of its `summary.json`, with the stored
+/// copy under `dir`.
+pub fn compare(dir: &Path, runs: &[CiRun]) -> Result<Vec<Difference>, ReportError> {
     let mut differences = Vec::new();
     for run in runs {
         for (name, contents) in run.output.files.iter().filter(|(n, _)| n.ends_with(".csv")) {
             let path = dir.join(run.name).join(name);
             let stored = Table::read(&path)?;
-            let text = std::str::from_utf8(contents).map_err(|e| format!("{}/{name}: {e}", run.name))?;
-            let fresh = Table::parse(text).map_err(|e| format!("{}/{name}: {e}", run.name))?;
-            differences.extend(compare_tables(&format!("{}/{name}", run.name), &stored, &fresh, TOLERANCE));
+            let what = format!("{}/{name}", run.name);
+            let text = std::str::from_utf8(contents).map_err(|e| ReportError::table(what.clone(), e))?;
+            let fresh = Table::parse(text).map_err(|e| ReportError::table(what.clone(), e))?;
+            differences.extend(compare_tables(&what, &stored, &fresh, TOLERANCE));
         }
+        let path = dir.join(run.name).join(SUMMARY_FILE);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| ReportError::Read { path: path.clone(), source: std::sync::Arc::new(e) })?;
+        let stored: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| ReportError::table(path.display().to_string(), e))?;
+        let what = format!("{}/{SUMMARY_FILE}", run.name);
+        differences.extend(compare_json(&what, &stored, &run.output.summary, TOLERANCE));
     }
     Ok(differences)
 }
 
-/// Writes the suite's files (and each configuration) under `dir`.
+/// The experiment's part of `summary.json` under `results/ci/` (no timing, so it is
+/// deterministic).
+pub const SUMMARY_FILE: &str = "summary.json";
+
+/// Writes the suite's files, its summary and each configuration under `dir`.
 pub fn store(dir: &Path, runs: &[CiRun]) -> std::io::Result<()> {
     for run in runs {
         let out = OutputDir::create(&dir.join(run.name))?;
         for (name, contents) in &run.output.files {
             out.write(name, contents)?;
         }
+        let summary = serde_json::to_string_pretty(&run.output.summary).map_err(std::io::Error::other)?;
+        out.write(SUMMARY_FILE, format!("{summary}\n").as_bytes())?;
         out.write("config.toml", run.config.as_bytes())?;
     }
     Ok(())

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::api_runner::{GreedyRollout, TrialRow};
 use crate::learning::iteration::Strategy;
 use crate::learning::least_squares::Solver;
+use crate::report::error::ReportError;
 use crate::report::files::Num;
 
 /// The columns of one `trials.csv`.
@@ -122,15 +123,15 @@ impl TrialColumns<'_> {
 
     /// Reads the rows of a `trials.csv` written with these metric names and candidates (with or
     /// without rollouts); the header must be exactly the one [`TrialColumns::write`] gives.
-    pub fn read(names: &[&str], candidates: usize, text: &str) -> Result<Vec<TrialRow>, String> {
+    pub fn read(names: &[&str], candidates: usize, text: &str) -> Result<Vec<TrialRow>, ReportError> {
         let mut reader = csv::Reader::from_reader(text.as_bytes());
-        let header = reader.headers().map_err(|e| format!("trials.csv: {e}"))?.clone();
+        let header = reader.headers().map_err(|e| ReportError::table("trials.csv", e))?.clone();
         let rollouts = header.iter().any(|h| h == "greedy_actions");
         let expected = TrialColumns { names, candidates, rollouts }.header();
         if header.iter().ne(expected.iter().map(String::as_str)) {
-            return Err(format!(
-                "unexpected trials.csv columns {:?} (expected {expected:?})",
-                header.iter().collect::<Vec<_>>()
+            return Err(ReportError::table(
+                "trials.csv",
+                format!("unexpected columns {:?} (expected {expected:?})", header.iter().collect::<Vec<_>>()),
             ));
         }
         let column = |name: &str| header.iter().position(|h| h == name).expect("the header was checked");
@@ -140,7 +141,7 @@ impl TrialColumns<'_> {
             .records()
             .enumerate()
             .map(|(i, record)| {
-                let bad = |what: String| format!("trials.csv row {}: {what}", i + 2);
+                let bad = |what: String| ReportError::table(format!("trials.csv row {}", i + 2), what);
                 let record = record.map_err(|e| bad(e.to_string()))?;
                 let fixed: FixedColumns = record.deserialize(Some(&header)).map_err(|e| bad(e.to_string()))?;
                 let number = |c: usize| record[c].parse::<f64>().map_err(|_| bad(format!("bad {}", &header[c])));
@@ -231,11 +232,11 @@ impl PolicyRow {
     }
 
     /// Reads a `policies.csv`.
-    pub fn read(text: &str) -> Result<Vec<PolicyRow>, String> {
+    pub fn read(text: &str) -> Result<Vec<PolicyRow>, ReportError> {
         csv::Reader::from_reader(text.as_bytes())
             .deserialize()
             .enumerate()
-            .map(|(i, r)| r.map_err(|e| format!("policies.csv row {}: {e}", i + 2)))
+            .map(|(i, r)| r.map_err(|e| ReportError::table(format!("policies.csv row {}", i + 2), e)))
             .collect()
     }
 }
@@ -264,10 +265,10 @@ mod tests {
     #[test]
     fn a_trials_file_with_other_columns_is_refused() {
         let text = stored("batting-fig6/trials.csv");
-        let err = TrialColumns::read(&["performance", "exact_performance"], 3, &text).unwrap_err();
-        assert!(err.starts_with("unexpected trials.csv columns"), "{err}");
+        let err = TrialColumns::read(&["performance", "exact_performance"], 3, &text).unwrap_err().to_string();
+        assert!(err.starts_with("trials.csv: unexpected columns"), "{err}");
         let bad = text.replacen("\n0,0,k=1,0,", "\n0,0,k=9x,0,", 1);
-        let err = TrialColumns::read(&METRICS, 3, &bad).unwrap_err();
+        let err = TrialColumns::read(&METRICS, 3, &bad).unwrap_err().to_string();
         assert!(err.starts_with("trials.csv row 2: ") && err.contains("k=9x"), "{err}");
     }
 }

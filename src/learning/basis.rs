@@ -7,6 +7,8 @@
 
 use thiserror::Error;
 
+use super::error::Fault;
+
 /// A fixed feature map φ(s, a) ∈ ℝᴮ.
 pub trait Basis<S>: Send + Sync {
     /// B, the number of basis functions.
@@ -26,6 +28,17 @@ pub trait Basis<S>: Send + Sync {
         for (a, qa) in q.iter_mut().enumerate() {
             *qa = self.dot(s, a, theta);
         }
+    }
+    /// Checks that `s` is a state this basis can evaluate: finite coordinates of the centres'
+    /// dimension (Gaussian), an index in range (tabular). The learning core checks every state it
+    /// observes with it before anything uses the state (docs/method.md §1.9).
+    fn check_state(&self, _s: &S) -> Result<(), Fault> {
+        Ok(())
+    }
+    /// The number of state coordinates the basis evaluates, where it has one (the centres'
+    /// dimension of a Gaussian basis).
+    fn state_dim(&self) -> Option<usize> {
+        None
     }
     /// `Σ_a p(a) φ(s, a)` for action probabilities `p` (length |A|), written into `out`.
     fn expected_features(&self, s: &S, p: &[f64], out: &mut [f64]) {
@@ -76,6 +89,24 @@ pub enum BasisError {
 
 /// Gaussian RBFs `exp(−‖s − cᵢ‖²/(2σ²))` times action indicators, plus per-action constants, for
 /// states of any dimension (docs/chain-walk.md §2 for the chain walk, §3 for batting).
+///
+/// ```
+/// use activepi::learning::basis::{Basis, GaussianBasis};
+/// use activepi::learning::error::Fault;
+/// // Two centres on a 2-D state space, σ = 1, two actions: B = 2 · (2 + 1) = 6 functions.
+/// let basis = GaussianBasis::new(vec![vec![0.0, 0.0], vec![1.0, 1.0]], 1.0, 2).unwrap();
+/// let state = [0.0, 0.0];
+/// let mut phi = vec![0.0; Basis::<[f64; 2]>::len(&basis)];
+/// basis.features(&state, 1, &mut phi);
+/// // Feature |A|·i + a: centre 0 for action 1 is 1 at its own centre, centre 1 is e^{−1}; then a
+/// // constant for action 1.
+/// assert_eq!(phi[1], 1.0);
+/// assert!((phi[3] - (-1.0f64).exp()).abs() < 1e-15);
+/// assert_eq!((phi[0], phi[5]), (0.0, 1.0));
+/// // A state of the wrong dimension or with a NaN is refused, not truncated.
+/// assert_eq!(basis.check_state(&[0.0, 0.0, 0.0]), Err(Fault::StateDimension { found: 3, expected: 2 }));
+/// assert!(basis.check_state(&[f64::NAN, 0.0]).is_err());
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct GaussianBasis {
     centres: Vec<Vec<f64>>,
@@ -120,6 +151,9 @@ impl GaussianBasis {
     /// A grid basis whose Gaussians have width σ_d along coordinate d,
     /// `exp(−Σ_d (s_d − c_d)²/(2σ_d²))`; `sigmas` holds one common width or one per axis.
     pub fn grid_with_widths(axes: &[Vec<f64>], sigmas: &[f64], num_actions: usize) -> Result<Self, BasisError> {
+        if axes.is_empty() {
+            return Err(BasisError::Empty { centres: 0, actions: num_actions });
+        }
         if sigmas.len() != 1 && sigmas.len() != axes.len() {
             return Err(BasisError::Widths { got: sigmas.len(), axes: axes.len() });
         }
@@ -220,6 +254,20 @@ impl<S: AsRef<[f64]>> Basis<S> for GaussianBasis {
     fn num_actions(&self) -> usize {
         self.num_actions
     }
+    fn check_state(&self, s: &S) -> Result<(), Fault> {
+        let coordinates = s.as_ref();
+        let expected = self.centres[0].len();
+        if coordinates.len() != expected {
+            return Err(Fault::StateDimension { found: coordinates.len(), expected });
+        }
+        if coordinates.iter().any(|x| !x.is_finite()) {
+            return Err(Fault::NonFiniteState(format!("{coordinates:?}")));
+        }
+        Ok(())
+    }
+    fn state_dim(&self) -> Option<usize> {
+        Some(self.centres[0].len())
+    }
     fn features(&self, s: &S, a: usize, out: &mut [f64]) {
         self.eval(s.as_ref(), a, out);
     }
@@ -283,6 +331,13 @@ impl<S: super::environment::State<Key = usize>> Basis<S> for TabularBasis {
     }
     fn num_actions(&self) -> usize {
         self.num_actions
+    }
+    fn check_state(&self, s: &S) -> Result<(), Fault> {
+        let index = s.key();
+        if index >= self.states {
+            return Err(Fault::StateOutside { index, states: self.states });
+        }
+        Ok(())
     }
     fn features(&self, s: &S, a: usize, out: &mut [f64]) {
         out.fill(0.0);

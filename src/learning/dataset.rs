@@ -4,7 +4,9 @@
 
 use rand::Rng;
 
+use super::basis::Basis;
 use super::environment::Environment;
+use super::error::{DataFault, Fault};
 use super::policy::Policy;
 
 /// One episode: states s₁..s_{N+1}, actions a₁..a_N and, for a rewarded episode, r₁..r_N.
@@ -52,6 +54,23 @@ impl<S> Dataset<S> {
         self.episodes.iter().filter_map(|e| e.rewards.as_ref()).map(Vec::len).sum()
     }
 
+    /// Checks every state of the set against `basis` ([`Basis::check_state`]) and every reward for
+    /// being finite; the first fault comes back with its 1-based episode and step.
+    pub fn check(&self, basis: &dyn Basis<S>) -> Result<(), DataFault> {
+        for (e, episode) in self.episodes.iter().enumerate() {
+            let at = |step: usize, fault: Fault| DataFault { episode: e + 1, step: step + 1, fault };
+            if let Some((n, s)) =
+                episode.states.iter().enumerate().find_map(|(n, s)| basis.check_state(s).err().map(|f| (n, f)))
+            {
+                return Err(at(n, s));
+            }
+            if let Some((n, &r)) = episode.rewards.iter().flatten().enumerate().find(|(_, r)| !r.is_finite()) {
+                return Err(at(n, Fault::NonFiniteReward(r)));
+            }
+        }
+        Ok(())
+    }
+
     /// Every transition as (s, a, s', s' is terminal), episode by episode.
     pub fn samples(&self) -> impl Iterator<Item = (&S, usize, &S, bool)> {
         self.episodes.iter().flat_map(|e| {
@@ -66,7 +85,8 @@ impl<S> Dataset<S> {
 
 /// Collects `episodes` × `steps` transitions following `policy` (docs/method.md §1.2). Each episode's
 /// environment stream is seeded from `rng`, and the actions are drawn from `rng` too, so the data
-/// set is a pure function of the stream. `with_rewards = false` gives a reward-free set.
+/// set is a pure function of the stream. `with_rewards = false` gives a reward-free set. Stops at
+/// the first fault [`run_episode`] finds.
 pub fn collect<E: Environment>(
     env: &mut E,
     policy: &Policy<E::State>,
@@ -74,25 +94,35 @@ pub fn collect<E: Environment>(
     steps: usize,
     with_rewards: bool,
     rng: &mut impl Rng,
-) -> Dataset<E::State> {
-    let episodes = (0..episodes).map(|_| run_episode(env, policy, steps, with_rewards, rng)).collect();
-    Dataset { episodes, behaviour: policy.clone() }
+) -> Result<Dataset<E::State>, DataFault> {
+    let episodes = (0..episodes)
+        .map(|e| run_episode(env, policy, steps, with_rewards, rng).map_err(|f| DataFault { episode: e + 1, ..f }))
+        .collect::<Result<_, _>>()?;
+    Ok(Dataset { episodes, behaviour: policy.clone() })
 }
 
-/// Runs one episode of at most `steps` decisions (it ends early only at a terminal state).
+/// Runs one episode of at most `steps` decisions (it ends early only at a terminal state). A
+/// policy with a basis sees only states its basis accepts, and every reward must be finite: the
+/// first fault comes back (episode 1, its 1-based step) instead of the episode.
 pub fn run_episode<E: Environment>(
     env: &mut E,
     policy: &Policy<E::State>,
     steps: usize,
     with_rewards: bool,
     rng: &mut impl Rng,
-) -> Episode<E::State> {
+) -> Result<Episode<E::State>, DataFault> {
+    let basis = policy.basis();
+    let check = |state: &E::State, step: usize| match basis {
+        Some(b) => b.check_state(state).map_err(|fault| DataFault { episode: 1, step, fault }),
+        None => Ok(()),
+    };
     let mut state = env.reset(rng.next_u64(), with_rewards);
     let mut states = Vec::with_capacity(steps + 1);
     let mut actions = Vec::with_capacity(steps);
     let mut rewards = Vec::with_capacity(if with_rewards { steps } else { 0 });
     let mut terminated = false;
-    for _ in 0..steps {
+    for n in 0..steps {
+        check(&state, n + 1)?;
         let action = policy.sample(&state, rng);
         let step = env.step(action);
         states.push(std::mem::replace(&mut state, step.state));
@@ -105,10 +135,14 @@ pub fn run_episode<E: Environment>(
             break;
         }
     }
+    check(&state, states.len() + 1)?;
     states.push(state);
     let rewards = with_rewards.then(|| {
         env.settle_rewards(&mut rewards);
         rewards
     });
-    Episode { states, actions, rewards, terminated }
+    if let Some((n, &r)) = rewards.iter().flatten().enumerate().find(|(_, r)| !r.is_finite()) {
+        return Err(DataFault { episode: 1, step: n + 1, fault: Fault::NonFiniteReward(r) });
+    }
+    Ok(Episode { states, actions, rewards, terminated })
 }

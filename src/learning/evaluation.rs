@@ -41,19 +41,22 @@ pub enum IwcvTag {
 }
 
 impl std::str::FromStr for Estimator {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        super::params::parse_variant(s)
+    type Err = super::params::InvalidParameter;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        super::params::parse_variant("estimator", s)
     }
 }
 
 impl std::str::FromStr for Nu {
-    type Err = String;
+    type Err = super::params::InvalidParameter;
     /// A number (checked later against [0, 1]) or `iwcv`.
-    fn from_str(s: &str) -> Result<Self, String> {
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.trim() {
             "iwcv" => Ok(Nu::Iwcv(IwcvTag::Iwcv)),
-            t => t.parse::<f64>().map(Nu::Fixed).map_err(|_| format!("`{s}` is neither a number in [0, 1] nor `iwcv`")),
+            t => t
+                .parse::<f64>()
+                .map(Nu::Fixed)
+                .map_err(|_| super::params::invalid("nu", s, "a number in [0, 1], or iwcv")),
         }
     }
 }

@@ -9,12 +9,13 @@ use super::basis::Basis;
 use super::criterion::{generalization_error_estimate, second_moment};
 use super::dataset::{collect, Dataset};
 use super::environment::Environment;
+use super::error::{LearningError, Part, Phase};
 use super::evaluation::{evaluate_policy, Evaluation, FitParams};
 use super::least_squares::{Solver, WeightedBlock};
 use super::params::InvalidParameter;
 use super::policy::{CandidateSpec, Greedy, LinearQ, Policy};
 use super::psi::PsiHat;
-use super::rng::{trial_stream, Purpose};
+use super::rng::{Purpose, Stream, TrialSeed};
 use super::weights::importance_weights;
 
 use std::sync::Arc;
@@ -32,9 +33,9 @@ pub enum JMode {
 }
 
 impl std::str::FromStr for JMode {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        super::params::parse_variant(s)
+    type Err = InvalidParameter;
+    fn from_str(s: &str) -> Result<Self, InvalidParameter> {
+        super::params::parse_variant("j_mode", s)
     }
 }
 
@@ -127,16 +128,16 @@ impl From<Strategy> for String {
 }
 
 impl TryFrom<String> for Strategy {
-    type Error = String;
-    fn try_from(s: String) -> Result<Self, String> {
+    type Error = InvalidParameter;
+    fn try_from(s: String) -> Result<Self, InvalidParameter> {
         s.parse()
     }
 }
 
 impl std::str::FromStr for Strategy {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        let bad = || format!("`{s}` is not a strategy (allowed: AL, k=1, k=2, ..., on-policy, random)");
+    type Err = InvalidParameter;
+    fn from_str(s: &str) -> Result<Self, InvalidParameter> {
+        let bad = || super::params::invalid("strategy", s, "AL, k=1, k=2, ..., on-policy, random");
         match s.trim() {
             "AL" => Ok(Strategy::Active),
             "on-policy" => Ok(Strategy::OnPolicy),
@@ -216,7 +217,9 @@ pub struct IterationRecord<S> {
 
 /// J̄_k averaged over `repeats` reward-free draws (docs/method.md §1.5 steps 2–5), with candidate k's draws
 /// taken one after another from each draw's stream. `stored` are the rewarded sets H (used only in
-/// cumulative mode). Returns J̄ and the number of reward-free transitions simulated.
+/// cumulative mode). Returns J̄ and the number of reward-free transitions simulated; a fault of
+/// the environment comes back named by its draw and candidate (iteration `iteration`).
+#[allow(clippy::too_many_arguments)]
 pub fn mean_criterion<E: Environment>(
     env: &mut E,
     basis: &dyn Basis<E::State>,
@@ -224,8 +227,9 @@ pub fn mean_criterion<E: Environment>(
     candidates: &[Policy<E::State>],
     stored: &[&Dataset<E::State>],
     params: &ApiParams,
-    mut draw_stream: impl FnMut(usize) -> super::rng::Stream,
-) -> (Vec<f64>, usize)
+    iteration: usize,
+    mut draw_stream: impl FnMut(usize) -> Stream,
+) -> Result<(Vec<f64>, usize), LearningError>
 where
     E::State: 'static,
 {
@@ -233,13 +237,19 @@ where
     let mut transitions = 0;
     for r in 0..params.criterion_repeats {
         let mut rng = draw_stream(r);
-        let fresh: Vec<Dataset<E::State>> =
-            candidates.iter().map(|c| collect(env, c, params.episodes, params.steps, false, &mut rng)).collect();
+        let mut fresh = Vec::with_capacity(candidates.len());
+        for (k, c) in candidates.iter().enumerate() {
+            let phase = Phase::Criterion { draw: r, candidate: k };
+            let set = collect(env, c, params.episodes, params.steps, false, &mut rng)
+                .and_then(|set| set.check(basis).map(|()| set))
+                .map_err(|f| f.at(phase, iteration))?;
+            fresh.push(set);
+        }
         transitions += fresh.iter().map(Dataset::transitions).sum::<usize>();
         let j = criterion_draw(basis, pi, &fresh, stored, params);
         total.iter_mut().zip(j).for_each(|(t, j)| *t += j);
     }
-    (total.into_iter().map(|t| t / params.criterion_repeats as f64).collect(), transitions)
+    Ok((total.into_iter().map(|t| t / params.criterion_repeats as f64).collect(), transitions))
 }
 
 /// J_k for one reward-free draw `fresh` (one set per candidate, docs/method.md §1.5 steps 3–4 and §1.7).
@@ -282,23 +292,18 @@ pub fn argmin_lowest(values: &[f64]) -> usize {
     best
 }
 
-/// One trial of (active) sample-reuse policy iteration (docs/method.md §1.7). `observe` sees every
-/// iteration's record, with the policy it produced (iteration 0: the initial policy), and the
-/// environment itself, so that it can measure the policy there
-/// ([`TestEpisodes::measure`](super::performance::TestEpisodes::measure)); the records are also
-/// returned, one per iteration from 0 to L. Test episodes an observer runs on `env` count in later
-/// records' `physics_steps`; nothing else of the trial depends on them. Parameters are checked first
-/// ([`ApiParams::check`]; a fixed strategy must name a candidate), so bad ones come back as an
-/// [`InvalidParameter`] before anything runs. All random numbers come from streams of
-/// (`master`, `trial`, purpose), so every strategy of a trial shares them (common random numbers).
+/// The checked parts of (active) policy iteration that every trial shares (docs/method.md §1.7):
+/// the basis φ, the initial policy π₁ and the loop's parameters, checked once against each other
+/// by [`Learner::new`]. [`Learner::run_trial`] runs one trial on an environment.
 ///
 /// ```
 /// use std::sync::Arc;
 /// use activepi::environments::chain_walk::{ChainModel, ChainWalk, LEFT, RIGHT};
 /// use activepi::learning::basis::TabularBasis;
-/// use activepi::learning::iteration::{run_trial, ApiParams, Strategy};
+/// use activepi::learning::iteration::{ApiParams, Learner, Strategy};
 /// use activepi::learning::performance::TestEpisodes;
 /// use activepi::learning::policy::{CandidateSpec, Policy};
+/// use activepi::learning::rng::TrialSeed;
 ///
 /// let mut env = ChainWalk::new(Arc::new(ChainModel::paper()));
 /// let candidates = vec![
@@ -306,95 +311,164 @@ pub fn argmin_lowest(values: &[f64]) -> usize {
 ///     CandidateSpec { epsilon: 0.4, alpha: Some(LEFT), mu: 0.8 },
 /// ];
 /// let params = ApiParams { iterations: 2, ..ApiParams::paper(candidates) };
-/// let uniform = Policy::Uniform { num_actions: 2 };
-/// let basis = Arc::new(TabularBasis::new(10, 2));
 /// let test = TestEpisodes { episodes: 20, steps: 20, gamma: params.fit.gamma };
+/// let learner = Learner::new(Arc::new(TabularBasis::new(10, 2)), Policy::Uniform { num_actions: 2 }, params).unwrap();
+/// let seed = TrialSeed { master: 1, trial: 0 };
 /// let mut returns = Vec::new();
-/// let records = run_trial(&mut env, basis.clone(), uniform.clone(), &params, Strategy::Active, 1, 0, |rec, env| {
-///     returns.push(test.measure(env, &rec.policy, 1, 0, rec.iteration).mean_discounted);
-/// })
-/// .unwrap();
+/// let records = learner
+///     .run_trial(&mut env, Strategy::Active, seed, |rec, env| {
+///         returns.push(test.measure(env, &rec.policy, seed, rec.iteration)?.mean_discounted);
+///         Ok(())
+///     })
+///     .unwrap();
 /// assert_eq!((records.len(), returns.len()), (3, 3));
 /// assert_eq!(records[2].reward_samples, 2 * 5 * 5);
 /// assert!(records[1].chosen.is_some() && records[1].criterion.len() == 2);
 /// // A fixed strategy must name one of the candidates: k=3 of two is refused, not a panic.
-/// let refused = run_trial(&mut env, basis, uniform, &params, Strategy::Fixed(2), 1, 0, |_, _| {});
-/// assert_eq!(refused.unwrap_err().param, "strategy");
+/// let refused = learner.run_trial(&mut env, Strategy::Fixed(2), seed, |_, _| Ok(()));
+/// assert!(refused.unwrap_err().to_string().contains("`strategy`"));
 /// ```
-#[allow(clippy::too_many_arguments)]
-pub fn run_trial<E: Environment>(
-    env: &mut E,
-    basis: Arc<dyn Basis<E::State>>,
-    initial: Policy<E::State>,
-    params: &ApiParams,
-    strategy: Strategy,
-    master: u64,
-    trial: u64,
-    mut observe: impl FnMut(&IterationRecord<E::State>, &mut E),
-) -> Result<Vec<IterationRecord<E::State>>, InvalidParameter>
-where
-    E::State: 'static,
-{
-    params.check(env.num_actions())?;
-    if let Strategy::Fixed(k) = strategy {
-        if k >= params.candidates.len() {
-            let allowed =
-                format!("k=1..=k={} (one of the {} candidates)", params.candidates.len(), params.candidates.len());
-            return Err(super::params::invalid("strategy", strategy, &allowed));
+pub struct Learner<S> {
+    basis: Arc<dyn Basis<S>>,
+    initial: Policy<S>,
+    params: ApiParams,
+}
+
+impl<S> Clone for Learner<S> {
+    fn clone(&self) -> Self {
+        Self { basis: Arc::clone(&self.basis), initial: self.initial.clone(), params: self.params.clone() }
+    }
+}
+
+impl<S: super::environment::State + 'static> Learner<S> {
+    /// Checks the parts against each other: the parameters ([`ApiParams::check`]) for the basis's
+    /// actions, a basis with at least one function, and an initial policy over the same actions.
+    pub fn new(basis: Arc<dyn Basis<S>>, initial: Policy<S>, params: ApiParams) -> Result<Self, LearningError> {
+        params.check(basis.num_actions())?;
+        if basis.is_empty() {
+            return Err(super::params::invalid("basis", "0 functions", "a basis with at least one function").into());
+        }
+        if initial.num_actions() != basis.num_actions() {
+            return Err(LearningError::ActionCount {
+                part: Part::InitialPolicy,
+                found: initial.num_actions(),
+                against: Part::Basis,
+                expected: basis.num_actions(),
+            });
+        }
+        Ok(Self { basis, initial, params })
+    }
+
+    /// The basis φ.
+    pub fn basis(&self) -> &Arc<dyn Basis<S>> {
+        &self.basis
+    }
+
+    /// The initial policy π₁.
+    pub fn initial(&self) -> &Policy<S> {
+        &self.initial
+    }
+
+    /// The loop's parameters.
+    pub fn params(&self) -> &ApiParams {
+        &self.params
+    }
+
+    /// Checks that `strategy` can run here: a fixed strategy must name one of the candidates.
+    pub fn check_strategy(&self, strategy: Strategy) -> Result<(), LearningError> {
+        let n = self.params.candidates.len();
+        match strategy {
+            Strategy::Fixed(k) if k >= n => {
+                Err(super::params::invalid("strategy", strategy, &format!("k=1..=k={n} (one of the {n} candidates)"))
+                    .into())
+            }
+            _ => Ok(()),
         }
     }
-    let mut pi = initial;
-    let mut stored: Vec<Dataset<E::State>> = Vec::new();
-    let mut record = IterationRecord {
-        iteration: 0,
-        policy: pi.clone(),
-        chosen: None,
-        criterion: Vec::new(),
-        solver: None,
-        nu: None,
-        reward_samples: 0,
-        transitions: 0,
-        physics_steps: env.physics_steps(),
-    };
-    observe(&record, env);
-    let mut records = vec![record.clone()];
-    for l in 1..=params.iterations {
-        let candidates: Vec<Policy<E::State>> = params.candidates.iter().map(|c| pi.candidate(c)).collect();
-        let (chosen, criterion) = match strategy {
-            Strategy::Fixed(k) => (Some(k), Vec::new()),
-            Strategy::OnPolicy => (None, Vec::new()),
-            Strategy::Random => {
-                let mut rng = trial_stream(master, trial, Purpose::StrategyChoice, l as u64);
-                (Some(rng.random_range(0..candidates.len())), Vec::new())
-            }
-            Strategy::Active => {
-                let refs: Vec<&Dataset<E::State>> = stored.iter().collect();
-                let (j, transitions) = mean_criterion(env, basis.as_ref(), &pi, &candidates, &refs, params, |r| {
-                    trial_stream(master, trial, Purpose::Criterion, (l * params.criterion_repeats + r) as u64)
-                });
-                record.transitions += transitions;
-                (Some(argmin_lowest(&j)), j)
-            }
+
+    /// One trial of (active) sample-reuse policy iteration (docs/method.md §1.7) on `env`, which must
+    /// have the basis's number of actions. `observe` sees every iteration's record, with the policy
+    /// it produced (iteration 0: the initial policy), and the environment itself, so that it can
+    /// measure the policy there ([`TestEpisodes::measure`](super::performance::TestEpisodes::measure));
+    /// its error ends the trial. The records are also returned, one per iteration from 0 to L. Test
+    /// episodes an observer runs on `env` count in later records' `physics_steps`; nothing else of
+    /// the trial depends on them. All random numbers come from the streams of `seed`, so every
+    /// strategy of a trial shares them (common random numbers). Every state the environment
+    /// returns is checked against the basis and every reward for being finite
+    /// ([`LearningError::Environment`] names the iteration, phase, episode and step).
+    pub fn run_trial<E: Environment<State = S>>(
+        &self,
+        env: &mut E,
+        strategy: Strategy,
+        seed: TrialSeed,
+        mut observe: impl FnMut(&IterationRecord<S>, &mut E) -> Result<(), LearningError>,
+    ) -> Result<Vec<IterationRecord<S>>, LearningError> {
+        self.check_strategy(strategy)?;
+        if env.num_actions() != self.basis.num_actions() {
+            return Err(LearningError::ActionCount {
+                part: Part::Basis,
+                found: self.basis.num_actions(),
+                against: Part::Environment,
+                expected: env.num_actions(),
+            });
+        }
+        let (params, basis) = (&self.params, &self.basis);
+        let mut pi = self.initial.clone();
+        let mut stored: Vec<Dataset<S>> = Vec::new();
+        let mut record = IterationRecord {
+            iteration: 0,
+            policy: pi.clone(),
+            chosen: None,
+            criterion: Vec::new(),
+            solver: None,
+            nu: None,
+            reward_samples: 0,
+            transitions: 0,
+            physics_steps: env.physics_steps(),
         };
-        let mut rng = trial_stream(master, trial, Purpose::Collect, l as u64);
-        let sampling = chosen.map_or(&pi, |k| &candidates[k]);
-        let data = collect(env, sampling, params.episodes, params.steps, true, &mut rng);
-        record.reward_samples += data.reward_samples();
-        record.transitions += data.transitions();
-        stored.push(data);
-        let refs: Vec<&Dataset<E::State>> = stored.iter().collect();
-        let (Evaluation { fit, nu }, _) = evaluate_policy(basis.as_ref(), &pi, &refs, &params.fit);
-        record.iteration = l;
-        record.chosen = chosen;
-        record.criterion = criterion;
-        record.solver = Some(fit.solver);
-        record.nu = Some(nu);
-        record.physics_steps = env.physics_steps();
-        let q = LinearQ { theta: fit.theta, basis: Arc::clone(&basis) };
-        pi = params.improvement.improve(q, l, env.num_actions());
-        record.policy = pi.clone();
-        observe(&record, env);
-        records.push(record.clone());
+        observe(&record, env)?;
+        let mut records = vec![record.clone()];
+        for l in 1..=params.iterations {
+            let candidates: Vec<Policy<S>> = params.candidates.iter().map(|c| pi.candidate(c)).collect();
+            let (chosen, criterion) = match strategy {
+                Strategy::Fixed(k) => (Some(k), Vec::new()),
+                Strategy::OnPolicy => (None, Vec::new()),
+                Strategy::Random => {
+                    let mut rng = seed.stream(Purpose::StrategyChoice, l as u64);
+                    (Some(rng.random_range(0..candidates.len())), Vec::new())
+                }
+                Strategy::Active => {
+                    let refs: Vec<&Dataset<S>> = stored.iter().collect();
+                    let (j, transitions) =
+                        mean_criterion(env, basis.as_ref(), &pi, &candidates, &refs, params, l, |r| {
+                            seed.stream(Purpose::Criterion, (l * params.criterion_repeats + r) as u64)
+                        })?;
+                    record.transitions += transitions;
+                    (Some(argmin_lowest(&j)), j)
+                }
+            };
+            let mut rng = seed.stream(Purpose::Collect, l as u64);
+            let sampling = chosen.map_or(&pi, |k| &candidates[k]);
+            let data = collect(env, sampling, params.episodes, params.steps, true, &mut rng)
+                .and_then(|data| data.check(basis.as_ref()).map(|()| data))
+                .map_err(|f| f.at(Phase::Collect, l))?;
+            record.reward_samples += data.reward_samples();
+            record.transitions += data.transitions();
+            stored.push(data);
+            let refs: Vec<&Dataset<S>> = stored.iter().collect();
+            let (Evaluation { fit, nu }, _) = evaluate_policy(basis.as_ref(), &pi, &refs, &params.fit);
+            record.iteration = l;
+            record.chosen = chosen;
+            record.criterion = criterion;
+            record.solver = Some(fit.solver);
+            record.nu = Some(nu);
+            record.physics_steps = env.physics_steps();
+            let q = LinearQ { theta: fit.theta, basis: Arc::clone(basis) };
+            pi = params.improvement.improve(q, l, env.num_actions());
+            record.policy = pi.clone();
+            observe(&record, env)?;
+            records.push(record.clone());
+        }
+        Ok(records)
     }
-    Ok(records)
 }

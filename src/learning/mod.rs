@@ -8,6 +8,7 @@ pub mod basis;
 pub mod criterion;
 pub mod dataset;
 pub mod environment;
+pub mod error;
 pub mod evaluation;
 pub mod iteration;
 pub mod least_squares;

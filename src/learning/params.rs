@@ -11,7 +11,7 @@ use super::iteration::{ApiParams, Improvement, Strategy};
 use super::policy::{CandidateSpec, MAX_ACTIONS};
 
 /// A parameter outside its allowed range.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Clone, Debug, Error, PartialEq)]
 #[error("invalid value for `{param}`: {value} (allowed: {allowed})")]
 pub struct InvalidParameter {
     /// The parameter's name as the user spells it.
@@ -106,7 +106,7 @@ impl ApiParams {
             ("iterations", self.iterations),
             ("episodes", self.episodes),
             ("steps", self.steps),
-            ("criterion-repeats", self.criterion_repeats),
+            ("criterion_repeats", self.criterion_repeats),
         ] {
             count(name, v)?;
         }
@@ -168,8 +168,14 @@ pub fn strategies(param: &str, list: &[Strategy], candidates: usize) -> Result<(
     Ok(())
 }
 
-/// Parses a unit variant by the name configuration files give it (its serde name), so that flags
-/// and files spell every label one way: `"lstd-q"` → [`Estimator::LstdQ`](super::evaluation::Estimator).
-pub fn parse_variant<T: DeserializeOwned>(s: &str) -> Result<T, String> {
-    T::deserialize(IntoDeserializer::<ValueError>::into_deserializer(s.trim())).map_err(|e| e.to_string())
+/// Parses a unit variant of parameter `param` by the name configuration files give it (its serde
+/// name), so that flags and files spell every label one way: `"lstd-q"` →
+/// [`Estimator::LstdQ`](super::evaluation::Estimator). A name that is not a variant is an
+/// [`InvalidParameter`] listing the variants.
+pub fn parse_variant<T: DeserializeOwned>(param: &str, s: &str) -> Result<T, InvalidParameter> {
+    T::deserialize(IntoDeserializer::<ValueError>::into_deserializer(s.trim())).map_err(|e| {
+        let message = e.to_string();
+        let allowed = message.split_once("expected ").map_or(message.as_str(), |(_, rest)| rest).to_string();
+        invalid(param, s, &allowed)
+    })
 }

@@ -4,8 +4,10 @@ use rand::Rng;
 
 use super::dataset::run_episode;
 use super::environment::Environment;
+use super::error::{DataFault, LearningError, Phase};
+use super::params;
 use super::policy::Policy;
-use super::rng::{trial_stream, Purpose};
+use super::rng::{Purpose, TrialSeed};
 
 /// Returns of `episodes` test episodes of `steps` steps following a policy.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -20,7 +22,8 @@ pub struct Performance {
     pub scoring_episodes: usize,
 }
 
-/// Runs `episodes` × `steps` rewarded test episodes with `pi` and measures them.
+/// Runs `episodes` × `steps` rewarded test episodes with `pi` and measures them; the first
+/// non-finite reward or state the policy's basis refuses comes back instead.
 pub fn measure<E: Environment>(
     env: &mut E,
     pi: &Policy<E::State>,
@@ -28,13 +31,13 @@ pub fn measure<E: Environment>(
     steps: usize,
     gamma: f64,
     rng: &mut impl Rng,
-) -> Performance {
+) -> Result<Performance, DataFault> {
     let mut total = 0.0;
     let mut total_discounted = 0.0;
     let mut scoring_episodes = 0;
-    for _ in 0..episodes {
-        let episode = run_episode(env, pi, steps, true, rng);
-        let rewards = episode.rewards.expect("test episodes observe rewards");
+    for e in 0..episodes {
+        let episode = run_episode(env, pi, steps, true, rng).map_err(|f| DataFault { episode: e + 1, ..f })?;
+        let rewards = episode.rewards.unwrap_or_default();
         scoring_episodes += usize::from(rewards.iter().any(|&r| r != 0.0));
         let mut discount = 1.0;
         for r in rewards {
@@ -43,7 +46,7 @@ pub fn measure<E: Environment>(
             discount *= gamma;
         }
     }
-    Performance { mean_discounted: total_discounted / episodes as f64, total, total_discounted, scoring_episodes }
+    Ok(Performance { mean_discounted: total_discounted / episodes as f64, total, total_discounted, scoring_episodes })
 }
 
 /// The test measurement of one iteration: `episodes` × `steps` rewarded episodes, discounted by
@@ -60,16 +63,25 @@ pub struct TestEpisodes {
 }
 
 impl TestEpisodes {
-    /// Measures `pi` on `env` for iteration `iteration` of trial `trial` of run `master`.
+    /// Checks the measurement: at least one episode of at least one step, γ ∈ (0, 1).
+    pub fn check(&self) -> Result<(), LearningError> {
+        params::count("test_episodes", self.episodes)?;
+        params::count("test_steps", self.steps)?;
+        params::discount("gamma", self.gamma)?;
+        Ok(())
+    }
+
+    /// Measures `pi` on `env` for iteration `iteration` of the trial `seed`, after checking the
+    /// measurement ([`TestEpisodes::check`]); a fault of the environment is named with its place.
     pub fn measure<E: Environment>(
         &self,
         env: &mut E,
         pi: &Policy<E::State>,
-        master: u64,
-        trial: u64,
+        seed: TrialSeed,
         iteration: usize,
-    ) -> Performance {
-        let mut rng = trial_stream(master, trial, Purpose::Test, iteration as u64);
-        measure(env, pi, self.episodes, self.steps, self.gamma, &mut rng)
+    ) -> Result<Performance, LearningError> {
+        self.check()?;
+        let mut rng = seed.stream(Purpose::Test, iteration as u64);
+        measure(env, pi, self.episodes, self.steps, self.gamma, &mut rng).map_err(|f| f.at(Phase::Test, iteration))
     }
 }

@@ -175,6 +175,15 @@ impl<S> Policy<S> {
         }
     }
 
+    /// The basis of the linear model this policy follows, if it follows one.
+    pub fn basis(&self) -> Option<&Arc<dyn Basis<S>>> {
+        match self {
+            Policy::EpsilonGreedy { greedy: Greedy::Linear(q), .. } | Policy::Softmax { q, .. } => Some(&q.basis),
+            Policy::Mixture { rest, .. } => rest.basis(),
+            _ => None,
+        }
+    }
+
     /// π(·|s) written into `probs` (length |A|).
     pub fn probs(&self, s: &S, probs: &mut [f64]) {
         match self {

@@ -44,7 +44,28 @@ pub enum Purpose {
     Reference = 5,
 }
 
-/// The stream of `purpose` for trial `trial`, item `index` (iteration, draw, …).
-pub fn trial_stream(master: u64, trial: u64, purpose: Purpose, index: u64) -> Stream {
-    stream(master, &[trial, purpose as u64, index])
+/// One trial of a run: the run's master seed and the trial's index, named so that the two cannot
+/// be swapped. Every stream of the trial derives from them.
+///
+/// ```
+/// use activepi::learning::rng::{Purpose, TrialSeed};
+/// use rand::Rng;
+/// let seed = TrialSeed { master: 1, trial: 0 };
+/// let (a, b): (u64, u64) = (seed.stream(Purpose::Test, 0).random(), seed.stream(Purpose::Test, 1).random());
+/// assert_ne!(a, b);
+/// assert_ne!(a, TrialSeed { master: 0, trial: 1 }.stream(Purpose::Test, 0).random::<u64>());
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct TrialSeed {
+    /// The run's master seed.
+    pub master: u64,
+    /// The trial's index.
+    pub trial: u64,
+}
+
+impl TrialSeed {
+    /// The stream of `purpose` for this trial, item `index` (iteration, draw, …).
+    pub fn stream(self, purpose: Purpose, index: u64) -> Stream {
+        stream(self.master, &[self.trial, purpose as u64, index])
+    }
 }

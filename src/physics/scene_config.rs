@@ -52,6 +52,41 @@ pub enum SceneError {
         /// The dotted key.
         key: String,
     },
+    /// An action that is neither a1 (0) nor a2 (1).
+    #[error("batting action {action} at decision step {step} is not 0 (a1) or 1 (a2)")]
+    Action {
+        /// The 1-based decision step.
+        step: usize,
+        /// The action given.
+        action: usize,
+    },
+    /// Torque noise that is not finite.
+    #[error("torque noise {value:?} at decision step {step} is not finite")]
+    Noise {
+        /// The 1-based decision step.
+        step: usize,
+        /// The noise (δ1, δ2) given.
+        value: [f64; 2],
+    },
+    /// Fewer noise pairs than actions.
+    #[error("{given} noise pairs given for {actions} actions (allowed: at least one (δ1, δ2) pair per action)")]
+    MissingNoise {
+        /// Actions to replay.
+        actions: usize,
+        /// Noise pairs given.
+        given: usize,
+    },
+    /// A decision step before the episode was reset.
+    #[error("a batting step before Batting::reset started an episode")]
+    NotReset,
+    /// A ceiling search longer than the search allows.
+    #[error("a ceiling search of {steps} steps (allowed: at most {max})")]
+    CeilingSteps {
+        /// Steps asked for.
+        steps: usize,
+        /// The most steps a search takes.
+        max: usize,
+    },
     /// Two bodies that overlap at the initial pose (`keys`: the values that place them).
     #[error("the {what} overlap at rest ({keys}): {gap} m apart where they need at least {needed} m; move them apart")]
     Overlap {

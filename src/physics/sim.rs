@@ -559,9 +559,14 @@ impl Sim {
             return;
         }
         let stride = std::mem::size_of::<ode::dContact>() as c_int;
+        debug_assert!(self.contacts.len() >= self.max_contacts);
+        // A pointer into the whole buffer: ODE writes every record's `geom`, not only the first's,
+        // so the pointer's provenance must cover all of them (a `&mut contacts[0].geom` covers one).
+        let records = self.contacts.as_mut_ptr();
         // SAFETY: `contacts` holds `max_contacts` dContact records; ODE writes at most that many
-        // dContactGeom entries `stride` bytes apart, starting at the first record's `geom` field.
-        let n = unsafe { ode::dCollide(o1, o2, self.max_contacts as c_int, &mut self.contacts[0].geom, stride) };
+        // dContactGeom entries `stride` bytes apart, starting at the first record's `geom` field,
+        // all inside the buffer `records` points to.
+        let n = unsafe { ode::dCollide(o1, o2, self.max_contacts as c_int, &raw mut (*records).geom, stride) };
         let points = n.max(0) as usize;
         if points == 0 {
             return;

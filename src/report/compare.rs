@@ -37,6 +37,55 @@ fn cells_agree(a: &str, b: &str, rel_tol: f64) -> bool {
     }
 }
 
+/// Every difference between two JSON documents (file name `file`): numbers agree within `rel_tol`
+/// relative, everything else exactly; a value present in one and absent in the other differs.
+/// The `row` of a difference is 0 and its `column` the dotted path (`claims.3.mean`).
+pub fn compare_json(
+    file: &str,
+    stored: &serde_json::Value,
+    fresh: &serde_json::Value,
+    rel_tol: f64,
+) -> Vec<Difference> {
+    use serde_json::Value;
+    fn walk(path: String, a: Option<&Value>, b: Option<&Value>, tol: f64, out: &mut Vec<(String, String, String)>) {
+        let child = |k: &str| if path.is_empty() { k.to_string() } else { format!("{path}.{k}") };
+        match (a, b) {
+            (Some(Value::Object(x)), Some(Value::Object(y))) => {
+                let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+                keys.sort();
+                keys.dedup();
+                keys.into_iter().for_each(|k| walk(child(k), x.get(k), y.get(k), tol, out));
+            }
+            (Some(Value::Array(x)), Some(Value::Array(y))) => {
+                (0..x.len().max(y.len())).for_each(|i| walk(child(&(i + 1).to_string()), x.get(i), y.get(i), tol, out))
+            }
+            (Some(Value::Number(x)), Some(Value::Number(y))) => {
+                let (x, y) = (x.as_f64().unwrap_or(f64::NAN), y.as_f64().unwrap_or(f64::NAN));
+                if !cells_agree(&x.to_string(), &y.to_string(), tol) {
+                    out.push((path, x.to_string(), y.to_string()));
+                }
+            }
+            // Numbers written as text (the claims' cells) agree as numbers do.
+            (Some(Value::String(x)), Some(Value::String(y))) => {
+                if !cells_agree(x, y, tol) {
+                    out.push((path, x.clone(), y.clone()));
+                }
+            }
+            (x, y) if x == y => {}
+            (x, y) => {
+                let show = |v: Option<&Value>| v.map_or_else(|| "(absent)".to_string(), Value::to_string);
+                out.push((path, show(x), show(y)));
+            }
+        }
+    }
+    let mut found = Vec::new();
+    walk(String::new(), Some(stored), Some(fresh), rel_tol, &mut found);
+    found
+        .into_iter()
+        .map(|(column, stored, fresh)| Difference { file: file.to_string(), row: 0, column, stored, fresh })
+        .collect()
+}
+
 /// Every difference between `stored` and `fresh` (file name `file`).
 pub fn compare_tables(file: &str, stored: &Table, fresh: &Table, rel_tol: f64) -> Vec<Difference> {
     let diff = |row: usize, column: &str, stored: String, fresh: String| Difference {

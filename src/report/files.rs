@@ -5,6 +5,8 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use super::error::ReportError;
+
 /// A table: header and rows of cells.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Table {
@@ -37,21 +39,26 @@ impl Table {
     }
 
     /// Parses CSV text.
-    pub fn parse(text: &str) -> Result<Self, String> {
+    pub fn parse(text: &str) -> Result<Self, ReportError> {
+        let bad = |e: csv::Error| ReportError::table("CSV text", e);
         let mut r = csv::Reader::from_reader(text.as_bytes());
-        let header = r.headers().map_err(|e| e.to_string())?.iter().map(String::from).collect();
+        let header = r.headers().map_err(bad)?.iter().map(String::from).collect();
         let rows = r
             .records()
             .map(|rec| rec.map(|rec| rec.iter().map(String::from).collect()))
             .collect::<Result<_, _>>()
-            .map_err(|e| e.to_string())?;
+            .map_err(bad)?;
         Ok(Self { header, rows })
     }
 
     /// Reads a CSV file.
-    pub fn read(path: &Path) -> Result<Self, String> {
-        let text = fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        Self::parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+    pub fn read(path: &Path) -> Result<Self, ReportError> {
+        let text = fs::read_to_string(path)
+            .map_err(|e| ReportError::Read { path: path.to_path_buf(), source: std::sync::Arc::new(e) })?;
+        Self::parse(&text).map_err(|e| match e {
+            ReportError::Table { reason, .. } => ReportError::table(path.display().to_string(), reason),
+            other => other,
+        })
     }
 }
 

@@ -3,6 +3,7 @@
 //! the command line hands them a [`progress::Progress`] and writes their outcome with this module.
 
 pub mod compare;
+pub mod error;
 pub mod files;
 pub mod plot;
 pub mod progress;

@@ -63,6 +63,11 @@ impl Progress {
         }
     }
 
+    /// Units done so far.
+    pub fn done(&self) -> u64 {
+        self.done.load(Ordering::Relaxed)
+    }
+
     /// Ends the bar.
     pub fn finish(&self) {
         #[cfg(feature = "cli")]

@@ -1,6 +1,7 @@
 //! Drawing figures (the `plots` feature): [`super::plot`]'s panels and heatmaps as SVG and PNG
 //! through plotters. Fixed strategies are dotted, active learning is solid, as in Figures 4 and 6.
 
+use super::error::ReportError;
 use plotters::prelude::*;
 
 use super::plot::{Heatmap, Panel};
@@ -68,24 +69,25 @@ fn draw<DB: DrawingBackend, T: Drawable>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     items: &[T],
-) -> Result<(), String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let root = root.titled(title, ("sans-serif", 20)).map_err(|e| e.to_string())?;
+) -> Result<(), ReportError> {
+    let plot = |e: &dyn std::fmt::Display| ReportError::Plot(e.to_string());
+    root.fill(&WHITE).map_err(|e| plot(&e))?;
+    let root = root.titled(title, ("sans-serif", 20)).map_err(|e| plot(&e))?;
     for (item, area) in items.iter().zip(root.split_evenly((1, items.len()))) {
-        item.draw_on(&area).map_err(|e| e.to_string())?;
+        item.draw_on(&area).map_err(|e| plot(&e))?;
     }
-    root.present().map_err(|e| e.to_string())
+    root.present().map_err(|e| plot(&e))
 }
 
 /// Renders `items` side by side (one row) into an SVG document.
-pub fn render_svg<T: Drawable>(title: &str, items: &[T]) -> Result<String, String> {
+pub fn render_svg<T: Drawable>(title: &str, items: &[T]) -> Result<String, ReportError> {
     let mut svg = String::new();
     draw(SVGBackend::with_string(&mut svg, size(items)).into_drawing_area(), title, items)?;
     Ok(svg)
 }
 
 /// Renders the same figure as a PNG image (text through the system's fonts, via fontconfig).
-pub fn render_png<T: Drawable>(title: &str, items: &[T]) -> Result<Vec<u8>, String> {
+pub fn render_png<T: Drawable>(title: &str, items: &[T]) -> Result<Vec<u8>, ReportError> {
     let (w, h) = size(items);
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     draw(BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area(), title, items)?;
@@ -93,9 +95,10 @@ pub fn render_png<T: Drawable>(title: &str, items: &[T]) -> Result<Vec<u8>, Stri
     let mut encoder = png::Encoder::new(&mut png_bytes, w, h);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
-    let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
-    writer.write_image_data(&rgb).map_err(|e| e.to_string())?;
-    writer.finish().map_err(|e| e.to_string())?;
+    let plot = |e: png::EncodingError| ReportError::Plot(e.to_string());
+    let mut writer = encoder.write_header().map_err(plot)?;
+    writer.write_image_data(&rgb).map_err(plot)?;
+    writer.finish().map_err(plot)?;
     Ok(png_bytes)
 }
 

@@ -19,28 +19,34 @@ pub struct Stats {
 }
 
 impl Stats {
-    /// The statistics of `values` (at least one value).
-    pub fn of(values: &[f64]) -> Self {
+    /// The statistics of `values`; `None` for an empty sample, which has none.
+    pub fn of(values: &[f64]) -> Option<Self> {
         let n = values.len();
-        assert!(n > 0, "statistics of an empty sample");
+        if n == 0 {
+            return None;
+        }
         let mean = values.iter().sum::<f64>() / n as f64;
         let var = if n > 1 { values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64 } else { 0.0 };
         let std = var.sqrt();
         let mut sorted = values.to_vec();
         sorted.sort_by(f64::total_cmp);
         let median = if n % 2 == 1 { sorted[n / 2] } else { (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0 };
-        Self { mean, median, std, se: std / (n as f64).sqrt(), n }
+        Some(Self { mean, median, std, se: std / (n as f64).sqrt(), n })
     }
 }
 
-/// Spearman's rank correlation of two equally long samples (average ranks for ties).
-pub fn spearman(a: &[f64], b: &[f64]) -> f64 {
+/// Spearman's rank correlation of two equally long samples (average ranks for ties); `None` when
+/// the lengths differ or the samples are empty.
+pub fn spearman(a: &[f64], b: &[f64]) -> Option<f64> {
+    if a.len() != b.len() {
+        return None;
+    }
     let (ra, rb) = (ranks(a), ranks(b));
-    let (ma, mb) = (Stats::of(&ra).mean, Stats::of(&rb).mean);
+    let (ma, mb) = (Stats::of(&ra)?.mean, Stats::of(&rb)?.mean);
     let cov: f64 = ra.iter().zip(&rb).map(|(x, y)| (x - ma) * (y - mb)).sum();
     let va: f64 = ra.iter().map(|x| (x - ma).powi(2)).sum();
     let vb: f64 = rb.iter().map(|y| (y - mb).powi(2)).sum();
-    cov / (va * vb).sqrt()
+    Some(cov / (va * vb).sqrt())
 }
 
 fn ranks(values: &[f64]) -> Vec<f64> {

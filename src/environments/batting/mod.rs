@@ -80,6 +80,29 @@ pub enum PostHit {
 }
 
 /// The batting environment (docs/batting-scene.md §3). A fresh ODE scene is built for every episode.
+///
+/// ```
+/// use activepi::environments::batting::{replay, Batting, Noise};
+/// use activepi::learning::environment::Environment;
+/// use activepi::physics::scene_config::SceneConfig;
+///
+/// // The canonical scene's best zero-noise swing: a2 four times, then a1 (0-based actions).
+/// let actions = [1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0];
+/// let r = replay(&SceneConfig::default(), &actions, &Noise::Zero).unwrap();
+/// assert_eq!(r.hit.map(|h| h.decision_step), Some(4)); // the fifth decision (0-based index 4)
+/// assert!((r.carry - 6.68).abs() < 0.01);
+/// // The same episode driven step by step; the carry is settled after the last step.
+/// let mut env = Batting::new(SceneConfig::default()).unwrap();
+/// env.reset(0, true);
+/// for &a in &actions {
+///     env.step_with_noise(a, [0.0, 0.0]).unwrap();
+/// }
+/// let mut rewards = vec![0.0; actions.len()];
+/// env.settle_rewards(&mut rewards);
+/// assert_eq!(rewards[4], r.carry);
+/// // An action other than a1/a2 is refused before it reaches ODE.
+/// assert!(replay(&SceneConfig::default(), &[2], &Noise::Zero).is_err());
+/// ```
 pub struct Batting {
     config: SceneConfig,
     track: Option<Arc<PreHitTrack>>,
@@ -261,23 +284,30 @@ impl Batting {
         self.scene.as_ref().and_then(Scene::first_hit)
     }
 
-    /// The commanded torques (f1, f2) of `action` (docs/batting-scene.md §3 "actions").
-    pub fn commanded_torques(&self, action: usize) -> [f64; 2] {
+    /// The commanded torques (f1, f2) of `action` (docs/batting-scene.md §3 "actions"); `None`
+    /// for an action that is neither a1 (0) nor a2 (1).
+    pub fn commanded_torques(&self, action: usize) -> Option<[f64; 2]> {
         let a = match action {
             0 => &self.config.actions.a1,
             1 => &self.config.actions.a2,
-            _ => panic!("batting action {action} is not 0 (a1) or 1 (a2)"),
+            _ => return None,
         };
-        [a.torque1, a.torque2]
+        Some([a.torque1, a.torque2])
     }
 
     /// One decision step with the given standard-normal noise `delta`: the torques
-    /// fᵢ + std·δᵢ held for `step.hold` sub-steps. Returns the applied torques and the next state.
-    pub fn step_with_noise(&mut self, action: usize, delta: [f64; 2]) -> ([f64; 2], BattingState) {
-        let f = self.commanded_torques(action);
+    /// fᵢ + std·δᵢ held for `step.hold` sub-steps. Returns the applied torques and the next state;
+    /// refuses an action other than 0 or 1, noise that is not finite, and a step before
+    /// [`Environment::reset`], before anything reaches the physics.
+    pub fn step_with_noise(&mut self, action: usize, delta: [f64; 2]) -> Result<([f64; 2], BattingState), SceneError> {
+        let step = self.decision_steps + 1;
+        let f = self.commanded_torques(action).ok_or(SceneError::Action { step, action })?;
+        if !delta.iter().all(|d| d.is_finite()) {
+            return Err(SceneError::Noise { step, value: delta });
+        }
         let std = self.config.noise.std;
         let torques = [f[0] + std * delta[0], f[1] + std * delta[1]];
-        let scene = self.scene.as_mut().expect("Batting::reset before step");
+        let scene = self.scene.as_mut().ok_or(SceneError::NotReset)?;
         for _ in 0..self.config.step.hold {
             scene.substep(torques);
             if let Some(trace) = self.trace.as_mut() {
@@ -289,8 +319,8 @@ impl Batting {
             self.simulate_again();
         }
         self.decision_steps += 1;
-        let scene = self.scene.as_ref().expect("the episode has a scene");
-        (torques, BattingState(scene.arm_state()))
+        let scene = self.scene.as_ref().ok_or(SceneError::NotReset)?;
+        Ok((torques, BattingState(scene.arm_state())))
     }
 
     /// Draws this action's noise (δ1, δ2) from the episode stream, joint 1 first.
@@ -354,10 +384,16 @@ impl Environment for Batting {
 
     /// Draws δ ~ N(0, 1) for joints 1 and 2 and holds the noisy torques for `step.hold`
     /// sub-steps; the reward is reported 0 here and settled after the episode.
+    ///
+    /// # Panics
+    /// On an action outside `0..num_actions()` or a step before `reset`: the `Environment`
+    /// contract, which the learning core keeps (use [`Batting::step_with_noise`] for a `Result`).
     fn step(&mut self, action: usize) -> Step<BattingState> {
         let delta = self.draw_noise();
-        let (_, state) = self.step_with_noise(action, delta);
-        Step { state, reward: 0.0, terminated: false }
+        match self.step_with_noise(action, delta) {
+            Ok((_, state)) => Step { state, reward: 0.0, terminated: false },
+            Err(e) => panic!("{e}"),
+        }
     }
 
     /// Simulates the flight when the ball was hit but has not landed, then writes the carry into

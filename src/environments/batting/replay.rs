@@ -56,7 +56,9 @@ pub struct Replay {
 }
 
 /// Replays one rewarded episode of `actions` (0 = a1, 1 = a2) on the scene `config` with
-/// `noise`, flight included (docs/batting-scene.md §3, §3.1).
+/// `noise`, flight included (docs/batting-scene.md §3, §3.1). Refuses, before anything is
+/// simulated, an action other than 0 or 1, fewer noise pairs than actions, and noise that is not
+/// finite.
 pub fn replay(config: &SceneConfig, actions: &[usize], noise: &Noise) -> Result<Replay, SceneError> {
     replay_with_pre_hit(config, PreHit::Tabulated, actions, noise)
 }
@@ -68,6 +70,17 @@ pub fn replay_with_pre_hit(
     actions: &[usize],
     noise: &Noise,
 ) -> Result<Replay, SceneError> {
+    if let Some((n, &action)) = actions.iter().enumerate().find(|(_, &a)| a > 1) {
+        return Err(SceneError::Action { step: n + 1, action });
+    }
+    if let Noise::Given(deltas) = noise {
+        if deltas.len() < actions.len() {
+            return Err(SceneError::MissingNoise { actions: actions.len(), given: deltas.len() });
+        }
+        if let Some((n, d)) = deltas.iter().enumerate().find(|(_, d)| !d.iter().all(|x| x.is_finite())) {
+            return Err(SceneError::Noise { step: n + 1, value: *d });
+        }
+    }
     let mut env = Batting::with_pre_hit(config.clone(), pre_hit)?;
     env.record_trace();
     let seed = match noise {
@@ -82,7 +95,7 @@ pub fn replay_with_pre_hit(
             Noise::Seed(_) => env.draw_noise(),
             Noise::Given(deltas) => deltas[n],
         };
-        let (torques, next_state) = env.step_with_noise(action, delta);
+        let (torques, next_state) = env.step_with_noise(action, delta)?;
         steps.push(ReplayStep { state, action, torques, reward: 0.0, next_state });
         state = next_state;
     }
@@ -91,7 +104,7 @@ pub fn replay_with_pre_hit(
     for (step, r) in steps.iter_mut().zip(rewards) {
         step.reward = r;
     }
-    let scene = env.scene().expect("the episode was reset");
+    let scene = env.scene().ok_or(SceneError::NotReset)?;
     Ok(Replay {
         hit: scene.first_hit(),
         landing: scene.landing(),

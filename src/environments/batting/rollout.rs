@@ -29,14 +29,17 @@ impl Rollout {
 }
 
 /// `steps` decision steps of `env` from its initial state with no torque noise, each action
-/// chosen by `choose` from the current state; the flight is simulated to the landing.
+/// chosen by `choose` from the current state (an action other than 0 or 1 counts as a1); the
+/// flight is simulated to the landing.
 pub fn zero_noise_rollout(env: &mut Batting, steps: usize, mut choose: impl FnMut(&BattingState) -> usize) -> Rollout {
     let mut state = env.reset(0, true);
     let mut actions = Vec::with_capacity(steps);
     for _ in 0..steps {
-        let action = choose(&state);
+        let action = choose(&state).min(1);
         actions.push(action);
-        state = env.step_with_noise(action, [0.0, 0.0]).1;
+        if let Ok((_, next)) = env.step_with_noise(action, [0.0, 0.0]) {
+            state = next;
+        }
     }
     let finished = env.finish_episode();
     Rollout { actions, hit_step: finished.map(|(hit, _)| hit.decision_step), carry: finished.map_or(0.0, |(_, c)| c) }
@@ -45,7 +48,9 @@ pub fn zero_noise_rollout(env: &mut Batting, steps: usize, mut choose: impl FnMu
 /// Every one of the 2^`steps` open-loop action sequences on `config` with no noise, best carry
 /// first (ties: the sequence with more a1 early first). Runs on the current rayon pool.
 pub fn ceiling(config: &SceneConfig, steps: usize) -> Result<Vec<Rollout>, SceneError> {
-    assert!(steps <= MAX_CEILING_STEPS, "ceiling searches at most {MAX_CEILING_STEPS} steps");
+    if steps > MAX_CEILING_STEPS {
+        return Err(SceneError::CeilingSteps { steps, max: MAX_CEILING_STEPS });
+    }
     Batting::new(config.clone())?;
     let mut all: Vec<Rollout> = (0..1u64 << steps)
         .into_par_iter()

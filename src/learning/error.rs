@@ -1,0 +1,166 @@
+//! The learning core's errors (docs/method.md §1.9): a bad parameter, parts that do not fit
+//! together, or an environment that returned a value no estimator can use. Every one names the
+//! place, so that no run of the method turns a mistake into a silently wrong number.
+
+use std::fmt;
+
+use thiserror::Error;
+
+use super::params::InvalidParameter;
+
+/// Why the learning core refused to go on.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum LearningError {
+    /// A parameter outside its allowed range, named by its configuration key.
+    #[error(transparent)]
+    Invalid(#[from] InvalidParameter),
+    /// A part (basis, initial policy, candidate) made for another number of actions.
+    #[error("{part} has {found} actions, but {against} has {expected}")]
+    ActionCount {
+        /// The part that does not fit.
+        part: Part,
+        /// Its number of actions.
+        found: usize,
+        /// What it was compared with.
+        against: Part,
+        /// That part's number of actions.
+        expected: usize,
+    },
+    /// The environment produced an observation the method cannot use.
+    #[error("{fault} at {place}")]
+    Environment {
+        /// Where in the run.
+        place: Place,
+        /// What was wrong.
+        fault: Fault,
+    },
+}
+
+/// A component of a run, as error messages name it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Part {
+    /// The environment.
+    Environment,
+    /// The basis φ.
+    Basis,
+    /// The initial policy π₁.
+    InitialPolicy,
+}
+
+impl fmt::Display for Part {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Part::Environment => "the environment",
+            Part::Basis => "the basis",
+            Part::InitialPolicy => "the initial policy",
+        })
+    }
+}
+
+/// What was wrong with one observation of the environment.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Fault {
+    /// A reward that is NaN or infinite.
+    NonFiniteReward(f64),
+    /// A state with a NaN or infinite coordinate (shown as `Debug` prints it).
+    NonFiniteState(String),
+    /// A state whose number of coordinates is not the basis's.
+    StateDimension {
+        /// Coordinates of the state.
+        found: usize,
+        /// Coordinates the basis's centres have.
+        expected: usize,
+    },
+    /// A discrete state outside the tabular basis's `0..states`.
+    StateOutside {
+        /// The state's index.
+        index: usize,
+        /// The basis's number of states.
+        states: usize,
+    },
+}
+
+impl fmt::Display for Fault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Fault::NonFiniteReward(r) => write!(f, "the environment returned a non-finite reward {r}"),
+            Fault::NonFiniteState(s) => write!(f, "the environment returned a non-finite state {s}"),
+            Fault::StateDimension { found, expected } => write!(
+                f,
+                "the environment returned a state with {found} coordinates, but the basis's centres have {expected}"
+            ),
+            Fault::StateOutside { index, states } => {
+                write!(f, "the environment returned state {index}, outside the tabular basis's states 0..{states}")
+            }
+        }
+    }
+}
+
+/// Where a fault was found: the phase of an iteration and the 1-based episode and step
+/// (step n is the transition from s_n; a state fault at step N + 1 is the episode's last state).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Place {
+    /// What the run was doing.
+    pub phase: Phase,
+    /// l (0: the initial policy's test).
+    pub iteration: usize,
+    /// 1-based episode of the data set.
+    pub episode: usize,
+    /// 1-based step of the episode.
+    pub step: usize,
+}
+
+impl fmt::Display for Place {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "iteration {}, {}, episode {}, step {}", self.iteration, self.phase, self.episode, self.step)
+    }
+}
+
+/// The phases of an iteration that run episodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Collecting the rewarded data set.
+    Collect,
+    /// Collecting reward-free draws for J (0-based draw r of R_J, candidate k 0-based).
+    Criterion {
+        /// The draw.
+        draw: usize,
+        /// The candidate.
+        candidate: usize,
+    },
+    /// Test episodes measuring a policy.
+    Test,
+}
+
+impl fmt::Display for Phase {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Phase::Collect => write!(f, "rewarded collection"),
+            Phase::Criterion { draw, candidate } => {
+                write!(f, "reward-free draw {} of candidate k={}", draw + 1, candidate + 1)
+            }
+            Phase::Test => write!(f, "test episodes"),
+        }
+    }
+}
+
+/// A fault found inside one data set, before the run says which phase and iteration it was in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DataFault {
+    /// 1-based episode.
+    pub episode: usize,
+    /// 1-based step.
+    pub step: usize,
+    /// What was wrong.
+    pub fault: Fault,
+}
+
+impl DataFault {
+    /// The error of this fault at `phase` of iteration `iteration`.
+    pub fn at(self, phase: Phase, iteration: usize) -> LearningError {
+        LearningError::Environment {
+            place: Place { phase, iteration, episode: self.episode, step: self.step },
+            fault: self.fault,
+        }
+    }
+}
