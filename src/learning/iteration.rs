@@ -191,7 +191,7 @@ impl ApiParams {
 }
 
 /// What one iteration did and the policy it produced, for observers (progress, result rows) and
-/// as [`run_trial`]'s result.
+/// as [`Learner::run_trial`]'s result.
 #[derive(Clone, Debug)]
 pub struct IterationRecord<S> {
     /// l (0 is the initial policy, before any data).

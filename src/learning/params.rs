@@ -1,5 +1,5 @@
 //! Checked parameters of the learning core (docs/choices.md §4: a bad value is named with its
-//! allowed range before anything runs). [`ApiParams::check`] guards [`super::iteration::run_trial`],
+//! allowed range before anything runs). [`ApiParams::check`] guards [`super::iteration::Learner::new`],
 //! so a library user gets an [`InvalidParameter`] instead of a panic; the experiments check their
 //! configurations with the same functions.
 
