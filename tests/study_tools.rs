@@ -106,12 +106,12 @@ fn the_greedy_rollout_of_a_policy_that_always_prefers_a2_swings_a2_twelve_times_
     let pi: Policy<BattingState> =
         Policy::EpsilonGreedy { greedy: Greedy::Linear(q), epsilon: 0.5, num_actions: NUM_ACTIONS };
     let rollout = (point.measurement.rollout.as_ref().expect("batting records rollouts"))(&pi);
-    assert_eq!(rollout.actions, "222222222222");
+    assert_eq!(rollout.action_string(), "222222222222");
     assert_eq!(rollout.hit_step, Some(5));
     assert!((rollout.carry - 1.8203).abs() < 1e-4, "carry {}", rollout.carry);
     // π₁ prefers a1 by the tie rule and never reaches the ball.
     let r1 = (point.measurement.rollout.as_ref().unwrap())(point.learner.initial());
-    assert_eq!((r1.actions.as_str(), r1.hit_step, r1.carry), ("111111111111", None, 0.0));
+    assert_eq!((r1.action_string().as_str(), r1.hit_step, r1.carry), ("111111111111", None, 0.0));
 }
 
 #[test]

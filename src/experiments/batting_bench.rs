@@ -9,9 +9,10 @@
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
-use super::api_runner::{run_jobs, Measurement, NoStore, Point, Shard, TrialRow};
+use super::api_runner::{run_jobs, Measurement, NoStore, Point, Shard};
 use super::batting_fig6::Fig6Config;
 use super::error::ExperimentError;
+use super::rows::TrialRow;
 use super::validate::{Checked, ConfigError};
 use crate::environments::batting::{bench, Batting, BattingState, Path};
 use crate::learning::environment::{Environment, Step};

@@ -10,14 +10,13 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::api_runner::{
-    rollout_summary, run_jobs, single_point_output, FigureSpec, GreedyRollout, JobStore, Measurement, Point, Shard,
-    TrialRow,
-};
+use super::api_runner::{run_jobs, JobStore, Measurement, Point, Shard};
 use super::batting_basis::BasisConfig;
 use super::config_file::Layered;
 use super::error::ExperimentError;
 use super::learning_config::{IterationConfig, LearningConfig};
+use super::rows::TrialRow;
+use super::summary::{rollout_summary, single_point_output, FigureSpec};
 use super::trial_files::PolicyRow;
 use super::validate::{self, Check, Checked, ConfigError};
 use super::RunOutput;
@@ -183,10 +182,7 @@ impl Checked<Fig6Config> {
                 rollout: Some(Arc::new(move |pi: &Policy<BattingState>| {
                     let mut env = Batting::new(rollout_scene.clone()).expect("a checked scene builds");
                     let greedy = pi.greedy();
-                    let r = zero_noise_rollout(&mut env, steps, |s| {
-                        greedy.as_ref().map_or(0, |g| g.action(s, NUM_ACTIONS))
-                    });
-                    GreedyRollout { actions: r.action_string(), hit_step: r.hit_step, carry: r.carry }
+                    zero_noise_rollout(&mut env, steps, |s| greedy.as_ref().map_or(0, |g| g.action(s, NUM_ACTIONS)))
                 })),
             },
         })

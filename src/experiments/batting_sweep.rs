@@ -7,10 +7,12 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::api_runner::{paired, per_trial, point_curves, run_jobs, totals, JobStore, Shard, TrialRow};
+use super::api_runner::{run_jobs, JobStore, Shard};
 use super::batting_fig6::{Fig6Config, References, METRICS};
 use super::config_file::{layered, ConfigFileError, Layered};
 use super::error::ExperimentError;
+use super::rows::{paired, per_trial, point_curves, TrialRow};
+use super::summary::totals;
 use super::trial_files::{PolicyRow, TrialColumns};
 use super::validate::{Check, Checked, ConfigError};
 use super::RunOutput;

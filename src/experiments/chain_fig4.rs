@@ -7,12 +7,12 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use super::api_runner::{
-    run_jobs, single_point_output, FigureSpec, JobStore, Measurement, NoStore, Point, Shard, TrialRow,
-};
+use super::api_runner::{run_jobs, JobStore, Measurement, NoStore, Point, Shard};
 use super::config_file::Layered;
 use super::error::ExperimentError;
 use super::learning_config::{IterationConfig, LearningConfig};
+use super::rows::TrialRow;
+use super::summary::{single_point_output, FigureSpec};
 use super::validate::{self, Check, Checked, ConfigError, InvalidParameter};
 use super::RunOutput;
 use crate::environments::chain_walk::{ChainBasis, ChainModel, ChainWalk, FailedMove, LEFT, NUM_ACTIONS, RIGHT};

@@ -10,7 +10,7 @@
 
 use serde::Serialize;
 
-use super::api_runner::{paired_differences, per_trial, TrialRow};
+use super::rows::{paired_differences, per_trial, TrialRow};
 use crate::learning::iteration::Strategy;
 use crate::report::files::Num;
 use crate::report::stats::Stats;

@@ -5,8 +5,9 @@
 
 use std::sync::Arc;
 
-use super::api_runner::{paired, per_trial, run_jobs, Measurement, NoStore, Point, Shard, TrialRow};
+use super::api_runner::{run_jobs, Measurement, NoStore, Point, Shard};
 use super::error::ExperimentError;
+use super::rows::{paired, per_trial, TrialRow};
 use crate::learning::environment::Environment;
 use crate::learning::iteration::{Learner, Strategy};
 use crate::report::progress::Progress;

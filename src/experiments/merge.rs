@@ -7,10 +7,11 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::api_runner::{Job, TrialRow};
+use super::api_runner::Job;
 use super::config_file::Layered;
 use super::error::ExperimentError;
 use super::protocol::{self, Plan, Protocol};
+use super::rows::TrialRow;
 use super::store::{config_difference, DirKind, FileEntry, Manifest, Role, RunDir, RunInfo, StoreError, MANIFEST_FILE};
 use super::trial_files::TrialColumns;
 use super::validate::Checked;

@@ -25,7 +25,9 @@ pub mod presets;
 pub mod protocol;
 #[cfg(feature = "physics")]
 pub mod regression;
+pub mod rows;
 pub mod store;
+pub mod summary;
 pub mod trial_files;
 pub mod validate;
 

@@ -14,9 +14,10 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::api_runner::{shard_jobs, Job, JobStore, Shard, TrialRow};
+use super::api_runner::{shard_jobs, Job, JobStore, Shard};
 use super::config_file::Layered;
 use super::error::ExperimentError;
+use super::rows::TrialRow;
 use super::store::{Existing, JobFormat, Manifest, Opened, RunDir, RunInfo};
 use super::trial_files::TrialColumns;
 use super::validate::{Check, Checked};

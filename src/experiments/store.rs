@@ -13,7 +13,8 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::api_runner::{Job, JobStore, Shard, TrialRow};
+use super::api_runner::{Job, JobStore, Shard};
+use super::rows::TrialRow;
 use super::trial_files::TrialColumns;
 use super::Experiment;
 use crate::report::files::{digest, OutputDir};

@@ -5,9 +5,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::api_runner::{GreedyRollout, TrialRow};
+use super::rows::TrialRow;
 use crate::learning::iteration::Strategy;
 use crate::learning::least_squares::Solver;
+use crate::learning::performance::Rollout;
 use crate::report::error::ReportError;
 use crate::report::files::Num;
 
@@ -24,7 +25,7 @@ pub struct TrialColumns<'a> {
 
 /// One row as written: field order is column order, the metric and J groups flattened in place.
 #[derive(Serialize)]
-struct TrialRecord<'a> {
+struct TrialRecord {
     point: usize,
     trial: usize,
     strategy: Strategy,
@@ -39,13 +40,13 @@ struct TrialRecord<'a> {
     transitions: usize,
     physics_steps: u64,
     #[serde(skip_serializing_if = "Option::is_none")]
-    rollout: Option<RolloutCells<'a>>,
+    rollout: Option<RolloutCells>,
 }
 
 /// The greedy rollout's columns (all empty for a row without one in a table with rollouts).
 #[derive(Serialize)]
-struct RolloutCells<'a> {
-    greedy_actions: Option<&'a str>,
+struct RolloutCells {
+    greedy_actions: Option<String>,
     greedy_hit_step: Option<usize>,
     greedy_carry: Option<Num>,
 }
@@ -95,7 +96,7 @@ impl TrialColumns<'_> {
             let rollout = self.rollouts.then(|| {
                 let g = r.rollout.as_ref();
                 RolloutCells {
-                    greedy_actions: g.map(|g| g.actions.as_str()),
+                    greedy_actions: g.map(Rollout::action_string),
                     greedy_hit_step: g.and_then(|g| g.hit_step),
                     greedy_carry: g.map(|g| Num(g.carry)),
                 }
@@ -107,7 +108,7 @@ impl TrialColumns<'_> {
                 iteration: r.iteration,
                 metrics: r.metrics.iter().copied().map(Num).collect(),
                 scoring_episodes: r.scoring_episodes,
-                chosen_k: r.chosen,
+                chosen_k: r.chosen.map(|k| k + 1),
                 criterion: (0..self.candidates).map(|i| r.criterion.get(i).copied().map(Num)).collect(),
                 solver: r.solver,
                 nu: r.nu.map(Num),
@@ -146,8 +147,10 @@ impl TrialColumns<'_> {
                 let fixed: FixedColumns = record.deserialize(Some(&header)).map_err(|e| bad(e.to_string()))?;
                 let number = |c: usize| record[c].parse::<f64>().map_err(|_| bad(format!("bad {}", &header[c])));
                 let rollout = if rollouts {
-                    Some(GreedyRollout {
-                        actions: fixed.greedy_actions.unwrap_or_default(),
+                    let text = fixed.greedy_actions.unwrap_or_default();
+                    Some(Rollout {
+                        actions: Rollout::parse_actions(&text)
+                            .ok_or_else(|| bad(format!("greedy_actions {text:?} are not digits 1-9")))?,
                         hit_step: fixed.greedy_hit_step,
                         carry: fixed.greedy_carry.ok_or_else(|| bad("no greedy_carry".into()))?,
                     })
@@ -162,7 +165,10 @@ impl TrialColumns<'_> {
                     metrics: metric_columns.iter().map(|&c| number(c)).collect::<Result<_, _>>()?,
                     scoring_episodes: fixed.scoring_episodes,
                     rollout,
-                    chosen: fixed.chosen_k,
+                    chosen: match fixed.chosen_k {
+                        Some(0) => return Err(bad("chosen_k 0 (candidates are numbered from 1)".into())),
+                        k => k.map(|k| k - 1),
+                    },
                     criterion: j_columns
                         .iter()
                         .filter(|&&c| !record[c].is_empty())
@@ -213,7 +219,7 @@ impl PolicyRow {
                     trial: r.trial,
                     strategy: r.strategy,
                     iteration: r.iteration,
-                    greedy_actions: g.actions.clone(),
+                    greedy_actions: g.action_string(),
                     greedy_hit_step: g.hit_step,
                     greedy_carry: Num(g.carry),
                     scoring_fraction: Num(r.scoring_episodes as f64 / test_episodes(r.point) as f64),

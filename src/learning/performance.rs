@@ -85,3 +85,28 @@ impl TestEpisodes {
         measure(env, pi, self.episodes, self.steps, self.gamma, &mut rng).map_err(|f| f.at(Phase::Test, iteration))
     }
 }
+
+/// One episode from the initial state without noise: its actions, the first rewarded decision
+/// step and its return (batting: a greedy or open-loop swing, its hit step and carry;
+/// docs/batting-scene.md §3.2).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rollout {
+    /// Action indices (batting: 0 = a1, 1 = a2).
+    pub actions: Vec<usize>,
+    /// The decision step (0-based index) of the first non-zero reward (batting: the hit), if any.
+    pub hit_step: Option<usize>,
+    /// The episode's return (batting: the carry, m; 0 without a hit).
+    pub carry: f64,
+}
+
+impl Rollout {
+    /// The actions in the paper's numbering, one digit each: `222211111111`.
+    pub fn action_string(&self) -> String {
+        self.actions.iter().map(|a| char::from(b'1' + *a as u8)).collect()
+    }
+
+    /// The actions of an [`Rollout::action_string`] (`None` for a character that is not 1–9).
+    pub fn parse_actions(text: &str) -> Option<Vec<usize>> {
+        text.chars().map(|c| c.to_digit(10).filter(|&d| d >= 1).map(|d| d as usize - 1)).collect()
+    }
+}

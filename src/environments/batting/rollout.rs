@@ -5,28 +5,11 @@ use rayon::prelude::*;
 
 use super::{Batting, BattingState};
 use crate::learning::environment::Environment;
+pub use crate::learning::performance::Rollout;
 use crate::physics::scene_config::{SceneConfig, SceneError};
 
 /// Sequences longer than this are not searched exhaustively by [`ceiling`] (2^20 episodes).
 pub const MAX_CEILING_STEPS: usize = 20;
-
-/// One zero-noise episode: its actions, the decision step of the first hit and the carry.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Rollout {
-    /// Action indices (0 = a1, 1 = a2).
-    pub actions: Vec<usize>,
-    /// The decision step (0-based) of the first arm–ball contact, if any.
-    pub hit_step: Option<usize>,
-    /// The carry, m (0 without a hit).
-    pub carry: f64,
-}
-
-impl Rollout {
-    /// The actions in the paper's numbering, one digit each: `222211111111`.
-    pub fn action_string(&self) -> String {
-        self.actions.iter().map(|a| char::from(b'1' + *a as u8)).collect()
-    }
-}
 
 /// `steps` decision steps of `env` from its initial state with no torque noise, each action
 /// chosen by `choose` from the current state (an action other than 0 or 1 counts as a1); the
