@@ -1,0 +1,175 @@
+"""Active policy iteration on any Gymnasium environment (docs/python.md §5): the Rust learner of
+docs/method.md §1.7 calls the Python environment for every step.
+
+The environment needs a ``Discrete`` action space and a ``Box`` observation space; Q̂ is linear in a
+Gaussian basis, exp(−Σ_d (s_d − c_d)² / (2 σ_d²)) per centre c and action, plus one constant per
+action. Every strategy starts from the uniform policy and is tested on the same test episodes
+(common random numbers), so iteration 0 of every curve is the uniform policy's performance.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from typing import Callable, Optional, Sequence
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from . import _activepi
+
+#: Figure 6's candidates (ε, α, μ): lean on action 0, explore, lean on action 1 (docs/batting-scene.md §3).
+FIG6_CANDIDATES = ((0.1, 0, 0.7), (0.4, None, 0.0), (0.1, 1, 0.25))
+
+
+@dataclass(frozen=True)
+class GaussianBasis:
+    """Centres (C × d) and widths σ (one, or one per observation coordinate)."""
+
+    centres: np.ndarray
+    widths: np.ndarray
+
+    @staticmethod
+    def grid(axes: Sequence[Sequence[float]], widths) -> "GaussianBasis":
+        """Centres on the cartesian grid of ``axes`` (one axis per coordinate, the last varying
+        fastest, as docs/batting-scene.md §3 orders the batting basis)."""
+        centres = np.array(list(itertools.product(*[list(map(float, a)) for a in axes])), dtype=np.float64)
+        return GaussianBasis(centres, np.broadcast_to(np.asarray(widths, dtype=np.float64), (len(axes),)).copy())
+
+
+def _basis(basis, dim: int) -> GaussianBasis:
+    if isinstance(basis, GaussianBasis):
+        centres, widths = basis.centres, basis.widths
+    elif isinstance(basis, dict) and set(basis) == {"centres", "widths"}:
+        centres, widths = basis["centres"], basis["widths"]
+    else:
+        raise ValueError(
+            f"invalid value for `basis`: {basis!r} (allowed: activepi.GaussianBasis or {{'centres': C × d, 'widths': σ}})"
+        )
+    centres = np.asarray(centres, dtype=np.float64)
+    if centres.ndim != 2 or centres.shape[1] != dim or centres.shape[0] == 0:
+        raise ValueError(
+            f"invalid value for `basis.centres`: shape {centres.shape} (allowed: (C, {dim}) with C >= 1, "
+            f"{dim} = the observation's size)"
+        )
+    widths = np.broadcast_to(np.asarray(widths, dtype=np.float64), (dim,))
+    if not np.all(np.isfinite(widths) & (widths > 0)) or not np.all(np.isfinite(centres)):
+        raise ValueError(
+            f"invalid value for `basis`: widths {widths.tolist()} (allowed: finite and > 0) and centres must be finite"
+        )
+    return GaussianBasis(centres, widths.copy())
+
+
+def _count(name: str, value, lo: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= value < 2**64:
+        raise ValueError(f"invalid value for `{name}`: {value!r} (allowed: an integer >= {lo})")
+
+
+class _Adapter:
+    """What the Rust learner calls: float64 observations and plain Python numbers."""
+
+    def __init__(self, env: gymnasium.Env):
+        self.env = env
+
+    def reset(self, seed: int):
+        obs, _ = self.env.reset(seed=seed)
+        return np.asarray(obs, dtype=np.float64).reshape(-1)
+
+    def step(self, action: int):
+        obs, reward, terminated, truncated, _ = self.env.step(action)
+        return np.asarray(obs, dtype=np.float64).reshape(-1), float(reward), bool(terminated), bool(truncated)
+
+
+@dataclass
+class Comparison:
+    """What ``compare`` measured, per strategy, trial and iteration 0..L.
+
+    ``returns``: the mean undiscounted return of the test episodes; ``discounted``: their mean
+    discounted return; ``chosen``: the candidate that sampled (1-based; 0 at iteration 0 and for
+    ``on-policy``). ``uniform``: per trial, the uniform policy's return (iteration 0, shared by
+    every strategy).
+    """
+
+    strategies: list
+    returns: np.ndarray
+    discounted: np.ndarray
+    chosen: np.ndarray
+
+    @property
+    def uniform(self) -> np.ndarray:
+        return self.returns[0, :, 0]
+
+    def mean(self) -> dict:
+        """Strategy → mean return over the trials at each iteration."""
+        return {s: self.returns[i].mean(axis=0) for i, s in enumerate(self.strategies)}
+
+    def se(self) -> dict:
+        """Strategy → standard error of that mean."""
+        n = self.returns.shape[1]
+        return {s: self.returns[i].std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(self.returns.shape[2], np.nan)
+                for i, s in enumerate(self.strategies)}
+
+
+def compare(
+    env_fn: Callable[[], gymnasium.Env],
+    basis,
+    strategies: Optional[Sequence[str]] = None,
+    trials: int = 10,
+    *,
+    candidates: Sequence = FIG6_CANDIDATES,
+    seed: int = 1,
+    iterations: int = 4,
+    episodes: int = 20,
+    steps: int = 20,
+    criterion_repeats: int = 5,
+    gamma: float = 0.95,
+    test_episodes: int = 20,
+    j_mode: str = "candidate",
+) -> Comparison:
+    """Runs ``strategies`` (default: every fixed candidate ``k=1..``, ``AL``, ``on-policy`` and
+    ``random``) for ``trials`` trials on the environment ``env_fn()`` builds. Each iteration draws
+    M = ``episodes`` episodes of N = ``steps`` steps; ``candidates`` are (ε, α, μ) triples
+    (docs/method.md §1.6). Bad values raise ``ValueError`` naming the parameter; a non-finite
+    observation or reward from the environment raises ``ValueError`` naming the call."""
+    for name, value in (("trials", trials), ("iterations", iterations), ("episodes", episodes), ("steps", steps),
+                        ("criterion_repeats", criterion_repeats), ("test_episodes", test_episodes)):
+        _count(name, value, 1)
+    _count("seed", seed, 0)
+    env = env_fn()
+    if not isinstance(env.action_space, spaces.Discrete):
+        raise ValueError(f"invalid value for `env_fn`: its action space is {env.action_space} (allowed: Discrete)")
+    if not isinstance(env.observation_space, spaces.Box):
+        raise ValueError(f"invalid value for `env_fn`: its observation space is {env.observation_space} (allowed: Box)")
+    if int(env.action_space.start) != 0:
+        raise ValueError(f"invalid value for `env_fn`: Discrete actions start at {env.action_space.start} (allowed: 0)")
+    dim = int(np.prod(env.observation_space.shape))
+    b = _basis(basis, dim)
+    specs = []
+    for i, c in enumerate(candidates):
+        try:
+            epsilon, alpha, mu = c
+        except (TypeError, ValueError):
+            raise ValueError(f"invalid value for `candidates[{i}]`: {c!r} (allowed: (epsilon, alpha or None, mu))") from None
+        specs.append((float(epsilon), None if alpha is None else int(alpha), float(mu)))
+    if strategies is None:
+        strategies = [f"k={k + 1}" for k in range(len(specs))] + ["AL", "on-policy", "random"]
+    out = _activepi.compare(
+        _Adapter(env),
+        num_actions=int(env.action_space.n),
+        centres=b.centres.tolist(),
+        widths=b.widths.tolist(),
+        candidates=specs,
+        strategies=[str(s) for s in strategies],
+        trials=trials,
+        seed=seed,
+        iterations=iterations,
+        episodes=episodes,
+        steps=steps,
+        criterion_repeats=criterion_repeats,
+        gamma=gamma,
+        test_episodes=test_episodes,
+        j_mode=j_mode,
+    )
+    env.close()
+    return Comparison(list(out["strategies"]), out["returns"], out["discounted"], out["chosen"])

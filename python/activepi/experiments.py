@@ -1,0 +1,157 @@
+"""The paper's experiments from Python (docs/python.md §4): ``fig6``, ``fig4`` and ``fig23`` run
+exactly what ``activepi batting fig6``, ``activepi chain fig4`` and ``activepi chain fig23`` run,
+configured the way the CLI is, and return the result files as numpy arrays.
+
+Configuration layers, in the CLI's order: the preset (``fig6`` only), the ``config`` file (the
+CLI's ``--config FILE.toml``), the keyword arguments (the top-level keys of the run's
+``config.toml``, which the flags set: ``trials=3``, ``j_mode="cumulative"``,
+``strategies=["k=1", "AL"]``, ``candidates=[...]``, ``scene={"ball": {"distance": 1.05}}``) and,
+for ``fig6``, ``set`` (the CLI's ``--set KEY=VALUE``: any numeric dotted key, scene keys may drop
+``scene.``).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+from dataclasses import dataclass
+from numbers import Integral, Real
+from typing import Any, Mapping, Optional, Union
+
+import numpy as np
+
+from . import _activepi
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+#: Columns that hold text even when every value looks like a number (`222211111111`).
+_TEXT_COLUMNS = {"greedy_actions"}
+
+
+def table(text: str) -> np.recarray:
+    """A CSV file of a run as a numpy record array: one field per column, named by the header;
+    integers as int64, other numbers as float64 (an empty cell is NaN), text as str."""
+    rows = list(csv.reader(io.StringIO(text)))
+    header, body = rows[0], rows[1:]
+    columns = list(zip(*body)) if body else [() for _ in header]
+    arrays = []
+    for name, column in zip(header, columns):
+        arrays.append(_column(name, column))
+    return np.rec.fromarrays(arrays, names=header)
+
+
+def _column(name: str, values) -> np.ndarray:
+    if name not in _TEXT_COLUMNS:
+        try:
+            return np.array([int(v) for v in values], dtype=np.int64)
+        except ValueError:
+            pass
+        try:
+            return np.array([float(v) if v != "" else np.nan for v in values], dtype=np.float64)
+        except ValueError:
+            pass
+    return np.array(values, dtype=str)
+
+
+@dataclass
+class Run:
+    """A run's results, as the CLI writes them to its output directory (docs/choices.md §4).
+
+    ``curves``: one record per series × x × metric with ``mean, median, std, se, n`` (curves.csv);
+    ``trials``: one record per trial, strategy and iteration (trials.csv); ``files``: every CSV
+    file as a record array, by name (``policies.csv`` and ``claims.csv`` where written);
+    ``config``: the resolved ``config.toml`` text (a valid ``config=`` file for the same run);
+    ``summary``: the experiment's part of ``summary.json``; ``text``: the CSV files' exact text.
+    """
+
+    curves: np.recarray
+    trials: np.recarray
+    files: dict
+    config: str
+    summary: dict
+    text: dict
+
+    def curve(self, series: str, metric: Optional[str] = None):
+        """(x, mean, se) of one series; ``metric`` defaults to the first metric of the file."""
+        c = self.curves
+        metric = metric if metric is not None else str(c.metric[0])
+        rows = (c.series == series) & (c.metric == metric)
+        if not rows.any():
+            raise ValueError(
+                f"invalid value for `series`/`metric`: {series!r}/{metric!r} "
+                f"(allowed: series {sorted(set(c.series.tolist()))}, metrics {sorted(set(c.metric.tolist()))})"
+            )
+        return c.x[rows], c.mean[rows], c.se[rows]
+
+
+def _plain(value: Any, where: str) -> Any:
+    """`value` as JSON-ready data (numpy scalars and arrays become numbers and lists)."""
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist(), where)
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v, f"{where}.{k}") for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v, where) for v in value]
+    if value is None:
+        raise ValueError(f"invalid value for `{where}`: None (allowed: a value of the run's config.toml; leave it out for the default)")
+    return value
+
+
+def _set_text(sets: Optional[Mapping[str, Any]]) -> list:
+    if sets is None:
+        return []
+    pairs = []
+    for key, value in sets.items():
+        if isinstance(value, bool) or not isinstance(value, Real):
+            raise ValueError(f"invalid value for `set[{key!r}]`: {value!r} (allowed: a number)")
+        pairs.append((str(key), repr(int(value)) if isinstance(value, Integral) else repr(float(value))))
+    return pairs
+
+
+def _config_text(config: Optional[PathLike]) -> Optional[str]:
+    if config is None:
+        return None
+    try:
+        with open(config, encoding="utf-8") as f:
+            return f.read()
+    except OSError as e:
+        raise ValueError(f"invalid value for `config`: {os.fspath(config)!r} cannot be read ({e})") from e
+
+
+def _run(result) -> Run:
+    files, config, summary = result
+    text = dict(files)
+    tables = {name: table(body) for name, body in files}
+    return Run(tables["curves.csv"], tables["trials.csv"], tables, config, json.loads(summary), text)
+
+
+def presets() -> dict:
+    """The built-in Figure 6 configurations, name → description (``--preset list``)."""
+    return dict(_activepi.presets())
+
+
+def fig6(
+    preset: Optional[str] = None,
+    config: Optional[PathLike] = None,
+    set: Optional[Mapping[str, Any]] = None,
+    threads: Optional[int] = None,
+    **keys: Any,
+) -> Run:
+    """Figure 6, ``activepi batting fig6`` (docs/batting-scene.md §3): e.g.
+    ``fig6(trials=4, iterations=2, set={"ball.distance": 1.05})``."""
+    keys_json = json.dumps(_plain(keys, "keys"))
+    return _run(_activepi.fig6(preset, _config_text(config), keys_json, _set_text(set), threads))
+
+
+def fig4(config: Optional[PathLike] = None, threads: Optional[int] = None, **keys: Any) -> Run:
+    """Figure 4, ``activepi chain fig4`` (docs/chain-walk.md §2.2)."""
+    return _run(_activepi.fig4(_config_text(config), json.dumps(_plain(keys, "keys")), threads))
+
+
+def fig23(config: Optional[PathLike] = None, threads: Optional[int] = None, **keys: Any) -> Run:
+    """Figures 2 and 3, ``activepi chain fig23`` (docs/chain-walk.md §2.1)."""
+    return _run(_activepi.fig23(_config_text(config), json.dumps(_plain(keys, "keys")), threads))

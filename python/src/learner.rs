@@ -1,0 +1,270 @@
+//! Active policy iteration on a Gymnasium environment written in Python (docs/python.md §5): the
+//! library's learner (`run_trial`, docs/method.md §1.7) drives a Python object one step at a time
+//! through the [`Environment`] trait. With `library.rs`, this is the only file that calls the
+//! activepi library.
+//!
+//! The Python side hands over an adapter with `reset(seed) -> obs` and `step(action) -> (obs,
+//! reward, terminated, truncated)`, obs a float64 vector. The trait's methods cannot fail, so the
+//! first Python exception or bad value is kept, every later call returns a terminal state without
+//! calling Python, and [`compare`] raises the kept error once `run_trial` returns: no number
+//! computed after it is reported.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use activepi::learning::basis::{Basis, GaussianBasis};
+use activepi::learning::environment::{Environment, State, Step};
+use activepi::learning::evaluation::FitParams;
+use activepi::learning::iteration::{run_trial, ApiParams, Improvement, JMode, Strategy};
+use activepi::learning::performance::TestEpisodes;
+use activepi::learning::policy::{CandidateSpec, Policy};
+use numpy::PyReadonlyArray1;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// An observation of the Python environment, divided coordinate-wise by the basis widths (so a
+/// Gaussian of per-coordinate widths σ_d is one of width 1 on the scaled state), and keyed by the
+/// exact bit pattern of the observation (docs/method.md §1.3: ψ̂ pools exactly equal states).
+#[derive(Clone, Debug)]
+pub struct Observation {
+    scaled: Vec<f64>,
+    key: u64,
+}
+
+impl State for Observation {
+    type Key = u64;
+    fn key(&self) -> u64 {
+        self.key
+    }
+}
+
+impl AsRef<[f64]> for Observation {
+    fn as_ref(&self) -> &[f64] {
+        &self.scaled
+    }
+}
+
+/// The Python environment as the learner sees it.
+struct PythonEnv {
+    adapter: Py<PyAny>,
+    num_actions: usize,
+    widths: Vec<f64>,
+    steps: usize,
+    /// Exact observations seen so far → their key.
+    keys: HashMap<Vec<u64>, u64>,
+    step_in_episode: usize,
+    seed: u64,
+    error: Option<PyErr>,
+}
+
+impl PythonEnv {
+    /// The observation `obs` after `call`, checked: float64 of the basis's dimension, finite.
+    fn observation(&mut self, obs: &Bound<'_, PyAny>, call: &str) -> PyResult<Observation> {
+        let array: PyReadonlyArray1<'_, f64> = obs.extract().map_err(|e| {
+            PyValueError::new_err(format!("compare: {call} did not return a 1-d float64 observation ({e})"))
+        })?;
+        let values = array.as_slice()?.to_vec();
+        if values.len() != self.widths.len() {
+            return Err(PyValueError::new_err(format!(
+                "compare: {call} returned an observation of {} values; the basis centres have {}",
+                values.len(),
+                self.widths.len()
+            )));
+        }
+        if let Some((i, x)) = values.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "compare: {call} returned a non-finite observation: coordinate {i} is {x} (obs = {values:?})"
+            )));
+        }
+        let next = self.keys.len() as u64;
+        let key = *self.keys.entry(values.iter().map(|x| x.to_bits()).collect()).or_insert(next);
+        Ok(Observation { scaled: values.iter().zip(&self.widths).map(|(x, w)| x / w).collect(), key })
+    }
+
+    /// The state a failed call returns: terminal, never looked at (the run is discarded).
+    fn failed(&mut self, e: PyErr) -> Observation {
+        self.error.get_or_insert(e);
+        Observation { scaled: vec![0.0; self.widths.len()], key: u64::MAX }
+    }
+
+    fn try_reset(&mut self, seed: u64) -> PyResult<Observation> {
+        Python::attach(|py| {
+            let obs = self.adapter.bind(py).call_method1("reset", (seed,))?;
+            self.observation(&obs, &format!("env.reset(seed={seed})"))
+        })
+    }
+
+    fn try_step(&mut self, action: usize) -> PyResult<Step<Observation>> {
+        Python::attach(|py| {
+            let out = self.adapter.bind(py).call_method1("step", (action,))?;
+            let (obs, reward, terminated, truncated): (Bound<'_, PyAny>, f64, bool, bool) = out.extract()?;
+            self.step_in_episode += 1;
+            let call =
+                format!("env.step({action}) at step {} of the episode reset with seed {}", self.step_in_episode, self.seed);
+            let state = self.observation(&obs, &call)?;
+            if !reward.is_finite() {
+                return Err(PyValueError::new_err(format!("compare: {call} returned a non-finite reward {reward}")));
+            }
+            if truncated && !terminated && self.step_in_episode < self.steps {
+                return Err(PyValueError::new_err(format!(
+                    "compare: {call} truncated the episode before steps = {}; give steps <= the environment's time limit",
+                    self.steps
+                )));
+            }
+            Ok(Step { state, reward, terminated })
+        })
+    }
+}
+
+impl Environment for PythonEnv {
+    type State = Observation;
+
+    fn num_actions(&self) -> usize {
+        self.num_actions
+    }
+
+    fn reset(&mut self, seed: u64, _observe_rewards: bool) -> Observation {
+        self.step_in_episode = 0;
+        self.seed = seed;
+        if self.error.is_some() {
+            return self.failed(PyValueError::new_err("unreachable"));
+        }
+        self.try_reset(seed).unwrap_or_else(|e| self.failed(e))
+    }
+
+    fn step(&mut self, action: usize) -> Step<Observation> {
+        let result = if self.error.is_some() { Err(PyValueError::new_err("unreachable")) } else { self.try_step(action) };
+        result.unwrap_or_else(|e| Step { state: self.failed(e), reward: 0.0, terminated: true })
+    }
+}
+
+/// What [`compare`] runs: the loop of docs/method.md §1.7 with a Gaussian basis, from the
+/// uniform policy.
+pub struct CompareSpec {
+    /// |A| of the `Discrete` action space.
+    pub num_actions: usize,
+    /// The Gaussian centres, one row per centre.
+    pub centres: Vec<Vec<f64>>,
+    /// σ_d per observation coordinate.
+    pub widths: Vec<f64>,
+    /// (ε, α, μ) per candidate; α an action index or `None`.
+    pub candidates: Vec<(f64, Option<usize>, f64)>,
+    /// Strategy labels: `AL`, `k=1`, …, `on-policy`, `random`.
+    pub strategies: Vec<String>,
+    /// Trials, master seed, L, M, N, R_J, γ, test episodes (of N steps each) and the J-mode.
+    pub trials: usize,
+    /// The master seed of every random stream (docs/choices.md §4 "Determinism").
+    pub seed: u64,
+    /// L.
+    pub iterations: usize,
+    /// M.
+    pub episodes: usize,
+    /// N.
+    pub steps: usize,
+    /// R_J.
+    pub criterion_repeats: usize,
+    /// γ.
+    pub gamma: f64,
+    /// Test episodes per measurement.
+    pub test_episodes: usize,
+    /// `candidate` or `cumulative`.
+    pub j_mode: String,
+}
+
+/// Per strategy, trial and iteration (0..=L): the mean undiscounted return and the mean
+/// discounted return of the test episodes, and the chosen candidate (1-based, 0 for none).
+pub struct CompareResult {
+    /// The strategies' labels, in the order given.
+    pub labels: Vec<String>,
+    /// `[strategy][trial][iteration]`.
+    pub returns: Vec<Vec<Vec<f64>>>,
+    /// `[strategy][trial][iteration]`.
+    pub discounted: Vec<Vec<Vec<f64>>>,
+    /// `[strategy][trial][iteration]`.
+    pub chosen: Vec<Vec<Vec<usize>>>,
+}
+
+fn invalid(e: impl ToString) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// Runs every strategy on every trial, serially, on the Python environment `adapter`.
+pub fn compare(adapter: Py<PyAny>, spec: &CompareSpec) -> PyResult<CompareResult> {
+    if spec.widths.is_empty() || spec.widths.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
+        return Err(invalid(format!(
+            "invalid value for `basis.widths`: {:?} (allowed: finite numbers > 0, one per observation coordinate)",
+            spec.widths
+        )));
+    }
+    let scaled: Vec<Vec<f64>> =
+        spec.centres.iter().map(|c| c.iter().zip(&spec.widths).map(|(x, w)| x / w).collect()).collect();
+    if let Some((i, c)) = spec.centres.iter().enumerate().find(|(_, c)| c.len() != spec.widths.len()) {
+        return Err(invalid(format!(
+            "invalid value for `basis.centres`: centre {i} has {} coordinates, the widths {}",
+            c.len(),
+            spec.widths.len()
+        )));
+    }
+    let basis: Arc<dyn Basis<Observation>> =
+        Arc::new(GaussianBasis::new(scaled, 1.0, spec.num_actions).map_err(|e| invalid(format!("basis: {e}")))?);
+    let strategies: Vec<Strategy> = spec.strategies.iter().map(|s| s.parse().map_err(invalid)).collect::<Result<_, _>>()?;
+    let j_mode: JMode = spec.j_mode.parse().map_err(|e| invalid(format!("j_mode: {e}")))?;
+    let candidates = spec.candidates.iter().map(|&(epsilon, alpha, mu)| CandidateSpec { epsilon, alpha, mu }).collect();
+    let params = ApiParams {
+        iterations: spec.iterations,
+        episodes: spec.episodes,
+        steps: spec.steps,
+        criterion_repeats: spec.criterion_repeats,
+        j_mode,
+        fit: FitParams::paper(spec.gamma),
+        candidates,
+        improvement: Improvement::EpsilonGreedy { offset: 1 },
+    };
+    if spec.trials == 0 || spec.test_episodes == 0 {
+        return Err(invalid(format!(
+            "invalid value for `trials` or `test_episodes`: {} / {} (allowed: integers >= 1)",
+            spec.trials, spec.test_episodes
+        )));
+    }
+    let test = TestEpisodes { episodes: spec.test_episodes, steps: spec.steps, gamma: spec.gamma };
+    let mut env = PythonEnv {
+        adapter,
+        num_actions: spec.num_actions,
+        widths: spec.widths.clone(),
+        steps: spec.steps,
+        keys: HashMap::new(),
+        step_in_episode: 0,
+        seed: 0,
+        error: None,
+    };
+    let mut result = CompareResult {
+        labels: strategies.iter().map(Strategy::label).collect(),
+        returns: Vec::new(),
+        discounted: Vec::new(),
+        chosen: Vec::new(),
+    };
+    for &strategy in &strategies {
+        let (mut returns, mut discounted, mut chosen) = (Vec::new(), Vec::new(), Vec::new());
+        for trial in 0..spec.trials as u64 {
+            let (mut r, mut d, mut c) = (Vec::new(), Vec::new(), Vec::new());
+            let initial = Policy::Uniform { num_actions: spec.num_actions };
+            run_trial(&mut env, basis.clone(), initial, &params, strategy, spec.seed, trial, |rec, env| {
+                let perf = test.measure(env, &rec.policy, spec.seed, trial, rec.iteration);
+                r.push(perf.total / spec.test_episodes as f64);
+                d.push(perf.mean_discounted);
+                c.push(rec.chosen.map_or(0, |k| k + 1));
+            })
+            .map_err(invalid)?;
+            if let Some(e) = env.error.take() {
+                return Err(e);
+            }
+            returns.push(r);
+            discounted.push(d);
+            chosen.push(c);
+        }
+        result.returns.push(returns);
+        result.discounted.push(discounted);
+        result.chosen.push(chosen);
+    }
+    Ok(result)
+}

@@ -1,0 +1,214 @@
+//! `activepi._activepi`, the extension module under the Python package `activepi`
+//! (docs/python.md): the batting robot and the chain walk one step at a time, the paper's
+//! experiments, and active policy iteration on a Python environment. This file only converts
+//! between Python and Rust; `library.rs` and `compare.rs` hold every call into the activepi
+//! library. Library errors are raised as `ValueError` with the library's message.
+
+mod learner;
+mod library;
+
+use std::sync::Mutex;
+
+use numpy::{PyArray1, PyArray3};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+fn value_error(message: String) -> PyErr {
+    PyValueError::new_err(message)
+}
+
+fn locked<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// The batting robot, one decision step at a time (docs/batting-scene.md §3); `Batting-v0` in
+/// `activepi/envs.py` wraps it.
+#[pyclass(module = "activepi._activepi")]
+struct BattingCore {
+    episode: Mutex<library::BattingEpisode>,
+}
+
+#[pymethods]
+impl BattingCore {
+    /// `scene`: (key, value text) pairs in the CLI's dotted form; `zero_noise`: δ = 0.
+    #[new]
+    fn new(scene: Vec<(String, String)>, zero_noise: bool) -> PyResult<Self> {
+        let config = library::scene_config(&scene).map_err(value_error)?;
+        let episode = library::BattingEpisode::new(config, zero_noise).map_err(value_error)?;
+        Ok(Self { episode: Mutex::new(episode) })
+    }
+
+    /// Starts an episode on the episode stream of `seed`; returns the state.
+    fn reset<'py>(&self, py: Python<'py>, seed: u64) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &locked(&self.episode).reset(seed))
+    }
+
+    /// One decision step (0 = a1, 1 = a2); returns the next state.
+    fn step<'py>(&self, py: Python<'py>, action: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        if action > 1 {
+            return Err(value_error(format!("invalid action {action} (allowed: 0 = a1 or 1 = a2)")));
+        }
+        Ok(PyArray1::from_slice(py, &locked(&self.episode).step(action)))
+    }
+
+    /// The 0-based decision step of the first hit so far, or None.
+    fn hit_step(&self) -> Option<usize> {
+        locked(&self.episode).hit_step()
+    }
+
+    /// Simulates the flight and returns (hit step, carry), or None without a hit.
+    fn finish(&self) -> Option<(usize, f64)> {
+        locked(&self.episode).finish()
+    }
+
+    /// The current pose seen from above: arm (4 × 2), link radii, ball (x, y, z, r), pin
+    /// (x, y, z, width, depth); None before the first reset.
+    fn picture<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(p) = locked(&self.episode).picture() else { return Ok(None) };
+        let d = PyDict::new(py);
+        d.set_item("arm", p.arm.to_vec())?;
+        d.set_item("link_radii", p.link_radii.to_vec())?;
+        d.set_item("ball", p.ball.to_vec())?;
+        d.set_item("pin", p.pin.to_vec())?;
+        Ok(Some(d))
+    }
+}
+
+/// The chain walk, one step at a time (docs/chain-walk.md §2); `ChainWalk-v0` wraps it.
+#[pyclass(module = "activepi._activepi")]
+struct ChainCore {
+    episode: Mutex<library::ChainEpisode>,
+}
+
+#[pymethods]
+impl ChainCore {
+    #[new]
+    fn new(success: f64, failed_move: &str) -> PyResult<Self> {
+        Ok(Self { episode: Mutex::new(library::ChainEpisode::new(success, failed_move).map_err(value_error)?) })
+    }
+
+    /// Starts an episode on the episode stream of `seed`; returns the 0-based state.
+    fn reset(&self, seed: u64) -> usize {
+        locked(&self.episode).reset(seed)
+    }
+
+    /// One step (0 = L, 1 = R): (next state, reward).
+    fn step(&self, action: usize) -> PyResult<(usize, f64)> {
+        if action > 1 {
+            return Err(value_error(format!("invalid action {action} (allowed: 0 = L or 1 = R)")));
+        }
+        Ok(locked(&self.episode).step(action))
+    }
+}
+
+type Files = (Vec<(String, String)>, String, String);
+
+fn files(run: library::RunFiles) -> Files {
+    let files = run.files.into_iter().map(|(n, b)| (n, String::from_utf8_lossy(&b).into_owned())).collect();
+    (files, run.config_toml, run.summary_json)
+}
+
+/// Figure 6: (files, config.toml, summary JSON) of `activepi batting fig6`.
+#[pyfunction]
+#[pyo3(signature = (preset, config, keys_json, sets, threads))]
+fn fig6(
+    py: Python<'_>,
+    preset: Option<String>,
+    config: Option<String>,
+    keys_json: String,
+    sets: Vec<(String, String)>,
+    threads: Option<usize>,
+) -> PyResult<Files> {
+    py.detach(|| library::fig6(preset.as_deref(), config.as_deref(), &keys_json, &sets, threads))
+        .map(files)
+        .map_err(value_error)
+}
+
+/// Figure 4: (files, config.toml, summary JSON) of `activepi chain fig4`.
+#[pyfunction]
+fn fig4(py: Python<'_>, config: Option<String>, keys_json: String, threads: Option<usize>) -> PyResult<Files> {
+    py.detach(|| library::fig4(config.as_deref(), &keys_json, threads)).map(files).map_err(value_error)
+}
+
+/// Figures 2 and 3: (files, config.toml, summary JSON) of `activepi chain fig23`.
+#[pyfunction]
+fn fig23(py: Python<'_>, config: Option<String>, keys_json: String, threads: Option<usize>) -> PyResult<Files> {
+    py.detach(|| library::fig23(config.as_deref(), &keys_json, threads)).map(files).map_err(value_error)
+}
+
+/// Active policy iteration on a Python environment adapter (docs/python.md §5); returns a dict of
+/// numpy arrays indexed [strategy, trial, iteration].
+#[pyfunction]
+#[pyo3(signature = (adapter, *, num_actions, centres, widths, candidates, strategies, trials, seed, iterations, episodes, steps, criterion_repeats, gamma, test_episodes, j_mode))]
+#[allow(clippy::too_many_arguments)]
+fn compare<'py>(
+    py: Python<'py>,
+    adapter: Py<PyAny>,
+    num_actions: usize,
+    centres: Vec<Vec<f64>>,
+    widths: Vec<f64>,
+    candidates: Vec<(f64, Option<usize>, f64)>,
+    strategies: Vec<String>,
+    trials: usize,
+    seed: u64,
+    iterations: usize,
+    episodes: usize,
+    steps: usize,
+    criterion_repeats: usize,
+    gamma: f64,
+    test_episodes: usize,
+    j_mode: String,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = learner::CompareSpec {
+        num_actions,
+        centres,
+        widths,
+        candidates,
+        strategies,
+        trials,
+        seed,
+        iterations,
+        episodes,
+        steps,
+        criterion_repeats,
+        gamma,
+        test_episodes,
+        j_mode,
+    };
+    let result = learner::compare(adapter, &spec)?;
+    let cube = |v: Vec<Vec<Vec<f64>>>| PyArray3::from_vec3(py, &v);
+    let d = PyDict::new(py);
+    d.set_item("strategies", result.labels)?;
+    d.set_item("returns", cube(result.returns)?)?;
+    d.set_item("discounted", cube(result.discounted)?)?;
+    d.set_item("chosen", PyArray3::from_vec3(py, &result.chosen)?)?;
+    Ok(d)
+}
+
+/// Every scene key of `activepi batting simulate --set list`.
+#[pyfunction]
+fn scene_keys() -> Vec<String> {
+    library::scene_keys()
+}
+
+/// The built-in Figure 6 configurations: (name, description).
+#[pyfunction]
+fn presets() -> Vec<(String, String)> {
+    library::presets()
+}
+
+#[pymodule]
+fn _activepi(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<BattingCore>()?;
+    m.add_class::<ChainCore>()?;
+    m.add_function(wrap_pyfunction!(fig6, m)?)?;
+    m.add_function(wrap_pyfunction!(fig4, m)?)?;
+    m.add_function(wrap_pyfunction!(fig23, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
+    m.add_function(wrap_pyfunction!(scene_keys, m)?)?;
+    m.add_function(wrap_pyfunction!(presets, m)?)?;
+    m.add("BATTING_STEPS", library::BATTING_STEPS)?;
+    m.add("CHAIN_STATES", library::CHAIN_STATES)?;
+    Ok(())
+}

@@ -1,0 +1,274 @@
+//! Every call this crate makes into the activepi library for the two environments and the
+//! paper's experiments (docs/python.md §2, §4), in one file: a change of the library's API is
+//! adapted here (and in `learner.rs`, the learner on a Python environment) and nowhere else.
+//! Nothing here knows Python; errors are the library's messages, which the pyo3 layer raises as
+//! `ValueError`.
+
+use std::sync::Arc;
+
+use activepi::environments::batting::{Batting, EPISODE_STEPS};
+use activepi::environments::chain_walk::{ChainModel, ChainWalk, FailedMove, NUM_STATES};
+use activepi::experiments::batting_fig6::{self, Fig6Config};
+use activepi::experiments::batting_sweep::SHORT_FORMS;
+use activepi::experiments::chain_fig23::{self, Fig23Config};
+use activepi::experiments::chain_fig4::{self, Fig4Config};
+use activepi::experiments::config_file::Layered;
+use activepi::experiments::presets::Preset;
+use activepi::experiments::validate;
+use activepi::experiments::{api_runner, RunOutput};
+use activepi::keys;
+use activepi::learning::environment::Environment;
+use activepi::physics::scene_config::SceneConfig;
+use activepi::report::progress::Progress;
+
+/// N of the batting task (docs/batting-scene.md §3): the default episode length of `Batting-v0`.
+pub const BATTING_STEPS: usize = EPISODE_STEPS;
+
+/// States of the chain walk (docs/chain-walk.md §2).
+pub const CHAIN_STATES: usize = NUM_STATES;
+
+/// Every scene key, as `activepi batting simulate --set list` prints them.
+pub fn scene_keys() -> Vec<String> {
+    SceneConfig::keys()
+}
+
+/// The canonical scene with every `(key, value)` applied and the whole scene validated, by the
+/// rules of the CLI's `--set KEY=VALUE` (docs/batting-scene.md §3.1 "validate each"); a key may
+/// carry the `scene.` prefix of a run's `config.toml`.
+pub fn scene_config(sets: &[(String, String)]) -> Result<SceneConfig, String> {
+    let mut config = SceneConfig::default();
+    for (key, value) in sets {
+        let key = key.trim();
+        let key = key.strip_prefix("scene.").unwrap_or(key);
+        config.set(key, value).map_err(|e| e.to_string())?;
+    }
+    config.validate().map_err(|e| e.to_string())?;
+    Ok(config)
+}
+
+/// What `render()` draws of the current pose, seen from above (docs/batting-scene.md §3.1).
+pub struct Picture {
+    /// `[link 1 start, link 1 end, link 2 start, link 2 end]`, (x, y) in m.
+    pub arm: [[f64; 2]; 4],
+    /// Link radii, m.
+    pub link_radii: [f64; 2],
+    /// The ball's centre (x, y, z) and radius, m.
+    pub ball: [f64; 4],
+    /// The pin's centre (x, y, z) at creation and its width and depth, m.
+    pub pin: [f64; 5],
+}
+
+/// One batting episode at a time, driven a decision step at a time (docs/python.md §2).
+pub struct BattingEpisode {
+    env: Batting,
+    zero_noise: bool,
+}
+
+impl BattingEpisode {
+    /// The environment on `config`; `zero_noise` replaces the torque noise δ by 0 (the CLI's
+    /// `--noise zero`), otherwise δ comes from the episode stream of `reset`'s seed.
+    pub fn new(config: SceneConfig, zero_noise: bool) -> Result<Self, String> {
+        Ok(Self { env: Batting::new(config).map_err(|e| e.to_string())?, zero_noise })
+    }
+
+    /// A fresh scene in the initial state, with the episode stream of `seed` (the CLI's
+    /// `--noise SEED`); returns s = (φ1, φ̇1, φ2, φ̇2).
+    pub fn reset(&mut self, seed: u64) -> [f64; 4] {
+        self.env.reset(seed, true).0
+    }
+
+    /// One decision step of `action` (0 = a1, 1 = a2); returns s'.
+    pub fn step(&mut self, action: usize) -> [f64; 4] {
+        if self.zero_noise {
+            self.env.step_with_noise(action, [0.0, 0.0]).1 .0
+        } else {
+            self.env.step(action).state.0
+        }
+    }
+
+    /// The decision step (0-based) of the first arm–ball contact so far.
+    pub fn hit_step(&self) -> Option<usize> {
+        self.env.first_hit().map(|h| h.decision_step)
+    }
+
+    /// Ends the episode: the flight to the landing, and the hit step and carry (docs/batting-scene.md
+    /// §3 "reward and carry"), or `None` without a hit.
+    pub fn finish(&mut self) -> Option<(usize, f64)> {
+        self.env.finish_episode().map(|(hit, carry)| (hit.decision_step, carry))
+    }
+
+    /// The current pose, for drawing (`None` before the first reset).
+    pub fn picture(&self) -> Option<Picture> {
+        let scene = self.env.scene()?;
+        let config = self.env.config();
+        let arm = scene.arm_top_view().map(|p| [p.x, p.y]);
+        let ball = scene.ball_position();
+        let pin = scene.pin_position();
+        Some(Picture {
+            arm,
+            link_radii: [config.link1.radius, config.link2.radius],
+            ball: [ball.x, ball.y, ball.z, config.ball.radius],
+            pin: [pin.x, pin.y, pin.z, config.pin.width, config.pin.depth],
+        })
+    }
+}
+
+/// One chain-walk episode at a time (docs/chain-walk.md §2).
+pub struct ChainEpisode {
+    env: ChainWalk,
+}
+
+impl ChainEpisode {
+    /// The chain walk whose intended move succeeds with probability `success` and whose failed
+    /// moves go as `failed_move` says (`"opposite"` or `"stay"`), checked as `chain fig4` checks them.
+    pub fn new(success: f64, failed_move: &str) -> Result<Self, String> {
+        validate::in_range("success", success, 0.0, 1.0).map_err(|e| e.to_string())?;
+        let failed: FailedMove = validate::parse_variant(failed_move)
+            .map_err(|_| format!("invalid value for `failed_move`: {failed_move:?} (allowed: \"opposite\", \"stay\")"))?;
+        Ok(Self { env: ChainWalk::new(Arc::new(ChainModel::new(success, failed))) })
+    }
+
+    /// The initial state (0-based) drawn from the episode stream of `seed`.
+    pub fn reset(&mut self, seed: u64) -> usize {
+        self.env.reset(seed, true).0
+    }
+
+    /// One step: the next state (0-based) and its reward.
+    pub fn step(&mut self, action: usize) -> (usize, f64) {
+        let step = self.env.step(action);
+        (step.state.0, step.reward)
+    }
+}
+
+/// A run's files as the CLI writes them (figures excepted), its resolved `config.toml` and the
+/// experiment's part of `summary.json`.
+pub struct RunFiles {
+    /// (name, contents): `curves.csv`, `trials.csv`, and `policies.csv`, `claims.csv` where the
+    /// experiment writes them.
+    pub files: Vec<(String, Vec<u8>)>,
+    /// The resolved configuration, a valid `--config` file for the same command.
+    pub config_toml: String,
+    /// The experiment's summary fields, JSON.
+    pub summary_json: String,
+}
+
+/// The built-in Figure 6 configurations: (name, what it is), as `--preset list` prints them.
+pub fn presets() -> Vec<(String, String)> {
+    Preset::ALL.iter().map(|p| (p.name().to_string(), p.about().to_string())).collect()
+}
+
+/// The configuration `layers` describe over `base`, in the CLI's order (docs/choices.md §4.1):
+/// a `--config` file's text, then top-level keys as a JSON object (what the flags set).
+fn layered<T: Layered>(base: T, file: Option<&str>, keys_json: &str) -> Result<T, String> {
+    let cfg = match file {
+        Some(text) => T::from_toml_over(text, base).map_err(|e| format!("config: {e}"))?,
+        None => base,
+    };
+    let table: toml::Table = serde_json::from_str(keys_json).map_err(|e| format!("config keys: {e}"))?;
+    T::from_table_over(table, cfg)
+}
+
+fn in_pool<T: Send>(threads: Option<usize>, job: impl FnOnce() -> T + Send) -> Result<T, String> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        if !(1..=1024).contains(&n) {
+            return Err(format!("invalid value for `threads`: {n} (allowed: an integer from 1 to 1024)"));
+        }
+        builder = builder.num_threads(n);
+    }
+    let pool = builder.build().map_err(|e| format!("cannot start worker threads: {e}"))?;
+    Ok(pool.install(job))
+}
+
+fn run_files<C: serde::Serialize>(cfg: &C, out: RunOutput) -> RunFiles {
+    RunFiles {
+        files: out.files.into_iter().filter(|(name, _)| name.ends_with(".csv")).collect(),
+        config_toml: toml::to_string(cfg).expect("configurations serialise to TOML"),
+        summary_json: out.summary.to_string(),
+    }
+}
+
+/// `activepi batting fig6` (docs/batting-scene.md §3): `preset` (default `paper`), then the
+/// `--config` text, then top-level keys (JSON), then `--set KEY=VALUE` pairs, validated as the
+/// CLI validates them; runs every trial on `threads` workers.
+pub fn fig6(
+    preset: Option<&str>,
+    file: Option<&str>,
+    keys_json: &str,
+    sets: &[(String, String)],
+    threads: Option<usize>,
+) -> Result<RunFiles, String> {
+    let preset: Preset = preset.unwrap_or("paper").parse()?;
+    let mut cfg = layered(preset.fig6(), file, keys_json)?;
+    for (key, value) in sets {
+        let invalid = |e: String| format!("set {key}={value}: {e}");
+        let key = keys::resolve(&cfg, key, &SHORT_FORMS).map_err(|e| invalid(e.to_string()))?;
+        cfg = keys::set(&cfg, &key, value).map_err(|e| invalid(e.to_string()))?;
+    }
+    cfg.validate().map_err(|e| e.to_string())?;
+    let cfg: Fig6Config = cfg;
+    in_pool(threads, || {
+        let progress = Progress::new("batting-fig6", 0, true);
+        let rows = batting_fig6::run_rows(&cfg, api_runner::Shard::ALL, &api_runner::NoStore, &progress)?;
+        Ok(run_files(&cfg, batting_fig6::output(&cfg, &rows)))
+    })?
+}
+
+/// `activepi chain fig4` (docs/chain-walk.md §2.2): the `--config` text, then top-level keys.
+pub fn fig4(file: Option<&str>, keys_json: &str, threads: Option<usize>) -> Result<RunFiles, String> {
+    let cfg: Fig4Config = layered(Fig4Config::default(), file, keys_json)?;
+    cfg.validate().map_err(|e| e.to_string())?;
+    in_pool(threads, || run_files(&cfg, chain_fig4::run(&cfg, &Progress::new("chain-fig4", 0, true))))
+}
+
+/// `activepi chain fig23` (docs/chain-walk.md §2.1): the `--config` text, then top-level keys.
+pub fn fig23(file: Option<&str>, keys_json: &str, threads: Option<usize>) -> Result<RunFiles, String> {
+    let cfg: Fig23Config = layered(Fig23Config::default(), file, keys_json)?;
+    cfg.validate().map_err(|e| e.to_string())?;
+    in_pool(threads, || run_files(&cfg, chain_fig23::run(&cfg, &Progress::new("chain-fig23", 0, true))))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_scene_key_outside_its_range_is_refused_with_its_name_and_range() {
+        let e = scene_config(&[("ball.distance".into(), "-1".into())]).err().unwrap();
+        assert!(e.contains("ball.distance") && e.contains(">= 0"), "{e}");
+        let e = scene_config(&[("ball.colour".into(), "1".into())]).err().unwrap();
+        assert!(e.contains("ball.colour") && e.contains("ball.distance"), "{e}");
+    }
+
+    #[test]
+    fn the_scene_prefix_of_a_run_config_is_accepted() {
+        let cfg = scene_config(&[("scene.ball.distance".into(), "1.05".into())]).unwrap();
+        assert_eq!(cfg.ball.distance, 1.05);
+    }
+
+    #[test]
+    fn zero_noise_episodes_do_not_depend_on_the_seed_and_noisy_ones_do() {
+        let run = |zero: bool, seed: u64| {
+            let mut ep = BattingEpisode::new(SceneConfig::default(), zero).unwrap();
+            ep.reset(seed);
+            (0..BATTING_STEPS).map(|n| ep.step(usize::from(n < 4))).last().unwrap()
+        };
+        assert_eq!(run(true, 1), run(true, 2));
+        assert_ne!(run(false, 1), run(false, 2));
+    }
+
+    #[test]
+    fn a_chain_success_probability_outside_0_1_is_refused() {
+        let e = ChainEpisode::new(1.5, "opposite").err().unwrap();
+        assert!(e.contains("success") && e.contains("1.5"), "{e}");
+        assert!(ChainEpisode::new(0.9, "sideways").err().unwrap().contains("failed_move"));
+    }
+
+    #[test]
+    fn unknown_experiment_keys_and_presets_are_named() {
+        let e = fig4(None, r#"{"gama": 0.8}"#, Some(1)).err().unwrap();
+        assert!(e.contains("gama") && e.contains("gamma"), "{e}");
+        let e = fig6(Some("nope"), None, "{}", &[], Some(1)).err().unwrap();
+        assert!(e.contains("nope") && e.contains("paper"), "{e}");
+    }
+}
