@@ -30,17 +30,18 @@ def _capsule(x, y, a, b, radius):
 
 
 def draw_batting(picture: dict) -> np.ndarray:
-    """An RGB image (SIZE × SIZE × 3, uint8) of the arm (blue), the pin (grey) and the ball (red)."""
+    """An RGB image (SIZE × SIZE × 3, uint8) of the arm (blue), the ball (red) and the pin (grey, drawn over the ball)."""
     x, y = _grid()
     image = np.empty((SIZE, SIZE, 3), dtype=np.uint8)
     image[:] = WHITE
-    px, py, _, width, depth = picture["pin"]
-    image[(np.abs(x - px) <= width / 2) & (np.abs(y - py) <= depth / 2)] = PIN
     arm = picture["arm"]
     for link, radius in enumerate(picture["link_radii"]):
         image[_capsule(x, y, arm[2 * link], arm[2 * link + 1], radius)] = ARM
     bx, by, _, r = picture["ball"]
     image[(x - bx) ** 2 + (y - by) ** 2 <= r**2] = BALL
+    # The pin stands under the ball at rest: drawn over it, so that both show.
+    px, py, _, width, depth = picture["pin"]
+    image[(np.abs(x - px) <= width / 2) & (np.abs(y - py) <= depth / 2)] = PIN
     return image
 
 

@@ -20,6 +20,10 @@ from ._render import draw_batting, draw_chain
 
 _SEEDS = 2**64
 MAX_STEPS = 10_000
+#: The bound of the observation space on φ̇1 and φ̇2 (rad/s): 50 turns a second, about ten times the
+#: fastest rate of 24,000 random decision steps on the canonical scene (34 rad/s, docs/python.md §2).
+#: Hinge angles are in [−π, π] by construction.
+MAX_RATE = 100 * math.pi
 
 
 def _check_steps(steps: Any) -> int:
@@ -61,6 +65,7 @@ class _Seeded(gymnasium.Env):
         if seed is not None:
             if isinstance(seed, bool) or not isinstance(seed, Integral) or not 0 <= seed < _SEEDS:
                 raise ValueError(f"invalid value for `seed`: {seed!r} (allowed: an integer from 0 to 2**64 - 1)")
+            super().reset(seed=int(seed))
             self._next_seed = int(seed)
         elif self._next_seed is None:
             self._next_seed = int(self.np_random.integers(0, 2**63))
@@ -98,12 +103,12 @@ class BattingEnv(_Seeded):
         self.noise = noise
         self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
         self._core = _activepi.BattingCore(scene_text(scene), noise == "zero")
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(4,), dtype=np.float64)
+        high = np.array([math.pi, MAX_RATE, math.pi, MAX_RATE])
+        self.observation_space = spaces.Box(-high, high, dtype=np.float64)
         self.action_space = spaces.Discrete(2)
         self._t: Optional[int] = None
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
-        super().reset(seed=seed)
         episode_seed = self._episode_seed(seed)
         obs = self._core.reset(episode_seed)
         self._t = 0
@@ -167,7 +172,6 @@ class ChainWalkEnv(_Seeded):
         return np.array([float(self._state)], dtype=np.float64)
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
-        super().reset(seed=seed)
         episode_seed = self._episode_seed(seed)
         self._state = self._core.reset(episode_seed)
         self._t = 0

@@ -1,0 +1,89 @@
+"""compare: the Rust learner on a Gymnasium environment written in Python (docs/python.md §5)."""
+
+import gymnasium
+import numpy as np
+import pytest
+
+import activepi
+
+# CartPole's (x, ẋ, θ, θ̇): centres across the range an episode of 30 steps visits.
+BASIS = activepi.GaussianBasis.grid([[0.0], [-1.0, 0.0, 1.0], [-0.1, 0.0, 0.1], [-1.5, 0.0, 1.5]], [1.0, 1.0, 0.1, 1.0])
+SMALL = dict(trials=4, seed=3, iterations=3, episodes=10, steps=30, criterion_repeats=2, test_episodes=10)
+
+
+@pytest.fixture(scope="module")
+def cartpole():
+    return activepi.compare(lambda: gymnasium.make("CartPole-v1"), BASIS, ["k=2", "AL", "random"], **SMALL)
+
+
+def test_compare_on_cartpole_returns_finite_numbers_and_al_beats_the_uniform_policy(cartpole):
+    assert cartpole.strategies == ["k=2", "AL", "random"]
+    assert cartpole.returns.shape == (3, 4, 4) and np.isfinite(cartpole.returns).all()
+    assert np.isfinite(cartpole.discounted).all()
+    # Every strategy starts from the uniform policy, tested on the same episodes.
+    assert (cartpole.returns[:, :, 0] == cartpole.uniform).all()
+    assert cartpole.mean()["AL"][-1] > cartpole.uniform.mean() + 2.0
+    assert set(cartpole.chosen[1, :, 1:].ravel().tolist()) <= {1, 2, 3}
+    assert (cartpole.chosen[0, :, 1:] == 2).all()
+
+
+def test_compare_is_deterministic_for_a_seed(cartpole):
+    again = activepi.compare(lambda: gymnasium.make("CartPole-v1"), BASIS, ["k=2", "AL", "random"], **SMALL)
+    assert np.array_equal(again.returns, cartpole.returns)
+
+
+class NaNAfter(gymnasium.Wrapper):
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs * np.nan, reward, terminated, truncated, info
+
+
+def test_a_non_finite_observation_raises_naming_the_call():
+    with pytest.raises(ValueError, match=r"env.step\(\d\) at step 1 .* non-finite observation"):
+        activepi.compare(lambda: NaNAfter(gymnasium.make("CartPole-v1")), BASIS, ["AL"], trials=1, iterations=1)
+
+
+class InfReward(gymnasium.Wrapper):
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs, float("inf"), terminated, truncated, info
+
+
+def test_a_non_finite_reward_raises_naming_the_call():
+    with pytest.raises(ValueError, match="non-finite reward inf"):
+        activepi.compare(lambda: InfReward(gymnasium.make("CartPole-v1")), BASIS, ["k=1"], trials=1, iterations=1)
+
+
+def test_a_python_exception_in_the_environment_reaches_the_caller():
+    class Broken(gymnasium.Wrapper):
+        def step(self, action):
+            raise KeyError("broken on purpose")
+
+    with pytest.raises(KeyError, match="broken on purpose"):
+        activepi.compare(lambda: Broken(gymnasium.make("CartPole-v1")), BASIS, ["AL"], trials=1, iterations=1)
+
+
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        (dict(strategies=["k=9"]), ["k=9"]),
+        (dict(strategies=["best"]), ["best", "AL"]),
+        (dict(trials=0), ["trials", "0"]),
+        (dict(basis=activepi.GaussianBasis(np.zeros((2, 3)), np.ones(3))), ["basis.centres", "(2, 3)"]),
+        (dict(basis=activepi.GaussianBasis(np.zeros((2, 4)), np.zeros(4))), ["widths", "> 0"]),
+        (dict(candidates=[(1.5, None, 0.0)]), ["epsilon", "1.5"]),
+        (dict(env=lambda: gymnasium.make("CartPole-v1", max_episode_steps=5), steps=30), ["truncated", "steps = 30", "time limit"]),
+    ],
+)
+def test_bad_arguments_raise_value_errors_naming_them(kwargs, words):
+    args = dict(basis=BASIS, strategies=["AL"], trials=1, iterations=1, episodes=2, criterion_repeats=1, test_episodes=1)
+    env = kwargs.pop("env", lambda: gymnasium.make("CartPole-v1"))
+    args.update(kwargs)
+    with pytest.raises(ValueError) as e:
+        activepi.compare(env, **args)
+    assert all(w in str(e.value) for w in words), str(e.value)
+
+
+def test_an_environment_without_discrete_actions_is_refused():
+    with pytest.raises(ValueError, match="Discrete"):
+        activepi.compare(lambda: gymnasium.make("Pendulum-v1"), activepi.GaussianBasis(np.zeros((1, 3)), 1.0))

@@ -1,0 +1,70 @@
+"""fig6, fig4 and fig23 from Python equal the CLI's result files for the same configuration
+(docs/python.md §4)."""
+
+import numpy as np
+import pytest
+
+import activepi
+
+FIG6 = dict(trials=2, iterations=2, criterion_repeats=1, test_episodes=2, strategies=["k=1", "AL"])
+FIG6_FLAGS = ["--trials", "2", "--iterations", "2", "--criterion-repeats", "1", "--test-episodes", "2",
+              "--strategies", "k=1,AL", "--set", "episodes=3", "--set", "ball.distance=1.0"]
+
+
+def cli_run(cli, tmp_path, *args):
+    out = tmp_path / "run"
+    cli(*args, "--out", str(out), "--quiet", "--threads", "2")
+    return out
+
+
+def test_fig6_at_small_scale_equals_the_cli_curves_and_trials(cli, tmp_path):
+    run = activepi.fig6(set={"episodes": 3, "ball.distance": 1.0}, threads=2, **FIG6)
+    out = cli_run(cli, tmp_path, "batting", "fig6", *FIG6_FLAGS)
+    for name in ["curves.csv", "trials.csv", "policies.csv", "claims.csv"]:
+        assert run.text[name] == (out / name).read_text(), name
+    assert run.config == (out / "config.toml").read_text()
+    expected = activepi.table((out / "curves.csv").read_text())
+    assert np.array_equal(run.curves.mean, expected.mean) and run.curves.mean.dtype == np.float64
+    x, mean, se = run.curve("AL")
+    assert x.tolist() == [0, 1, 2] and mean.shape == se.shape == (3,)
+    # 2 trials × 2 strategies × iterations 0..2
+    assert len(run.trials) == 12 and set(run.trials.strategy.tolist()) == {"k=1", "AL"}
+    assert run.trials.greedy_actions.dtype.kind == "U" and len(run.trials.greedy_actions[0]) == 12
+
+
+def test_a_preset_and_a_config_file_layer_as_on_the_cli(cli, tmp_path):
+    file = tmp_path / "my.toml"
+    file.write_text("gamma = 0.9\n")
+    run = activepi.fig6(preset="arm-0.40", config=file, threads=1, **FIG6)
+    out = cli_run(cli, tmp_path, "batting", "fig6", "--preset", "arm-0.40", "--config", str(file), *FIG6_FLAGS[:10])
+    assert run.text["curves.csv"] == (out / "curves.csv").read_text()
+    assert "height = 0.4" in run.config and "gamma = 0.9" in run.config
+
+
+def test_fig4_and_fig23_equal_the_cli(cli, tmp_path):
+    run = activepi.fig4(trials=5, iterations=2, threads=2)
+    out = cli_run(cli, tmp_path, "chain", "fig4", "--trials", "5", "--iterations", "2")
+    assert run.text["curves.csv"] == (out / "curves.csv").read_text()
+    run = activepi.fig23(trials=3, base_policies=["RRRRRLLLLL"])
+    file = tmp_path / "fig23.toml"
+    file.write_text('base_policies = ["RRRRRLLLLL"]\n')
+    out = cli_run(cli, tmp_path / "b", "chain", "fig23", "--trials", "3", "--config", str(file))
+    assert run.text["curves.csv"] == (out / "curves.csv").read_text()
+
+
+@pytest.mark.parametrize(
+    "call, words",
+    [
+        (lambda: activepi.fig6(trials=0), ["trials", "0"]),
+        (lambda: activepi.fig6(gama=0.9), ["gama", "gamma"]),
+        (lambda: activepi.fig6(preset="nope"), ["nope", "paper"]),
+        (lambda: activepi.fig6(set={"ball.distance": -1}, trials=1), ["ball.distance", ">= 0"]),
+        (lambda: activepi.fig6(set={"bogus": 1}, trials=1), ["bogus"]),
+        (lambda: activepi.fig4(j_mode="sometimes"), ["j_mode", "sometimes"]),
+        (lambda: activepi.fig4(config="/nonexistent.toml"), ["config", "/nonexistent.toml"]),
+    ],
+)
+def test_bad_configurations_raise_value_errors_naming_the_key(call, words):
+    with pytest.raises(ValueError) as e:
+        call()
+    assert all(w in str(e.value) for w in words), str(e.value)
