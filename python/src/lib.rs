@@ -186,6 +186,16 @@ fn compare<'py>(
     Ok(d)
 }
 
+/// The benchmark's Rust loop: wall seconds of the episodes `actions` (episode e seeded e) on the
+/// canonical scene, with the environment's fast paths or (`full_simulation`) without them.
+#[pyfunction]
+fn rust_loop(py: Python<'_>, actions: Vec<Vec<usize>>, full_simulation: bool) -> PyResult<f64> {
+    if let Some(a) = actions.iter().flatten().find(|&&a| a > 1) {
+        return Err(value_error(format!("invalid action {a} (allowed: 0 = a1 or 1 = a2)")));
+    }
+    py.detach(|| library::rust_loop(&actions, full_simulation)).map(|t| t.as_secs_f64()).map_err(value_error)
+}
+
 /// Every scene key of `activepi batting simulate --set list`.
 #[pyfunction]
 fn scene_keys() -> Vec<String> {
@@ -207,6 +217,7 @@ fn _activepi(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fig23, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_function(wrap_pyfunction!(scene_keys, m)?)?;
+    m.add_function(wrap_pyfunction!(rust_loop, m)?)?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
     m.add("BATTING_STEPS", library::BATTING_STEPS)?;
     m.add("CHAIN_STATES", library::CHAIN_STATES)?;

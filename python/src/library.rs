@@ -6,7 +6,7 @@
 
 use std::sync::Arc;
 
-use activepi::environments::batting::{Batting, EPISODE_STEPS};
+use activepi::environments::batting::{Batting, PostHit, PreHit, EPISODE_STEPS};
 use activepi::environments::chain_walk::{ChainModel, ChainWalk, FailedMove, NUM_STATES};
 use activepi::experiments::batting_fig6::{self, Fig6Config};
 use activepi::experiments::batting_sweep::SHORT_FORMS;
@@ -71,6 +71,14 @@ impl BattingEpisode {
         Ok(Self { env: Batting::new(config).map_err(|e| e.to_string())?, zero_noise })
     }
 
+    /// The environment on `config` with ball and pin in the dynamics at every sub-step (no pre-hit
+    /// track, no detachment; bit-identical results, more physics): the plain simulation the
+    /// benchmark compares with a pyode implementation (docs/python.md §6).
+    pub fn full_simulation(config: SceneConfig, zero_noise: bool) -> Result<Self, String> {
+        let env = Batting::with_paths(config, PreHit::Simulated, PostHit::Attached).map_err(|e| e.to_string())?;
+        Ok(Self { env, zero_noise })
+    }
+
     /// A fresh scene in the initial state, with the episode stream of `seed` (the CLI's
     /// `--noise SEED`); returns s = (φ1, φ̇1, φ2, φ̇2).
     pub fn reset(&mut self, seed: u64) -> [f64; 4] {
@@ -111,6 +119,26 @@ impl BattingEpisode {
             pin: [pin.x, pin.y, pin.z, config.pin.width, config.pin.depth],
         })
     }
+}
+
+/// The benchmark's Rust loop (docs/python.md §6): episode `e` is reset with seed `e` and plays
+/// `actions[e]`, flight included; returns the wall time of all episodes.
+pub fn rust_loop(actions: &[Vec<usize>], full_simulation: bool) -> Result<std::time::Duration, String> {
+    let config = SceneConfig::default();
+    let mut episode = if full_simulation {
+        BattingEpisode::full_simulation(config, false)?
+    } else {
+        BattingEpisode::new(config, false)?
+    };
+    let started = std::time::Instant::now();
+    for (seed, actions) in actions.iter().enumerate() {
+        episode.reset(seed as u64);
+        for &a in actions {
+            std::hint::black_box(episode.step(a));
+        }
+        std::hint::black_box(episode.finish());
+    }
+    Ok(started.elapsed())
 }
 
 /// One chain-walk episode at a time (docs/chain-walk.md §2).
