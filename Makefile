@@ -1,18 +1,34 @@
 # activepi — two commands on a fresh machine: `make run` and `make test`.
 
 DEBIAN_PACKAGES := libode-dev libclang-dev pkg-config libfontconfig1-dev libfreetype-dev fonts-dejavu-core
+# The Python package (docs/python.md): Debian's Python for the venv and libpython, and pyode for
+# the benchmark's plain implementation of the scene.
+PYTHON_DEBIAN_PACKAGES := python3-venv python3-dev python3-pyode
+PYTHON_PACKAGES := "maturin[patchelf]>=1.9,<2" "gymnasium>=1.0,<2" "numpy>=1.24" "pytest>=7"
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/activepi
+VENV := .venv
+# Every build of the Python crate uses the venv's interpreter (Debian's python3, 3.11).
+PYO3 := PYO3_PYTHON=$(CURDIR)/$(VENV)/bin/python
 
-.PHONY: deps build run test lint core slurm-test bench results study
+.PHONY: deps python-deps build run test lint core python python-test slurm-test bench results study
 
-## deps: install the Debian packages the build needs, only when some are missing
-deps:
-	@missing=$$(for p in $(DEBIAN_PACKAGES); do dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'ok installed' || echo $$p; done); \
+# Installs the Debian packages of $(1) that are missing.
+define install_missing
+	@missing=$$(for p in $(1); do dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'ok installed' || echo $$p; done); \
 	if [ -n "$$missing" ]; then \
 		echo "installing Debian packages:" $$missing; \
 		$(SUDO) apt-get update -qq && $(SUDO) apt-get install -y -qq $$missing; \
 	fi
+endef
+
+## deps: install the Debian packages the build needs, only when some are missing
+deps:
+	$(call install_missing,$(DEBIAN_PACKAGES))
+
+## python-deps: the Debian packages the Python package needs besides those of deps
+python-deps: deps
+	$(call install_missing,$(PYTHON_DEBIAN_PACKAGES))
 
 ## build: release build of the command-line tool
 build: deps
@@ -22,12 +38,27 @@ build: deps
 run: build
 	$(BIN) batting fig6 --out results/batting-fig6 --force
 
-## test: the whole test suite: lints, the learning core alone, unit, property, CLI and regression tests, doctests, the examples
+## test: the whole test suite: lints, the learning core alone, unit, property, CLI and regression tests, doctests, the examples, the Python package
 test: deps lint core
 	cargo test --locked
 	cargo run --locked --example custom_mdp
 	cargo run --locked --example replay_swing
 	cargo run --locked --example design_spectrum -- 2
+	$(MAKE) python-test
+
+## python: the Python package (python/, docs/python.md) built and installed into .venv/, with its
+## build and test tools (maturin, gymnasium, numpy, pytest from PyPI)
+python: python-deps
+	[ -x $(VENV)/bin/python ] || /usr/bin/python3 -m venv $(VENV)
+	$(VENV)/bin/python -m pip install -q $(PYTHON_PACKAGES)
+	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(PYO3) $(VENV)/bin/maturin develop --locked -m python/Cargo.toml
+
+## python-test: the Python crate linted and unit-tested, then the Python tests (pytest), which
+## compare with the CLI that `cargo test` builds (target/debug/activepi)
+python-test: python
+	$(PYO3) cargo clippy -p activepi-python --all-targets --locked -- -D warnings
+	$(PYO3) cargo test -p activepi-python --locked
+	$(VENV)/bin/python -m pytest python/tests -q
 
 ## lint: formatting, clippy and the API docs, each with warnings as errors
 lint: deps

@@ -1,4 +1,4 @@
-"""``render_mode="rgb_array"`` pictures (docs/python.md §2): the batting scene seen from above, as
+"""``render_mode="rgb_array"`` pictures (docs/python.md §7.2): the batting scene seen from above, as
 `activepi batting simulate --svg` draws it, and the chain walk as a row of cells. Plain numpy: a
 pixel is coloured when its centre lies inside a shape."""
 

@@ -1,4 +1,4 @@
-"""Active policy iteration on any Gymnasium environment (docs/python.md §5): the Rust learner of
+"""Active policy iteration on any Gymnasium environment (docs/python.md §7.5): the Rust learner of
 docs/method.md §1.7 calls the Python environment for every step.
 
 The environment needs a ``Discrete`` action space and a ``Box`` observation space; Q̂ is linear in a

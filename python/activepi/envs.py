@@ -1,8 +1,8 @@
-"""Gymnasium environments of the batting robot and the chain walk (docs/python.md §2).
+"""Gymnasium environments of the batting robot and the chain walk (docs/python.md §7.2).
 
 Both are thin layers over the Rust environments the learner itself uses (`BattingCore`,
 `ChainCore` of the extension module); a seed passed to ``reset`` names the same episode
-stream as ``activepi batting simulate --noise SEED`` (docs/python.md §3).
+stream as ``activepi batting simulate --noise SEED`` (docs/python.md §7.3).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from ._render import draw_batting, draw_chain
 _SEEDS = 2**64
 MAX_STEPS = 10_000
 #: The bound of the observation space on φ̇1 and φ̇2 (rad/s): 50 turns a second, about ten times the
-#: fastest rate of 24,000 random decision steps on the canonical scene (34 rad/s, docs/python.md §2).
+#: fastest rate of 24,000 random decision steps on the canonical scene (34 rad/s, docs/python.md §7.2).
 #: Hinge angles are in [−π, π] by construction.
 MAX_RATE = 100 * math.pi
 
@@ -81,7 +81,7 @@ class BattingEnv(_Seeded):
     each held for 75 ms. The episode is truncated after ``steps`` decision steps; it never terminates.
     The reward is the carry of the ball (m), paid once the carry is known: the ball's flight is
     simulated after the last decision step, so the carry arrives on that step, and
-    ``info["hit_step"]`` names the decision step of the hit it belongs to (docs/python.md §2).
+    ``info["hit_step"]`` names the decision step of the hit it belongs to (docs/python.md §7.2).
 
     Arguments: ``steps`` (N, default 12), ``noise`` (``"normal"``: torque noise δ ~ N(0, 1) from the
     episode stream; ``"zero"``: δ = 0), ``scene`` (scene keys in the CLI's dotted form, e.g.

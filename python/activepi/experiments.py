@@ -1,4 +1,4 @@
-"""The paper's experiments from Python (docs/python.md §4): ``fig6``, ``fig4`` and ``fig23`` run
+"""The paper's experiments from Python (docs/python.md §7.4): ``fig6``, ``fig4`` and ``fig23`` run
 exactly what ``activepi batting fig6``, ``activepi chain fig4`` and ``activepi chain fig23`` run,
 configured the way the CLI is, and return the result files as numpy arrays.
 

@@ -1,5 +1,5 @@
 """Batting-v0 decision steps per second from Python, side by side with the Rust loop and with a
-plain pyode implementation of the same scene (docs/python.md §6). A benchmark, not a test:
+plain pyode implementation of the same scene (docs/python.md §7.6). A benchmark, not a test:
 
     .venv/bin/python python/bench/bench_batting.py [--episodes 200] [--repeats 3]
 

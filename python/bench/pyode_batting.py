@@ -1,6 +1,6 @@
 """The canonical batting scene of docs/batting-scene.md §3.1, written directly on pyode (Debian's
 ``python3-pyode``, on the same libode as the Rust crate), for the benchmark only
-(``bench_batting.py``, docs/python.md §6).
+(``bench_batting.py``, docs/python.md §7.6).
 
 It follows the construction table and order of §3.1 call for call, simulates every sub-step with
 ball and pin in the dynamics (no pre-hit track, no detachment) and draws the torque noise from

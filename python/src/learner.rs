@@ -1,4 +1,4 @@
-//! Active policy iteration on a Gymnasium environment written in Python (docs/python.md §5): the
+//! Active policy iteration on a Gymnasium environment written in Python (docs/python.md §7.5): the
 //! library's learner (`run_trial`, docs/method.md §1.7) drives a Python object one step at a time
 //! through the [`Environment`] trait. With `library.rs`, this is the only file that calls the
 //! activepi library.

@@ -137,7 +137,7 @@ fn fig23(py: Python<'_>, config: Option<String>, keys_json: String, threads: Opt
     py.detach(|| library::fig23(config.as_deref(), &keys_json, threads)).map(files).map_err(value_error)
 }
 
-/// Active policy iteration on a Python environment adapter (docs/python.md §5); returns a dict of
+/// Active policy iteration on a Python environment adapter (docs/python.md §7.5); returns a dict of
 /// numpy arrays indexed [strategy, trial, iteration].
 #[pyfunction]
 #[pyo3(signature = (adapter, *, num_actions, centres, widths, candidates, strategies, trials, seed, iterations, episodes, steps, criterion_repeats, gamma, test_episodes, j_mode))]

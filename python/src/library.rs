@@ -1,5 +1,5 @@
 //! Every call this crate makes into the activepi library for the two environments and the
-//! paper's experiments (docs/python.md §2, §4), in one file: a change of the library's API is
+//! paper's experiments (docs/python.md §7.2, §7.4), in one file: a change of the library's API is
 //! adapted here (and in `learner.rs`, the learner on a Python environment) and nowhere else.
 //! Nothing here knows Python; errors are the library's messages, which the pyo3 layer raises as
 //! `ValueError`.
@@ -58,7 +58,7 @@ pub struct Picture {
     pub pin: [f64; 5],
 }
 
-/// One batting episode at a time, driven a decision step at a time (docs/python.md §2).
+/// One batting episode at a time, driven a decision step at a time (docs/python.md §7.2).
 pub struct BattingEpisode {
     env: Batting,
     zero_noise: bool,
@@ -73,7 +73,7 @@ impl BattingEpisode {
 
     /// The environment on `config` with ball and pin in the dynamics at every sub-step (no pre-hit
     /// track, no detachment; bit-identical results, more physics): the plain simulation the
-    /// benchmark compares with a pyode implementation (docs/python.md §6).
+    /// benchmark compares with a pyode implementation (docs/python.md §7.6).
     pub fn full_simulation(config: SceneConfig, zero_noise: bool) -> Result<Self, String> {
         let env = Batting::with_paths(config, PreHit::Simulated, PostHit::Attached).map_err(|e| e.to_string())?;
         Ok(Self { env, zero_noise })
@@ -121,7 +121,7 @@ impl BattingEpisode {
     }
 }
 
-/// The benchmark's Rust loop (docs/python.md §6): episode `e` is reset with seed `e` and plays
+/// The benchmark's Rust loop (docs/python.md §7.6): episode `e` is reset with seed `e` and plays
 /// `actions[e]`, flight included; returns the wall time of all episodes.
 pub fn rust_loop(actions: &[Vec<usize>], full_simulation: bool) -> Result<std::time::Duration, String> {
     let config = SceneConfig::default();

@@ -1,5 +1,5 @@
 """Bad constructor arguments raise ValueError naming the parameter and its allowed range, by the
-same rules as the CLI (docs/python.md §2)."""
+same rules as the CLI (docs/python.md §7.2)."""
 
 import gymnasium
 import pytest

@@ -1,5 +1,5 @@
 """An episode driven from Python equals `activepi batting simulate --noise SEED` bit for bit
-(docs/python.md §3): reset(seed=S) runs the episode stream S."""
+(docs/python.md §7.3): reset(seed=S) runs the episode stream S."""
 
 import gymnasium
 import pytest

@@ -1,4 +1,4 @@
-"""compare: the Rust learner on a Gymnasium environment written in Python (docs/python.md §5)."""
+"""compare: the Rust learner on a Gymnasium environment written in Python (docs/python.md §7.5)."""
 
 import gymnasium
 import numpy as np

@@ -1,4 +1,4 @@
-"""Determinism (docs/python.md §3): the same seed gives the same episode, different seeds differ,
+"""Determinism (docs/python.md §7.3): the same seed gives the same episode, different seeds differ,
 and a reset without a seed continues with the next episode stream."""
 
 import gymnasium

@@ -1,4 +1,4 @@
-"""The two Gymnasium environments follow Gymnasium's Env API exactly (docs/python.md §2)."""
+"""The two Gymnasium environments follow Gymnasium's Env API exactly (docs/python.md §7.2)."""
 
 import warnings
 

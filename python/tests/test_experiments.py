@@ -1,5 +1,5 @@
 """fig6, fig4 and fig23 from Python equal the CLI's result files for the same configuration
-(docs/python.md §4)."""
+(docs/python.md §7.4)."""
 
 import numpy as np
 import pytest
