@@ -99,8 +99,10 @@ impl PythonEnv {
             let out = self.adapter.bind(py).call_method1("step", (action,))?;
             let (obs, reward, terminated, truncated): (Bound<'_, PyAny>, f64, bool, bool) = out.extract()?;
             self.step_in_episode += 1;
-            let call =
-                format!("env.step({action}) at step {} of the episode reset with seed {}", self.step_in_episode, self.seed);
+            let call = format!(
+                "env.step({action}) at step {} of the episode reset with seed {}",
+                self.step_in_episode, self.seed
+            );
             let state = self.observation(&obs, &call)?;
             if !reward.is_finite() {
                 return Err(PyValueError::new_err(format!("compare: {call} returned a non-finite reward {reward}")));
@@ -133,7 +135,8 @@ impl Environment for PythonEnv {
     }
 
     fn step(&mut self, action: usize) -> Step<Observation> {
-        let result = if self.error.is_some() { Err(PyValueError::new_err("unreachable")) } else { self.try_step(action) };
+        let result =
+            if self.error.is_some() { Err(PyValueError::new_err("unreachable")) } else { self.try_step(action) };
         result.unwrap_or_else(|e| Step { state: self.failed(e), reward: 0.0, terminated: true })
     }
 }
@@ -207,7 +210,8 @@ pub fn compare(adapter: Py<PyAny>, spec: &CompareSpec) -> PyResult<CompareResult
     }
     let basis: Arc<dyn Basis<Observation>> =
         Arc::new(GaussianBasis::new(scaled, 1.0, spec.num_actions).map_err(|e| invalid(format!("basis: {e}")))?);
-    let strategies: Vec<Strategy> = spec.strategies.iter().map(|s| s.parse().map_err(invalid)).collect::<Result<_, _>>()?;
+    let strategies: Vec<Strategy> =
+        spec.strategies.iter().map(|s| s.parse().map_err(invalid)).collect::<Result<_, _>>()?;
     let j_mode: JMode = spec.j_mode.parse().map_err(|e| invalid(format!("j_mode: {e}")))?;
     let candidates = spec.candidates.iter().map(|&(epsilon, alpha, mu)| CandidateSpec { epsilon, alpha, mu }).collect();
     let params = ApiParams {

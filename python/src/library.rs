@@ -151,8 +151,9 @@ impl ChainEpisode {
     /// moves go as `failed_move` says (`"opposite"` or `"stay"`), checked as `chain fig4` checks them.
     pub fn new(success: f64, failed_move: &str) -> Result<Self, String> {
         validate::in_range("success", success, 0.0, 1.0).map_err(|e| e.to_string())?;
-        let failed: FailedMove = validate::parse_variant(failed_move)
-            .map_err(|_| format!("invalid value for `failed_move`: {failed_move:?} (allowed: \"opposite\", \"stay\")"))?;
+        let failed: FailedMove = validate::parse_variant(failed_move).map_err(|_| {
+            format!("invalid value for `failed_move`: {failed_move:?} (allowed: \"opposite\", \"stay\")")
+        })?;
         Ok(Self { env: ChainWalk::new(Arc::new(ChainModel::new(success, failed))) })
     }
 
