@@ -151,6 +151,8 @@ def compare(
             epsilon, alpha, mu = c
         except (TypeError, ValueError):
             raise ValueError(f"invalid value for `candidates[{i}]`: {c!r} (allowed: (epsilon, alpha or None, mu))") from None
+        if alpha is not None and (isinstance(alpha, bool) or not isinstance(alpha, (int, np.integer)) or alpha < 0):
+            raise ValueError(f"invalid value for `candidates[{i}]` alpha: {alpha!r} (allowed: None or an action index >= 0)")
         specs.append((float(epsilon), None if alpha is None else int(alpha), float(mu)))
     if strategies is None:
         strategies = [f"k={k + 1}" for k in range(len(specs))] + ["AL", "on-policy", "random"]

@@ -81,9 +81,9 @@ impl PythonEnv {
         Ok(Observation { scaled: values.iter().zip(&self.widths).map(|(x, w)| x / w).collect(), key })
     }
 
-    /// The state a failed call returns: terminal, never looked at (the run is discarded).
-    fn failed(&mut self, e: PyErr) -> Observation {
-        self.error.get_or_insert(e);
+    /// The state every call returns once one has failed: terminal, never looked at (the run is
+    /// discarded and the kept error raised).
+    fn placeholder(&self) -> Observation {
         Observation { scaled: vec![0.0; self.widths.len()], key: u64::MAX }
     }
 
@@ -128,16 +128,23 @@ impl Environment for PythonEnv {
     fn reset(&mut self, seed: u64, _observe_rewards: bool) -> Observation {
         self.step_in_episode = 0;
         self.seed = seed;
-        if self.error.is_some() {
-            return self.failed(PyValueError::new_err("unreachable"));
+        if self.error.is_none() {
+            match self.try_reset(seed) {
+                Ok(obs) => return obs,
+                Err(e) => self.error = Some(e),
+            }
         }
-        self.try_reset(seed).unwrap_or_else(|e| self.failed(e))
+        self.placeholder()
     }
 
     fn step(&mut self, action: usize) -> Step<Observation> {
-        let result =
-            if self.error.is_some() { Err(PyValueError::new_err("unreachable")) } else { self.try_step(action) };
-        result.unwrap_or_else(|e| Step { state: self.failed(e), reward: 0.0, terminated: true })
+        if self.error.is_none() {
+            match self.try_step(action) {
+                Ok(step) => return step,
+                Err(e) => self.error = Some(e),
+            }
+        }
+        Step { state: self.placeholder(), reward: 0.0, terminated: true }
     }
 }
 
@@ -250,6 +257,8 @@ pub fn compare(adapter: Py<PyAny>, spec: &CompareSpec) -> PyResult<CompareResult
     for &strategy in &strategies {
         let (mut returns, mut discounted, mut chosen) = (Vec::new(), Vec::new(), Vec::new());
         for trial in 0..spec.trials as u64 {
+            // Keys need only be consistent within a trial: forget the last trial's observations.
+            env.keys.clear();
             let (mut r, mut d, mut c) = (Vec::new(), Vec::new(), Vec::new());
             let initial = Policy::Uniform { num_actions: spec.num_actions };
             run_trial(&mut env, basis.clone(), initial, &params, strategy, spec.seed, trial, |rec, env| {
