@@ -30,16 +30,16 @@ PathLike = Union[str, "os.PathLike[str]"]
 _TEXT_COLUMNS = {"greedy_actions"}
 
 
-def table(text: str) -> np.recarray:
-    """A CSV file of a run as a numpy record array: one field per column, named by the header;
-    integers as int64, other numbers as float64 (an empty cell is NaN), text as str."""
+def table(text: str) -> np.ndarray:
+    """A CSV file of a run as a numpy structured array: one field per column, named by the header
+    (``t["mean"]``); integers as int64, other numbers as float64 (an empty cell is NaN), text as str."""
     rows = list(csv.reader(io.StringIO(text)))
     header, body = rows[0], rows[1:]
     columns = list(zip(*body)) if body else [() for _ in header]
     arrays = []
     for name, column in zip(header, columns):
         arrays.append(_column(name, column))
-    return np.rec.fromarrays(arrays, names=header)
+    return np.rec.fromarrays(arrays, names=header).view(np.ndarray)
 
 
 def _column(name: str, values) -> np.ndarray:
@@ -60,14 +60,15 @@ class Run:
     """A run's results, as the CLI writes them to its output directory (docs/choices.md §4).
 
     ``curves``: one record per series × x × metric with ``mean, median, std, se, n`` (curves.csv);
-    ``trials``: one record per trial, strategy and iteration (trials.csv); ``files``: every CSV
-    file as a record array, by name (``policies.csv`` and ``claims.csv`` where written);
+    ``trials``: one record per trial, strategy and iteration (trials.csv), both structured arrays
+    indexed by column name (``run.trials["performance"]``); ``files``: every CSV file as such an
+    array, by name (``policies.csv`` and ``claims.csv`` where written);
     ``config``: the resolved ``config.toml`` text (a valid ``config=`` file for the same run);
     ``summary``: the experiment's part of ``summary.json``; ``text``: the CSV files' exact text.
     """
 
-    curves: np.recarray
-    trials: np.recarray
+    curves: np.ndarray
+    trials: np.ndarray
     files: dict
     config: str
     summary: dict
@@ -76,14 +77,14 @@ class Run:
     def curve(self, series: str, metric: Optional[str] = None):
         """(x, mean, se) of one series; ``metric`` defaults to the first metric of the file."""
         c = self.curves
-        metric = metric if metric is not None else str(c.metric[0])
-        rows = (c.series == series) & (c.metric == metric)
+        metric = metric if metric is not None else str(c["metric"][0])
+        rows = (c["series"] == series) & (c["metric"] == metric)
         if not rows.any():
             raise ValueError(
-                f"invalid value for `series`/`metric`: {series!r}/{metric!r} "
-                f"(allowed: series {sorted(set(c.series.tolist()))}, metrics {sorted(set(c.metric.tolist()))})"
+                f"invalid value for `series`/`metric`: {series!r}/{metric!r} (allowed: series "
+                f"{sorted(set(c['series'].tolist()))}, metrics {sorted(set(c['metric'].tolist()))})"
             )
-        return c.x[rows], c.mean[rows], c.se[rows]
+        return c["x"][rows], c["mean"][rows], c["se"][rows]
 
 
 def _plain(value: Any, where: str) -> Any:

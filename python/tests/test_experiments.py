@@ -24,12 +24,14 @@ def test_fig6_at_small_scale_equals_the_cli_curves_and_trials(cli, tmp_path):
         assert run.text[name] == (out / name).read_text(), name
     assert run.config == (out / "config.toml").read_text()
     expected = activepi.table((out / "curves.csv").read_text())
-    assert np.array_equal(run.curves.mean, expected.mean) and run.curves.mean.dtype == np.float64
+    assert np.array_equal(run.curves["mean"], expected["mean"]) and run.curves["mean"].dtype == np.float64
+    assert run.curves["n"].tolist() == [2] * len(run.curves)  # two trials behind every point
     x, mean, se = run.curve("AL")
     assert x.tolist() == [0, 1, 2] and mean.shape == se.shape == (3,)
     # 2 trials × 2 strategies × iterations 0..2
-    assert len(run.trials) == 12 and set(run.trials.strategy.tolist()) == {"k=1", "AL"}
-    assert run.trials.greedy_actions.dtype.kind == "U" and len(run.trials.greedy_actions[0]) == 12
+    assert len(run.trials) == 12 and set(run.trials["strategy"].tolist()) == {"k=1", "AL"}
+    assert run.trials["greedy_actions"].dtype.kind == "U" and len(run.trials["greedy_actions"][0]) == 12
+    assert np.isnan(run.trials["chosen_k"][run.trials["iteration"] == 0]).all()
 
 
 def test_a_preset_and_a_config_file_layer_as_on_the_cli(cli, tmp_path):
