@@ -27,7 +27,10 @@ BALL_R, BALL_M = 0.1, 0.1
 DISTANCE, ANGLE = 0.95, 0.05
 ACTIONS = ((50.0, -35.0), (-50.0, 10.0))
 NOISE_STD = 1.0
-MODE = ode.ContactBounce | ode.ContactSoftCFM | ode.ContactApprox1
+# ODE 0.16's dContactApprox1 is 0x7000 (it includes dContactApprox1_N); pyode's ContactApprox1
+# constant predates that and is 0x3000, so the mode of docs/batting-scene.md §3.1 is spelt out.
+APPROX1 = 0x7000
+MODE = ode.ContactBounce | ode.ContactSoftCFM | APPROX1
 SOFT_CFM, BOUNCE_VEL, MAX_POINTS = 1e-5, 0.01, 8
 SURFACES = {"arm_ball": (0.3, 0.8), "ball_pin": (0.5, 0.0), "ground": (1.0, 0.1), "arm_pin": (0.5, 0.0)}
 
