@@ -51,7 +51,7 @@ test: deps lint core
 python: python-deps
 	[ -x $(VENV)/bin/python ] || /usr/bin/python3 -m venv $(VENV)
 	$(VENV)/bin/python -m pip install -q $(PYTHON_PACKAGES)
-	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(PYO3) $(VENV)/bin/maturin develop --locked -m python/Cargo.toml
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH VIRTUAL_ENV=$(CURDIR)/$(VENV) $(PYO3) maturin develop --locked -m python/Cargo.toml
 
 ## python-test: the Python crate linted and unit-tested, then the Python tests (pytest), which
 ## compare with the CLI that `cargo test` builds (target/debug/activepi)
