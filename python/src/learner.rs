@@ -161,7 +161,7 @@ pub struct CompareSpec {
     pub candidates: Vec<(f64, Option<usize>, f64)>,
     /// Strategy labels: `AL`, `k=1`, …, `on-policy`, `random`.
     pub strategies: Vec<String>,
-    /// Trials, master seed, L, M, N, R_J, γ, test episodes (of N steps each) and the J-mode.
+    /// Trials per strategy.
     pub trials: usize,
     /// The master seed of every random stream (docs/choices.md §4 "Determinism").
     pub seed: u64,
@@ -175,7 +175,7 @@ pub struct CompareSpec {
     pub criterion_repeats: usize,
     /// γ.
     pub gamma: f64,
-    /// Test episodes per measurement.
+    /// Test episodes (of N steps each) per measurement.
     pub test_episodes: usize,
     /// `candidate` or `cumulative`.
     pub j_mode: String,
