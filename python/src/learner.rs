@@ -15,9 +15,10 @@ use std::sync::Arc;
 use activepi::learning::basis::{Basis, GaussianBasis};
 use activepi::learning::environment::{Environment, State, Step};
 use activepi::learning::evaluation::FitParams;
-use activepi::learning::iteration::{run_trial, ApiParams, Improvement, JMode, Strategy};
+use activepi::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
 use activepi::learning::performance::TestEpisodes;
 use activepi::learning::policy::{CandidateSpec, Policy};
+use activepi::learning::rng::TrialSeed;
 use numpy::PyReadonlyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -238,6 +239,7 @@ pub fn compare(adapter: Py<PyAny>, spec: &CompareSpec) -> PyResult<CompareResult
         )));
     }
     let test = TestEpisodes { episodes: spec.test_episodes, steps: spec.steps, gamma: spec.gamma };
+    let learner = Learner::new(basis, Policy::Uniform { num_actions: spec.num_actions }, params).map_err(invalid)?;
     let mut env = PythonEnv {
         adapter,
         num_actions: spec.num_actions,
@@ -260,17 +262,20 @@ pub fn compare(adapter: Py<PyAny>, spec: &CompareSpec) -> PyResult<CompareResult
             // Keys need only be consistent within a trial: forget the last trial's observations.
             env.keys.clear();
             let (mut r, mut d, mut c) = (Vec::new(), Vec::new(), Vec::new());
-            let initial = Policy::Uniform { num_actions: spec.num_actions };
-            run_trial(&mut env, basis.clone(), initial, &params, strategy, spec.seed, trial, |rec, env| {
-                let perf = test.measure(env, &rec.policy, spec.seed, trial, rec.iteration);
+            let seed = TrialSeed { master: spec.seed, trial };
+            let ran = learner.run_trial(&mut env, strategy, seed, |rec, env| {
+                let perf = test.measure(env, &rec.policy, seed, rec.iteration)?;
                 r.push(perf.total / spec.test_episodes as f64);
                 d.push(perf.mean_discounted);
                 c.push(rec.chosen.map_or(0, |k| k + 1));
-            })
-            .map_err(invalid)?;
+                Ok(())
+            });
+            // A Python exception inside the environment comes first: the learning core only saw
+            // the placeholder it left behind.
             if let Some(e) = env.error.take() {
                 return Err(e);
             }
+            ran.map_err(invalid)?;
             returns.push(r);
             discounted.push(d);
             chosen.push(c);

@@ -49,7 +49,8 @@ impl BattingCore {
         if action > 1 {
             return Err(value_error(format!("invalid action {action} (allowed: 0 = a1 or 1 = a2)")));
         }
-        Ok(PyArray1::from_slice(py, &locked(&self.episode).step(action)))
+        let state = locked(&self.episode).step(action).map_err(PyValueError::new_err)?;
+        Ok(PyArray1::from_slice(py, &state))
     }
 
     /// The 0-based decision step of the first hit so far, or None.

@@ -14,7 +14,7 @@ use activepi::experiments::chain_fig23::{self, Fig23Config};
 use activepi::experiments::chain_fig4::{self, Fig4Config};
 use activepi::experiments::config_file::Layered;
 use activepi::experiments::presets::Preset;
-use activepi::experiments::validate;
+use activepi::experiments::validate::{self, Checked};
 use activepi::experiments::{api_runner, RunOutput};
 use activepi::keys;
 use activepi::learning::environment::Environment;
@@ -85,12 +85,15 @@ impl BattingEpisode {
         self.env.reset(seed, true).0
     }
 
-    /// One decision step of `action` (0 = a1, 1 = a2); returns s'.
-    pub fn step(&mut self, action: usize) -> [f64; 4] {
+    /// One decision step of `action` (0 = a1, 1 = a2); returns s'. An action other than 0 or 1
+    /// is refused before it reaches the physics.
+    pub fn step(&mut self, action: usize) -> Result<[f64; 4], String> {
         if self.zero_noise {
-            self.env.step_with_noise(action, [0.0, 0.0]).1 .0
+            self.env.step_with_noise(action, [0.0, 0.0]).map(|(_, s)| s.0).map_err(|e| e.to_string())
+        } else if action > 1 {
+            Err(format!("invalid value for `action`: {action} (allowed: 0 (a1) or 1 (a2))"))
         } else {
-            self.env.step(action).state.0
+            Ok(self.env.step(action).state.0)
         }
     }
 
@@ -134,7 +137,7 @@ pub fn rust_loop(actions: &[Vec<usize>], full_simulation: bool) -> Result<std::t
     for (seed, actions) in actions.iter().enumerate() {
         episode.reset(seed as u64);
         for &a in actions {
-            std::hint::black_box(episode.step(a));
+            std::hint::black_box(episode.step(a)?);
         }
         std::hint::black_box(episode.finish());
     }
@@ -151,7 +154,7 @@ impl ChainEpisode {
     /// moves go as `failed_move` says (`"opposite"` or `"stay"`), checked as `chain fig4` checks them.
     pub fn new(success: f64, failed_move: &str) -> Result<Self, String> {
         validate::in_range("success", success, 0.0, 1.0).map_err(|e| e.to_string())?;
-        let failed: FailedMove = validate::parse_variant(failed_move).map_err(|_| {
+        let failed: FailedMove = validate::parse_variant("failed_move", failed_move).map_err(|_| {
             format!("invalid value for `failed_move`: {failed_move:?} (allowed: \"opposite\", \"stay\")")
         })?;
         Ok(Self { env: ChainWalk::new(Arc::new(ChainModel::new(success, failed))) })
@@ -194,7 +197,7 @@ fn layered<T: Layered>(base: T, file: Option<&str>, keys_json: &str) -> Result<T
         None => base,
     };
     let table: toml::Table = serde_json::from_str(keys_json).map_err(|e| format!("config keys: {e}"))?;
-    T::from_table_over(table, cfg)
+    T::from_table_over(table, cfg).map_err(|e| e.to_string())
 }
 
 fn in_pool<T: Send>(threads: Option<usize>, job: impl FnOnce() -> T + Send) -> Result<T, String> {
@@ -227,34 +230,40 @@ pub fn fig6(
     sets: &[(String, String)],
     threads: Option<usize>,
 ) -> Result<RunFiles, String> {
-    let preset: Preset = preset.unwrap_or("paper").parse()?;
+    let preset: Preset = preset.unwrap_or("paper").parse().map_err(|e: validate::InvalidParameter| e.to_string())?;
     let mut cfg = layered(preset.fig6(), file, keys_json)?;
     for (key, value) in sets {
         let invalid = |e: String| format!("set {key}={value}: {e}");
         let key = keys::resolve(&cfg, key, &SHORT_FORMS).map_err(|e| invalid(e.to_string()))?;
         cfg = keys::set(&cfg, &key, value).map_err(|e| invalid(e.to_string()))?;
     }
-    cfg.validate().map_err(|e| e.to_string())?;
-    let cfg: Fig6Config = cfg;
+    let cfg: Checked<Fig6Config> = Checked::new(cfg).map_err(|e| e.to_string())?;
     in_pool(threads, || {
         let progress = Progress::new("batting-fig6", 0, true);
-        let rows = batting_fig6::run_rows(&cfg, api_runner::Shard::ALL, &api_runner::NoStore, &progress)?;
-        Ok(run_files(&cfg, batting_fig6::output(&cfg, &rows)))
+        let rows = batting_fig6::run_rows(&cfg, api_runner::Shard::ALL, &api_runner::NoStore, &progress)
+            .map_err(|e| e.to_string())?;
+        Ok(run_files(&*cfg, batting_fig6::output(&cfg, &rows).map_err(|e| e.to_string())?))
     })?
 }
 
 /// `activepi chain fig4` (docs/chain-walk.md §2.2): the `--config` text, then top-level keys.
 pub fn fig4(file: Option<&str>, keys_json: &str, threads: Option<usize>) -> Result<RunFiles, String> {
     let cfg: Fig4Config = layered(Fig4Config::default(), file, keys_json)?;
-    cfg.validate().map_err(|e| e.to_string())?;
-    in_pool(threads, || run_files(&cfg, chain_fig4::run(&cfg, &Progress::new("chain-fig4", 0, true))))
+    let cfg = Checked::new(cfg).map_err(|e| e.to_string())?;
+    in_pool(threads, || {
+        let out = chain_fig4::run(&cfg, &Progress::new("chain-fig4", 0, true)).map_err(|e| e.to_string())?;
+        Ok(run_files(&*cfg, out))
+    })?
 }
 
 /// `activepi chain fig23` (docs/chain-walk.md §2.1): the `--config` text, then top-level keys.
 pub fn fig23(file: Option<&str>, keys_json: &str, threads: Option<usize>) -> Result<RunFiles, String> {
     let cfg: Fig23Config = layered(Fig23Config::default(), file, keys_json)?;
-    cfg.validate().map_err(|e| e.to_string())?;
-    in_pool(threads, || run_files(&cfg, chain_fig23::run(&cfg, &Progress::new("chain-fig23", 0, true))))
+    let cfg = Checked::new(cfg).map_err(|e| e.to_string())?;
+    in_pool(threads, || {
+        let out = chain_fig23::run(&cfg, &Progress::new("chain-fig23", 0, true)).map_err(|e| e.to_string())?;
+        Ok(run_files(&*cfg, out))
+    })?
 }
 
 #[cfg(test)]
