@@ -94,7 +94,7 @@ fn main() -> Result<(), ExperimentError> {
                 format!("   AL − {other} = {:+.3} ± {:.3}", d.mean, d.se)
             }
         };
-        println!("{s:>9}: {:.3} ± {:.3}{versus}", stats.mean, stats.se);
+        println!("{:>9}: {:.3} ± {:.3}{versus}", s.to_string(), stats.mean, stats.se);
     }
     Ok(())
 }
