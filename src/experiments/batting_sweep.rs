@@ -371,7 +371,7 @@ pub fn output(
         all_finals.push(finals);
     }
 
-    let mut summary = totals(rows);
+    let mut summary = totals(rows).json();
     summary["grid_points"] = serde_json::json!(grid.len());
     let rollouts = rows.iter().any(|r| r.rollout.is_some());
     let mut files = vec![

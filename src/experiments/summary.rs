@@ -2,15 +2,65 @@
 //! single-point experiment: totals, final means, paired differences, the greedy rollouts and the
 //! figure.
 
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
 use super::curves::Band;
 use super::rows::{paired, per_trial, point_curves, TrialRow};
 use super::trial_files::TrialColumns;
 use crate::learning::iteration::Strategy;
 use crate::learning::performance::Rollout;
+use crate::report::stats::Stats;
+
+/// The typed part of every policy-iteration run's `summary.json`: what the run cost, and the
+/// final means and paired differences of a single-point run. An experiment adds its own fields
+/// (claims, reference levels, rollouts, the sweep's grid) to the JSON it becomes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Summary {
+    /// Reward samples used, summed over the jobs' last iterations.
+    pub reward_samples: usize,
+    /// Transitions simulated (rewarded and reward-free), summed likewise.
+    pub transitions: usize,
+    /// Physics steps (training and test environments), summed likewise.
+    pub physics_steps: u64,
+    /// Test episodes with a non-zero reward, per strategy label, over every measurement.
+    pub scoring_test_episodes: BTreeMap<String, u64>,
+    /// The final mean of the figure's metric per strategy (single-point runs).
+    #[serde(rename = "final", skip_serializing_if = "Option::is_none")]
+    pub final_means: Option<BTreeMap<String, MeanSe>>,
+    /// AL − strategy at the last iteration, paired over trials (single-point runs).
+    #[serde(rename = "paired_final_AL_minus_fixed", skip_serializing_if = "Option::is_none")]
+    pub paired_final: Option<BTreeMap<String, MeanSe>>,
+}
+
+/// A mean with its standard error and n.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MeanSe {
+    /// The mean.
+    pub mean: f64,
+    /// Its standard error.
+    pub se: f64,
+    /// The number of values.
+    pub n: usize,
+}
+
+impl From<Stats> for MeanSe {
+    fn from(s: Stats) -> Self {
+        MeanSe { mean: s.mean, se: s.se, n: s.n }
+    }
+}
+
+impl Summary {
+    /// The summary as the JSON object an experiment extends.
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::to_value(self).unwrap_or_default()
+    }
+}
 
 /// Totals over the last iteration of every job: reward samples, transitions, physics steps, and
 /// scoring test episodes per strategy.
-pub fn totals(rows: &[TrialRow]) -> serde_json::Value {
+pub fn totals(rows: &[TrialRow]) -> Summary {
     // Each job's totals are those of its own last iteration: grid points may differ in L.
     let mut last: std::collections::BTreeMap<(usize, usize, Strategy), &TrialRow> = std::collections::BTreeMap::new();
     for r in rows {
@@ -20,17 +70,18 @@ pub fn totals(rows: &[TrialRow]) -> serde_json::Value {
         }
     }
     let finals: Vec<&TrialRow> = last.into_values().collect();
-    let mut scoring = serde_json::Map::new();
+    let mut scoring_test_episodes = BTreeMap::new();
     for r in rows {
-        let entry = scoring.entry(r.strategy.label()).or_insert(serde_json::json!(0));
-        *entry = serde_json::json!(entry.as_u64().unwrap_or(0) + r.scoring_episodes as u64);
+        *scoring_test_episodes.entry(r.strategy.label()).or_insert(0) += r.scoring_episodes as u64;
     }
-    serde_json::json!({
-        "reward_samples": finals.iter().map(|r| r.reward_samples).sum::<usize>(),
-        "transitions": finals.iter().map(|r| r.transitions).sum::<usize>(),
-        "physics_steps": finals.iter().map(|r| r.physics_steps).sum::<u64>(),
-        "scoring_test_episodes": scoring,
-    })
+    Summary {
+        reward_samples: finals.iter().map(|r| r.reward_samples).sum(),
+        transitions: finals.iter().map(|r| r.transitions).sum(),
+        physics_steps: finals.iter().map(|r| r.physics_steps).sum(),
+        scoring_test_episodes,
+        final_means: None,
+        paired_final: None,
+    }
 }
 
 /// How a single-point experiment draws its figure: file name, title, one panel per
@@ -103,7 +154,7 @@ pub fn rollout_summary(rows: &[TrialRow], point: usize) -> serde_json::Value {
 /// Paired comparison at the last iteration: for every other strategy, the mean and standard
 /// error of the per-trial difference AL − strategy in `metric` (common random numbers make it
 /// paired).
-pub fn paired_final(rows: &[TrialRow], metric: usize, point: usize) -> serde_json::Value {
+pub fn paired_final(rows: &[TrialRow], metric: usize, point: usize) -> BTreeMap<String, MeanSe> {
     let last = rows.iter().filter(|r| r.point == point).map(|r| r.iteration).max().unwrap_or(0);
     let mut others: Vec<Strategy> = Vec::new();
     for r in rows.iter().filter(|r| r.point == point && r.iteration == last && r.strategy != Strategy::Active) {
@@ -112,13 +163,13 @@ pub fn paired_final(rows: &[TrialRow], metric: usize, point: usize) -> serde_jso
         }
     }
     let active = per_trial(rows, point, Strategy::Active, last, metric);
-    let mut out = serde_json::Map::new();
-    for other in others {
-        if let Some(s) = paired(&active, &per_trial(rows, point, other, last, metric)) {
-            out.insert(format!("AL-{other}"), serde_json::json!({"mean": s.mean, "se": s.se, "n": s.n}));
-        }
-    }
-    serde_json::Value::Object(out)
+    others
+        .into_iter()
+        .filter_map(|other| {
+            let s = paired(&active, &per_trial(rows, point, other, last, metric))?;
+            Some((format!("AL-{other}"), s.into()))
+        })
+        .collect()
 }
 
 /// The output files of a single-point experiment from its rows: curves, trials, figure and the
@@ -134,13 +185,8 @@ pub fn single_point_output(
     let labels: Vec<String> = strategies.iter().map(Strategy::label).collect();
     let series: Vec<(String, bool)> = strategies.iter().map(|s| (s.label(), s.is_fixed())).collect();
     let last = rows.iter().map(|r| r.iteration).max().unwrap_or(0);
-    let final_means: serde_json::Map<String, serde_json::Value> = labels
-        .iter()
-        .filter_map(|l| {
-            let s = curves.stats(l, last, names[0])?;
-            Some((l.clone(), serde_json::json!({"mean": s.mean, "se": s.se, "n": s.n})))
-        })
-        .collect();
+    let final_means: BTreeMap<String, MeanSe> =
+        labels.iter().filter_map(|l| Some((l.clone(), curves.stats(l, last, names[0])?.into()))).collect();
     let mut panels: Vec<_> = figure
         .panels
         .iter()
@@ -150,9 +196,8 @@ pub fn single_point_output(
         first.references = figure.references.clone();
     }
 
-    let mut summary = totals(rows);
-    summary["final"] = serde_json::Value::Object(final_means);
-    summary["paired_final_AL_minus_fixed"] = paired_final(rows, 0, 0);
+    let summary =
+        Summary { final_means: Some(final_means), paired_final: Some(paired_final(rows, 0, 0)), ..totals(rows) }.json();
     let rollouts = rows.iter().any(|r| r.rollout.is_some());
     let mut files = vec![
         ("curves.csv".to_string(), curves.table().to_csv().into_bytes()),
