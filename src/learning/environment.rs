@@ -33,6 +33,47 @@ pub struct Step<S> {
 }
 
 /// An episodic MDP with a discrete action set (docs/method.md §1.1).
+///
+/// A coin that pays 1 when the action guesses it, on a one-coordinate state; episodes end at the
+/// horizon (truncation), never at a terminal state (docs/method.md §1.8):
+///
+/// ```
+/// use activepi::prelude::*;
+///
+/// #[derive(Clone, Copy, Debug, PartialEq)]
+/// struct Side([f64; 1]);
+/// impl State for Side {
+///     type Key = u64;
+///     fn key(&self) -> u64 { self.0[0].to_bits() }
+/// }
+/// impl AsRef<[f64]> for Side {
+///     fn as_ref(&self) -> &[f64] { &self.0 }
+/// }
+///
+/// struct Coin { side: usize, rng: Stream }
+/// impl Environment for Coin {
+///     type State = Side;
+///     fn num_actions(&self) -> usize { 2 }
+///     fn reset(&mut self, seed: u64, _observe_rewards: bool) -> Side {
+///         self.rng = episode_stream(seed); // the episode's own stream, from the seed it is given
+///         self.side = self.rng.random_range(0..2);
+///         Side([self.side as f64])
+///     }
+///     fn step(&mut self, action: usize) -> Step<Side> {
+///         let reward = if action == self.side { 1.0 } else { 0.0 };
+///         self.side = self.rng.random_range(0..2);
+///         Step { state: Side([self.side as f64]), reward, terminated: false }
+///     }
+/// }
+///
+/// let basis = std::sync::Arc::new(GaussianBasis::new(vec![vec![0.0], vec![1.0]], 0.5, 2).unwrap());
+/// let candidates = vec![CandidateSpec { epsilon: 0.5, alpha: None, mu: 0.0 }];
+/// let params = ApiParams { iterations: 2, ..ApiParams::paper(candidates) };
+/// let learner = Learner::new(basis, Policy::Uniform { num_actions: 2 }, params).unwrap();
+/// let mut coin = Coin { side: 0, rng: episode_stream(0) };
+/// let records = learner.run_trial(&mut coin, Strategy::Fixed(0), TrialSeed { master: 1, trial: 0 }, |_, _| Ok(()));
+/// assert_eq!(records.unwrap().len(), 3);
+/// ```
 pub trait Environment: Send {
     /// The state type s.
     type State: State;
