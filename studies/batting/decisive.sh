@@ -4,7 +4,7 @@
 # SIGKILLed midway and requeued (its --resume keeps what it finished), then `activepi merge`.
 #
 #   studies/batting/decisive.sh PRESET TRIALS [activepi flags...]
-#   studies/batting/decisive.sh paper 2000
+#   studies/batting/decisive.sh paper 2400
 #   NAME=paper-cumulative studies/batting/decisive.sh paper 500 --j-mode cumulative
 #
 # Writes results/studies/batting/decisive/${NAME:-PRESET}/ (curves, trials, summary with the

@@ -60,5 +60,5 @@ study headline-paper-basis batting fig6 "${EARLIER[@]}" --strategies k=1,k=2,k=3
 study headline-visited-basis batting fig6 "${EARLIER[@]}" --config $HERE/basis-visited-grid.toml --strategies k=1,k=2,k=3,AL,on-policy,random
 
 # The decisive runs (§5) go through Slurm: studies/batting/decisive.sh PRESET TRIALS, e.g.
-#   studies/batting/decisive.sh paper 2000
+#   studies/batting/decisive.sh paper 2400
 #   NAME=paper-cumulative studies/batting/decisive.sh paper 500 --j-mode cumulative

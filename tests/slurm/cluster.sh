@@ -82,6 +82,9 @@ SchedulerType=sched/builtin
 ReturnToService=2
 MpiDefault=none
 JobRequeue=1
+# Keep finished jobs' records for a day: a long run's scripts poll every task's state, and with
+# the default (300 s) a task that finished early would vanish before the last one ends.
+MinJobAge=86400
 AccountingStorageType=accounting_storage/none
 JobAcctGatherType=jobacct_gather/none
 NodeName=$NODE CPUs=2 State=UNKNOWN
