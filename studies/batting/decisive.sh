@@ -53,8 +53,18 @@ until [ "$(state 1)" = FAILED ]; do sleep 0.5; done
 scontrol requeue "${JOB}_1"
 scontrol update JobId="${JOB}_1" StartTime=now
 until [ "$(state 1)" != FAILED ]; do sleep 0.5; done
+REQUEUES=1
 for task in $(seq "$SHARDS"); do
     until [ "$(state "$task")" = COMPLETED ]; do
+        # A requeue issued while the killed task was still completing can be overtaken by its
+        # failure: requeue it again (a few times) rather than give up on the run.
+        if [ "$task" = 1 ] && [ "$(state 1)" = FAILED ] && [ "$REQUEUES" -lt 4 ]; then
+            REQUEUES=$((REQUEUES + 1))
+            echo "$TAG [${SECONDS} s]: shard 1 is FAILED again after its requeue; requeueing it (attempt $REQUEUES)" >&2
+            scontrol requeue "${JOB}_1" && scontrol update JobId="${JOB}_1" StartTime=now || true
+            sleep 2
+            continue
+        fi
         case $(state "$task") in FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY)
             echo "$TAG [${SECONDS} s]: shard $task ended $(state "$task")" >&2; cat slurm-*"_$task".out >&2 || true; exit 1 ;;
         esac
