@@ -3,19 +3,17 @@
 
 use clap::Args;
 
-use super::output::{report, RunOptions};
+use super::output::RunOptions;
 use super::CliError;
 use activepi::experiments::api_runner::Shard;
 use activepi::experiments::batting_fig6::{Fig6Config, TestPolicy};
 use activepi::experiments::batting_sweep::{Axis, SweepConfig, SHORT_FORMS};
 use activepi::experiments::learning_config::{IterationFlags, LearningFlags};
 use activepi::experiments::presets::Preset;
-use activepi::experiments::protocol::{self, Protocol};
-use activepi::experiments::store::Existing;
+use activepi::experiments::protocol;
 use activepi::experiments::validate::Checked;
 use activepi::keys;
 use activepi::learning::iteration::Strategy;
-use activepi::report::progress::Progress;
 
 /// `--preset`: a built-in configuration, or `list`.
 #[derive(Clone, Copy, Debug)]
@@ -154,22 +152,6 @@ fn apply_sets(mut cfg: Fig6Config, sets: &[String]) -> Result<Fig6Config, CliErr
     Ok(cfg)
 }
 
-/// Runs experiment `P` of `cfg` (or its `--shard`) into `--out` through the library's protocol,
-/// keeping each finished job so that `--resume` continues a stopped run.
-fn run_batting<P: Protocol>(common: &BattingRunFlags, cfg: &Checked<P::Config>) -> Result<(), CliError> {
-    let out = common.run.out_dir(P::EXPERIMENT);
-    let existing = Existing::from_flags(common.run.force, common.resume);
-    let quiet = common.run.quiet;
-    let threads = common.run.thread_count();
-    let outcome = common.run.in_pool(|| {
-        protocol::run::<P>(cfg, &out, common.shard, existing, threads, |jobs| {
-            Progress::new(P::EXPERIMENT.name(), jobs as u64, quiet)
-        })
-    })??;
-    report(P::EXPERIMENT, &out, &outcome, quiet);
-    Ok(())
-}
-
 /// Runs `activepi batting fig6`.
 pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     let common = &args.common;
@@ -181,7 +163,7 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
         return Ok(());
     }
     let cfg = Checked::new(apply_sets(base, &args.set)?)?;
-    run_batting::<protocol::Fig6>(common, &cfg)
+    common.run.run_protocol::<protocol::Fig6>(&cfg, common.shard, common.resume)
 }
 
 /// Runs `activepi batting sweep`.
@@ -209,5 +191,5 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
         ));
     }
     let cfg = Checked::new(SweepConfig { base, axes }).map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
-    run_batting::<protocol::Sweep>(common, &cfg)
+    common.run.run_protocol::<protocol::Sweep>(&cfg, common.shard, common.resume)
 }

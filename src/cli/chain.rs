@@ -9,7 +9,7 @@ use super::CliError;
 use activepi::experiments::chain_fig23::{self, Fig23Config};
 use activepi::experiments::learning_config::{IterationFlags, LearningFlags};
 use activepi::experiments::protocol::{self, Outcome};
-use activepi::experiments::store::{Existing, RunDir};
+use activepi::experiments::store::RunDir;
 use activepi::experiments::validate::Checked;
 use activepi::experiments::{chain_fig4, Experiment};
 use activepi::report::progress::Progress;
@@ -57,17 +57,7 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
             let mut cfg: chain_fig4::Fig4Config = args.run.load_config()?;
             args.flags.apply(&mut cfg.learning);
             args.iteration.apply(&mut cfg.iteration);
-            let cfg = Checked::new(cfg)?;
-            let out = args.run.out_dir(Experiment::ChainFig4);
-            let (quiet, threads) = (args.run.quiet, args.run.thread_count());
-            let existing = Existing::from_flags(args.run.force, false);
-            let outcome = args.run.in_pool(|| {
-                protocol::run::<protocol::Fig4>(&cfg, &out, None, existing, threads, |jobs| {
-                    Progress::new(Experiment::ChainFig4.name(), jobs as u64, quiet)
-                })
-            })??;
-            report(Experiment::ChainFig4, &out, &outcome, quiet);
-            Ok(())
+            args.run.run_protocol::<protocol::Fig4>(&Checked::new(cfg)?, None, false)
         }
     }
 }

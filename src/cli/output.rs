@@ -4,12 +4,15 @@
 
 use std::path::{Path, PathBuf};
 
+use activepi::experiments::api_runner::Shard;
 use activepi::experiments::batting_fig6::Fig6Config;
 use activepi::experiments::batting_sweep::SweepConfig;
 use activepi::experiments::config_file::Layered;
-use activepi::experiments::protocol::Outcome;
-use activepi::experiments::store::{DirKind, RunInfo};
+use activepi::experiments::protocol::{self, Outcome, Protocol};
+use activepi::experiments::store::{DirKind, Existing, RunInfo};
+use activepi::experiments::validate::Checked;
 use activepi::experiments::Experiment;
+use activepi::report::progress::Progress;
 
 use super::CliError;
 
@@ -77,6 +80,27 @@ impl RunOptions {
     /// What a run's result directory records about it.
     pub fn info(&self, experiment: Experiment, seed: u64, started: std::time::Instant) -> RunInfo {
         RunInfo { experiment, seed, threads: self.thread_count(), started }
+    }
+
+    /// Runs experiment `P` of `cfg` (or its `shard`) into `--out` through the library's protocol,
+    /// on a pool of the requested size (`resume`: keep the finished jobs of a stopped run), with
+    /// progress, and says where the files went.
+    pub fn run_protocol<P: Protocol>(
+        &self,
+        cfg: &Checked<P::Config>,
+        shard: Option<Shard>,
+        resume: bool,
+    ) -> Result<(), CliError> {
+        let out = self.out_dir(P::EXPERIMENT);
+        let existing = Existing::from_flags(self.force, resume);
+        let (quiet, threads) = (self.quiet, self.thread_count());
+        let outcome = self.in_pool(|| {
+            protocol::run::<P>(cfg, &out, shard, existing, threads, |jobs| {
+                Progress::new(P::EXPERIMENT.name(), jobs as u64, quiet)
+            })
+        })??;
+        report(P::EXPERIMENT, &out, &outcome, quiet);
+        Ok(())
     }
 
     /// Runs `job` on a rayon pool of the requested size.

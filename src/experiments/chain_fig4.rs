@@ -106,11 +106,6 @@ pub fn strategies(cfg: &Fig4Config) -> Vec<Strategy> {
     Strategy::paper(cfg.candidates.len())
 }
 
-/// The jobs of a run (trials × strategies), one progress unit each.
-pub fn jobs(cfg: &Fig4Config) -> usize {
-    cfg.learning.trials * strategies(cfg).len()
-}
-
 /// Runs the jobs of `shard` that `store` has not finished, on the current rayon pool (the result
 /// does not depend on the thread count), and returns their rows.
 pub fn run_rows(
@@ -162,6 +157,7 @@ pub fn run(cfg: &Checked<Fig4Config>, progress: &Progress) -> Result<RunOutput, 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::experiments::protocol::{Fig4, Protocol};
 
     #[test]
     fn the_progress_total_counts_every_job_the_run_ticks() {
@@ -171,7 +167,9 @@ mod tests {
         let cfg = Checked::new(cfg).unwrap();
         let progress = Progress::hidden();
         run(&cfg, &progress).unwrap();
-        assert_eq!(progress.done(), jobs(&cfg) as u64);
-        assert_eq!(jobs(&cfg), 4 * 3);
+        // The total the command line's progress is made for: the protocol's jobs of the run.
+        let jobs = Fig4::plan(&cfg).unwrap().jobs(Shard::ALL);
+        assert_eq!(progress.done(), jobs.len() as u64);
+        assert_eq!(jobs.len(), 4 * 3);
     }
 }
