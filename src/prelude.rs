@@ -17,7 +17,7 @@ pub use crate::learning::basis::{Basis, GaussianBasis, TabularBasis};
 pub use crate::learning::environment::{Environment, State, Step};
 pub use crate::learning::error::{Fault, LearningError, Phase, Place};
 pub use crate::learning::evaluation::{Estimator, FitParams, Nu};
-pub use crate::learning::iteration::{ApiParams, Improvement, IterationRecord, JMode, Learner, Strategy};
+pub use crate::learning::iteration::{ApiParams, Improvement, IterationLog, IterationRecord, JMode, Learner, Strategy};
 pub use crate::learning::performance::{measure, Performance, TestEpisodes};
 pub use crate::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
 pub use crate::learning::rng::{episode_stream, stream, Purpose, Stream, TrialSeed};

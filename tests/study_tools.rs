@@ -40,7 +40,7 @@ fn first_fit(strategy: Strategy, initial: &Policy<ChainState>) -> (Vec<f64>, Opt
     let records =
         learner.run_trial(&mut env, strategy, TrialSeed { master: 5, trial: 3 }, |_, _| Ok(())).expect("a valid trial");
     match &records[1].policy {
-        Policy::EpsilonGreedy { greedy: Greedy::Linear(q), .. } => (q.theta.clone(), records[1].chosen),
+        Policy::EpsilonGreedy { greedy: Greedy::Linear(q), .. } => (q.theta.clone(), records[1].log.chosen),
         other => panic!("iteration 1 gives an ε-greedy policy on Q̂, not {other:?}"),
     }
 }

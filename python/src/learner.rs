@@ -267,7 +267,7 @@ pub fn compare(adapter: Py<PyAny>, spec: &CompareSpec) -> PyResult<CompareResult
                 let perf = test.measure(env, &rec.policy, seed, rec.iteration)?;
                 r.push(perf.total / spec.test_episodes as f64);
                 d.push(perf.mean_discounted);
-                c.push(rec.chosen.map_or(0, |k| k + 1));
+                c.push(rec.log.chosen.map_or(0, |k| k + 1));
                 Ok(())
             });
             // A Python exception inside the environment comes first: the learning core only saw

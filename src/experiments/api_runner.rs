@@ -15,7 +15,7 @@ use super::error::ExperimentError;
 use super::rows::TrialRow;
 use super::store::StoreError;
 use crate::learning::environment::Environment;
-use crate::learning::iteration::{Learner, Strategy};
+use crate::learning::iteration::{IterationLog, Learner, Strategy};
 use crate::learning::performance::{Performance, Rollout, TestEpisodes};
 use crate::learning::policy::Policy;
 use crate::learning::rng::TrialSeed;
@@ -230,13 +230,7 @@ where
             metrics: (measurement.metrics)(&perf, pi),
             scoring_episodes: perf.scoring_episodes,
             rollout,
-            chosen: rec.chosen,
-            criterion: rec.criterion.clone(),
-            solver: rec.solver,
-            nu: rec.nu,
-            reward_samples: rec.reward_samples,
-            transitions: rec.transitions,
-            physics_steps: rec.physics_steps + test_env.physics_steps(),
+            log: IterationLog { physics_steps: rec.log.physics_steps + test_env.physics_steps(), ..rec.log.clone() },
             physics_time: std::time::Duration::ZERO,
         });
         Ok(())

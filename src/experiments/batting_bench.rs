@@ -156,8 +156,8 @@ fn run_both(cfg: &Checked<Fig6Config>, cost: &PhaseLog) -> Result<[PathRun; 2], 
 fn row_bits(rows: &[TrialRow]) -> Vec<Vec<u64>> {
     rows.iter()
         .map(|r| {
-            let mut bits = vec![r.trial as u64, r.iteration as u64, r.physics_steps, r.reward_samples as u64];
-            bits.extend(r.metrics.iter().chain(&r.criterion).map(|x| x.to_bits()));
+            let mut bits = vec![r.trial as u64, r.iteration as u64, r.log.physics_steps, r.log.reward_samples as u64];
+            bits.extend(r.metrics.iter().chain(&r.log.criterion).map(|x| x.to_bits()));
             bits
         })
         .collect()

@@ -3,8 +3,7 @@
 //! and paired differences between two strategies on common random numbers.
 
 use super::curves::Curves;
-use crate::learning::iteration::Strategy;
-use crate::learning::least_squares::Solver;
+use crate::learning::iteration::{IterationLog, Strategy};
 use crate::learning::performance::Rollout;
 use crate::report::stats::Stats;
 
@@ -25,22 +24,10 @@ pub struct TrialRow {
     pub scoring_episodes: usize,
     /// The greedy policy's zero-noise rollout, where the measurement records one.
     pub rollout: Option<Rollout>,
-    /// The candidate that collected this iteration's rewarded set (0-based, as in
-    /// [`IterationRecord::chosen`](crate::learning::iteration::IterationRecord::chosen); `trials.csv` writes it 1-based as `chosen_k`), none at
-    /// iteration 0 and for `on-policy`.
-    pub chosen: Option<usize>,
-    /// J̄ per candidate (AL only).
-    pub criterion: Vec<f64>,
-    /// The fit's solver branch.
-    pub solver: Option<Solver>,
-    /// ν of the fit.
-    pub nu: Option<f64>,
-    /// Reward samples used so far.
-    pub reward_samples: usize,
-    /// Training transitions simulated so far (rewarded and reward-free).
-    pub transitions: usize,
-    /// Physics steps simulated so far by this job (training and test environments).
-    pub physics_steps: u64,
+    /// The choice, the fit and the running cost, as the learner logged them (`chosen` 0-based;
+    /// `trials.csv` writes it 1-based as `chosen_k`), except that `physics_steps` also counts the
+    /// test environment's steps: this job's steps so far.
+    pub log: IterationLog,
     /// Wall time inside the physics step function so far, for benchmarks of environments that
     /// time it (never written: it is not deterministic).
     pub physics_time: std::time::Duration,

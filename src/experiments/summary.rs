@@ -75,9 +75,9 @@ pub fn totals(rows: &[TrialRow]) -> Summary {
         *scoring_test_episodes.entry(r.strategy.label()).or_insert(0) += r.scoring_episodes as u64;
     }
     Summary {
-        reward_samples: finals.iter().map(|r| r.reward_samples).sum(),
-        transitions: finals.iter().map(|r| r.transitions).sum(),
-        physics_steps: finals.iter().map(|r| r.physics_steps).sum(),
+        reward_samples: finals.iter().map(|r| r.log.reward_samples).sum(),
+        transitions: finals.iter().map(|r| r.log.transitions).sum(),
+        physics_steps: finals.iter().map(|r| r.log.physics_steps).sum(),
         scoring_test_episodes,
         final_means: None,
         paired_final: None,

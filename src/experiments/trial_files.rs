@@ -6,7 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::rows::TrialRow;
-use crate::learning::iteration::Strategy;
+use crate::learning::iteration::{IterationLog, Strategy};
 use crate::learning::least_squares::Solver;
 use crate::learning::performance::Rollout;
 use crate::report::error::ReportError;
@@ -108,13 +108,13 @@ impl TrialColumns<'_> {
                 iteration: r.iteration,
                 metrics: r.metrics.iter().copied().map(Num).collect(),
                 scoring_episodes: r.scoring_episodes,
-                chosen_k: r.chosen.map(|k| k + 1),
-                criterion: (0..self.candidates).map(|i| r.criterion.get(i).copied().map(Num)).collect(),
-                solver: r.solver,
-                nu: r.nu.map(Num),
-                reward_samples: r.reward_samples,
-                transitions: r.transitions,
-                physics_steps: r.physics_steps,
+                chosen_k: r.log.chosen.map(|k| k + 1),
+                criterion: (0..self.candidates).map(|i| r.log.criterion.get(i).copied().map(Num)).collect(),
+                solver: r.log.solver,
+                nu: r.log.nu.map(Num),
+                reward_samples: r.log.reward_samples,
+                transitions: r.log.transitions,
+                physics_steps: r.log.physics_steps,
                 rollout,
             })
             .expect("writing to memory");
@@ -165,20 +165,22 @@ impl TrialColumns<'_> {
                     metrics: metric_columns.iter().map(|&c| number(c)).collect::<Result<_, _>>()?,
                     scoring_episodes: fixed.scoring_episodes,
                     rollout,
-                    chosen: match fixed.chosen_k {
-                        Some(0) => return Err(bad("chosen_k 0 (candidates are numbered from 1)".into())),
-                        k => k.map(|k| k - 1),
+                    log: IterationLog {
+                        chosen: match fixed.chosen_k {
+                            Some(0) => return Err(bad("chosen_k 0 (candidates are numbered from 1)".into())),
+                            k => k.map(|k| k - 1),
+                        },
+                        criterion: j_columns
+                            .iter()
+                            .filter(|&&c| !record[c].is_empty())
+                            .map(|&c| number(c))
+                            .collect::<Result<_, _>>()?,
+                        solver: fixed.solver,
+                        nu: fixed.nu,
+                        reward_samples: fixed.reward_samples,
+                        transitions: fixed.transitions,
+                        physics_steps: fixed.physics_steps,
                     },
-                    criterion: j_columns
-                        .iter()
-                        .filter(|&&c| !record[c].is_empty())
-                        .map(|&c| number(c))
-                        .collect::<Result<_, _>>()?,
-                    solver: fixed.solver,
-                    nu: fixed.nu,
-                    reward_samples: fixed.reward_samples,
-                    transitions: fixed.transitions,
-                    physics_steps: fixed.physics_steps,
                     physics_time: std::time::Duration::ZERO,
                 })
             })
@@ -261,8 +263,8 @@ mod tests {
     fn stored_trials_and_policies_read_back_and_rewrite_byte_for_byte() {
         let text = stored("batting-sweep/trials.csv");
         let rows = TrialColumns::read(&METRICS, 3, &text).unwrap();
-        assert!(rows.iter().any(|r| r.solver == Some(Solver::Svd) && r.chosen.is_some()));
-        assert!(rows.iter().any(|r| r.strategy == Strategy::Active && r.criterion.len() == 3));
+        assert!(rows.iter().any(|r| r.log.solver == Some(Solver::Svd) && r.log.chosen.is_some()));
+        assert!(rows.iter().any(|r| r.strategy == Strategy::Active && r.log.criterion.len() == 3));
         assert_eq!(TrialColumns { names: &METRICS, candidates: 3, rollouts: true }.write(&rows), text);
         let policies = stored("batting-sweep/policies.csv");
         assert_eq!(PolicyRow::write(&PolicyRow::read(&policies).unwrap()), policies);

@@ -198,6 +198,15 @@ pub struct IterationRecord<S> {
     pub iteration: usize,
     /// π_{l+1}, the policy this iteration produced (iteration 0: the initial policy).
     pub policy: Policy<S>,
+    /// How the policy was produced and what it has cost so far.
+    pub log: IterationLog,
+}
+
+/// How an iteration's policy was produced (the sampling choice, J̄, the fit) and the running
+/// cost of the trial (reward samples, transitions, physics steps): the part of an
+/// [`IterationRecord`] that result rows keep (docs/choices.md §4).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct IterationLog {
     /// The candidate that collected this iteration's rewarded set (0-based); `None` at iteration 0
     /// and when the evaluation policy itself sampled (`on-policy`).
     pub chosen: Option<usize>,
@@ -322,8 +331,8 @@ pub fn argmin_lowest(values: &[f64]) -> usize {
 ///     })
 ///     .unwrap();
 /// assert_eq!((records.len(), returns.len()), (3, 3));
-/// assert_eq!(records[2].reward_samples, 2 * 5 * 5);
-/// assert!(records[1].chosen.is_some() && records[1].criterion.len() == 2);
+/// assert_eq!(records[2].log.reward_samples, 2 * 5 * 5);
+/// assert!(records[1].log.chosen.is_some() && records[1].log.criterion.len() == 2);
 /// // A fixed strategy must name one of the candidates: k=3 of two is refused, not a panic.
 /// let refused = learner.run_trial(&mut env, Strategy::Fixed(2), seed, |_, _| Ok(()));
 /// assert!(refused.unwrap_err().to_string().contains("`strategy`"));
@@ -418,13 +427,7 @@ impl<S: super::environment::State + 'static> Learner<S> {
         let mut record = IterationRecord {
             iteration: 0,
             policy: pi.clone(),
-            chosen: None,
-            criterion: Vec::new(),
-            solver: None,
-            nu: None,
-            reward_samples: 0,
-            transitions: 0,
-            physics_steps: env.physics_steps(),
+            log: IterationLog { physics_steps: env.physics_steps(), ..IterationLog::default() },
         };
         observe(&record, env)?;
         let mut records = vec![record.clone()];
@@ -443,7 +446,7 @@ impl<S: super::environment::State + 'static> Learner<S> {
                         mean_criterion(env, basis.as_ref(), &pi, &candidates, &refs, params, l, |r| {
                             seed.stream(Purpose::Criterion, (l * params.criterion_repeats + r) as u64)
                         })?;
-                    record.transitions += transitions;
+                    record.log.transitions += transitions;
                     (Some(argmin_lowest(&j)), j)
                 }
             };
@@ -452,17 +455,17 @@ impl<S: super::environment::State + 'static> Learner<S> {
             let data = collect(env, sampling, params.episodes, params.steps, true, &mut rng)
                 .and_then(|data| data.check(basis.as_ref()).map(|()| data))
                 .map_err(|f| f.at(Phase::Collect, l))?;
-            record.reward_samples += data.reward_samples();
-            record.transitions += data.transitions();
+            record.log.reward_samples += data.reward_samples();
+            record.log.transitions += data.transitions();
             stored.push(data);
             let refs: Vec<&Dataset<S>> = stored.iter().collect();
             let (Evaluation { fit, nu }, _) = evaluate_policy(basis.as_ref(), &pi, &refs, &params.fit);
             record.iteration = l;
-            record.chosen = chosen;
-            record.criterion = criterion;
-            record.solver = Some(fit.solver);
-            record.nu = Some(nu);
-            record.physics_steps = env.physics_steps();
+            record.log.chosen = chosen;
+            record.log.criterion = criterion;
+            record.log.solver = Some(fit.solver);
+            record.log.nu = Some(nu);
+            record.log.physics_steps = env.physics_steps();
             let q = LinearQ { theta: fit.theta, basis: Arc::clone(basis) };
             pi = params.improvement.improve(q, l, env.num_actions());
             record.policy = pi.clone();
