@@ -18,6 +18,7 @@ use crate::report::stats::Stats;
 /// The two-sided 95 % normal quantile.
 const Z95: f64 = 1.959_963_984_540_054;
 
+#[cfg(feature = "physics")]
 /// "Comparable" means AL is at most this fraction of the best fixed strategy's mean below it
 /// (a non-inferiority margin).
 pub const COMPARABLE_MARGIN: f64 = 0.05;
@@ -179,6 +180,7 @@ fn beats_each(
         .collect()
 }
 
+#[cfg(feature = "physics")]
 /// AL against the best fixed strategy, chosen by its final mean on the even trials and tested on
 /// the odd ones: comparable when AL is at most [`COMPARABLE_MARGIN`] of the best's mean below it.
 fn active_against_best_fixed(rows: &[TrialRow], metric: usize, fixed: &[Strategy], last: usize) -> Option<ClaimRow> {
@@ -207,6 +209,7 @@ fn active_against_best_fixed(rows: &[TrialRow], metric: usize, fixed: &[Strategy
     ))
 }
 
+#[cfg(feature = "physics")]
 /// The claims of Figure 6 (the paper's §5): every paper strategy's curve rises from iteration 1 to
 /// the last; AL is comparable to or better than the best fixed strategy; k = 2 is the best fixed
 /// strategy; the final levels lie in `range` (the paper's 30–90); and, not in the paper, AL

@@ -12,10 +12,10 @@ pub mod batting_fig6;
 pub mod batting_sweep;
 pub mod chain_fig23;
 pub mod chain_fig4;
-pub mod claims;
+pub(crate) mod claims;
 pub mod compare;
 pub mod config_file;
-pub mod curves;
+pub(crate) mod curves;
 pub mod error;
 pub mod learning_config;
 #[cfg(feature = "physics")]
@@ -27,8 +27,8 @@ pub mod protocol;
 pub mod regression;
 pub mod rows;
 pub mod store;
-pub mod summary;
-pub mod trial_files;
+pub(crate) mod summary;
+pub(crate) mod trial_files;
 pub mod validate;
 
 /// The experiments, as result directories and manifests name them (docs/choices.md §4).

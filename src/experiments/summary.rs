@@ -10,6 +10,7 @@ use super::curves::Band;
 use super::rows::{paired, per_trial, point_curves, TrialRow};
 use super::trial_files::TrialColumns;
 use crate::learning::iteration::Strategy;
+#[cfg(feature = "physics")]
 use crate::learning::performance::Rollout;
 use crate::report::stats::Stats;
 
@@ -97,9 +98,11 @@ pub struct FigureSpec {
     pub references: Vec<(String, f64)>,
 }
 
+#[cfg(feature = "physics")]
 /// How many rollouts [`rollout_summary`] lists per strategy.
 const ROLLOUTS_LISTED: usize = 5;
 
+#[cfg(feature = "physics")]
 /// The distribution of greedy rollouts per strategy at the last iteration of `point`: the most
 /// common action strings with their share of trials, hit step and carry.
 pub fn rollout_summary(rows: &[TrialRow], point: usize) -> serde_json::Value {

@@ -188,6 +188,7 @@ impl TrialColumns<'_> {
     }
 }
 
+#[cfg(feature = "physics")]
 /// One row of `policies.csv`: per trial × strategy × iteration, the greedy policy's zero-noise
 /// rollout and the share of scoring test episodes.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -210,6 +211,7 @@ pub struct PolicyRow {
     pub scoring_fraction: Num,
 }
 
+#[cfg(feature = "physics")]
 impl PolicyRow {
     /// The rows of every `rows` entry with a rollout (`test_episodes(point)` per measurement).
     pub fn of(rows: &[TrialRow], test_episodes: impl Fn(usize) -> usize) -> Vec<PolicyRow> {
@@ -239,8 +241,9 @@ impl PolicyRow {
         String::from_utf8(w.into_inner().expect("writing to memory")).expect("CSV of UTF-8 cells")
     }
 
-    /// Reads a `policies.csv`.
-    pub fn read(text: &str) -> Result<Vec<PolicyRow>, ReportError> {
+    /// Reads a `policies.csv` (the round-trip test's reader: nothing reads the file back).
+    #[cfg(test)]
+    fn read(text: &str) -> Result<Vec<PolicyRow>, ReportError> {
         csv::Reader::from_reader(text.as_bytes())
             .deserialize()
             .enumerate()

@@ -8,7 +8,7 @@ pub mod files;
 pub mod plot;
 pub mod progress;
 #[cfg(feature = "plots")]
-pub mod render;
+pub(crate) mod render;
 pub mod stats;
 #[cfg(feature = "physics")]
 pub mod swing;
