@@ -3,15 +3,16 @@
 //! and median are reported, since the machine is shared and noisy.
 
 use activepi::experiments::validate::Checked;
-use std::time::{Duration, Instant};
 
 use clap::Args;
 
 use super::CliError;
-use activepi::experiments::batting_bench::bench_fig6;
+use activepi::experiments::batting_bench::{bench_fig6, ridge_side_by_side, RIDGE_COMPARED};
 use activepi::experiments::batting_fig6::Fig6Config;
 use activepi::experiments::chain_fig23::{self, Fig23Config};
-use activepi::experiments::chain_fig4::{self, Fig4Config};
+use activepi::experiments::chain_fig4::Fig4Config;
+use activepi::experiments::protocol::Fig4;
+use activepi::experiments::timing::{repeated, repeated_protocol};
 use activepi::physics::phases::Phase;
 use activepi::report::progress::Progress;
 
@@ -22,50 +23,34 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000), allow_negative_numbers = true)]
     repeats: u64,
     /// Also run Figure 6 at paper scale on the old and the new path (a few minutes) and relate
-    /// each wall time to its physics floor: Σ sub-steps × µs per sub-step by phase ÷ cores.
+    /// each wall time to its physics floor: Σ sub-steps × µs per sub-step by phase ÷ cores; then
+    /// Figure 6 at λ = 0 and λ = 1e-3 side by side.
     #[arg(long)]
     fig6: bool,
 }
 
-fn timed(repeats: u64, mut job: impl FnMut()) -> (Duration, Duration) {
-    let mut times: Vec<Duration> = (0..repeats)
-        .map(|_| {
-            let t = Instant::now();
-            job();
-            t.elapsed()
-        })
-        .collect();
-    times.sort();
-    (times[0], times[times.len() / 2])
-}
-
 /// Runs `activepi bench`.
 pub fn run(args: BenchArgs) -> Result<(), CliError> {
-    let quiet = Progress::hidden();
     let cores = rayon::current_num_threads();
-    println!("activepi bench: paper scale, {cores} worker threads, {} repeats (min / median wall time)", args.repeats);
+    let repeats = args.repeats as usize;
+    println!("activepi bench: paper scale, {cores} worker threads, {repeats} repeats (min / median wall time)");
     let fig23 = Checked::new(Fig23Config::default())?;
-    chain_fig23::run(&fig23, &quiet)?;
-    let (min, median) = timed(args.repeats, || {
-        let _ = chain_fig23::run(&fig23, &quiet);
-    });
+    let quiet = Progress::hidden();
+    let t = repeated(repeats, || chain_fig23::run(&fig23, &quiet).map(drop))?;
     println!(
         "chain fig23 (3 bases x 10 candidates x {} trials): {:8.3} s / {:8.3} s",
         fig23.learning.trials,
-        min.as_secs_f64(),
-        median.as_secs_f64()
+        t.min.as_secs_f64(),
+        t.median.as_secs_f64()
     );
     let fig4 = Checked::new(Fig4Config::default())?;
-    chain_fig4::run(&fig4, &quiet)?;
-    let (min, median) = timed(args.repeats, || {
-        let _ = chain_fig4::run(&fig4, &quiet);
-    });
+    let t = repeated_protocol::<Fig4>(&fig4, repeats)?;
     println!(
         "chain fig4  (3 strategies x {} trials x {} iterations): {:8.3} s / {:8.3} s",
         fig4.learning.trials,
         fig4.iteration.iterations,
-        min.as_secs_f64(),
-        median.as_secs_f64()
+        t.min.as_secs_f64(),
+        t.median.as_secs_f64()
     );
     if args.fig6 {
         fig6(cores)?;
@@ -118,5 +103,11 @@ fn fig6(cores: usize) -> Result<(), CliError> {
     }
     println!("  wall new / old = {:.3}", b.new.wall.as_secs_f64() / b.old.wall.as_secs_f64());
     println!("  rows bit-identical on both paths: {}", if b.identical { "yes" } else { "NO" });
+    let [literal, ridged] = ridge_side_by_side(&cfg)?;
+    println!(
+        "batting fig6 at lambda = 0 (the paper, the default) and lambda = {RIDGE_COMPARED:e}, new path, alternating quarters of the jobs:"
+    );
+    let (l, r) = (literal.wall.as_secs_f64(), ridged.wall.as_secs_f64());
+    println!("  lambda = 0: {l:.3} s wall; lambda = {RIDGE_COMPARED:e}: {r:.3} s wall; ratio {:.3}", l / r);
     Ok(())
 }

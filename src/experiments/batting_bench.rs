@@ -7,12 +7,14 @@
 //! the floor is that work ÷ cores.
 
 use std::sync::{Arc, Mutex, PoisonError};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use super::api_runner::{run_jobs, Measurement, NoStore, Point, Shard};
+use super::api_runner::{run_jobs, Measurement, NoStore, Point};
 use super::batting_fig6::Fig6Config;
 use super::error::ExperimentError;
+use super::protocol::Fig6;
 use super::rows::TrialRow;
+use super::timing::{alternate, alternate_protocol, Alternated};
 use super::validate::{Checked, ConfigError};
 use crate::environments::batting::{bench, Batting, BattingState, Path};
 use crate::learning::environment::{Environment, Step};
@@ -131,26 +133,36 @@ fn run_both(cfg: &Checked<Fig6Config>, cost: &PhaseLog) -> Result<[PathRun; 2], 
     let quiet = Progress::hidden();
     let tallies = [Arc::new(Mutex::new(Tally::default())), Arc::new(Mutex::new(Tally::default()))];
     let points = [point(cfg, Path::TABULATED, &tallies[0])?, point(cfg, Path::DETACHED, &tallies[1])?];
-    let mut rows: [Vec<Vec<TrialRow>>; 2] = [Vec::new(), Vec::new()];
-    let mut walls = [Duration::ZERO; 2];
-    for index in 1..=PARTS {
-        let shard = Shard { index, count: PARTS };
-        for (p, point) in points.iter().enumerate() {
-            let start = Instant::now();
-            let part =
-                run_jobs(std::slice::from_ref(point), cfg.learning.seed, cfg.learning.trials, shard, &NoStore, &quiet)?;
-            rows[p].push(part);
-            walls[p] += start.elapsed();
-        }
-    }
+    let runs = alternate(2, PARTS, |p, shard| {
+        run_jobs(std::slice::from_ref(&points[p]), cfg.learning.seed, cfg.learning.trials, shard, &NoStore, &quiet)
+    })?;
     drop(points);
-    let [a, b] = rows;
-    let [ta, tb] = tallies.map(|t| std::mem::take(&mut *t.lock().unwrap_or_else(PoisonError::into_inner)));
-    Ok([
-        PathRun { rows: a.into_iter().flatten().collect(), wall: walls[0], work: work(&ta.phases, cost), tally: ta },
-        PathRun { rows: b.into_iter().flatten().collect(), wall: walls[1], work: work(&tb.phases, cost), tally: tb },
-    ])
+    let tallies = tallies.map(|t| std::mem::take(&mut *t.lock().unwrap_or_else(PoisonError::into_inner)));
+    let mut paths = runs.into_iter().zip(tallies).map(|(run, tally)| PathRun {
+        rows: run.rows,
+        wall: run.wall,
+        work: work(&tally.phases, cost),
+        tally,
+    });
+    Ok([paths.next().expect("two paths"), paths.next().expect("two paths")])
 }
+
+/// Figure 6 at λ = 0 (the paper's estimator, the default) and at the project's former ridge
+/// λ = 1e-3, side by side in alternating quarters of the jobs, on the configuration `cfg` with
+/// only the ridge changed.
+pub fn ridge_side_by_side(cfg: &Checked<Fig6Config>) -> Result<[Alternated; 2], ExperimentError> {
+    let with_ridge = |ridge: f64| {
+        let mut c = cfg.clone().into_inner();
+        c.learning.ridge = ridge;
+        Checked::new(c)
+    };
+    let (literal, ridged) = (with_ridge(0.0)?, with_ridge(RIDGE_COMPARED)?);
+    let mut runs = alternate_protocol::<Fig6>(&[&literal, &ridged], PARTS)?.into_iter();
+    Ok([runs.next().expect("two runs"), runs.next().expect("two runs")])
+}
+
+/// The ridge λ that [`ridge_side_by_side`] compares λ = 0 with (the former default).
+pub const RIDGE_COMPARED: f64 = 1e-3;
 
 /// The rows' results as bits (everything but the timing).
 fn row_bits(rows: &[TrialRow]) -> Vec<Vec<u64>> {

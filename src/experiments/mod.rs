@@ -28,6 +28,7 @@ pub mod regression;
 pub mod rows;
 pub mod store;
 pub(crate) mod summary;
+pub mod timing;
 pub(crate) mod trial_files;
 pub mod validate;
 
