@@ -37,16 +37,18 @@ pub struct Fit {
 }
 
 /// One block of rows of a weighted regression: the design X (rows ψ̂), the weights w, and its
-/// cached normal moments `XᵀWX` and `XᵀW²X`. Blocks are stacked to form the regression of a
-/// sample-reuse iteration, so shared blocks are multiplied out once.
+/// normal moments `XᵀWX` and `XᵀW²X`, each computed on first use and kept. Blocks are stacked to
+/// form the regression of a sample-reuse iteration, so shared blocks are multiplied out once; the
+/// minimum-norm path needs neither moment for its fit.
 #[derive(Clone, Debug)]
 pub struct WeightedBlock {
     /// X, n × B.
     pub x: DMatrix<f64>,
     /// w, length n.
     pub w: Vec<f64>,
-    xtwx: DMatrix<f64>,
-    /// `XᵀW²X`, computed on first use (only the criterion J needs it).
+    /// `XᵀWX` (the criterion's Û and the Cholesky path).
+    xtwx: std::sync::OnceLock<DMatrix<f64>>,
+    /// `XᵀW²X` (the criterion's Cholesky path).
     xtw2x: std::sync::OnceLock<DMatrix<f64>>,
 }
 
@@ -54,10 +56,7 @@ impl WeightedBlock {
     /// The block of design `x` with weights `w`.
     pub fn new(x: DMatrix<f64>, w: Vec<f64>) -> Self {
         assert_eq!(x.nrows(), w.len(), "one weight per row");
-        let wx = scale_rows(&x, &w);
-        // `transpose() *` goes through the blocked matrix product (tr_mul is a loop of dots).
-        let xtwx = wx.transpose() * &x;
-        Self { x, w, xtwx, xtw2x: std::sync::OnceLock::new() }
+        Self { x, w, xtwx: std::sync::OnceLock::new(), xtw2x: std::sync::OnceLock::new() }
     }
 
     /// n, the number of rows.
@@ -75,7 +74,8 @@ impl WeightedBlock {
 
     /// `XᵀWX` of this block.
     pub fn xtwx(&self) -> &DMatrix<f64> {
-        &self.xtwx
+        // `transpose() *` goes through the blocked matrix product (tr_mul is a loop of dots).
+        self.xtwx.get_or_init(|| scale_rows(&self.x, &self.w).transpose() * &self.x)
     }
 
     /// True when the block has no rows.
@@ -177,8 +177,13 @@ impl MinNorm {
     /// `Z⁺ D Z⁺ᵀ` with `D = diag(sqrt_d)²` over the first `sqrt_d.len()` design rows (the other rows
     /// get 0): `R⁺ (Q₁ᵀ D Q₁) R⁺ᵀ` with `Q₁` those rows of Q.
     fn pinv_diag_pinv_t(&self, sqrt_d: &[f64]) -> DMatrix<f64> {
-        let q = self.qr.q();
-        let p = scale_rows(&q.rows(0, sqrt_d.len()).into_owned(), sqrt_d);
+        let mut p = self.qr.q();
+        if p.nrows() > sqrt_d.len() {
+            p = p.rows(0, sqrt_d.len()).into_owned();
+        }
+        for (mut row, d) in p.row_iter_mut().zip(sqrt_d) {
+            row *= *d;
+        }
         let c = p.transpose() * &p;
         &self.pinv_r * c * self.pinv_r.transpose()
     }
@@ -219,7 +224,7 @@ impl Regression {
         if ridge > 0.0 {
             let mut a = DMatrix::<f64>::zeros(b, b);
             for blk in blocks {
-                a += &blk.xtwx;
+                a += blk.xtwx();
             }
             for i in 0..b {
                 a[(i, i)] += n as f64 * ridge;
@@ -231,14 +236,15 @@ impl Regression {
         let sqrt_w: Vec<f64> = blocks.iter().flat_map(|blk| blk.w.iter().map(|w| w.sqrt())).collect();
         let extra = if ridge > 0.0 { b } else { 0 };
         let mut z = DMatrix::<f64>::zeros(n + extra, b);
-        let mut row = 0;
+        let mut offset = 0;
         for blk in blocks {
-            for i in 0..blk.len() {
-                for j in 0..b {
-                    z[(row, j)] = blk.x[(i, j)] * sqrt_w[row];
+            let sw = &sqrt_w[offset..offset + blk.len()];
+            for (mut z_col, x_col) in z.rows_mut(offset, blk.len()).column_iter_mut().zip(blk.x.column_iter()) {
+                for ((zi, xi), swi) in z_col.iter_mut().zip(x_col.iter()).zip(sw) {
+                    *zi = xi * swi;
                 }
-                row += 1;
             }
+            offset += blk.len();
         }
         if ridge > 0.0 {
             let root_ridge = (n as f64 * ridge).sqrt();
