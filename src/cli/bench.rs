@@ -12,6 +12,7 @@ use activepi::experiments::batting_fig6::Fig6Config;
 use activepi::experiments::chain_fig23::{self, Fig23Config};
 use activepi::experiments::chain_fig4::Fig4Config;
 use activepi::experiments::protocol::Fig4;
+use activepi::experiments::rows::job_time;
 use activepi::experiments::timing::{repeated, repeated_protocol};
 use activepi::physics::phases::Phase;
 use activepi::report::progress::Progress;
@@ -93,6 +94,11 @@ fn fig6(cores: usize) -> Result<(), CliError> {
          episodes simulated again on the new path: {})",
         b.new.tally.simulated_again
     );
+    let rest = job_time(&b.new.rows).as_secs_f64() - b.new.work;
+    println!(
+        "outside the physics (learning core, policies, bookkeeping: job time - work, new path): {rest:>36.2}  {:>10.1} %",
+        100.0 * rest / (b.new.work + rest)
+    );
     println!("  physics work new / old = {:.3}", b.new.work / b.old.work);
     for (name, run) in [("old", &b.old), ("new", &b.new)] {
         let (wall, floor) = (run.wall.as_secs_f64(), run.floor(cores));
@@ -109,5 +115,7 @@ fn fig6(cores: usize) -> Result<(), CliError> {
     );
     let (l, r) = (literal.wall.as_secs_f64(), ridged.wall.as_secs_f64());
     println!("  lambda = 0: {l:.3} s wall; lambda = {RIDGE_COMPARED:e}: {r:.3} s wall; ratio {:.3}", l / r);
+    let (jl, jr) = (job_time(&literal.rows).as_secs_f64(), job_time(&ridged.rows).as_secs_f64());
+    println!("  time in jobs: {jl:.2} s at lambda = 0, {jr:.2} s at lambda = {RIDGE_COMPARED:e} (difference {:.2} s)", jl - jr);
     Ok(())
 }

@@ -211,6 +211,7 @@ fn run_job<E: Environment + 'static>(
 where
     E::State: 'static,
 {
+    let start = std::time::Instant::now();
     let measurement = &point.measurement;
     let test = measurement.test(point.learner.params().fit.gamma);
     let trial_seed = TrialSeed { master: seed, trial: job.trial as u64 };
@@ -231,12 +232,12 @@ where
             scoring_episodes: perf.scoring_episodes,
             rollout,
             log: IterationLog { physics_steps: rec.log.physics_steps + test_env.physics_steps(), ..rec.log.clone() },
-            physics_time: std::time::Duration::ZERO,
+            job_time: std::time::Duration::ZERO,
         });
         Ok(())
     })?;
     if let Some(last) = rows.last_mut() {
-        last.physics_time = env.physics_time() + test_env.physics_time();
+        last.job_time = start.elapsed();
     }
     Ok(rows)
 }

@@ -56,9 +56,6 @@ impl Environment for Tallied {
     fn physics_steps(&self) -> u64 {
         self.env.physics_steps()
     }
-    fn physics_time(&self) -> Duration {
-        self.env.physics_time()
-    }
 }
 
 impl Drop for Tallied {

@@ -2,6 +2,8 @@
 //! the per-trial views the statistics are computed from: one strategy's values over the trials,
 //! and paired differences between two strategies on common random numbers.
 
+use std::time::Duration;
+
 use super::curves::Curves;
 use crate::learning::iteration::{IterationLog, Strategy};
 use crate::learning::performance::Rollout;
@@ -28,9 +30,14 @@ pub struct TrialRow {
     /// `trials.csv` writes it 1-based as `chosen_k`), except that `physics_steps` also counts the
     /// test environment's steps: this job's steps so far.
     pub log: IterationLog,
-    /// Wall time inside the physics step function so far, for benchmarks of environments that
-    /// time it (never written: it is not deterministic).
-    pub physics_time: std::time::Duration,
+    /// Wall time of the whole job on its thread, on its last row (zero on the others and on rows
+    /// read back from a file): for benchmarks, never written, since it is not deterministic.
+    pub job_time: Duration,
+}
+
+/// Σ job time over `rows` (each job's time sits on its last row).
+pub fn job_time(rows: &[TrialRow]) -> Duration {
+    rows.iter().map(|r| r.job_time).sum()
 }
 
 /// The curves of one grid point: series = strategy, x = iteration, one metric per name.

@@ -102,14 +102,18 @@ mod tests {
         let runs = alternate_protocol::<Fig4>(&[&a, &b], 4).unwrap();
         let quiet = Progress::hidden();
         for (run, cfg) in runs.iter().zip([&a, &b]) {
-            let mut whole = Fig4::rows(cfg, Shard::ALL, &NoStore, &quiet).unwrap();
-            let mut parts = run.rows.clone();
+            let untimed = |rows: Vec<TrialRow>| -> Vec<TrialRow> {
+                rows.into_iter().map(|r| TrialRow { job_time: Duration::ZERO, ..r }).collect()
+            };
+            let mut whole = untimed(Fig4::rows(cfg, Shard::ALL, &NoStore, &quiet).unwrap());
+            let mut parts = untimed(run.rows.clone());
             let key = |r: &TrialRow| (r.trial, r.strategy.label(), r.iteration);
             whole.sort_by_key(key);
             parts.sort_by_key(key);
             assert_eq!(parts, whole);
         }
         assert_ne!(runs[0].rows, runs[1].rows, "the two seeds give other rows");
+        assert!(runs.iter().all(|r| r.rows.iter().any(|row| row.job_time > Duration::ZERO)), "each job is timed");
     }
 
     #[test]

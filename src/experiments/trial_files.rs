@@ -181,7 +181,7 @@ impl TrialColumns<'_> {
                         transitions: fixed.transitions,
                         physics_steps: fixed.physics_steps,
                     },
-                    physics_time: std::time::Duration::ZERO,
+                    job_time: std::time::Duration::ZERO,
                 })
             })
             .collect()

@@ -99,10 +99,4 @@ pub trait Environment: Send {
     fn physics_steps(&self) -> u64 {
         0
     }
-
-    /// Wall time spent inside the physics step function so far, when the environment times it
-    /// (benchmarks only; it never enters a result file).
-    fn physics_time(&self) -> std::time::Duration {
-        std::time::Duration::ZERO
-    }
 }

@@ -413,9 +413,4 @@ impl Environment for Batting {
     fn physics_steps(&self) -> u64 {
         self.finished_physics_steps + self.scene.as_ref().map_or(0, Scene::world_steps)
     }
-
-    /// Time inside `dWorldStep` once [`Batting::enable_step_timing`] was called (zero otherwise).
-    fn physics_time(&self) -> Duration {
-        self.step_time().unwrap_or_default()
-    }
 }
