@@ -116,6 +116,9 @@ fn fig6(cores: usize) -> Result<(), CliError> {
     let (l, r) = (literal.wall.as_secs_f64(), ridged.wall.as_secs_f64());
     println!("  lambda = 0: {l:.3} s wall; lambda = {RIDGE_COMPARED:e}: {r:.3} s wall; ratio {:.3}", l / r);
     let (jl, jr) = (job_time(&literal.rows).as_secs_f64(), job_time(&ridged.rows).as_secs_f64());
-    println!("  time in jobs: {jl:.2} s at lambda = 0, {jr:.2} s at lambda = {RIDGE_COMPARED:e} (difference {:.2} s)", jl - jr);
+    println!(
+        "  time in jobs: {jl:.2} s at lambda = 0, {jr:.2} s at lambda = {RIDGE_COMPARED:e} (difference {:.2} s)",
+        jl - jr
+    );
     Ok(())
 }

@@ -7,7 +7,7 @@
 //! pure function of the per-trial rows, so merged or resumed runs equal the uninterrupted one.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
 
 use rayon::prelude::*;
 
@@ -162,6 +162,7 @@ where
     }
     let strategies: Vec<Vec<Strategy>> = points.iter().map(|p| p.strategies.clone()).collect();
     let jobs = shard_jobs(&strategies, trials, shard);
+    let initial: Vec<InitialSlot> = (0..points.len() * trials).map(|_| Mutex::new(None)).collect();
     // On a failure, the error reported is the one of the first failing job in job order, whatever
     // the thread count: jobs after the first failure found so far are skipped, jobs before it run.
     let first_failure = AtomicUsize::new(usize::MAX);
@@ -175,7 +176,7 @@ where
                 Some(rows) => rows,
                 None => {
                     let started = std::time::Instant::now();
-                    let rows = run_job(&points[job.point], seed, job)
+                    let rows = run_job(&points[job.point], seed, job, &initial[job.point * trials + job.trial])
                         .map_err(|source| ExperimentError::Trial {
                             point: job.point,
                             trial: job.trial,
@@ -203,10 +204,26 @@ where
     Ok(all)
 }
 
+/// The iteration-0 measurement of one (point, trial). Every strategy's job of the trial starts
+/// from the same initial policy and tests it on the same streams with the same measurement, so
+/// within one [`run_jobs`] the point and the trial determine it: the first job to need it
+/// simulates it, the others take it (docs/choices.md §4).
+struct Initial {
+    metrics: Vec<f64>,
+    scoring_episodes: usize,
+    rollout: Option<Rollout>,
+    /// The test environment's physics steps for it.
+    test_steps: u64,
+}
+
+/// One trial's [`Initial`], filled by the first job that measures it.
+type InitialSlot = Mutex<Option<Arc<Initial>>>;
+
 fn run_job<E: Environment + 'static>(
     point: &Point<E>,
     seed: u64,
     job: &Job,
+    initial: &InitialSlot,
 ) -> Result<Vec<TrialRow>, crate::learning::error::LearningError>
 where
     E::State: 'static,
@@ -217,21 +234,48 @@ where
     let trial_seed = TrialSeed { master: seed, trial: job.trial as u64 };
     let mut env = (point.make_env)();
     let mut test_env = (point.make_env)();
+    // Steps of a shared iteration-0 measurement this job's test environment did not simulate:
+    // each job's rows count the steps its results rest on, as if it had simulated them.
+    let mut borrowed_steps = shared.test_steps;
     let mut rows = Vec::new();
     point.learner.run_trial(&mut env, job.strategy, trial_seed, |rec, _| {
-        let rollout = measurement.rollout.as_ref().map(|f| f(&rec.policy));
-        let tested = measurement.test_policy.as_ref().map(|f| f(&rec.policy));
-        let pi = tested.as_ref().unwrap_or(&rec.policy);
-        let perf = test.measure(&mut test_env, pi, trial_seed, rec.iteration)?;
+        let measure = |test_env: &mut E| -> Result<Initial, crate::learning::error::LearningError> {
+            let before = test_env.physics_steps();
+            let rollout = measurement.rollout.as_ref().map(|f| f(&rec.policy));
+            let tested = measurement.test_policy.as_ref().map(|f| f(&rec.policy));
+            let pi = tested.as_ref().unwrap_or(&rec.policy);
+            let perf = test.measure(test_env, pi, trial_seed, rec.iteration)?;
+            Ok(Initial {
+                metrics: (measurement.metrics)(&perf, pi),
+                scoring_episodes: perf.scoring_episodes,
+                rollout,
+                test_steps: test_env.physics_steps() - before,
+            })
+        };
+        let measured = if rec.iteration == 0 {
+            let mut slot = initial.lock().unwrap_or_else(PoisonError::into_inner);
+            match &*slot {
+                Some(shared) => {
+                    borrowed_steps = shared.test_steps;
+                    Arc::clone(shared)
+                }
+                None => Arc::clone(slot.insert(Arc::new(measure(&mut test_env)?))),
+            }
+        } else {
+            Arc::new(measure(&mut test_env)?)
+        };
         rows.push(TrialRow {
             point: job.point,
             trial: job.trial,
             strategy: job.strategy,
             iteration: rec.iteration,
-            metrics: (measurement.metrics)(&perf, pi),
-            scoring_episodes: perf.scoring_episodes,
-            rollout,
-            log: IterationLog { physics_steps: rec.log.physics_steps + test_env.physics_steps(), ..rec.log.clone() },
+            metrics: measured.metrics.clone(),
+            scoring_episodes: measured.scoring_episodes,
+            rollout: measured.rollout.clone(),
+            log: IterationLog {
+                physics_steps: rec.log.physics_steps + test_env.physics_steps() + borrowed_steps,
+                ..rec.log.clone()
+            },
             job_time: std::time::Duration::ZERO,
         });
         Ok(())
@@ -240,4 +284,99 @@ where
         last.job_time = start.elapsed();
     }
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::atomic::AtomicU64;
+
+    use super::*;
+    use crate::environments::chain_walk::{ChainBasis, ChainModel, ChainState, ChainWalk, NUM_ACTIONS};
+    use crate::learning::environment::Step;
+    use crate::learning::iteration::ApiParams;
+    use crate::learning::policy::CandidateSpec;
+
+    /// The chain walk, counting its steps as physics steps, also into a counter all its copies share.
+    struct Counted {
+        env: ChainWalk,
+        steps: u64,
+        all: Arc<AtomicU64>,
+    }
+
+    impl Environment for Counted {
+        type State = ChainState;
+        fn num_actions(&self) -> usize {
+            self.env.num_actions()
+        }
+        fn reset(&mut self, seed: u64, observe_rewards: bool) -> ChainState {
+            self.env.reset(seed, observe_rewards)
+        }
+        fn step(&mut self, action: usize) -> Step<ChainState> {
+            self.steps += 1;
+            self.all.fetch_add(1, Ordering::Relaxed);
+            self.env.step(action)
+        }
+        fn physics_steps(&self) -> u64 {
+            self.steps
+        }
+    }
+
+    fn point(strategies: Vec<Strategy>, all: &Arc<AtomicU64>) -> Point<Counted> {
+        let model = Arc::new(ChainModel::paper());
+        let all = Arc::clone(all);
+        let candidates = vec![
+            CandidateSpec { epsilon: 0.2, alpha: Some(0), mu: 0.9 },
+            CandidateSpec { epsilon: 0.2, alpha: Some(1), mu: 0.9 },
+        ];
+        let params = ApiParams { iterations: 2, ..ApiParams::paper(candidates) };
+        Point {
+            make_env: Arc::new(move || Counted {
+                env: ChainWalk::new(Arc::clone(&model)),
+                steps: 0,
+                all: Arc::clone(&all),
+            }),
+            learner: Learner::new(Arc::new(ChainBasis::paper()), Policy::Uniform { num_actions: NUM_ACTIONS }, params)
+                .unwrap(),
+            strategies,
+            measurement: Measurement {
+                episodes: 7,
+                steps: 9,
+                names: vec!["return"],
+                metrics: Arc::new(|perf, _| vec![perf.mean_discounted]),
+                test_policy: None,
+                rollout: None,
+            },
+        }
+    }
+
+    fn run(strategies: Vec<Strategy>, all: &Arc<AtomicU64>) -> Vec<TrialRow> {
+        let rows = run_jobs(&[point(strategies, all)], 5, 3, Shard::ALL, &NoStore, &Progress::hidden()).unwrap();
+        rows.into_iter().map(|r| TrialRow { job_time: std::time::Duration::ZERO, ..r }).collect()
+    }
+
+    #[test]
+    fn the_shared_iteration_0_test_gives_every_job_the_rows_it_gives_alone_and_is_simulated_once() {
+        let strategies = vec![Strategy::Fixed(0), Strategy::Fixed(1), Strategy::Active];
+        let together = Arc::new(AtomicU64::new(0));
+        let rows = run(strategies.clone(), &together);
+        let alone = Arc::new(AtomicU64::new(0));
+        let mut separate: Vec<TrialRow> = Vec::new();
+        for &s in &strategies {
+            separate.extend(run(vec![s], &alone));
+        }
+        let key = |r: &TrialRow| (r.trial, r.strategy.label(), r.iteration);
+        let (mut rows_sorted, mut separate) = (rows.clone(), separate);
+        rows_sorted.sort_by_key(key);
+        separate.sort_by_key(key);
+        assert_eq!(rows_sorted, separate, "the same rows, physics steps included");
+        // Alone, each strategy simulates its own iteration-0 test: 7 episodes of 9 steps per trial
+        // (the chain walk has no terminal state), twice more per trial than together.
+        let initial_test: u64 = rows
+            .iter()
+            .filter(|r| r.iteration == 0 && r.strategy == Strategy::Fixed(0))
+            .map(|r| r.log.physics_steps)
+            .sum();
+        assert_eq!(initial_test, 3 * 7 * 9);
+        assert_eq!(alone.load(Ordering::Relaxed) - together.load(Ordering::Relaxed), 2 * initial_test);
+    }
 }
