@@ -236,7 +236,7 @@ where
     let mut test_env = (point.make_env)();
     // Steps of a shared iteration-0 measurement this job's test environment did not simulate:
     // each job's rows count the steps its results rest on, as if it had simulated them.
-    let mut borrowed_steps = shared.test_steps;
+    let mut borrowed_steps = 0;
     let mut rows = Vec::new();
     point.learner.run_trial(&mut env, job.strategy, trial_seed, |rec, _| {
         let measure = |test_env: &mut E| -> Result<Initial, crate::learning::error::LearningError> {
