@@ -7,7 +7,7 @@ use activepi::experiments::validate::Checked;
 use clap::Args;
 
 use super::CliError;
-use activepi::experiments::batting_bench::{bench_fig6, ridge_side_by_side, RIDGE_COMPARED};
+use activepi::experiments::batting_bench::{bench_fig6, ridge_side_by_side, PathRun, RIDGE_COMPARED};
 use activepi::experiments::batting_fig6::Fig6Config;
 use activepi::experiments::chain_fig23::{self, Fig23Config};
 use activepi::experiments::chain_fig4::Fig4Config;
@@ -94,11 +94,9 @@ fn fig6(cores: usize) -> Result<(), CliError> {
          episodes simulated again on the new path: {})",
         b.new.tally.simulated_again
     );
-    let rest = job_time(&b.new.rows).as_secs_f64() - b.new.work;
-    println!(
-        "outside the physics (learning core, policies, bookkeeping: job time - work, new path): {rest:>36.2}  {:>10.1} %",
-        100.0 * rest / (b.new.work + rest)
-    );
+    let rest = |run: &PathRun| job_time(&run.rows).as_secs_f64() - run.work;
+    println!("{:<66}{:>12.2}  {:>12.2}", "outside the physics", rest(&b.old), rest(&b.new));
+    println!("  (the learning core, policies and bookkeeping: the jobs' time minus the physics work above)");
     println!("  physics work new / old = {:.3}", b.new.work / b.old.work);
     for (name, run) in [("old", &b.old), ("new", &b.new)] {
         let (wall, floor) = (run.wall.as_secs_f64(), run.floor(cores));
