@@ -175,7 +175,6 @@ where
             let rows = match store.finished(job) {
                 Some(rows) => rows,
                 None => {
-                    let started = std::time::Instant::now();
                     let rows = run_job(&points[job.point], seed, job, &initial[job.point * trials + job.trial])
                         .map_err(|source| ExperimentError::Trial {
                             point: job.point,
@@ -184,7 +183,7 @@ where
                             source,
                         })
                         .and_then(|rows| {
-                            store.record(job, &rows, started.elapsed().as_secs_f64())?;
+                            store.record(job, &rows, super::rows::job_time(&rows).as_secs_f64())?;
                             Ok(rows)
                         });
                     if rows.is_err() {
@@ -204,11 +203,8 @@ where
     Ok(all)
 }
 
-/// The iteration-0 measurement of one (point, trial). Every strategy's job of the trial starts
-/// from the same initial policy and tests it on the same streams with the same measurement, so
-/// within one [`run_jobs`] the point and the trial determine it: the first job to need it
-/// simulates it, the others take it (docs/choices.md §4).
-struct Initial {
+/// What one measurement of a policy gave, for its row.
+struct Measured {
     metrics: Vec<f64>,
     scoring_episodes: usize,
     rollout: Option<Rollout>,
@@ -216,8 +212,11 @@ struct Initial {
     test_steps: u64,
 }
 
-/// One trial's [`Initial`], filled by the first job that measures it.
-type InitialSlot = Mutex<Option<Arc<Initial>>>;
+/// The iteration-0 measurement of one (point, trial). Every strategy's job of the trial starts
+/// from the same initial policy and tests it on the same streams with the same measurement, so
+/// within one [`run_jobs`] the point and the trial determine it: the first job to reach it
+/// simulates it while the others of the trial wait, then take it (docs/choices.md §4).
+type InitialSlot = Mutex<Option<Arc<Measured>>>;
 
 fn run_job<E: Environment + 'static>(
     point: &Point<E>,
@@ -239,13 +238,13 @@ where
     let mut borrowed_steps = 0;
     let mut rows = Vec::new();
     point.learner.run_trial(&mut env, job.strategy, trial_seed, |rec, _| {
-        let measure = |test_env: &mut E| -> Result<Initial, crate::learning::error::LearningError> {
+        let measure = |test_env: &mut E| -> Result<Measured, crate::learning::error::LearningError> {
             let before = test_env.physics_steps();
             let rollout = measurement.rollout.as_ref().map(|f| f(&rec.policy));
             let tested = measurement.test_policy.as_ref().map(|f| f(&rec.policy));
             let pi = tested.as_ref().unwrap_or(&rec.policy);
             let perf = test.measure(test_env, pi, trial_seed, rec.iteration)?;
-            Ok(Initial {
+            Ok(Measured {
                 metrics: (measurement.metrics)(&perf, pi),
                 scoring_episodes: perf.scoring_episodes,
                 rollout,

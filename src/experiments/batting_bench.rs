@@ -4,7 +4,9 @@
 //! The two run in alternating quarters of the jobs, so a change in the machine's load affects
 //! both alike; their rows must agree bit for bit. The physics work of each is Σ over phases of its
 //! sub-steps × the µs per sub-step of that phase measured by the batting benchmark just before;
-//! the floor is that work ÷ cores.
+//! the floor is that work ÷ cores, and what the jobs spent beyond it is the time outside the
+//! physics. Then Figure 6 at λ = 0 against λ = 1e-3, alternating the same way
+//! ([`ridge_side_by_side`]).
 
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;

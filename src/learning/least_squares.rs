@@ -87,10 +87,15 @@ impl WeightedBlock {
 /// `diag(w) · x`.
 pub fn scale_rows(x: &DMatrix<f64>, w: &[f64]) -> DMatrix<f64> {
     let mut wx = x.clone();
-    for (mut row, wi) in wx.row_iter_mut().zip(w) {
+    scale_rows_in_place(&mut wx, w);
+    wx
+}
+
+/// `x ← diag(w) · x` over the first `w.len()` rows.
+fn scale_rows_in_place(x: &mut DMatrix<f64>, w: &[f64]) {
+    for (mut row, wi) in x.row_iter_mut().zip(w) {
         row *= *wi;
     }
-    wx
 }
 
 /// The multiple of `σ_max · (rows + B) · ε` below which a singular value of the weighted design
@@ -181,9 +186,7 @@ impl MinNorm {
         if p.nrows() > sqrt_d.len() {
             p = p.rows(0, sqrt_d.len()).into_owned();
         }
-        for (mut row, d) in p.row_iter_mut().zip(sqrt_d) {
-            row *= *d;
-        }
+        scale_rows_in_place(&mut p, sqrt_d);
         let c = p.transpose() * &p;
         &self.pinv_r * c * self.pinv_r.transpose()
     }
