@@ -1,7 +1,10 @@
 """The chain walk's Figure 4 (active policy iteration) written in plain numpy, for timing
 ``activepi chain fig4`` against it side by side (docs/chain-walk.md §2.2). A benchmark, not a test:
 
-    .venv/bin/python python/bench/numpy_fig4.py [--trials 150] [--repeats 3]
+    .venv/bin/python python/bench/numpy_fig4.py [--trials 150] [--repeats 3] [--cli PATH]
+
+from the project root, after `make build` (the CLI it times is target/release/activepi) and
+`make python` (numpy in .venv/).
 
 It follows the method and the defaults of ``activepi chain fig4`` (docs/method.md §1): M = 5
 episodes of N = 5 steps per data set, γ = 0.9, λ = 0 (minimum-norm least squares, the same
