@@ -204,6 +204,7 @@ where
 }
 
 /// What one measurement of a policy gave, for its row.
+#[derive(Clone)]
 struct Measured {
     metrics: Vec<f64>,
     scoring_episodes: usize,
@@ -216,7 +217,7 @@ struct Measured {
 /// from the same initial policy and tests it on the same streams with the same measurement, so
 /// within one [`run_jobs`] the point and the trial determine it: the first job to reach it
 /// simulates it while the others of the trial wait, then take it (docs/choices.md §4).
-type InitialSlot = Mutex<Option<Arc<Measured>>>;
+type InitialSlot = Mutex<Option<Measured>>;
 
 fn run_job<E: Environment + 'static>(
     point: &Point<E>,
@@ -256,21 +257,21 @@ where
             match &*slot {
                 Some(shared) => {
                     borrowed_steps = shared.test_steps;
-                    Arc::clone(shared)
+                    shared.clone()
                 }
-                None => Arc::clone(slot.insert(Arc::new(measure(&mut test_env)?))),
+                None => slot.insert(measure(&mut test_env)?).clone(),
             }
         } else {
-            Arc::new(measure(&mut test_env)?)
+            measure(&mut test_env)?
         };
         rows.push(TrialRow {
             point: job.point,
             trial: job.trial,
             strategy: job.strategy,
             iteration: rec.iteration,
-            metrics: measured.metrics.clone(),
+            metrics: measured.metrics,
             scoring_episodes: measured.scoring_episodes,
-            rollout: measured.rollout.clone(),
+            rollout: measured.rollout,
             log: IterationLog {
                 physics_steps: rec.log.physics_steps + test_env.physics_steps() + borrowed_steps,
                 ..rec.log.clone()

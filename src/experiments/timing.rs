@@ -10,6 +10,7 @@ use super::error::ExperimentError;
 use super::protocol::Protocol;
 use super::rows::TrialRow;
 use super::validate::Checked;
+use crate::learning::params::count;
 use crate::report::progress::Progress;
 
 /// The wall times of repeated runs of one job.
@@ -21,14 +22,16 @@ pub struct Timing {
     pub median: Duration,
 }
 
-/// Runs `job` once to warm up, then `repeats` (≥ 1) times, timing each.
+/// Runs `job` once to warm up, then `repeats` times, timing each; refuses zero repeats
+/// (`repeats`, 1 to 10⁶), which have no minimum.
 pub fn repeated(
     repeats: usize,
     mut job: impl FnMut() -> Result<(), ExperimentError>,
 ) -> Result<Timing, ExperimentError> {
+    count("repeats", repeats)?;
     job()?;
-    let mut times = Vec::with_capacity(repeats.max(1));
-    for _ in 0..repeats.max(1) {
+    let mut times = Vec::with_capacity(repeats);
+    for _ in 0..repeats {
         let start = Instant::now();
         job()?;
         times.push(start.elapsed());
@@ -54,15 +57,16 @@ pub struct Alternated {
 
 /// Runs every variant on the jobs of shard 1 of `parts`, then every variant on shard 2, and so
 /// on; `run(v, shard)` runs variant `v`'s jobs of `shard`. The variants take turns within each
-/// part, so each sees the machine in the same states.
+/// part, so each sees the machine in the same states. Refuses zero parts (`parts`, 1 to 10⁶).
 pub fn alternate(
     variants: usize,
     parts: usize,
     mut run: impl FnMut(usize, Shard) -> Result<Vec<TrialRow>, ExperimentError>,
 ) -> Result<Vec<Alternated>, ExperimentError> {
+    count("parts", parts)?;
     let mut out = vec![Alternated { rows: Vec::new(), wall: Duration::ZERO }; variants];
-    for index in 1..=parts.max(1) {
-        let shard = Shard { index, count: parts.max(1) };
+    for index in 1..=parts {
+        let shard = Shard { index, count: parts };
         for (v, variant) in out.iter_mut().enumerate() {
             let start = Instant::now();
             let rows = run(v, shard)?;
@@ -132,5 +136,27 @@ mod tests {
         });
         assert!(failed.is_err());
         assert_eq!(calls, 2);
+    }
+
+    #[test]
+    fn zero_repeats_or_parts_are_refused_by_name_before_anything_runs() {
+        let mut calls = 0;
+        let refused = |e: ExperimentError| match e {
+            ExperimentError::Config(c) => c.to_string(),
+            other => panic!("not a configuration error: {other}"),
+        };
+        let e = repeated(0, || {
+            calls += 1;
+            Ok(())
+        })
+        .unwrap_err();
+        assert!(refused(e).contains("repeats"));
+        let e = alternate(2, 0, |_, _| {
+            calls += 1;
+            Ok(Vec::new())
+        })
+        .unwrap_err();
+        assert!(refused(e).contains("parts"));
+        assert_eq!(calls, 0);
     }
 }
