@@ -5,7 +5,7 @@
 #
 #   studies/batting/decisive.sh PRESET TRIALS [activepi flags...]
 #   studies/batting/decisive.sh paper 2400
-#   NAME=paper-cumulative studies/batting/decisive.sh paper 500 --j-mode cumulative
+#   NAME=paper-cumulative studies/batting/decisive.sh paper 400 --j-mode cumulative
 #
 # Writes results/studies/batting/decisive/${NAME:-PRESET}/ (curves, trials, summary with the
 # claims, figures and policies).

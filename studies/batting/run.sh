@@ -11,8 +11,8 @@ cd "$(dirname "$0")/../.."
 BIN=${BIN:-target/release/activepi}
 OUT=${OUT:-results/studies/batting}
 HERE=studies/batting
-FACTOR_TRIALS=40   # factor studies on the canonical scene (SE shown)
-MAP_TRIALS=20      # geometry map points (SE shown)
+FACTOR_TRIALS=40   # factor studies of the earlier study, on its scene (arm-0.40; SE shown)
+MAP_TRIALS=20      # geometry map and contact points (SE shown)
 
 study() {
     local name=$1
@@ -61,4 +61,5 @@ study headline-visited-basis batting fig6 "${EARLIER[@]}" --config $HERE/basis-v
 
 # The decisive runs (§5) go through Slurm: studies/batting/decisive.sh PRESET TRIALS, e.g.
 #   studies/batting/decisive.sh paper 2400
-#   NAME=paper-cumulative studies/batting/decisive.sh paper 500 --j-mode cumulative
+#   NAME=paper-cumulative studies/batting/decisive.sh paper 400 --j-mode cumulative
+# (the stored paper-cumulative run holds 400 trials: its config.toml and summary.json)
