@@ -27,6 +27,7 @@ fn main() {
 #[cfg(feature = "physics")]
 fn bind_ode() {
     println!("cargo:rerun-if-changed=ode-wrapper/wrapper.h");
+    println!("cargo:rerun-if-changed=ode-wrapper/handlers.c");
     println!("cargo:rerun-if-env-changed=ODE_INCLUDE_DIR");
     println!("cargo:rerun-if-env-changed=ODE_LIB_DIR");
     println!("cargo:rerun-if-env-changed=ODE_NO_PKG_CONFIG");
@@ -72,4 +73,11 @@ fn bind_ode() {
         .unwrap_or_else(|e| fail(&format!("bindgen failed on ode/ode.h ({e})")));
     let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("ode_bindings.rs");
     bindings.write_to_file(&out).unwrap_or_else(|e| fail(&format!("cannot write {} ({e})", out.display())));
+    // ODE's handlers take a va_list: they are formatted in C and reported to Rust.
+    let mut handlers = cc::Build::new();
+    handlers.file("ode-wrapper/handlers.c").define("dDOUBLE", None).warnings(true);
+    for path in &include_paths {
+        handlers.include(path);
+    }
+    handlers.compile("activepi_ode_handlers");
 }

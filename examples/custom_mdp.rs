@@ -81,16 +81,17 @@ fn main() -> Result<(), ExperimentError> {
     let basis: Arc<dyn Basis<Cell>> = Arc::new(TabularBasis::new(CELLS, ACTIONS));
     let learner = Learner::new(basis, Policy::Uniform { num_actions: ACTIONS }, params)?;
     let strategies = ["k=1", "k=2", "k=3", "AL", "on-policy", "random"].map(|s| s.parse().unwrap()).to_vec();
-    let cfg = Comparison { strategies, trials: 40, seed: 7, test_episodes: 50, test_steps: 8 };
+    // Test episodes of the learner's N = 8 steps, discounted by its γ (Comparison's defaults).
+    let cfg = Comparison { strategies, trials: 40, seed: 7, test_episodes: 50, ..Comparison::default() };
     let result = compare(Grid::new, &learner, &cfg)?;
     let last = result.last_iteration();
     println!("mean discounted return of the final policy over {} trials (± standard error):", cfg.trials);
     for &s in &result.strategies {
-        let stats = result.stats(s, last).expect("every strategy ran");
+        let stats = result.stats(s, last)?;
         let versus = match s {
             Strategy::Active => String::new(),
             other => {
-                let d = result.paired(Strategy::Active, other, last).expect("paired trials");
+                let d = result.paired(Strategy::Active, other, last)?;
                 format!("   AL − {other} = {:+.3} ± {:.3}", d.mean, d.se)
             }
         };

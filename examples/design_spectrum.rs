@@ -46,8 +46,9 @@ fn main() {
         let (max, min) = (s.max(), s.min());
         let rewards: Vec<f64> = data.episodes.iter().flat_map(|e| e.rewards.clone().expect("rewarded")).collect();
         let block = WeightedBlock::new(x, w);
-        let theta0 =
-            nalgebra::DVector::from_vec(iw_least_squares(&[&block], &rewards, Regularisation::ridge(0.0)).theta);
+        let theta0 = nalgebra::DVector::from_vec(
+            iw_least_squares(&[&block], &rewards, Regularisation::ridge(0.0)).unwrap().theta,
+        );
         let coords = svd.v_t.as_ref().expect("Vᵀ computed") * &theta0;
         let states: Vec<&BattingState> =
             data.episodes.iter().flat_map(|e| e.states.iter().take(e.actions.len())).collect();
@@ -66,7 +67,7 @@ fn main() {
         for ridge in ridges {
             let damped: Vec<usize> = (0..s.len()).filter(|&i| s[i] * s[i] < n as f64 * ridge).collect();
             let share = damped.iter().map(|&i| coords[i] * coords[i]).sum::<f64>().sqrt() / coords.norm();
-            let theta = iw_least_squares(&[&block], &rewards, Regularisation::ridge(ridge)).theta;
+            let theta = iw_least_squares(&[&block], &rewards, Regularisation::ridge(ridge)).unwrap().theta;
             let flips = states.iter().filter(|st| greedy(&theta, st) != greedy(theta0.as_slice(), st)).count();
             line += &format!(" {ridge:.0e}: {:>3}, {share:.3}, {flips}/{} |", damped.len(), states.len());
         }

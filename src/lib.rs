@@ -34,12 +34,12 @@
 //! let params = ApiParams { iterations: 3, ..ApiParams::paper(candidates) };
 //! let learner = Learner::new(Arc::new(ChainBasis::paper()), Policy::Uniform { num_actions: 2 }, params)?;
 //! let strategies = ["k=1", "k=2", "AL", "on-policy", "random"].map(|s| s.parse().unwrap()).to_vec();
-//! let cfg = Comparison { strategies, trials: 8, seed: 1, test_episodes: 20, test_steps: 20 };
+//! let cfg = Comparison { strategies, trials: 8, test_episodes: 20, test_steps: Some(20), ..Comparison::default() };
 //! let model = Arc::new(ChainModel::paper());
 //! let result = compare(move || ChainWalk::new(Arc::clone(&model)), &learner, &cfg)?;
 //! let last = result.last_iteration();
-//! let al = result.stats(Strategy::Active, last).unwrap();
-//! let versus_k1 = result.paired(Strategy::Active, Strategy::Fixed(0), last).unwrap();
+//! let al = result.stats(Strategy::Active, last)?;
+//! let versus_k1 = result.paired(Strategy::Active, Strategy::Fixed(0), last)?;
 //! assert_eq!((al.n, versus_k1.n), (8, 8));
 //! println!("AL {:.2} ± {:.2}; AL − k=1 {:+.2} ± {:.2}", al.mean, al.se, versus_k1.mean, versus_k1.se);
 //! # Ok::<(), ExperimentError>(())

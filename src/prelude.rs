@@ -11,15 +11,15 @@
 //! assert!((0.0..1.0).contains(&x));
 //! ```
 
-pub use crate::experiments::compare::{compare, Compared, Comparison};
+pub use crate::experiments::compare::{compare, Compared, Comparison, Metric};
 pub use crate::experiments::error::ExperimentError;
 pub use crate::learning::basis::{Basis, GaussianBasis, TabularBasis};
 pub use crate::learning::environment::{Environment, State, Step};
-pub use crate::learning::error::{Fault, LearningError, Phase, Place};
+pub use crate::learning::error::{Fault, LearningError, NumericalFault, Phase, Place};
 pub use crate::learning::evaluation::{Estimator, FitParams, Nu};
 pub use crate::learning::iteration::{ApiParams, Improvement, IterationLog, IterationRecord, JMode, Learner, Strategy};
-pub use crate::learning::performance::{measure, Performance, TestEpisodes};
+pub use crate::learning::performance::{measure, MeasureError, Performance, TestEpisodes};
 pub use crate::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
 pub use crate::learning::rng::{episode_stream, stream, Purpose, Stream, TrialSeed};
-pub use crate::report::stats::Stats;
+pub use crate::report::stats::{Stats, StatsError};
 pub use rand::Rng;

@@ -131,6 +131,12 @@ fn flag_cases(inputs: &Path) -> Vec<Case> {
         for (file, names) in config_files(inputs) {
             cases.push(case(&[command, &["--config", file.to_str().unwrap()]].concat(), &names));
         }
+        if iterations && !command.contains(&"sweep") {
+            // An improvement table (a sweep's file nests it under `base`) whose ε schedule leaves [0, 1] used to run and exit 0.
+            let file = inputs.join("offset.toml");
+            fs::write(&file, "[improvement]\nkind = \"epsilon-greedy\"\noffset = -4\n").unwrap();
+            cases.push(case(&[command, &["--config", file.to_str().unwrap()]].concat(), "improvement.offset"));
+        }
     }
     cases
 }
@@ -181,6 +187,19 @@ fn key_cases() -> Vec<Case> {
             key,
         ));
     }
+    // Beyond each scene key's physical range (each of these once reached ODE and aborted it).
+    for key in &scene_keys {
+        let (lo, hi) = activepi::physics::scene_config::SceneConfig::range(key).expect("a scene key");
+        for value in [hi + hi.abs() + 1.0, lo - lo.abs() - 1.0] {
+            let set = format!("{key}={value:?}");
+            cases.push(case(&["batting", "simulate", "--actions", "2,2,2,2,1,1,1,1,1,1,1,1", "--set", &set], key));
+        }
+        cases.push(case(&["batting", "fig6", "--trials", "1", "--set", &format!("{key}=1e300")], key));
+    }
+    // A ridge whose n·λ overflows used to spin in the SVD for ever.
+    cases.push(case(&["batting", "fig6", "--trials", "1", "--set", "ridge=1e308"], "ridge"));
+    cases.push(case(&["chain", "fig4", "--trials", "1", "--ridge", "1e308"], "ridge"));
+    cases.push(case(&["batting", "fig6", "--trials", "1", "--set", "improvement.offset=-3"], "improvement.offset"));
     cases.push(case(&["batting", "fig6", "--set", "episodes"], "--set"));
     cases.push(case(&["batting", "sweep", "--set", "ball.distance="], "ball.distance"));
     cases.push(case(&["batting", "sweep"], "--set"));

@@ -173,7 +173,7 @@ fn pooled_psi_second_moment_and_criterion_match_the_vectors() {
     assert_close("U", &rows(&u), &f64s(&v["U"]), TOL);
     let want_j = f64s(&v["J"]);
     for k in 0..10 {
-        let (j, _) = generalization_error_estimate(&u, &[&blocks[k]], Regularisation::ridge(0.0));
+        let (j, _) = generalization_error_estimate(&u, &[&blocks[k]], Regularisation::ridge(0.0)).unwrap();
         assert_close(&format!("J_{}", k + 1), &[j], &[want_j[k]], TOL);
     }
 }
@@ -191,7 +191,7 @@ fn training_fit_true_error_and_model_error_match_the_vectors() {
     let w = importance_weights(&train, &pi);
     assert_close("train_w", &w, &f64s(&v["train_w"]), TOL);
     let r: Vec<f64> = train.episodes.iter().flat_map(|e| e.rewards.clone().unwrap()).collect();
-    let fit = iw_least_squares(&[&WeightedBlock::new(x, w)], &r, Regularisation::ridge(0.0));
+    let fit = iw_least_squares(&[&WeightedBlock::new(x, w)], &r, Regularisation::ridge(0.0)).unwrap();
     assert_close("train_theta", &fit.theta, &f64s(&v["train_theta"]), TOL);
     assert_eq!(fit.rank, v["train_rank"].as_u64().unwrap() as usize);
     let d: Vec<f64> = model.mean_visitation(&pi, 5).into_iter().flatten().collect();
@@ -212,7 +212,7 @@ fn training_fit_true_error_and_model_error_match_the_vectors() {
         &[extra()["A_section3_train_G_empirical_psi"].as_f64().unwrap()],
         TOL,
     );
-    let c = model.model_error(&basis, &pi, GAMMA, 5);
+    let c = model.model_error(&basis, &pi, GAMMA, 5).unwrap();
     assert_close("model_error_C", &[c], &[v["model_error_C"].as_f64().unwrap()], TOL);
 }
 
@@ -236,7 +236,7 @@ fn sample_reuse_fit_greedy_policy_and_exact_performance_match_the_vectors() {
     let w: Vec<f64> = sets.iter().flat_map(|d| importance_weights(d, &pi)).collect();
     assert_close("w", &w, &f64s(&v["w"]), TOL);
     let r: Vec<f64> = sets.iter().flat_map(|d| d.episodes.iter().flat_map(|e| e.rewards.clone().unwrap())).collect();
-    let fit = iw_least_squares(&[&WeightedBlock::new(x, w)], &r, Regularisation::ridge(0.0));
+    let fit = iw_least_squares(&[&WeightedBlock::new(x, w)], &r, Regularisation::ridge(0.0)).unwrap();
     assert_close("theta", &fit.theta, &f64s(&v["theta"]), TOL);
     assert_eq!(fit.rank, v["rank"].as_u64().unwrap() as usize);
     let q = activepi::learning::policy::LinearQ { theta: fit.theta.clone(), basis: Arc::new(basis.clone()) };

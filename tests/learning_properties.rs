@@ -64,9 +64,9 @@ fn with_zero_ridge_scaling_all_weights_leaves_theta_unchanged() {
     let x = psi.design_matrix(&data);
     let w = importance_weights(&data, &pi);
     let r = rewards(&[&data]);
-    let fit = iw_least_squares(&[&WeightedBlock::new(x.clone(), w.clone())], &r, Regularisation::ridge(0.0));
+    let fit = iw_least_squares(&[&WeightedBlock::new(x.clone(), w.clone())], &r, Regularisation::ridge(0.0)).unwrap();
     let scaled: Vec<f64> = w.iter().map(|x| x * 37.5).collect();
-    let fit_scaled = iw_least_squares(&[&WeightedBlock::new(x, scaled)], &r, Regularisation::ridge(0.0));
+    let fit_scaled = iw_least_squares(&[&WeightedBlock::new(x, scaled)], &r, Regularisation::ridge(0.0)).unwrap();
     for (a, b) in fit.theta.iter().zip(&fit_scaled.theta) {
         assert!((a - b).abs() <= 1e-8 * a.abs().max(1.0), "{a} vs {b}");
     }
@@ -81,10 +81,10 @@ fn ridge_shrinks_theta_and_zero_ridge_on_rank_deficient_data_takes_the_svd_branc
     let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
     let block = WeightedBlock::new(psi.design_matrix(&data), importance_weights(&data, &pi));
     let r = rewards(&[&data]);
-    let literal = iw_least_squares(&[&block], &r, Regularisation::ridge(0.0));
+    let literal = iw_least_squares(&[&block], &r, Regularisation::ridge(0.0)).unwrap();
     assert_eq!(literal.solver, Solver::Svd);
     assert!(literal.rank < 12, "rank {}", literal.rank);
-    let ridge = iw_least_squares(&[&block], &r, Regularisation::ridge(1.0));
+    let ridge = iw_least_squares(&[&block], &r, Regularisation::ridge(1.0)).unwrap();
     let norm = |t: &[f64]| t.iter().map(|x| x * x).sum::<f64>().sqrt();
     assert!(norm(&ridge.theta) < norm(&literal.theta));
 }
@@ -97,8 +97,8 @@ fn with_huge_data_and_zero_ridge_theta_approaches_the_weighted_projection_of_the
     let cand = pi.candidate(&CandidateSpec { epsilon: 0.4, alpha: Some(RIGHT), mu: 0.2 });
     let data = collect(&mut env(), &cand, 40_000, 5, true, &mut stream(11, &[1])).unwrap();
     let params = FitParams { ridge: 0.0, ..FitParams::paper(GAMMA) };
-    let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params);
-    let (theta_star, _) = model.projection(&basis, &pi, GAMMA, 5);
+    let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params).unwrap();
+    let (theta_star, _) = model.projection(&basis, &pi, GAMMA, 5).unwrap();
     // Compare the fitted and exact Q̂-residual functions θᵀψ on every (s, a) (θ itself is poorly
     // determined along near-collinear features).
     let mut worst: f64 = 0.0;
@@ -158,7 +158,8 @@ fn iwcv_picks_the_smallest_nu_when_weights_are_all_one() {
     let basis = ChainBasis::paper();
     let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
     let w = importance_weights(&data, &pi);
-    let nu = iwcv_nu(&[&data], &[psi.design_matrix(&data)], &[w], &rewards(&[&data]), Regularisation::ridge(1e-3));
+    let nu =
+        iwcv_nu(&[&data], &[psi.design_matrix(&data)], &[w], &rewards(&[&data]), Regularisation::ridge(1e-3)).unwrap();
     assert_eq!(nu, 0.0);
 }
 
@@ -169,7 +170,7 @@ fn iwcv_reports_a_grid_value_off_policy() {
     let data = collect(&mut env(), &cand, 10, 5, true, &mut stream(13, &[2])).unwrap();
     let basis = ChainBasis::paper();
     let params = FitParams { nu: Nu::Iwcv(activepi::learning::evaluation::IwcvTag::Iwcv), ..FitParams::paper(GAMMA) };
-    let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params);
+    let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params).unwrap();
     assert!((0..=10).any(|i| (evaluation.nu - i as f64 / 10.0).abs() < 1e-12), "nu = {}", evaluation.nu);
 }
 
@@ -180,7 +181,7 @@ fn lstd_q_with_huge_on_policy_data_approaches_the_exact_fixed_point() {
     let pi = base_policy("RRRRRRLLLL", 0.2);
     let data = collect(&mut env(), &pi, 40_000, 5, true, &mut stream(17, &[1])).unwrap();
     let params = FitParams { ridge: 0.0, estimator: Estimator::LstdQ, ..FitParams::paper(GAMMA) };
-    let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params);
+    let (evaluation, _) = evaluate_policy(&basis, &pi, &[&data], &params).unwrap();
     // Exact LSTD-Q fixed point: Σ d φ (φ − γ E φ')ᵀ θ = Σ d φ R̄.
     let d = model.mean_visitation(&pi, 5);
     let mut a = nalgebra::DMatrix::<f64>::zeros(12, 12);

@@ -62,8 +62,8 @@ fn min_norm_agrees_with_the_svd_of_the_whole_design() {
     for seed in 0..4 {
         let z = batting_like_design(240, seed);
         let y = rewards(240, seed + 100);
-        let fast = MinNorm::new(z.clone());
-        let (reference, rank) = reference_min_norm(z.clone(), &y, 1.0);
+        let fast = MinNorm::new(z.clone()).unwrap();
+        let (reference, rank) = reference_min_norm(z.clone(), &y, 1.0).unwrap();
         assert_eq!(fast.rank(), rank, "seed {seed}");
         let theta = fast.solve(&y);
         assert!(max_rel_diff(&theta, &reference) < 1e-6, "seed {seed}: {}", max_rel_diff(&theta, &reference));
@@ -74,8 +74,8 @@ fn min_norm_agrees_with_the_svd_of_the_whole_design() {
     }
     let z = rank_deficient_design(5);
     let y = rewards(50, 6);
-    let (reference, rank) = reference_min_norm(z.clone(), &y, 1.0);
-    let fast = MinNorm::new(z);
+    let (reference, rank) = reference_min_norm(z.clone(), &y, 1.0).unwrap();
+    let fast = MinNorm::new(z).unwrap();
     assert_eq!((fast.rank(), rank), (14, 14), "14 occurring columns, one of them repeated");
     assert!(max_rel_diff(&fast.solve(&y), &reference) < 1e-12);
 }
@@ -84,17 +84,17 @@ fn min_norm_agrees_with_the_svd_of_the_whole_design() {
 fn where_the_spectrum_has_a_gap_the_cut_off_does_not_matter() {
     // The chain walk's rank-deficient designs: exact zeros, then a gap of many decades.
     let (z, y) = (rank_deficient_design(13), rewards(50, 14));
-    let at_default = MinNorm::new(z.clone());
+    let at_default = MinNorm::new(z.clone()).unwrap();
     let theta = at_default.solve(&y);
     // Below × 0.1 the cut-off reaches the rounding noise of the exactly-zero directions (about ε
     // σ_max); above the gap it reaches real ones.
     for cutoff in [0.1, 10.0, 1e3, 1e5, 1e8] {
-        let other = MinNorm::with_cutoff(z.clone(), cutoff);
+        let other = MinNorm::with_cutoff(z.clone(), cutoff).unwrap();
         assert_eq!(other.rank(), at_default.rank(), "rank at cut-off × {cutoff}");
         assert!(max_rel_diff(&other.solve(&y), &theta) < 1e-12, "θ moves at cut-off × {cutoff}");
     }
     // A cut-off above the gap does change it: the test can fail.
-    assert!(MinNorm::with_cutoff(z, 1e15).rank() < at_default.rank());
+    assert!(MinNorm::with_cutoff(z, 1e15).unwrap().rank() < at_default.rank());
 }
 
 #[test]
@@ -105,13 +105,14 @@ fn on_the_paper_batting_basis_the_spectrum_has_no_gap() {
     // about 8e-14 σ_max) sits at that bottom, and every larger one drops directions: θ̂ depends on
     // it, and the fit of the data worsens as directions go.
     let (z, y) = (batting_like_design(240, 11), rewards(240, 12));
-    let at_default = MinNorm::new(z.clone());
+    let at_default = MinNorm::new(z.clone()).unwrap();
     let residual = |m: &MinNorm| ((&z * m.solve(&y)) - DVector::from_column_slice(&y)).norm();
-    let ranks: Vec<usize> = [1e2, 1e4, 1e6, 1e8].iter().map(|&c| MinNorm::with_cutoff(z.clone(), c).rank()).collect();
+    let ranks: Vec<usize> =
+        [1e2, 1e4, 1e6, 1e8].iter().map(|&c| MinNorm::with_cutoff(z.clone(), c).unwrap().rank()).collect();
     assert!(ranks.windows(2).all(|w| w[1] < w[0]), "ranks {ranks:?} fall with every 100× of the cut-off");
     // Dropping directions can only worsen the fit: the residual grows with the cut-off.
     let residuals: Vec<f64> =
-        [1.0, 1e4, 1e6, 1e8].iter().map(|&c| residual(&MinNorm::with_cutoff(z.clone(), c))).collect();
+        [1.0, 1e4, 1e6, 1e8].iter().map(|&c| residual(&MinNorm::with_cutoff(z.clone(), c).unwrap())).collect();
     assert!(residuals.windows(2).all(|w| w[1] >= w[0] * (1.0 - 1e-12)), "residuals {residuals:?}");
     assert!(residuals[0] <= residual(&at_default) * (1.0 + 1e-12));
 }
@@ -120,7 +121,7 @@ fn on_the_paper_batting_basis_the_spectrum_has_no_gap() {
 fn a_rank_deficient_fit_is_the_minimum_norm_solution() {
     let z = rank_deficient_design(21);
     let y = rewards(50, 22);
-    let theta = MinNorm::new(z.clone()).solve(&y);
+    let theta = MinNorm::new(z.clone()).unwrap().solve(&y);
     // Columns that never occur get 0, and two equal columns share their weight equally.
     assert!((14..20).all(|j| theta[j] == 0.0 || theta[j].abs() < 1e-14), "{theta}");
     assert!((theta[3] - theta[20]).abs() < 1e-12, "{} vs {}", theta[3], theta[20]);
@@ -137,15 +138,15 @@ fn lambda_zero_always_takes_the_minimum_norm_path_and_j_uses_it() {
     let w: Vec<f64> = (0..60).map(|i| 0.5 + (i % 3) as f64 * 0.25).collect();
     let y = rewards(60, 4);
     let block = WeightedBlock::new(x.clone(), w.clone());
-    assert_eq!(iw_least_squares(&[&block], &y, Regularisation::ridge(1e-3)).solver, Solver::Cholesky);
-    let fit = iw_least_squares(&[&block], &y, Regularisation::ridge(0.0));
+    assert_eq!(iw_least_squares(&[&block], &y, Regularisation::ridge(1e-3)).unwrap().solver, Solver::Cholesky);
+    let fit = iw_least_squares(&[&block], &y, Regularisation::ridge(0.0)).unwrap();
     assert_eq!((fit.solver, fit.rank), (Solver::Svd, 4));
     // θ̂ = (XᵀWX)⁻¹XᵀWr for a full-rank design, and L̂L̂ᵀ = (XᵀWX)⁻¹XᵀW²X(XᵀWX)⁻¹.
     let wm = DMatrix::from_diagonal(&DVector::from_vec(w));
     let gram_inv = (x.transpose() * &wm * &x).try_inverse().unwrap();
     let normal = &gram_inv * x.transpose() * &wm * DVector::from_column_slice(&y);
     assert!(max_rel_diff(&DVector::from_vec(fit.theta), &normal) < 1e-12);
-    let lhat_lhat_t = Regression::new(&[&block], Regularisation::ridge(0.0)).lhat_lhat_t(&[&block]);
+    let lhat_lhat_t = Regression::new(&[&block], Regularisation::ridge(0.0)).unwrap().lhat_lhat_t(&[&block]);
     let expected = &gram_inv * x.transpose() * &wm * &wm * &x * &gram_inv;
     assert!((lhat_lhat_t - &expected).amax() < 1e-12 * expected.amax());
 }

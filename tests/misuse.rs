@@ -6,12 +6,15 @@ use std::sync::Arc;
 use activepi::environments::chain_walk::{ChainBasis, ChainModel, ChainState, ChainWalk};
 use activepi::experiments::chain_fig23::Fig23Config;
 use activepi::experiments::chain_fig4::Fig4Config;
+use activepi::experiments::compare::Metric;
 use activepi::experiments::validate::Checked;
 use activepi::learning::basis::BasisError;
 use activepi::learning::dataset::collect;
+use activepi::learning::error::{NumericalFault, Part};
 use activepi::learning::params::InvalidParameter;
+use activepi::learning::performance::MeasureError;
 use activepi::prelude::*;
-use activepi::report::stats::spearman;
+use activepi::report::stats::{spearman, StatsError};
 
 /// A point on a line of `DIM` coordinates that drifts with the action; it pays 1 near the origin.
 /// `fault` makes it misbehave from decision step `at` (1-based) of every episode on.
@@ -285,9 +288,14 @@ fn collect_reports_the_first_fault_with_its_episode_and_step() {
 }
 
 #[test]
-fn statistics_of_an_empty_sample_are_none_not_a_panic() {
-    assert_eq!(Stats::of(&[]), None);
-    assert_eq!(Stats::of(&[2.0]).map(|s| (s.mean, s.n)), Some((2.0, 1)));
+fn statistics_of_an_empty_or_non_finite_sample_are_refused_and_one_value_has_no_spread() {
+    assert_eq!(Stats::of(&[]), Err(StatsError::Empty));
+    assert!(matches!(Stats::of(&[1.0, f64::NAN, 2.0]), Err(StatsError::NonFinite { index: 1, .. })));
+    assert!(matches!(Stats::of(&[f64::INFINITY]), Err(StatsError::NonFinite { index: 0, .. })));
+    let one = Stats::of(&[2.0]).unwrap();
+    assert_eq!((one.mean, one.median, one.n), (2.0, 2.0, 1));
+    // One trial says nothing of the spread: its standard error is undefined, not 0.
+    assert!(one.se.is_nan() && one.std.is_nan() && !one.has_spread());
     assert_eq!(spearman(&[1.0, 2.0], &[1.0]), None);
     assert_eq!(spearman(&[], &[]), None);
 }
@@ -309,9 +317,9 @@ fn comparison() -> Comparison {
     Comparison {
         strategies: vec![Strategy::Active, Strategy::Fixed(0)],
         trials: 2,
-        seed: 1,
         test_episodes: 3,
-        test_steps: 4,
+        test_steps: Some(4),
+        ..Comparison::default()
     }
 }
 
@@ -328,7 +336,26 @@ fn a_comparison_runs_and_pairs_its_strategies() {
     let d = result.paired(Strategy::Active, Strategy::Fixed(0), last).unwrap();
     assert_eq!((al.n, k1.n, d.n), (2, 2, 2));
     assert!((d.mean - (al.mean - k1.mean)).abs() < 1e-12);
-    assert!(result.stats(Strategy::Random, last).is_none(), "a strategy that did not run has no statistics");
+    let missing = result.stats(Strategy::Random, last).unwrap_err().to_string();
+    assert!(missing.contains("random") && missing.contains("empty"), "{missing}");
+    // Totals beside the discounted returns, and the shared iteration-0 baseline.
+    let total = result.stats_of(Metric::Total, Strategy::Active, last).unwrap();
+    assert!(total.mean >= 0.0 && total.mean <= 3.0 * 4.0, "at most one per step of the 3 × 4 test steps");
+    let base = result.baseline(Metric::Return).unwrap();
+    assert_eq!(base, result.stats(Strategy::Fixed(0), 0).unwrap());
+    assert_eq!(result.paired_of(Metric::Total, Strategy::Active, Strategy::Fixed(0), 0).unwrap().mean, 0.0);
+}
+
+#[test]
+fn a_default_comparison_follows_the_learner_and_runs_the_passive_baselines() {
+    let cfg = Comparison { trials: 2, ..Comparison::default() };
+    let result = compare(|| line::<1>(Fault::None, 0), &learner(), &cfg).unwrap();
+    assert_eq!(result.strategies, [Strategy::Active, Strategy::OnPolicy, Strategy::Random]);
+    // Test episodes of the learner's N = 4 steps: a total of at most 20 episodes × 4 steps × 1.
+    let total = result.stats_of(Metric::Total, Strategy::Active, 2).unwrap();
+    assert!(total.mean <= 80.0);
+    let bad = Comparison { test_gamma: Some(1.5), ..cfg };
+    assert!(compare_error(&bad, Fault::None).to_string().contains("`test_gamma`"));
 }
 
 #[test]
@@ -423,6 +450,41 @@ mod batting {
     }
 
     #[test]
+    fn physically_absurd_scene_values_are_refused_by_name_before_ode_sees_them() {
+        // Each of these used to reach ODE, whose assertion aborted the process (exit 134), or
+        // panicked (a time step of 1e300).
+        for (key, value) in [
+            ("link1.mass", "1e300"),
+            ("link1.mass", "1e-300"),
+            ("ball.mass", "1e-300"),
+            ("pin.mass", "1e300"),
+            ("world.gravity", "1e300"),
+            ("step.dt", "1e300"),
+            ("noise.std", "1e300"),
+            ("actions.a1.torque1", "1e300"),
+            ("link1.length", "1e300"),
+            ("ball.radius", "1e-300"),
+        ] {
+            let mut cfg = SceneConfig::default();
+            match cfg.set(key, value) {
+                Err(SceneError::OutOfRange { key: k, allowed, .. }) => {
+                    assert_eq!(k, key);
+                    let (lo, hi) = SceneConfig::range(key).unwrap();
+                    assert!(allowed.contains(&lo.to_string()) && allowed.contains(&hi.to_string()), "{allowed}");
+                }
+                other => panic!("{key} = {value}: expected a refusal, got {other:?}"),
+            }
+        }
+        // Every key has a finite range that holds its default.
+        let defaults = SceneConfig::default();
+        for key in SceneConfig::keys() {
+            let (lo, hi) = SceneConfig::range(&key).unwrap_or_else(|| panic!("{key} has a range"));
+            let value = activepi::keys::get(&defaults, &key).unwrap();
+            assert!(lo.is_finite() && hi.is_finite() && (lo..=hi).contains(&value), "{key} = {value} in [{lo}, {hi}]");
+        }
+    }
+
+    #[test]
     fn a_scene_value_out_of_range_keeps_figure_6_from_being_checked() {
         let mut cfg = Fig6Config::default();
         cfg.scene.ball.radius = f64::NAN;
@@ -431,4 +493,217 @@ mod batting {
         cfg.basis.grid[0].clear();
         assert!(Checked::new(cfg).is_err());
     }
+}
+
+/// Runs `f` on a thread of its own and fails when it has not returned within ten seconds: the
+/// misuses below used to spin for ever inside an SVD.
+fn within_deadline<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(10)).expect("the call returned in time, without a panic")
+}
+
+/// A Gaussian basis that returns NaN for every feature of states with x > `above`.
+struct NanAbove {
+    inner: GaussianBasis,
+    above: f64,
+}
+
+impl Basis<Point<1>> for NanAbove {
+    fn len(&self) -> usize {
+        Basis::<Point<1>>::len(&self.inner)
+    }
+    fn num_actions(&self) -> usize {
+        2
+    }
+    fn features(&self, s: &Point<1>, a: usize, out: &mut [f64]) {
+        self.inner.features(s, a, out);
+        if s.0[0] > self.above {
+            out.fill(f64::NAN);
+        }
+    }
+    fn dot(&self, s: &Point<1>, a: usize, theta: &[f64]) -> f64 {
+        let mut phi = vec![0.0; theta.len()];
+        self.features(s, a, &mut phi);
+        phi.iter().zip(theta).map(|(p, t)| p * t).sum()
+    }
+}
+
+/// The numerical fault of a learning error, with its phase.
+fn numerical(e: LearningError) -> (Phase, NumericalFault) {
+    match e {
+        LearningError::Numerical { phase, fault, .. } => (phase, fault),
+        other => panic!("expected a numerical error, got {other}"),
+    }
+}
+
+#[test]
+fn non_finite_centres_and_axes_are_refused_before_any_fit() {
+    let nan_centre = GaussianBasis::new(vec![vec![0.0], vec![f64::NAN]], 1.0, 2);
+    assert!(matches!(nan_centre, Err(BasisError::NonFiniteCentre { index: 1, .. })));
+    let inf_axis = GaussianBasis::grid(&[vec![0.0, f64::INFINITY]], 1.0, 2);
+    assert!(matches!(inf_axis, Err(BasisError::NonFiniteCentre { index: 0, .. })));
+    // A width whose 1/(2σ²) overflows would make a Gaussian at its own centre 0 · ∞ = NaN.
+    assert!(matches!(GaussianBasis::new(vec![vec![0.0]], 1e-200, 2), Err(BasisError::Sigma(_))));
+}
+
+#[test]
+fn a_basis_that_returns_nan_features_is_a_numerical_error_not_a_hang() {
+    let basis: Arc<dyn Basis<Point<1>>> =
+        Arc::new(NanAbove { inner: GaussianBasis::new(vec![vec![0.0], vec![1.0]], 1.0, 2).unwrap(), above: 0.5 });
+    let learner = Learner::new(basis, Policy::Uniform { num_actions: 2 }, params()).unwrap();
+    for strategy in [Strategy::Active, Strategy::Fixed(1)] {
+        let learner = learner.clone();
+        let err = within_deadline(move || {
+            learner.run_trial(&mut line::<1>(Fault::None, 0), strategy, SEED, |_, _| Ok(())).unwrap_err()
+        });
+        let (phase, fault) = numerical(err);
+        assert!(matches!(fault, NumericalFault::NonFiniteInput { .. }), "{fault}");
+        let expected = if strategy == Strategy::Active { "criterion" } else { "fit" };
+        assert!(matches!(phase, Phase::Criterion { .. } | Phase::Fit), "{phase}");
+        assert_eq!(matches!(phase, Phase::Criterion { .. }), expected == "criterion");
+    }
+}
+
+#[test]
+fn an_offset_that_lifts_epsilon_above_one_a_huge_ridge_and_an_initial_epsilon_above_one_are_refused() {
+    let refused = |p: ApiParams, pi: Policy<Point<1>>| param(Learner::new(gaussian(1), pi, p).err().unwrap());
+    let uniform = || Policy::Uniform { num_actions: 2 };
+    let offset = ApiParams { improvement: Improvement::EpsilonGreedy { offset: -2 }, ..params() };
+    assert_eq!(refused(offset, uniform()), "improvement.offset");
+    let ridge = ApiParams { fit: FitParams { ridge: 1e308, ..params().fit }, ..params() };
+    assert_eq!(refused(ridge, uniform()), "ridge");
+    let greedy = Greedy::Linear(LinearQ { theta: vec![0.0; 6], basis: gaussian(1) });
+    let wide = Policy::EpsilonGreedy { greedy, epsilon: 1.5, num_actions: 2 };
+    assert_eq!(refused(params(), wide), "initial_policy.epsilon");
+    // The offset −1 is the smallest that keeps ε₁ = 2^0 = 1 in range.
+    let edge = ApiParams { improvement: Improvement::EpsilonGreedy { offset: -1 }, ..params() };
+    assert!(Learner::new(gaussian(1), uniform(), edge).is_ok());
+}
+
+#[test]
+fn initial_policies_that_do_not_fit_their_actions_or_basis_are_refused() {
+    let refused = |pi: Policy<Point<1>>| param(Learner::new(gaussian(1), pi, params()).err().unwrap());
+    let mixture = Policy::Mixture { mu: 0.5, alpha: 2, rest: Box::new(Policy::Uniform { num_actions: 2 }) };
+    assert_eq!(refused(mixture), "initial_policy.alpha");
+    let short = Greedy::Linear(LinearQ { theta: vec![0.0; 3], basis: gaussian(1) });
+    assert_eq!(refused(Policy::EpsilonGreedy { greedy: short, epsilon: 0.1, num_actions: 2 }), "initial_policy.theta");
+    let nan = Greedy::Linear(LinearQ { theta: vec![f64::NAN; 6], basis: gaussian(1) });
+    assert_eq!(refused(Policy::EpsilonGreedy { greedy: nan, epsilon: 0.1, num_actions: 2 }), "initial_policy.theta");
+}
+
+#[test]
+fn an_environment_that_changes_its_action_count_is_an_error_not_a_panic() {
+    /// The line with three actions from the fourth episode on (iteration 2 starts with three).
+    struct Changing(Line<1>, usize);
+    impl Environment for Changing {
+        type State = Point<1>;
+        fn num_actions(&self) -> usize {
+            if self.1 > 3 {
+                3
+            } else {
+                2
+            }
+        }
+        fn reset(&mut self, seed: u64, r: bool) -> Point<1> {
+            self.1 += 1;
+            self.0.reset(seed, r)
+        }
+        fn step(&mut self, a: usize) -> Step<Point<1>> {
+            self.0.step(a.min(1))
+        }
+    }
+    let err = learner().run_trial(&mut Changing(line(Fault::None, 0), 0), Strategy::Fixed(0), SEED, |_, _| Ok(()));
+    assert!(matches!(err, Err(LearningError::ActionsChanged { iteration: 2, found: 3, expected: 2 })), "{err:?}");
+}
+
+#[test]
+fn rewards_whose_fit_or_total_overflows_are_numerical_errors_not_infinities() {
+    /// The line paying `1e308` at every step: finite rewards, but θ̂ and the totals overflow.
+    struct Huge(Line<1>);
+    impl Environment for Huge {
+        type State = Point<1>;
+        fn num_actions(&self) -> usize {
+            2
+        }
+        fn reset(&mut self, seed: u64, r: bool) -> Point<1> {
+            self.0.reset(seed, r)
+        }
+        fn step(&mut self, a: usize) -> Step<Point<1>> {
+            Step { reward: 1e308, ..self.0.step(a) }
+        }
+    }
+    let (phase, fault) = numerical(
+        learner().run_trial(&mut Huge(line(Fault::None, 0)), Strategy::Fixed(0), SEED, |_, _| Ok(())).unwrap_err(),
+    );
+    assert_eq!(phase, Phase::Fit);
+    assert!(matches!(fault, NumericalFault::NonFiniteResult { .. }), "{fault}");
+    let test = TestEpisodes { episodes: 2, steps: 4, gamma: 0.9 };
+    let err = test.measure(&mut Huge(line(Fault::None, 0)), &Policy::Uniform { num_actions: 2 }, SEED, 0).unwrap_err();
+    assert_eq!(numerical(err).0, Phase::Test);
+}
+
+#[test]
+fn a_fixed_policy_that_is_not_a_distribution_is_refused_where_it_is_used() {
+    let probs: activepi::learning::policy::FixedProbs<Point<1>> = Arc::new(|_, p| p.fill(0.7));
+    let learner = Learner::new(gaussian(1), Policy::Fixed { probs, num_actions: 2 }, params()).unwrap();
+    let (_, fault) =
+        place(learner.run_trial(&mut line(Fault::None, 0), Strategy::OnPolicy, SEED, |_, _| Ok(())).unwrap_err());
+    assert!(matches!(fault, activepi::learning::error::Fault::NotADistribution(_)), "{fault}");
+    // A fixed greedy rule naming an action the policy does not have: the same fault, no panic.
+    let greedy = Greedy::Fixed(Arc::new(|_: &Point<1>| 5));
+    let learner =
+        Learner::new(gaussian(1), Policy::EpsilonGreedy { greedy, epsilon: 0.2, num_actions: 2 }, params()).unwrap();
+    let (_, fault) =
+        place(learner.run_trial(&mut line(Fault::None, 0), Strategy::Fixed(0), SEED, |_, _| Ok(())).unwrap_err());
+    assert!(matches!(fault, activepi::learning::error::Fault::NotADistribution(_)), "{fault}");
+}
+
+#[test]
+fn the_free_measurement_checks_what_the_test_episodes_check_and_the_action_counts() {
+    let mut env = line::<1>(Fault::None, 0);
+    let mut rng = SEED.stream(Purpose::Test, 0);
+    let uniform = |n| Policy::<Point<1>>::Uniform { num_actions: n };
+    let e = measure(&mut env, &uniform(2), 0, 4, 0.9, &mut rng).unwrap_err();
+    assert!(matches!(&e, MeasureError::Invalid(p) if p.param == "test_episodes"), "{e}");
+    assert!(matches!(measure(&mut env, &uniform(2), 2, 4, 1.0, &mut rng), Err(MeasureError::Invalid(_))));
+    let e = measure(&mut env, &uniform(3), 2, 4, 0.9, &mut rng).unwrap_err();
+    assert_eq!(e, MeasureError::ActionCount { policy: 3, environment: 2 });
+    assert!(e.to_string().contains("3 actions"), "the error has a message: {e}");
+    // Wider than the library's action buffers: refused, not a panic.
+    let e = measure(&mut env, &uniform(40), 2, 4, 0.9, &mut rng).unwrap_err();
+    assert!(matches!(&e, MeasureError::Invalid(p) if p.param == "policy.num_actions"), "{e}");
+    let e = TestEpisodes { episodes: 2, steps: 4, gamma: 0.9 }.measure(&mut env, &uniform(3), SEED, 1).unwrap_err();
+    assert!(matches!(e, LearningError::ActionCount { part: Part::Policy, found: 3, expected: 2, .. }), "{e}");
+}
+
+#[test]
+fn a_basis_of_zero_features_is_a_rank_zero_error_and_a_fit_records_its_rank() {
+    /// Every feature 0.
+    struct Zero;
+    impl Basis<Point<1>> for Zero {
+        fn len(&self) -> usize {
+            4
+        }
+        fn num_actions(&self) -> usize {
+            2
+        }
+        fn features(&self, _: &Point<1>, _: usize, out: &mut [f64]) {
+            out.fill(0.0);
+        }
+        fn dot(&self, _: &Point<1>, _: usize, _: &[f64]) -> f64 {
+            0.0
+        }
+    }
+    let learner = Learner::new(Arc::new(Zero), Policy::Uniform { num_actions: 2 }, params()).unwrap();
+    for strategy in [Strategy::Active, Strategy::OnPolicy] {
+        let err = learner.run_trial(&mut line(Fault::None, 0), strategy, SEED, |_, _| Ok(())).unwrap_err();
+        assert_eq!(numerical(err).1, NumericalFault::RankZero);
+    }
+    // A fit of the Gaussian basis records its rank: 6 functions, and data enough to fit them all.
+    let records = run(Strategy::Fixed(0), &mut line(Fault::None, 0)).unwrap();
+    assert_eq!(records[0].log.rank, None);
+    assert!(records[1..].iter().all(|r| matches!(r.log.rank, Some(k) if (1..=6).contains(&k))));
 }

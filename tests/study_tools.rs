@@ -62,7 +62,7 @@ fn on_policy_samples_with_exactly_the_evaluation_policy_on_the_shared_stream() {
         collect(&mut env, &initial, 5, 5, true, &mut TrialSeed { master: 5, trial: 3 }.stream(Purpose::Collect, 1))
             .expect("the chain walk's rewards are finite");
     let basis = ChainBasis::paper();
-    let (eval, _) = evaluate_policy(&basis, &initial, &[&data], &chain_params().fit);
+    let (eval, _) = evaluate_policy(&basis, &initial, &[&data], &chain_params().fit).unwrap();
     assert_eq!(theta, eval.fit.theta);
 }
 

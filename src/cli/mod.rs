@@ -38,7 +38,9 @@ impl From<ExperimentError> for CliError {
             ExperimentError::Config(_) | ExperimentError::Sweep(_) | ExperimentError::Parts(_) => {
                 CliError::Invalid(e.to_string())
             }
-            ExperimentError::Trial { .. } | ExperimentError::Design { .. } => CliError::Failed(e.to_string()),
+            ExperimentError::Trial { .. } | ExperimentError::Design { .. } | ExperimentError::Statistics { .. } => {
+                CliError::Failed(e.to_string())
+            }
         }
     }
 }

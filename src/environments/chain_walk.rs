@@ -227,8 +227,15 @@ impl ChainModel {
     /// The weighted projection of the exact solution:
     /// `θ* = argmin_θ Σ d(s,a) (θᵀψ(s,a) − R̄(s,a))²` with the exact ψ and π's mean visitation d,
     /// the limit of θ̂ for unlimited data (λ = 0), and the model error `C` it leaves: the part of
-    /// G no amount of data removes.
-    pub fn projection(&self, basis: &ChainBasis, pi: &Policy<ChainState>, gamma: f64, steps: usize) -> (Vec<f64>, f64) {
+    /// G no amount of data removes. A policy whose visitation or ψ is not finite is a
+    /// [`NumericalFault`](crate::learning::error::NumericalFault).
+    pub fn projection(
+        &self,
+        basis: &ChainBasis,
+        pi: &Policy<ChainState>,
+        gamma: f64,
+        steps: usize,
+    ) -> Result<(Vec<f64>, f64), crate::learning::error::NumericalFault> {
         let d = self.mean_visitation(pi, steps);
         let rows = NUM_STATES * NUM_ACTIONS;
         let mut x = nalgebra::DMatrix::<f64>::zeros(rows, basis.len());
@@ -247,7 +254,7 @@ impl ChainModel {
             &[&block],
             &r,
             crate::learning::least_squares::Regularisation::ridge(0.0),
-        )
+        )?
         .theta;
         let c = (0..rows)
             .map(|i| {
@@ -255,12 +262,18 @@ impl ChainModel {
                 w[i] * residual * residual
             })
             .sum();
-        (theta, c)
+        Ok((theta, c))
     }
 
     /// The model error C of [`ChainModel::projection`].
-    pub fn model_error(&self, basis: &ChainBasis, pi: &Policy<ChainState>, gamma: f64, steps: usize) -> f64 {
-        self.projection(basis, pi, gamma, steps).1
+    pub fn model_error(
+        &self,
+        basis: &ChainBasis,
+        pi: &Policy<ChainState>,
+        gamma: f64,
+        steps: usize,
+    ) -> Result<f64, crate::learning::error::NumericalFault> {
+        Ok(self.projection(basis, pi, gamma, steps)?.1)
     }
 }
 

@@ -110,6 +110,8 @@ pub struct Measurement<S> {
     pub episodes: usize,
     /// Steps per test episode.
     pub steps: usize,
+    /// γ of the discounted totals; `None`: the learner's.
+    pub gamma: Option<f64>,
     /// Metric names, in `trials.csv` column order; `metrics[0]` is the curve of the figure.
     pub names: Vec<&'static str>,
     /// The metric values of a measured policy.
@@ -123,9 +125,9 @@ pub struct Measurement<S> {
 }
 
 impl<S> Measurement<S> {
-    /// The test episodes of one measurement, discounted by `gamma`.
+    /// The test episodes of one measurement, discounted by its own γ or else the learner's `gamma`.
     pub fn test(&self, gamma: f64) -> TestEpisodes {
-        TestEpisodes { episodes: self.episodes, steps: self.steps, gamma }
+        TestEpisodes { episodes: self.episodes, steps: self.steps, gamma: self.gamma.unwrap_or(gamma) }
     }
 }
 
@@ -341,6 +343,7 @@ mod tests {
             measurement: Measurement {
                 episodes: 7,
                 steps: 9,
+                gamma: None,
                 names: vec!["return"],
                 metrics: Arc::new(|perf, _| vec![perf.mean_discounted]),
                 test_policy: None,

@@ -173,6 +173,7 @@ impl Checked<Fig6Config> {
             measurement: Measurement {
                 episodes: self.test_episodes,
                 steps: self.learning.steps,
+                gamma: None,
                 names: METRICS.to_vec(),
                 metrics: Arc::new(|perf, _| vec![perf.total, perf.total_discounted]),
                 test_policy: match self.test_policy {

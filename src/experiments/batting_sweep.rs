@@ -258,7 +258,7 @@ struct PointFinals {
 fn point_finals(rows: &[TrialRow], point: usize, last: usize, strategies: &[Strategy]) -> PointFinals {
     let stats = |s: Strategy| {
         let v: Vec<f64> = per_trial(rows, point, s, last, 0).iter().map(|x| x.1).collect();
-        Stats::of(&v)
+        Stats::of(&v).ok()
     };
     let list: Vec<_> = strategies
         .iter()
@@ -267,7 +267,12 @@ fn point_finals(rows: &[TrialRow], point: usize, last: usize, strategies: &[Stra
     let best = list
         .iter()
         .filter(|(s, f, _)| s.is_fixed() && f.is_some())
-        .max_by(|a, b| a.1.as_ref().map(|x| x.mean).partial_cmp(&b.1.as_ref().map(|x| x.mean)).expect("finite means"))
+        .max_by(|a, b| {
+            a.1.as_ref()
+                .map(|x| x.mean)
+                .partial_cmp(&b.1.as_ref().map(|x| x.mean))
+                .expect("finite means: Stats::of refuses the rest")
+        })
         .map(|(s, _, _)| *s);
     let best_fixed = best
         .filter(|_| strategies.contains(&Strategy::Active))

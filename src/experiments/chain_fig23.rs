@@ -162,7 +162,8 @@ fn run_one(
             let mut rng = seed.stream(Purpose::Collect, base as u64);
             let data = collect(&mut env, cand, cfg.learning.episodes, cfg.learning.steps, true, &mut rng)
                 .map_err(|f| f.at(Phase::Collect, 1))?;
-            let (evaluation, psi) = evaluate_policy(basis, &pi, &[&data], &params.fit);
+            let (evaluation, psi) = evaluate_policy(basis, &pi, &[&data], &params.fit)
+                .map_err(|fault| LearningError::Numerical { phase: Phase::Fit, iteration: 1, fault })?;
             let g = model.true_generalization_error(
                 basis,
                 &pi,

@@ -128,6 +128,7 @@ pub fn run_rows(
         measurement: Measurement {
             episodes: cfg.test_episodes,
             steps: cfg.test_steps,
+            gamma: None,
             names: METRICS.to_vec(),
             metrics: Arc::new(move |perf, pi| vec![perf.mean_discounted, model.expected_performance(pi, steps, gamma)]),
             test_policy: Some(Arc::new(ChainModel::tabulated)),

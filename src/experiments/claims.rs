@@ -71,7 +71,7 @@ struct Test {
 impl Test {
     /// The test of `values`; `None` for an empty sample (the claim is then left out).
     fn of(values: &[f64]) -> Option<Self> {
-        let stats = Stats::of(values)?;
+        let stats = Stats::of(values).ok()?;
         Some(Test { stats, lo: stats.mean - Z95 * stats.se, hi: stats.mean + Z95 * stats.se })
     }
 
@@ -85,7 +85,8 @@ impl Test {
     /// Trials at which the interval would clear `threshold` with the same mean and spread.
     fn trials_to_clear(&self, threshold: f64) -> Option<usize> {
         let gap = (self.stats.mean - threshold).abs();
-        (gap > 0.0).then(|| ((Z95 * self.stats.std / gap).powi(2)).ceil() as usize)
+        // One trial has no spread (std NaN) to project from.
+        (gap > 0.0 && self.stats.has_spread()).then(|| ((Z95 * self.stats.std / gap).powi(2)).ceil() as usize)
     }
 
     /// Holds above `threshold`, fails below it, undecided across it.
@@ -187,7 +188,7 @@ fn active_against_best_fixed(rows: &[TrialRow], metric: usize, fixed: &[Strategy
     let mean_on = |s: Strategy, half: usize| {
         let v: Vec<f64> =
             per_trial(rows, 0, s, last, metric).into_iter().filter(|(t, _)| t % 2 == half).map(|(_, x)| x).collect();
-        Stats::of(&v).map(|s| s.mean)
+        Stats::of(&v).ok().map(|s| s.mean)
     };
     let best = *fixed
         .iter()

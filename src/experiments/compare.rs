@@ -7,13 +7,15 @@ use std::sync::Arc;
 
 use super::api_runner::{run_jobs, Measurement, NoStore, Point, Shard};
 use super::error::ExperimentError;
-use super::rows::{paired, per_trial, TrialRow};
+use super::rows::{paired_differences, per_trial, TrialRow};
 use crate::learning::environment::Environment;
 use crate::learning::iteration::{Learner, Strategy};
 use crate::report::progress::Progress;
 use crate::report::stats::Stats;
 
-/// What [`compare`] runs: the strategies, the trials and the test episodes.
+/// What [`compare`] runs: the strategies, the trials and the test episodes. `Default` gives AL
+/// against the two passive baselines (they fit any learner), 10 trials of seed 1 and 20 test
+/// episodes whose length and discount follow the learner's N and γ.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Comparison {
     /// The strategies, in the order the result lists them.
@@ -24,30 +26,108 @@ pub struct Comparison {
     pub seed: u64,
     /// Test episodes per measurement.
     pub test_episodes: usize,
-    /// Steps per test episode.
-    pub test_steps: usize,
+    /// Steps per test episode; `None`: the learner's N.
+    pub test_steps: Option<usize>,
+    /// γ of the test's discounted return; `None`: the learner's.
+    pub test_gamma: Option<f64>,
 }
 
-/// The result of [`compare`]: the mean discounted return of every strategy after every
-/// iteration, over the trials.
+impl Default for Comparison {
+    fn default() -> Self {
+        Comparison {
+            strategies: vec![Strategy::Active, Strategy::OnPolicy, Strategy::Random],
+            trials: 10,
+            seed: 1,
+            test_episodes: 20,
+            test_steps: None,
+            test_gamma: None,
+        }
+    }
+}
+
+/// What a comparison measures of each iteration's policy on its test episodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Metric {
+    /// The mean discounted return per test episode (the chain walk's measure).
+    Return,
+    /// The total undiscounted reward of all test episodes (the batting measure).
+    Total,
+}
+
+impl Metric {
+    /// Every metric, in the rows' column order.
+    pub const ALL: [Metric; 2] = [Metric::Return, Metric::Total];
+
+    /// The column name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::Return => "return",
+            Metric::Total => "total",
+        }
+    }
+
+    fn column(self) -> usize {
+        Metric::ALL.iter().position(|&m| m == self).expect("every metric is in ALL")
+    }
+}
+
+/// The result of [`compare`]: the mean discounted return and the total reward of every strategy
+/// after every iteration, over the trials.
 #[derive(Clone, Debug)]
 pub struct Compared {
     /// The strategies, as given.
     pub strategies: Vec<Strategy>,
-    /// Per trial, strategy and iteration, every row.
+    /// Per trial, strategy and iteration, every row (metrics in [`Metric::ALL`] order).
     pub rows: Vec<TrialRow>,
 }
 
 impl Compared {
-    /// The statistics of `strategy` after iteration `iteration` (0: the initial policy).
-    pub fn stats(&self, strategy: Strategy, iteration: usize) -> Option<Stats> {
-        let values: Vec<f64> = per_trial(&self.rows, 0, strategy, iteration, 0).into_iter().map(|(_, v)| v).collect();
-        Stats::of(&values)
+    /// The statistics of `strategy`'s mean discounted return after iteration `iteration` (0: the
+    /// initial policy). A strategy or iteration the comparison did not run is an error.
+    pub fn stats(&self, strategy: Strategy, iteration: usize) -> Result<Stats, ExperimentError> {
+        self.stats_of(Metric::Return, strategy, iteration)
     }
 
-    /// The paired difference `a − b` after `iteration`, over the trials both ran.
-    pub fn paired(&self, a: Strategy, b: Strategy, iteration: usize) -> Option<Stats> {
-        paired(&per_trial(&self.rows, 0, a, iteration, 0), &per_trial(&self.rows, 0, b, iteration, 0))
+    /// The statistics of `metric` of `strategy` after iteration `iteration`.
+    pub fn stats_of(&self, metric: Metric, strategy: Strategy, iteration: usize) -> Result<Stats, ExperimentError> {
+        let values: Vec<f64> =
+            per_trial(&self.rows, 0, strategy, iteration, metric.column()).into_iter().map(|(_, v)| v).collect();
+        Stats::of(&values).map_err(|source| ExperimentError::Statistics {
+            what: format!("{} of {strategy} after iteration {iteration}", metric.name()),
+            source,
+        })
+    }
+
+    /// The initial policy's statistics (iteration 0, before any data), which every strategy of a
+    /// trial shares.
+    pub fn baseline(&self, metric: Metric) -> Result<Stats, ExperimentError> {
+        let first = self.strategies.first().copied().unwrap_or(Strategy::Active);
+        self.stats_of(metric, first, 0)
+    }
+
+    /// The paired difference of the mean discounted return `a − b` after `iteration`, over the
+    /// trials both ran.
+    pub fn paired(&self, a: Strategy, b: Strategy, iteration: usize) -> Result<Stats, ExperimentError> {
+        self.paired_of(Metric::Return, a, b, iteration)
+    }
+
+    /// The paired difference of `metric`, `a − b`, after `iteration`.
+    pub fn paired_of(
+        &self,
+        metric: Metric,
+        a: Strategy,
+        b: Strategy,
+        iteration: usize,
+    ) -> Result<Stats, ExperimentError> {
+        let c = metric.column();
+        Stats::of(&paired_differences(
+            &per_trial(&self.rows, 0, a, iteration, c),
+            &per_trial(&self.rows, 0, b, iteration, c),
+        ))
+        .map_err(|source| ExperimentError::Statistics {
+            what: format!("{} of {a} − {b} after iteration {iteration}", metric.name()),
+            source,
+        })
     }
 
     /// L, the last iteration.
@@ -58,7 +138,7 @@ impl Compared {
 
 /// Runs `cfg.strategies` × `cfg.trials` of `learner` on environments from `make_env`, on the
 /// current rayon pool (the result does not depend on the thread count), measuring the mean
-/// discounted return of each iteration's policy. Every refusal comes back typed: zero trials,
+/// discounted return and the total reward of each iteration's policy. Every refusal comes back typed: zero trials,
 /// a strategy that names no candidate, zero test episodes, an environment whose action count
 /// is not the basis's, and any non-finite reward or state (with its trial, iteration, phase,
 /// episode and step).
@@ -70,15 +150,19 @@ pub fn compare<E: Environment + 'static>(
 where
     E::State: 'static,
 {
+    if let Some(gamma) = cfg.test_gamma {
+        crate::learning::params::discount("test_gamma", gamma)?;
+    }
     let point = Point {
         make_env: Arc::new(make_env),
         learner: learner.clone(),
         strategies: cfg.strategies.clone(),
         measurement: Measurement {
             episodes: cfg.test_episodes,
-            steps: cfg.test_steps,
-            names: vec!["return"],
-            metrics: Arc::new(|perf, _| vec![perf.mean_discounted]),
+            steps: cfg.test_steps.unwrap_or(learner.params().steps),
+            gamma: cfg.test_gamma,
+            names: Metric::ALL.map(Metric::name).to_vec(),
+            metrics: Arc::new(|perf, _| vec![perf.mean_discounted, perf.total]),
             test_policy: None,
             rollout: None,
         },

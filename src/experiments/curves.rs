@@ -41,7 +41,7 @@ impl Curves {
 
     /// The statistics of one curve point.
     pub fn stats(&self, series: &str, x: usize, metric: &str) -> Option<Stats> {
-        self.values.get(&(series.to_string(), x, metric.to_string())).and_then(|v| Stats::of(v))
+        self.values.get(&(series.to_string(), x, metric.to_string())).and_then(|v| Stats::of(v).ok())
     }
 
     /// `curves.csv`.
@@ -49,7 +49,7 @@ impl Curves {
         let mut t = Table::new(&CURVE_COLUMNS);
         for key in &self.order {
             // Every key holds at least the value that created it.
-            let Some(s) = Stats::of(&self.values[key]) else { continue };
+            let Ok(s) = Stats::of(&self.values[key]) else { continue };
             t.push(vec![
                 key.0.clone(),
                 key.1.to_string(),
@@ -83,7 +83,7 @@ impl Curves {
                     .iter()
                     .filter(|k| &k.0 == name && k.2 == metric)
                     .filter_map(|k| {
-                        let s = Stats::of(&self.values[k])?;
+                        let s = Stats::of(&self.values[k]).ok()?;
                         Some(match band {
                             Band::MeanStd => (k.1 as f64, s.mean, s.std),
                             Band::MeanSe => (k.1 as f64, s.mean, s.se),

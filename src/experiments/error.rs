@@ -45,6 +45,14 @@ pub enum ExperimentError {
     /// The parts of an experiment do not fit together (basis, initial policy, environment).
     #[error(transparent)]
     Parts(LearningError),
+    /// A statistic of a result that has none: a strategy or iteration that did not run.
+    #[error("no statistics of {what}: {source}")]
+    Statistics {
+        /// What was asked for.
+        what: String,
+        /// Why there are none.
+        source: crate::report::stats::StatsError,
+    },
     /// The run store refused a directory or could not write it.
     #[error(transparent)]
     Store(#[from] StoreError),

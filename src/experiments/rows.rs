@@ -68,7 +68,7 @@ pub fn per_trial(
 /// Statistics of the per-trial differences a − b over the trials both have (in `a`'s order);
 /// `None` when they share no trial.
 pub fn paired(a: &[(usize, f64)], b: &[(usize, f64)]) -> Option<Stats> {
-    Stats::of(&paired_differences(a, b))
+    Stats::of(&paired_differences(a, b)).ok()
 }
 
 /// The per-trial differences a − b over the trials both have, in `a`'s order.

@@ -35,6 +35,7 @@ struct TrialRecord {
     chosen_k: Option<usize>,
     criterion: Vec<Option<Num>>,
     solver: Option<Solver>,
+    rank: Option<usize>,
     nu: Option<Num>,
     reward_samples: usize,
     transitions: usize,
@@ -61,6 +62,8 @@ struct FixedColumns {
     scoring_episodes: usize,
     chosen_k: Option<usize>,
     solver: Option<Solver>,
+    #[serde(default)]
+    rank: Option<usize>,
     nu: Option<f64>,
     reward_samples: usize,
     transitions: usize,
@@ -77,11 +80,21 @@ impl TrialColumns<'_> {
 
     /// The header, in column order.
     pub fn header(&self) -> Vec<String> {
+        self.header_with(true)
+    }
+
+    /// The header with or without the fit's `rank` column, which files written before it lack
+    /// (they are read with no rank).
+    fn header_with(&self, rank: bool) -> Vec<String> {
         let mut header: Vec<String> = ["point", "trial", "strategy", "iteration"].map(String::from).to_vec();
         header.extend(self.names.iter().map(|n| n.to_string()));
         header.extend(["scoring_episodes", "chosen_k"].map(String::from));
         header.extend((1..=self.candidates).map(Self::j_column));
-        header.extend(["solver", "nu", "reward_samples", "transitions", "physics_steps"].map(String::from));
+        header.push("solver".to_string());
+        if rank {
+            header.push("rank".to_string());
+        }
+        header.extend(["nu", "reward_samples", "transitions", "physics_steps"].map(String::from));
         if self.rollouts {
             header.extend(["greedy_actions", "greedy_hit_step", "greedy_carry"].map(String::from));
         }
@@ -111,6 +124,7 @@ impl TrialColumns<'_> {
                 chosen_k: r.log.chosen.map(|k| k + 1),
                 criterion: (0..self.candidates).map(|i| r.log.criterion.get(i).copied().map(Num)).collect(),
                 solver: r.log.solver,
+                rank: r.log.rank,
                 nu: r.log.nu.map(Num),
                 reward_samples: r.log.reward_samples,
                 transitions: r.log.transitions,
@@ -128,8 +142,12 @@ impl TrialColumns<'_> {
         let mut reader = csv::Reader::from_reader(text.as_bytes());
         let header = reader.headers().map_err(|e| ReportError::table("trials.csv", e))?.clone();
         let rollouts = header.iter().any(|h| h == "greedy_actions");
-        let expected = TrialColumns { names, candidates, rollouts }.header();
-        if header.iter().ne(expected.iter().map(String::as_str)) {
+        let columns = TrialColumns { names, candidates, rollouts };
+        let expected = columns.header();
+        let without_rank = columns.header_with(false);
+        if header.iter().ne(expected.iter().map(String::as_str))
+            && header.iter().ne(without_rank.iter().map(String::as_str))
+        {
             return Err(ReportError::table(
                 "trials.csv",
                 format!("unexpected columns {:?} (expected {expected:?})", header.iter().collect::<Vec<_>>()),
@@ -176,6 +194,7 @@ impl TrialColumns<'_> {
                             .map(|&c| number(c))
                             .collect::<Result<_, _>>()?,
                         solver: fixed.solver,
+                        rank: fixed.rank,
                         nu: fixed.nu,
                         reward_samples: fixed.reward_samples,
                         transitions: fixed.transitions,

@@ -56,9 +56,18 @@ pub trait Basis<S>: Send + Sync {
 /// Invalid basis parameters.
 #[derive(Debug, Error, PartialEq)]
 pub enum BasisError {
-    /// A width that is not finite and > 0.
-    #[error("basis width sigma = {0} must be finite and > 0")]
+    /// A width that is not finite and > 0, or so small or large that 1/(2σ²) is not a finite
+    /// positive number.
+    #[error("basis width sigma = {0} is out of range: allowed a finite number > 0 with 1/(2 sigma^2) finite and > 0 (about 1e-154 to 1e154)")]
     Sigma(f64),
+    /// A centre (or grid axis value) that is NaN or infinite.
+    #[error("basis centre {index} has a non-finite coordinate {value} (allowed: finite numbers)")]
+    NonFiniteCentre {
+        /// The centre (0-based; for a grid, the axis).
+        index: usize,
+        /// The coordinate.
+        value: f64,
+    },
     /// No centre or no action.
     #[error("basis needs at least one centre and one action (got {centres} centres, {actions} actions)")]
     Empty {
@@ -118,12 +127,14 @@ pub struct GaussianBasis {
     axes: Option<Vec<Vec<f64>>>,
 }
 
-/// 1/(2σ²) of a width that must be finite and > 0.
+/// 1/(2σ²) of a width that must be finite and > 0, with 1/(2σ²) itself finite and > 0 (a width
+/// near 0 would make a Gaussian at its own centre 0 · ∞ = NaN).
 fn inverse_width(sigma: f64) -> Result<f64, BasisError> {
-    if !(sigma.is_finite() && sigma > 0.0) {
+    let inverse = 1.0 / (2.0 * sigma * sigma);
+    if !(sigma.is_finite() && sigma > 0.0 && inverse.is_finite() && inverse > 0.0) {
         return Err(BasisError::Sigma(sigma));
     }
-    Ok(1.0 / (2.0 * sigma * sigma))
+    Ok(inverse)
 }
 
 /// Bases with at most this many centres evaluate their Gaussians in a stack buffer.
@@ -138,6 +149,11 @@ impl GaussianBasis {
         let dim = centres[0].len();
         if let Some((index, c)) = centres.iter().enumerate().find(|(_, c)| c.len() != dim) {
             return Err(BasisError::Dimension { index, got: c.len(), expected: dim });
+        }
+        if let Some((index, &value)) =
+            centres.iter().enumerate().find_map(|(i, c)| c.iter().find(|x| !x.is_finite()).map(|x| (i, x)))
+        {
+            return Err(BasisError::NonFiniteCentre { index, value });
         }
         Ok(Self { centres, inv_two_sigma_sq: vec![inverse_width(sigma)?], num_actions, axes: None })
     }
@@ -156,6 +172,11 @@ impl GaussianBasis {
         }
         if sigmas.len() != 1 && sigmas.len() != axes.len() {
             return Err(BasisError::Widths { got: sigmas.len(), axes: axes.len() });
+        }
+        if let Some((index, &value)) =
+            axes.iter().enumerate().find_map(|(i, axis)| axis.iter().find(|x| !x.is_finite()).map(|x| (i, x)))
+        {
+            return Err(BasisError::NonFiniteCentre { index, value });
         }
         let mut centres: Vec<Vec<f64>> = vec![Vec::new()];
         for axis in axes {

@@ -6,6 +6,7 @@
 
 use nalgebra::DMatrix;
 
+use super::error::{NumericalFault, Quantity};
 use super::least_squares::{Regression, Regularisation, Solver, WeightedBlock};
 
 /// Û = (1/n) Σ w ψ̂ψ̂ᵀ over the stacked blocks (each row weighted against its own sampling policy).
@@ -20,12 +21,17 @@ pub fn second_moment(blocks: &[&WeightedBlock]) -> DMatrix<f64> {
 }
 
 /// `J = tr(Û L̂ L̂ᵀ)` for the estimator fitted on the stacked `blocks`, with the branch that
-/// factorised it.
+/// factorised it. A design that [`Regression::new`] refuses (non-finite, rank 0) and a J that
+/// overflows are errors, never a J that the argmin would pick (docs/method.md §1.9).
 pub fn generalization_error_estimate(
     u: &DMatrix<f64>,
     blocks: &[&WeightedBlock],
     reg: Regularisation,
-) -> (f64, Solver) {
-    let regression = Regression::new(blocks, reg);
-    (u.component_mul(&regression.lhat_lhat_t(blocks)).sum(), regression.solver())
+) -> Result<(f64, Solver), NumericalFault> {
+    let regression = Regression::new(blocks, reg)?;
+    let j = u.component_mul(&regression.lhat_lhat_t(blocks)).sum();
+    if !j.is_finite() {
+        return Err(NumericalFault::NonFiniteResult { quantity: Quantity::Criterion, value: j });
+    }
+    Ok((j, regression.solver()))
 }

@@ -71,6 +71,19 @@ impl<S> Dataset<S> {
         Ok(())
     }
 
+    /// Checks that `pi`, whose probabilities the importance weights and ψ̂ use, is a distribution
+    /// at every state of the set where it is evaluated ([`Policy::checked_probs`]).
+    pub fn check_policy(&self, pi: &Policy<S>) -> Result<(), DataFault> {
+        let mut buffer = [0.0; super::policy::MAX_ACTIONS];
+        let probs = &mut buffer[..pi.num_actions().min(super::policy::MAX_ACTIONS)];
+        for (e, episode) in self.episodes.iter().enumerate() {
+            for (n, s) in episode.states.iter().enumerate() {
+                pi.checked_probs(s, probs).map_err(|fault| DataFault { episode: e + 1, step: n + 1, fault })?;
+            }
+        }
+        Ok(())
+    }
+
     /// Every transition as (s, a, s', s' is terminal), episode by episode.
     pub fn samples(&self) -> impl Iterator<Item = (&S, usize, &S, bool)> {
         self.episodes.iter().flat_map(|e| {
@@ -102,7 +115,8 @@ pub fn collect<E: Environment>(
 }
 
 /// Runs one episode of at most `steps` decisions (it ends early only at a terminal state). A
-/// policy with a basis sees only states its basis accepts, and every reward must be finite: the
+/// policy with a basis sees only states its basis accepts, its probabilities must be a
+/// distribution at every state ([`Policy::checked_sample`]), and every reward must be finite: the
 /// first fault comes back (episode 1, its 1-based step) instead of the episode.
 pub fn run_episode<E: Environment>(
     env: &mut E,
@@ -123,7 +137,8 @@ pub fn run_episode<E: Environment>(
     let mut terminated = false;
     for n in 0..steps {
         check(&state, n + 1)?;
-        let action = policy.sample(&state, rng);
+        let action =
+            policy.checked_sample(&state, rng).map_err(|fault| DataFault { episode: 1, step: n + 1, fault })?;
         let step = env.step(action);
         states.push(std::mem::replace(&mut state, step.state));
         actions.push(action);

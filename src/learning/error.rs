@@ -26,6 +26,26 @@ pub enum LearningError {
         /// That part's number of actions.
         expected: usize,
     },
+    /// The environment changed its number of actions during a run.
+    #[error("the environment has {found} actions at iteration {iteration}, but had {expected} when the run started")]
+    ActionsChanged {
+        /// l, the iteration about to start (or the test measurement's).
+        iteration: usize,
+        /// The number of actions it reports now.
+        found: usize,
+        /// The number it reported when the run was checked.
+        expected: usize,
+    },
+    /// A fit, J or a measured total could not be computed as a finite number (docs/method.md §1.9).
+    #[error("{fault} in the {phase} of iteration {iteration}")]
+    Numerical {
+        /// What the run was computing.
+        phase: Phase,
+        /// l (0: the initial policy's test).
+        iteration: usize,
+        /// What went wrong.
+        fault: NumericalFault,
+    },
     /// The environment produced an observation the method cannot use.
     #[error("{fault} at {place}")]
     Environment {
@@ -45,6 +65,8 @@ pub enum Part {
     Basis,
     /// The initial policy π₁.
     InitialPolicy,
+    /// A policy being measured on test episodes.
+    Policy,
 }
 
 impl fmt::Display for Part {
@@ -53,6 +75,7 @@ impl fmt::Display for Part {
             Part::Environment => "the environment",
             Part::Basis => "the basis",
             Part::InitialPolicy => "the initial policy",
+            Part::Policy => "the measured policy",
         })
     }
 }
@@ -71,6 +94,10 @@ pub enum Fault {
         /// Coordinates the basis's centres have.
         expected: usize,
     },
+    /// Action probabilities of a policy at a state that are not a distribution over its actions
+    /// (a negative or non-finite entry, a sum other than 1, or a greedy or fixed action outside
+    /// the action set), shown as `Debug` prints them.
+    NotADistribution(String),
     /// A discrete state outside the tabular basis's `0..states`.
     StateOutside {
         /// The state's index.
@@ -89,6 +116,9 @@ impl fmt::Display for Fault {
                 f,
                 "the environment returned a state with {found} coordinates, but the basis's centres have {expected}"
             ),
+            Fault::NotADistribution(p) => {
+                write!(f, "the policy's action probabilities {p} are not a distribution over its actions")
+            }
             Fault::StateOutside { index, states } => {
                 write!(f, "the environment returned state {index}, outside the tabular basis's states 0..{states}")
             }
@@ -121,6 +151,8 @@ impl fmt::Display for Place {
 pub enum Phase {
     /// Collecting the rewarded data set.
     Collect,
+    /// Fitting θ̂ (policy evaluation, with IWCV's fits when ν = `iwcv`).
+    Fit,
     /// Collecting reward-free draws for J (0-based draw r of R_J, candidate k 0-based).
     Criterion {
         /// The draw.
@@ -136,6 +168,7 @@ impl fmt::Display for Phase {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Phase::Collect => write!(f, "rewarded collection"),
+            Phase::Fit => write!(f, "fit of θ̂"),
             Phase::Criterion { draw, candidate } => {
                 write!(f, "reward-free draw {} of candidate k={}", draw + 1, candidate + 1)
             }
@@ -145,7 +178,8 @@ impl fmt::Display for Phase {
 }
 
 /// A fault found inside one data set, before the run says which phase and iteration it was in.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Error, PartialEq)]
+#[error("{fault} at episode {episode}, step {step}")]
 pub struct DataFault {
     /// 1-based episode.
     pub episode: usize,
@@ -163,4 +197,86 @@ impl DataFault {
             fault: self.fault,
         }
     }
+}
+
+/// Why a least-squares fit, J or a measured total has no finite value (docs/method.md §1.9).
+/// Nothing non-finite reaches a factorisation, and every factorisation has an iteration limit, so
+/// each of these is reported instead of a hang or a silently wrong number.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum NumericalFault {
+    /// An input of a computation holds a NaN or an infinity.
+    #[error("the {quantity} holds a non-finite value {value}")]
+    NonFiniteInput {
+        /// Which input.
+        quantity: Quantity,
+        /// The first non-finite value.
+        value: f64,
+    },
+    /// The SVD did not converge within its iteration limit.
+    #[error("the SVD of the {quantity} did not converge within {iterations} iterations")]
+    NoConvergence {
+        /// Which matrix.
+        quantity: Quantity,
+        /// The limit.
+        iterations: usize,
+    },
+    /// A result came out NaN or infinite (from finite inputs: an overflow).
+    #[error("the {quantity} came out non-finite ({value}); the inputs overflow a double")]
+    NonFiniteResult {
+        /// Which result.
+        quantity: Quantity,
+        /// The first non-finite value.
+        value: f64,
+    },
+    /// A weighted design of numerical rank 0 (every feature or every weight zero): its fit is 0
+    /// and its J is 0 whatever the data, so neither is an estimate.
+    #[error("the weighted design has numerical rank 0 (every feature or importance weight is zero)")]
+    RankZero,
+    /// A combination of fit parameters the estimator does not support (boxed: errors stay small).
+    #[error(transparent)]
+    Invalid(Box<super::params::InvalidParameter>),
+}
+
+impl From<super::params::InvalidParameter> for NumericalFault {
+    fn from(e: super::params::InvalidParameter) -> Self {
+        NumericalFault::Invalid(Box::new(e))
+    }
+}
+
+/// The quantity a [`NumericalFault`] names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    /// The (weighted) design matrix ψ̂ or φ.
+    Design,
+    /// The rewards of the regression.
+    Rewards,
+    /// The triangle R of the design's QR factorisation.
+    Triangle,
+    /// The LSTD-Q system matrix A.
+    LstdSystem,
+    /// θ̂.
+    Theta,
+    /// J, the criterion's estimate.
+    Criterion,
+    /// A total of test rewards.
+    TestTotal,
+}
+
+impl fmt::Display for Quantity {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Quantity::Design => "design matrix",
+            Quantity::Rewards => "rewards",
+            Quantity::Triangle => "design's QR triangle",
+            Quantity::LstdSystem => "LSTD-Q system matrix",
+            Quantity::Theta => "fitted θ̂",
+            Quantity::Criterion => "criterion J",
+            Quantity::TestTotal => "total test reward",
+        })
+    }
+}
+
+/// The first non-finite value of `values`, if any.
+pub(crate) fn first_non_finite<'a>(values: impl IntoIterator<Item = &'a f64>) -> Option<f64> {
+    values.into_iter().copied().find(|v| !v.is_finite())
 }

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::basis::Basis;
 use super::dataset::Dataset;
 use super::environment::State;
+use super::error::NumericalFault;
 use super::least_squares::{iw_least_squares, lstd_q, Fit, Regularisation, WeightedBlock, DEFAULT_CUTOFF};
 use super::policy::Policy;
 use super::psi::{feature_matrices, PsiHat};
@@ -101,44 +102,47 @@ pub struct Evaluation {
     pub nu: f64,
 }
 
-/// Fits θ̂ of `pi` on all rewarded `sets` (docs/method.md §1.7). Returns the evaluation and the ψ̂ pool.
+/// Fits θ̂ of `pi` on all rewarded `sets` (docs/method.md §1.7). Returns the evaluation and the ψ̂
+/// pool; a fit that cannot be computed as a finite θ̂ is a [`NumericalFault`], and so is ν = `iwcv`
+/// with LSTD-Q, which [`ApiParams::check`](super::iteration::ApiParams) refuses beforehand.
 pub fn evaluate_policy<'b, S: State + 'static>(
     basis: &'b dyn Basis<S>,
     pi: &Policy<S>,
     sets: &[&Dataset<S>],
     params: &FitParams,
-) -> (Evaluation, PsiHat<'b, S>) {
+) -> Result<(Evaluation, PsiHat<'b, S>), NumericalFault> {
+    super::params::nu_for_estimator(params.nu, params.estimator)?;
+    if sets.is_empty() || sets.iter().flat_map(|d| &d.episodes).any(|e| e.rewards.is_none()) {
+        return Err(
+            super::params::invalid("sets", "none, or a reward-free set", "one or more rewarded data sets").into()
+        );
+    }
     let psi = PsiHat::pool(basis, params.gamma, pi, sets);
-    let rewards: Vec<f64> = sets
-        .iter()
-        .flat_map(|d| d.episodes.iter())
-        .flat_map(|e| e.rewards.as_ref().expect("policy evaluation needs rewarded data sets").iter().copied())
-        .collect();
+    let rewards: Vec<f64> =
+        sets.iter().flat_map(|d| d.episodes.iter()).flat_map(|e| e.rewards.iter().flatten().copied()).collect();
     let weights: Vec<Vec<f64>> = sets.iter().map(|d| importance_weights(d, pi)).collect();
     let evaluation = match params.estimator {
         Estimator::Bellman => {
             let designs: Vec<_> = sets.iter().map(|d| psi.design_matrix(d)).collect();
             let nu = match params.nu {
                 Nu::Fixed(nu) => nu,
-                Nu::Iwcv(_) => iwcv_nu(sets, &designs, &weights, &rewards, params.regularisation()),
+                Nu::Iwcv(_) => iwcv_nu(sets, &designs, &weights, &rewards, params.regularisation())?,
             };
             let blocks: Vec<WeightedBlock> =
                 designs.into_iter().zip(&weights).map(|(x, w)| WeightedBlock::new(x, flatten(w, nu))).collect();
             let refs: Vec<&WeightedBlock> = blocks.iter().collect();
-            Evaluation { fit: iw_least_squares(&refs, &rewards, params.regularisation()), nu }
+            Evaluation { fit: iw_least_squares(&refs, &rewards, params.regularisation())?, nu }
         }
         Estimator::LstdQ => {
-            let Nu::Fixed(nu) = params.nu else {
-                panic!("IWCV chooses ν for the Bellman-residual estimator only; LSTD-Q takes a fixed ν")
-            };
+            let Nu::Fixed(nu) = params.nu else { unreachable!("nu_for_estimator refused iwcv with LSTD-Q above") };
             let (phis, nexts): (Vec<_>, Vec<_>) = sets.iter().map(|d| feature_matrices(basis, pi, d)).unzip();
             let phi = stack(&phis);
             let next = stack(&nexts);
             let w: Vec<f64> = weights.iter().flat_map(|w| flatten(w, nu)).collect();
-            Evaluation { fit: lstd_q(&phi, &next, &w, &rewards, params.gamma, params.ridge), nu }
+            Evaluation { fit: lstd_q(&phi, &next, &w, &rewards, params.gamma, params.ridge)?, nu }
         }
     };
-    (evaluation, psi)
+    Ok((evaluation, psi))
 }
 
 fn stack(blocks: &[nalgebra::DMatrix<f64>]) -> nalgebra::DMatrix<f64> {
@@ -163,7 +167,7 @@ pub fn iwcv_nu<S>(
     weights: &[Vec<f64>],
     rewards: &[f64],
     reg: Regularisation,
-) -> f64 {
+) -> Result<f64, NumericalFault> {
     let x = stack(designs);
     let w: Vec<f64> = weights.concat();
     let episode_of_row: Vec<usize> = sets
@@ -175,7 +179,7 @@ pub fn iwcv_nu<S>(
     let episodes = episode_of_row.last().map_or(0, |e| e + 1);
     let folds = IWCV_FOLDS.min(episodes);
     if folds < 2 {
-        return 1.0;
+        return Ok(1.0);
     }
     let mut best = (f64::INFINITY, 1.0);
     for step in 0..=10 {
@@ -186,7 +190,7 @@ pub fn iwcv_nu<S>(
                 (0..x.nrows()).partition(|&i| episode_of_row[i] % folds != fold);
             let block = WeightedBlock::new(x.select_rows(&train), train.iter().map(|&i| w[i].powf(nu)).collect());
             let r: Vec<f64> = train.iter().map(|&i| rewards[i]).collect();
-            let fit = iw_least_squares(&[&block], &r, reg);
+            let fit = iw_least_squares(&[&block], &r, reg)?;
             let residual: f64 = test
                 .iter()
                 .map(|&i| {
@@ -201,5 +205,5 @@ pub fn iwcv_nu<S>(
             best = (score, nu);
         }
     }
-    best.1
+    Ok(best.1)
 }

@@ -9,7 +9,7 @@ use super::basis::Basis;
 use super::criterion::{generalization_error_estimate, second_moment};
 use super::dataset::{collect, Dataset};
 use super::environment::Environment;
-use super::error::{LearningError, Part, Phase};
+use super::error::{LearningError, NumericalFault, Part, Phase};
 use super::evaluation::{evaluate_policy, Evaluation, FitParams};
 use super::least_squares::{Solver, WeightedBlock};
 use super::params::InvalidParameter;
@@ -45,7 +45,8 @@ impl std::str::FromStr for JMode {
 pub enum Improvement {
     /// ε_l-greedy with `ε_l = 2^−(l + offset)` after iteration l (chain walk: offset 0; batting: 1).
     EpsilonGreedy {
-        /// The exponent offset: ε_l = 2^−(l + offset).
+        /// The exponent offset: ε_l = 2^−(l + offset), in −1..=[`MAX_OFFSET`](super::params::MAX_OFFSET)
+        /// so that every ε_l (l ≥ 1) lies in [0, 1].
         offset: i32,
     },
     /// Softmax with temperature τ.
@@ -61,7 +62,7 @@ impl Improvement {
         match *self {
             Improvement::EpsilonGreedy { offset } => Policy::EpsilonGreedy {
                 greedy: Greedy::Linear(q),
-                epsilon: 2f64.powi(-(iteration as i32 + offset)),
+                epsilon: 2f64.powi(-(iteration as i32).saturating_add(offset)),
                 num_actions,
             },
             Improvement::Softmax { tau } => Policy::Softmax { q, tau, num_actions },
@@ -214,6 +215,9 @@ pub struct IterationLog {
     pub criterion: Vec<f64>,
     /// The solver branch of the fit.
     pub solver: Option<Solver>,
+    /// The numerical rank of the fit's (weighted) design: B for a full-rank fit, less where the
+    /// minimum-norm cut-off dropped directions (docs/method.md §1.4); never 0, which is an error.
+    pub rank: Option<usize>,
     /// ν used by the fit.
     pub nu: Option<f64>,
     /// Reward samples used so far.
@@ -255,20 +259,26 @@ where
             fresh.push(set);
         }
         transitions += fresh.iter().map(Dataset::transitions).sum::<usize>();
-        let j = criterion_draw(basis, pi, &fresh, stored, params);
+        for (k, set) in fresh.iter().enumerate() {
+            set.check_policy(pi).map_err(|f| f.at(Phase::Criterion { draw: r, candidate: k }, iteration))?;
+        }
+        let j = criterion_draw(basis, pi, &fresh, stored, params).map_err(|(candidate, fault)| {
+            LearningError::Numerical { phase: Phase::Criterion { draw: r, candidate }, iteration, fault }
+        })?;
         total.iter_mut().zip(j).for_each(|(t, j)| *t += j);
     }
     Ok((total.into_iter().map(|t| t / params.criterion_repeats as f64).collect(), transitions))
 }
 
 /// J_k for one reward-free draw `fresh` (one set per candidate, docs/method.md §1.5 steps 3–4 and §1.7).
+/// A J that cannot be computed comes back with its 0-based candidate.
 pub fn criterion_draw<S: super::environment::State + 'static>(
     basis: &dyn Basis<S>,
     pi: &Policy<S>,
     fresh: &[Dataset<S>],
     stored: &[&Dataset<S>],
     params: &ApiParams,
-) -> Vec<f64> {
+) -> Result<Vec<f64>, (usize, NumericalFault)> {
     let cumulative = params.j_mode == JMode::Cumulative;
     let mut pool: Vec<&Dataset<S>> = fresh.iter().collect();
     if cumulative {
@@ -282,10 +292,11 @@ pub fn criterion_draw<S: super::environment::State + 'static>(
     let u = second_moment(&fresh_blocks.iter().collect::<Vec<_>>());
     fresh_blocks
         .iter()
-        .map(|candidate| {
+        .enumerate()
+        .map(|(k, candidate)| {
             let mut blocks: Vec<&WeightedBlock> = stored_blocks.iter().collect();
             blocks.push(candidate);
-            generalization_error_estimate(&u, &blocks, params.fit.regularisation()).0
+            generalization_error_estimate(&u, &blocks, params.fit.regularisation()).map(|(j, _)| j).map_err(|f| (k, f))
         })
         .collect()
 }
@@ -351,12 +362,14 @@ impl<S> Clone for Learner<S> {
 
 impl<S: super::environment::State + 'static> Learner<S> {
     /// Checks the parts against each other: the parameters ([`ApiParams::check`]) for the basis's
-    /// actions, a basis with at least one function, and an initial policy over the same actions.
+    /// actions, a basis with at least one function, and an initial policy over the same actions
+    /// whose own values are in range ([`Policy::check`]: ε, μ, α, τ, θ).
     pub fn new(basis: Arc<dyn Basis<S>>, initial: Policy<S>, params: ApiParams) -> Result<Self, LearningError> {
         params.check(basis.num_actions())?;
         if basis.is_empty() {
             return Err(super::params::invalid("basis", "0 functions", "a basis with at least one function").into());
         }
+        initial.check("initial_policy")?;
         if initial.num_actions() != basis.num_actions() {
             return Err(LearningError::ActionCount {
                 part: Part::InitialPolicy,
@@ -404,7 +417,10 @@ impl<S: super::environment::State + 'static> Learner<S> {
     /// the trial depends on them. All random numbers come from the streams of `seed`, so every
     /// strategy of a trial shares them (common random numbers). Every state the environment
     /// returns is checked against the basis and every reward for being finite
-    /// ([`LearningError::Environment`] names the iteration, phase, episode and step).
+    /// ([`LearningError::Environment`] names the iteration, phase, episode and step), every
+    /// policy's probabilities for being a distribution where they are used, and every fit and J
+    /// for being finite ([`LearningError::Numerical`]). The environment's number of actions is
+    /// read once; an environment that changes it is [`LearningError::ActionsChanged`].
     pub fn run_trial<E: Environment<State = S>>(
         &self,
         env: &mut E,
@@ -413,7 +429,8 @@ impl<S: super::environment::State + 'static> Learner<S> {
         mut observe: impl FnMut(&IterationRecord<S>, &mut E) -> Result<(), LearningError>,
     ) -> Result<Vec<IterationRecord<S>>, LearningError> {
         self.check_strategy(strategy)?;
-        if env.num_actions() != self.basis.num_actions() {
+        let num_actions = env.num_actions();
+        if num_actions != self.basis.num_actions() {
             return Err(LearningError::ActionCount {
                 part: Part::Basis,
                 found: self.basis.num_actions(),
@@ -432,6 +449,13 @@ impl<S: super::environment::State + 'static> Learner<S> {
         observe(&record, env)?;
         let mut records = vec![record.clone()];
         for l in 1..=params.iterations {
+            if env.num_actions() != num_actions {
+                return Err(LearningError::ActionsChanged {
+                    iteration: l,
+                    found: env.num_actions(),
+                    expected: num_actions,
+                });
+            }
             let candidates: Vec<Policy<S>> = params.candidates.iter().map(|c| pi.candidate(c)).collect();
             let (chosen, criterion) = match strategy {
                 Strategy::Fixed(k) => (Some(k), Vec::new()),
@@ -454,20 +478,23 @@ impl<S: super::environment::State + 'static> Learner<S> {
             let sampling = chosen.map_or(&pi, |k| &candidates[k]);
             let data = collect(env, sampling, params.episodes, params.steps, true, &mut rng)
                 .and_then(|data| data.check(basis.as_ref()).map(|()| data))
+                .and_then(|data| data.check_policy(&pi).map(|()| data))
                 .map_err(|f| f.at(Phase::Collect, l))?;
             record.log.reward_samples += data.reward_samples();
             record.log.transitions += data.transitions();
             stored.push(data);
             let refs: Vec<&Dataset<S>> = stored.iter().collect();
-            let (Evaluation { fit, nu }, _) = evaluate_policy(basis.as_ref(), &pi, &refs, &params.fit);
+            let (Evaluation { fit, nu }, _) = evaluate_policy(basis.as_ref(), &pi, &refs, &params.fit)
+                .map_err(|fault| LearningError::Numerical { phase: Phase::Fit, iteration: l, fault })?;
             record.iteration = l;
             record.log.chosen = chosen;
             record.log.criterion = criterion;
             record.log.solver = Some(fit.solver);
+            record.log.rank = Some(fit.rank);
             record.log.nu = Some(nu);
             record.log.physics_steps = env.physics_steps();
             let q = LinearQ { theta: fit.theta, basis: Arc::clone(basis) };
-            pi = params.improvement.improve(q, l, env.num_actions());
+            pi = params.improvement.improve(q, l, num_actions);
             record.policy = pi.clone();
             observe(&record, env)?;
             records.push(record.clone());

@@ -8,6 +8,46 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use super::error::{first_non_finite, NumericalFault, Quantity};
+
+/// The most iterations an SVD of a `dim`-column matrix may take before it is reported as not
+/// converging (docs/method.md §1.9). The implicit-shift QR iteration takes about two per singular
+/// value; a limit of hundreds per value changes no result that converges and ends every one that
+/// would not (nalgebra's own `svd` has no limit).
+pub fn svd_iteration_limit(dim: usize) -> usize {
+    1_000 + 200 * dim
+}
+
+/// nalgebra's convergence tolerance for `svd` (5 ε), kept so that the limited SVD gives the same
+/// bits as the unlimited one whenever that converges.
+const SVD_EPS: f64 = 5.0 * f64::EPSILON;
+
+/// The SVD of `m` with U and Vᵀ, within [`svd_iteration_limit`]; a finite `m` is the caller's
+/// promise, a non-convergence the error.
+fn limited_svd(
+    m: DMatrix<f64>,
+    quantity: Quantity,
+) -> Result<nalgebra::SVD<f64, nalgebra::Dyn, nalgebra::Dyn>, NumericalFault> {
+    let iterations = svd_iteration_limit(m.ncols().min(m.nrows()));
+    m.try_svd(true, true, SVD_EPS, iterations).ok_or(NumericalFault::NoConvergence { quantity, iterations })
+}
+
+/// Refuses a matrix or vector with a NaN or an infinity before it is factorised.
+fn finite(values: &[f64], quantity: Quantity) -> Result<(), NumericalFault> {
+    match first_non_finite(values) {
+        Some(value) => Err(NumericalFault::NonFiniteInput { quantity, value }),
+        None => Ok(()),
+    }
+}
+
+/// Refuses a result with a NaN or an infinity.
+fn finite_result(values: &[f64], quantity: Quantity) -> Result<(), NumericalFault> {
+    match first_non_finite(values) {
+        Some(value) => Err(NumericalFault::NonFiniteResult { quantity, value }),
+        None => Ok(()),
+    }
+}
+
 /// Largest condition-number estimate (squared ratio of Cholesky pivots) for which the normal
 /// equations are trusted; beyond it the SVD of the design keeps about nine more digits.
 const MAX_NORMAL_CONDITION: f64 = 1e3;
@@ -141,15 +181,20 @@ pub struct MinNorm {
 
 impl MinNorm {
     /// Factorises `z` with the default cut-off.
-    pub fn new(z: DMatrix<f64>) -> Self {
+    pub fn new(z: DMatrix<f64>) -> Result<Self, NumericalFault> {
         Self::with_cutoff(z, DEFAULT_CUTOFF)
     }
 
     /// Factorises `z`; singular values at or below `cutoff · σ_max · (rows + B) · ε` count as zero.
-    pub fn with_cutoff(z: DMatrix<f64>, cutoff: f64) -> Self {
+    /// A design with a NaN or an infinity, or one whose QR triangle overflows, is refused before
+    /// the SVD, which runs within [`svd_iteration_limit`].
+    pub fn with_cutoff(z: DMatrix<f64>, cutoff: f64) -> Result<Self, NumericalFault> {
+        finite(z.as_slice(), Quantity::Design)?;
         let (rows, b) = z.shape();
         let qr = z.qr();
-        let svd = qr.r().svd(true, true);
+        let r = qr.r();
+        finite_result(r.as_slice(), Quantity::Triangle)?;
+        let svd = limited_svd(r, Quantity::Design)?;
         let tol = cutoff_tolerance(svd.singular_values.max(), rows, b, cutoff);
         let mut v_sigma = svd.v_t.as_ref().expect("SVD computed with Vᵀ").transpose();
         let mut rank = 0;
@@ -163,7 +208,7 @@ impl MinNorm {
             v_sigma.column_mut(j).scale_mut(inv);
         }
         let pinv_r = v_sigma * svd.u.as_ref().expect("SVD computed with U").transpose();
-        MinNorm { qr, pinv_r, rank }
+        Ok(MinNorm { qr, pinv_r, rank })
     }
 
     /// The numerical rank of the design.
@@ -195,12 +240,13 @@ impl MinNorm {
 /// Minimum-norm least squares through the SVD of the whole design, the path before
 /// [`MinNorm`] (docs/method.md §1.4): kept as the reference that `MinNorm` is tested and
 /// benchmarked against. Returns `Z⁺ y` and the rank, with the same cut-off rule.
-pub fn reference_min_norm(z: DMatrix<f64>, y: &[f64], cutoff: f64) -> (DVector<f64>, usize) {
+pub fn reference_min_norm(z: DMatrix<f64>, y: &[f64], cutoff: f64) -> Result<(DVector<f64>, usize), NumericalFault> {
+    finite(z.as_slice(), Quantity::Design)?;
     let (rows, b) = z.shape();
-    let svd = z.svd(true, true);
+    let svd = limited_svd(z, Quantity::Design)?;
     let tol = cutoff_tolerance(svd.singular_values.max(), rows, b, cutoff);
     let rank = svd.singular_values.iter().filter(|&&s| s > tol).count();
-    (svd.solve(&DVector::from_column_slice(y), tol).expect("SVD computed with both U and Vᵀ"), rank)
+    Ok((svd.solve(&DVector::from_column_slice(y), tol).expect("SVD computed with both U and Vᵀ"), rank))
 }
 
 /// The factorised regression over stacked blocks: `L̂ = (XᵀWX + nλI)⁻¹XᵀW`, or for λ = 0 the
@@ -219,8 +265,22 @@ pub enum Regression {
 }
 
 impl Regression {
-    /// Factorises the regression of the stacked `blocks` (docs/method.md §1.4).
-    pub fn new(blocks: &[&WeightedBlock], reg: Regularisation) -> Self {
+    /// Factorises the regression of the stacked `blocks` (docs/method.md §1.4). A design or weight
+    /// that is not finite is refused before any factorisation, and a design of rank 0 is refused
+    /// after it ([`NumericalFault::RankZero`]).
+    pub fn new(blocks: &[&WeightedBlock], reg: Regularisation) -> Result<Self, NumericalFault> {
+        for blk in blocks {
+            finite(blk.x.as_slice(), Quantity::Design)?;
+            finite(&blk.w, Quantity::Design)?;
+        }
+        let regression = Self::factorise(blocks, reg)?;
+        if regression.rank() == 0 {
+            return Err(NumericalFault::RankZero);
+        }
+        Ok(regression)
+    }
+
+    fn factorise(blocks: &[&WeightedBlock], reg: Regularisation) -> Result<Self, NumericalFault> {
         let ridge = reg.ridge;
         let b = blocks[0].x.ncols();
         let n: usize = blocks.iter().map(|blk| blk.len()).sum();
@@ -233,7 +293,7 @@ impl Regression {
                 a[(i, i)] += n as f64 * ridge;
             }
             if let Some(chol) = well_conditioned_cholesky(a) {
-                return Regression::Cholesky(chol);
+                return Ok(Regression::Cholesky(chol));
             }
         }
         let sqrt_w: Vec<f64> = blocks.iter().flat_map(|blk| blk.w.iter().map(|w| w.sqrt())).collect();
@@ -255,7 +315,7 @@ impl Regression {
                 z[(n + i, i)] = root_ridge;
             }
         }
-        Regression::MinNorm { design: MinNorm::with_cutoff(z, reg.cutoff), sqrt_w }
+        Ok(Regression::MinNorm { design: MinNorm::with_cutoff(z, reg.cutoff)?, sqrt_w })
     }
 
     /// The branch taken.
@@ -331,14 +391,30 @@ fn well_conditioned_cholesky(a: DMatrix<f64>) -> Option<nalgebra::Cholesky<f64, 
 }
 
 /// θ̂ = (XᵀWX + nλI)⁻¹ XᵀW r over the stacked `blocks` with stacked rewards `r` (docs/method.md §1.4).
-pub fn iw_least_squares(blocks: &[&WeightedBlock], r: &[f64], reg: Regularisation) -> Fit {
-    let regression = Regression::new(blocks, reg);
-    Fit { theta: regression.theta(blocks, r), solver: regression.solver(), rank: regression.rank() }
+/// Non-finite inputs, a design of rank 0 and a θ̂ that overflows are errors ([`NumericalFault`]).
+pub fn iw_least_squares(blocks: &[&WeightedBlock], r: &[f64], reg: Regularisation) -> Result<Fit, NumericalFault> {
+    finite(r, Quantity::Rewards)?;
+    let regression = Regression::new(blocks, reg)?;
+    let theta = regression.theta(blocks, r);
+    finite_result(&theta, Quantity::Theta)?;
+    Ok(Fit { theta, solver: regression.solver(), rank: regression.rank() })
 }
 
 /// LSTD-Q (docs/method.md §1.4): `A = Σ w φ(φ − γφ̄')ᵀ`, `b = Σ w φ r`, θ̂ = (A + nλI)⁻¹ b; `phi` holds
 /// φ(s, a) and `next` holds E_π[φ(s', ·)] row by row. LU, with an SVD fallback when singular.
-pub fn lstd_q(phi: &DMatrix<f64>, next: &DMatrix<f64>, w: &[f64], r: &[f64], gamma: f64, ridge: f64) -> Fit {
+/// Non-finite inputs or system, a system of rank 0 and a θ̂ that overflows are errors.
+pub fn lstd_q(
+    phi: &DMatrix<f64>,
+    next: &DMatrix<f64>,
+    w: &[f64],
+    r: &[f64],
+    gamma: f64,
+    ridge: f64,
+) -> Result<Fit, NumericalFault> {
+    finite(phi.as_slice(), Quantity::Design)?;
+    finite(next.as_slice(), Quantity::Design)?;
+    finite(w, Quantity::Design)?;
+    finite(r, Quantity::Rewards)?;
     let n = phi.nrows();
     let b = phi.ncols();
     let wphi = scale_rows(phi, w);
@@ -347,16 +423,27 @@ pub fn lstd_q(phi: &DMatrix<f64>, next: &DMatrix<f64>, w: &[f64], r: &[f64], gam
         a[(i, i)] += n as f64 * ridge;
     }
     let rhs = wphi.tr_mul(&DVector::from_column_slice(r));
+    finite_result(a.as_slice(), Quantity::LstdSystem)?;
     let lu = a.clone().lu();
     let min_pivot = (0..b).map(|i| lu.u()[(i, i)].abs()).fold(f64::INFINITY, f64::min);
-    if min_pivot > a.amax() * b as f64 * f64::EPSILON * 1e3 {
-        if let Some(theta) = lu.solve(&rhs) {
-            return Fit { theta: theta.iter().copied().collect(), solver: Solver::Lu, rank: b };
+    let fit = if min_pivot > a.amax() * b as f64 * f64::EPSILON * 1e3 {
+        lu.solve(&rhs).map(|theta| Fit { theta: theta.iter().copied().collect(), solver: Solver::Lu, rank: b })
+    } else {
+        None
+    };
+    let fit = match fit {
+        Some(fit) => fit,
+        None => {
+            let svd = limited_svd(a, Quantity::LstdSystem)?;
+            let tol = svd.singular_values.max() * b as f64 * f64::EPSILON;
+            let rank = svd.singular_values.iter().filter(|&&s| s > tol).count();
+            if rank == 0 {
+                return Err(NumericalFault::RankZero);
+            }
+            let theta = svd.solve(&rhs, tol).expect("SVD computed with both U and Vᵀ");
+            Fit { theta: theta.iter().copied().collect(), solver: Solver::Svd, rank }
         }
-    }
-    let svd = a.svd(true, true);
-    let tol = svd.singular_values.max() * b as f64 * f64::EPSILON;
-    let rank = svd.singular_values.iter().filter(|&&s| s > tol).count();
-    let theta = svd.solve(&rhs, tol).expect("SVD computed with both U and Vᵀ");
-    Fit { theta: theta.iter().copied().collect(), solver: Solver::Svd, rank }
+    };
+    finite_result(&fit.theta, Quantity::Theta)?;
+    Ok(fit)
 }

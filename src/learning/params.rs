@@ -33,6 +33,12 @@ pub const MAX_COUNT: usize = 1_000_000;
 /// The most transitions one data set holds (episodes × steps), so that a run fits in memory.
 pub const MAX_TRANSITIONS: usize = 10_000_000;
 
+/// The largest ridge λ: n·λ stays finite, and far beyond it θ̂ is 0 to every printed digit.
+pub const MAX_RIDGE: f64 = 1e6;
+
+/// The largest offset of the ε-greedy schedule: beyond it every ε_l rounds to 0 in any case.
+pub const MAX_OFFSET: i32 = 1100;
+
 /// A count in 1..=[`MAX_COUNT`].
 pub fn count(param: &str, value: usize) -> Result<(), InvalidParameter> {
     if !(1..=MAX_COUNT).contains(&value) {
@@ -52,15 +58,7 @@ pub fn seed(param: &str, value: u64) -> Result<(), InvalidParameter> {
 /// A finite number in `[lo, hi]`.
 pub fn in_range(param: &str, value: f64, lo: f64, hi: f64) -> Result<(), InvalidParameter> {
     if !(value.is_finite() && value >= lo && value <= hi) {
-        return Err(invalid(param, value, &format!("a number in [{lo}, {hi}]")));
-    }
-    Ok(())
-}
-
-/// A finite number ≥ 0.
-pub fn non_negative(param: &str, value: f64) -> Result<(), InvalidParameter> {
-    if !(value.is_finite() && value >= 0.0) {
-        return Err(invalid(param, value, "a finite number >= 0"));
+        return Err(invalid(param, format!("{value:?}"), &format!("a number in [{lo}, {hi}]")));
     }
     Ok(())
 }
@@ -68,7 +66,7 @@ pub fn non_negative(param: &str, value: f64) -> Result<(), InvalidParameter> {
 /// γ ∈ (0, 1).
 pub fn discount(param: &str, value: f64) -> Result<(), InvalidParameter> {
     if !(value.is_finite() && value > 0.0 && value < 1.0) {
-        return Err(invalid(param, value, "a number in (0, 1)"));
+        return Err(invalid(param, format!("{value:?}"), "a number in (0, 1)"));
     }
     Ok(())
 }
@@ -87,7 +85,7 @@ pub fn nu_for_estimator(nu: Nu, estimator: crate::learning::evaluation::Estimato
         return Err(invalid(
             "nu",
             "iwcv",
-            "a number in [0, 1] with --estimator lstd-q (iwcv needs the bellman estimator)",
+            "a number in [0, 1] with estimator = lstd-q (iwcv needs estimator = bellman)",
         ));
     }
     Ok(())
@@ -96,7 +94,7 @@ pub fn nu_for_estimator(nu: Nu, estimator: crate::learning::evaluation::Estimato
 impl ApiParams {
     /// Checks every parameter of the policy-iteration loop (docs/method.md §1.4–§1.7) for an
     /// environment with `num_actions` actions: counts in 1..=[`MAX_COUNT`], at most
-    /// [`MAX_TRANSITIONS`] per data set, γ ∈ (0, 1), λ ≥ 0, ν, IWCV only with the Bellman
+    /// [`MAX_TRANSITIONS`] per data set, γ ∈ (0, 1), λ ∈ [0, [`MAX_RIDGE`]], ν, IWCV only with the Bellman
     /// estimator, the candidates, the improvement rule, and 1..=[`MAX_ACTIONS`] actions.
     pub fn check(&self, num_actions: usize) -> Result<(), InvalidParameter> {
         if !(1..=MAX_ACTIONS).contains(&num_actions) {
@@ -115,7 +113,7 @@ impl ApiParams {
             return Err(invalid("episodes", value, &format!("episodes x steps <= {MAX_TRANSITIONS}")));
         }
         discount("gamma", self.fit.gamma)?;
-        non_negative("ridge", self.fit.ridge)?;
+        in_range("ridge", self.fit.ridge, 0.0, MAX_RIDGE)?;
         in_range("cutoff", self.fit.cutoff, 1e-6, 1e12)?;
         nu("nu", self.fit.nu)?;
         nu_for_estimator(self.fit.nu, self.fit.estimator)?;
@@ -124,12 +122,18 @@ impl ApiParams {
     }
 }
 
-/// A softmax improvement needs τ > 0; the ε schedule's offset may be any integer.
+/// A softmax improvement needs τ > 0; the ε schedule's offset lies in −1..=[`MAX_OFFSET`], so
+/// that every ε_l = 2^−(l + offset) of l ≥ 1 lies in [0, 1].
 pub fn improvement(rule: Improvement) -> Result<(), InvalidParameter> {
     match rule {
         Improvement::Softmax { tau } if !(tau.is_finite() && tau > 0.0) => {
             Err(invalid("improvement.tau", tau, "a finite number > 0"))
         }
+        Improvement::EpsilonGreedy { offset } if !(-1..=MAX_OFFSET).contains(&offset) => Err(invalid(
+            "improvement.offset",
+            offset,
+            &format!("an integer in -1..={MAX_OFFSET} (so that every epsilon 2^-(l + offset) lies in [0, 1])"),
+        )),
         _ => Ok(()),
     }
 }

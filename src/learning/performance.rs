@@ -1,13 +1,53 @@
 //! The performance of a policy measured on test episodes that follow it (docs/chain-walk.md §2.2, docs/batting-scene.md §3).
 
 use rand::Rng;
+use thiserror::Error;
 
 use super::dataset::run_episode;
 use super::environment::Environment;
-use super::error::{DataFault, LearningError, Phase};
-use super::params;
+use super::error::{DataFault, LearningError, NumericalFault, Part, Phase, Quantity};
+use super::params::{self, InvalidParameter};
 use super::policy::Policy;
 use super::rng::{Purpose, TrialSeed};
+
+/// Why a measurement ([`measure`]) refused or failed.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum MeasureError {
+    /// A count or γ out of range, or a policy whose own values are ([`Policy::check`]).
+    #[error(transparent)]
+    Invalid(#[from] InvalidParameter),
+    /// A policy over another number of actions than the environment's.
+    #[error("the measured policy has {policy} actions, but the environment has {environment}")]
+    ActionCount {
+        /// The policy's.
+        policy: usize,
+        /// The environment's.
+        environment: usize,
+    },
+    /// A non-finite reward or a state the policy's basis refuses, with its episode and step.
+    #[error(transparent)]
+    Environment(#[from] DataFault),
+    /// Finite rewards whose total overflows.
+    #[error(transparent)]
+    Numerical(NumericalFault),
+}
+
+impl MeasureError {
+    /// The learning core's error for this failure at iteration `iteration`'s test.
+    pub fn at(self, iteration: usize) -> LearningError {
+        match self {
+            MeasureError::Invalid(e) => e.into(),
+            MeasureError::ActionCount { policy, environment } => LearningError::ActionCount {
+                part: Part::Policy,
+                found: policy,
+                against: Part::Environment,
+                expected: environment,
+            },
+            MeasureError::Environment(f) => f.at(Phase::Test, iteration),
+            MeasureError::Numerical(fault) => LearningError::Numerical { phase: Phase::Test, iteration, fault },
+        }
+    }
+}
 
 /// Returns of `episodes` test episodes of `steps` steps following a policy.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -22,8 +62,11 @@ pub struct Performance {
     pub scoring_episodes: usize,
 }
 
-/// Runs `episodes` × `steps` rewarded test episodes with `pi` and measures them; the first
-/// non-finite reward or state the policy's basis refuses comes back instead.
+/// Runs `episodes` × `steps` rewarded test episodes with `pi` and measures them, after the checks
+/// of [`TestEpisodes::measure`]: counts in 1..=[`params::MAX_COUNT`], γ ∈ (0, 1), a policy in range
+/// ([`Policy::check`]) over the environment's actions. The first non-finite reward, state the
+/// policy's basis refuses or policy that is not a distribution comes back instead, and so do
+/// totals that overflow.
 pub fn measure<E: Environment>(
     env: &mut E,
     pi: &Policy<E::State>,
@@ -31,7 +74,12 @@ pub fn measure<E: Environment>(
     steps: usize,
     gamma: f64,
     rng: &mut impl Rng,
-) -> Result<Performance, DataFault> {
+) -> Result<Performance, MeasureError> {
+    TestEpisodes { episodes, steps, gamma }.check()?;
+    pi.check("policy")?;
+    if pi.num_actions() != env.num_actions() {
+        return Err(MeasureError::ActionCount { policy: pi.num_actions(), environment: env.num_actions() });
+    }
     let mut total = 0.0;
     let mut total_discounted = 0.0;
     let mut scoring_episodes = 0;
@@ -45,6 +93,9 @@ pub fn measure<E: Environment>(
             total_discounted += discount * r;
             discount *= gamma;
         }
+    }
+    if let Some(value) = [total, total_discounted].into_iter().find(|v| !v.is_finite()) {
+        return Err(MeasureError::Numerical(NumericalFault::NonFiniteResult { quantity: Quantity::TestTotal, value }));
     }
     Ok(Performance { mean_discounted: total_discounted / episodes as f64, total, total_discounted, scoring_episodes })
 }
@@ -64,15 +115,15 @@ pub struct TestEpisodes {
 
 impl TestEpisodes {
     /// Checks the measurement: at least one episode of at least one step, γ ∈ (0, 1).
-    pub fn check(&self) -> Result<(), LearningError> {
+    pub fn check(&self) -> Result<(), InvalidParameter> {
         params::count("test_episodes", self.episodes)?;
         params::count("test_steps", self.steps)?;
         params::discount("gamma", self.gamma)?;
         Ok(())
     }
 
-    /// Measures `pi` on `env` for iteration `iteration` of the trial `seed`, after checking the
-    /// measurement ([`TestEpisodes::check`]); a fault of the environment is named with its place.
+    /// Measures `pi` on `env` for iteration `iteration` of the trial `seed` with the checks of
+    /// [`measure`]; a fault of the environment is named with its place.
     pub fn measure<E: Environment>(
         &self,
         env: &mut E,
@@ -80,9 +131,8 @@ impl TestEpisodes {
         seed: TrialSeed,
         iteration: usize,
     ) -> Result<Performance, LearningError> {
-        self.check()?;
         let mut rng = seed.stream(Purpose::Test, iteration as u64);
-        measure(env, pi, self.episodes, self.steps, self.gamma, &mut rng).map_err(|f| f.at(Phase::Test, iteration))
+        measure(env, pi, self.episodes, self.steps, self.gamma, &mut rng).map_err(|e| e.at(iteration))
     }
 }
 

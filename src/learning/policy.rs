@@ -7,6 +7,8 @@ use std::sync::Arc;
 use rand::Rng;
 
 use super::basis::Basis;
+use super::error::Fault;
+use super::params::{invalid, InvalidParameter};
 
 /// The linear model Q̂(s, a; θ) = θᵀφ(s, a) (docs/method.md §1.1).
 pub struct LinearQ<S> {
@@ -151,6 +153,19 @@ impl<S> fmt::Debug for Policy<S> {
     }
 }
 
+/// a ~ `probs` with one uniform number from `rng` (inverse CDF over action indices).
+fn draw(probs: &[f64], rng: &mut impl Rng) -> usize {
+    let u: f64 = rng.random();
+    let mut acc = 0.0;
+    for (a, p) in probs.iter().enumerate() {
+        acc += p;
+        if u < acc {
+            return a;
+        }
+    }
+    probs.iter().rposition(|&p| p > 0.0).unwrap_or(0)
+}
+
 /// A candidate sampling policy (ε_k, α_k, μ_k) of docs/method.md §1.6; `alpha = None` means μ must be 0
 /// (the batting table's "–").
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -191,7 +206,12 @@ impl<S> Policy<S> {
             Policy::EpsilonGreedy { greedy, epsilon, num_actions } => {
                 let b = greedy.action(s, *num_actions);
                 probs.fill(epsilon / *num_actions as f64);
-                probs[b] += 1.0 - epsilon;
+                match probs.get_mut(b) {
+                    Some(p) => *p += 1.0 - epsilon,
+                    // A fixed greedy rule that names no action: no distribution, which
+                    // `checked_probs` reports.
+                    None => probs.fill(f64::NAN),
+                }
             }
             Policy::Softmax { q, tau, .. } => {
                 q.values(s, probs);
@@ -206,9 +226,105 @@ impl<S> Policy<S> {
             Policy::Mixture { mu, alpha, rest } => {
                 rest.probs(s, probs);
                 probs.iter_mut().for_each(|p| *p *= 1.0 - mu);
-                probs[*alpha] += mu;
+                match probs.get_mut(*alpha) {
+                    Some(p) => *p += mu,
+                    None => probs.fill(f64::NAN),
+                }
             }
             Policy::Fixed { probs: f, .. } => f(s, probs),
+        }
+    }
+
+    /// π(·|s) into `probs` (length |A|), checked to be a distribution: every entry finite and
+    /// ≥ 0, summing to 1 within `1e-9` (docs/method.md §1.9). A user's fixed policy or greedy rule
+    /// can break this only at run time, so the learning core checks every state it samples at.
+    pub fn checked_probs(&self, s: &S, probs: &mut [f64]) -> Result<(), Fault> {
+        self.probs(s, probs);
+        let sum: f64 = probs.iter().sum();
+        if probs.iter().all(|p| p.is_finite() && *p >= 0.0) && (sum - 1.0).abs() <= 1e-9 {
+            Ok(())
+        } else {
+            Err(Fault::NotADistribution(format!("{probs:?}")))
+        }
+    }
+
+    /// Draws a ~ π(·|s) as [`Policy::sample`] does (the same uniform number, the same action), after
+    /// checking that π(·|s) is a distribution ([`Policy::checked_probs`]).
+    pub fn checked_sample(&self, s: &S, rng: &mut impl Rng) -> Result<usize, Fault> {
+        let mut buffer = [0.0; MAX_ACTIONS];
+        let probs = &mut buffer[..self.num_actions()];
+        self.checked_probs(s, probs)?;
+        Ok(draw(probs, rng))
+    }
+
+    /// Checks what can be checked of the policy before it runs (docs/method.md §1.9): 1..=
+    /// [`MAX_ACTIONS`] actions, ε, μ in [0, 1], τ finite and > 0, α an action, and a linear Q̂'s θ
+    /// finite, of its basis's length, over a basis for the same actions. `param` names the policy
+    /// in the error (`initial_policy`). A fixed policy's probabilities are checked where it is
+    /// used ([`Policy::checked_probs`]).
+    pub fn check(&self, param: &str) -> Result<(), InvalidParameter> {
+        let num_actions = self.num_actions();
+        if !(1..=MAX_ACTIONS).contains(&num_actions) {
+            return Err(invalid(
+                &format!("{param}.num_actions"),
+                num_actions,
+                &format!("an integer in 1..={MAX_ACTIONS}"),
+            ));
+        }
+        let linear = |q: &LinearQ<S>| -> Result<(), InvalidParameter> {
+            if q.theta.len() != q.basis.len() || q.basis.num_actions() != num_actions {
+                let value = format!(
+                    "θ of length {} over a basis of {} functions for {} actions",
+                    q.theta.len(),
+                    q.basis.len(),
+                    q.basis.num_actions()
+                );
+                return Err(invalid(
+                    &format!("{param}.theta"),
+                    value,
+                    &format!("θ of its basis's length, over a basis for {num_actions} actions"),
+                ));
+            }
+            if let Some(bad) = q.theta.iter().find(|t| !t.is_finite()) {
+                return Err(invalid(&format!("{param}.theta"), bad, "finite numbers"));
+            }
+            Ok(())
+        };
+        match self {
+            Policy::Uniform { .. } | Policy::Fixed { .. } => Ok(()),
+            Policy::EpsilonGreedy { greedy, epsilon, .. } => {
+                super::params::in_range(&format!("{param}.epsilon"), *epsilon, 0.0, 1.0)?;
+                match greedy {
+                    Greedy::Linear(q) => linear(q),
+                    Greedy::Fixed(_) => Ok(()),
+                }
+            }
+            Policy::Softmax { q, tau, .. } => {
+                if !(tau.is_finite() && *tau > 0.0) {
+                    return Err(invalid(&format!("{param}.tau"), tau, "a finite number > 0"));
+                }
+                linear(q)
+            }
+            Policy::Mixture { mu, alpha, rest } => {
+                super::params::in_range(&format!("{param}.mu"), *mu, 0.0, 1.0)?;
+                if *alpha >= num_actions {
+                    return Err(invalid(
+                        &format!("{param}.alpha"),
+                        alpha,
+                        &format!("an action index in 0..{num_actions}"),
+                    ));
+                }
+                rest.check(param)
+            }
+        }
+    }
+
+    /// θ of the linear Q̂ this policy follows (a learned policy's), if it follows one.
+    pub fn theta(&self) -> Option<&[f64]> {
+        match self {
+            Policy::EpsilonGreedy { greedy: Greedy::Linear(q), .. } | Policy::Softmax { q, .. } => Some(&q.theta),
+            Policy::Mixture { rest, .. } => rest.theta(),
+            _ => None,
         }
     }
 
@@ -224,15 +340,7 @@ impl<S> Policy<S> {
         let mut buffer = [0.0; MAX_ACTIONS];
         let probs = &mut buffer[..self.num_actions()];
         self.probs(s, probs);
-        let u: f64 = rng.random();
-        let mut acc = 0.0;
-        for (a, p) in probs.iter().enumerate() {
-            acc += p;
-            if u < acc {
-                return a;
-            }
-        }
-        probs.iter().rposition(|&p| p > 0.0).unwrap_or(0)
+        draw(probs, rng)
     }
 
     /// The greedy rule b(s) this policy follows, if it has one (uniform has none).

@@ -11,3 +11,9 @@
 )]
 
 include!(concat!(env!("OUT_DIR"), "/ode_bindings.rs"));
+
+unsafe extern "C" {
+    /// Installs ODE's error, debug and message handlers of `ode-wrapper/handlers.c`, which format
+    /// each message and pass it to `activepi_ode_report` (in [`crate::physics::sim`]).
+    pub fn activepi_install_ode_handlers();
+}

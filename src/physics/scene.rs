@@ -789,11 +789,23 @@ impl Scene {
     }
 
     /// The carry (docs/batting-scene.md §3.1 "landing, carry"): the x–y distance from the ball's start to its
-    /// landing point, or to where it is now when it has not landed; `None` without a hit.
+    /// landing point, or to where it is now when it has not landed; `None` without a hit, NaN
+    /// once the simulation has diverged ([`Scene::diverged`]).
     pub fn carry(&self) -> Option<f64> {
         self.first_hit?;
+        if self.diverged() {
+            return Some(f64::NAN);
+        }
         let end = self.landing.unwrap_or_else(|| self.ball_position());
         Some((end.xy() - self.ball_start.xy()).norm())
+    }
+
+    /// Whether a sub-step left a body non-finite or beyond the bounds of
+    /// [`DIVERGED`](super::sim::DIVERGED) (docs/batting-scene.md §3.1 "ranges"): the world is then
+    /// frozen, the arm state reads NaN and the carry NaN, which the learning core reports as a
+    /// fault of the environment.
+    pub fn diverged(&self) -> bool {
+        self.sim.diverged()
     }
 
     /// Sub-steps whose collision pass has run (1-based count, flight included).

@@ -18,7 +18,7 @@ use crate::keys;
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum SceneError {
     /// A value outside its allowed range (NaN and infinities are always outside).
-    #[error("scene parameter {key} = {value} is out of range: allowed {allowed}")]
+    #[error("scene parameter {key} = {value:?} is out of range: allowed {allowed}")]
     OutOfRange {
         /// The dotted key.
         key: String,
@@ -75,6 +75,13 @@ pub enum SceneError {
         actions: usize,
         /// Noise pairs given.
         given: usize,
+    },
+    /// The simulation diverged (a body non-finite or beyond bounds no swing reaches) during a
+    /// decision step: the scene's values, though each in range, do not make a stable simulation.
+    #[error("the simulation diverged during decision step {step} (a body left the bounds of a swing of metres and seconds); choose less extreme scene values")]
+    Diverged {
+        /// The 1-based decision step.
+        step: usize,
     },
     /// A decision step before the episode was reset.
     #[error("a batting step before Batting::reset started an episode")]
@@ -358,19 +365,15 @@ impl Default for SceneConfig {
     }
 }
 
-/// The allowed range of one parameter.
+/// The allowed range of one parameter: physically meaningful bounds in SI units, wide enough for
+/// every study and narrow enough that ODE never meets a value its own assertions abort on
+/// (docs/batting-scene.md §3.1 "ranges").
 #[derive(Clone, Copy, Debug)]
 enum Allowed {
-    /// Finite.
-    Finite,
-    /// Finite and > 0.
-    Positive,
-    /// Finite and ≥ 0.
-    NonNegative,
+    /// A finite number in `[lo, hi]`, with its unit for the message.
+    Range(f64, f64, &'static str),
     /// An angle in [−π, π].
     Angle,
-    /// In [0, 1].
-    Unit,
     /// An integer in `lo..=hi`.
     Count(u32, u32),
 }
@@ -378,11 +381,8 @@ enum Allowed {
 impl Allowed {
     fn admits(self, x: f64) -> bool {
         match self {
-            Allowed::Finite => x.is_finite(),
-            Allowed::Positive => x.is_finite() && x > 0.0,
-            Allowed::NonNegative => x.is_finite() && x >= 0.0,
+            Allowed::Range(lo, hi, _) => x.is_finite() && (lo..=hi).contains(&x),
             Allowed::Angle => x.is_finite() && (-PI..=PI).contains(&x),
-            Allowed::Unit => (0.0..=1.0).contains(&x),
             Allowed::Count(lo, hi) => (f64::from(lo)..=f64::from(hi)).contains(&x),
         }
     }
@@ -391,15 +391,28 @@ impl Allowed {
 impl fmt::Display for Allowed {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Allowed::Finite => write!(f, "a finite number"),
-            Allowed::Positive => write!(f, "a finite number > 0"),
-            Allowed::NonNegative => write!(f, "a finite number >= 0"),
+            Allowed::Range(lo, hi, "") => write!(f, "a number in [{lo}, {hi}]"),
+            Allowed::Range(lo, hi, unit) => write!(f, "a number in [{lo}, {hi}] {unit}"),
             Allowed::Angle => write!(f, "an angle in [-pi, pi]"),
-            Allowed::Unit => write!(f, "a number in [0, 1]"),
             Allowed::Count(lo, hi) => write!(f, "an integer in {lo}..={hi}"),
         }
     }
 }
+
+/// Gravity, m/s²: up to ±10 g.
+const GRAVITY: Allowed = Allowed::Range(-100.0, 100.0, "m/s^2");
+/// Torques, N·m.
+const TORQUE: Allowed = Allowed::Range(-1000.0, 1000.0, "N m");
+/// Masses, kg.
+const MASS: Allowed = Allowed::Range(0.01, 1000.0, "kg");
+/// Lengths and heights, m.
+const LENGTH: Allowed = Allowed::Range(0.01, 5.0, "m");
+/// Radii and the pin's sides, m.
+const SIZE: Allowed = Allowed::Range(0.005, 1.0, "m");
+/// Friction coefficients.
+const FRICTION: Allowed = Allowed::Range(0.0, 100.0, "");
+/// Restitution coefficients.
+const BOUNCE: Allowed = Allowed::Range(0.0, 1.0, "");
 
 impl SceneConfig {
     /// The allowed range of each dotted key (docs/batting-scene.md §3.1 "validate each"). The keys
@@ -409,29 +422,37 @@ impl SceneConfig {
     fn allowed(key: &str) -> Option<Allowed> {
         use Allowed::*;
         Some(match key {
-            "world.gravity" | "actions.a1.torque1" | "actions.a1.torque2" | "actions.a2.torque1"
-            | "actions.a2.torque2" => Finite,
-            "step.dt" | "arm.height" | "link1.length" | "link1.radius" | "link1.mass" | "link2.length"
-            | "link2.radius" | "link2.mass" | "pin.width" | "pin.depth" | "pin.height" | "pin.mass" | "ball.radius"
-            | "ball.mass" => Positive,
+            "world.gravity" => GRAVITY,
+            "actions.a1.torque1" | "actions.a1.torque2" | "actions.a2.torque1" | "actions.a2.torque2" => TORQUE,
+            "step.dt" => Range(1e-4, 0.05, "s"),
+            "link1.mass" | "link2.mass" | "pin.mass" | "ball.mass" => MASS,
+            "arm.height" | "link1.length" | "link2.length" | "pin.height" => LENGTH,
+            "link1.radius" | "link2.radius" | "pin.width" | "pin.depth" | "ball.radius" => SIZE,
+            "ball.distance" => Range(0.0, 5.0, "m"),
             "arm.phi1" | "arm.phi2" | "joint1.lo_stop" | "joint1.hi_stop" | "joint2.lo_stop" | "joint2.hi_stop"
             | "ball.angle" => Angle,
-            "ball.distance"
-            | "contact.soft_cfm"
-            | "contact.bounce_vel"
-            | "contact.arm_ball.mu"
-            | "contact.ball_pin.mu"
-            | "contact.ground.mu"
-            | "contact.arm_pin.mu"
-            | "noise.std" => NonNegative,
+            "contact.soft_cfm" => Range(0.0, 1.0, ""),
+            "contact.bounce_vel" => Range(0.0, 100.0, "m/s"),
+            "contact.arm_ball.mu" | "contact.ball_pin.mu" | "contact.ground.mu" | "contact.arm_pin.mu" => FRICTION,
+            "noise.std" => Range(0.0, 100.0, "N m"),
             "contact.arm_ball.bounce"
             | "contact.ball_pin.bounce"
             | "contact.ground.bounce"
-            | "contact.arm_pin.bounce" => Unit,
+            | "contact.arm_pin.bounce" => BOUNCE,
             "step.hold" => Count(1, 10_000),
             "step.flight_cap" => Count(0, 1_000_000),
             "contact.max_points" => Count(1, MAX_CONTACTS_PER_PAIR as u32),
             _ => return None,
+        })
+    }
+
+    /// The allowed range `[lo, hi]` of the dotted key `key` (counts and angles included), or `None`
+    /// for a key that names no parameter (docs/batting-scene.md §3.1 "ranges").
+    pub fn range(key: &str) -> Option<(f64, f64)> {
+        Some(match Self::allowed(key)? {
+            Allowed::Range(lo, hi, _) => (lo, hi),
+            Allowed::Angle => (-PI, PI),
+            Allowed::Count(lo, hi) => (f64::from(lo), f64::from(hi)),
         })
     }
 

@@ -48,7 +48,10 @@ pub fn reports_double_precision() -> bool {
 fn init_ode() {
     static INIT: OnceLock<()> = OnceLock::new();
     INIT.get_or_init(|| {
-        // SAFETY: called exactly once per process, before any other ODE call.
+        // SAFETY: called exactly once per process, before any other ODE call; the handlers are
+        // plain C functions that only format their message and call `activepi_ode_report`.
+        unsafe { ode::activepi_install_ode_handlers() };
+        // SAFETY: called exactly once per process, before any other ODE call but the above.
         let ok = unsafe { ode::dInitODE2(0) };
         assert!(ok != 0, "dInitODE2 failed");
         let token: &CStr = c"ODE_double_precision";
@@ -64,6 +67,36 @@ fn init_ode() {
         };
     }
     THREAD_DATA.with(|_| ());
+}
+
+/// ODE's messages so far in this process (docs/batting-scene.md §3.1 "ranges"): non-fatal
+/// reports such as "LCP internal error", which ODE would otherwise print to stderr. Their count
+/// and the last one are kept; nothing of a run depends on them.
+static ODE_MESSAGES: std::sync::Mutex<(u64, Option<String>)> = std::sync::Mutex::new((0, None));
+
+/// The number of ODE's non-fatal messages in this process so far, and the last one.
+pub fn ode_messages() -> (u64, Option<String>) {
+    ODE_MESSAGES.lock().map(|m| m.clone()).unwrap_or((0, None))
+}
+
+/// Called by `ode-wrapper/handlers.c` with each formatted ODE message. A message (kind 2) is
+/// recorded; an error or internal error (kinds 0 and 1) is one ODE aborts the process after, since
+/// its handler may not return into ODE otherwise: it is printed with what it means first.
+#[no_mangle]
+extern "C" fn activepi_ode_report(kind: c_int, num: c_int, text: *const std::ffi::c_char) {
+    // SAFETY: handlers.c passes a NUL-terminated buffer that outlives the call.
+    let text = unsafe { CStr::from_ptr(text) }.to_string_lossy().into_owned();
+    if kind == 2 {
+        if let Ok(mut m) = ODE_MESSAGES.lock() {
+            m.0 += 1;
+            m.1 = Some(format!("ODE message {num}: {text}"));
+        }
+    } else {
+        let what = if kind == 0 { "error" } else { "internal error" };
+        eprintln!(
+            "activepi: ODE {what} {num}: {text}\nactivepi: ODE now aborts the process. The scene passed activepi's checks, so this is a gap in them: please report it with the scene's values (docs/batting-scene.md §3.1)."
+        );
+    }
 }
 
 /// A rigid body of a [`Sim`].
@@ -198,13 +231,31 @@ pub struct Sim {
     max_contacts: usize,
     world_steps: u64,
     step_time: Option<Duration>,
+    /// Set once a step leaves a body's state non-finite or beyond [`DIVERGED`]; the world is
+    /// then never stepped, collided or read through a joint again (ODE's assertions abort on such
+    /// states, docs/batting-scene.md §3.1 "ranges").
+    diverged: bool,
 }
+
+/// The bound beyond which a body counts as diverged: a position of 10 km, a speed of 10 km/s or
+/// an angular speed of 10⁵ rad/s, none of which a swing of metres and seconds reaches.
+pub const DIVERGED: [f64; 3] = [1e4, 1e4, 1e5];
 
 // SAFETY: a `Sim` exclusively owns its world, space, joint group and threading implementation;
 // nothing else holds their pointers, and stepping uses the world's own threading implementation
 // (not ODE's process-global one, docs/choices.md §4), so moving the whole tree to another thread is sound.
 // ODE objects are not safe to touch from two threads at once, hence no `Sync`.
 unsafe impl Send for Sim {}
+
+/// Whether `body`'s position, velocity and angular velocity are finite and within [`DIVERGED`].
+fn within_bounds(body: ode::dBodyID) -> bool {
+    // SAFETY: the body is alive (every body of a `Sim` lives as long as its world); the getters
+    // return pointers to at least three reals of the body's own storage.
+    let [p, v, w] = unsafe {
+        [read3(ode::dBodyGetPosition(body)), read3(ode::dBodyGetLinearVel(body)), read3(ode::dBodyGetAngularVel(body))]
+    };
+    [p, v, w].iter().zip(DIVERGED).all(|(x, bound)| x.iter().all(|c| c.is_finite() && c.abs() <= bound))
+}
 
 /// Context handed through `dSpaceCollide` to the trampoline.
 struct CollideContext<'a, P> {
@@ -249,6 +300,7 @@ impl Sim {
                 max_contacts,
                 world_steps: 0,
                 step_time: None,
+                diverged: false,
             }
         }
     }
@@ -461,13 +513,20 @@ impl Sim {
 
     /// The hinge angle (`dJointGetHingeAngle`): body 1 relative to body 2, zero at the pose in
     /// which the anchor was set.
+    /// NaN once the world has diverged ([`Sim::diverged`]).
     pub fn hinge_angle(&self, joint: Joint) -> f64 {
+        if self.diverged {
+            return f64::NAN;
+        }
         // SAFETY: the joint is alive.
         unsafe { ode::dJointGetHingeAngle(self.joints[joint.0]) }
     }
 
-    /// The hinge angle rate (`dJointGetHingeAngleRate`).
+    /// The hinge angle rate (`dJointGetHingeAngleRate`); NaN once the world has diverged.
     pub fn hinge_angle_rate(&self, joint: Joint) -> f64 {
+        if self.diverged {
+            return f64::NAN;
+        }
         // SAFETY: the joint is alive.
         unsafe { ode::dJointGetHingeAngleRate(self.joints[joint.0]) }
     }
@@ -484,7 +543,11 @@ impl Sim {
     /// `max_contacts` points, then for each point in `dCollide` order the policy's surface,
     /// `dJointCreateContact` and `dJointAttach(j, body(g1), body(g2))` (docs/batting-scene.md §3.1). The contact
     /// joints live until the next [`Sim::step_world`]. A panic in the policy is re-raised here.
+    /// Does nothing once the world has diverged.
     pub fn collide<P: ContactPolicy>(&mut self, policy: &mut P) {
+        if self.diverged {
+            return;
+        }
         init_ode();
         let space = self.space;
         let mut ctx = CollideContext { sim: self, policy, panic: None };
@@ -505,9 +568,14 @@ impl Sim {
     }
 
     /// Integrates one step of `dt` seconds with the exact solver (`dWorldStep`, docs/batting-scene.md §3), then
-    /// empties the contact group (`dJointGroupEmpty`).
+    /// empties the contact group (`dJointGroupEmpty`) and checks every enabled body's state
+    /// against [`DIVERGED`]. Once diverged the world is not stepped again (the step still counts).
     pub fn step_world(&mut self, dt: f64) {
         assert!(positive(dt), "time step {dt} must be finite and > 0");
+        if self.diverged {
+            self.world_steps += 1;
+            return;
+        }
         // SAFETY: the world and contact group are alive; contact joints reference live bodies.
         let ok = match self.step_time.as_mut() {
             None => unsafe { ode::dWorldStep(self.world, dt) },
@@ -522,6 +590,13 @@ impl Sim {
         assert!(ok != 0, "dWorldStep could not allocate its working memory");
         self.discard_contacts();
         self.world_steps += 1;
+        self.diverged = !self.bodies.iter().all(|&b| within_bounds(b));
+    }
+
+    /// Whether a step has left a body non-finite or beyond [`DIVERGED`]: the world is then
+    /// frozen, its hinges read NaN, and the scene reports the divergence instead of stepping on.
+    pub fn diverged(&self) -> bool {
+        self.diverged
     }
 
     /// The number of `dWorldStep` calls so far.
@@ -620,5 +695,54 @@ impl Drop for Sim {
             ode::dWorldDestroy(self.world);
             ode::dThreadingFreeImplementation(self.threading);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_body_beyond_the_bounds_freezes_the_world_and_its_hinges_read_nan() {
+        let mut sim = Sim::new(Vector3::new(0.0, 0.0, -9.8), 4);
+        let ball = sim.create_body(Shape::Sphere { radius: 0.1 }, 1.0);
+        let hinge = sim.create_hinge(ball, None);
+        sim.set_hinge_anchor(hinge, Vector3::zeros());
+        sim.set_hinge_axis(hinge, Vector3::z());
+        sim.step_world(0.01);
+        assert!(!sim.diverged() && sim.hinge_angle(hinge).is_finite());
+        let mut state = sim.body_state(ball);
+        state.angular_velocity = Vector3::new(0.0, 0.0, 2.0 * DIVERGED[2]);
+        sim.set_body_state(ball, &state);
+        sim.step_world(0.01);
+        assert!(sim.diverged());
+        assert!(sim.hinge_angle(hinge).is_nan() && sim.hinge_angle_rate(hinge).is_nan());
+        // Frozen: further steps count but leave the body where it is.
+        let before = sim.body_state(ball).bits();
+        sim.step_world(0.01);
+        assert_eq!((sim.body_state(ball).bits(), sim.world_steps()), (before, 3));
+    }
+
+    /// Set in the child process of the test below, which then makes ODE's mass check fail.
+    const TRIGGER: &str = "ACTIVEPI_TEST_TRIGGER_ODE_ASSERTION";
+
+    #[test]
+    fn an_ode_assertion_is_reported_through_rust_before_ode_aborts() {
+        if std::env::var_os(TRIGGER).is_some() {
+            // Finite and positive, so the wrapper's own checks pass; the inertia underflows to 0
+            // and ODE's dMassCheck fails in dBodySetMass.
+            let mut sim = Sim::new(Vector3::zeros(), 4);
+            sim.create_body(Shape::Sphere { radius: 1e-200 }, 1e-300);
+            return;
+        }
+        let name = "physics::sim::tests::an_ode_assertion_is_reported_through_rust_before_ode_aborts";
+        let out = std::process::Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", name, "--nocapture", "--test-threads", "1"])
+            .env(TRIGGER, "1")
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "ODE aborts after its handler returns");
+        assert!(stderr.contains("activepi: ODE internal error") && stderr.contains("dMassCheck"), "{stderr}");
     }
 }

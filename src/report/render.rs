@@ -145,10 +145,17 @@ fn draw_panel<DB: DrawingBackend>(
     panel: &Panel,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let xs = panel.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0));
-    let (x_min, x_max) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
-    let ys = panel.lines.iter().flat_map(|l| l.points.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2]));
+    let (x_min, x_max) =
+        xs.filter(|x| x.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    let (x_min, x_max) = if x_min <= x_max { (x_min, x_max) } else { (0.0, 1.0) };
+    // An undefined error bar (one trial has no spread: NaN) is drawn as none.
+    let bar = |e: f64| if e.is_finite() { e } else { 0.0 };
+    let ys = panel.lines.iter().flat_map(|l| l.points.iter().flat_map(|p| [p.1 - bar(p.2), p.1 + bar(p.2)]));
     let ys = ys.chain(panel.references.iter().map(|r| r.1)).filter(|y| y.is_finite());
     let (y_min, y_max) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+    // No finite value at all: an empty unit range rather than an infinite one (plotters would
+    // never finish placing its ticks).
+    let (y_min, y_max) = if y_min <= y_max { (y_min, y_max) } else { (0.0, 1.0) };
     let pad_y = ((y_max - y_min) * 0.08).max(1e-9);
     let mut distinct: Vec<f64> = panel.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)).collect();
     distinct.sort_by(f64::total_cmp);
@@ -181,7 +188,9 @@ fn draw_panel<DB: DrawingBackend>(
             .label(&line.label)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
         chart.draw_series(
-            line.points.iter().map(|&(x, m, e)| ErrorBar::new_vertical(x, m - e, m, m + e, colour.filled(), 6)),
+            line.points
+                .iter()
+                .map(|&(x, m, e)| ErrorBar::new_vertical(x, m - bar(e), m, m + bar(e), colour.filled(), 6)),
         )?;
     }
     for (label, y) in &panel.references {

@@ -320,6 +320,9 @@ impl Batting {
         }
         self.decision_steps += 1;
         let scene = self.scene.as_ref().ok_or(SceneError::NotReset)?;
+        if scene.diverged() {
+            return Err(SceneError::Diverged { step });
+        }
         Ok((torques, BattingState(scene.arm_state())))
     }
 
@@ -385,6 +388,9 @@ impl Environment for Batting {
     /// Draws δ ~ N(0, 1) for joints 1 and 2 and holds the noisy torques for `step.hold`
     /// sub-steps; the reward is reported 0 here and settled after the episode.
     ///
+    /// A simulation that diverged returns the state NaN, which the learning core reports as a
+    /// non-finite state with its place (docs/method.md §1.9).
+    ///
     /// # Panics
     /// On an action outside `0..num_actions()` or a step before `reset`: the `Environment`
     /// contract, which the learning core keeps (use [`Batting::step_with_noise`] for a `Result`).
@@ -392,6 +398,9 @@ impl Environment for Batting {
         let delta = self.draw_noise();
         match self.step_with_noise(action, delta) {
             Ok((_, state)) => Step { state, reward: 0.0, terminated: false },
+            Err(SceneError::Diverged { .. }) => {
+                Step { state: BattingState([f64::NAN; 4]), reward: 0.0, terminated: false }
+            }
             Err(e) => panic!("{e}"),
         }
     }
