@@ -4,6 +4,7 @@
 //! Nothing here knows Python; errors are the library's messages, which the pyo3 layer raises as
 //! `ValueError`.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use activepi::environments::batting::{Batting, PostHit, PreHit, EPISODE_STEPS};
@@ -14,6 +15,8 @@ use activepi::experiments::chain_fig23::{self, Fig23Config};
 use activepi::experiments::chain_fig4::{self, Fig4Config};
 use activepi::experiments::config_file::Layered;
 use activepi::experiments::presets::Preset;
+use activepi::experiments::rows::TrialRow;
+use activepi::experiments::store::StoreError;
 use activepi::experiments::validate::{self, Checked};
 use activepi::experiments::{api_runner, RunOutput};
 use activepi::keys;
@@ -189,6 +192,55 @@ pub fn presets() -> Vec<(String, String)> {
     Preset::ALL.iter().map(|p| (p.name().to_string(), p.about().to_string())).collect()
 }
 
+/// The text of a panic's payload (`panic!` with a message gives a `&str` or a `String`).
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    match (payload.downcast_ref::<&str>(), payload.downcast_ref::<String>()) {
+        (Some(s), _) => (*s).to_string(),
+        (_, Some(s)) => s.clone(),
+        _ => "a panic without a message".to_string(),
+    }
+}
+
+/// The message of a run stopped by [`Cancel::cancel`].
+pub const INTERRUPTED: &str = "interrupted";
+
+/// Stops a run of the job runner: a [`JobStore`](api_runner::JobStore) that keeps nothing, as
+/// `NoStore`, and refuses every job that finishes once [`Cancel::cancel`] was called, so that the
+/// runner starts no further job (docs/python.md §7.4 "Ctrl-C").
+#[derive(Default)]
+pub struct Cancel {
+    cancelled: AtomicBool,
+}
+
+impl Cancel {
+    /// From now on every finishing job fails, and the run with it.
+    pub fn cancel(&self) {
+        self.cancelled.store(true, Ordering::Relaxed);
+    }
+
+    fn check(&self) -> Result<(), String> {
+        if self.cancelled.load(Ordering::Relaxed) {
+            Err(INTERRUPTED.to_string())
+        } else {
+            Ok(())
+        }
+    }
+}
+
+impl api_runner::JobStore for Cancel {
+    fn finished(&self, _: &api_runner::Job) -> Option<Vec<TrialRow>> {
+        None
+    }
+
+    fn record(&self, _: &api_runner::Job, _: &[TrialRow], _: f64) -> Result<(), StoreError> {
+        self.check().map_err(|_| StoreError::Io {
+            action: "keep a job of",
+            path: "the interrupted run".into(),
+            source: Arc::new(std::io::Error::from(std::io::ErrorKind::Interrupted)),
+        })
+    }
+}
+
 /// The configuration `layers` describe over `base`, in the CLI's order (docs/choices.md §4.1):
 /// a `--config` file's text, then top-level keys as a JSON object (what the flags set).
 fn layered<T: Layered>(base: T, file: Option<&str>, keys_json: &str) -> Result<T, String> {
@@ -222,13 +274,14 @@ fn run_files<C: serde::Serialize>(cfg: &C, out: RunOutput) -> RunFiles {
 
 /// `activepi batting fig6` (docs/batting-scene.md §3): `preset` (default `paper`), then the
 /// `--config` text, then top-level keys (JSON), then `--set KEY=VALUE` pairs, validated as the
-/// CLI validates them; runs every trial on `threads` workers.
+/// CLI validates them; runs every trial on `threads` workers until `cancel` stops it.
 pub fn fig6(
     preset: Option<&str>,
     file: Option<&str>,
     keys_json: &str,
     sets: &[(String, String)],
     threads: Option<usize>,
+    cancel: &Cancel,
 ) -> Result<RunFiles, String> {
     let preset: Preset = preset.unwrap_or("paper").parse().map_err(|e: validate::InvalidParameter| e.to_string())?;
     let mut cfg = layered(preset.fig6(), file, keys_json)?;
@@ -240,19 +293,23 @@ pub fn fig6(
     let cfg: Checked<Fig6Config> = Checked::new(cfg).map_err(|e| e.to_string())?;
     in_pool(threads, || {
         let progress = Progress::new("batting-fig6", 0, true);
-        let rows = batting_fig6::run_rows(&cfg, api_runner::Shard::ALL, &api_runner::NoStore, &progress)
-            .map_err(|e| e.to_string())?;
+        let rows = batting_fig6::run_rows(&cfg, api_runner::Shard::ALL, cancel, &progress);
+        cancel.check()?;
+        let rows = rows.map_err(|e| e.to_string())?;
         Ok(run_files(&*cfg, batting_fig6::output(&cfg, &rows).map_err(|e| e.to_string())?))
     })?
 }
 
-/// `activepi chain fig4` (docs/chain-walk.md §2.2): the `--config` text, then top-level keys.
-pub fn fig4(file: Option<&str>, keys_json: &str, threads: Option<usize>) -> Result<RunFiles, String> {
+/// `activepi chain fig4` (docs/chain-walk.md §2.2): the `--config` text, then top-level keys;
+/// runs until `cancel` stops it.
+pub fn fig4(file: Option<&str>, keys_json: &str, threads: Option<usize>, cancel: &Cancel) -> Result<RunFiles, String> {
     let cfg: Fig4Config = layered(Fig4Config::default(), file, keys_json)?;
     let cfg = Checked::new(cfg).map_err(|e| e.to_string())?;
     in_pool(threads, || {
-        let out = chain_fig4::run(&cfg, &Progress::new("chain-fig4", 0, true)).map_err(|e| e.to_string())?;
-        Ok(run_files(&*cfg, out))
+        let rows = chain_fig4::run_rows(&cfg, api_runner::Shard::ALL, cancel, &Progress::new("chain-fig4", 0, true));
+        cancel.check()?;
+        let rows = rows.map_err(|e| e.to_string())?;
+        Ok(run_files(&*cfg, chain_fig4::output(&cfg, &rows)))
     })?
 }
 
@@ -304,9 +361,34 @@ mod tests {
 
     #[test]
     fn unknown_experiment_keys_and_presets_are_named() {
-        let e = fig4(None, r#"{"gama": 0.8}"#, Some(1)).err().unwrap();
+        let e = fig4(None, r#"{"gama": 0.8}"#, Some(1), &Cancel::default()).err().unwrap();
         assert!(e.contains("gama") && e.contains("gamma"), "{e}");
-        let e = fig6(Some("nope"), None, "{}", &[], Some(1)).err().unwrap();
+        let e = fig6(Some("nope"), None, "{}", &[], Some(1), &Cancel::default()).err().unwrap();
         assert!(e.contains("nope") && e.contains("paper"), "{e}");
+    }
+
+    #[test]
+    fn a_cancelled_run_stops_after_the_jobs_it_is_running_and_reports_nothing() {
+        let keys = r#"{"trials": 50, "iterations": 2}"#;
+        let whole = fig4(None, keys, Some(1), &Cancel::default()).unwrap();
+        assert!(whole.files.iter().any(|(name, _)| name == "curves.csv"));
+        let cancel = Cancel::default();
+        cancel.cancel();
+        let started = std::time::Instant::now();
+        assert_eq!(fig4(None, keys, Some(1), &cancel).err().unwrap(), INTERRUPTED);
+        let progress = Progress::hidden();
+        let cfg = Checked::new(layered(Fig4Config::default(), None, keys).unwrap()).unwrap();
+        // One job (the first) runs and is refused; the 149 after it never start.
+        let rows = in_pool(Some(1), || chain_fig4::run_rows(&cfg, api_runner::Shard::ALL, &cancel, &progress)).unwrap();
+        assert!(rows.is_err() && progress.done() == 0, "{:?}", progress.done());
+        assert!(started.elapsed() < std::time::Duration::from_secs(5));
+    }
+
+    #[test]
+    fn a_panic_message_is_recovered_from_its_payload() {
+        let payload = std::panic::catch_unwind(|| panic!("dt = {} is absurd", 1e300)).unwrap_err();
+        assert_eq!(panic_message(&*payload), "dt = 1e300 is absurd");
+        let payload = std::panic::catch_unwind(|| std::panic::panic_any(7_u8)).unwrap_err();
+        assert_eq!(panic_message(&*payload), "a panic without a message");
     }
 }

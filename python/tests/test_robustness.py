@@ -1,0 +1,60 @@
+"""No scene value kills the interpreter: the library's checks raise ValueError, and a panic inside
+the library becomes a RuntimeError, never a BaseException (docs/python.md §7.1). Each case runs in a
+child process, so a crash of the physics is seen as a crash and not taken for the test's own."""
+
+import subprocess
+import sys
+
+import pytest
+
+SCRIPT = """
+import activepi
+try:
+    env = activepi.BattingEnv(scene={{{key!r}: {value!r}}})
+    env.reset(seed=1)
+    for a in [1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0]:
+        env.step(a)
+    print("ran")
+except Exception as e:
+    print(type(e).__name__, e)
+"""
+
+#: Accepted by the scene's checks on this branch, physically absurd.
+ABSURD = [("link1.mass", 1e300), ("world.gravity", 1e300), ("step.dt", 1e300), ("ball.mass", 1e-300), ("link2.length", 1e300)]
+
+LIBRARY_CHANGE = (
+    "needs the physical ranges of scene keys in the library's SceneConfig checks (activepi's "
+    "src/physics, being added on main); until then the physics accepts these values"
+)
+
+
+def outcome(key, value):
+    done = subprocess.run([sys.executable, "-c", SCRIPT.format(key=key, value=value)], capture_output=True, text=True, timeout=300)
+    return done.returncode, done.stdout.strip(), done.stderr
+
+
+@pytest.mark.xfail(strict=False, reason=LIBRARY_CHANGE)
+@pytest.mark.parametrize("key, value", ABSURD)
+def test_a_physically_absurd_scene_value_raises_value_error_naming_it(key, value):
+    code, out, err = outcome(key, value)
+    assert code == 0, f"the interpreter died ({code}): {err[-500:]}"
+    assert out.startswith("ValueError") and key in out and "allowed" in out, out
+
+
+@pytest.mark.xfail(strict=False, reason=LIBRARY_CHANGE + "; ODE aborts the process on some of them")
+@pytest.mark.parametrize("key, value", ABSURD)
+def test_no_scene_value_kills_the_interpreter(key, value):
+    code, out, err = outcome(key, value)
+    assert code == 0, f"the interpreter died ({code}): {err[-500:]}"
+    assert out == "ran" or out.split()[0] in ("ValueError", "RuntimeError"), out
+
+
+def test_a_panic_of_the_library_is_a_runtime_error_that_except_exception_catches():
+    # A time step of 1e300 s makes the library panic on this branch (pyo3's PanicException, a
+    # BaseException, before); with the library's ranges it is refused as a ValueError instead.
+    code, out, err = outcome("step.dt", 1e300)
+    assert code == 0, err[-500:]
+    kind = out.split()[0]
+    assert kind in ("RuntimeError", "ValueError"), out
+    if kind == "RuntimeError":
+        assert "internal error of the activepi library" in out and "BattingEnv" in out, out
