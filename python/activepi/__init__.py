@@ -10,7 +10,7 @@ import gymnasium
 
 from . import _activepi
 from .compare import FIG6_CANDIDATES, Comparison, GaussianBasis, compare
-from .envs import BattingEnv, ChainWalkEnv
+from .envs import CHAIN_STEPS, BattingEnv, ChainWalkEnv
 from .experiments import Run, fig4, fig6, fig23, presets, table
 
 __all__ = [
@@ -31,6 +31,11 @@ __all__ = [
 
 scene_keys = _activepi.scene_keys
 
-for _id, _entry in (("activepi/Batting-v0", "activepi.envs:BattingEnv"), ("activepi/ChainWalk-v0", "activepi.envs:ChainWalkEnv")):
+# max_episode_steps is each environment's default horizon (`steps`), so the TimeLimit wrapper of
+# gymnasium.make truncates where the environment itself does (docs/python.md §7.2).
+for _id, _entry, _steps in (
+    ("activepi/Batting-v0", "activepi.envs:BattingEnv", _activepi.BATTING_STEPS),
+    ("activepi/ChainWalk-v0", "activepi.envs:ChainWalkEnv", CHAIN_STEPS),
+):
     if _id not in gymnasium.registry:
-        gymnasium.register(id=_id, entry_point=_entry)
+        gymnasium.register(id=_id, entry_point=_entry, max_episode_steps=_steps)

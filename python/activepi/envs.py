@@ -20,6 +20,8 @@ from ._render import draw_batting, draw_chain
 
 _SEEDS = 2**64
 MAX_STEPS = 10_000
+#: The chain walk's default horizon: the length of Figure 4's test episodes.
+CHAIN_STEPS = 50
 #: The bound of the observation space on φ̇1 and φ̇2 (rad/s): 50 turns a second, about ten times the
 #: fastest rate of 24,000 random decision steps on the canonical scene (34 rad/s, docs/python.md §7.2).
 #: Hinge angles are in [−π, π] by construction.
@@ -55,26 +57,79 @@ def scene_text(scene: Optional[Mapping[str, Any]]) -> list:
     return pairs
 
 
-class _Seeded(gymnasium.Env):
-    """Episode seeds: ``reset(seed=S)`` runs the episode stream S; each later ``reset()`` without a
-    seed runs S + 1, S + 2, ... (mod 2^64); before any seed, the first is drawn from ``np_random``."""
+def _check_seed(seed: Any) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, Integral) or not 0 <= seed < _SEEDS:
+        raise ValueError(f"invalid value for `seed`: {seed!r} (allowed: an integer from 0 to 2**64 - 1)")
+    return int(seed)
 
-    _next_seed: Optional[int] = None
 
-    def _episode_seed(self, seed: Optional[int]) -> int:
+class _Episodes(gymnasium.Env):
+    """What both environments share: episode streams, pickling, and ``render()`` without a mode.
+
+    Episode streams (docs/python.md §7.3): ``reset(seed=S)`` seeds ``np_random`` with S and runs the
+    episode stream S (the CLI's ``--noise S``); every ``reset()`` without a seed runs a stream drawn
+    from ``np_random``. Sub-environments seeded with different seeds therefore never share episodes.
+
+    Pickling and ``copy.deepcopy`` (docs/python.md §7.2) keep the constructor's arguments,
+    ``np_random`` and the episode so far (its stream and actions); the copy rebuilds the Rust
+    environment and replays the episode, which is deterministic, so both continue alike.
+    """
+
+    #: The current episode: (episode seed, actions so far); None before the first reset.
+    _episode: Optional[tuple] = None
+    _t: Optional[int] = None
+
+    def _new_core(self):
+        raise NotImplementedError
+
+    def _replay(self, action: int, t: int) -> None:
+        """Decision step ``t`` (1-based) of the Rust environment, as ``step`` takes it and as a copy
+        replays it."""
+        raise NotImplementedError
+
+    def _start(self, seed: Optional[int], options: Optional[dict]) -> int:
+        """Begins an episode: seeds ``np_random`` when a seed is given and returns the episode seed."""
         if seed is not None:
-            if isinstance(seed, bool) or not isinstance(seed, Integral) or not 0 <= seed < _SEEDS:
-                raise ValueError(f"invalid value for `seed`: {seed!r} (allowed: an integer from 0 to 2**64 - 1)")
-            super().reset(seed=int(seed))
-            self._next_seed = int(seed)
-        elif self._next_seed is None:
-            self._next_seed = int(self.np_random.integers(0, 2**63))
-        episode = self._next_seed
-        self._next_seed = (episode + 1) % _SEEDS
-        return episode
+            seed = _check_seed(seed)
+            super().reset(seed=seed)
+            episode_seed = seed
+        else:
+            super().reset()
+            episode_seed = int(self.np_random.integers(0, _SEEDS, dtype=np.uint64))
+        self._episode = (episode_seed, [])
+        self._t = None  # until the Rust reset succeeded
+        return episode_seed
+
+    def _advance(self, action: int) -> None:
+        """Steps the Rust environment; after a failure inside it, the episode needs a new reset."""
+        t, self._t = self._t, None
+        self._replay(action, t + 1)
+        self._episode[1].append(action)
+        self._t = t + 1
+
+    def _warn_no_render_mode(self) -> None:
+        gymnasium.logger.warn(
+            f"{type(self).__name__}.render() was called without a render mode, so it draws nothing; "
+            f"give render_mode='rgb_array' (allowed: {self.metadata['render_modes']}), e.g. "
+            f"gymnasium.make(..., render_mode='rgb_array')"
+        )
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state.pop("_core", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._core = self._new_core()
+        if self._episode is not None and self._t is not None:
+            seed, actions = self._episode
+            self._core.reset(seed)
+            for t, a in enumerate(actions, start=1):
+                self._replay(a, t)
 
 
-class BattingEnv(_Seeded):
+class BattingEnv(_Episodes):
     """The ball-batting robot of the paper's §5 (docs/batting-scene.md §3) on the canonical ODE scene.
 
     Observation: s = (φ1, φ̇1, φ2, φ̇2), float64. Actions: 0 = a1 = (50, −35) N·m, 1 = a2 = (−50, 10) N·m,
@@ -102,35 +157,54 @@ class BattingEnv(_Seeded):
             raise ValueError(f"invalid value for `noise`: {noise!r} (allowed: 'normal' or 'zero')")
         self.noise = noise
         self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
-        self._core = _activepi.BattingCore(scene_text(scene), noise == "zero")
+        self._scene = scene_text(scene)
+        self._core = self._new_core()
         high = np.array([math.pi, MAX_RATE, math.pi, MAX_RATE])
         self.observation_space = spaces.Box(-high, high, dtype=np.float64)
         self.action_space = spaces.Discrete(2)
-        self._t: Optional[int] = None
+        self._obs: Optional[np.ndarray] = None
+        self._carry: Optional[float] = None
+
+    def _new_core(self):
+        return _activepi.BattingCore(self._scene, self.noise == "zero")
+
+    def _replay(self, action: int, t: int) -> None:
+        self._obs = self._core.step(action)
+        self._carry = None
+        if t == self.steps:
+            finished = self._core.finish()
+            self._carry = finished[1] if finished is not None else 0.0
+
+    def _info(self) -> dict:
+        """``episode_seed`` always; ``hit_step`` once the arm has hit the ball; ``carry`` on the last
+        step. A key is left out until its value is known, so every value has one type (docs/python.md §7.2)."""
+        info = {"episode_seed": np.uint64(self._episode[0])}
+        hit = self._core.hit_step()
+        if hit is not None:
+            info["hit_step"] = hit
+        if self._carry is not None:
+            info["carry"] = self._carry
+        return info
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
-        episode_seed = self._episode_seed(seed)
-        obs = self._core.reset(episode_seed)
-        self._t = 0
-        return obs, {"episode_seed": episode_seed, "hit_step": None, "carry": None}
+        episode_seed = self._start(seed, options)
+        self._obs = self._core.reset(episode_seed)
+        self._t, self._carry = 0, None
+        return self._obs, self._info()
 
     def step(self, action):
         if self._t is None or self._t >= self.steps:
             raise RuntimeError("BattingEnv.step: call reset() first (the episode is over or never started)")
         if not self.action_space.contains(action):
             raise ValueError(f"invalid action {action!r} (allowed: 0 = a1 or 1 = a2)")
-        obs = self._core.step(int(action))
-        self._t += 1
+        self._advance(int(action))
         truncated = self._t == self.steps
-        reward, carry = 0.0, None
-        if truncated:
-            finished = self._core.finish()
-            carry = finished[1] if finished is not None else 0.0
-            reward = carry
-        return obs, reward, False, truncated, {"hit_step": self._core.hit_step(), "carry": carry}
+        reward = self._carry if truncated else 0.0
+        return self._obs, reward, False, truncated, self._info()
 
     def render(self):
-        if self.render_mode != "rgb_array":
+        if self.render_mode is None:
+            self._warn_no_render_mode()
             return None
         picture = self._core.picture()
         if picture is None:
@@ -138,7 +212,7 @@ class BattingEnv(_Seeded):
         return draw_batting(picture)
 
 
-class ChainWalkEnv(_Seeded):
+class ChainWalkEnv(_Episodes):
     """The 10-state chain walk of the paper's §3–4 (docs/chain-walk.md §2).
 
     Observation: the 0-based state index as a float64 vector of one element (the paper's state is
@@ -152,7 +226,7 @@ class ChainWalkEnv(_Seeded):
 
     def __init__(
         self,
-        steps: int = 50,
+        steps: int = CHAIN_STEPS,
         success: float = 0.9,
         failed_move: str = "opposite",
         render_mode: Optional[str] = None,
@@ -161,32 +235,38 @@ class ChainWalkEnv(_Seeded):
         if isinstance(success, bool) or not isinstance(success, Real) or math.isnan(success):
             raise ValueError(f"invalid value for `success`: {success!r} (allowed: a number in [0, 1])")
         self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
-        self._core = _activepi.ChainCore(float(success), failed_move)
-        states = _activepi.CHAIN_STATES
-        self.observation_space = spaces.Box(0.0, float(states - 1), shape=(1,), dtype=np.float64)
+        self.success, self.failed_move = float(success), failed_move
+        self._core = self._new_core()
+        self.observation_space = spaces.Discrete(_activepi.CHAIN_STATES)
         self.action_space = spaces.Discrete(2)
-        self._t: Optional[int] = None
         self._state = 0
+        self._reward = 0.0
 
-    def _obs(self) -> np.ndarray:
-        return np.array([float(self._state)], dtype=np.float64)
+    def _new_core(self):
+        return _activepi.ChainCore(self.success, self.failed_move)
+
+    def _replay(self, action: int, t: int) -> None:
+        self._state, self._reward = self._core.step(action)
+
+    def _info(self) -> dict:
+        return {"episode_seed": np.uint64(self._episode[0]), "state": self._state + 1}
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
-        episode_seed = self._episode_seed(seed)
+        episode_seed = self._start(seed, options)
         self._state = self._core.reset(episode_seed)
         self._t = 0
-        return self._obs(), {"episode_seed": episode_seed, "state": self._state + 1}
+        return np.int64(self._state), self._info()
 
     def step(self, action):
         if self._t is None or self._t >= self.steps:
             raise RuntimeError("ChainWalkEnv.step: call reset() first (the episode is over or never started)")
         if not self.action_space.contains(action):
             raise ValueError(f"invalid action {action!r} (allowed: 0 = L or 1 = R)")
-        self._state, reward = self._core.step(int(action))
-        self._t += 1
-        return self._obs(), reward, False, self._t == self.steps, {"state": self._state + 1}
+        self._advance(int(action))
+        return np.int64(self._state), self._reward, False, self._t == self.steps, self._info()
 
     def render(self):
-        if self.render_mode != "rgb_array":
+        if self.render_mode is None:
+            self._warn_no_render_mode()
             return None
         return draw_chain(self._state, _activepi.CHAIN_STATES)

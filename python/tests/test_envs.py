@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import activepi  # noqa: F401  (registers the environments)
+import activepi
 
 IDS = ["activepi/Batting-v0", "activepi/ChainWalk-v0"]
 
@@ -21,11 +21,12 @@ def test_the_environment_checker_passes_and_warns_nothing(env_id):
     assert [str(w.message) for w in caught] == []
 
 
-@pytest.mark.parametrize("env_id", IDS)
-def test_observations_are_float64_and_episodes_are_truncated_after_n_steps(env_id):
+@pytest.mark.parametrize("env_id, space", [(IDS[0], gymnasium.spaces.Box), (IDS[1], gymnasium.spaces.Discrete)])
+def test_observations_lie_in_their_space_and_episodes_are_truncated_after_n_steps(env_id, space):
     env = gymnasium.make(env_id, steps=7)
     obs, _ = env.reset(seed=3)
-    assert obs.dtype == np.float64 and env.observation_space.contains(obs)
+    assert isinstance(env.observation_space, space) and env.observation_space.contains(obs)
+    assert obs.dtype == (np.float64 if space is gymnasium.spaces.Box else np.int64)
     assert env.action_space == gymnasium.spaces.Discrete(2)
     flags = []
     for _ in range(7):
@@ -44,8 +45,9 @@ def test_the_carry_is_paid_once_and_info_names_its_hit_step():
         infos.append(info)
     assert rewards[:-1] == [0.0] * 11 and rewards[-1] > 6.0
     assert infos[-1]["carry"] == rewards[-1]
-    # docs/batting-scene.md §3.1: the best swing hits at decision step 4.
-    assert [i["hit_step"] for i in infos] == [None] * 4 + [4] * 8
+    assert all("carry" not in i for i in infos[:-1])  # not known before the last step
+    # docs/batting-scene.md §3.1: the best swing hits at decision step 4; before it, no hit_step.
+    assert [i.get("hit_step") for i in infos] == [None] * 4 + [4] * 8
 
 
 def test_an_episode_without_a_hit_pays_nothing():
@@ -54,7 +56,7 @@ def test_an_episode_without_a_hit_pays_nothing():
     env.reset(seed=0)
     results = [env.step(0) for _ in range(12)]
     assert sum(r[1] for r in results) == 0.0
-    assert results[-1][4] == {"hit_step": None, "carry": 0.0}
+    assert results[-1][4] == {"episode_seed": 0, "carry": 0.0}
 
 
 def test_rgb_array_draws_arm_ball_and_pin():
@@ -66,3 +68,28 @@ def test_rgb_array_draws_arm_ball_and_pin():
     assert {(40, 80, 160), (200, 40, 40), (120, 120, 120)} <= colours
     env.step(1)
     assert not np.array_equal(env.render(), image)  # the arm moved
+
+
+def test_the_registration_truncates_where_the_environment_does():
+    assert gymnasium.spec("activepi/Batting-v0").max_episode_steps == activepi.BattingEnv().steps == 12
+    assert gymnasium.spec("activepi/ChainWalk-v0").max_episode_steps == activepi.ChainWalkEnv().steps == 50
+    env = gymnasium.make("activepi/Batting-v0")
+    assert env.spec.max_episode_steps == 12
+
+
+def test_the_chain_walk_observes_the_state_index_and_info_the_papers_state():
+    env = gymnasium.make("activepi/ChainWalk-v0")
+    assert env.observation_space == gymnasium.spaces.Discrete(10)
+    obs, info = env.reset(seed=5)
+    assert isinstance(obs, np.int64) and info["state"] == obs + 1
+    for _ in range(30):
+        obs, reward, _, _, info = env.step(1)
+        assert info["state"] == obs + 1 and reward == pytest.approx(0.3 * (7 - abs(int(obs) + 1 - 7)))
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_render_without_a_render_mode_warns_and_draws_nothing(env_id):
+    env = gymnasium.make(env_id).unwrapped
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="without a render mode.*rgb_array"):
+        assert env.render() is None
