@@ -110,6 +110,27 @@ class Comparison:
         return {s: self.returns[i].std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(self.returns.shape[2], np.nan)
                 for i, s in enumerate(self.strategies)}
 
+    #: The metrics of ``records()``, by array.
+    METRICS = ("return", "discounted", "chosen")
+
+    def records(self) -> list:
+        """Every number in long format: one dict per strategy, trial, iteration and metric
+        (``return``, ``discounted``, ``chosen``), with keys ``strategy``, ``trial``,
+        ``iteration``, ``metric`` and ``value`` (a float)."""
+        arrays = (self.returns, self.discounted, self.chosen)
+        out = []
+        for (i, trial, iteration) in np.ndindex(self.returns.shape):
+            for metric, array in zip(self.METRICS, arrays):
+                out.append({"strategy": self.strategies[i], "trial": trial, "iteration": iteration,
+                            "metric": metric, "value": float(array[i, trial, iteration])})
+        return out
+
+    def to_frame(self):
+        """``records()`` as a ``pandas.DataFrame`` (pandas is needed only here)."""
+        from .experiments import _frame
+
+        return _frame(self.records())
+
 
 def compare(
     env_fn: Callable[[], gymnasium.Env],

@@ -86,6 +86,42 @@ class Run:
             )
         return c["x"][rows], c["mean"][rows], c["se"][rows]
 
+    def records(self) -> list:
+        """``trials.csv`` in long format, one dict per trial row and metric: the row's keys
+        (``strategy``, ``trial``, ``iteration``; ``base_policy``, ``trial``, ``k`` for Figures 2
+        and 3), then ``metric`` (the column's name) and ``value`` (a float, NaN for an empty cell).
+        Every numeric column is a metric; text columns other than the keys are left out."""
+        return _long(self.trials)
+
+    def to_frame(self):
+        """``records()`` as a ``pandas.DataFrame`` (pandas is needed only here). Any file of the run
+        goes into one directly too: ``pandas.DataFrame(run.files["curves.csv"])``."""
+        return _frame(self.records())
+
+
+#: The columns that identify a row of trials.csv, in the order records() gives them.
+_KEYS = ("strategy", "base_policy", "trial", "iteration", "k")
+
+
+def _long(trials: np.ndarray) -> list:
+    names = trials.dtype.names
+    keys = [k for k in _KEYS if k in names]
+    metrics = [n for n in names if n not in keys and n != "point" and trials.dtype[n].kind in "if"]
+    out = []
+    for row in trials:
+        ident = {k: row[k].item() for k in keys}
+        for m in metrics:
+            out.append({**ident, "metric": m, "value": float(row[m])})
+    return out
+
+
+def _frame(records: list):
+    try:
+        import pandas
+    except ImportError as e:
+        raise ImportError("to_frame() needs pandas (pip install pandas, or the package's extra activepi[pandas])") from e
+    return pandas.DataFrame.from_records(records)
+
 
 def _plain(value: Any, where: str) -> Any:
     """`value` as JSON-ready data (numpy scalars and arrays become numbers and lists)."""

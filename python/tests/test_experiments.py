@@ -70,3 +70,22 @@ def test_bad_configurations_raise_value_errors_naming_the_key(call, words):
     with pytest.raises(ValueError) as e:
         call()
     assert all(w in str(e.value) for w in words), str(e.value)
+
+
+def test_a_run_goes_into_pandas_in_long_format_and_file_by_file():
+    pandas = pytest.importorskip("pandas")
+    run = activepi.fig4(trials=3, iterations=2, threads=1)
+    records = run.records()
+    metrics = ["performance", "exact_performance", "scoring_episodes", "chosen_k", "J_1", "J_2", "nu",
+               "reward_samples", "transitions", "physics_steps"]
+    assert sorted({r["metric"] for r in records}) == sorted(metrics)
+    assert len(records) == len(run.trials) * len(metrics)
+    row = run.trials[(run.trials["strategy"] == "AL") & (run.trials["trial"] == 1) & (run.trials["iteration"] == 2)][0]
+    assert {"strategy": "AL", "trial": 1, "iteration": 2, "metric": "exact_performance", "value": row["exact_performance"]} in records
+    frame = run.to_frame()
+    assert list(frame.columns) == ["strategy", "trial", "iteration", "metric", "value"]
+    curves = pandas.DataFrame(run.files["curves.csv"])
+    assert list(curves.columns) == list(run.curves.dtype.names) and len(curves) == len(run.curves)
+    fig23 = activepi.fig23(trials=2, base_policies=["RRRRRLLLLL"])
+    assert {"base_policy", "trial", "k", "metric", "value"} == set(fig23.records()[0])
+    assert {r["metric"] for r in fig23.records()} == {"G", "J"}
