@@ -4,14 +4,14 @@ DEBIAN_PACKAGES := libode-dev libclang-dev pkg-config libfontconfig1-dev libfree
 # The Python package (docs/python.md): Debian's Python for the venv and libpython, and pyode for
 # the benchmark's plain implementation of the scene.
 PYTHON_DEBIAN_PACKAGES := python3-venv python3-dev python3-pyode
-PYTHON_PACKAGES := "maturin[patchelf]>=1.9,<2" "gymnasium>=1.0,<2" "numpy>=1.24" "pytest>=7"
+PYTHON_PACKAGES := "maturin[patchelf]>=1.9,<2" "gymnasium>=1.0,<2" "numpy>=1.24" "pytest>=7" "pandas>=1.5"
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 BIN := target/release/activepi
 VENV := .venv
 # Every build of the Python crate uses the venv's interpreter (Debian's python3, 3.11).
 PYO3 := PYO3_PYTHON=$(CURDIR)/$(VENV)/bin/python
 
-.PHONY: deps python-deps build run test lint core python python-test slurm-test bench results study
+.PHONY: deps python-deps build run test lint core python python-test wheel slurm-test bench results study
 
 # Installs the Debian packages of $(1) that are missing.
 define install_missing
@@ -38,27 +38,37 @@ build: deps
 run: build
 	$(BIN) batting fig6 --out results/batting-fig6 --force
 
-## test: the whole test suite: lints, the learning core alone, unit, property, CLI and regression tests, doctests, the examples, the Python package
+## test: the whole test suite: lints, the learning core alone, unit, property, CLI and regression
+## tests, doctests, the examples, and the Python package (its crate linted and unit-tested, then pytest)
 test: deps lint core
 	cargo test --locked
 	cargo run --locked --example custom_mdp
 	cargo run --locked --example replay_swing
 	cargo run --locked --example design_spectrum -- 2
+	$(MAKE) python
+	$(PYO3) cargo clippy -p activepi-python --all-targets --locked -- -D warnings
+	$(PYO3) cargo test -p activepi-python --locked
 	$(MAKE) python-test
 
-## python: the Python package (python/, docs/python.md) built and installed into .venv/, with its
-## build and test tools (maturin, gymnasium, numpy, pytest from PyPI)
+## python: the Python package (python/, docs/python.md) built (release profile) and installed into
+## .venv/, with its build and test tools (maturin, gymnasium, numpy, pytest, pandas from PyPI)
 python: python-deps
 	[ -x $(VENV)/bin/python ] || /usr/bin/python3 -m venv $(VENV)
 	$(VENV)/bin/python -m pip install -q $(PYTHON_PACKAGES)
-	PATH=$(CURDIR)/$(VENV)/bin:$$PATH VIRTUAL_ENV=$(CURDIR)/$(VENV) $(PYO3) maturin develop --locked -m python/Cargo.toml
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH VIRTUAL_ENV=$(CURDIR)/$(VENV) $(PYO3) maturin develop --release --locked -m python/Cargo.toml
 
-## python-test: the Python crate linted and unit-tested, then the Python tests (pytest), which
-## compare with the CLI that `cargo test` builds (target/debug/activepi)
-python-test: python
-	$(PYO3) cargo clippy -p activepi-python --all-targets --locked -- -D warnings
-	$(PYO3) cargo test -p activepi-python --locked
+## python-test: the Python tests alone (pytest) on the package that `make python` installed; they
+## compare with the CLI that `cargo test` builds (target/debug/activepi), and build it if missing
+python-test:
+	@[ -x $(VENV)/bin/python ] || { echo "python-test: no $(VENV)/: run make python first"; exit 1; }
 	$(VENV)/bin/python -m pytest python/tests -q
+
+## wheel: the Python package as one abi3 wheel (CPython >= 3.9, Linux x86_64) with libode and
+## libccd bundled, in $(WHEELS) (docs/python.md §7.1)
+WHEELS := target/wheels
+wheel: python-deps
+	[ -x $(VENV)/bin/maturin ] || $(MAKE) python
+	$(PYO3) $(VENV)/bin/maturin build --release --locked -m python/Cargo.toml --out $(WHEELS)
 
 ## lint: formatting, clippy (all targets, and the physics feature without plots) and the API docs, each with warnings as errors
 lint: deps
