@@ -215,8 +215,8 @@ class BattingEnv(_Episodes):
 class ChainWalkEnv(_Episodes):
     """The 10-state chain walk of the paper's §3–4 (docs/chain-walk.md §2).
 
-    Observation: the 0-based state index as a float64 vector of one element (the paper's state is
-    index + 1). Actions: 0 = L, 1 = R; the intended move succeeds with probability ``success``, a
+    Observation: the 0-based state index, in ``Discrete(10)`` (the paper's state is index + 1,
+    ``info["state"]``). Actions: 0 = L, 1 = R; the intended move succeeds with probability ``success``, a
     failed one goes the opposite way (``failed_move="opposite"``) or stays (``"stay"``). Reward
     0.3·(7 − |s' − 7|). The start state is uniform; the episode is truncated after ``steps``
     (default 50, Figure 4's test episodes).
