@@ -65,10 +65,16 @@ python-test:
 
 ## wheel: the Python package as one abi3 wheel (CPython >= 3.9, Linux x86_64) with libode and
 ## libccd bundled, in $(WHEELS) (docs/python.md §7.1)
+## Maturin's repair patches the library in target/maturin/, a hard link of cargo's own artifact, in
+## place: both are removed before and after, so that cargo links afresh and `make python` never
+## installs a library patched for the wheel.
 WHEELS := target/wheels
+PATCHED := target/maturin/lib_activepi.so target/release/deps/lib_activepi.so
 wheel: python-deps
 	[ -x $(VENV)/bin/maturin ] || $(MAKE) python
-	$(PYO3) $(VENV)/bin/maturin build --release --locked -m python/Cargo.toml --out $(WHEELS)
+	rm -f $(PATCHED)
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH $(PYO3) maturin build --release --locked -m python/Cargo.toml --out $(WHEELS)
+	rm -f $(PATCHED)
 
 ## lint: formatting, clippy (all targets, and the physics feature without plots) and the API docs, each with warnings as errors
 lint: deps

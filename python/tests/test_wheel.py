@@ -27,7 +27,8 @@ print(round(reward, 4), info["hit_step"], truncated)
 def test_the_abi3_wheel_installs_into_a_fresh_venv_and_runs_an_episode(tmp_path):
     wheels = tmp_path / "wheels"
     env = {k: v for k, v in os.environ.items() if not k.startswith("MAKE")}
-    subprocess.run(["make", "-s", "wheel", f"WHEELS={wheels}"], cwd=REPO, env=env, check=True, capture_output=True, text=True)
+    built = subprocess.run(["make", "-s", "wheel", f"WHEELS={wheels}"], cwd=REPO, env=env, capture_output=True, text=True)
+    assert built.returncode == 0, built.stderr[-2000:]
     [wheel] = list(wheels.glob("*.whl"))
     assert "-cp39-abi3-" in wheel.name and wheel.name.endswith("x86_64.whl"), wheel.name
     names = zipfile.ZipFile(wheel).namelist()
