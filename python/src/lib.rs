@@ -1,11 +1,11 @@
 //! `activepi._activepi`, the extension module under the Python package `activepi`
 //! (docs/python.md): the batting robot and the chain walk one step at a time, the paper's
-//! experiments, and active policy iteration on a Python environment. This file only converts
-//! between Python and Rust; `library.rs` and `compare.rs` hold every call into the activepi
-//! library. Library errors are raised as `ValueError` with the library's message; a panic of the
-//! library never crosses into Python: [`guarded`] raises it as `RuntimeError` (docs/python.md
-//! §7.1). The experiments run on a thread of their own while the caller polls for Ctrl-C
-//! ([`interruptible`]).
+//! experiments, and active policy iteration on a Python environment. This file converts between
+//! Python and Rust; `library.rs` and `learner.rs` hold every call into the activepi library.
+//! Library errors are raised as `ValueError` with the library's message; a panic of the library
+//! never crosses into Python: [`guarded`] raises it as `RuntimeError` (docs/python.md §7.1). The
+//! experiments run on a thread of their own while the caller watches for Ctrl-C
+//! ([`interruptible`], docs/python.md §7.4).
 
 mod learner;
 mod library;
@@ -43,8 +43,8 @@ const SIGNAL_POLL: Duration = Duration::from_millis(50);
 /// Runs `job` on a thread of its own and waits for it with the GIL released, checking for
 /// signals every [`SIGNAL_POLL`]. On Ctrl-C (or any signal handler that raises) its exception is
 /// raised at once and `cancel`, when given, tells the run to start no further job; the run's
-/// thread then ends in the background after the jobs it is running, and its result is dropped. `what` names the
-/// call in the message of a panic.
+/// thread then ends in the background after the jobs it is running, and its result is dropped.
+/// `what` names the call in the message of a panic.
 fn interruptible<T: Send + 'static>(
     py: Python<'_>,
     what: &str,

@@ -386,7 +386,7 @@ mod tests {
 
     #[test]
     fn a_panic_message_is_recovered_from_its_payload() {
-        let payload = std::panic::catch_unwind(|| panic!("dt = {} is absurd", 1e300)).unwrap_err();
+        let payload = std::panic::catch_unwind(|| panic!("dt = {:e} is absurd", 1e300)).unwrap_err();
         assert_eq!(panic_message(&*payload), "dt = 1e300 is absurd");
         let payload = std::panic::catch_unwind(|| std::panic::panic_any(7_u8)).unwrap_err();
         assert_eq!(panic_message(&*payload), "a panic without a message");
