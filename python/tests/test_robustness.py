@@ -19,13 +19,9 @@ except Exception as e:
     print(type(e).__name__, e)
 """
 
-#: Accepted by the scene's checks on this branch, physically absurd.
+#: Physically absurd values that once reached ODE and aborted the interpreter (exit 134), or
+#: panicked (the time step); the library's physical ranges refuse them (docs/batting-scene.md §3.1).
 ABSURD = [("link1.mass", 1e300), ("world.gravity", 1e300), ("step.dt", 1e300), ("ball.mass", 1e-300), ("link2.length", 1e300)]
-
-LIBRARY_CHANGE = (
-    "needs the physical ranges of scene keys in the library's SceneConfig checks (activepi's "
-    "src/physics, being added on main); until then the physics accepts these values"
-)
 
 
 def outcome(key, value):
@@ -33,7 +29,6 @@ def outcome(key, value):
     return done.returncode, done.stdout.strip(), done.stderr
 
 
-@pytest.mark.xfail(strict=False, reason=LIBRARY_CHANGE)
 @pytest.mark.parametrize("key, value", ABSURD)
 def test_a_physically_absurd_scene_value_raises_value_error_naming_it(key, value):
     code, out, err = outcome(key, value)
@@ -41,7 +36,6 @@ def test_a_physically_absurd_scene_value_raises_value_error_naming_it(key, value
     assert out.startswith("ValueError") and key in out and "allowed" in out, out
 
 
-@pytest.mark.xfail(strict=False, reason=LIBRARY_CHANGE + "; ODE aborts the process on some of them")
 @pytest.mark.parametrize("key, value", ABSURD)
 def test_no_scene_value_kills_the_interpreter(key, value):
     code, out, err = outcome(key, value)
@@ -50,8 +44,8 @@ def test_no_scene_value_kills_the_interpreter(key, value):
 
 
 def test_a_panic_of_the_library_is_a_runtime_error_that_except_exception_catches():
-    # A time step of 1e300 s makes the library panic on this branch (pyo3's PanicException, a
-    # BaseException, before); with the library's ranges it is refused as a ValueError instead.
+    # A time step of 1e300 s once made the library panic (pyo3's PanicException, a BaseException);
+    # the library's ranges refuse it as a ValueError now, and a panic would be a RuntimeError.
     code, out, err = outcome("step.dt", 1e300)
     assert code == 0, err[-500:]
     kind = out.split()[0]
