@@ -330,7 +330,7 @@ mod tests {
     #[test]
     fn a_scene_key_outside_its_range_is_refused_with_its_name_and_range() {
         let e = scene_config(&[("ball.distance".into(), "-1".into())]).err().unwrap();
-        assert!(e.contains("ball.distance") && e.contains(">= 0"), "{e}");
+        assert!(e.contains("ball.distance") && e.contains("[0, 5] m"), "{e}");
         let e = scene_config(&[("ball.colour".into(), "1".into())]).err().unwrap();
         assert!(e.contains("ball.colour") && e.contains("ball.distance"), "{e}");
     }

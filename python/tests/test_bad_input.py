@@ -10,7 +10,7 @@ import activepi  # noqa: F401
 @pytest.mark.parametrize(
     "kwargs, words",
     [
-        ({"scene": {"ball.distance": -1.0}}, ["ball.distance", "-1", ">= 0"]),
+        ({"scene": {"ball.distance": -1.0}}, ["ball.distance", "-1", "[0, 5] m"]),
         ({"scene": {"contact.ground.bounce": 1.5}}, ["contact.ground.bounce", "[0, 1]"]),
         ({"scene": {"step.hold": 0}}, ["step.hold", "1..=10000"]),
         ({"scene": {"ball.colour": 1.0}}, ["ball.colour", "ball.distance"]),

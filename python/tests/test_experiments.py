@@ -60,7 +60,7 @@ def test_fig4_and_fig23_equal_the_cli(cli, tmp_path):
         (lambda: activepi.fig6(trials=0), ["trials", "0"]),
         (lambda: activepi.fig6(gama=0.9), ["gama", "gamma"]),
         (lambda: activepi.fig6(preset="nope"), ["nope", "paper"]),
-        (lambda: activepi.fig6(set={"ball.distance": -1}, trials=1), ["ball.distance", ">= 0"]),
+        (lambda: activepi.fig6(set={"ball.distance": -1}, trials=1), ["ball.distance", "[0, 5] m"]),
         (lambda: activepi.fig6(set={"bogus": 1}, trials=1), ["bogus"]),
         (lambda: activepi.fig4(j_mode="sometimes"), ["j_mode", "sometimes"]),
         (lambda: activepi.fig4(config="/nonexistent.toml"), ["config", "/nonexistent.toml"]),
@@ -76,7 +76,7 @@ def test_a_run_goes_into_pandas_in_long_format_and_file_by_file():
     pandas = pytest.importorskip("pandas")
     run = activepi.fig4(trials=3, iterations=2, threads=1)
     records = run.records()
-    metrics = ["performance", "exact_performance", "scoring_episodes", "chosen_k", "J_1", "J_2", "nu",
+    metrics = ["performance", "exact_performance", "scoring_episodes", "chosen_k", "J_1", "J_2", "rank", "nu",
                "reward_samples", "transitions", "physics_steps"]
     assert sorted({r["metric"] for r in records}) == sorted(metrics)
     assert len(records) == len(run.trials) * len(metrics)
