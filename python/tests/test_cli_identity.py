@@ -41,6 +41,8 @@ def test_different_noise_seeds_give_different_cli_and_python_episodes(cli):
     a, _, _ = python_episode(SWINGS[0], 1)
     b, _, _ = python_episode(SWINGS[0], 2)
     assert a != b
+    # The CLI draws the same two episodes from the same streams.
+    assert cli_episode(cli, SWINGS[0], "1")[0] == a and cli_episode(cli, SWINGS[0], "2")[0] == b
 
 
 def test_the_zero_noise_ceiling_swing_equals_the_cli(cli):

@@ -65,7 +65,7 @@ impl std::fmt::Display for Experiment {
 }
 
 /// What an experiment produces (docs/choices.md §4): its result files (name, contents) — tidy curves, the
-/// per-trial rows, figures — and the experiment-specific part of `summary.json`. The command line
+/// per-trial rows, figures — and the experiment-specific part of `summary.json`. The run store
 /// adds the resolved configuration, seed, version and timing when it writes them.
 #[derive(Clone, Debug)]
 pub struct RunOutput {

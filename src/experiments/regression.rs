@@ -64,7 +64,6 @@ fn whole<P: Protocol>(cfg: &Checked<P::Config>) -> Result<RunOutput, ExperimentE
     P::output(cfg, &P::rows(cfg, Shard::ALL, &NoStore, &Progress::hidden())?)
 }
 
-/// Compares every CSV file of `runs` with the stored copy under `dir`.
 /// Compares every CSV file of `runs`, and every number of its `summary.json`, with the stored
 /// copy under `dir`.
 pub fn compare(dir: &Path, runs: &[CiRun]) -> Result<Vec<Difference>, ReportError> {

@@ -34,15 +34,6 @@ pub const CONTACT_MODE: u32 = ode::dContactBounce | ode::dContactSoftCFM | ode::
 /// The most contact points one pair may produce per collision pass.
 pub const MAX_CONTACTS_PER_PAIR: usize = 64;
 
-/// Whether the linked library reports itself as double precision
-/// (`dCheckConfiguration("ODE_double_precision")`, docs/batting-scene.md §3).
-pub fn reports_double_precision() -> bool {
-    init_ode();
-    let token: &CStr = c"ODE_double_precision";
-    // SAFETY: ODE is initialised and `token` is a NUL-terminated string that outlives the call.
-    unsafe { ode::dCheckConfiguration(token.as_ptr()) == 1 }
-}
-
 /// Runs `dInitODE2` once per process and checks the double-precision build (docs/choices.md §4), then makes
 /// sure the calling thread has ODE's per-thread data.
 fn init_ode() {
