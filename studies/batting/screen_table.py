@@ -12,15 +12,15 @@ import sys
 #: The claims, in the order of the table's columns: (claim prefix, comparison) → column title.
 COLUMNS = [
     ("AL comparable", None, "AL vs held-out best"),
-    ("AL against each", "AL - k=2 @4", "AL − k=2 (Holm)"),
-    ("AL against each", "AL - k=3 @4", "AL − k=3 (Holm)"),
-    ("k=2 is the best", "k=2 - k=3 @4", "k=2 − k=3 (Holm)"),
+    ("AL against each", "AL - k=2 @", "AL − k=2 (Holm)"),
+    ("AL against each", "AL - k=3 @", "AL − k=3 (Holm)"),
+    ("k=2 is the best", "k=2 - k=3 @", "k=2 − k=3 (Holm)"),
 ]
 
 
 def cell(rows, prefix, comparison):
     for r in rows:
-        if r["claim"].startswith(prefix) and (comparison is None or r["comparison"] == comparison):
+        if r["claim"].startswith(prefix) and (comparison is None or r["comparison"].startswith(comparison)):
             return f'{float(r["mean"]):+.2f} [{float(r["ci_low"]):+.2f}, {float(r["ci_high"]):+.2f}] {r["verdict"]}'
     return "–"
 
