@@ -137,6 +137,14 @@ fn inverse_width(sigma: f64) -> Result<f64, BasisError> {
     Ok(inverse)
 }
 
+/// Refuses rows (centres, or a grid's axes) with a NaN or an infinity, naming the first row.
+fn non_finite_row(rows: &[Vec<f64>]) -> Result<(), BasisError> {
+    match rows.iter().enumerate().find_map(|(index, row)| row.iter().find(|x| !x.is_finite()).map(|&v| (index, v))) {
+        Some((index, value)) => Err(BasisError::NonFiniteCentre { index, value }),
+        None => Ok(()),
+    }
+}
+
 /// Bases with at most this many centres evaluate their Gaussians in a stack buffer.
 const MAX_CENTRES_ON_STACK: usize = 256;
 
@@ -150,11 +158,7 @@ impl GaussianBasis {
         if let Some((index, c)) = centres.iter().enumerate().find(|(_, c)| c.len() != dim) {
             return Err(BasisError::Dimension { index, got: c.len(), expected: dim });
         }
-        if let Some((index, &value)) =
-            centres.iter().enumerate().find_map(|(i, c)| c.iter().find(|x| !x.is_finite()).map(|x| (i, x)))
-        {
-            return Err(BasisError::NonFiniteCentre { index, value });
-        }
+        non_finite_row(&centres)?;
         Ok(Self { centres, inv_two_sigma_sq: vec![inverse_width(sigma)?], num_actions, axes: None })
     }
 
@@ -173,11 +177,7 @@ impl GaussianBasis {
         if sigmas.len() != 1 && sigmas.len() != axes.len() {
             return Err(BasisError::Widths { got: sigmas.len(), axes: axes.len() });
         }
-        if let Some((index, &value)) =
-            axes.iter().enumerate().find_map(|(i, axis)| axis.iter().find(|x| !x.is_finite()).map(|x| (i, x)))
-        {
-            return Err(BasisError::NonFiniteCentre { index, value });
-        }
+        non_finite_row(axes)?;
         let mut centres: Vec<Vec<f64>> = vec![Vec::new()];
         for axis in axes {
             centres = centres

@@ -6,7 +6,7 @@
 
 use nalgebra::DMatrix;
 
-use super::error::{NumericalFault, Quantity};
+use super::error::{check_result, NumericalFault, Quantity};
 use super::least_squares::{Regression, Regularisation, Solver, WeightedBlock};
 
 /// Û = (1/n) Σ w ψ̂ψ̂ᵀ over the stacked blocks (each row weighted against its own sampling policy).
@@ -30,8 +30,6 @@ pub fn generalization_error_estimate(
 ) -> Result<(f64, Solver), NumericalFault> {
     let regression = Regression::new(blocks, reg)?;
     let j = u.component_mul(&regression.lhat_lhat_t(blocks)).sum();
-    if !j.is_finite() {
-        return Err(NumericalFault::NonFiniteResult { quantity: Quantity::Criterion, value: j });
-    }
+    check_result(&[j], Quantity::Criterion)?;
     Ok((j, regression.solver()))
 }

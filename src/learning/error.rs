@@ -248,6 +248,8 @@ impl From<super::params::InvalidParameter> for NumericalFault {
 pub enum Quantity {
     /// The (weighted) design matrix ψ̂ or φ.
     Design,
+    /// The importance weights of the regression.
+    Weights,
     /// The rewards of the regression.
     Rewards,
     /// The triangle R of the design's QR factorisation.
@@ -266,6 +268,7 @@ impl fmt::Display for Quantity {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
             Quantity::Design => "design matrix",
+            Quantity::Weights => "importance weights",
             Quantity::Rewards => "rewards",
             Quantity::Triangle => "design's QR triangle",
             Quantity::LstdSystem => "LSTD-Q system matrix",
@@ -276,7 +279,20 @@ impl fmt::Display for Quantity {
     }
 }
 
-/// The first non-finite value of `values`, if any.
-pub(crate) fn first_non_finite<'a>(values: impl IntoIterator<Item = &'a f64>) -> Option<f64> {
-    values.into_iter().copied().find(|v| !v.is_finite())
+/// Refuses inputs with a NaN or an infinity before they are computed with
+/// ([`NumericalFault::NonFiniteInput`], naming the first).
+pub(crate) fn check_input(values: &[f64], quantity: Quantity) -> Result<(), NumericalFault> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(&value) => Err(NumericalFault::NonFiniteInput { quantity, value }),
+        None => Ok(()),
+    }
+}
+
+/// Refuses a result with a NaN or an infinity ([`NumericalFault::NonFiniteResult`], naming the
+/// first).
+pub(crate) fn check_result(values: &[f64], quantity: Quantity) -> Result<(), NumericalFault> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(&value) => Err(NumericalFault::NonFiniteResult { quantity, value }),
+        None => Ok(()),
+    }
 }

@@ -8,7 +8,7 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use super::error::{first_non_finite, NumericalFault, Quantity};
+use super::error::{check_input, check_result, NumericalFault, Quantity};
 
 /// The most iterations an SVD of a `dim`-column matrix may take before it is reported as not
 /// converging (docs/method.md §1.9). The implicit-shift QR iteration takes about two per singular
@@ -30,22 +30,6 @@ fn limited_svd(
 ) -> Result<nalgebra::SVD<f64, nalgebra::Dyn, nalgebra::Dyn>, NumericalFault> {
     let iterations = svd_iteration_limit(m.ncols().min(m.nrows()));
     m.try_svd(true, true, SVD_EPS, iterations).ok_or(NumericalFault::NoConvergence { quantity, iterations })
-}
-
-/// Refuses a matrix or vector with a NaN or an infinity before it is factorised.
-fn finite(values: &[f64], quantity: Quantity) -> Result<(), NumericalFault> {
-    match first_non_finite(values) {
-        Some(value) => Err(NumericalFault::NonFiniteInput { quantity, value }),
-        None => Ok(()),
-    }
-}
-
-/// Refuses a result with a NaN or an infinity.
-fn finite_result(values: &[f64], quantity: Quantity) -> Result<(), NumericalFault> {
-    match first_non_finite(values) {
-        Some(value) => Err(NumericalFault::NonFiniteResult { quantity, value }),
-        None => Ok(()),
-    }
 }
 
 /// Largest condition-number estimate (squared ratio of Cholesky pivots) for which the normal
@@ -189,11 +173,11 @@ impl MinNorm {
     /// A design with a NaN or an infinity, or one whose QR triangle overflows, is refused before
     /// the SVD, which runs within [`svd_iteration_limit`].
     pub fn with_cutoff(z: DMatrix<f64>, cutoff: f64) -> Result<Self, NumericalFault> {
-        finite(z.as_slice(), Quantity::Design)?;
+        check_input(z.as_slice(), Quantity::Design)?;
         let (rows, b) = z.shape();
         let qr = z.qr();
         let r = qr.r();
-        finite_result(r.as_slice(), Quantity::Triangle)?;
+        check_result(r.as_slice(), Quantity::Triangle)?;
         let svd = limited_svd(r, Quantity::Design)?;
         let tol = cutoff_tolerance(svd.singular_values.max(), rows, b, cutoff);
         let mut v_sigma = svd.v_t.as_ref().expect("SVD computed with Vᵀ").transpose();
@@ -241,7 +225,7 @@ impl MinNorm {
 /// [`MinNorm`] (docs/method.md §1.4): kept as the reference that `MinNorm` is tested and
 /// benchmarked against. Returns `Z⁺ y` and the rank, with the same cut-off rule.
 pub fn reference_min_norm(z: DMatrix<f64>, y: &[f64], cutoff: f64) -> Result<(DVector<f64>, usize), NumericalFault> {
-    finite(z.as_slice(), Quantity::Design)?;
+    check_input(z.as_slice(), Quantity::Design)?;
     let (rows, b) = z.shape();
     let svd = limited_svd(z, Quantity::Design)?;
     let tol = cutoff_tolerance(svd.singular_values.max(), rows, b, cutoff);
@@ -270,8 +254,8 @@ impl Regression {
     /// after it ([`NumericalFault::RankZero`]).
     pub fn new(blocks: &[&WeightedBlock], reg: Regularisation) -> Result<Self, NumericalFault> {
         for blk in blocks {
-            finite(blk.x.as_slice(), Quantity::Design)?;
-            finite(&blk.w, Quantity::Design)?;
+            check_input(blk.x.as_slice(), Quantity::Design)?;
+            check_input(&blk.w, Quantity::Weights)?;
         }
         let regression = Self::factorise(blocks, reg)?;
         if regression.rank() == 0 {
@@ -393,10 +377,10 @@ fn well_conditioned_cholesky(a: DMatrix<f64>) -> Option<nalgebra::Cholesky<f64, 
 /// θ̂ = (XᵀWX + nλI)⁻¹ XᵀW r over the stacked `blocks` with stacked rewards `r` (docs/method.md §1.4).
 /// Non-finite inputs, a design of rank 0 and a θ̂ that overflows are errors ([`NumericalFault`]).
 pub fn iw_least_squares(blocks: &[&WeightedBlock], r: &[f64], reg: Regularisation) -> Result<Fit, NumericalFault> {
-    finite(r, Quantity::Rewards)?;
+    check_input(r, Quantity::Rewards)?;
     let regression = Regression::new(blocks, reg)?;
     let theta = regression.theta(blocks, r);
-    finite_result(&theta, Quantity::Theta)?;
+    check_result(&theta, Quantity::Theta)?;
     Ok(Fit { theta, solver: regression.solver(), rank: regression.rank() })
 }
 
@@ -411,10 +395,10 @@ pub fn lstd_q(
     gamma: f64,
     ridge: f64,
 ) -> Result<Fit, NumericalFault> {
-    finite(phi.as_slice(), Quantity::Design)?;
-    finite(next.as_slice(), Quantity::Design)?;
-    finite(w, Quantity::Design)?;
-    finite(r, Quantity::Rewards)?;
+    check_input(phi.as_slice(), Quantity::Design)?;
+    check_input(next.as_slice(), Quantity::Design)?;
+    check_input(w, Quantity::Weights)?;
+    check_input(r, Quantity::Rewards)?;
     let n = phi.nrows();
     let b = phi.ncols();
     let wphi = scale_rows(phi, w);
@@ -423,16 +407,12 @@ pub fn lstd_q(
         a[(i, i)] += n as f64 * ridge;
     }
     let rhs = wphi.tr_mul(&DVector::from_column_slice(r));
-    finite_result(a.as_slice(), Quantity::LstdSystem)?;
+    check_result(a.as_slice(), Quantity::LstdSystem)?;
     let lu = a.clone().lu();
     let min_pivot = (0..b).map(|i| lu.u()[(i, i)].abs()).fold(f64::INFINITY, f64::min);
-    let fit = if min_pivot > a.amax() * b as f64 * f64::EPSILON * 1e3 {
-        lu.solve(&rhs).map(|theta| Fit { theta: theta.iter().copied().collect(), solver: Solver::Lu, rank: b })
-    } else {
-        None
-    };
-    let fit = match fit {
-        Some(fit) => fit,
+    let lu_theta = if min_pivot > a.amax() * b as f64 * f64::EPSILON * 1e3 { lu.solve(&rhs) } else { None };
+    let fit = match lu_theta {
+        Some(theta) => Fit { theta: theta.iter().copied().collect(), solver: Solver::Lu, rank: b },
         None => {
             let svd = limited_svd(a, Quantity::LstdSystem)?;
             let tol = svd.singular_values.max() * b as f64 * f64::EPSILON;
@@ -444,6 +424,6 @@ pub fn lstd_q(
             Fit { theta: theta.iter().copied().collect(), solver: Solver::Svd, rank }
         }
     };
-    finite_result(&fit.theta, Quantity::Theta)?;
+    check_result(&fit.theta, Quantity::Theta)?;
     Ok(fit)
 }

@@ -5,7 +5,7 @@ use thiserror::Error;
 
 use super::dataset::run_episode;
 use super::environment::Environment;
-use super::error::{DataFault, LearningError, NumericalFault, Part, Phase, Quantity};
+use super::error::{check_result, DataFault, LearningError, NumericalFault, Part, Phase, Quantity};
 use super::params::{self, InvalidParameter};
 use super::policy::Policy;
 use super::rng::{Purpose, TrialSeed};
@@ -94,9 +94,7 @@ pub fn measure<E: Environment>(
             discount *= gamma;
         }
     }
-    if let Some(value) = [total, total_discounted].into_iter().find(|v| !v.is_finite()) {
-        return Err(MeasureError::Numerical(NumericalFault::NonFiniteResult { quantity: Quantity::TestTotal, value }));
-    }
+    check_result(&[total, total_discounted], Quantity::TestTotal).map_err(MeasureError::Numerical)?;
     Ok(Performance { mean_discounted: total_discounted / episodes as f64, total, total_discounted, scoring_episodes })
 }
 

@@ -559,8 +559,8 @@ impl Sim {
     }
 
     /// Integrates one step of `dt` seconds with the exact solver (`dWorldStep`, docs/batting-scene.md §3), then
-    /// empties the contact group (`dJointGroupEmpty`) and checks every enabled body's state
-    /// against [`DIVERGED`]. Once diverged the world is not stepped again (the step still counts).
+    /// empties the contact group (`dJointGroupEmpty`) and checks every body's state (disabled
+    /// ones included) against [`DIVERGED`]. Once diverged the world is not stepped again (the step still counts).
     pub fn step_world(&mut self, dt: f64) {
         assert!(positive(dt), "time step {dt} must be finite and > 0");
         if self.diverged {
