@@ -69,10 +69,10 @@ config_with_flags! {
         /// γ: discount factor in (0, 1).
         #[arg(long, allow_negative_numbers = true)]
         pub gamma: f64,
-        /// λ: ridge on the per-sample least-squares objective (>= 0; 0 is the literal paper).
+        /// λ: ridge on the per-sample least-squares objective (in [0, 1e6]; 0 is the literal paper).
         #[arg(long, allow_negative_numbers = true)]
         pub ridge: f64,
-        /// Multiple of the minimum-norm cut-off σ_max · (rows + B) · ε (> 0; 1 is the default rule).
+        /// Multiple of the minimum-norm cut-off σ_max · (rows + B) · ε (in [1e-6, 1e12]; 1 is the default rule).
         #[arg(long, allow_negative_numbers = true)]
         pub cutoff: f64,
         /// R_J: reward-free draws averaged in J̄ (>= 1).
