@@ -17,7 +17,7 @@ use activepi::prelude::*;
 use nalgebra::DMatrix;
 use proptest::prelude::{any, prop, Just};
 use proptest::strategy::Strategy as Gen;
-use proptest::test_runner::Config;
+use proptest::test_runner::{Config, RngSeed};
 use proptest::{prop_assert, prop_assert_eq, prop_oneof, proptest};
 
 use activepi::learning::iteration::Strategy;
@@ -37,6 +37,17 @@ fn within_deadline<T: Send + 'static>(what: &str, f: impl FnOnce() -> T + Send +
         Err(mpsc::RecvTimeoutError::Timeout) => panic!("{what} did not return within {DEADLINE:?}"),
         Err(mpsc::RecvTimeoutError::Disconnected) => panic!("{what} panicked"),
     }
+}
+
+/// The suite's configuration: `cases` cases from a fixed seed, so that a run is reproducible and
+/// CI's verdict depends on the code only; `PROPTEST_RNG_SEED=<n>` draws another sample (explore
+/// with several before a change lands), and failures are not written into the source tree.
+fn config(cases: u32) -> Config {
+    let mut config = Config { cases, failure_persistence: None, ..Config::default() };
+    if config.rng_seed == RngSeed::Random {
+        config.rng_seed = RngSeed::Fixed(20_091_117);
+    }
+    config
 }
 
 /// Any double, with the values that break numerical code drawn often.
@@ -87,7 +98,7 @@ fn regression() -> impl Gen<Value = (DMatrix<f64>, Vec<f64>, Vec<f64>, f64, f64)
 }
 
 proptest! {
-    #![proptest_config(Config { cases: 400, ..Config::default() })]
+    #![proptest_config(config(400))]
 
     /// The importance-weighted least squares, its criterion J and LSTD-Q, on any design: a typed
     /// error or a finite θ̂ (and J), in time.
@@ -122,11 +133,18 @@ proptest! {
         match Stats::of(&values) {
             Ok(s) => {
                 prop_assert!(values.iter().all(|v| v.is_finite()));
-                prop_assert!(s.median.is_finite() && s.n == values.len());
-                // The mean of finite values may overflow, but never silently: it is ±∞, not NaN.
-                prop_assert!(!s.mean.is_nan());
+                prop_assert!(s.mean.is_finite() && s.median.is_finite() && s.n == values.len());
+                let (lo, hi) = values.iter().fold((f64::MAX, -f64::MAX), |(l, h), &v| (l.min(v), h.max(v)));
+                prop_assert!(lo <= s.mean && s.mean <= hi && lo <= s.median && s.median <= hi);
                 prop_assert_eq!(s.has_spread(), values.len() >= 2);
-                prop_assert_eq!(s.se.is_nan(), values.len() == 1 || s.std.is_nan());
+                if s.has_spread() {
+                    prop_assert!(s.std.is_finite() && s.se.is_finite() && s.std >= 0.0);
+                } else {
+                    prop_assert!(s.std.is_nan() && s.se.is_nan());
+                }
+            }
+            Err(StatsError::Overflow { .. }) => {
+                prop_assert!(values.iter().all(|v| v.is_finite()) && values.len() >= 2);
             }
             Err(_) => prop_assert!(values.is_empty() || values.iter().any(|v| !v.is_finite())),
         }
@@ -299,7 +317,7 @@ fn run(parts: Parts, mut env: Misbehaving) -> TrialOutcome {
 }
 
 proptest! {
-    #![proptest_config(Config { cases: 300, ..Config::default() })]
+    #![proptest_config(config(300))]
 
     /// Active policy iteration end to end, with misbehaving parts: every trial ends with a typed
     /// error or with finite θ̂, J and test returns, in time; every error message names something.
@@ -357,7 +375,7 @@ fn scene_keys() -> Vec<&'static str> {
 }
 
 proptest! {
-    #![proptest_config(Config { cases: 250, ..Config::default() })]
+    #![proptest_config(config(250))]
 
     /// No scene value ends the process: each is refused by `set` or `validate`, or the scene runs
     /// a rewarded episode whose states and reward are finite, or are reported as a divergence
