@@ -100,7 +100,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Rerun the CI-scale suite and compare it with the stored results (`--update` rewrites them).
     Regress(regress::RegressArgs),
-    /// Combine the shards of a batting run (`--shard I/N`) into the files of the whole run.
+    /// Combine the shards of a batting run (`--shard I/N`) into the files of the whole run, or
+    /// recompute one whole run's files from its (possibly compressed) trials.
     Merge(merge::MergeArgs),
 }
 

@@ -17,7 +17,7 @@ use super::trial_files::TrialColumns;
 use super::validate::Checked;
 use super::Experiment;
 use crate::learning::iteration::Strategy;
-use crate::report::files::digest;
+use crate::report::files::{digest, read_result};
 
 struct ShardDir {
     dir: PathBuf,
@@ -30,29 +30,37 @@ fn invalid(dir: &Path, what: String) -> StoreError {
     StoreError::Refused { role: Role::Shard, dir: dir.to_path_buf(), reason: what }
 }
 
-/// Reads one shard and checks it against its manifest: a complete shard whose files have the
-/// sizes and digests it records.
+/// The files a merge reads from each input directory.
+const INPUTS: [&str; 2] = ["trials.csv", "config.toml"];
+
+/// Reads one input and checks it against its manifest: a complete shard whose files have the
+/// sizes and digests it records, or a complete whole run (its own shard 1/1: merging it alone
+/// recomputes its curves, claims and figures from its trials) whose trials and configuration
+/// do. A file may be stored gzip-compressed beside its name (`trials.csv.gz`).
 fn read_shard(dir: &Path) -> Result<ShardDir, StoreError> {
     let bad = |what: String| invalid(dir, what);
-    let manifest = Manifest::read(dir, Role::Shard)?
-        .ok_or_else(|| bad(format!("no {MANIFEST_FILE}: not a directory written by `--shard I/N --out DIR`")))?;
-    if manifest.kind != DirKind::Shard {
-        return Err(bad("it holds a whole run, not a shard written by `--shard I/N`".into()));
-    }
+    let manifest = Manifest::read(dir, Role::Shard)?.ok_or_else(|| {
+        bad(format!("no {MANIFEST_FILE}: not a directory written by `--shard I/N --out DIR` or a whole run"))
+    })?;
     if !manifest.complete {
         return Err(bad(format!(
             "shard {}/{} is incomplete; finish it by rerunning its command with --resume",
             manifest.shard.index, manifest.shard.count
         )));
     }
-    for name in ["trials.csv", "config.toml"] {
+    for name in INPUTS {
         if !manifest.files.contains_key(name) {
-            return Err(bad(format!("its {MANIFEST_FILE} lists no {name}: not a shard directory")));
+            return Err(bad(format!("its {MANIFEST_FILE} lists no {name}: not a shard or run directory")));
         }
     }
     let mut texts = Vec::new();
     for (name, entry) in &manifest.files {
-        let bytes = std::fs::read(dir.join(name)).map_err(|e| bad(format!("cannot read {name}: {e}")))?;
+        // A shard's every file is checked; of a whole run, the inputs (its other files are what
+        // the merge recomputes).
+        if manifest.kind == DirKind::Run && !INPUTS.contains(&name.as_str()) {
+            continue;
+        }
+        let bytes = read_result(&dir.join(name)).map_err(|e| bad(format!("cannot read {name}: {e}")))?;
         let now = FileEntry::of(name, &bytes);
         if now != *entry {
             return Err(bad(format!(

@@ -53,8 +53,10 @@ impl Table {
 
     /// Reads a CSV file.
     pub fn read(path: &Path) -> Result<Self, ReportError> {
-        let text = fs::read_to_string(path)
-            .map_err(|e| ReportError::Read { path: path.to_path_buf(), source: std::sync::Arc::new(e) })?;
+        let read = |e| ReportError::Read { path: path.to_path_buf(), source: std::sync::Arc::new(e) };
+        let bytes = read_result(path).map_err(read)?;
+        let text = String::from_utf8(bytes)
+            .map_err(|e| read(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
         Self::parse(&text).map_err(|e| match e {
             ReportError::Table { reason, .. } => ReportError::table(path.display().to_string(), reason),
             other => other,
@@ -82,6 +84,33 @@ impl serde::Serialize for Num {
 impl<'de> serde::Deserialize<'de> for Num {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
         f64::deserialize(deserializer).map(Num)
+    }
+}
+
+/// The suffix of a result file kept gzip-compressed (the decisive runs' trials, docs/choices.md §4).
+pub const COMPRESSED_SUFFIX: &str = ".gz";
+
+/// The contents of the result file `path`, or, when it is absent, of its gzip-compressed copy
+/// `path.gz`, decompressed: every reader of result files (merge, regress, the claims) takes
+/// either form, and a manifest's digest is always of the uncompressed bytes.
+pub fn read_result(path: &Path) -> std::io::Result<Vec<u8>> {
+    match fs::read(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            let mut compressed = path.as_os_str().to_owned();
+            compressed.push(COMPRESSED_SUFFIX);
+            let file = fs::File::open(&compressed).map_err(|_| {
+                std::io::Error::new(e.kind(), format!("{e}, and neither is its compressed copy {COMPRESSED_SUFFIX}"))
+            })?;
+            let mut bytes = Vec::new();
+            std::io::Read::read_to_end(&mut flate2::read::GzDecoder::new(file), &mut bytes).map_err(|gz| {
+                std::io::Error::new(
+                    gz.kind(),
+                    format!("{} is not a readable gzip file: {gz}", Path::new(&compressed).display()),
+                )
+            })?;
+            Ok(bytes)
+        }
+        other => other,
     }
 }
 
@@ -141,5 +170,25 @@ mod tests {
         assert_eq!(digest(b""), "fnv1a64:cbf29ce484222325");
         assert_eq!(digest(b"a"), "fnv1a64:af63dc4c8601ec8c");
         assert_ne!(digest(b"h\n1\n2\n"), digest(b"h\n1\n"));
+    }
+
+    #[test]
+    fn a_result_file_is_read_plain_or_from_its_gzip_copy_and_an_absent_one_names_both() {
+        let dir = std::env::temp_dir().join(format!("activepi-read-result-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let text = b"a,b\n1,2\n";
+        fs::write(dir.join("plain.csv"), text).unwrap();
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+        gz.write_all(text).unwrap();
+        fs::write(dir.join("packed.csv.gz"), gz.finish().unwrap()).unwrap();
+        fs::write(dir.join("broken.csv.gz"), b"not gzip").unwrap();
+        assert_eq!(read_result(&dir.join("plain.csv")).unwrap(), text);
+        assert_eq!(read_result(&dir.join("packed.csv")).unwrap(), text);
+        assert_eq!(Table::read(&dir.join("packed.csv")).unwrap().rows, vec![vec!["1", "2"]]);
+        let absent = read_result(&dir.join("absent.csv")).unwrap_err();
+        assert!(absent.kind() == std::io::ErrorKind::NotFound && absent.to_string().contains(".gz"), "{absent}");
+        let broken = read_result(&dir.join("broken.csv")).unwrap_err().to_string();
+        assert!(broken.contains("broken.csv.gz is not a readable gzip file"), "{broken}");
+        fs::remove_dir_all(&dir).unwrap();
     }
 }
