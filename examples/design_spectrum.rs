@@ -16,7 +16,7 @@ use activepi::experiments::batting_fig6::{initial_policy, Fig6Config};
 use activepi::learning::basis::Basis;
 use activepi::learning::dataset::collect;
 use activepi::learning::least_squares::{iw_least_squares, Regularisation, WeightedBlock};
-use activepi::learning::psi::PsiHat;
+use activepi::learning::psi::{Pooling, PsiHat};
 use activepi::learning::rng::stream;
 use activepi::learning::weights::importance_weights;
 
@@ -24,7 +24,7 @@ fn main() {
     let trials: u64 = std::env::args().nth(1).map_or(5, |s| s.parse().expect("TRIALS is a count"));
     let cfg = Fig6Config::default();
     let basis: Arc<dyn Basis<BattingState>> = Arc::new(cfg.basis.basis().expect("the paper's basis table is valid"));
-    let pi = initial_policy(&basis, cfg.initial_epsilon);
+    let pi = initial_policy(&basis, cfg.initial_epsilon, cfg.improvement.ties());
     let sampler = pi.candidate(&cfg.candidates[1]);
     let mut env = Batting::new(cfg.scene.clone()).expect("the canonical scene is valid");
     let ridges = [1e-10, 1e-8, 1e-6, 1e-3];
@@ -33,7 +33,7 @@ fn main() {
         let data =
             collect(&mut env, &sampler, cfg.learning.episodes, cfg.learning.steps, true, &mut stream(1, &[trial, 99]))
                 .expect("the batting scene's states and carries are finite");
-        let psi = PsiHat::pool(basis.as_ref(), cfg.learning.gamma, &pi, &[&data]);
+        let psi = PsiHat::pool(basis.as_ref(), cfg.learning.gamma, &pi, &[&data], Pooling::Exact);
         let x = psi.design_matrix(&data);
         let w = importance_weights(&data, &pi);
         let n = x.nrows();

@@ -19,7 +19,7 @@ pub use crate::learning::error::{Fault, LearningError, NumericalFault, Phase, Pl
 pub use crate::learning::evaluation::{Estimator, FitParams, Nu};
 pub use crate::learning::iteration::{ApiParams, Improvement, IterationLog, IterationRecord, JMode, Learner, Strategy};
 pub use crate::learning::performance::{measure, MeasureError, Performance, TestEpisodes};
-pub use crate::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
+pub use crate::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy, Ties};
 pub use crate::learning::rng::{episode_stream, stream, Purpose, Stream, TrialSeed};
 pub use crate::report::stats::{Stats, StatsError};
 pub use rand::Rng;

@@ -11,7 +11,7 @@ use activepi::learning::criterion::{generalization_error_estimate, second_moment
 use activepi::learning::dataset::{Dataset, Episode};
 use activepi::learning::least_squares::{iw_least_squares, Regularisation, WeightedBlock};
 use activepi::learning::policy::{CandidateSpec, Greedy, Policy};
-use activepi::learning::psi::PsiHat;
+use activepi::learning::psi::{Pooling, PsiHat};
 use activepi::learning::weights::importance_weights;
 use nalgebra::DMatrix;
 use serde_json::Value;
@@ -153,7 +153,7 @@ fn pooled_psi_second_moment_and_criterion_match_the_vectors() {
         })
         .collect();
     let refs: Vec<&Dataset<ChainState>> = sets.iter().collect();
-    let psi = PsiHat::pool(&basis, GAMMA, &pi, &refs);
+    let psi = PsiHat::pool(&basis, GAMMA, &pi, &refs, Pooling::Exact);
     let present = f64s(&v["pooled_psi_table_present"]);
     let want = f64s(&v["pooled_psi_table"]);
     let mut row = vec![0.0; 12];
@@ -185,7 +185,7 @@ fn training_fit_true_error_and_model_error_match_the_vectors() {
     let model = ChainModel::paper();
     let pi = eval_policy(v["base"].as_str().unwrap(), 0.1);
     let train = dataset(&v["train_dataset_k3"], pi.candidate(&table1(3)));
-    let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&train]);
+    let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&train], Pooling::Exact);
     let x = psi.design_matrix(&train);
     assert_close("train_X", &rows(&x), &f64s(&v["train_X"]), TOL);
     let w = importance_weights(&train, &pi);
@@ -225,7 +225,7 @@ fn sample_reuse_fit_greedy_policy_and_exact_performance_match_the_vectors() {
     let sets: Vec<Dataset<ChainState>> =
         v["datasets"].as_array().unwrap().iter().map(|d| dataset(d, table_policy(&d["pi_b_LR"]))).collect();
     let refs: Vec<&Dataset<ChainState>> = sets.iter().collect();
-    let psi = PsiHat::pool(&basis, GAMMA, &pi, &refs);
+    let psi = PsiHat::pool(&basis, GAMMA, &pi, &refs, Pooling::Exact);
     let x = DMatrix::from_rows(
         &sets
             .iter()

@@ -10,7 +10,7 @@ use activepi::learning::evaluation::{evaluate_policy, iwcv_nu, Estimator, FitPar
 use activepi::learning::least_squares::{iw_least_squares, Regularisation, Solver, WeightedBlock};
 use activepi::learning::performance::measure;
 use activepi::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
-use activepi::learning::psi::PsiHat;
+use activepi::learning::psi::{Pooling, PsiHat};
 use activepi::learning::rng::stream;
 use activepi::learning::weights::importance_weights;
 use activepi::report::stats::Stats;
@@ -60,7 +60,7 @@ fn with_zero_ridge_scaling_all_weights_leaves_theta_unchanged() {
     let cand = pi.candidate(&CandidateSpec { epsilon: 0.3, alpha: Some(RIGHT), mu: 0.3 });
     let data = collect(&mut env(), &cand, 10, 5, true, &mut stream(3, &[1])).unwrap();
     let basis = ChainBasis::paper();
-    let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
+    let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data], Pooling::Exact);
     let x = psi.design_matrix(&data);
     let w = importance_weights(&data, &pi);
     let r = rewards(&[&data]);
@@ -78,7 +78,7 @@ fn ridge_shrinks_theta_and_zero_ridge_on_rank_deficient_data_takes_the_svd_branc
     // A greedy-R sampling policy never tries L: half of the features never appear, X is rank deficient.
     let data = collect(&mut env(), &pi, 5, 5, true, &mut stream(3, &[9])).unwrap();
     let basis = ChainBasis::paper();
-    let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
+    let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data], Pooling::Exact);
     let block = WeightedBlock::new(psi.design_matrix(&data), importance_weights(&data, &pi));
     let r = rewards(&[&data]);
     let literal = iw_least_squares(&[&block], &r, Regularisation::ridge(0.0)).unwrap();
@@ -156,7 +156,7 @@ fn iwcv_picks_the_smallest_nu_when_weights_are_all_one() {
     let pi = base_policy("RRRLLLRRRR", 0.2);
     let data = collect(&mut env(), &pi, 10, 5, true, &mut stream(13, &[1])).unwrap();
     let basis = ChainBasis::paper();
-    let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
+    let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data], Pooling::Exact);
     let w = importance_weights(&data, &pi);
     let nu =
         iwcv_nu(&[&data], &[psi.design_matrix(&data)], &[w], &rewards(&[&data]), Regularisation::ridge(1e-3)).unwrap();
@@ -293,7 +293,7 @@ fn a_transition_into_a_terminal_state_has_no_future_in_psi_hat() {
     let data = collect(&mut Corridor, &pi, 30, 10, true, &mut stream(21, &[1])).unwrap();
     assert!(data.episodes.iter().all(|e| e.terminated && *e.actions.last().unwrap() == 1));
     assert!(data.episodes.iter().any(|e| e.len() < 10), "episodes end early at the terminal state");
-    let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data]);
+    let psi = PsiHat::pool(&basis, GAMMA, &pi, &[&data], Pooling::Exact);
     let (mut row, mut phi) = (vec![0.0; 12], vec![0.0; 12]);
     psi.psi(&ChainState(0), 1, &mut row).unwrap();
     basis.features(&ChainState(0), 1, &mut phi);

@@ -571,7 +571,7 @@ fn a_basis_that_returns_nan_features_is_a_numerical_error_not_a_hang() {
 fn an_offset_that_lifts_epsilon_above_one_a_huge_ridge_and_an_initial_epsilon_above_one_are_refused() {
     let refused = |p: ApiParams, pi: Policy<Point<1>>| param(Learner::new(gaussian(1), pi, p).err().unwrap());
     let uniform = || Policy::Uniform { num_actions: 2 };
-    let offset = ApiParams { improvement: Improvement::EpsilonGreedy { offset: -2 }, ..params() };
+    let offset = ApiParams { improvement: Improvement::EpsilonGreedy { offset: -2, ties: Ties::Lowest }, ..params() };
     assert_eq!(refused(offset, uniform()), "improvement.offset");
     let ridge = ApiParams { fit: FitParams { ridge: 1e308, ..params().fit }, ..params() };
     assert_eq!(refused(ridge, uniform()), "ridge");
@@ -579,7 +579,7 @@ fn an_offset_that_lifts_epsilon_above_one_a_huge_ridge_and_an_initial_epsilon_ab
     let wide = Policy::EpsilonGreedy { greedy, epsilon: 1.5, num_actions: 2 };
     assert_eq!(refused(params(), wide), "initial_policy.epsilon");
     // The offset −1 is the smallest that keeps ε₁ = 2^0 = 1 in range.
-    let edge = ApiParams { improvement: Improvement::EpsilonGreedy { offset: -1 }, ..params() };
+    let edge = ApiParams { improvement: Improvement::EpsilonGreedy { offset: -1, ties: Ties::Lowest }, ..params() };
     assert!(Learner::new(gaussian(1), uniform(), edge).is_ok());
 }
 

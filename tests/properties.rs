@@ -293,7 +293,7 @@ fn run(parts: Parts, mut env: Misbehaving) -> TrialOutcome {
         steps: 4,
         criterion_repeats: 2,
         fit: FitParams { ridge: parts.ridge, cutoff: parts.cutoff, gamma: parts.gamma, ..FitParams::paper(0.9) },
-        improvement: Improvement::EpsilonGreedy { offset: parts.offset },
+        improvement: Improvement::EpsilonGreedy { offset: parts.offset, ties: Ties::Lowest },
         ..ApiParams::paper(candidates)
     };
     let greedy = Greedy::Linear(LinearQ { theta: vec![0.1; basis.len()], basis: Arc::clone(&basis) });

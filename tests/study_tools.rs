@@ -12,7 +12,7 @@ use activepi::learning::basis::Basis;
 use activepi::learning::dataset::collect;
 use activepi::learning::evaluation::{evaluate_policy, Estimator, FitParams, Nu};
 use activepi::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
-use activepi::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
+use activepi::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy, Ties};
 use activepi::learning::rng::{Purpose, TrialSeed};
 
 fn chain_params() -> ApiParams {
@@ -28,7 +28,7 @@ fn chain_params() -> ApiParams {
             CandidateSpec { epsilon: 0.4, alpha: Some(0), mu: 0.8 },
             CandidateSpec { epsilon: 0.1, alpha: None, mu: 0.0 },
         ],
-        improvement: Improvement::EpsilonGreedy { offset: 0 },
+        improvement: Improvement::EpsilonGreedy { offset: 0, ties: Ties::Lowest },
     }
 }
 

@@ -17,7 +17,7 @@ use activepi::learning::environment::{Environment, State, Step};
 use activepi::learning::evaluation::FitParams;
 use activepi::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
 use activepi::learning::performance::TestEpisodes;
-use activepi::learning::policy::{CandidateSpec, Policy};
+use activepi::learning::policy::{CandidateSpec, Policy, Ties};
 use activepi::learning::rng::TrialSeed;
 use numpy::PyReadonlyArray1;
 use pyo3::exceptions::PyValueError;
@@ -230,7 +230,7 @@ pub fn compare(adapter: Py<PyAny>, spec: &CompareSpec) -> PyResult<CompareResult
         j_mode,
         fit: FitParams::paper(spec.gamma),
         candidates,
-        improvement: Improvement::EpsilonGreedy { offset: 1 },
+        improvement: Improvement::EpsilonGreedy { offset: 1, ties: Ties::Lowest },
     };
     if spec.trials == 0 || spec.test_episodes == 0 {
         return Err(invalid(format!(

@@ -26,7 +26,7 @@ use crate::environments::batting::{
 use crate::learning::basis::Basis;
 use crate::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
 use crate::learning::performance::measure;
-use crate::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
+use crate::learning::policy::{CandidateSpec, LinearQ, Policy, Ties};
 use crate::learning::rng::{Purpose, TrialSeed};
 use crate::physics::scene_config::SceneConfig;
 use crate::report::progress::Progress;
@@ -109,7 +109,7 @@ impl Default for Fig6Config {
                 ..LearningConfig::paper()
             },
             iteration: IterationConfig { iterations: 4, j_mode: JMode::Candidate },
-            improvement: Improvement::EpsilonGreedy { offset: 1 },
+            improvement: Improvement::EpsilonGreedy { offset: 1, ties: Ties::Lowest },
             initial_epsilon: 0.5,
             candidates: vec![
                 CandidateSpec { epsilon: 0.1, alpha: Some(0), mu: 0.7 },
@@ -168,7 +168,7 @@ impl Checked<Fig6Config> {
         Batting::new(self.scene.clone()).map_err(ConfigError::from)?;
         Ok(Point {
             make_env: Arc::new(move || Batting::new(scene.clone()).expect("a checked scene builds")),
-            learner: Learner::new(Arc::clone(&basis), initial_policy(&basis, self.initial_epsilon), self.api_params())?,
+            learner: Learner::new(Arc::clone(&basis), initial_policy(&basis, self.initial_epsilon, self.improvement.ties()), self.api_params())?,
             strategies: self.strategies.clone(),
             measurement: Measurement {
                 episodes: self.test_episodes,
@@ -268,10 +268,11 @@ impl References {
 }
 
 /// π₁ (docs/batting-scene.md §3): the ε-greedy version of the greedy policy for a constant Q (θᵢ = 0.5); both
-/// actions tie, so by the tie rule its greedy action is a1.
-pub fn initial_policy(basis: &Arc<dyn Basis<BattingState>>, epsilon: f64) -> Policy<BattingState> {
+/// actions tie, so by the default tie rule its greedy action is a1 (with `ties = "split"`, π₁ is
+/// uniform).
+pub fn initial_policy(basis: &Arc<dyn Basis<BattingState>>, epsilon: f64, ties: Ties) -> Policy<BattingState> {
     let q = LinearQ { theta: vec![0.5; basis.len()], basis: Arc::clone(basis) };
-    Policy::EpsilonGreedy { greedy: Greedy::Linear(q), epsilon, num_actions: NUM_ACTIONS }
+    Policy::EpsilonGreedy { greedy: ties.greedy(q), epsilon, num_actions: NUM_ACTIONS }
 }
 
 /// The figure: total reward against iteration, one line per strategy, standard-error bars, and

@@ -24,7 +24,7 @@ use crate::learning::error::{LearningError, Phase};
 use crate::learning::evaluation::evaluate_policy;
 use crate::learning::iteration::{argmin_lowest, mean_criterion, ApiParams, Improvement, JMode};
 use crate::learning::least_squares::Solver;
-use crate::learning::policy::{CandidateSpec, Greedy, Policy};
+use crate::learning::policy::{CandidateSpec, Greedy, Policy, Ties};
 use crate::learning::rng::{Purpose, TrialSeed};
 use crate::report::files::Num;
 use crate::report::plot::figure_files;
@@ -113,7 +113,7 @@ impl Fig23Config {
 
     fn api_params(&self) -> ApiParams {
         let one_step = IterationConfig { iterations: 1, j_mode: JMode::Candidate };
-        self.learning.api_params(&one_step, &self.candidates, Improvement::EpsilonGreedy { offset: 0 })
+        self.learning.api_params(&one_step, &self.candidates, Improvement::EpsilonGreedy { offset: 0, ties: Ties::Lowest })
     }
 }
 

@@ -17,7 +17,7 @@ use super::validate::{self, Check, Checked, ConfigError, InvalidParameter};
 use super::RunOutput;
 use crate::environments::chain_walk::{ChainBasis, ChainModel, ChainWalk, FailedMove, LEFT, NUM_ACTIONS, RIGHT};
 use crate::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
-use crate::learning::policy::{CandidateSpec, Policy};
+use crate::learning::policy::{CandidateSpec, Policy, Ties};
 use crate::report::progress::Progress;
 
 /// Every parameter of the Figure 4 experiment; defaults are docs/chain-walk.md §2.2.
@@ -49,7 +49,7 @@ impl Default for Fig4Config {
         Self {
             learning: LearningConfig::paper(),
             iteration: IterationConfig { iterations: 5, j_mode: JMode::Candidate },
-            improvement: Improvement::EpsilonGreedy { offset: 0 },
+            improvement: Improvement::EpsilonGreedy { offset: 0, ties: Ties::Lowest },
             candidates: vec![
                 CandidateSpec { epsilon: 0.4, alpha: Some(RIGHT), mu: 0.8 },
                 CandidateSpec { epsilon: 0.4, alpha: Some(LEFT), mu: 0.8 },

@@ -81,7 +81,7 @@ config_with_flags! {
         /// ν: flattening of the importance weights, a number in [0, 1] or `iwcv`.
         #[arg(long, allow_negative_numbers = true)]
         pub nu: Nu,
-        /// Estimator: `bellman` (the paper's) or `lstd-q`.
+        /// Estimator: `bellman` (the paper's), `bellman-unpooled` (ψ̂ from each transition's own successor) or `lstd-q`.
         #[arg(long)]
         pub estimator: Estimator,
     }

@@ -10,17 +10,31 @@ use super::environment::State;
 use super::error::NumericalFault;
 use super::least_squares::{iw_least_squares, lstd_q, Fit, Regularisation, WeightedBlock, DEFAULT_CUTOFF};
 use super::policy::Policy;
-use super::psi::{feature_matrices, PsiHat};
+use super::psi::{feature_matrices, PsiHat, Pooling};
 use super::weights::{flatten, importance_weights};
 
 /// The estimator of θ (docs/method.md §1.4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Estimator {
-    /// The paper's importance-weighted Bellman-residual regression on ψ̂ (default).
+    /// The paper's importance-weighted Bellman-residual regression on ψ̂ (default), ψ̂ pooling
+    /// the transitions that start at exactly the same (s, a) (docs/method.md §1.3).
     Bellman,
+    /// The same regression with ψ̂ of each transition from its own successor alone, no pooling
+    /// (docs/method.md §1.3, a choice varied in docs/batting-study.md §8).
+    BellmanUnpooled,
     /// LSTD-Q's fixed point, for comparison.
     LstdQ,
+}
+
+impl Estimator {
+    /// How ψ̂ groups transitions for this estimator (LSTD-Q does not use ψ̂).
+    pub fn pooling(self) -> Pooling {
+        match self {
+            Estimator::BellmanUnpooled => Pooling::None,
+            Estimator::Bellman | Estimator::LstdQ => Pooling::Exact,
+        }
+    }
 }
 
 /// The flattening parameter ν of the importance weights (docs/method.md §1.4).
@@ -117,12 +131,12 @@ pub fn evaluate_policy<'b, S: State + 'static>(
             super::params::invalid("sets", "none, or a reward-free set", "one or more rewarded data sets").into()
         );
     }
-    let psi = PsiHat::pool(basis, params.gamma, pi, sets);
+    let psi = PsiHat::pool(basis, params.gamma, pi, sets, params.estimator.pooling());
     let rewards: Vec<f64> =
         sets.iter().flat_map(|d| d.episodes.iter()).flat_map(|e| e.rewards.iter().flatten().copied()).collect();
     let weights: Vec<Vec<f64>> = sets.iter().map(|d| importance_weights(d, pi)).collect();
     let evaluation = match params.estimator {
-        Estimator::Bellman => {
+        Estimator::Bellman | Estimator::BellmanUnpooled => {
             let designs: Vec<_> = sets.iter().map(|d| psi.design_matrix(d)).collect();
             let nu = match params.nu {
                 Nu::Fixed(nu) => nu,

@@ -13,7 +13,7 @@ use super::error::{LearningError, NumericalFault, Part, Phase};
 use super::evaluation::{evaluate_policy, Evaluation, FitParams};
 use super::least_squares::{Solver, WeightedBlock};
 use super::params::InvalidParameter;
-use super::policy::{CandidateSpec, Greedy, LinearQ, Policy};
+use super::policy::{CandidateSpec, LinearQ, Policy, Ties};
 use super::psi::PsiHat;
 use super::rng::{Purpose, Stream, TrialSeed};
 use super::weights::importance_weights;
@@ -48,6 +48,9 @@ pub enum Improvement {
         /// The exponent offset: ε_l = 2^−(l + offset), in −1..=[`MAX_OFFSET`](super::params::MAX_OFFSET)
         /// so that every ε_l (l ≥ 1) lies in [0, 1].
         offset: i32,
+        /// How ties of the greedy action are broken (`lowest`, the default, or `split`).
+        #[serde(default, skip_serializing_if = "Ties::is_lowest")]
+        ties: Ties,
     },
     /// Softmax with temperature τ.
     Softmax {
@@ -57,11 +60,19 @@ pub enum Improvement {
 }
 
 impl Improvement {
+    /// The tie rule of the greedy action (softmax has no ties to break: the default).
+    pub fn ties(&self) -> Ties {
+        match *self {
+            Improvement::EpsilonGreedy { ties, .. } => ties,
+            Improvement::Softmax { .. } => Ties::Lowest,
+        }
+    }
+
     /// π_{l+1} from Q̂ after iteration l (1-based).
     pub fn improve<S: 'static>(&self, q: LinearQ<S>, iteration: usize, num_actions: usize) -> Policy<S> {
         match *self {
-            Improvement::EpsilonGreedy { offset } => Policy::EpsilonGreedy {
-                greedy: Greedy::Linear(q),
+            Improvement::EpsilonGreedy { offset, ties } => Policy::EpsilonGreedy {
+                greedy: ties.greedy(q),
                 epsilon: 2f64.powi(-(iteration as i32).saturating_add(offset)),
                 num_actions,
             },
@@ -186,7 +197,7 @@ impl ApiParams {
             j_mode: JMode::Candidate,
             fit: FitParams::paper(0.9),
             candidates,
-            improvement: Improvement::EpsilonGreedy { offset: 0 },
+            improvement: Improvement::EpsilonGreedy { offset: 0, ties: Ties::Lowest },
         }
     }
 }
@@ -284,7 +295,7 @@ pub fn criterion_draw<S: super::environment::State + 'static>(
     if cumulative {
         pool.extend_from_slice(stored);
     }
-    let psi = PsiHat::pool(basis, params.fit.gamma, pi, &pool);
+    let psi = PsiHat::pool(basis, params.fit.gamma, pi, &pool, params.fit.estimator.pooling());
     let block = |d: &Dataset<S>| WeightedBlock::new(psi.design_matrix(d), importance_weights(d, pi));
     let fresh_blocks: Vec<WeightedBlock> = fresh.iter().map(block).collect();
     let stored_blocks: Vec<WeightedBlock> =

@@ -129,7 +129,7 @@ pub fn improvement(rule: Improvement) -> Result<(), InvalidParameter> {
         Improvement::Softmax { tau } if !(tau.is_finite() && tau > 0.0) => {
             Err(invalid("improvement.tau", tau, "a finite number > 0"))
         }
-        Improvement::EpsilonGreedy { offset } if !(-1..=MAX_OFFSET).contains(&offset) => Err(invalid(
+        Improvement::EpsilonGreedy { offset, .. } if !(-1..=MAX_OFFSET).contains(&offset) => Err(invalid(
             "improvement.offset",
             offset,
             &format!("an integer in -1..={MAX_OFFSET} (so that every epsilon 2^-(l + offset) lies in [0, 1])"),

@@ -35,6 +35,10 @@ impl<S> LinearQ<S> {
 pub enum Greedy<S> {
     /// argmax_a Q̂(s, a), ties to the lowest action index (docs/method.md §1.1, a choice).
     Linear(LinearQ<S>),
+    /// argmax_a Q̂(s, a) with exact ties split: an ε-greedy policy shares its greedy mass 1 − ε
+    /// equally among the actions of equal largest Q̂ (docs/method.md §1.1, `ties = "split"`);
+    /// b(s) itself, for a deterministic rollout, is the lowest of them.
+    LinearSplit(LinearQ<S>),
     /// A fixed deterministic rule, e.g. the chain walk's base policies of Figures 2 and 3.
     Fixed(Arc<dyn Fn(&S) -> usize + Send + Sync>),
 }
@@ -43,6 +47,7 @@ impl<S> Clone for Greedy<S> {
     fn clone(&self) -> Self {
         match self {
             Greedy::Linear(q) => Greedy::Linear(q.clone()),
+            Greedy::LinearSplit(q) => Greedy::LinearSplit(q.clone()),
             Greedy::Fixed(f) => Greedy::Fixed(Arc::clone(f)),
         }
     }
@@ -52,12 +57,46 @@ impl<S> Greedy<S> {
     /// b(s).
     pub fn action(&self, s: &S, num_actions: usize) -> usize {
         match self {
-            Greedy::Linear(q) => {
+            Greedy::Linear(q) | Greedy::LinearSplit(q) => {
                 let mut values = [0.0; MAX_ACTIONS];
                 q.values(s, &mut values[..num_actions]);
                 argmax_lowest(&values[..num_actions])
             }
             Greedy::Fixed(f) => f(s),
+        }
+    }
+
+    /// The linear model this rule follows, if it follows one.
+    pub fn linear(&self) -> Option<&LinearQ<S>> {
+        match self {
+            Greedy::Linear(q) | Greedy::LinearSplit(q) => Some(q),
+            Greedy::Fixed(_) => None,
+        }
+    }
+}
+
+/// How ties between actions of equal largest Q̂ are broken (docs/method.md §1.1, a choice).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Ties {
+    /// To the lowest action index (the default).
+    #[default]
+    Lowest,
+    /// The greedy mass split equally among the tied actions.
+    Split,
+}
+
+impl Ties {
+    /// True for the default rule (so that configurations that keep it are written as before).
+    pub fn is_lowest(&self) -> bool {
+        *self == Ties::Lowest
+    }
+
+    /// The greedy rule of `q` under this tie rule.
+    pub fn greedy<S>(self, q: LinearQ<S>) -> Greedy<S> {
+        match self {
+            Ties::Lowest => Greedy::Linear(q),
+            Ties::Split => Greedy::LinearSplit(q),
         }
     }
 }
@@ -193,7 +232,8 @@ impl<S> Policy<S> {
     /// The basis of the linear model this policy follows, if it follows one.
     pub fn basis(&self) -> Option<&Arc<dyn Basis<S>>> {
         match self {
-            Policy::EpsilonGreedy { greedy: Greedy::Linear(q), .. } | Policy::Softmax { q, .. } => Some(&q.basis),
+            Policy::EpsilonGreedy { greedy: Greedy::Linear(q) | Greedy::LinearSplit(q), .. }
+            | Policy::Softmax { q, .. } => Some(&q.basis),
             Policy::Mixture { rest, .. } => rest.basis(),
             _ => None,
         }
@@ -203,6 +243,15 @@ impl<S> Policy<S> {
     pub fn probs(&self, s: &S, probs: &mut [f64]) {
         match self {
             Policy::Uniform { num_actions } => probs.fill(1.0 / *num_actions as f64),
+            Policy::EpsilonGreedy { greedy: Greedy::LinearSplit(q), epsilon, num_actions } => {
+                q.values(s, probs);
+                let max = probs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                let tied = probs.iter().filter(|&&v| v == max).count();
+                let share = if tied > 0 { (1.0 - epsilon) / tied as f64 } else { f64::NAN };
+                for p in probs.iter_mut() {
+                    *p = epsilon / *num_actions as f64 + if *p == max { share } else { 0.0 };
+                }
+            }
             Policy::EpsilonGreedy { greedy, epsilon, num_actions } => {
                 let b = greedy.action(s, *num_actions);
                 probs.fill(epsilon / *num_actions as f64);
@@ -294,10 +343,7 @@ impl<S> Policy<S> {
             Policy::Uniform { .. } | Policy::Fixed { .. } => Ok(()),
             Policy::EpsilonGreedy { greedy, epsilon, .. } => {
                 super::params::in_range(&format!("{param}.epsilon"), *epsilon, 0.0, 1.0)?;
-                match greedy {
-                    Greedy::Linear(q) => linear(q),
-                    Greedy::Fixed(_) => Ok(()),
-                }
+                greedy.linear().map_or(Ok(()), linear)
             }
             Policy::Softmax { q, tau, .. } => {
                 if !(tau.is_finite() && *tau > 0.0) {
@@ -322,7 +368,8 @@ impl<S> Policy<S> {
     /// θ of the linear Q̂ this policy follows (a learned policy's), if it follows one.
     pub fn theta(&self) -> Option<&[f64]> {
         match self {
-            Policy::EpsilonGreedy { greedy: Greedy::Linear(q), .. } | Policy::Softmax { q, .. } => Some(&q.theta),
+            Policy::EpsilonGreedy { greedy: Greedy::Linear(q) | Greedy::LinearSplit(q), .. }
+            | Policy::Softmax { q, .. } => Some(&q.theta),
             Policy::Mixture { rest, .. } => rest.theta(),
             _ => None,
         }

@@ -187,6 +187,11 @@ pub enum TrackError {
         /// The first sub-step whose state did not read back bit for bit.
         substep: usize,
     },
+    /// The iterative stepper (`step.quick_iterations` > 0) reorders every island's constraints
+    /// from ODE's one generator, so the arm's island depends on whether the ball's is stepped
+    /// beside it: a track cannot stand in for the simulation.
+    #[error("the iterative stepper couples the islands through ODE's generator")]
+    QuickStep,
 }
 
 /// The ball and pin states after every sub-step of the canonical scene while the arm cannot touch
@@ -204,6 +209,9 @@ impl PreHitTrack {
     /// exactly.
     pub fn new(config: &SceneConfig) -> Result<Self, TrackError> {
         let mut scene = Scene::new(config)?;
+        if config.step.quick_iterations > 0 {
+            return Err(TrackError::QuickStep);
+        }
         scene.sim.set_body_enabled(scene.link1, false);
         scene.sim.set_body_enabled(scene.link2, false);
         let len = (TRACK_DECISION_STEPS * config.step.hold) as usize;
@@ -356,6 +364,7 @@ impl Scene {
     fn build(config: &SceneConfig) -> Self {
         let z = config.arm.height;
         let mut sim = Sim::new(Vector3::new(0.0, 0.0, config.world.gravity), config.contact.max_points as usize);
+        sim.set_quick_step(config.step.quick_iterations);
         let ground = sim.create_plane(Vector3::new(0.0, 0.0, 1.0), 0.0);
 
         let capsule = |l: &LinkConfig| Shape::Capsule { radius: l.radius, length: l.length - 2.0 * l.radius };

@@ -126,6 +126,9 @@ pub struct StepConfig {
     pub hold: u32,
     /// At most this many flight sub-steps after the last decision step (400 = 3 s).
     pub flight_cap: u32,
+    /// The stepper: 0 for ODE's exact `dWorldStep` (the default), n > 0 for the iterative
+    /// `dWorldQuickStep` with n iterations (docs/batting-scene.md §3.1 "stepper", a choice).
+    pub quick_iterations: u32,
 }
 
 /// Arm placement (docs/batting-scene.md §3.1 "arm plane") and the initial state (docs/batting-scene.md §3: (π/4, 0, 0, 0)).
@@ -248,6 +251,9 @@ pub struct ActionsConfig {
 pub struct NoiseConfig {
     /// Standard deviation of the torque noise, N·m (1).
     pub std: f64,
+    /// 0: one δ per decision step, held over its `step.hold` sub-steps (the default); 1: a new δ
+    /// at every sub-step (docs/batting-scene.md §3, a choice).
+    pub per_substep: u32,
 }
 
 /// Every parameter of the batting scene; `Default` is the docs/batting-scene.md §3/§3.1 table.
@@ -288,7 +294,7 @@ impl Default for WorldConfig {
 
 impl Default for StepConfig {
     fn default() -> Self {
-        Self { dt: 0.0075, hold: 10, flight_cap: 400 }
+        Self { dt: 0.0075, hold: 10, flight_cap: 400, quick_iterations: 0 }
     }
 }
 
@@ -342,7 +348,7 @@ impl Default for ActionsConfig {
 
 impl Default for NoiseConfig {
     fn default() -> Self {
-        Self { std: 1.0 }
+        Self { std: 1.0, per_substep: 0 }
     }
 }
 
@@ -441,6 +447,8 @@ impl SceneConfig {
             | "contact.arm_pin.bounce" => BOUNCE,
             "step.hold" => Count(1, 10_000),
             "step.flight_cap" => Count(0, 1_000_000),
+            "step.quick_iterations" => Count(0, 10_000),
+            "noise.per_substep" => Count(0, 1),
             "contact.max_points" => Count(1, MAX_CONTACTS_PER_PAIR as u32),
             _ => return None,
         })

@@ -222,11 +222,20 @@ pub struct Sim {
     max_contacts: usize,
     world_steps: u64,
     step_time: Option<Duration>,
+    /// 0: the exact stepper `dWorldStep`; n > 0: `dWorldQuickStep` with n iterations.
+    quick_iterations: u32,
     /// Set once a step leaves a body's state non-finite or beyond [`DIVERGED`]; the world is
     /// then never stepped, collided or read through a joint again (ODE's assertions abort on such
     /// states, docs/batting-scene.md §3.1 "ranges").
     diverged: bool,
 }
+
+/// The seed ODE's generator gets before every `dWorldQuickStep` (see `Sim::step_once`).
+const QUICK_STEP_SEED: std::os::raw::c_ulong = 0;
+
+/// Held around every `dWorldQuickStep` with its reseeding, so that no two threads share ODE's
+/// generator at once.
+static QUICK_STEP: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 /// The bound beyond which a body counts as diverged: a position of 10 km, a speed of 10 km/s or
 /// an angular speed of 10⁵ rad/s, none of which a swing of metres and seconds reaches.
@@ -291,6 +300,7 @@ impl Sim {
                 max_contacts,
                 world_steps: 0,
                 step_time: None,
+                quick_iterations: 0,
                 diverged: false,
             }
         }
@@ -558,7 +568,38 @@ impl Sim {
         unsafe { ode::dJointGroupEmpty(self.contact_group) };
     }
 
-    /// Integrates one step of `dt` seconds with the exact solver (`dWorldStep`, docs/batting-scene.md §3), then
+    /// Steps with the iterative solver `dWorldQuickStep` and `iterations` iterations from now on, or
+    /// with the exact `dWorldStep` (the default) for 0 (docs/batting-scene.md §3.1 "stepper").
+    pub fn set_quick_step(&mut self, iterations: u32) {
+        self.quick_iterations = iterations;
+        if iterations > 0 {
+            // SAFETY: the world is alive.
+            unsafe { ode::dWorldSetQuickStepNumIterations(self.world, iterations as i32) };
+        }
+    }
+
+    /// One call of the configured stepper. `dWorldQuickStep` reorders its constraint rows at
+    /// random with ODE's one process-wide generator (`dRand`), so two identical steps differ by
+    /// what ran before them, on any thread. To keep every run deterministic, each quick step holds
+    /// a process-wide lock and reseeds that generator to [`QUICK_STEP_SEED`] first: quick steps
+    /// of parallel jobs take turns (docs/batting-scene.md §3.1 "stepper").
+    fn step_once(&mut self, dt: f64) -> i32 {
+        if self.quick_iterations > 0 {
+            let _turn = QUICK_STEP.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            // SAFETY: the world and contact group are alive; contact joints reference live
+            // bodies; the lock makes this the only user of ODE's generator meanwhile.
+            unsafe {
+                ode::dRandSetSeed(QUICK_STEP_SEED);
+                ode::dWorldQuickStep(self.world, dt)
+            }
+        } else {
+            // SAFETY: the world and contact group are alive; contact joints reference live bodies.
+            unsafe { ode::dWorldStep(self.world, dt) }
+        }
+    }
+
+    /// Integrates one step of `dt` seconds with the exact solver (`dWorldStep`, docs/batting-scene.md §3;
+    /// `dWorldQuickStep` after [`Sim::set_quick_step`]), then
     /// empties the contact group (`dJointGroupEmpty`) and checks every body's state (disabled
     /// ones included) against [`DIVERGED`]. Once diverged the world is not stepped again (the step still counts).
     pub fn step_world(&mut self, dt: f64) {
@@ -567,16 +608,13 @@ impl Sim {
             self.world_steps += 1;
             return;
         }
-        // SAFETY: the world and contact group are alive; contact joints reference live bodies.
-        let ok = match self.step_time.as_mut() {
-            None => unsafe { ode::dWorldStep(self.world, dt) },
-            Some(total) => {
-                let start = Instant::now();
-                // SAFETY: as above.
-                let ok = unsafe { ode::dWorldStep(self.world, dt) };
-                *total += start.elapsed();
-                ok
-            }
+        let ok = if self.step_time.is_some() {
+            let start = Instant::now();
+            let ok = self.step_once(dt);
+            *self.step_time.get_or_insert(Duration::ZERO) += start.elapsed();
+            ok
+        } else {
+            self.step_once(dt)
         };
         assert!(ok != 0, "dWorldStep could not allocate its working memory");
         self.discard_contacts();

@@ -5,12 +5,15 @@
 # verdict with its interval; a choice that moves a verdict is taken to 1,000 trials.
 #
 #   studies/batting/screen.sh [NAME...]   (default: every run below)
+#   OUT=results/studies/batting/followup TRIALS=1000 studies/batting/screen.sh default nu-iwcv ...
+#       (the follow-up at 1,000 trials of the choices that move a verdict, §8)
 #
-# Writes results/studies/batting/screen/NAME/ with the binary of this checkout, copied first.
+# Writes ${OUT:-results/studies/batting/screen}/NAME/ with the binary of this checkout, copied
+# first.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 TRIALS=${TRIALS:-200}
-OUT=results/studies/batting/screen
+OUT=${OUT:-results/studies/batting/screen}
 BIN=$(mktemp -d /tmp/activepi-screen.XXXXXX)/activepi
 cp target/release/activepi "$BIN"
 SELECTED=("$@")
@@ -38,3 +41,8 @@ screen arm-pin-mu-1       --set contact.arm_pin.mu=1
 screen soft-cfm-1e-3      --set contact.soft_cfm=1e-3
 screen bounce-vel-0.1     --set contact.bounce_vel=0.1
 screen max-points-4       --set contact.max_points=4
+# The choices that are code, made configurable for this screen (tests/open_choices.rs).
+screen ties-split         --config studies/batting/ties-split.toml
+screen psi-unpooled       --estimator bellman-unpooled
+screen noise-per-substep  --set noise.per_substep=1
+screen quick-step-20      --set step.quick_iterations=20

@@ -219,7 +219,7 @@ fn time_track_build(config: &SceneConfig) -> Result<Option<(u64, Duration)>, Sce
     let start = Instant::now();
     match PreHitTrack::new(config) {
         Ok(track) => Ok(Some((track.world_steps(), start.elapsed()))),
-        Err(TrackError::InexactRestore { .. }) => Ok(None),
+        Err(TrackError::InexactRestore { .. } | TrackError::QuickStep) => Ok(None),
         Err(TrackError::Scene(e)) => Err(e),
     }
 }

@@ -110,7 +110,7 @@ pub struct Batting {
     scene: Option<Scene>,
     rng: Stream,
     decision_steps: usize,
-    /// The torques of the current episode's decision steps, to simulate it again.
+    /// The torques of the current episode's sub-steps, to simulate it again.
     torques: Vec<[f64; 2]>,
     finished_physics_steps: u64,
     finished_step_time: Option<Duration>,
@@ -150,17 +150,19 @@ impl Batting {
 
     /// A batting environment on `config` with the given pre-hit and post-hit simulations.
     /// `Tabulated` falls back to `Simulated` when the configuration's states cannot be restored
-    /// bit for bit.
+    /// bit for bit, and under the iterative stepper, which also keeps ball and pin `Attached`: its
+    /// islands share ODE's generator, so taking one out of the dynamics would change the others.
     pub fn with_paths(config: SceneConfig, pre_hit: PreHit, post_hit: PostHit) -> Result<Self, SceneError> {
         config.validate()?;
         let track = match pre_hit {
             PreHit::Simulated => None,
             PreHit::Tabulated => match PreHitTrack::shared(&config) {
                 Ok(track) => Some(track),
-                Err(TrackError::InexactRestore { .. }) => None,
+                Err(TrackError::InexactRestore { .. } | TrackError::QuickStep) => None,
                 Err(TrackError::Scene(e)) => return Err(e),
             },
         };
+        let post_hit = if config.step.quick_iterations > 0 { PostHit::Attached } else { post_hit };
         Ok(Batting {
             config,
             track,
@@ -230,9 +232,7 @@ impl Batting {
         self.retire_scene(false);
         let mut scene = self.fresh_scene();
         for torques in &self.torques {
-            for _ in 0..self.config.step.hold {
-                scene.substep(*torques);
-            }
+            scene.substep(*torques);
         }
         self.scene = Some(scene);
         self.simulated_again += 1;
@@ -300,21 +300,31 @@ impl Batting {
     /// refuses an action other than 0 or 1, noise that is not finite, and a step before
     /// [`Environment::reset`], before anything reaches the physics.
     pub fn step_with_noise(&mut self, action: usize, delta: [f64; 2]) -> Result<([f64; 2], BattingState), SceneError> {
+        self.step_with_noises(action, &[delta])
+    }
+
+    /// One decision step with one noise pair held over its sub-steps (`deltas.len() == 1`) or one
+    /// pair per sub-step (`deltas.len() == step.hold`, `noise.per_substep = 1`). Returns the
+    /// torques applied, averaged over the sub-steps, and the next state.
+    fn step_with_noises(&mut self, action: usize, deltas: &[[f64; 2]]) -> Result<([f64; 2], BattingState), SceneError> {
         let step = self.decision_steps + 1;
         let f = self.commanded_torques(action).ok_or(SceneError::Action { step, action })?;
-        if !delta.iter().all(|d| d.is_finite()) {
-            return Err(SceneError::Noise { step, value: delta });
+        if let Some(delta) = deltas.iter().find(|d| !d.iter().all(|x| x.is_finite())) {
+            return Err(SceneError::Noise { step, value: *delta });
         }
-        let std = self.config.noise.std;
-        let torques = [f[0] + std * delta[0], f[1] + std * delta[1]];
+        let (std, hold) = (self.config.noise.std, self.config.step.hold);
+        let torques_of = |d: &[f64; 2]| [f[0] + std * d[0], f[1] + std * d[1]];
         let scene = self.scene.as_mut().ok_or(SceneError::NotReset)?;
-        for _ in 0..self.config.step.hold {
+        let mut sum = [0.0; 2];
+        for substep in 0..hold as usize {
+            let torques = torques_of(&deltas[substep.min(deltas.len() - 1)]);
             scene.substep(torques);
             if let Some(trace) = self.trace.as_mut() {
                 trace.record(scene);
             }
+            self.torques.push(torques);
+            sum = [sum[0] + torques[0], sum[1] + torques[1]];
         }
-        self.torques.push(torques);
         if scene.needs_full_simulation() {
             self.simulate_again();
         }
@@ -323,7 +333,15 @@ impl Batting {
         if scene.diverged() {
             return Err(SceneError::Diverged { step });
         }
-        Ok((torques, BattingState(scene.arm_state())))
+        let applied = if deltas.len() == 1 { torques_of(&deltas[0]) } else { sum.map(|t| t / f64::from(hold)) };
+        Ok((applied, BattingState(scene.arm_state())))
+    }
+
+    /// Draws one decision step's noise from the episode stream: one pair (δ1, δ2), or with
+    /// `noise.per_substep = 1` one pair per sub-step, in sub-step order.
+    fn draw_step_noise(&mut self) -> Vec<[f64; 2]> {
+        let pairs = if self.config.noise.per_substep == 1 { self.config.step.hold as usize } else { 1 };
+        (0..pairs).map(|_| self.draw_noise()).collect()
     }
 
     /// Draws this action's noise (δ1, δ2) from the episode stream, joint 1 first.
@@ -386,7 +404,7 @@ impl Environment for Batting {
     }
 
     /// Draws δ ~ N(0, 1) for joints 1 and 2 and holds the noisy torques for `step.hold`
-    /// sub-steps; the reward is reported 0 here and settled after the episode.
+    /// sub-steps (with `noise.per_substep = 1`, draws a new δ at every sub-step); the reward is reported 0 here and settled after the episode.
     ///
     /// A simulation that diverged returns the state NaN, which the learning core reports as a
     /// non-finite state with its place (docs/method.md §1.9).
@@ -395,8 +413,8 @@ impl Environment for Batting {
     /// On an action outside `0..num_actions()` or a step before `reset`: the `Environment`
     /// contract, which the learning core keeps (use [`Batting::step_with_noise`] for a `Result`).
     fn step(&mut self, action: usize) -> Step<BattingState> {
-        let delta = self.draw_noise();
-        match self.step_with_noise(action, delta) {
+        let deltas = self.draw_step_noise();
+        match self.step_with_noises(action, &deltas) {
             Ok((_, state)) => Step { state, reward: 0.0, terminated: false },
             Err(SceneError::Diverged { .. }) => {
                 Step { state: BattingState([f64::NAN; 4]), reward: 0.0, terminated: false }

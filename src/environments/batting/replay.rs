@@ -26,7 +26,8 @@ pub struct ReplayStep {
     pub state: BattingState,
     /// The action index (0 = a1, 1 = a2).
     pub action: usize,
-    /// The torques actually applied on joints 1 and 2 (commanded + noise).
+    /// The torques actually applied on joints 1 and 2 (commanded + noise; averaged over the
+    /// sub-steps with `noise.per_substep = 1`).
     pub torques: [f64; 2],
     /// The reward r of the step (the carry on the hit step, 0 elsewhere).
     pub reward: f64,
@@ -81,6 +82,13 @@ pub fn replay_with_pre_hit(
             return Err(SceneError::Noise { step: n + 1, value: *d });
         }
     }
+    if let (Noise::Given(_), 1) = (noise, config.noise.per_substep) {
+        return Err(SceneError::OutOfRange {
+            key: "noise.per_substep".into(),
+            value: 1.0,
+            allowed: "0 when the noise is given per decision step (a seed or zero noise takes 1)".into(),
+        });
+    }
     let mut env = Batting::with_pre_hit(config.clone(), pre_hit)?;
     env.record_trace();
     let seed = match noise {
@@ -90,12 +98,12 @@ pub fn replay_with_pre_hit(
     let mut state = env.reset(seed, true);
     let mut steps = Vec::with_capacity(actions.len());
     for (n, &action) in actions.iter().enumerate() {
-        let delta = match noise {
-            Noise::Zero => [0.0, 0.0],
-            Noise::Seed(_) => env.draw_noise(),
-            Noise::Given(deltas) => deltas[n],
+        let deltas = match noise {
+            Noise::Zero => vec![[0.0, 0.0]],
+            Noise::Seed(_) => env.draw_step_noise(),
+            Noise::Given(deltas) => vec![deltas[n]],
         };
-        let (torques, next_state) = env.step_with_noise(action, delta)?;
+        let (torques, next_state) = env.step_with_noises(action, &deltas)?;
         steps.push(ReplayStep { state, action, torques, reward: 0.0, next_state });
         state = next_state;
     }
