@@ -5,7 +5,7 @@
 //! → one clear line naming the Debian packages to install. Without the `physics` feature there is
 //! nothing to find: the learning core needs no system package.
 
-#[cfg(feature = "physics")]
+use std::process::Command;
 use std::{env, path::PathBuf};
 
 #[cfg(feature = "physics")]
@@ -19,8 +19,69 @@ fn fail(what: &str) -> ! {
 }
 
 fn main() {
+    provenance();
     #[cfg(feature = "physics")]
     bind_ode();
+}
+
+/// The paths whose contents make the binary (a change in any makes the tree dirty).
+const SOURCES: [&str; 5] = ["src", "build.rs", "ode-wrapper", "Cargo.toml", "Cargo.lock"];
+
+/// Records the code the binary is built from (docs/choices.md §4 "provenance"): the commit, whether
+/// the sources differed from it, and the versions of the linear-algebra crates, from git and
+/// `Cargo.lock`. `ACTIVEPI_COMMIT` names the commit where there is no git checkout.
+fn provenance() {
+    let root = PathBuf::from(env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let git = |args: &[&str]| {
+        Command::new("git")
+            .arg("-C")
+            .arg(&root)
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    println!("cargo:rerun-if-env-changed=ACTIVEPI_COMMIT");
+    let commit = env::var("ACTIVEPI_COMMIT").ok().or_else(|| git(&["rev-parse", "HEAD"]));
+    let mut status = vec!["status", "--porcelain", "--"];
+    status.extend(SOURCES);
+    let dirty = match (&commit, git(&status)) {
+        (Some(_), Some(changes)) => if changes.is_empty() { "false" } else { "true" },
+        _ => "unknown",
+    };
+    println!("cargo:rustc-env=ACTIVEPI_COMMIT={}", commit.as_deref().unwrap_or("unknown"));
+    println!("cargo:rustc-env=ACTIVEPI_DIRTY={dirty}");
+    for source in SOURCES {
+        println!("cargo:rerun-if-changed={source}");
+    }
+    if let Some(dir) = git(&["rev-parse", "--git-common-dir"]) {
+        let dir = root.join(dir);
+        for name in ["HEAD", "index", "refs/heads", "packed-refs"] {
+            if dir.join(name).exists() {
+                println!("cargo:rerun-if-changed={}", dir.join(name).display());
+            }
+        }
+    }
+    if let Some(dir) = git(&["rev-parse", "--git-dir"]) {
+        for name in ["HEAD", "index"] {
+            if root.join(&dir).join(name).exists() {
+                println!("cargo:rerun-if-changed={}", root.join(&dir).join(name).display());
+            }
+        }
+    }
+    let lock = std::fs::read_to_string(root.join("Cargo.lock")).unwrap_or_default();
+    let version = |name: &str| {
+        let entry = format!("name = \"{name}\"\nversion = \"");
+        lock.find(&entry)
+            .and_then(|i| lock[i + entry.len()..].split('"').next().map(str::to_string))
+            .unwrap_or_else(|| "unknown".to_string())
+    };
+    println!(
+        "cargo:rustc-env=ACTIVEPI_LINEAR_ALGEBRA=nalgebra {} (matrixmultiply {})",
+        version("nalgebra"),
+        version("matrixmultiply")
+    );
 }
 
 /// Finds ODE, links it and writes its bindings to `OUT_DIR/ode_bindings.rs`.

@@ -79,7 +79,7 @@ pub fn parse_threads(s: &str) -> Result<u64, String> {
 impl RunOptions {
     /// What a run's result directory records about it.
     pub fn info(&self, experiment: Experiment, seed: u64, started: std::time::Instant) -> RunInfo {
-        RunInfo { experiment, seed, threads: self.thread_count(), started }
+        RunInfo::new(experiment, seed, self.thread_count(), started)
     }
 
     /// Runs experiment `P` of `cfg` (or its `shard`) into `--out` through the library's protocol,

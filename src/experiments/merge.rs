@@ -114,6 +114,12 @@ fn check_one_run(shards: &[ShardDir]) -> Result<(), StoreError> {
         if a.version != b.version {
             return Err(differs("the activepi version", a.version.clone(), b.version.clone()));
         }
+        if a.provenance != b.provenance {
+            let show = |p: &Option<super::provenance::Provenance>| {
+                p.as_ref().map_or("not recorded".to_string(), |p| format!("build {}", p.short()))
+            };
+            return Err(differs("the build", show(&a.provenance), show(&b.provenance)));
+        }
         if let Some(why) =
             config_difference(&first.config, &first.dir.display().to_string(), &s.config, &s.dir.display().to_string())
         {
@@ -268,7 +274,10 @@ fn merge_as<P: Protocol>(
     let mut rows = checked_rows(shards, &plan)?;
     let order: Vec<Strategy> = plan.strategies.first().cloned().unwrap_or_default();
     canonical_order(&mut rows, &order);
-    let info = RunInfo { experiment: P::EXPERIMENT, seed: plan.seed, threads: rayon::current_num_threads(), started };
+    let info = RunInfo {
+        provenance: first.manifest.provenance.clone(),
+        ..RunInfo::new(P::EXPERIMENT, plan.seed, rayon::current_num_threads(), started)
+    };
     let jobs = plan.jobs(super::api_runner::Shard::ALL).iter().map(|j| j.id).collect();
     let dir = RunDir::fresh(out, &info, &cfg, jobs, force)?;
     let output = P::output(&cfg, &rows)?;

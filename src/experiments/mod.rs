@@ -22,6 +22,7 @@ pub mod learning_config;
 pub mod merge;
 #[cfg(feature = "physics")]
 pub mod presets;
+pub mod provenance;
 pub mod protocol;
 #[cfg(feature = "physics")]
 pub mod regression;

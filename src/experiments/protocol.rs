@@ -97,7 +97,7 @@ pub fn run<P: Protocol>(
     let started = Instant::now();
     let plan = P::plan(cfg)?;
     let jobs = plan.jobs(shard.unwrap_or(Shard::ALL));
-    let info = RunInfo { experiment: P::EXPERIMENT, seed: plan.seed, threads, started };
+    let info = RunInfo::new(P::EXPERIMENT, plan.seed, threads, started);
     let format = JobFormat { names: plan.metrics.clone(), candidates: plan.candidates };
     let ids = jobs.iter().map(|j| j.id).collect();
     let run = match RunDir::open(dir, &info, cfg, shard, ids, Some(format), existing)? {

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::api_runner::{Job, JobStore, Shard};
+use super::provenance::Provenance;
 use super::rows::TrialRow;
 use super::trial_files::TrialColumns;
 use super::Experiment;
@@ -77,13 +78,22 @@ pub struct RunInfo {
     pub threads: usize,
     /// When the run started.
     pub started: Instant,
+    /// The build whose numbers the directory holds: this binary's for a run, the shards' for a
+    /// merge (`None`: shards written before builds were recorded).
+    pub provenance: Option<Provenance>,
 }
 
 impl RunInfo {
+    /// A run of this binary.
+    pub fn new(experiment: Experiment, seed: u64, threads: usize, started: Instant) -> Self {
+        RunInfo { experiment, seed, threads, started, provenance: Some(Provenance::of_this_build()) }
+    }
+
     fn header(&self) -> serde_json::Value {
         serde_json::json!({
             "experiment": self.experiment,
             "version": env!("CARGO_PKG_VERSION"),
+            "provenance": self.provenance,
             "seed": self.seed,
             "timing": {"threads": self.threads, "wall_time_s": self.started.elapsed().as_secs_f64()},
         })
@@ -130,6 +140,9 @@ pub struct Manifest {
     pub experiment: Experiment,
     /// The version of activepi that wrote it.
     pub version: String,
+    /// The build that wrote it (`None` in directories written before it was recorded).
+    #[serde(default)]
+    pub provenance: Option<Provenance>,
     /// [`digest`] of `config.toml`.
     pub config_digest: String,
     /// What the directory holds: a run's own files, or a shard's rows for `merge`.
@@ -266,6 +279,11 @@ fn inspect(dir: &Path, manifest: &Manifest, config: &str, existing: Existing) ->
             };
             return Err(mismatch("shard", show(&old), show(manifest)));
         }
+        if let (Some(was), Some(now)) = (&old.provenance, &manifest.provenance) {
+            if was != now {
+                return Err(mismatch("build", was.short(), now.short()));
+            }
+        }
         if old.config_digest != manifest.config_digest {
             let stored = std::fs::read_to_string(dir.join("config.toml")).unwrap_or_default();
             let why = config_difference(&stored, "the directory", config, "this run")
@@ -369,6 +387,7 @@ impl RunDir {
         let mut manifest = Manifest {
             experiment: info.experiment,
             version: env!("CARGO_PKG_VERSION").to_string(),
+            provenance: info.provenance.clone(),
             config_digest: digest(config.as_bytes()),
             kind: if shard.is_some() { DirKind::Shard } else { DirKind::Run },
             shard: shard.unwrap_or(Shard::ALL),

@@ -10,6 +10,12 @@ use serde::{Deserialize, Serialize};
 
 use super::error::{check_input, check_result, NumericalFault, Quantity};
 
+/// The numerical path of every fit, as result files record it (docs/choices.md §4 "provenance"):
+/// a change to it may move numbers in their last digits, so a result names the path that made it.
+pub const NUMERICAL_PATH: &str = "minimum-norm least squares by Householder QR of the weighted design and SVD of its \
+triangle (lambda = 0, and lambda > 0 when ill conditioned); Cholesky of the normal matrix for lambda > 0 when its \
+squared-pivot ratio is below 1e3; LU for LSTD-Q";
+
 /// The most iterations an SVD of a `dim`-column matrix may take before it is reported as not
 /// converging (docs/method.md §1.9). The implicit-shift QR iteration takes about two per singular
 /// value; a limit of hundreds per value changes no result that converges and ends every one that

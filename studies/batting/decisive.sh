@@ -7,8 +7,8 @@
 #   studies/batting/decisive.sh paper 2400
 #   NAME=paper-cumulative studies/batting/decisive.sh paper 400 --j-mode cumulative
 #
-# Writes results/studies/batting/decisive/${NAME:-PRESET}/ (curves, trials, summary with the
-# claims, figures and policies).
+# Writes results/studies/batting/decisive/${NAME:-PRESET}/ (curves, trials.csv.gz, summary with
+# the claims, figures and policies).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 ROOT=$PWD
@@ -75,5 +75,8 @@ FINISHED=1
 echo "$TAG [${SECONDS} s]: all $SHARDS shards completed; shard 1 restarted $(scontrol show job "${JOB}_1" | sed -n 's/.*Restarts=\([0-9]*\).*/\1/p') time(s)" >&2
 mkdir -p "$(dirname "$OUT")"
 activepi merge shards/* --out "$OUT" --force
+# The trials are kept compressed (every reader takes trials.csv.gz): `activepi merge "$OUT"`
+# recomputes the curves, claims and figures from them.
+gzip -9nf "$OUT/trials.csv"
 echo "$TAG [${SECONDS} s]: shards kept in $T/work/shards (activepi merge them again to rebuild the summary)" >&2
 echo "$TAG [${SECONDS} s]: merged into $OUT ($(du -sh "$OUT" | cut -f1))" >&2
