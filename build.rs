@@ -47,7 +47,13 @@ fn provenance() {
     let mut status = vec!["status", "--porcelain", "--"];
     status.extend(SOURCES);
     let dirty = match (&commit, git(&status)) {
-        (Some(_), Some(changes)) => if changes.is_empty() { "false" } else { "true" },
+        (Some(_), Some(changes)) => {
+            if changes.is_empty() {
+                "false"
+            } else {
+                "true"
+            }
+        }
         _ => "unknown",
     };
     println!("cargo:rustc-env=ACTIVEPI_COMMIT={}", commit.as_deref().unwrap_or("unknown"));

@@ -82,11 +82,10 @@ fn noise_per_substep_draws_a_new_delta_at_every_substep_and_is_the_held_noise_wh
     assert_ne!(held_carry, fresh_carry);
     // The first sub-step's δ is the held δ; the decision's mean torque is not.
     assert_ne!(held_torques[0], fresh_torques[0]);
-    for (mut a, mut b) in [(held.clone(), per_substep.clone())] {
-        a.set("noise.std", "0").unwrap();
-        b.set("noise.std", "0").unwrap();
-        assert_eq!(carry(&a, &Noise::Seed(3)).0.to_bits(), carry(&b, &Noise::Seed(3)).0.to_bits());
-    }
+    let (mut a, mut b) = (held.clone(), per_substep.clone());
+    a.set("noise.std", "0").unwrap();
+    b.set("noise.std", "0").unwrap();
+    assert_eq!(carry(&a, &Noise::Seed(3)).0.to_bits(), carry(&b, &Noise::Seed(3)).0.to_bits());
     let err = replay(&per_substep, &[0], &Noise::Given(vec![[0.1, 0.2]])).unwrap_err();
     assert!(matches!(&err, SceneError::OutOfRange { key, .. } if key == "noise.per_substep"), "{err}");
     assert!(per_substep.clone().set("noise.per_substep", "2").is_err());
@@ -115,4 +114,3 @@ fn the_iterative_stepper_is_another_physics_and_the_exact_one_is_the_default() {
     assert_eq!(Batting::new(quick).unwrap().pre_hit(), PreHit::Simulated);
     assert_eq!(Batting::new(exact).unwrap().pre_hit(), PreHit::Tabulated);
 }
-

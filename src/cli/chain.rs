@@ -72,6 +72,6 @@ fn run_fig23(run: &RunOptions, started: Instant, cfg: &Checked<Fig23Config>) -> 
     let output = run.in_pool(|| chain_fig23::run(cfg, &progress))??;
     progress.finish();
     let manifest = dir.finish(&info, &output.files, Some(&output.summary))?;
-    report(experiment, &out, &Outcome::Finished(manifest), run.quiet);
+    report(experiment, &out, &Outcome::Finished(Box::new(manifest)), run.quiet);
     Ok(())
 }

@@ -6,6 +6,7 @@ mod batting;
 mod batting_runs;
 mod bench;
 mod chain;
+mod equivalence;
 mod merge;
 mod output;
 mod regress;
@@ -51,7 +52,7 @@ impl From<StoreError> for CliError {
             StoreError::Refused { role, .. } => {
                 let flag = match role {
                     Role::Out => "--out",
-                    Role::Shard => "DIR",
+                    Role::Shard | Role::Input => "DIR",
                 };
                 CliError::Invalid(format!("invalid value for `{flag}`: {e}"))
             }
@@ -103,6 +104,9 @@ enum Command {
     /// Combine the shards of a batting run (`--shard I/N`) into the files of the whole run, or
     /// recompute one whole run's files from its (possibly compressed) trials.
     Merge(merge::MergeArgs),
+    /// The equivalence gate: whether two runs of one configuration, made by two builds, agree in
+    /// every strategy and iteration (TOST) and in every claim's verdict.
+    Equivalence(equivalence::EquivalenceArgs),
 }
 
 /// A reader that closes the output early (`activepi batting fig6 --set list | head -3`) makes the
@@ -132,6 +136,7 @@ pub fn main() -> ExitCode {
         Command::Chain { command } => chain::run(command),
         Command::Batting { command } => batting::run(command),
         Command::Merge(args) => merge::run(args),
+        Command::Equivalence(args) => equivalence::run(args),
         Command::Regress(args) => regress::run(args),
         Command::Bench(args) => bench::run(args),
     };

@@ -168,7 +168,11 @@ impl Checked<Fig6Config> {
         Batting::new(self.scene.clone()).map_err(ConfigError::from)?;
         Ok(Point {
             make_env: Arc::new(move || Batting::new(scene.clone()).expect("a checked scene builds")),
-            learner: Learner::new(Arc::clone(&basis), initial_policy(&basis, self.initial_epsilon, self.improvement.ties()), self.api_params())?,
+            learner: Learner::new(
+                Arc::clone(&basis),
+                initial_policy(&basis, self.initial_epsilon, self.improvement.ties()),
+                self.api_params(),
+            )?,
             strategies: self.strategies.clone(),
             measurement: Measurement {
                 episodes: self.test_episodes,

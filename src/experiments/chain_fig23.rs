@@ -113,7 +113,11 @@ impl Fig23Config {
 
     fn api_params(&self) -> ApiParams {
         let one_step = IterationConfig { iterations: 1, j_mode: JMode::Candidate };
-        self.learning.api_params(&one_step, &self.candidates, Improvement::EpsilonGreedy { offset: 0, ties: Ties::Lowest })
+        self.learning.api_params(
+            &one_step,
+            &self.candidates,
+            Improvement::EpsilonGreedy { offset: 0, ties: Ties::Lowest },
+        )
     }
 }
 

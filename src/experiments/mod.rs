@@ -16,14 +16,15 @@ pub(crate) mod claims;
 pub mod compare;
 pub mod config_file;
 pub(crate) mod curves;
+pub mod equivalence;
 pub mod error;
 pub mod learning_config;
 #[cfg(feature = "physics")]
 pub mod merge;
 #[cfg(feature = "physics")]
 pub mod presets;
-pub mod provenance;
 pub mod protocol;
+pub mod provenance;
 #[cfg(feature = "physics")]
 pub mod regression;
 pub mod rows;

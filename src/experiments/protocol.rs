@@ -77,7 +77,7 @@ pub trait Protocol {
 /// What [`run`] did.
 pub enum Outcome {
     /// The run (or its shard) finished; its complete manifest.
-    Finished(Manifest),
+    Finished(Box<Manifest>),
     /// A resumed run whose directory was complete already: nothing ran.
     AlreadyComplete,
 }
@@ -117,7 +117,7 @@ pub fn run<P: Protocol>(
             run.finish(&info, &output.files, Some(&output.summary))?
         }
     };
-    Ok(Outcome::Finished(manifest))
+    Ok(Outcome::Finished(Box::new(manifest)))
 }
 
 /// Figure 4 (docs/chain-walk.md §2.2).

@@ -27,6 +27,8 @@ pub enum Role {
     Out,
     /// A shard directory given to a merge (`DIR`).
     Shard,
+    /// A run directory a command reads (`activepi equivalence OLD NEW`).
+    Input,
 }
 
 /// Why the run store refused a directory or failed to write one.
@@ -240,7 +242,7 @@ enum Found {
     /// Nothing, or an empty directory: a fresh start.
     Nothing,
     /// The same run, stopped before it finished (its manifest).
-    Unfinished(Manifest),
+    Unfinished(Box<Manifest>),
     /// The same run, complete.
     Complete,
 }
@@ -290,7 +292,7 @@ fn inspect(dir: &Path, manifest: &Manifest, config: &str, existing: Existing) ->
                 .unwrap_or_else(|| "its config.toml differs from its manifest".to_string());
             return Err(invalid(format!("it holds another run: {why}; give another --out, or --force to replace it")));
         }
-        return Ok(if old.complete { Found::Complete } else { Found::Unfinished(old) });
+        return Ok(if old.complete { Found::Complete } else { Found::Unfinished(Box::new(old)) });
     }
     if existing == Existing::Refuse {
         return Err(invalid(

@@ -10,7 +10,7 @@ use super::environment::State;
 use super::error::NumericalFault;
 use super::least_squares::{iw_least_squares, lstd_q, Fit, Regularisation, WeightedBlock, DEFAULT_CUTOFF};
 use super::policy::Policy;
-use super::psi::{feature_matrices, PsiHat, Pooling};
+use super::psi::{feature_matrices, Pooling, PsiHat};
 use super::weights::{flatten, importance_weights};
 
 /// The estimator of θ (docs/method.md §1.4).

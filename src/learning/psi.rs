@@ -45,13 +45,7 @@ pub struct PsiHat<'b, S: State> {
 impl<'b, S: State> PsiHat<'b, S> {
     /// Pools every transition of `sets` under the evaluation policy `pi` (docs/method.md §1.3);
     /// with [`Pooling::None`], [`PsiHat::design_matrix`] uses each transition's own successor.
-    pub fn pool(
-        basis: &'b dyn Basis<S>,
-        gamma: f64,
-        pi: &Policy<S>,
-        sets: &[&Dataset<S>],
-        pooling: Pooling,
-    ) -> Self {
+    pub fn pool(basis: &'b dyn Basis<S>, gamma: f64, pi: &Policy<S>, sets: &[&Dataset<S>], pooling: Pooling) -> Self {
         let b = basis.len();
         let mut sums: HashMap<(S::Key, usize), (Vec<f64>, usize)> = HashMap::new();
         let mut next = vec![0.0; b];

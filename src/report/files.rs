@@ -55,8 +55,8 @@ impl Table {
     pub fn read(path: &Path) -> Result<Self, ReportError> {
         let read = |e| ReportError::Read { path: path.to_path_buf(), source: std::sync::Arc::new(e) };
         let bytes = read_result(path).map_err(read)?;
-        let text = String::from_utf8(bytes)
-            .map_err(|e| read(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
+        let text =
+            String::from_utf8(bytes).map_err(|e| read(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
         Self::parse(&text).map_err(|e| match e {
             ReportError::Table { reason, .. } => ReportError::table(path.display().to_string(), reason),
             other => other,

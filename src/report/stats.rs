@@ -77,8 +77,11 @@ impl Stats {
         let n = values.len();
         let scaled: Vec<f64> = values.iter().map(|v| v / scale).collect();
         let mean = scaled.iter().sum::<f64>() / n as f64 * scale;
-        let var =
-            if n > 1 { scaled.iter().map(|v| (v - mean / scale).powi(2)).sum::<f64>() / (n - 1) as f64 } else { f64::NAN };
+        let var = if n > 1 {
+            scaled.iter().map(|v| (v - mean / scale).powi(2)).sum::<f64>() / (n - 1) as f64
+        } else {
+            f64::NAN
+        };
         let std = var.sqrt() * scale;
         let mut sorted = values.to_vec();
         sorted.sort_by(f64::total_cmp);
@@ -87,7 +90,11 @@ impl Stats {
         } else {
             let (a, b) = (sorted[n / 2 - 1], sorted[n / 2]);
             let midpoint = (a + b) / 2.0;
-            if midpoint.is_finite() { midpoint } else { a / 2.0 + b / 2.0 }
+            if midpoint.is_finite() {
+                midpoint
+            } else {
+                a / 2.0 + b / 2.0
+            }
         };
         Self { mean, median, std, se: std / (n as f64).sqrt(), n }
     }

@@ -1,0 +1,88 @@
+//! The equivalence gate (`activepi equivalence OLD NEW`, docs/choices.md §4) on the stored
+//! 2,400-trial `paper` run: a run is equivalent to itself; a shift of one strategy's final level
+//! beyond the margin, or one moved verdict, fails the gate; runs of two configurations are refused.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use flate2::read::GzDecoder;
+use flate2::write::GzEncoder;
+use std::io::{Read, Write};
+
+fn paper() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("results/studies/batting/decisive/paper")
+}
+
+fn gate(old: &Path, new: &Path) -> (Option<i32>, String) {
+    let out: Output = Command::new(env!("CARGO_BIN_EXE_activepi"))
+        .arg("equivalence")
+        .args([old, new])
+        .output()
+        .expect("the binary runs");
+    (out.status.code(), String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr))
+}
+
+/// A copy of the paper run in a fresh directory, with `edit` applied to its trials and claims.
+fn copy(name: &str, edit: impl Fn(String, String) -> (String, String)) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("activepi-gate-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for f in ["manifest.json", "config.toml", "summary.json"] {
+        std::fs::copy(paper().join(f), dir.join(f)).unwrap();
+    }
+    let mut trials = String::new();
+    GzDecoder::new(std::fs::File::open(paper().join("trials.csv.gz")).unwrap()).read_to_string(&mut trials).unwrap();
+    let claims = std::fs::read_to_string(paper().join("claims.csv")).unwrap();
+    let (trials, claims) = edit(trials, claims);
+    let mut gz = GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    gz.write_all(trials.as_bytes()).unwrap();
+    std::fs::write(dir.join("trials.csv.gz"), gz.finish().unwrap()).unwrap();
+    std::fs::write(dir.join("claims.csv"), claims).unwrap();
+    dir
+}
+
+#[test]
+fn a_run_is_equivalent_to_itself_bit_for_bit() {
+    let (code, text) = gate(&paper(), &paper());
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("gate: passes") && text.contains("claims: 16 verdicts, 0 moved"), "{text}");
+    assert_eq!(text.matches("equivalent (bit-identical)").count(), 30, "6 strategies × 5 iterations: {text}");
+}
+
+#[test]
+fn a_shift_beyond_the_margin_or_a_moved_verdict_fails_the_gate() {
+    // AL's final level (iteration 4, mean 93.4, margin 1.40) raised by 2 in every trial.
+    let shifted = copy("shifted", |trials, claims| {
+        let mut lines: Vec<String> = trials.lines().map(str::to_string).collect();
+        for line in lines.iter_mut().skip(1) {
+            let mut cells: Vec<String> = line.split(',').map(str::to_string).collect();
+            if cells[2] == "AL" && cells[3] == "4" {
+                cells[4] = (cells[4].parse::<f64>().unwrap() + 2.0).to_string();
+            }
+            *line = cells.join(",");
+        }
+        (lines.join("\n") + "\n", claims)
+    });
+    let (code, text) = gate(&paper(), &shifted);
+    assert_eq!(code, Some(1), "{text}");
+    let al4 = text.lines().find(|l| l.starts_with("AL") && l.split_whitespace().nth(1) == Some("4")).unwrap();
+    assert!(al4.contains("NOT equivalent") && al4.contains("+2.000"), "{al4}");
+    assert_eq!(text.matches("NOT equivalent").count(), 1, "{text}");
+    assert!(text.contains("gate: FAILS"), "{text}");
+
+    let moved = copy("moved", |trials, claims| (trials, claims.replacen(",undecided,", ",holds,", 1)));
+    let (code, text) = gate(&paper(), &moved);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("1 moved") && text.contains("undecided -> holds"), "{text}");
+    for dir in [shifted, moved] {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
+#[test]
+fn runs_of_two_configurations_are_refused_with_the_key_that_differs() {
+    let other = paper().with_file_name("height-0.33");
+    let (code, text) = gate(&paper(), &other);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("config key `scene.arm.height` is 0.35"), "{text}");
+}
