@@ -121,9 +121,22 @@ mod tests {
     }
 
     #[test]
-    fn the_median_of_repeats_is_not_below_the_minimum_and_errors_stop_the_timing() {
+    fn the_minimum_and_median_are_of_the_timed_repeats_after_one_warm_up_and_errors_stop_the_timing() {
         let t = repeated_protocol::<Fig4>(&small(), 3).unwrap();
-        assert!(t.min <= t.median && t.min > Duration::ZERO);
+        assert!(t.min > Duration::ZERO);
+        // A warm-up call (untimed, 300 ms), then repeats of 30, 10 and 20 ms: the minimum is at
+        // least 10 ms and the median at least 20 ms, and neither includes the warm-up.
+        let sleeps = [300, 30, 10, 20];
+        let mut call = 0;
+        let t = repeated(3, || {
+            std::thread::sleep(Duration::from_millis(sleeps[call]));
+            call += 1;
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(call, 4);
+        assert!(t.min >= Duration::from_millis(10), "{t:?}");
+        assert!(t.median >= Duration::from_millis(20) && t.median < Duration::from_millis(300), "{t:?}");
         let mut zero_trials = Fig4Config::default();
         zero_trials.learning.trials = 0;
         let mut calls = 0;

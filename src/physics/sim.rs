@@ -29,7 +29,7 @@ const _: () = assert!(REAL_BYTES == 8, "activepi needs ODE built with double pre
 
 /// The contact mode of every contact (docs/batting-scene.md §3.1 "contacts"): `dContactBounce | dContactSoftCFM |
 /// dContactApprox1` (0x7014 in ODE 0.16).
-pub const CONTACT_MODE: u32 = ode::dContactBounce | ode::dContactSoftCFM | ode::dContactApprox1;
+const CONTACT_MODE: u32 = ode::dContactBounce | ode::dContactSoftCFM | ode::dContactApprox1;
 
 /// The most contact points one pair may produce per collision pass.
 pub const MAX_CONTACTS_PER_PAIR: usize = 64;
