@@ -148,7 +148,7 @@ pub enum HingeParam {
     HiStop,
 }
 
-/// The surface of the contacts between one pair, with mode [`CONTACT_MODE`] (docs/batting-scene.md §3.1).
+/// The surface of the contacts between one pair, with mode `CONTACT_MODE` (docs/batting-scene.md §3.1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Surface {
     /// Coulomb friction coefficient μ ≥ 0.
