@@ -352,7 +352,8 @@ fn merge_cases(inputs: &Path) -> Vec<Case> {
         merge(&[&dir("seed5"), &s2], &out, "seed"),
         merge(&[&s2, &dir("seed5")], &out, "seed"),
         merge(&[&dir("third"), &s2], &out, "shard count"),
-        merge(&[&dir("whole")], &out, "DIR"),
+        // One whole run alone is merged (its files recomputed); beside a shard it is refused.
+        merge(&[&dir("whole"), &s2], &out, "shard count"),
         merge(&[&s1, &s2], &s1, "--out"),
         merge(&[&s1, &s2], &dir("third"), "--out"),
         merge(&[&s1, &s2], &dir("whole"), "--out"),
