@@ -115,11 +115,13 @@ fn an_unknown_key_is_refused_with_the_list_of_valid_keys() {
 #[test]
 fn every_table_value_is_a_key_and_set_reaches_it() {
     let keys = SceneConfig::keys();
-    assert_eq!(keys.len(), 41);
+    assert_eq!(keys.len(), 43);
     for key in [
         "ball.distance",
         "ball.angle",
         "noise.std",
+        "noise.per_substep",
+        "step.quick_iterations",
         "link1.mass",
         "link1.length",
         "contact.arm_ball.bounce",
