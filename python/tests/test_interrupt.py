@@ -19,8 +19,11 @@ CALLS = {
     ),
 }
 
+# A child started from a background job inherits SIGINT ignored, and Python then installs no
+# KeyboardInterrupt handler: restore the interactive default, as a user's terminal session has it.
 SCRIPT = """
-import sys, time
+import signal, sys, time
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import gymnasium, numpy as np
 import activepi
 print("running", flush=True)
