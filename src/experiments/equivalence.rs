@@ -28,7 +28,7 @@ pub const MARGIN_ABSOLUTE: f64 = 1.0;
 pub const MARGIN_RELATIVE: f64 = 0.015;
 /// The one-sided 5 % normal quantile: TOST at α = 0.05 is the 90 % interval inside the margin.
 const Z90: f64 = 1.644_853_626_951_472_2;
-/// The trials a gate needs before it may pass (issue of record: 1,000 of `paper`).
+/// The paired trials a gate needs before it may pass (docs/choices.md §4 "equivalence gate").
 pub const MIN_TRIALS: usize = 1000;
 
 /// Why two runs cannot be compared.

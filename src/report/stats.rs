@@ -55,7 +55,7 @@ impl Stats {
             return Err(StatsError::NonFinite { index, value });
         }
         let direct = Self::moments(values, 1.0);
-        if direct.is_finite() {
+        if direct.first_non_finite().is_none() {
             return Ok(direct);
         }
         // Sums of large values overflow although the statistics need not: compute on the values
@@ -97,11 +97,6 @@ impl Stats {
             }
         };
         Self { mean, median, std, se: std / (n as f64).sqrt(), n }
-    }
-
-    /// True when the mean, the median and (for n ≥ 2) the spread are finite.
-    fn is_finite(&self) -> bool {
-        self.first_non_finite().is_none()
     }
 
     /// The first statistic that is not finite, by name.
