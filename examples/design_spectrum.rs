@@ -12,7 +12,7 @@
 use std::sync::Arc;
 
 use activepi::environments::batting::{Batting, BattingState, NUM_ACTIONS};
-use activepi::experiments::batting_fig6::{initial_policy, Fig6Config};
+use activepi::experiments::batting::fig6::{initial_policy, Fig6Config};
 use activepi::learning::basis::Basis;
 use activepi::learning::dataset::collect;
 use activepi::learning::least_squares::{iw_least_squares, Regularisation, WeightedBlock};

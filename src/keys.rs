@@ -111,7 +111,7 @@ pub fn get<T: Serialize>(config: &T, key: &str) -> Option<f64> {
 /// `validate`'s business.
 ///
 /// ```
-/// use activepi::experiments::chain_fig4::Fig4Config;
+/// use activepi::experiments::chain::fig4::Fig4Config;
 /// let cfg = activepi::keys::set(&Fig4Config::default(), "candidates.2.mu", "0.3").unwrap();
 /// assert_eq!(cfg.candidates[1].mu, 0.3);
 /// assert_eq!(activepi::keys::get(&cfg, "episodes"), Some(5.0));

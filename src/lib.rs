@@ -52,8 +52,8 @@
 //! that names its place (docs/method.md §1.9).
 //!
 //! The paper's experiments are library calls too: a checked configuration
-//! ([`experiments::validate::Checked`]) goes into `experiments::chain_fig4::run`,
-//! `experiments::batting_fig6::run_rows` and `output`, and the result directories of the command
+//! ([`experiments::validate::Checked`]) goes into `experiments::fig4::run`,
+//! `experiments::fig6::run_rows` and `output`, and the result directories of the command
 //! line are [`experiments::store`]'s.
 //!
 //! Cargo features (all on by default): `physics` (the batting robot; needs Debian's `libode-dev`

@@ -4,7 +4,7 @@
 use std::f64::consts::{FRAC_PI_4, PI};
 
 use activepi::environments::batting::BattingState;
-use activepi::experiments::batting_basis::{BasisConfig, Width};
+use activepi::experiments::batting::basis::{BasisConfig, Width};
 use activepi::learning::basis::{Basis, GaussianBasis};
 
 fn features(basis: &GaussianBasis, s: [f64; 4], a: usize) -> Vec<f64> {

@@ -336,7 +336,7 @@ fn a_run_killed_by_sigkill_and_resumed_writes_the_files_of_an_uninterrupted_run(
 
 #[test]
 fn shards_hold_whole_trials_so_each_gets_the_same_mix_of_strategies() {
-    use activepi::experiments::api_runner::{shard_jobs, Shard};
+    use activepi::experiments::runs::job::{shard_jobs, Shard};
     use activepi::learning::iteration::Strategy;
     let paper: Vec<Strategy> = ["k=1", "k=2", "k=3", "AL"].iter().map(|s| s.parse().unwrap()).collect();
     let strategies = vec![paper.clone(); 12];

@@ -4,10 +4,10 @@
 use std::sync::Arc;
 
 use activepi::environments::chain_walk::{ChainBasis, ChainModel, ChainState, ChainWalk};
-use activepi::experiments::chain_fig23::Fig23Config;
-use activepi::experiments::chain_fig4::Fig4Config;
+use activepi::experiments::chain::fig23::Fig23Config;
+use activepi::experiments::chain::fig4::Fig4Config;
 use activepi::experiments::compare::Metric;
-use activepi::experiments::validate::Checked;
+use activepi::experiments::config::checked::Checked;
 use activepi::learning::basis::BasisError;
 use activepi::learning::dataset::collect;
 use activepi::learning::error::{NumericalFault, Part};
@@ -411,8 +411,8 @@ fn the_chain_basis_takes_no_state_outside_the_chain() {
 mod batting {
     use activepi::environments::batting::{ceiling, Batting, MAX_CEILING_STEPS};
     use activepi::environments::batting::{replay, Noise};
-    use activepi::experiments::batting_fig6::Fig6Config;
-    use activepi::experiments::validate::Checked;
+    use activepi::experiments::batting::fig6::Fig6Config;
+    use activepi::experiments::config::checked::Checked;
     use activepi::physics::scene_config::{SceneConfig, SceneError};
 
     #[test]

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use activepi::environments::batting::{replay, Batting, BattingState, Noise, PreHit};
 use activepi::environments::chain_walk::{ChainBasis, ChainState};
-use activepi::experiments::batting_fig6::{initial_policy, Fig6Config};
+use activepi::experiments::batting::fig6::{initial_policy, Fig6Config};
 use activepi::learning::basis::Basis;
 use activepi::learning::dataset::{Dataset, Episode};
 use activepi::learning::policy::{LinearQ, Policy, Ties};

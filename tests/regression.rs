@@ -4,12 +4,13 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use activepi::experiments::regression::{compare, run_suite, CiRun};
+use activepi::experiments::runs::regression::{compare, CiRun};
+use activepi::experiments::standard;
 use activepi::report::compare::render;
 
 fn suite() -> &'static [CiRun] {
     static SUITE: OnceLock<Vec<CiRun>> = OnceLock::new();
-    SUITE.get_or_init(|| run_suite().expect("the CI-scale suite runs"))
+    SUITE.get_or_init(|| standard::registry().ci_runs().expect("the CI-scale suite runs"))
 }
 
 fn stored() -> PathBuf {

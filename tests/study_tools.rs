@@ -6,8 +6,8 @@ use std::sync::Arc;
 
 use activepi::environments::batting::{ceiling, BattingState, NUM_ACTIONS};
 use activepi::environments::chain_walk::{ChainBasis, ChainModel, ChainState, ChainWalk};
-use activepi::experiments::batting_fig6::Fig6Config;
-use activepi::experiments::validate::Checked;
+use activepi::experiments::batting::fig6::Fig6Config;
+use activepi::experiments::config::checked::Checked;
 use activepi::learning::basis::Basis;
 use activepi::learning::dataset::collect;
 use activepi::learning::evaluation::{evaluate_policy, Estimator, FitParams, Nu};
@@ -160,7 +160,7 @@ fn set_reaches_learning_and_basis_keys_and_refuses_unknown_keys_and_zero_widths(
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let cfg: Fig6Config = toml::from_str(&std::fs::read_to_string(out.join("config.toml")).unwrap()).unwrap();
     assert_eq!(cfg.learning.episodes, 3);
-    assert_eq!(cfg.basis.sigma, activepi::experiments::batting_basis::Width::Common(2.0));
+    assert_eq!(cfg.basis.sigma, activepi::experiments::batting::basis::Width::Common(2.0));
     assert_eq!(cfg.candidates[0].mu, 0.5);
     assert_eq!(cfg.scene.ball.distance, 0.9);
     let policies = std::fs::read_to_string(out.join("policies.csv")).unwrap();
@@ -213,14 +213,15 @@ fn a_sweep_over_a_learning_key_has_its_column_and_runs_each_point_with_its_value
 
 #[test]
 fn with_a_ridge_a_basis_that_covers_the_visited_states_lifts_active_learning_above_the_papers_basis() {
-    use activepi::experiments::api_runner::{NoStore, Shard};
-    use activepi::experiments::batting_fig6::run_rows;
+    use activepi::experiments::runs::job::Shard;
+use activepi::experiments::runs::store::NoStore;
+    use activepi::experiments::batting::fig6::run_rows;
     use activepi::report::progress::Progress;
     use activepi::report::stats::Stats;
     // The earlier study's main finding at reduced scale (docs/batting-study.md §6), under its own
     // settings: λ = 1e-3, J cumulative, the arm plane at 0.40 m. AL only, 12 trials. (At λ = 0 the
     // paper's basis needs no such help: §2.)
-    use activepi::experiments::presets::Preset;
+    use activepi::experiments::batting::presets::Preset;
     let [paper, visited] = [Preset::Arm040, Preset::VisitedBasis].map(|preset| {
         let mut cfg = preset.fig6();
         cfg.scene.arm.height = activepi::physics::scene_config::EARLIER_ARM_HEIGHT;

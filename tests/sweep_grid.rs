@@ -1,9 +1,10 @@
 //! Sweep grids: parsing any numeric key of Figure 6's configuration (scene, learning, basis),
 //! cartesian order (first axis slowest) and validation before anything runs.
 
-use activepi::experiments::batting_fig6::Fig6Config;
-use activepi::experiments::batting_sweep::{Axis, SweepConfig, SweepError};
-use activepi::experiments::validate::ConfigError;
+use activepi::experiments::batting::fig6::Fig6Config;
+use activepi::experiments::batting::sweep::{Axis, SweepConfig};
+use activepi::experiments::config::checked::SweepError;
+use activepi::experiments::config::checked::ConfigError;
 use activepi::keys::KeyError;
 use activepi::physics::scene_config::{SceneConfig, SceneError};
 
@@ -52,7 +53,7 @@ fn learning_and_basis_keys_are_axes_too() {
     let points = cfg.configs().unwrap();
     assert_eq!(points.len(), 4);
     assert_eq!(points[2].learning.episodes, 50);
-    assert_eq!(points[2].basis.sigma, activepi::experiments::batting_basis::Width::Common(1.0));
+    assert_eq!(points[2].basis.sigma, activepi::experiments::batting::basis::Width::Common(1.0));
     assert_eq!(points[3].candidates[1].epsilon, 0.2);
     assert_eq!(points[3].candidates[0].epsilon, 0.1, "other candidates keep their values");
     assert_eq!(points[0].learning.gamma, 0.9);

@@ -9,16 +9,18 @@ use std::sync::Arc;
 
 use activepi::environments::batting::{Batting, PostHit, PreHit, EPISODE_STEPS};
 use activepi::environments::chain_walk::{ChainModel, ChainWalk, FailedMove, NUM_STATES};
-use activepi::experiments::batting_fig6::{self, Fig6Config};
-use activepi::experiments::batting_sweep::SHORT_FORMS;
-use activepi::experiments::chain_fig23::{self, Fig23Config};
-use activepi::experiments::chain_fig4::{self, Fig4Config};
-use activepi::experiments::config_file::Layered;
-use activepi::experiments::presets::Preset;
-use activepi::experiments::rows::TrialRow;
-use activepi::experiments::store::StoreError;
-use activepi::experiments::validate::{self, Checked};
-use activepi::experiments::{api_runner, RunOutput};
+use activepi::experiments::batting::fig6::{self, Fig6Config};
+use activepi::experiments::batting::sweep::SHORT_FORMS;
+use activepi::experiments::chain::fig23::{self, Fig23Config};
+use activepi::experiments::chain::fig4::{self, Fig4Config};
+use activepi::experiments::config::file::Layered;
+use activepi::experiments::batting::presets::Preset;
+use activepi::experiments::results::rows::TrialRow;
+use activepi::experiments::runs::store::StoreError;
+use activepi::experiments::config::checked::{self, Checked};
+use activepi::experiments::runs::job::{Job, Shard};
+use activepi::experiments::runs::store::JobStore;
+use activepi::experiments::RunOutput;
 use activepi::keys;
 use activepi::learning::environment::Environment;
 use activepi::physics::scene_config::SceneConfig;
@@ -156,8 +158,8 @@ impl ChainEpisode {
     /// The chain walk whose intended move succeeds with probability `success` and whose failed
     /// moves go as `failed_move` says (`"opposite"` or `"stay"`), checked as `chain fig4` checks them.
     pub fn new(success: f64, failed_move: &str) -> Result<Self, String> {
-        validate::in_range("success", success, 0.0, 1.0).map_err(|e| e.to_string())?;
-        let failed: FailedMove = validate::parse_variant("failed_move", failed_move).map_err(|_| {
+        checked::in_range("success", success, 0.0, 1.0).map_err(|e| e.to_string())?;
+        let failed: FailedMove = checked::parse_variant("failed_move", failed_move).map_err(|_| {
             format!("invalid value for `failed_move`: {failed_move:?} (allowed: \"opposite\", \"stay\")")
         })?;
         Ok(Self { env: ChainWalk::new(Arc::new(ChainModel::new(success, failed))) })
@@ -204,7 +206,7 @@ pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 /// The message of a run stopped by [`Cancel::cancel`].
 pub const INTERRUPTED: &str = "interrupted";
 
-/// Stops a run of the job runner: a [`JobStore`](api_runner::JobStore) that keeps nothing, as
+/// Stops a run of the job runner: a [`JobStore`](JobStore) that keeps nothing, as
 /// `NoStore`, and refuses every job that finishes once [`Cancel::cancel`] was called, so that the
 /// runner starts no further job (docs/python.md §7.4 "Ctrl-C").
 #[derive(Default)]
@@ -227,12 +229,12 @@ impl Cancel {
     }
 }
 
-impl api_runner::JobStore for Cancel {
-    fn finished(&self, _: &api_runner::Job) -> Option<Vec<TrialRow>> {
+impl JobStore for Cancel {
+    fn finished(&self, _: &Job) -> Option<Vec<TrialRow>> {
         None
     }
 
-    fn record(&self, _: &api_runner::Job, _: &[TrialRow], _: f64) -> Result<(), StoreError> {
+    fn record(&self, _: &Job, _: &[TrialRow], _: f64) -> Result<(), StoreError> {
         self.check().map_err(|_| StoreError::Io {
             action: "keep a job of",
             path: "the interrupted run".into(),
@@ -283,7 +285,7 @@ pub fn fig6(
     threads: Option<usize>,
     cancel: &Cancel,
 ) -> Result<RunFiles, String> {
-    let preset: Preset = preset.unwrap_or("paper").parse().map_err(|e: validate::InvalidParameter| e.to_string())?;
+    let preset: Preset = preset.unwrap_or("paper").parse().map_err(|e: checked::InvalidParameter| e.to_string())?;
     let mut cfg = layered(preset.fig6(), file, keys_json)?;
     for (key, value) in sets {
         let invalid = |e: String| format!("set {key}={value}: {e}");
@@ -293,10 +295,10 @@ pub fn fig6(
     let cfg: Checked<Fig6Config> = Checked::new(cfg).map_err(|e| e.to_string())?;
     in_pool(threads, || {
         let progress = Progress::new("batting-fig6", 0, true);
-        let rows = batting_fig6::run_rows(&cfg, api_runner::Shard::ALL, cancel, &progress);
+        let rows = fig6::run_rows(&cfg, Shard::ALL, cancel, &progress);
         cancel.check()?;
         let rows = rows.map_err(|e| e.to_string())?;
-        Ok(run_files(&*cfg, batting_fig6::output(&cfg, &rows).map_err(|e| e.to_string())?))
+        Ok(run_files(&*cfg, fig6::output(&cfg, &rows).map_err(|e| e.to_string())?))
     })?
 }
 
@@ -306,10 +308,10 @@ pub fn fig4(file: Option<&str>, keys_json: &str, threads: Option<usize>, cancel:
     let cfg: Fig4Config = layered(Fig4Config::default(), file, keys_json)?;
     let cfg = Checked::new(cfg).map_err(|e| e.to_string())?;
     in_pool(threads, || {
-        let rows = chain_fig4::run_rows(&cfg, api_runner::Shard::ALL, cancel, &Progress::new("chain-fig4", 0, true));
+        let rows = fig4::run_rows(&cfg, Shard::ALL, cancel, &Progress::new("chain-fig4", 0, true));
         cancel.check()?;
         let rows = rows.map_err(|e| e.to_string())?;
-        Ok(run_files(&*cfg, chain_fig4::output(&cfg, &rows)))
+        Ok(run_files(&*cfg, fig4::output(&cfg, &rows)))
     })?
 }
 
@@ -318,7 +320,7 @@ pub fn fig23(file: Option<&str>, keys_json: &str, threads: Option<usize>) -> Res
     let cfg: Fig23Config = layered(Fig23Config::default(), file, keys_json)?;
     let cfg = Checked::new(cfg).map_err(|e| e.to_string())?;
     in_pool(threads, || {
-        let out = chain_fig23::run(&cfg, &Progress::new("chain-fig23", 0, true)).map_err(|e| e.to_string())?;
+        let out = fig23::run(&cfg, &Progress::new("chain-fig23", 0, true)).map_err(|e| e.to_string())?;
         Ok(run_files(&*cfg, out))
     })?
 }
@@ -379,7 +381,7 @@ mod tests {
         let progress = Progress::hidden();
         let cfg = Checked::new(layered(Fig4Config::default(), None, keys).unwrap()).unwrap();
         // One job (the first) runs and is refused; the 149 after it never start.
-        let rows = in_pool(Some(1), || chain_fig4::run_rows(&cfg, api_runner::Shard::ALL, &cancel, &progress)).unwrap();
+        let rows = in_pool(Some(1), || fig4::run_rows(&cfg, Shard::ALL, &cancel, &progress)).unwrap();
         assert!(rows.is_err() && progress.done() == 0, "{:?}", progress.done());
         assert!(started.elapsed() < std::time::Duration::from_secs(5));
     }

@@ -5,13 +5,14 @@ use clap::Args;
 
 use super::output::RunOptions;
 use super::CliError;
-use activepi::experiments::api_runner::Shard;
-use activepi::experiments::batting_fig6::{Fig6Config, TestPolicy};
-use activepi::experiments::batting_sweep::{Axis, SweepConfig, SHORT_FORMS};
-use activepi::experiments::learning_config::{IterationFlags, LearningFlags};
-use activepi::experiments::presets::Preset;
-use activepi::experiments::protocol;
-use activepi::experiments::validate::Checked;
+use activepi::experiments::runs::job::Shard;
+use activepi::experiments::batting::fig6::{Fig6Config, TestPolicy};
+use activepi::experiments::batting::sweep::{Axis, SweepConfig, SHORT_FORMS};
+use activepi::experiments::config::learning::{IterationFlags, LearningFlags};
+use activepi::experiments::batting::presets::Preset;
+use activepi::experiments::batting::fig6::Fig6;
+use activepi::experiments::batting::sweep::Sweep;
+use activepi::experiments::config::checked::Checked;
 use activepi::keys;
 use activepi::learning::iteration::Strategy;
 
@@ -163,7 +164,7 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
         return Ok(());
     }
     let cfg = Checked::new(apply_sets(base, &args.set)?)?;
-    common.run.run_protocol::<protocol::Fig6>(&cfg, common.shard, common.resume)
+    common.run.run_protocol::<Fig6>(&cfg, common.shard, common.resume)
 }
 
 /// Runs `activepi batting sweep`.
@@ -191,5 +192,5 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
         ));
     }
     let cfg = Checked::new(SweepConfig { base, axes }).map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
-    common.run.run_protocol::<protocol::Sweep>(&cfg, common.shard, common.resume)
+    common.run.run_protocol::<Sweep>(&cfg, common.shard, common.resume)
 }

@@ -2,18 +2,18 @@
 //! (docs/chain-walk.md §2, docs/batting-scene.md §3). Each experiment runs `--repeats` times on all cores; the minimum
 //! and median are reported, since the machine is shared and noisy.
 
-use activepi::experiments::validate::Checked;
+use activepi::experiments::config::checked::Checked;
 
 use clap::Args;
 
 use super::CliError;
-use activepi::experiments::batting_bench::{bench_fig6, ridge_side_by_side, PathRun, RIDGE_COMPARED};
-use activepi::experiments::batting_fig6::Fig6Config;
-use activepi::experiments::chain_fig23::{self, Fig23Config};
-use activepi::experiments::chain_fig4::Fig4Config;
-use activepi::experiments::protocol::Fig4;
-use activepi::experiments::rows::job_time;
-use activepi::experiments::timing::{repeated, repeated_protocol};
+use activepi::experiments::batting::bench::{bench_fig6, ridge_side_by_side, PathRun, RIDGE_COMPARED};
+use activepi::experiments::batting::fig6::Fig6Config;
+use activepi::experiments::chain::fig23::{self, Fig23Config};
+use activepi::experiments::chain::fig4::Fig4Config;
+use activepi::experiments::chain::fig4::Fig4;
+use activepi::experiments::results::rows::job_time;
+use activepi::experiments::runs::timing::{repeated, repeated_protocol};
 use activepi::physics::phases::Phase;
 use activepi::report::progress::Progress;
 
@@ -37,7 +37,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     println!("activepi bench: paper scale, {cores} worker threads, {repeats} repeats (min / median wall time)");
     let fig23 = Checked::new(Fig23Config::default())?;
     let quiet = Progress::hidden();
-    let t = repeated(repeats, || chain_fig23::run(&fig23, &quiet).map(drop))?;
+    let t = repeated(repeats, || fig23::run(&fig23, &quiet).map(drop))?;
     println!(
         "chain fig23 (3 bases x 10 candidates x {} trials): {:8.3} s / {:8.3} s",
         fig23.learning.trials,

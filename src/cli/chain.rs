@@ -1,17 +1,15 @@
 //! `activepi chain fig23` and `activepi chain fig4`: the chain-walk reproduction (docs/chain-walk.md §2).
 
-use std::time::Instant;
-
 use clap::{Args, Subcommand};
 
 use super::output::{report, RunOptions};
 use super::CliError;
-use activepi::experiments::chain_fig23::{self, Fig23Config};
-use activepi::experiments::learning_config::{IterationFlags, LearningFlags};
-use activepi::experiments::protocol::{self, Outcome};
-use activepi::experiments::store::RunDir;
-use activepi::experiments::validate::Checked;
-use activepi::experiments::{chain_fig4, Experiment};
+use activepi::experiments::chain::fig23::{Fig23, Fig23Config};
+use activepi::experiments::config::learning::{IterationFlags, LearningFlags};
+use activepi::experiments::runs::registry::Target;
+use activepi::experiments::runs::store::Existing;
+use activepi::experiments::config::checked::Checked;
+use activepi::experiments::chain::fig4::{Fig4, Fig4Config};
 use activepi::report::progress::Progress;
 
 /// The chain-walk experiments.
@@ -46,32 +44,30 @@ pub struct Fig4Args {
 
 /// Runs a chain-walk command.
 pub fn run(command: ChainCommand) -> Result<(), CliError> {
-    let started = Instant::now();
     match command {
         ChainCommand::Fig23(args) => {
-            let mut cfg: chain_fig23::Fig23Config = args.run.load_config()?;
+            let mut cfg: Fig23Config = args.run.load_config()?;
             args.flags.apply(&mut cfg.learning);
-            run_fig23(&args.run, started, &Checked::new(cfg)?)
+            run_fig23(&args.run, &Checked::new(cfg)?)
         }
         ChainCommand::Fig4(args) => {
-            let mut cfg: chain_fig4::Fig4Config = args.run.load_config()?;
+            let mut cfg: Fig4Config = args.run.load_config()?;
             args.flags.apply(&mut cfg.learning);
             args.iteration.apply(&mut cfg.iteration);
-            args.run.run_protocol::<protocol::Fig4>(&Checked::new(cfg)?, None, false)
+            args.run.run_protocol::<Fig4>(&Checked::new(cfg)?, None, false)
         }
     }
 }
 
-/// Runs Figures 2 and 3 (a one-step design, run in one piece) and writes its result directory.
-fn run_fig23(run: &RunOptions, started: Instant, cfg: &Checked<Fig23Config>) -> Result<(), CliError> {
-    let experiment = Experiment::ChainFig23;
-    let info = run.info(experiment, cfg.learning.seed, started);
-    let out = run.out_dir(experiment);
-    let dir = RunDir::fresh(&out, &info, cfg, Vec::new(), run.force)?;
-    let progress = Progress::new(experiment.name(), chain_fig23::jobs(cfg) as u64, run.quiet);
-    let output = run.in_pool(|| chain_fig23::run(cfg, &progress))??;
-    progress.finish();
-    let manifest = dir.finish(&info, &output.files, Some(&output.summary))?;
-    report(experiment, &out, &Outcome::Finished(Box::new(manifest)), run.quiet);
+/// Runs Figures 2 and 3 (a one-step design, run in one piece) into its result directory.
+fn run_fig23(run: &RunOptions, cfg: &Checked<Fig23Config>) -> Result<(), CliError> {
+    let out = run.out_dir(&Fig23::EXPERIMENT);
+    let target =
+        Target { dir: out.clone(), shard: None, existing: Existing::from_flags(run.force, false), threads: run.thread_count() };
+    let quiet = run.quiet;
+    let outcome = run.in_pool(|| {
+        Fig23::run_into(cfg, &target, &|experiment, jobs| Progress::new(experiment.name(), jobs as u64, quiet))
+    })??;
+    report(&Fig23::EXPERIMENT, &out, &outcome, quiet);
     Ok(())
 }

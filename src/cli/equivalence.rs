@@ -1,6 +1,6 @@
 //! `activepi equivalence OLD NEW [--out DIR]`: the equivalence gate of two runs of one
 //! configuration made by two builds, through the library's
-//! [`activepi::experiments::equivalence`]. Prints one line per strategy and iteration and the
+//! [`activepi::experiments::runs::equivalence`]. Prints one line per strategy and iteration and the
 //! claims whose verdict moved; writes `equivalence.csv` and `equivalence.json` into `--out`.
 //! Exit 0 when the gate passes, 1 when it does not, 2 when the runs cannot be compared.
 
@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::CliError;
-use activepi::experiments::equivalence::{compare, EquivalenceError, Report, MIN_TRIALS};
+use activepi::experiments::runs::equivalence::{compare, EquivalenceError, Report, MIN_TRIALS};
 use activepi::report::files::OutputDir;
 
 /// `activepi equivalence`.
@@ -33,7 +33,7 @@ impl From<EquivalenceError> for CliError {
 }
 
 fn print(report: &Report) {
-    let build = |b: &Option<activepi::experiments::provenance::Provenance>| {
+    let build = |b: &Option<activepi::experiments::runs::provenance::Provenance>| {
         b.as_ref().map_or("not recorded".to_string(), |p| p.short())
     };
     println!("old: {} (build {})", report.old.display(), build(&report.old_build));

@@ -1,12 +1,13 @@
-//! `activepi merge DIR... --out DIR`: combines the shards of a batting run (`--shard I/N`) into
-//! the files of the whole run, through the library's [`activepi::experiments::merge`].
+//! `activepi merge DIR... --out DIR`: combines the shards of a run (`--shard I/N`) into
+//! the files of the whole run, through the library's registry of experiments
+//! ([`activepi::experiments::runs::registry::Registry::merge`]).
 
 use std::path::PathBuf;
 
 use clap::Args;
 
 use super::CliError;
-use activepi::experiments::merge::merge;
+use activepi::experiments::standard;
 
 /// `activepi merge`.
 #[derive(Debug, Args)]
@@ -27,7 +28,7 @@ pub struct MergeArgs {
 
 /// Runs `activepi merge`.
 pub fn run(args: MergeArgs) -> Result<(), CliError> {
-    let merged = merge(&args.shards, &args.out, args.force)?;
+    let merged = standard::registry().merge(&args.shards, &args.out, args.force)?;
     if !args.quiet {
         eprintln!("{}: wrote {} in {:.2} s", merged.experiment, args.out.display(), merged.manifest.timing.wall_time_s);
     }

@@ -14,8 +14,8 @@ mod regress;
 use std::process::ExitCode;
 
 use activepi::experiments::error::ExperimentError;
-use activepi::experiments::store::{Role, StoreError};
-use activepi::experiments::validate::ConfigError;
+use activepi::experiments::runs::store::{Role, StoreError};
+use activepi::experiments::config::checked::ConfigError;
 use clap::{Parser, Subcommand};
 use thiserror::Error;
 
@@ -36,7 +36,10 @@ impl From<ExperimentError> for CliError {
     fn from(e: ExperimentError) -> Self {
         match e {
             ExperimentError::Store(e) => e.into(),
-            ExperimentError::Config(_) | ExperimentError::Sweep(_) | ExperimentError::Parts(_) => {
+            ExperimentError::Config(_)
+            | ExperimentError::File(_)
+            | ExperimentError::Sweep(_)
+            | ExperimentError::Parts(_) => {
                 CliError::Invalid(e.to_string())
             }
             ExperimentError::Trial { .. } | ExperimentError::Design { .. } | ExperimentError::Statistics { .. } => {

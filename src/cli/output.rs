@@ -1,16 +1,16 @@
 //! The options every experiment command shares (`--threads`, `--out`, `--config`, `--force`,
 //! `--quiet`); the result directory itself is the library's run store
-//! ([`activepi::experiments::store`], docs/choices.md §4).
+//! ([`activepi::experiments::runs::store`], docs/choices.md §4).
 
 use std::path::{Path, PathBuf};
 
-use activepi::experiments::api_runner::Shard;
-use activepi::experiments::batting_fig6::Fig6Config;
-use activepi::experiments::batting_sweep::SweepConfig;
-use activepi::experiments::config_file::Layered;
-use activepi::experiments::protocol::{self, Outcome, Protocol};
-use activepi::experiments::store::{DirKind, Existing, RunInfo};
-use activepi::experiments::validate::Checked;
+use activepi::experiments::runs::job::Shard;
+use activepi::experiments::batting::fig6::Fig6Config;
+use activepi::experiments::batting::sweep::SweepConfig;
+use activepi::experiments::config::file::Layered;
+use activepi::experiments::runs::protocol::{self, Outcome, Protocol};
+use activepi::experiments::runs::store::{DirKind, Existing};
+use activepi::experiments::config::checked::Checked;
 use activepi::experiments::Experiment;
 use activepi::report::progress::Progress;
 
@@ -59,7 +59,7 @@ impl RunOptions {
     }
 
     /// `--out`, or `results/<experiment>`.
-    pub fn out_dir(&self, experiment: Experiment) -> PathBuf {
+    pub fn out_dir(&self, experiment: &Experiment) -> PathBuf {
         self.out.clone().unwrap_or_else(|| Path::new("results").join(experiment.name()))
     }
 }
@@ -77,11 +77,6 @@ pub fn parse_threads(s: &str) -> Result<u64, String> {
 }
 
 impl RunOptions {
-    /// What a run's result directory records about it.
-    pub fn info(&self, experiment: Experiment, seed: u64, started: std::time::Instant) -> RunInfo {
-        RunInfo::new(experiment, seed, self.thread_count(), started)
-    }
-
     /// Runs experiment `P` of `cfg` (or its `shard`) into `--out` through the library's protocol,
     /// on a pool of the requested size (`resume`: keep the finished jobs of a stopped run), with
     /// progress, and says where the files went.
@@ -91,7 +86,7 @@ impl RunOptions {
         shard: Option<Shard>,
         resume: bool,
     ) -> Result<(), CliError> {
-        let out = self.out_dir(P::EXPERIMENT);
+        let out = self.out_dir(&P::EXPERIMENT);
         let existing = Existing::from_flags(self.force, resume);
         let (quiet, threads) = (self.quiet, self.thread_count());
         let outcome = self.in_pool(|| {
@@ -99,7 +94,7 @@ impl RunOptions {
                 Progress::new(P::EXPERIMENT.name(), jobs as u64, quiet)
             })
         })??;
-        report(P::EXPERIMENT, &out, &outcome, quiet);
+        report(&P::EXPERIMENT, &out, &outcome, quiet);
         Ok(())
     }
 
@@ -123,7 +118,7 @@ impl RunOptions {
 /// file in every error.
 fn read_config_with<T>(
     path: &Path,
-    parse: impl FnOnce(&str) -> Result<T, activepi::experiments::config_file::ConfigFileError>,
+    parse: impl FnOnce(&str) -> Result<T, activepi::experiments::config::file::ConfigFileError>,
 ) -> Result<T, CliError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         CliError::Invalid(format!("invalid value for `--config`: {} (cannot read it: {e})", path.display()))
@@ -132,7 +127,7 @@ fn read_config_with<T>(
 }
 
 /// Says where a run's files went, unless `quiet`.
-pub fn report(experiment: Experiment, dir: &Path, outcome: &Outcome, quiet: bool) {
+pub fn report(experiment: &Experiment, dir: &Path, outcome: &Outcome, quiet: bool) {
     if quiet {
         return;
     }

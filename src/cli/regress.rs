@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::CliError;
-use activepi::experiments::regression::{compare, run_suite, store, TOLERANCE};
+use activepi::experiments::runs::regression::{compare, store, TOLERANCE};
+use activepi::experiments::standard;
 use activepi::report::compare::render;
 
 /// `activepi regress`.
@@ -46,7 +47,7 @@ fn results_dir(given: Option<PathBuf>, update: bool) -> Result<PathBuf, CliError
 /// Runs `activepi regress`.
 pub fn run(args: RegressArgs) -> Result<(), CliError> {
     let dir = results_dir(args.results, args.update)?;
-    let runs = run_suite()?;
+    let runs = standard::registry().ci_runs()?;
     if args.update {
         store(&dir, &runs).map_err(|e| CliError::Failed(format!("cannot write {}: {e}", dir.display())))?;
         eprintln!("regress: stored {} CI-scale runs under {}", runs.len(), dir.display());

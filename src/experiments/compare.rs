@@ -5,9 +5,11 @@
 
 use std::sync::Arc;
 
-use super::api_runner::{run_jobs, Measurement, NoStore, Point, Shard};
-use super::error::ExperimentError;
-use super::rows::{paired_differences, per_trial, TrialRow};
+use crate::experiments::runs::job::Shard;
+use crate::experiments::runs::store::NoStore;
+use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
+use crate::experiments::error::ExperimentError;
+use crate::experiments::results::rows::{paired_differences, per_trial, TrialRow};
 use crate::learning::environment::Environment;
 use crate::learning::iteration::{Learner, Strategy};
 use crate::report::progress::Progress;

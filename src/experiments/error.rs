@@ -4,8 +4,8 @@
 
 use thiserror::Error;
 
-use super::store::StoreError;
-use super::validate::ConfigError;
+use crate::experiments::runs::store::StoreError;
+use crate::experiments::config::checked::ConfigError;
 use crate::learning::error::LearningError;
 use crate::learning::iteration::Strategy;
 use crate::learning::params::InvalidParameter;
@@ -16,10 +16,12 @@ pub enum ExperimentError {
     /// A configuration value outside its range, named by its key.
     #[error(transparent)]
     Config(#[from] ConfigError),
-    /// A sweep's axes or grid points are refused.
-    #[cfg(feature = "physics")]
+    /// A configuration file that cannot be read as the experiment's configuration.
     #[error(transparent)]
-    Sweep(#[from] super::batting_sweep::SweepError),
+    File(#[from] crate::experiments::config::file::ConfigFileError),
+    /// A sweep's axes or grid points are refused.
+    #[error(transparent)]
+    Sweep(#[from] crate::experiments::config::checked::SweepError),
     /// One job's trial was stopped by the learning core.
     #[error("grid point {point}, trial {trial}, strategy {strategy}: {source}")]
     Trial {

@@ -1,62 +1,37 @@
-//! The paper's experiments: the chain walk's Figures 2, 3 (one-step sampling-policy selection)
-//! and 4 (active policy iteration), docs/chain-walk.md §2.
+//! The experiments (docs/choices.md §4), in folders by job: `runs` is the machinery of runs
+//! (jobs and shards, the runner, the run store, merge, timing, the CI regression suite, the
+//! equivalence gate), `config` the configurations (files, the learning parameters, checks),
+//! `results` the result model (rows, curves, claims, summaries, result files), and `chain` and
+//! `batting` the experiments themselves (the chain walk's Figures 2–3 and 4, docs/chain-walk.md
+//! §2; the batting Figure 6, sweeps and the bench, docs/batting-scene.md §3). `compare` runs the
+//! paper's protocol on a user's own environment.
 
-pub mod api_runner;
 #[cfg(feature = "physics")]
-pub mod batting_basis;
-#[cfg(feature = "physics")]
-pub mod batting_bench;
-#[cfg(feature = "physics")]
-pub mod batting_fig6;
-#[cfg(feature = "physics")]
-pub mod batting_sweep;
-pub mod chain_fig23;
-pub mod chain_fig4;
-pub(crate) mod claims;
+pub mod batting;
+pub mod chain;
 pub mod compare;
-pub mod config_file;
-pub(crate) mod curves;
-pub mod equivalence;
+pub mod config;
 pub mod error;
-pub mod learning_config;
-#[cfg(feature = "physics")]
-pub mod merge;
-#[cfg(feature = "physics")]
-pub mod presets;
-pub mod protocol;
-pub mod provenance;
-#[cfg(feature = "physics")]
-pub mod regression;
-pub mod rows;
-pub mod store;
-pub(crate) mod summary;
-pub mod timing;
-pub(crate) mod trial_files;
-pub mod validate;
+pub mod results;
+pub mod standard;
+pub mod runs;
 
-/// The experiments, as result directories and manifests name them (docs/choices.md §4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Experiment {
-    /// Figures 2 and 3 (`activepi chain fig23`).
-    ChainFig23,
-    /// Figure 4 (`activepi chain fig4`).
-    ChainFig4,
-    /// Figure 6 (`activepi batting fig6`).
-    BattingFig6,
-    /// A physics sweep (`activepi batting sweep`).
-    BattingSweep,
-}
+/// An experiment's name, as result directories and manifests give it (`chain-fig4`,
+/// `batting-fig6`, ...; docs/choices.md §4). The [`runs::registry::Registry`] maps a name to
+/// the experiment; a name no registry holds is refused where a directory is read.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(transparent)]
+pub struct Experiment(std::borrow::Cow<'static, str>);
 
 impl Experiment {
-    /// The name of result files: `chain-fig23`, `chain-fig4`, `batting-fig6`, `batting-sweep`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Experiment::ChainFig23 => "chain-fig23",
-            Experiment::ChainFig4 => "chain-fig4",
-            Experiment::BattingFig6 => "batting-fig6",
-            Experiment::BattingSweep => "batting-sweep",
-        }
+    /// The experiment called `name`.
+    pub const fn named(name: &'static str) -> Self {
+        Experiment(std::borrow::Cow::Borrowed(name))
+    }
+
+    /// Its name.
+    pub fn name(&self) -> &str {
+        &self.0
     }
 }
 
@@ -75,19 +50,4 @@ pub struct RunOutput {
     pub files: Vec<(String, Vec<u8>)>,
     /// Experiment-specific summary fields.
     pub summary: serde_json::Value,
-}
-
-#[cfg(test)]
-mod tests {
-    use super::Experiment;
-
-    #[test]
-    fn an_experiment_is_written_by_its_name_in_manifests() {
-        use Experiment::*;
-        for e in [ChainFig23, ChainFig4, BattingFig6, BattingSweep] {
-            assert_eq!(serde_json::to_value(e).unwrap(), serde_json::json!(e.name()));
-            assert_eq!(serde_json::from_value::<Experiment>(serde_json::json!(e.name())).unwrap(), e);
-        }
-        assert!(serde_json::from_value::<Experiment>(serde_json::json!("chain-fig5")).is_err());
-    }
 }

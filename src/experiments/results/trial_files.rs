@@ -1,0 +1,304 @@
+//! `trials.csv` and `policies.csv` (docs/choices.md §4, "Result files"), written and read through
+//! serde with the csv crate. A `trials.csv` has fixed columns around two groups whose width depends
+//! on the experiment, the metrics and `J_1 … J_K`; [`TrialColumns`] names them, rows are written
+//! in that order and read back by column name. Numbers round-trip exactly.
+
+use serde::{Deserialize, Serialize};
+
+use crate::experiments::results::rows::TrialRow;
+use crate::learning::iteration::{IterationLog, Strategy};
+use crate::learning::least_squares::Solver;
+use crate::learning::performance::Rollout;
+use crate::report::error::ReportError;
+use crate::report::files::Num;
+
+/// The columns of one `trials.csv`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrialColumns<'a> {
+    /// The measurement's metrics, one column each after `iteration`.
+    pub names: &'a [&'a str],
+    /// The number of candidates: columns `J_1 … J_K`.
+    pub candidates: usize,
+    /// Whether the rows carry the greedy rollout's three columns at the end.
+    pub rollouts: bool,
+}
+
+/// One row as written: field order is column order, the metric and J groups flattened in place.
+#[derive(Serialize)]
+struct TrialRecord {
+    point: usize,
+    trial: usize,
+    strategy: Strategy,
+    iteration: usize,
+    metrics: Vec<Num>,
+    scoring_episodes: usize,
+    chosen_k: Option<usize>,
+    criterion: Vec<Option<Num>>,
+    solver: Option<Solver>,
+    rank: Option<usize>,
+    nu: Option<Num>,
+    reward_samples: usize,
+    transitions: usize,
+    physics_steps: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rollout: Option<RolloutCells>,
+}
+
+/// The greedy rollout's columns (all empty for a row without one in a table with rollouts).
+#[derive(Serialize)]
+struct RolloutCells {
+    greedy_actions: Option<String>,
+    greedy_hit_step: Option<usize>,
+    greedy_carry: Option<Num>,
+}
+
+/// The fixed columns of a row as read, by name (the metric and J columns are read by name too).
+#[derive(Deserialize)]
+struct FixedColumns {
+    point: usize,
+    trial: usize,
+    strategy: Strategy,
+    iteration: usize,
+    scoring_episodes: usize,
+    chosen_k: Option<usize>,
+    solver: Option<Solver>,
+    #[serde(default)]
+    rank: Option<usize>,
+    nu: Option<f64>,
+    reward_samples: usize,
+    transitions: usize,
+    physics_steps: u64,
+    greedy_actions: Option<String>,
+    greedy_hit_step: Option<usize>,
+    greedy_carry: Option<f64>,
+}
+
+impl TrialColumns<'_> {
+    fn j_column(k: usize) -> String {
+        format!("J_{k}")
+    }
+
+    /// The header, in column order.
+    pub fn header(&self) -> Vec<String> {
+        self.header_with(true)
+    }
+
+    /// The header with or without the fit's `rank` column, which files written before it lack
+    /// (they are read with no rank).
+    fn header_with(&self, rank: bool) -> Vec<String> {
+        let mut header: Vec<String> = ["point", "trial", "strategy", "iteration"].map(String::from).to_vec();
+        header.extend(self.names.iter().map(|n| n.to_string()));
+        header.extend(["scoring_episodes", "chosen_k"].map(String::from));
+        header.extend((1..=self.candidates).map(Self::j_column));
+        header.push("solver".to_string());
+        if rank {
+            header.push("rank".to_string());
+        }
+        header.extend(["nu", "reward_samples", "transitions", "physics_steps"].map(String::from));
+        if self.rollouts {
+            header.extend(["greedy_actions", "greedy_hit_step", "greedy_carry"].map(String::from));
+        }
+        header
+    }
+
+    /// `rows` as `trials.csv` text.
+    pub fn write(&self, rows: &[TrialRow]) -> String {
+        let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
+        w.write_record(self.header()).expect("writing to memory");
+        for r in rows {
+            let rollout = self.rollouts.then(|| {
+                let g = r.rollout.as_ref();
+                RolloutCells {
+                    greedy_actions: g.map(Rollout::action_string),
+                    greedy_hit_step: g.and_then(|g| g.hit_step),
+                    greedy_carry: g.map(|g| Num(g.carry)),
+                }
+            });
+            w.serialize(TrialRecord {
+                point: r.point,
+                trial: r.trial,
+                strategy: r.strategy,
+                iteration: r.iteration,
+                metrics: r.metrics.iter().copied().map(Num).collect(),
+                scoring_episodes: r.scoring_episodes,
+                chosen_k: r.log.chosen.map(|k| k + 1),
+                criterion: (0..self.candidates).map(|i| r.log.criterion.get(i).copied().map(Num)).collect(),
+                solver: r.log.solver,
+                rank: r.log.rank,
+                nu: r.log.nu.map(Num),
+                reward_samples: r.log.reward_samples,
+                transitions: r.log.transitions,
+                physics_steps: r.log.physics_steps,
+                rollout,
+            })
+            .expect("writing to memory");
+        }
+        String::from_utf8(w.into_inner().expect("writing to memory")).expect("CSV of UTF-8 cells")
+    }
+
+    /// Reads the rows of a `trials.csv` written with these metric names and candidates (with or
+    /// without rollouts); the header must be exactly the one [`TrialColumns::write`] gives.
+    pub fn read(names: &[&str], candidates: usize, text: &str) -> Result<Vec<TrialRow>, ReportError> {
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
+        let header = reader.headers().map_err(|e| ReportError::table("trials.csv", e))?.clone();
+        let rollouts = header.iter().any(|h| h == "greedy_actions");
+        let columns = TrialColumns { names, candidates, rollouts };
+        let expected = columns.header();
+        let without_rank = columns.header_with(false);
+        if header.iter().ne(expected.iter().map(String::as_str))
+            && header.iter().ne(without_rank.iter().map(String::as_str))
+        {
+            return Err(ReportError::table(
+                "trials.csv",
+                format!("unexpected columns {:?} (expected {expected:?})", header.iter().collect::<Vec<_>>()),
+            ));
+        }
+        let column = |name: &str| header.iter().position(|h| h == name).expect("the header was checked");
+        let metric_columns: Vec<usize> = names.iter().map(|n| column(n)).collect();
+        let j_columns: Vec<usize> = (1..=candidates).map(|k| column(&Self::j_column(k))).collect();
+        reader
+            .records()
+            .enumerate()
+            .map(|(i, record)| {
+                let bad = |what: String| ReportError::table(format!("trials.csv row {}", i + 2), what);
+                let record = record.map_err(|e| bad(e.to_string()))?;
+                let fixed: FixedColumns = record.deserialize(Some(&header)).map_err(|e| bad(e.to_string()))?;
+                let number = |c: usize| record[c].parse::<f64>().map_err(|_| bad(format!("bad {}", &header[c])));
+                let rollout = if rollouts {
+                    let text = fixed.greedy_actions.unwrap_or_default();
+                    Some(Rollout {
+                        actions: Rollout::parse_actions(&text)
+                            .ok_or_else(|| bad(format!("greedy_actions {text:?} are not digits 1-9")))?,
+                        hit_step: fixed.greedy_hit_step,
+                        carry: fixed.greedy_carry.ok_or_else(|| bad("no greedy_carry".into()))?,
+                    })
+                } else {
+                    None
+                };
+                Ok(TrialRow {
+                    point: fixed.point,
+                    trial: fixed.trial,
+                    strategy: fixed.strategy,
+                    iteration: fixed.iteration,
+                    metrics: metric_columns.iter().map(|&c| number(c)).collect::<Result<_, _>>()?,
+                    scoring_episodes: fixed.scoring_episodes,
+                    rollout,
+                    log: IterationLog {
+                        chosen: match fixed.chosen_k {
+                            Some(0) => return Err(bad("chosen_k 0 (candidates are numbered from 1)".into())),
+                            k => k.map(|k| k - 1),
+                        },
+                        criterion: j_columns
+                            .iter()
+                            .filter(|&&c| !record[c].is_empty())
+                            .map(|&c| number(c))
+                            .collect::<Result<_, _>>()?,
+                        solver: fixed.solver,
+                        rank: fixed.rank,
+                        nu: fixed.nu,
+                        reward_samples: fixed.reward_samples,
+                        transitions: fixed.transitions,
+                        physics_steps: fixed.physics_steps,
+                    },
+                    job_time: std::time::Duration::ZERO,
+                })
+            })
+            .collect()
+    }
+}
+
+#[cfg(feature = "physics")]
+/// One row of `policies.csv`: per trial × strategy × iteration, the greedy policy's zero-noise
+/// rollout and the share of scoring test episodes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PolicyRow {
+    /// Grid point index.
+    pub point: usize,
+    /// Trial index.
+    pub trial: usize,
+    /// The strategy.
+    pub strategy: Strategy,
+    /// l (0: the initial policy).
+    pub iteration: usize,
+    /// The greedy action sequence, one digit (1-based action) per step.
+    pub greedy_actions: String,
+    /// The step of the first hit, if any.
+    pub greedy_hit_step: Option<usize>,
+    /// The rollout's carry.
+    pub greedy_carry: Num,
+    /// Scoring test episodes / test episodes.
+    pub scoring_fraction: Num,
+}
+
+#[cfg(feature = "physics")]
+impl PolicyRow {
+    /// The rows of every `rows` entry with a rollout (`test_episodes(point)` per measurement).
+    pub fn of(rows: &[TrialRow], test_episodes: impl Fn(usize) -> usize) -> Vec<PolicyRow> {
+        rows.iter()
+            .filter_map(|r| {
+                let g = r.rollout.as_ref()?;
+                Some(PolicyRow {
+                    point: r.point,
+                    trial: r.trial,
+                    strategy: r.strategy,
+                    iteration: r.iteration,
+                    greedy_actions: g.action_string(),
+                    greedy_hit_step: g.hit_step,
+                    greedy_carry: Num(g.carry),
+                    scoring_fraction: Num(r.scoring_episodes as f64 / test_episodes(r.point) as f64),
+                })
+            })
+            .collect()
+    }
+
+    /// `rows` as `policies.csv` text (the header comes from the field names; no rows, no text).
+    pub fn write(rows: &[PolicyRow]) -> String {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        for r in rows {
+            w.serialize(r).expect("writing to memory");
+        }
+        String::from_utf8(w.into_inner().expect("writing to memory")).expect("CSV of UTF-8 cells")
+    }
+
+    /// Reads a `policies.csv` (the round-trip test's reader: nothing reads the file back).
+    #[cfg(test)]
+    fn read(text: &str) -> Result<Vec<PolicyRow>, ReportError> {
+        csv::Reader::from_reader(text.as_bytes())
+            .deserialize()
+            .enumerate()
+            .map(|(i, r)| r.map_err(|e| ReportError::table(format!("policies.csv row {}", i + 2), e)))
+            .collect()
+    }
+}
+
+// These tests read Figure 6 configurations and stored batting rows.
+#[cfg(all(test, feature = "physics"))]
+mod tests {
+    use super::*;
+    use crate::experiments::batting::fig6::METRICS;
+
+    fn stored(path: &str) -> String {
+        std::fs::read_to_string(format!("{}/results/ci/{path}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    }
+
+    #[test]
+    fn stored_trials_and_policies_read_back_and_rewrite_byte_for_byte() {
+        let text = stored("batting-sweep/trials.csv");
+        let rows = TrialColumns::read(&METRICS, 3, &text).unwrap();
+        assert!(rows.iter().any(|r| r.log.solver == Some(Solver::Svd) && r.log.chosen.is_some()));
+        assert!(rows.iter().any(|r| r.strategy == Strategy::Active && r.log.criterion.len() == 3));
+        assert_eq!(TrialColumns { names: &METRICS, candidates: 3, rollouts: true }.write(&rows), text);
+        let policies = stored("batting-sweep/policies.csv");
+        assert_eq!(PolicyRow::write(&PolicyRow::read(&policies).unwrap()), policies);
+    }
+
+    #[test]
+    fn a_trials_file_with_other_columns_is_refused() {
+        let text = stored("batting-fig6/trials.csv");
+        let err = TrialColumns::read(&["performance", "exact_performance"], 3, &text).unwrap_err().to_string();
+        assert!(err.starts_with("trials.csv: unexpected columns"), "{err}");
+        let bad = text.replacen("\n0,0,k=1,0,", "\n0,0,k=9x,0,", 1);
+        let err = TrialColumns::read(&METRICS, 3, &bad).unwrap_err().to_string();
+        assert!(err.starts_with("trials.csv row 2: ") && err.contains("k=9x"), "{err}");
+    }
+}

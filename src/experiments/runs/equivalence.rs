@@ -1,0 +1,320 @@
+//! The equivalence gate (docs/choices.md §4 "equivalence gate"): two runs of one configuration
+//! and seed, made by two builds, agree in their science when, for every strategy and iteration,
+//! a two one-sided test (TOST, α = 0.05 each side) puts the mean paired difference new − old
+//! within ± the margin, and every verdict of `claims.csv` is the same. The trials pair by trial
+//! index (shared seeds); when the runs hold different numbers of trials, the common ones pair.
+//!
+//! The margin is the larger of [`MARGIN_ABSOLUTE`] and [`MARGIN_RELATIVE`] of the old mean: below
+//! the smallest effect any claim of the paper rests on (AL − k=3 ≈ +3.2 at 2,400 trials), above
+//! the drift a reordered floating-point sum causes (a few flipped greedy actions or J argmins
+//! in a thousand trials). Requiring every cell to pass is an intersection–union test: no
+//! multiplicity adjustment is needed for its level.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+use thiserror::Error;
+
+use crate::experiments::runs::provenance::Provenance;
+use crate::experiments::runs::store::{config_difference, Manifest, Role, StoreError};
+use crate::report::error::ReportError;
+use crate::report::files::{read_result, Num, Table};
+use crate::report::stats::{Stats, StatsError};
+
+/// The margin's floor, in the performance's units (the total carry of the test episodes).
+pub const MARGIN_ABSOLUTE: f64 = 1.0;
+/// The margin as a share of the old mean.
+pub const MARGIN_RELATIVE: f64 = 0.015;
+/// The one-sided 5 % normal quantile: TOST at α = 0.05 is the 90 % interval inside the margin.
+const Z90: f64 = 1.644_853_626_951_472_2;
+/// The paired trials a gate needs before it may pass (docs/choices.md §4 "equivalence gate").
+pub const MIN_TRIALS: usize = 1000;
+
+/// Why two runs cannot be compared.
+#[derive(Debug, Error)]
+pub enum EquivalenceError {
+    /// A file of a run cannot be read.
+    #[error(transparent)]
+    Read(#[from] ReportError),
+    /// A run's directory is not a complete run.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// The two runs are not runs of one configuration, or lack what the gate compares.
+    #[error("{0}")]
+    Runs(String),
+    /// A cell has no statistics.
+    #[error("strategy {strategy}, iteration {iteration}: {source}")]
+    Statistics {
+        /// The strategy.
+        strategy: String,
+        /// The iteration.
+        iteration: usize,
+        /// Why.
+        source: StatsError,
+    },
+}
+
+/// One strategy and iteration of the gate.
+#[derive(Clone, Debug, Serialize)]
+pub struct Cell {
+    /// The strategy label.
+    pub strategy: String,
+    /// The iteration.
+    pub iteration: usize,
+    /// Paired trials.
+    pub n: usize,
+    /// Trials whose performance is bit-identical in both runs.
+    pub identical: usize,
+    /// Mean performance of the old run (on the paired trials).
+    pub old_mean: Num,
+    /// Mean performance of the new run.
+    pub new_mean: Num,
+    /// Mean paired difference new − old.
+    pub difference: Num,
+    /// Its standard error.
+    pub se: Num,
+    /// The 90 % interval of the difference.
+    pub ci_low: Num,
+    /// Its upper end.
+    pub ci_high: Num,
+    /// The margin.
+    pub margin: Num,
+    /// TOST's p-value (the larger of the two one-sided tests).
+    pub p: f64,
+    /// The interval lies inside ± the margin.
+    pub equivalent: bool,
+}
+
+/// One claim row whose verdict the two runs give.
+#[derive(Clone, Debug, Serialize)]
+pub struct ClaimCheck {
+    /// The claim.
+    pub claim: String,
+    /// Its comparison.
+    pub comparison: String,
+    /// The old run's verdict.
+    pub old: String,
+    /// The new run's verdict.
+    pub new: String,
+}
+
+/// The gate's report.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// The old run's directory.
+    pub old: PathBuf,
+    /// The new run's directory.
+    pub new: PathBuf,
+    /// The old run's build, where it was recorded.
+    pub old_build: Option<Provenance>,
+    /// The new run's build.
+    pub new_build: Option<Provenance>,
+    /// Every strategy and iteration.
+    pub cells: Vec<Cell>,
+    /// Every claim, with both verdicts.
+    pub claims: Vec<ClaimCheck>,
+    /// Paired trials per cell.
+    pub trials: usize,
+}
+
+impl Report {
+    /// Every cell equivalent, every verdict unchanged, and at least [`MIN_TRIALS`] paired trials.
+    pub fn passes(&self) -> bool {
+        self.trials >= MIN_TRIALS
+            && self.cells.iter().all(|c| c.equivalent)
+            && self.claims.iter().all(|c| c.old == c.new)
+    }
+
+    /// The cells as CSV (`equivalence.csv`).
+    pub fn cells_csv(&self) -> String {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        for cell in &self.cells {
+            w.serialize(cell).expect("plain values serialise");
+        }
+        String::from_utf8(w.into_inner().expect("in memory")).expect("UTF-8")
+    }
+}
+
+/// A run's performance per (strategy, iteration, trial), its claims and its configuration.
+struct RunFiles {
+    performance: BTreeMap<(String, usize), BTreeMap<usize, f64>>,
+    claims: Vec<(String, String, String)>,
+    config: String,
+    build: Option<Provenance>,
+}
+
+fn column(table: &Table, name: &str, what: &Path) -> Result<usize, EquivalenceError> {
+    table
+        .header
+        .iter()
+        .position(|h| h == name)
+        .ok_or_else(|| EquivalenceError::Runs(format!("{} has no column `{name}`", what.display())))
+}
+
+fn read_run(dir: &Path) -> Result<RunFiles, EquivalenceError> {
+    let manifest = Manifest::read(dir, Role::Input)?
+        .ok_or_else(|| EquivalenceError::Runs(format!("{} holds no run (no manifest.json)", dir.display())))?;
+    if !manifest.complete {
+        return Err(EquivalenceError::Runs(format!("{} holds an incomplete run", dir.display())));
+    }
+    let trials_path = dir.join("trials.csv");
+    let trials = Table::read(&trials_path)?;
+    let [strategy, iteration, trial, performance, point] =
+        ["strategy", "iteration", "trial", "performance", "point"].map(|c| column(&trials, c, &trials_path));
+    let (strategy, iteration, trial, performance, point) = (strategy?, iteration?, trial?, performance?, point?);
+    let bad =
+        |row: usize, what: &str| EquivalenceError::Runs(format!("{} row {}: {what}", trials_path.display(), row + 2));
+    let mut by_cell: BTreeMap<(String, usize), BTreeMap<usize, f64>> = BTreeMap::new();
+    for (i, row) in trials.rows.iter().enumerate() {
+        if row[point] != "0" {
+            return Err(EquivalenceError::Runs(format!(
+                "{} holds several grid points; the gate compares single-point runs",
+                dir.display()
+            )));
+        }
+        let it: usize = row[iteration].parse().map_err(|_| bad(i, "iteration is not a count"))?;
+        let t: usize = row[trial].parse().map_err(|_| bad(i, "trial is not a count"))?;
+        let perf: f64 = row[performance].parse().map_err(|_| bad(i, "performance is not a number"))?;
+        by_cell.entry((row[strategy].clone(), it)).or_default().insert(t, perf);
+    }
+    let claims_path = dir.join("claims.csv");
+    let claims = Table::read(&claims_path)?;
+    let [claim, comparison, verdict] = ["claim", "comparison", "verdict"].map(|c| column(&claims, c, &claims_path));
+    let (claim, comparison, verdict) = (claim?, comparison?, verdict?);
+    let claims = claims.rows.iter().map(|r| (r[claim].clone(), r[comparison].clone(), r[verdict].clone())).collect();
+    let config = String::from_utf8(
+        read_result(&dir.join("config.toml"))
+            .map_err(|e| EquivalenceError::Runs(format!("cannot read {}: {e}", dir.join("config.toml").display())))?,
+    )
+    .map_err(|e| EquivalenceError::Runs(format!("{}/config.toml: {e}", dir.display())))?;
+    Ok(RunFiles { performance: by_cell, claims, config, build: manifest.provenance })
+}
+
+/// The configurations of two runs with their `trials` removed (the gate pairs the common ones).
+fn without_trials(config: &str) -> String {
+    let mut value: toml::Value = config.parse().unwrap_or(toml::Value::String(config.to_string()));
+    if let Some(table) = value.as_table_mut() {
+        table.remove("trials");
+    }
+    toml::to_string(&value).unwrap_or_else(|_| config.to_string())
+}
+
+/// The TOST of the paired differences `d` with `margin`.
+fn tost(d: &Stats, margin: f64) -> (f64, f64, f64, bool) {
+    let (lo, hi) = (d.mean - Z90 * d.se, d.mean + Z90 * d.se);
+    let upper_tail = |z: f64| 0.5 * libm::erfc(z / std::f64::consts::SQRT_2);
+    let p = if d.se == 0.0 {
+        if d.mean.abs() < margin {
+            0.0
+        } else {
+            1.0
+        }
+    } else {
+        upper_tail((d.mean + margin) / d.se).max(upper_tail((margin - d.mean) / d.se))
+    };
+    (lo, hi, p, -margin < lo && hi < margin)
+}
+
+/// Compares the run in `old` with the run in `new` (each a complete run directory of one grid
+/// point, with `trials.csv` or `trials.csv.gz` and `claims.csv`).
+pub fn compare(old: &Path, new: &Path) -> Result<Report, EquivalenceError> {
+    let (a, b) = (read_run(old)?, read_run(new)?);
+    let (what_a, what_b) = (old.display().to_string(), new.display().to_string());
+    if let Some(why) = config_difference(&without_trials(&a.config), &what_a, &without_trials(&b.config), &what_b) {
+        return Err(EquivalenceError::Runs(format!("the runs are not of one configuration: {why}")));
+    }
+    if a.performance.keys().ne(b.performance.keys()) {
+        return Err(EquivalenceError::Runs("the runs hold different strategies or iterations".into()));
+    }
+    let mut cells = Vec::new();
+    let mut trials = usize::MAX;
+    for ((strategy, iteration), old_trials) in &a.performance {
+        let new_trials = &b.performance[&(strategy.clone(), *iteration)];
+        let pairs: Vec<(f64, f64)> =
+            old_trials.iter().filter_map(|(t, &x)| new_trials.get(t).map(|&y| (x, y))).collect();
+        trials = trials.min(pairs.len());
+        let stats = |values: Vec<f64>| {
+            Stats::of(&values).map_err(|source| EquivalenceError::Statistics {
+                strategy: strategy.clone(),
+                iteration: *iteration,
+                source,
+            })
+        };
+        let old_stats = stats(pairs.iter().map(|p| p.0).collect())?;
+        let new_stats = stats(pairs.iter().map(|p| p.1).collect())?;
+        let d = stats(pairs.iter().map(|(x, y)| y - x).collect())?;
+        let margin = MARGIN_ABSOLUTE.max(MARGIN_RELATIVE * old_stats.mean.abs());
+        let (lo, hi, p, equivalent) = tost(&d, margin);
+        cells.push(Cell {
+            strategy: strategy.clone(),
+            iteration: *iteration,
+            n: pairs.len(),
+            identical: pairs.iter().filter(|(x, y)| x.to_bits() == y.to_bits()).count(),
+            old_mean: Num(old_stats.mean),
+            new_mean: Num(new_stats.mean),
+            difference: Num(d.mean),
+            se: Num(d.se),
+            ci_low: Num(lo),
+            ci_high: Num(hi),
+            margin: Num(margin),
+            p,
+            equivalent,
+        });
+    }
+    let keys = |run: &RunFiles| run.claims.iter().map(|(c, k, _)| (c.clone(), k.clone())).collect::<Vec<_>>();
+    if keys(&a) != keys(&b) {
+        return Err(EquivalenceError::Runs("the runs' claims.csv list different claims".into()));
+    }
+    let claims = a
+        .claims
+        .iter()
+        .zip(&b.claims)
+        .map(|((claim, comparison, old), (_, _, new))| ClaimCheck {
+            claim: claim.clone(),
+            comparison: comparison.clone(),
+            old: old.clone(),
+            new: new.clone(),
+        })
+        .collect();
+    Ok(Report {
+        old: old.to_path_buf(),
+        new: new.to_path_buf(),
+        old_build: a.build,
+        new_build: b.build,
+        cells,
+        claims,
+        trials: if trials == usize::MAX { 0 } else { trials },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stats(values: &[f64]) -> Stats {
+        Stats::of(values).unwrap()
+    }
+
+    #[test]
+    fn tost_passes_inside_the_margin_and_fails_at_its_edge_or_with_too_much_spread() {
+        let zero = stats(&[0.0; 10]);
+        assert!(tost(&zero, 1.0).3);
+        // Mean 0.5, tiny spread: inside ±1.
+        let near: Vec<f64> = (0..1000).map(|i| 0.5 + 1e-3 * ((i % 7) as f64 - 3.0)).collect();
+        let (lo, hi, p, ok) = tost(&stats(&near), 1.0);
+        assert!(ok && lo > 0.49 && hi < 0.51 && p < 1e-10, "{lo} {hi} {p}");
+        // Mean 0.95 with se 0.1: the upper end crosses +1.
+        let wide: Vec<f64> = (0..100).map(|i| 0.95 + if i % 2 == 0 { 1.0 } else { -1.0 }).collect();
+        let (_, hi, p, ok) = tost(&stats(&wide), 1.0);
+        assert!(!ok && hi > 1.0 && p > 0.05, "{hi} {p}");
+        // A constant shift beyond the margin.
+        assert!(!tost(&stats(&[1.5; 10]), 1.0).3);
+    }
+
+    #[test]
+    fn the_margin_is_the_larger_of_one_and_one_and_a_half_percent() {
+        assert_eq!(MARGIN_ABSOLUTE.max(MARGIN_RELATIVE * 40.0), 1.0);
+        assert!((MARGIN_ABSOLUTE.max(MARGIN_RELATIVE * 90.0) - 1.35).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,126 @@
+//! One protocol for the experiments that run jobs of policy iteration (docs/choices.md §4):
+//! Figure 4, Figure 6 and physics sweeps. Each says how its checked configuration deals its jobs
+//! ([`Protocol::plan`]), runs the jobs of a shard ([`Protocol::rows`]) and turns all rows into
+//! its result files ([`Protocol::output`]). Running into a result directory, resuming, progress,
+//! merging shards and the CI regression suite are written once against it ([`run`],
+//! [`crate::experiments::runs::merge`], [`crate::experiments::runs::regression`]), so adding such an experiment is one module and one
+//! `impl`.
+//!
+//! Figures 2 and 3 are a one-step design, not policy iteration: they have no strategies and no
+//! iterations, write rows of their own and run in one piece (`chain_fig23::run`).
+
+use std::path::Path;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::experiments::runs::job::{shard_jobs, Job, Shard};
+use crate::experiments::runs::store::JobStore;
+use crate::experiments::config::file::Layered;
+use crate::experiments::error::ExperimentError;
+use crate::experiments::results::rows::TrialRow;
+use crate::experiments::runs::store::{Existing, JobFormat, Manifest, Opened, RunDir, RunInfo};
+use crate::experiments::results::trial_files::TrialColumns;
+use crate::experiments::config::checked::{Check, Checked};
+use crate::experiments::{Experiment, RunOutput};
+use crate::learning::iteration::Strategy;
+use crate::report::progress::Progress;
+
+/// How a run deals its jobs, and how its rows are kept.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The master seed.
+    pub seed: u64,
+    /// The strategies of every grid point, in job order.
+    pub strategies: Vec<Vec<Strategy>>,
+    /// Trials per point.
+    pub trials: usize,
+    /// L of every grid point (each job has rows for iterations 0..=L).
+    pub iterations: Vec<usize>,
+    /// The metrics of `trials.csv`.
+    pub metrics: Vec<&'static str>,
+    /// The number of candidates (J columns of `trials.csv`).
+    pub candidates: usize,
+}
+
+impl Plan {
+    /// The jobs of `shard`, in job order.
+    pub fn jobs(&self, shard: Shard) -> Vec<Job> {
+        shard_jobs(&self.strategies, self.trials, shard)
+    }
+
+    /// How a shard's rows are written and read.
+    pub fn columns(&self) -> TrialColumns<'_> {
+        TrialColumns { names: &self.metrics, candidates: self.candidates, rollouts: true }
+    }
+}
+
+/// An experiment of policy-iteration jobs.
+pub trait Protocol {
+    /// Its configuration: read over its defaults, checked once before anything runs.
+    type Config: Check + Layered + Serialize + Sync;
+    /// Its name in manifests and result directories.
+    const EXPERIMENT: Experiment;
+    /// One line on what it is, as `activepi experiments` lists it.
+    const ABOUT: &'static str;
+    /// The small, fixed-seed configuration of the CI regression suite (`results/ci/NAME/`).
+    fn ci_config() -> Self::Config;
+    /// How the checked configuration deals its jobs.
+    fn plan(cfg: &Checked<Self::Config>) -> Result<Plan, ExperimentError>;
+    /// Runs the jobs of `shard` that `store` has not finished, on the current rayon pool,
+    /// ticking `progress` once per job; the rows come back in job order.
+    fn rows(
+        cfg: &Checked<Self::Config>,
+        shard: Shard,
+        store: &dyn JobStore,
+        progress: &Progress,
+    ) -> Result<Vec<TrialRow>, ExperimentError>;
+    /// The result files of the whole run from all its rows (in the unsharded order).
+    fn output(cfg: &Checked<Self::Config>, rows: &[TrialRow]) -> Result<RunOutput, ExperimentError>;
+}
+
+/// What [`run`] did.
+pub enum Outcome {
+    /// The run (or its shard) finished; its complete manifest.
+    Finished(Box<Manifest>),
+    /// A resumed run whose directory was complete already: nothing ran.
+    AlreadyComplete,
+}
+
+/// Runs experiment `P` of `cfg` (or its `shard`) into `dir` on the current rayon pool: claims the
+/// directory as `existing` says (a resumed run keeps its finished jobs and runs the missing ones),
+/// records every job as it finishes, then writes the run's files, or a shard's `trials.csv` for
+/// [`crate::experiments::runs::merge`]. `progress` is made for the number of jobs the shard runs.
+pub fn run<P: Protocol>(
+    cfg: &Checked<P::Config>,
+    dir: &Path,
+    shard: Option<Shard>,
+    existing: Existing,
+    threads: usize,
+    progress: impl FnOnce(usize) -> Progress,
+) -> Result<Outcome, ExperimentError> {
+    let started = Instant::now();
+    let plan = P::plan(cfg)?;
+    let jobs = plan.jobs(shard.unwrap_or(Shard::ALL));
+    let info = RunInfo::new(P::EXPERIMENT.clone(), plan.seed, threads, started);
+    let format = JobFormat { names: plan.metrics.clone(), candidates: plan.candidates };
+    let ids = jobs.iter().map(|j| j.id).collect();
+    let run = match RunDir::open(dir, &info, cfg, shard, ids, Some(format), existing)? {
+        Opened::Run(run) => *run,
+        Opened::Complete => return Ok(Outcome::AlreadyComplete),
+    };
+    let progress = progress(jobs.len());
+    let rows = P::rows(cfg, shard.unwrap_or(Shard::ALL), &run, &progress)?;
+    progress.finish();
+    let manifest = match shard {
+        Some(_) => {
+            let csv = plan.columns().write(&rows).into_bytes();
+            run.finish(&info, &[("trials.csv".to_string(), csv)], None)?
+        }
+        None => {
+            let output = P::output(cfg, &rows)?;
+            run.finish(&info, &output.files, Some(&output.summary))?
+        }
+    };
+    Ok(Outcome::Finished(Box::new(manifest)))
+}

@@ -1,0 +1,157 @@
+//! The registry of experiments (docs/adding-an-experiment.md): one entry per experiment, by
+//! its name, through which every front end runs it from a configuration, merges its shards and
+//! reruns its CI-scale regression run. A [`Protocol`] experiment is registered with
+//! [`Registry::with`]; an experiment of another shape implements [`Entry`] itself.
+//! `crate::experiments::standard::registry` holds the paper's experiments.
+
+use std::path::{Path, PathBuf};
+
+use crate::experiments::config::checked::Checked;
+use crate::experiments::config::file::Layered;
+use crate::experiments::error::ExperimentError;
+use crate::experiments::runs::job::Shard;
+use crate::experiments::runs::merge::{merge_as, Inputs};
+use crate::experiments::runs::protocol::{self, Outcome, Protocol};
+use crate::experiments::runs::regression::CiRun;
+use crate::experiments::runs::store::{Existing, Manifest, Role, StoreError};
+use crate::experiments::Experiment;
+use crate::report::progress::Progress;
+
+/// How a run reports progress: given the number of jobs it runs, the [`Progress`] it ticks.
+pub type MakeProgress<'a> = &'a dyn Fn(&Experiment, usize) -> Progress;
+
+/// Where and how a run writes: its result directory, its shard (`None`: the whole run), what it
+/// does with results already there, and the worker threads it records (it runs on the current
+/// rayon pool).
+#[derive(Clone, Debug)]
+pub struct Target {
+    /// The result directory (`--out`).
+    pub dir: PathBuf,
+    /// `--shard I/N`, or the whole run.
+    pub shard: Option<Shard>,
+    /// `--force` / `--resume`.
+    pub existing: Existing,
+    /// Worker threads, for the record (timing only).
+    pub threads: usize,
+}
+
+/// One registered experiment, as the front ends reach it.
+pub trait Entry: Send + Sync {
+    /// Its name in manifests and result directories.
+    fn experiment(&self) -> Experiment;
+    /// One line on what it is.
+    fn about(&self) -> &'static str;
+    /// Runs it with the configuration `config` (TOML keys over its defaults; `""` is the
+    /// defaults) into `target`.
+    fn run(&self, config: &str, target: &Target, progress: MakeProgress<'_>) -> Result<Outcome, ExperimentError>;
+    /// Merges `inputs`, shards of one run of it, into `out` (`force`: replace results there).
+    fn merge(&self, inputs: &Inputs, out: &Path, force: bool) -> Result<Manifest, ExperimentError>;
+    /// Its CI-scale regression run.
+    fn ci_run(&self) -> Result<CiRun, ExperimentError>;
+}
+
+/// The entry of a [`Protocol`] experiment: running, resuming, sharding and merging come from
+/// the protocol.
+struct Registered<P>(std::marker::PhantomData<fn() -> P>);
+
+impl<P: Protocol + 'static> Entry for Registered<P>
+where
+    P::Config: 'static,
+{
+    fn experiment(&self) -> Experiment {
+        P::EXPERIMENT
+    }
+    fn about(&self) -> &'static str {
+        P::ABOUT
+    }
+    fn run(&self, config: &str, target: &Target, progress: MakeProgress<'_>) -> Result<Outcome, ExperimentError> {
+        let cfg = Checked::new(P::Config::from_toml(config)?)?;
+        protocol::run::<P>(&cfg, &target.dir, target.shard, target.existing, target.threads, |jobs| {
+            progress(&P::EXPERIMENT, jobs)
+        })
+    }
+    fn merge(&self, inputs: &Inputs, out: &Path, force: bool) -> Result<Manifest, ExperimentError> {
+        merge_as::<P>(inputs, out, force)
+    }
+    fn ci_run(&self) -> Result<CiRun, ExperimentError> {
+        CiRun::of::<P>()
+    }
+}
+
+/// The experiments a front end knows, by name.
+#[derive(Default)]
+pub struct Registry {
+    entries: Vec<Box<dyn Entry>>,
+}
+
+/// What a merge wrote.
+pub struct Merged {
+    /// The experiment of the shards.
+    pub experiment: Experiment,
+    /// The complete manifest of the merged directory.
+    pub manifest: Manifest,
+}
+
+impl Registry {
+    /// No experiment.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// This registry and the [`Protocol`] experiment `P`.
+    ///
+    /// # Panics
+    /// When an experiment of `P`'s name is registered already (a programming error, caught by
+    /// the first test that builds the registry).
+    pub fn with<P: Protocol + 'static>(self) -> Self
+    where
+        P::Config: 'static,
+    {
+        self.with_entry(Box::new(Registered::<P>(std::marker::PhantomData)))
+    }
+
+    /// This registry and `entry`.
+    ///
+    /// # Panics
+    /// As [`Registry::with`].
+    pub fn with_entry(mut self, entry: Box<dyn Entry>) -> Self {
+        let name = entry.experiment();
+        assert!(self.get(&name).is_none(), "experiment {name} is registered twice");
+        self.entries.push(entry);
+        self
+    }
+
+    /// The entry of `experiment`, if registered.
+    pub fn get(&self, experiment: &Experiment) -> Option<&dyn Entry> {
+        self.entries.iter().find(|e| e.experiment() == *experiment).map(|e| e.as_ref())
+    }
+
+    /// Every entry, in registration order.
+    pub fn entries(&self) -> impl Iterator<Item = &dyn Entry> {
+        self.entries.iter().map(|e| e.as_ref())
+    }
+
+    /// The registered names, comma-separated (for messages).
+    pub fn names(&self) -> String {
+        self.entries().map(|e| e.experiment().to_string()).collect::<Vec<_>>().join(", ")
+    }
+
+    /// Merges the shard directories `shards` (all N of one run, or one whole run) into `out`
+    /// through the entry of their experiment.
+    pub fn merge(&self, shards: &[PathBuf], out: &Path, force: bool) -> Result<Merged, ExperimentError> {
+        let inputs = Inputs::read(shards, out)?;
+        let experiment = inputs.experiment().clone();
+        let entry = self.get(&experiment).ok_or_else(|| StoreError::Refused {
+            role: Role::Shard,
+            dir: inputs.first_dir().to_path_buf(),
+            reason: format!("it holds experiment {experiment}, which this build does not have (allowed: {})", self.names()),
+        })?;
+        let manifest = entry.merge(&inputs, out, force)?;
+        Ok(Merged { experiment, manifest })
+    }
+
+    /// The CI-scale regression run of every entry, in registration order.
+    pub fn ci_runs(&self) -> Result<Vec<CiRun>, ExperimentError> {
+        self.entries().map(|e| e.ci_run()).collect()
+    }
+}
