@@ -213,9 +213,9 @@ fn a_sweep_over_a_learning_key_has_its_column_and_runs_each_point_with_its_value
 
 #[test]
 fn with_a_ridge_a_basis_that_covers_the_visited_states_lifts_active_learning_above_the_papers_basis() {
-    use activepi::experiments::runs::job::Shard;
-use activepi::experiments::runs::store::NoStore;
     use activepi::experiments::batting::fig6::run_rows;
+    use activepi::experiments::runs::job::Shard;
+    use activepi::experiments::runs::store::NoStore;
     use activepi::report::progress::Progress;
     use activepi::report::stats::Stats;
     // The earlier study's main finding at reduced scale (docs/batting-study.md §6), under its own

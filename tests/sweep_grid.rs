@@ -3,8 +3,8 @@
 
 use activepi::experiments::batting::fig6::Fig6Config;
 use activepi::experiments::batting::sweep::{Axis, SweepConfig};
-use activepi::experiments::config::checked::SweepError;
 use activepi::experiments::config::checked::ConfigError;
+use activepi::experiments::config::checked::SweepError;
 use activepi::keys::KeyError;
 use activepi::physics::scene_config::{SceneConfig, SceneError};
 

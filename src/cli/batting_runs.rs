@@ -5,14 +5,14 @@ use clap::Args;
 
 use super::output::RunOptions;
 use super::CliError;
-use activepi::experiments::runs::job::Shard;
-use activepi::experiments::batting::fig6::{Fig6Config, TestPolicy};
-use activepi::experiments::batting::sweep::{Axis, SweepConfig, SHORT_FORMS};
-use activepi::experiments::config::learning::{IterationFlags, LearningFlags};
-use activepi::experiments::batting::presets::Preset;
 use activepi::experiments::batting::fig6::Fig6;
+use activepi::experiments::batting::fig6::{Fig6Config, TestPolicy};
+use activepi::experiments::batting::presets::Preset;
 use activepi::experiments::batting::sweep::Sweep;
+use activepi::experiments::batting::sweep::{Axis, SweepConfig, SHORT_FORMS};
 use activepi::experiments::config::checked::Checked;
+use activepi::experiments::config::learning::{IterationFlags, LearningFlags};
+use activepi::experiments::runs::job::Shard;
 use activepi::keys;
 use activepi::learning::iteration::Strategy;
 

@@ -13,9 +13,9 @@ mod regress;
 
 use std::process::ExitCode;
 
+use activepi::experiments::config::checked::ConfigError;
 use activepi::experiments::error::ExperimentError;
 use activepi::experiments::runs::store::{Role, StoreError};
-use activepi::experiments::config::checked::ConfigError;
 use clap::{Parser, Subcommand};
 use thiserror::Error;
 
@@ -39,9 +39,7 @@ impl From<ExperimentError> for CliError {
             ExperimentError::Config(_)
             | ExperimentError::File(_)
             | ExperimentError::Sweep(_)
-            | ExperimentError::Parts(_) => {
-                CliError::Invalid(e.to_string())
-            }
+            | ExperimentError::Parts(_) => CliError::Invalid(e.to_string()),
             ExperimentError::Trial { .. } | ExperimentError::Design { .. } | ExperimentError::Statistics { .. } => {
                 CliError::Failed(e.to_string())
             }

@@ -4,13 +4,13 @@
 
 use std::path::{Path, PathBuf};
 
-use activepi::experiments::runs::job::Shard;
 use activepi::experiments::batting::fig6::Fig6Config;
 use activepi::experiments::batting::sweep::SweepConfig;
+use activepi::experiments::config::checked::Checked;
 use activepi::experiments::config::file::Layered;
+use activepi::experiments::runs::job::Shard;
 use activepi::experiments::runs::protocol::{self, Outcome, Protocol};
 use activepi::experiments::runs::store::{DirKind, Existing};
-use activepi::experiments::config::checked::Checked;
 use activepi::experiments::Experiment;
 use activepi::report::progress::Progress;
 

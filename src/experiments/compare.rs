@@ -5,11 +5,11 @@
 
 use std::sync::Arc;
 
-use crate::experiments::runs::job::Shard;
-use crate::experiments::runs::store::NoStore;
-use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::rows::{paired_differences, per_trial, TrialRow};
+use crate::experiments::runs::job::Shard;
+use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
+use crate::experiments::runs::store::NoStore;
 use crate::learning::environment::Environment;
 use crate::learning::iteration::{Learner, Strategy};
 use crate::report::progress::Progress;

@@ -4,8 +4,8 @@
 
 use thiserror::Error;
 
-use crate::experiments::runs::store::StoreError;
 use crate::experiments::config::checked::ConfigError;
+use crate::experiments::runs::store::StoreError;
 use crate::learning::error::LearningError;
 use crate::learning::iteration::Strategy;
 use crate::learning::params::InvalidParameter;

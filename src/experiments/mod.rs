@@ -13,8 +13,8 @@ pub mod compare;
 pub mod config;
 pub mod error;
 pub mod results;
-pub mod standard;
 pub mod runs;
+pub mod standard;
 
 /// An experiment's name, as result directories and manifests give it (`chain-fig4`,
 /// `batting-fig6`, ...; docs/choices.md §4). The [`runs::registry::Registry`] maps a name to

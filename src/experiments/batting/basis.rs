@@ -6,8 +6,8 @@ use std::f64::consts::{FRAC_PI_4, PI};
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiments::config::checked::{invalid, InvalidParameter};
 use crate::environments::batting::NUM_ACTIONS;
+use crate::experiments::config::checked::{invalid, InvalidParameter};
 use crate::learning::basis::GaussianBasis;
 
 /// The number of state coordinates (φ1, φ̇1, φ2, φ̇2).

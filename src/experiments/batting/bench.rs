@@ -11,15 +11,15 @@
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
-use crate::experiments::runs::store::NoStore;
-use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
-use crate::experiments::batting::fig6::Fig6Config;
-use crate::experiments::error::ExperimentError;
-use crate::experiments::batting::fig6::Fig6;
-use crate::experiments::results::rows::TrialRow;
-use crate::experiments::runs::timing::{alternate, alternate_protocol, Alternated};
-use crate::experiments::config::checked::{Checked, ConfigError};
 use crate::environments::batting::{bench, Batting, BattingState, Path};
+use crate::experiments::batting::fig6::Fig6;
+use crate::experiments::batting::fig6::Fig6Config;
+use crate::experiments::config::checked::{Checked, ConfigError};
+use crate::experiments::error::ExperimentError;
+use crate::experiments::results::rows::TrialRow;
+use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
+use crate::experiments::runs::store::NoStore;
+use crate::experiments::runs::timing::{alternate, alternate_protocol, Alternated};
 use crate::learning::environment::{Environment, Step};
 use crate::physics::phases::{Phase, PhaseLog};
 use crate::report::progress::Progress;

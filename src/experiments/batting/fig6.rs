@@ -10,23 +10,23 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::experiments::runs::job::Shard;
-use crate::experiments::runs::protocol::{Plan, Protocol};
-use crate::experiments::Experiment;
-use crate::experiments::runs::store::JobStore;
-use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
-use crate::experiments::batting::basis::BasisConfig;
-use crate::experiments::config::file::Layered;
-use crate::experiments::error::ExperimentError;
-use crate::experiments::config::learning::{IterationConfig, LearningConfig};
-use crate::experiments::results::rows::TrialRow;
-use crate::experiments::results::summary::{rollout_summary, single_point_output, FigureSpec};
-use crate::experiments::results::trial_files::PolicyRow;
-use crate::experiments::config::checked::{self, Check, Checked, ConfigError};
-use crate::experiments::RunOutput;
 use crate::environments::batting::{
     ceiling, zero_noise_rollout, Batting, BattingState, Rollout, EPISODE_STEPS, NUM_ACTIONS,
 };
+use crate::experiments::batting::basis::BasisConfig;
+use crate::experiments::config::checked::{self, Check, Checked, ConfigError};
+use crate::experiments::config::file::Layered;
+use crate::experiments::config::learning::{IterationConfig, LearningConfig};
+use crate::experiments::error::ExperimentError;
+use crate::experiments::results::rows::TrialRow;
+use crate::experiments::results::summary::{rollout_summary, single_point_output, FigureSpec};
+use crate::experiments::results::trial_files::PolicyRow;
+use crate::experiments::runs::job::Shard;
+use crate::experiments::runs::protocol::{Plan, Protocol};
+use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
+use crate::experiments::runs::store::JobStore;
+use crate::experiments::Experiment;
+use crate::experiments::RunOutput;
 use crate::learning::basis::Basis;
 use crate::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
 use crate::learning::performance::measure;

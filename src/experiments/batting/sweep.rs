@@ -6,18 +6,18 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiments::runs::job::Shard;
-use crate::experiments::runs::protocol::{Plan, Protocol};
-use crate::experiments::Experiment;
-use crate::experiments::runs::store::JobStore;
-use crate::experiments::runs::runner::run_jobs;
 use crate::experiments::batting::fig6::{Fig6Config, References, METRICS};
+use crate::experiments::config::checked::{Check, Checked, ConfigError, SweepError};
 use crate::experiments::config::file::{layered, ConfigFileError, Layered};
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::rows::{paired, per_trial, point_curves, TrialRow};
 use crate::experiments::results::summary::totals;
 use crate::experiments::results::trial_files::{PolicyRow, TrialColumns};
-use crate::experiments::config::checked::{Check, Checked, ConfigError, SweepError};
+use crate::experiments::runs::job::Shard;
+use crate::experiments::runs::protocol::{Plan, Protocol};
+use crate::experiments::runs::runner::run_jobs;
+use crate::experiments::runs::store::JobStore;
+use crate::experiments::Experiment;
 use crate::experiments::RunOutput;
 use crate::keys;
 use crate::learning::iteration::Strategy;

@@ -10,22 +10,22 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::experiments::config::file::Layered;
-use crate::experiments::results::curves::{Band, Curves};
-use crate::experiments::error::ExperimentError;
-use crate::experiments::config::learning::{IterationConfig, LearningConfig};
+use crate::environments::chain_walk::{
+    parse_base_policy, ChainBasis, ChainModel, ChainState, ChainWalk, FailedMove, TrueErrorPsi, LEFT, NUM_ACTIONS,
+    RIGHT,
+};
 use crate::experiments::config::checked::{self, invalid, InvalidParameter};
 use crate::experiments::config::checked::{Check, Checked, ConfigError};
+use crate::experiments::config::file::Layered;
+use crate::experiments::config::learning::{IterationConfig, LearningConfig};
+use crate::experiments::error::ExperimentError;
+use crate::experiments::results::curves::{Band, Curves};
 use crate::experiments::runs::merge::Inputs;
 use crate::experiments::runs::protocol::Outcome;
 use crate::experiments::runs::registry::{Entry, MakeProgress, Target};
 use crate::experiments::runs::regression::CiRun;
 use crate::experiments::runs::store::{config_toml, Manifest, Opened, Role, RunDir, RunInfo, StoreError};
 use crate::experiments::{Experiment, RunOutput};
-use crate::environments::chain_walk::{
-    parse_base_policy, ChainBasis, ChainModel, ChainState, ChainWalk, FailedMove, TrueErrorPsi, LEFT, NUM_ACTIONS,
-    RIGHT,
-};
 use crate::learning::dataset::collect;
 use crate::learning::error::{LearningError, Phase};
 use crate::learning::evaluation::evaluate_policy;

@@ -7,19 +7,19 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiments::runs::job::Shard;
-use crate::experiments::runs::protocol::{Plan, Protocol};
-use crate::experiments::Experiment;
-use crate::experiments::runs::store::{JobStore, NoStore};
-use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
+use crate::environments::chain_walk::{ChainBasis, ChainModel, ChainWalk, FailedMove, LEFT, NUM_ACTIONS, RIGHT};
+use crate::experiments::config::checked::{self, Check, Checked, ConfigError, InvalidParameter};
 use crate::experiments::config::file::Layered;
-use crate::experiments::error::ExperimentError;
 use crate::experiments::config::learning::{IterationConfig, LearningConfig};
+use crate::experiments::error::ExperimentError;
 use crate::experiments::results::rows::TrialRow;
 use crate::experiments::results::summary::{single_point_output, FigureSpec};
-use crate::experiments::config::checked::{self, Check, Checked, ConfigError, InvalidParameter};
+use crate::experiments::runs::job::Shard;
+use crate::experiments::runs::protocol::{Plan, Protocol};
+use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
+use crate::experiments::runs::store::{JobStore, NoStore};
+use crate::experiments::Experiment;
 use crate::experiments::RunOutput;
-use crate::environments::chain_walk::{ChainBasis, ChainModel, ChainWalk, FailedMove, LEFT, NUM_ACTIONS, RIGHT};
 use crate::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
 use crate::learning::policy::{CandidateSpec, Policy, Ties};
 use crate::report::progress::Progress;

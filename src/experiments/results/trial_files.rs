@@ -164,7 +164,11 @@ impl TrialColumns<'_> {
                 let record = record.map_err(|e| bad(e.to_string()))?;
                 let fixed: FixedColumns = record.deserialize(Some(&header)).map_err(|e| bad(e.to_string()))?;
                 let number = |c: usize| record[c].parse::<f64>().map_err(|_| bad(format!("bad {}", &header[c])));
-                let rollout = if rollouts {
+                // A row without a rollout has all three columns empty (what `write` gives it).
+                let none = fixed.greedy_actions.as_deref().unwrap_or_default().is_empty()
+                    && fixed.greedy_hit_step.is_none()
+                    && fixed.greedy_carry.is_none();
+                let rollout = if rollouts && !none {
                     let text = fixed.greedy_actions.unwrap_or_default();
                     Some(Rollout {
                         actions: Rollout::parse_actions(&text)

@@ -7,14 +7,16 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::experiments::runs::job::{Job, Shard};
+use crate::experiments::config::checked::Checked;
 use crate::experiments::config::file::Layered;
 use crate::experiments::error::ExperimentError;
-use crate::experiments::runs::protocol::{Plan, Protocol};
 use crate::experiments::results::rows::TrialRow;
-use crate::experiments::runs::store::{config_difference, DirKind, FileEntry, Manifest, Role, RunDir, RunInfo, StoreError, MANIFEST_FILE};
 use crate::experiments::results::trial_files::TrialColumns;
-use crate::experiments::config::checked::Checked;
+use crate::experiments::runs::job::{Job, Shard};
+use crate::experiments::runs::protocol::{Plan, Protocol};
+use crate::experiments::runs::store::{
+    config_difference, DirKind, FileEntry, Manifest, Role, RunDir, RunInfo, StoreError, MANIFEST_FILE,
+};
 use crate::experiments::Experiment;
 use crate::learning::iteration::Strategy;
 use crate::report::files::{digest, read_result};

@@ -14,14 +14,14 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::experiments::runs::job::{shard_jobs, Job, Shard};
-use crate::experiments::runs::store::JobStore;
+use crate::experiments::config::checked::{Check, Checked};
 use crate::experiments::config::file::Layered;
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::rows::TrialRow;
-use crate::experiments::runs::store::{Existing, JobFormat, Manifest, Opened, RunDir, RunInfo};
 use crate::experiments::results::trial_files::TrialColumns;
-use crate::experiments::config::checked::{Check, Checked};
+use crate::experiments::runs::job::{shard_jobs, Job, Shard};
+use crate::experiments::runs::store::JobStore;
+use crate::experiments::runs::store::{Existing, JobFormat, Manifest, Opened, RunDir, RunInfo};
 use crate::experiments::{Experiment, RunOutput};
 use crate::learning::iteration::Strategy;
 use crate::report::progress::Progress;

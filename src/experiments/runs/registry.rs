@@ -144,7 +144,10 @@ impl Registry {
         let entry = self.get(&experiment).ok_or_else(|| StoreError::Refused {
             role: Role::Shard,
             dir: inputs.first_dir().to_path_buf(),
-            reason: format!("it holds experiment {experiment}, which this build does not have (allowed: {})", self.names()),
+            reason: format!(
+                "it holds experiment {experiment}, which this build does not have (allowed: {})",
+                self.names()
+            ),
         })?;
         let manifest = entry.merge(&inputs, out, force)?;
         Ok(Merged { experiment, manifest })

@@ -117,7 +117,11 @@ where
                             source,
                         })
                         .and_then(|rows| {
-                            store.record(job, &rows, crate::experiments::results::rows::job_time(&rows).as_secs_f64())?;
+                            store.record(
+                                job,
+                                &rows,
+                                crate::experiments::results::rows::job_time(&rows).as_secs_f64(),
+                            )?;
                             Ok(rows)
                         });
                     if rows.is_err() {
@@ -226,10 +230,10 @@ mod tests {
 
     use super::*;
     use crate::environments::chain_walk::{ChainBasis, ChainModel, ChainState, ChainWalk, NUM_ACTIONS};
+    use crate::experiments::runs::store::NoStore;
     use crate::learning::environment::Step;
     use crate::learning::iteration::ApiParams;
     use crate::learning::policy::CandidateSpec;
-    use crate::experiments::runs::store::NoStore;
 
     /// The chain walk, counting its steps as physics steps, also into a counter all its copies share.
     struct Counted {

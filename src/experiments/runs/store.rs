@@ -13,10 +13,10 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::experiments::runs::job::{Job, Shard};
-use crate::experiments::runs::provenance::Provenance;
 use crate::experiments::results::rows::TrialRow;
 use crate::experiments::results::trial_files::TrialColumns;
+use crate::experiments::runs::job::{Job, Shard};
+use crate::experiments::runs::provenance::Provenance;
 use crate::experiments::Experiment;
 use crate::report::files::{digest, OutputDir};
 

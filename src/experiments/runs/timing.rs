@@ -5,12 +5,12 @@
 
 use std::time::{Duration, Instant};
 
-use crate::experiments::runs::job::Shard;
-use crate::experiments::runs::store::NoStore;
-use crate::experiments::error::ExperimentError;
-use crate::experiments::runs::protocol::Protocol;
-use crate::experiments::results::rows::TrialRow;
 use crate::experiments::config::checked::Checked;
+use crate::experiments::error::ExperimentError;
+use crate::experiments::results::rows::TrialRow;
+use crate::experiments::runs::job::Shard;
+use crate::experiments::runs::protocol::Protocol;
+use crate::experiments::runs::store::NoStore;
 use crate::learning::params::count;
 use crate::report::progress::Progress;
 
@@ -90,8 +90,8 @@ pub fn alternate_protocol<P: Protocol>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiments::chain::fig4::Fig4Config;
     use crate::experiments::chain::fig4::Fig4;
+    use crate::experiments::chain::fig4::Fig4Config;
 
     fn small() -> Checked<Fig4Config> {
         let mut cfg = Fig4Config::default();
