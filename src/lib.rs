@@ -52,9 +52,10 @@
 //! that names its place (docs/method.md §1.9).
 //!
 //! The paper's experiments are library calls too: a checked configuration
-//! ([`experiments::validate::Checked`]) goes into `experiments::fig4::run`,
-//! `experiments::fig6::run_rows` and `output`, and the result directories of the command
-//! line are [`experiments::store`]'s.
+//! ([`experiments::config::checked::Checked`]) goes into `experiments::chain::fig4::run`,
+//! `experiments::batting::fig6::run_rows` and `output`; the result directories of the command
+//! line are [`experiments::runs::store`]'s, and [`experiments::standard::registry`] reaches every
+//! experiment by its name (docs/adding-an-experiment.md).
 //!
 //! Cargo features (all on by default): `physics` (the batting robot; needs Debian's `libode-dev`
 //! and libclang at build time), `plots` (SVG and PNG figures through plotters) and `cli` (the

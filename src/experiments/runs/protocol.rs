@@ -1,13 +1,17 @@
-//! One protocol for the experiments that run jobs of policy iteration (docs/choices.md §4):
-//! Figure 4, Figure 6 and physics sweeps. Each says how its checked configuration deals its jobs
-//! ([`Protocol::plan`]), runs the jobs of a shard ([`Protocol::rows`]) and turns all rows into
-//! its result files ([`Protocol::output`]). Running into a result directory, resuming, progress,
-//! merging shards and the CI regression suite are written once against it ([`run`],
-//! [`crate::experiments::runs::merge`], [`crate::experiments::runs::regression`]), so adding such an experiment is one module and one
-//! `impl`.
+//! One protocol for the experiments that run jobs of policy iteration (docs/choices.md §4,
+//! docs/adding-an-experiment.md): Figure 4, Figure 6 and physics sweeps. Each says how its
+//! checked configuration deals its jobs ([`Protocol::plan`]), runs the jobs of a shard
+//! ([`Protocol::rows`]), turns all rows into its result files ([`Protocol::output`]) and gives
+//! the small configuration of the CI regression suite ([`Protocol::ci_config`]). Running into a
+//! result directory, resuming, progress, merging shards and the regression suite are written once
+//! against it ([`run`], [`crate::experiments::runs::merge`],
+//! [`crate::experiments::runs::regression`]) and reached through the
+//! [`crate::experiments::runs::registry::Registry`], so adding such an experiment is one module
+//! with one `impl` and one registry entry.
 //!
 //! Figures 2 and 3 are a one-step design, not policy iteration: they have no strategies and no
-//! iterations, write rows of their own and run in one piece (`chain_fig23::run`).
+//! iterations, write rows of their own and run in one piece, registered through their own
+//! [`crate::experiments::runs::registry::Entry`] (`chain::fig23::Fig23`).
 
 use std::path::Path;
 use std::time::Instant;
