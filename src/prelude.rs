@@ -15,7 +15,7 @@ pub use crate::experiments::compare::{compare, Compared, Comparison, Metric};
 pub use crate::experiments::error::ExperimentError;
 pub use crate::learning::basis::{Basis, GaussianBasis, TabularBasis};
 pub use crate::learning::environment::{Environment, State, Step};
-pub use crate::learning::error::{Fault, LearningError, NumericalFault, Phase, Place};
+pub use crate::learning::error::{Fault, LearningError, NumericalFault, Place, Stage};
 pub use crate::learning::evaluation::{Estimator, FitParams, Nu};
 pub use crate::learning::iteration::{ApiParams, Improvement, IterationLog, IterationRecord, JMode, Learner, Strategy};
 pub use crate::learning::performance::{measure, MeasureError, Performance, TestEpisodes};

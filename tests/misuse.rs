@@ -136,7 +136,7 @@ fn a_well_behaved_environment_runs() {
 #[test]
 fn a_nan_reward_in_the_rewarded_collection_is_named_with_its_iteration_episode_and_step() {
     let (p, f) = place(run(Strategy::Fixed(0), &mut line(Fault::NanReward, 3)).unwrap_err());
-    assert_eq!((p.phase, p.iteration, p.episode, p.step), (Phase::Collect, 1, 1, 3));
+    assert_eq!((p.stage, p.iteration, p.episode, p.step), (Stage::Collect, 1, 1, 3));
     assert!(matches!(f, activepi::learning::error::Fault::NonFiniteReward(r) if r.is_nan()));
 }
 
@@ -149,7 +149,7 @@ fn an_infinite_reward_is_refused_too() {
 #[test]
 fn a_nan_state_in_the_reward_free_draws_of_j_is_named_with_its_draw_and_candidate() {
     let (p, f) = place(run(Strategy::Active, &mut line(Fault::NanState, 2)).unwrap_err());
-    assert_eq!(p.phase, Phase::Criterion { draw: 0, candidate: 0 });
+    assert_eq!(p.stage, Stage::Criterion { draw: 0, candidate: 0 });
     // State s_3 is the one after step 2.
     assert_eq!((p.iteration, p.episode, p.step), (1, 1, 3));
     assert!(matches!(f, activepi::learning::error::Fault::NonFiniteState(_)));
@@ -161,7 +161,7 @@ fn a_nan_reward_in_the_test_episodes_is_named_with_phase_test() {
     let mut env = line::<1>(Fault::NanReward, 4);
     let err = test.measure(&mut env, &Policy::Uniform { num_actions: 2 }, SEED, 0).unwrap_err();
     let (p, _) = place(err);
-    assert_eq!((p.phase, p.iteration, p.episode, p.step), (Phase::Test, 0, 1, 4));
+    assert_eq!((p.stage, p.iteration, p.episode, p.step), (Stage::Test, 0, 1, 4));
 }
 
 #[test]
@@ -173,7 +173,7 @@ fn an_observer_that_measures_a_faulty_environment_ends_the_trial_with_its_error(
             test.measure(env, &rec.policy, SEED, rec.iteration).map(|_| ())
         })
         .unwrap_err();
-    assert_eq!(place(err).0.phase, Phase::Test);
+    assert_eq!(place(err).0.stage, Stage::Test);
 }
 
 #[test]
@@ -531,10 +531,10 @@ impl Basis<Point<1>> for NanAbove {
     }
 }
 
-/// The numerical fault of a learning error, with its phase.
-fn numerical(e: LearningError) -> (Phase, NumericalFault) {
+/// The numerical fault of a learning error, with its stage.
+fn numerical(e: LearningError) -> (Stage, NumericalFault) {
     match e {
-        LearningError::Numerical { phase, fault, .. } => (phase, fault),
+        LearningError::Numerical { stage, fault, .. } => (stage, fault),
         other => panic!("expected a numerical error, got {other}"),
     }
 }
@@ -559,11 +559,11 @@ fn a_basis_that_returns_nan_features_is_a_numerical_error_not_a_hang() {
         let err = within_deadline(move || {
             learner.run_trial(&mut line::<1>(Fault::None, 0), strategy, SEED, |_, _| Ok(())).unwrap_err()
         });
-        let (phase, fault) = numerical(err);
+        let (stage, fault) = numerical(err);
         assert!(matches!(fault, NumericalFault::NonFiniteInput { .. }), "{fault}");
         let expected = if strategy == Strategy::Active { "criterion" } else { "fit" };
-        assert!(matches!(phase, Phase::Criterion { .. } | Phase::Fit), "{phase}");
-        assert_eq!(matches!(phase, Phase::Criterion { .. }), expected == "criterion");
+        assert!(matches!(stage, Stage::Criterion { .. } | Stage::Fit), "{stage}");
+        assert_eq!(matches!(stage, Stage::Criterion { .. }), expected == "criterion");
     }
 }
 
@@ -635,14 +635,14 @@ fn rewards_whose_fit_or_total_overflows_are_numerical_errors_not_infinities() {
             Step { reward: 1e308, ..self.0.step(a) }
         }
     }
-    let (phase, fault) = numerical(
+    let (stage, fault) = numerical(
         learner().run_trial(&mut Huge(line(Fault::None, 0)), Strategy::Fixed(0), SEED, |_, _| Ok(())).unwrap_err(),
     );
-    assert_eq!(phase, Phase::Fit);
+    assert_eq!(stage, Stage::Fit);
     assert!(matches!(fault, NumericalFault::NonFiniteResult { .. }), "{fault}");
     let test = TestEpisodes { episodes: 2, steps: 4, gamma: 0.9 };
     let err = test.measure(&mut Huge(line(Fault::None, 0)), &Policy::Uniform { num_actions: 2 }, SEED, 0).unwrap_err();
-    assert_eq!(numerical(err).0, Phase::Test);
+    assert_eq!(numerical(err).0, Stage::Test);
 }
 
 #[test]

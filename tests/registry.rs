@@ -13,7 +13,7 @@ use activepi::experiments::results::summary::{single_point_output, FigureSpec};
 use activepi::experiments::runs::job::Shard;
 use activepi::experiments::runs::protocol::{Outcome, Plan, Protocol};
 use activepi::experiments::runs::registry::{Registry, Target};
-use activepi::experiments::runs::regression::{compare, store};
+use activepi::experiments::runs::regression::{check, update};
 use activepi::experiments::runs::runner::{run_jobs, Measurement, Point};
 use activepi::experiments::runs::store::{Existing, JobStore};
 use activepi::experiments::standard;
@@ -171,8 +171,8 @@ fn a_registered_experiment_runs_shards_resumes_merges_and_regresses_through_the_
     let runs = Registry::new().with::<Tiny>().ci_runs().unwrap();
     assert_eq!(runs.len(), 1);
     let ci = tmp.path().join("ci");
-    store(&ci, &runs).unwrap();
-    assert!(compare(&ci, &runs).unwrap().is_empty());
+    update(&ci, &runs).unwrap();
+    assert!(check(&ci, &runs).unwrap().is_empty());
     let curves = read(&ci.join("chain-tiny"), "curves.csv");
     let mut lines: Vec<String> = curves.lines().map(str::to_string).collect();
     let cells: Vec<&str> = lines[1].split(',').collect();
@@ -185,7 +185,7 @@ fn a_registered_experiment_runs_shards_resumes_merges_and_regresses_through_the_
         .collect();
     lines[1] = moved.join(",");
     std::fs::write(ci.join("chain-tiny/curves.csv"), lines.join("\n") + "\n").unwrap();
-    let differences = compare(&ci, &runs).unwrap();
+    let differences = check(&ci, &runs).unwrap();
     assert_eq!(differences.len(), 1, "exactly the moved value");
 }
 

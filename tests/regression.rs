@@ -4,9 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use activepi::experiments::runs::regression::{compare, CiRun};
+use activepi::experiments::runs::regression::{check, CiRun};
 use activepi::experiments::standard;
-use activepi::report::compare::render;
+use activepi::report::diff::render;
 
 fn suite() -> &'static [CiRun] {
     static SUITE: OnceLock<Vec<CiRun>> = OnceLock::new();
@@ -19,7 +19,7 @@ fn stored() -> PathBuf {
 
 #[test]
 fn every_ci_scale_experiment_matches_its_stored_files() {
-    let differences = compare(&stored(), suite()).expect("stored files are readable");
+    let differences = check(&stored(), suite()).expect("stored files are readable");
     assert!(
         differences.is_empty(),
         "{} values moved:\n{}regenerate with `activepi regress --update` (or `make results`) if intended",
@@ -54,7 +54,7 @@ fn a_perturbed_stored_value_is_reported_with_its_place_and_size() {
     lines[3] = cells.join(",");
     std::fs::write(&path, lines.join("\n") + "\n").unwrap();
 
-    let differences = compare(tmp.path(), suite()).unwrap();
+    let differences = check(tmp.path(), suite()).unwrap();
     assert_eq!(differences.len(), 1, "{}", render(&differences, 10));
     let d = &differences[0];
     assert_eq!((d.file.as_str(), d.row, d.column.as_str()), ("batting-fig6/curves.csv", 3, "mean"));
@@ -73,7 +73,7 @@ fn a_summary_number_that_moved_is_reported_by_its_dotted_path() {
     let samples = summary["reward_samples"].as_u64().unwrap();
     summary["reward_samples"] = serde_json::json!(samples * 2 / 3);
     std::fs::write(&path, serde_json::to_string_pretty(&summary).unwrap()).unwrap();
-    let differences = compare(tmp.path(), suite()).unwrap();
+    let differences = check(tmp.path(), suite()).unwrap();
     assert_eq!(differences.len(), 1, "{}", render(&differences, 10));
     let d = &differences[0];
     assert_eq!((d.file.as_str(), d.column.as_str()), ("batting-sweep/summary.json", "reward_samples"));

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::CliError;
-use activepi::experiments::runs::equivalence::{compare, EquivalenceError, Report, MIN_TRIALS};
+use activepi::experiments::runs::equivalence::{gate, EquivalenceError, Report, MIN_TRIALS};
 use activepi::report::files::OutputDir;
 
 /// `activepi equivalence`.
@@ -71,7 +71,7 @@ fn print(report: &Report) {
 
 /// Runs `activepi equivalence`.
 pub fn run(args: EquivalenceArgs) -> Result<(), CliError> {
-    let report = compare(&args.old, &args.new)?;
+    let report = gate(&args.old, &args.new)?;
     if let Some(out) = &args.out {
         let failed = |e: std::io::Error| CliError::Failed(format!("cannot write {}: {e}", out.display()));
         let dir = OutputDir::create(out).map_err(failed)?;

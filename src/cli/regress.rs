@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::CliError;
-use activepi::experiments::runs::regression::{compare, store, TOLERANCE};
+use activepi::experiments::runs::regression::{check, update, TOLERANCE};
 use activepi::experiments::standard;
-use activepi::report::compare::render;
+use activepi::report::diff::render;
 
 /// `activepi regress`.
 #[derive(Debug, Args)]
@@ -49,11 +49,11 @@ pub fn run(args: RegressArgs) -> Result<(), CliError> {
     let dir = results_dir(args.results, args.update)?;
     let runs = standard::registry().ci_runs()?;
     if args.update {
-        store(&dir, &runs).map_err(|e| CliError::Failed(format!("cannot write {}: {e}", dir.display())))?;
+        update(&dir, &runs).map_err(|e| CliError::Failed(format!("cannot write {}: {e}", dir.display())))?;
         eprintln!("regress: stored {} CI-scale runs under {}", runs.len(), dir.display());
         return Ok(());
     }
-    let differences = compare(&dir, &runs).map_err(|e| CliError::Failed(e.to_string()))?;
+    let differences = check(&dir, &runs).map_err(|e| CliError::Failed(e.to_string()))?;
     if differences.is_empty() {
         eprintln!("regress: {} CI-scale runs match {} to {TOLERANCE:e} relative", runs.len(), dir.display());
         return Ok(());

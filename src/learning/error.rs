@@ -37,10 +37,10 @@ pub enum LearningError {
         expected: usize,
     },
     /// A fit, J or a measured total could not be computed as a finite number (docs/method.md §1.9).
-    #[error("{fault} in the {phase} of iteration {iteration}")]
+    #[error("{fault} in the {stage} of iteration {iteration}")]
     Numerical {
         /// What the run was computing.
-        phase: Phase,
+        stage: Stage,
         /// l (0: the initial policy's test).
         iteration: usize,
         /// What went wrong.
@@ -126,12 +126,12 @@ impl fmt::Display for Fault {
     }
 }
 
-/// Where a fault was found: the phase of an iteration and the 1-based episode and step
+/// Where a fault was found: the stage of an iteration and the 1-based episode and step
 /// (step n is the transition from s_n; a state fault at step N + 1 is the episode's last state).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Place {
     /// What the run was doing.
-    pub phase: Phase,
+    pub stage: Stage,
     /// l (0: the initial policy's test).
     pub iteration: usize,
     /// 1-based episode of the data set.
@@ -142,13 +142,13 @@ pub struct Place {
 
 impl fmt::Display for Place {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "iteration {}, {}, episode {}, step {}", self.iteration, self.phase, self.episode, self.step)
+        write!(f, "iteration {}, {}, episode {}, step {}", self.iteration, self.stage, self.episode, self.step)
     }
 }
 
 /// The phases of an iteration that run episodes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Phase {
+pub enum Stage {
     /// Collecting the rewarded data set.
     Collect,
     /// Fitting θ̂ (policy evaluation, with IWCV's fits when ν = `iwcv`).
@@ -164,20 +164,20 @@ pub enum Phase {
     Test,
 }
 
-impl fmt::Display for Phase {
+impl fmt::Display for Stage {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Phase::Collect => write!(f, "rewarded collection"),
-            Phase::Fit => write!(f, "fit of θ̂"),
-            Phase::Criterion { draw, candidate } => {
+            Stage::Collect => write!(f, "rewarded collection"),
+            Stage::Fit => write!(f, "fit of θ̂"),
+            Stage::Criterion { draw, candidate } => {
                 write!(f, "reward-free draw {} of candidate k={}", draw + 1, candidate + 1)
             }
-            Phase::Test => write!(f, "test episodes"),
+            Stage::Test => write!(f, "test episodes"),
         }
     }
 }
 
-/// A fault found inside one data set, before the run says which phase and iteration it was in.
+/// A fault found inside one data set, before the run says which stage and iteration it was in.
 #[derive(Clone, Debug, Error, PartialEq)]
 #[error("{fault} at episode {episode}, step {step}")]
 pub struct DataFault {
@@ -190,10 +190,10 @@ pub struct DataFault {
 }
 
 impl DataFault {
-    /// The error of this fault at `phase` of iteration `iteration`.
-    pub fn at(self, phase: Phase, iteration: usize) -> LearningError {
+    /// The error of this fault at `stage` of iteration `iteration`.
+    pub fn at(self, stage: Stage, iteration: usize) -> LearningError {
         LearningError::Environment {
-            place: Place { phase, iteration, episode: self.episode, step: self.step },
+            place: Place { stage, iteration, episode: self.episode, step: self.step },
             fault: self.fault,
         }
     }

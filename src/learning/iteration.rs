@@ -9,7 +9,7 @@ use super::basis::Basis;
 use super::criterion::{generalization_error_estimate, second_moment};
 use super::dataset::{collect, Dataset};
 use super::environment::Environment;
-use super::error::{LearningError, NumericalFault, Part, Phase};
+use super::error::{LearningError, NumericalFault, Part, Stage};
 use super::evaluation::{evaluate_policy, Evaluation, FitParams};
 use super::least_squares::{Solver, WeightedBlock};
 use super::params::InvalidParameter;
@@ -263,18 +263,18 @@ where
         let mut rng = draw_stream(r);
         let mut fresh = Vec::with_capacity(candidates.len());
         for (k, c) in candidates.iter().enumerate() {
-            let phase = Phase::Criterion { draw: r, candidate: k };
+            let stage = Stage::Criterion { draw: r, candidate: k };
             let set = collect(env, c, params.episodes, params.steps, false, &mut rng)
                 .and_then(|set| set.check(basis).map(|()| set))
-                .map_err(|f| f.at(phase, iteration))?;
+                .map_err(|f| f.at(stage, iteration))?;
             fresh.push(set);
         }
         transitions += fresh.iter().map(Dataset::transitions).sum::<usize>();
         for (k, set) in fresh.iter().enumerate() {
-            set.check_policy(pi).map_err(|f| f.at(Phase::Criterion { draw: r, candidate: k }, iteration))?;
+            set.check_policy(pi).map_err(|f| f.at(Stage::Criterion { draw: r, candidate: k }, iteration))?;
         }
         let j = criterion_draw(basis, pi, &fresh, stored, params).map_err(|(candidate, fault)| {
-            LearningError::Numerical { phase: Phase::Criterion { draw: r, candidate }, iteration, fault }
+            LearningError::Numerical { stage: Stage::Criterion { draw: r, candidate }, iteration, fault }
         })?;
         total.iter_mut().zip(j).for_each(|(t, j)| *t += j);
     }
@@ -428,7 +428,7 @@ impl<S: super::environment::State + 'static> Learner<S> {
     /// the trial depends on them. All random numbers come from the streams of `seed`, so every
     /// strategy of a trial shares them (common random numbers). Every state the environment
     /// returns is checked against the basis and every reward for being finite
-    /// ([`LearningError::Environment`] names the iteration, phase, episode and step), every
+    /// ([`LearningError::Environment`] names the iteration, stage, episode and step), every
     /// policy's probabilities for being a distribution where they are used, and every fit and J
     /// for being finite ([`LearningError::Numerical`]). The environment's number of actions is
     /// read once; an environment that changes it is [`LearningError::ActionsChanged`].
@@ -490,13 +490,13 @@ impl<S: super::environment::State + 'static> Learner<S> {
             let data = collect(env, sampling, params.episodes, params.steps, true, &mut rng)
                 .and_then(|data| data.check(basis.as_ref()).map(|()| data))
                 .and_then(|data| data.check_policy(&pi).map(|()| data))
-                .map_err(|f| f.at(Phase::Collect, l))?;
+                .map_err(|f| f.at(Stage::Collect, l))?;
             record.log.reward_samples += data.reward_samples();
             record.log.transitions += data.transitions();
             stored.push(data);
             let refs: Vec<&Dataset<S>> = stored.iter().collect();
             let (Evaluation { fit, nu }, _) = evaluate_policy(basis.as_ref(), &pi, &refs, &params.fit)
-                .map_err(|fault| LearningError::Numerical { phase: Phase::Fit, iteration: l, fault })?;
+                .map_err(|fault| LearningError::Numerical { stage: Stage::Fit, iteration: l, fault })?;
             record.iteration = l;
             record.log.chosen = chosen;
             record.log.criterion = criterion;

@@ -5,7 +5,7 @@ use thiserror::Error;
 
 use super::dataset::run_episode;
 use super::environment::Environment;
-use super::error::{check_result, DataFault, LearningError, NumericalFault, Part, Phase, Quantity};
+use super::error::{check_result, DataFault, LearningError, NumericalFault, Part, Quantity, Stage};
 use super::params::{self, InvalidParameter};
 use super::policy::Policy;
 use super::rng::{Purpose, TrialSeed};
@@ -43,8 +43,8 @@ impl MeasureError {
                 against: Part::Environment,
                 expected: environment,
             },
-            MeasureError::Environment(f) => f.at(Phase::Test, iteration),
-            MeasureError::Numerical(fault) => LearningError::Numerical { phase: Phase::Test, iteration, fault },
+            MeasureError::Environment(f) => f.at(Stage::Test, iteration),
+            MeasureError::Numerical(fault) => LearningError::Numerical { stage: Stage::Test, iteration, fault },
         }
     }
 }

@@ -30,20 +30,20 @@ const REWARD_FREE: u64 = 5;
 
 /// A way to simulate an episode.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Path {
+pub struct SimulationPath {
     /// Before the first touch.
     pub pre_hit: PreHit,
     /// After the first hit.
     pub post_hit: PostHit,
 }
 
-impl Path {
+impl SimulationPath {
     /// docs/batting-scene.md §3.1 as built.
-    pub const SIMULATED: Path = Path { pre_hit: PreHit::Simulated, post_hit: PostHit::Attached };
+    pub const SIMULATED: SimulationPath = SimulationPath { pre_hit: PreHit::Simulated, post_hit: PostHit::Attached };
     /// The pre-hit track, ball and pin attached after the hit.
-    pub const TABULATED: Path = Path { pre_hit: PreHit::Tabulated, post_hit: PostHit::Attached };
+    pub const TABULATED: SimulationPath = SimulationPath { pre_hit: PreHit::Tabulated, post_hit: PostHit::Attached };
     /// The pre-hit track and detachment, the default.
-    pub const DETACHED: Path = Path { pre_hit: PreHit::Tabulated, post_hit: PostHit::Detached };
+    pub const DETACHED: SimulationPath = SimulationPath { pre_hit: PreHit::Tabulated, post_hit: PostHit::Detached };
 
     /// Its name in reports.
     pub fn name(&self) -> &'static str {
@@ -108,7 +108,7 @@ impl BenchRun {
 pub struct PathRuns {
     /// The path the episodes used (its pre-hit part `Simulated` when the configuration has no
     /// exact track).
-    pub path: Path,
+    pub path: SimulationPath,
     /// The serial run.
     pub serial: BenchRun,
     /// The parallel run.
@@ -118,7 +118,7 @@ pub struct PathRuns {
 /// The benchmark of the three paths, side by side.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BenchReport {
-    /// [`Path::SIMULATED`], [`Path::TABULATED`] and [`Path::DETACHED`], in that order.
+    /// [`SimulationPath::SIMULATED`], [`SimulationPath::TABULATED`] and [`SimulationPath::DETACHED`], in that order.
     pub paths: [PathRuns; 3],
     /// Whether every episode's states, rewards, hit and `dWorldStep` count agreed bit for bit.
     pub identical: bool,
@@ -138,7 +138,7 @@ struct EpisodeRun {
 
 /// One episode of `steps` uniformly random actions (episode seed `index`; reward-free for
 /// [`REWARD_FREE`] of every [`MIX`] indices).
-fn timed_episode(config: &SceneConfig, path: Path, index: u64, steps: usize) -> EpisodeRun {
+fn timed_episode(config: &SceneConfig, path: SimulationPath, index: u64, steps: usize) -> EpisodeRun {
     let start = Instant::now();
     let mut env = path.environment(config).expect("validated by bench");
     env.enable_step_timing();
@@ -181,7 +181,7 @@ fn total(threads: usize, wall: Duration, parts: &[EpisodeRun]) -> BenchRun {
 }
 
 /// The paths the benchmark compares, in [`BenchReport::paths`] order.
-const PATHS: [Path; 3] = [Path::SIMULATED, Path::TABULATED, Path::DETACHED];
+const PATHS: [SimulationPath; 3] = [SimulationPath::SIMULATED, SimulationPath::TABULATED, SimulationPath::DETACHED];
 
 /// Runs episodes `0..episodes` for every path in alternating blocks of [`BLOCK`], serially or on
 /// all rayon threads; returns each path's run and its episodes.
@@ -235,7 +235,7 @@ pub fn bench(config: &SceneConfig, episodes: usize, steps: usize) -> Result<Benc
     let identical = same_results(&serial) && same_results(&parallel);
     let paths = std::array::from_fn(|p| {
         let path = match PATHS[p].pre_hit {
-            PreHit::Tabulated => Path { pre_hit: effective, ..PATHS[p] },
+            PreHit::Tabulated => SimulationPath { pre_hit: effective, ..PATHS[p] },
             PreHit::Simulated => PATHS[p],
         };
         PathRuns { path, serial: serial[p].0, parallel: parallel[p].0 }

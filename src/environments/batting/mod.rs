@@ -26,7 +26,7 @@ use crate::physics::phases::PhaseLog;
 use crate::physics::scene::{Hit, PreHitTrack, Scene, TrackError};
 use crate::physics::scene_config::{SceneConfig, SceneError};
 
-pub use bench::{bench, BenchReport, BenchRun, Path, PathRuns};
+pub use bench::{bench, BenchReport, BenchRun, PathRuns, SimulationPath};
 pub use replay::{replay, replay_with_pre_hit, Noise, Replay, ReplayStep};
 pub use rollout::{ceiling, zero_noise_rollout, Rollout, MAX_CEILING_STEPS};
 

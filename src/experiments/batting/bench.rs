@@ -11,7 +11,7 @@
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
-use crate::environments::batting::{bench, Batting, BattingState, Path};
+use crate::environments::batting::{bench, Batting, BattingState, SimulationPath};
 use crate::experiments::batting::fig6::Fig6;
 use crate::experiments::batting::fig6::Fig6Config;
 use crate::experiments::config::checked::{Checked, ConfigError};
@@ -111,7 +111,11 @@ pub fn bench_fig6(cfg: &Checked<Fig6Config>) -> Result<Fig6Bench, ExperimentErro
     Ok(Fig6Bench { cost, old, new, identical })
 }
 
-fn point(cfg: &Checked<Fig6Config>, path: Path, tally: &Arc<Mutex<Tally>>) -> Result<Point<Tallied>, ExperimentError> {
+fn point(
+    cfg: &Checked<Fig6Config>,
+    path: SimulationPath,
+    tally: &Arc<Mutex<Tally>>,
+) -> Result<Point<Tallied>, ExperimentError> {
     let base = cfg.point()?;
     let (scene, tally) = (cfg.scene.clone(), Arc::clone(tally));
     Ok(Point {
@@ -132,7 +136,8 @@ fn point(cfg: &Checked<Fig6Config>, path: Path, tally: &Arc<Mutex<Tally>>) -> Re
 fn run_both(cfg: &Checked<Fig6Config>, cost: &PhaseLog) -> Result<[PathRun; 2], ExperimentError> {
     let quiet = Progress::hidden();
     let tallies = [Arc::new(Mutex::new(Tally::default())), Arc::new(Mutex::new(Tally::default()))];
-    let points = [point(cfg, Path::TABULATED, &tallies[0])?, point(cfg, Path::DETACHED, &tallies[1])?];
+    let points =
+        [point(cfg, SimulationPath::TABULATED, &tallies[0])?, point(cfg, SimulationPath::DETACHED, &tallies[1])?];
     let runs = alternate(2, PARTS, |p, shard| {
         run_jobs(std::slice::from_ref(&points[p]), cfg.learning.seed, cfg.learning.trials, shard, &NoStore, &quiet)
     })?;

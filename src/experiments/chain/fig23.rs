@@ -27,7 +27,7 @@ use crate::experiments::runs::regression::CiRun;
 use crate::experiments::runs::store::{config_toml, Manifest, Opened, Role, RunDir, RunInfo, StoreError};
 use crate::experiments::{Experiment, RunOutput};
 use crate::learning::dataset::collect;
-use crate::learning::error::{LearningError, Phase};
+use crate::learning::error::{LearningError, Stage};
 use crate::learning::evaluation::evaluate_policy;
 use crate::learning::iteration::{argmin_lowest, mean_criterion, ApiParams, Improvement, JMode};
 use crate::learning::least_squares::Solver;
@@ -173,9 +173,9 @@ fn run_one(
         .map(|(k, cand)| {
             let mut rng = seed.stream(Purpose::Collect, base as u64);
             let data = collect(&mut env, cand, cfg.learning.episodes, cfg.learning.steps, true, &mut rng)
-                .map_err(|f| f.at(Phase::Collect, 1))?;
+                .map_err(|f| f.at(Stage::Collect, 1))?;
             let (evaluation, psi) = evaluate_policy(basis, &pi, &[&data], &params.fit)
-                .map_err(|fault| LearningError::Numerical { phase: Phase::Fit, iteration: 1, fault })?;
+                .map_err(|fault| LearningError::Numerical { stage: Stage::Fit, iteration: 1, fault })?;
             let g = model.true_generalization_error(
                 basis,
                 &pi,

@@ -218,7 +218,7 @@ fn tost(d: &Stats, margin: f64) -> (f64, f64, f64, bool) {
 
 /// Compares the run in `old` with the run in `new` (each a complete run directory of one grid
 /// point, with `trials.csv` or `trials.csv.gz` and `claims.csv`).
-pub fn compare(old: &Path, new: &Path) -> Result<Report, EquivalenceError> {
+pub fn gate(old: &Path, new: &Path) -> Result<Report, EquivalenceError> {
     let (a, b) = (read_run(old)?, read_run(new)?);
     let (what_a, what_b) = (old.display().to_string(), new.display().to_string());
     if let Some(why) = config_difference(&without_trials(&a.config), &what_a, &without_trials(&b.config), &what_b) {

@@ -11,7 +11,7 @@ use crate::experiments::runs::job::Shard;
 use crate::experiments::runs::protocol::Protocol;
 use crate::experiments::runs::store::{config_toml, NoStore};
 use crate::experiments::{Experiment, RunOutput};
-use crate::report::compare::{compare_json, compare_tables, Difference};
+use crate::report::diff::{compare_json, compare_tables, Difference};
 use crate::report::error::ReportError;
 use crate::report::files::{OutputDir, Table};
 use crate::report::progress::Progress;
@@ -42,7 +42,7 @@ impl CiRun {
 
 /// Compares every CSV file of `runs`, and every number of its `summary.json`, with the stored
 /// copy under `dir`.
-pub fn compare(dir: &Path, runs: &[CiRun]) -> Result<Vec<Difference>, ReportError> {
+pub fn check(dir: &Path, runs: &[CiRun]) -> Result<Vec<Difference>, ReportError> {
     let mut differences = Vec::new();
     for run in runs {
         for (name, contents) in run.output.files.iter().filter(|(n, _)| n.ends_with(".csv")) {
@@ -69,7 +69,7 @@ pub fn compare(dir: &Path, runs: &[CiRun]) -> Result<Vec<Difference>, ReportErro
 pub const SUMMARY_FILE: &str = "summary.json";
 
 /// Writes the suite's files, its summary and each configuration under `dir`.
-pub fn store(dir: &Path, runs: &[CiRun]) -> std::io::Result<()> {
+pub fn update(dir: &Path, runs: &[CiRun]) -> std::io::Result<()> {
     for run in runs {
         let out = OutputDir::create(&dir.join(run.name.name()))?;
         for (name, contents) in &run.output.files {
