@@ -16,12 +16,12 @@ use activepi::experiments::chain::fig23::{self, Fig23Config};
 use activepi::experiments::chain::fig4::{self, Fig4Config};
 use activepi::experiments::config::checked::{self, Checked};
 use activepi::experiments::config::file::Layered;
+use activepi::experiments::config::layers::{self, LayerError, Layers};
 use activepi::experiments::results::rows::TrialRow;
 use activepi::experiments::runs::job::{Job, Shard};
 use activepi::experiments::runs::store::JobStore;
 use activepi::experiments::runs::store::StoreError;
 use activepi::experiments::RunOutput;
-use activepi::keys;
 use activepi::learning::environment::Environment;
 use activepi::physics::scene_config::SceneConfig;
 use activepi::report::progress::Progress;
@@ -43,9 +43,7 @@ pub fn scene_keys() -> Vec<String> {
 pub fn scene_config(sets: &[(String, String)]) -> Result<SceneConfig, String> {
     let mut config = SceneConfig::default();
     for (key, value) in sets {
-        let key = key.trim();
-        let key = key.strip_prefix("scene.").unwrap_or(key);
-        config.set(key, value).map_err(|e| e.to_string())?;
+        config.set_given(key, value).map_err(|e| e.to_string())?;
     }
     config.validate().map_err(|e| e.to_string())?;
     Ok(config)
@@ -243,15 +241,15 @@ impl JobStore for Cancel {
     }
 }
 
-/// The configuration `layers` describe over `base`, in the CLI's order (docs/choices.md §4.1):
-/// a `--config` file's text, then top-level keys as a JSON object (what the flags set).
-fn layered<T: Layered>(base: T, file: Option<&str>, keys_json: &str) -> Result<T, String> {
-    let cfg = match file {
-        Some(text) => T::from_toml_over(text, base).map_err(|e| format!("config: {e}"))?,
-        None => base,
-    };
-    let table: toml::Table = serde_json::from_str(keys_json).map_err(|e| format!("config keys: {e}"))?;
-    T::from_table_over(table, cfg).map_err(|e| e.to_string())
+/// `base` with a `--config` file's text, then top-level keys as a JSON object (what the flags
+/// set), then `set` pairs, by the library's one layering (docs/choices.md §4.1).
+fn layered<T: Layered>(base: T, file: Option<&str>, keys_json: &str, sets: &[(String, String)]) -> Result<T, String> {
+    let keys: toml::Table = serde_json::from_str(keys_json).map_err(|e| format!("config keys: {e}"))?;
+    layers::layered(base, &Layers { file, keys, sets }, &SHORT_FORMS).map_err(|e| match e {
+        LayerError::File(e) => format!("config: {e}"),
+        LayerError::Keys(e) => e.to_string(),
+        LayerError::Set { key, value, source } => format!("set {key}={value}: {source}"),
+    })
 }
 
 fn in_pool<T: Send>(threads: Option<usize>, job: impl FnOnce() -> T + Send) -> Result<T, String> {
@@ -286,12 +284,7 @@ pub fn fig6(
     cancel: &Cancel,
 ) -> Result<RunFiles, String> {
     let preset: Preset = preset.unwrap_or("paper").parse().map_err(|e: checked::InvalidParameter| e.to_string())?;
-    let mut cfg = layered(preset.fig6(), file, keys_json)?;
-    for (key, value) in sets {
-        let invalid = |e: String| format!("set {key}={value}: {e}");
-        let key = keys::resolve(&cfg, key, &SHORT_FORMS).map_err(|e| invalid(e.to_string()))?;
-        cfg = keys::set(&cfg, &key, value).map_err(|e| invalid(e.to_string()))?;
-    }
+    let cfg = layered(preset.fig6(), file, keys_json, sets)?;
     let cfg: Checked<Fig6Config> = Checked::new(cfg).map_err(|e| e.to_string())?;
     in_pool(threads, || {
         let progress = Progress::new("batting-fig6", 0, true);
@@ -305,7 +298,7 @@ pub fn fig6(
 /// `activepi chain fig4` (docs/chain-walk.md §2.2): the `--config` text, then top-level keys;
 /// runs until `cancel` stops it.
 pub fn fig4(file: Option<&str>, keys_json: &str, threads: Option<usize>, cancel: &Cancel) -> Result<RunFiles, String> {
-    let cfg: Fig4Config = layered(Fig4Config::default(), file, keys_json)?;
+    let cfg: Fig4Config = layered(Fig4Config::default(), file, keys_json, &[])?;
     let cfg = Checked::new(cfg).map_err(|e| e.to_string())?;
     in_pool(threads, || {
         let rows = fig4::run_rows(&cfg, Shard::ALL, cancel, &Progress::new("chain-fig4", 0, true));
@@ -317,7 +310,7 @@ pub fn fig4(file: Option<&str>, keys_json: &str, threads: Option<usize>, cancel:
 
 /// `activepi chain fig23` (docs/chain-walk.md §2.1): the `--config` text, then top-level keys.
 pub fn fig23(file: Option<&str>, keys_json: &str, threads: Option<usize>) -> Result<RunFiles, String> {
-    let cfg: Fig23Config = layered(Fig23Config::default(), file, keys_json)?;
+    let cfg: Fig23Config = layered(Fig23Config::default(), file, keys_json, &[])?;
     let cfg = Checked::new(cfg).map_err(|e| e.to_string())?;
     in_pool(threads, || {
         let out = fig23::run(&cfg, &Progress::new("chain-fig23", 0, true)).map_err(|e| e.to_string())?;
@@ -379,7 +372,7 @@ mod tests {
         let started = std::time::Instant::now();
         assert_eq!(fig4(None, keys, Some(1), &cancel).err().unwrap(), INTERRUPTED);
         let progress = Progress::hidden();
-        let cfg = Checked::new(layered(Fig4Config::default(), None, keys).unwrap()).unwrap();
+        let cfg = Checked::new(layered(Fig4Config::default(), None, keys, &[]).unwrap()).unwrap();
         // One job (the first) runs and is refused; the 149 after it never start.
         let rows = in_pool(Some(1), || fig4::run_rows(&cfg, Shard::ALL, &cancel, &progress)).unwrap();
         assert!(rows.is_err() && progress.done() == 0, "{:?}", progress.done());

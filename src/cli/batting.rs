@@ -1,7 +1,6 @@
 //! `activepi batting …`: replay one batting episode (`simulate`) and benchmark the ODE scene
 //! (`bench`) (docs/batting-scene.md §3, §3.1).
 
-use std::fs;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
@@ -9,7 +8,7 @@ use serde_json::json;
 
 use super::CliError;
 use activepi::environments::batting::{
-    bench, ceiling, replay, BenchReport, BenchRun, Noise, Replay, EPISODE_STEPS, MAX_CEILING_STEPS,
+    bench, ceiling, parse_paper_actions, replay, BenchReport, BenchRun, Noise, Replay, EPISODE_STEPS, MAX_CEILING_STEPS,
 };
 use activepi::physics::phases::Phase;
 use activepi::physics::scene_config::SceneConfig;
@@ -117,9 +116,7 @@ pub fn apply_sets(mut config: SceneConfig, sets: &[String]) -> Result<SceneConfi
                 SceneConfig::keys().join(", ")
             ))
         })?;
-        let key = key.trim();
-        let key = key.strip_prefix("scene.").unwrap_or(key);
-        config.set(key, value).map_err(|e| CliError::Invalid(format!("--set {kv}: {e}")))?;
+        config.set_given(key, value).map_err(|e| CliError::Invalid(format!("--set {kv}: {e}")))?;
     }
     config.validate().map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
     Ok(config)
@@ -127,55 +124,12 @@ pub fn apply_sets(mut config: SceneConfig, sets: &[String]) -> Result<SceneConfi
 
 /// Parses `--actions`: 12 paper action numbers (1 or 2) into action indices (0 or 1).
 fn parse_actions(text: &str) -> Result<Vec<usize>, CliError> {
-    let actions = text
-        .split(',')
-        .map(|a| match a.trim() {
-            "1" => Ok(0),
-            "2" => Ok(1),
-            other => {
-                Err(CliError::Invalid(format!("--actions: action {other:?} is not allowed: each action is 1 or 2")))
-            }
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    if actions.len() != EPISODE_STEPS {
-        return Err(CliError::Invalid(format!(
-            "--actions: got {} actions ({text:?}), need exactly {EPISODE_STEPS} comma-separated values, each 1 or 2",
-            actions.len()
-        )));
-    }
-    Ok(actions)
+    parse_paper_actions(text).map_err(|e| CliError::Invalid(format!("--actions: {e}")))
 }
 
 /// Parses `--noise`: `zero`, a seed, or a file of 12 lines `δ1 δ2`.
 fn parse_noise(text: &str) -> Result<Noise, CliError> {
-    if text == "zero" {
-        return Ok(Noise::Zero);
-    }
-    if let Ok(seed) = text.parse::<u64>() {
-        return Ok(Noise::Seed(seed));
-    }
-    let allowed = format!("allowed: `zero`, a seed (0..={}) or a file of {EPISODE_STEPS} lines \"δ1 δ2\"", u64::MAX);
-    let content = fs::read_to_string(text)
-        .map_err(|e| CliError::Invalid(format!("--noise {text:?}: cannot read the file ({e}); {allowed}")))?;
-    let lines: Vec<&str> = content.lines().filter(|l| !l.trim().is_empty()).collect();
-    if lines.len() != EPISODE_STEPS {
-        return Err(CliError::Invalid(format!("--noise {text:?}: {} lines; {allowed}", lines.len())));
-    }
-    let deltas = lines
-        .iter()
-        .enumerate()
-        .map(|(i, line)| {
-            let values: Vec<f64> = line.split_whitespace().filter_map(|v| v.parse().ok()).collect();
-            match values[..] {
-                [d1, d2] if d1.is_finite() && d2.is_finite() && line.split_whitespace().count() == 2 => Ok([d1, d2]),
-                _ => Err(CliError::Invalid(format!(
-                    "--noise {text:?}: line {} = {line:?} is not two finite numbers \"δ1 δ2\"; {allowed}",
-                    i + 1
-                ))),
-            }
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(Noise::Given(deltas))
+    Noise::parse(text).map_err(|e| CliError::Invalid(format!("--noise {e}")))
 }
 
 /// True when `--set list` asks for the keys; prints `keys`, one a line.
@@ -213,7 +167,7 @@ fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
     }
     let r = replay(&config, &actions, &noise).map_err(|e| CliError::Invalid(e.to_string()))?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&replay_json(&r)).expect("JSON of numbers"));
+        println!("{}", serde_json::to_string_pretty(&r.json()).expect("JSON of numbers"));
     } else {
         print_summary(&r);
     }
@@ -223,33 +177,6 @@ fn simulate(args: &SimulateArgs) -> Result<(), CliError> {
             .map_err(|e| CliError::Failed(format!("cannot write {} ({e})", svg.display())))?;
     }
     Ok(())
-}
-
-fn replay_json(r: &Replay) -> serde_json::Value {
-    let steps: Vec<_> = r
-        .steps
-        .iter()
-        .enumerate()
-        .map(|(n, s)| {
-            json!({
-                "step": n,
-                "state": s.state.0,
-                "action": s.action + 1,
-                "torques": s.torques,
-                "reward": s.reward,
-                "next_state": s.next_state.0,
-            })
-        })
-        .collect();
-    json!({
-        "steps": steps,
-        "hit_substep": r.hit.map(|h| h.substep),
-        "hit_step": r.hit.map(|h| h.decision_step),
-        "landing": r.landing.map(|p| [p.x, p.y, p.z]),
-        "carry": r.carry,
-        "ball_start": [r.ball_start.x, r.ball_start.y, r.ball_start.z],
-        "physics_steps": r.physics_steps,
-    })
 }
 
 fn print_summary(r: &Replay) {

@@ -11,6 +11,7 @@ use activepi::experiments::batting::presets::Preset;
 use activepi::experiments::batting::sweep::Sweep;
 use activepi::experiments::batting::sweep::{Axis, SweepConfig, SHORT_FORMS};
 use activepi::experiments::config::checked::Checked;
+use activepi::experiments::config::file::Layered;
 use activepi::experiments::config::learning::{IterationFlags, LearningFlags};
 use activepi::experiments::runs::job::Shard;
 use activepi::keys;
@@ -125,32 +126,36 @@ impl BattingRunFlags {
     }
 }
 
-fn resolve(mut cfg: Fig6Config, common: &BattingRunFlags) -> Fig6Config {
-    common.flags.apply(&mut cfg.learning);
-    common.iteration.apply(&mut cfg.iteration);
+/// The top-level keys the flags set (docs/choices.md §4.1), the flags' layer.
+fn flag_keys(common: &BattingRunFlags) -> toml::Table {
+    let mut keys = common.flags.table();
+    keys.extend(common.iteration.table());
     if let Some(n) = common.test_episodes {
-        cfg.test_episodes = n;
+        keys.insert("test_episodes".into(), toml::Value::Integer(n as i64));
     }
     if let Some(p) = common.test_policy {
-        cfg.test_policy = p;
+        keys.insert("test_policy".into(), toml::Value::try_from(p).expect("a test policy is TOML"));
     }
     if let Some(list) = &common.strategies {
-        cfg.strategies = list.clone();
+        keys.insert("strategies".into(), toml::Value::try_from(list).expect("strategies are TOML"));
     }
-    cfg
+    keys
 }
 
-/// `cfg` with every `--set KEY=VALUE` applied.
-fn apply_sets(mut cfg: Fig6Config, sets: &[String]) -> Result<Fig6Config, CliError> {
-    for kv in sets {
-        let invalid = |e: String| CliError::Invalid(format!("--set {kv}: {e}"));
-        let (key, value) = keys::split_assignment(kv).ok_or_else(|| {
-            invalid(format!("expected KEY=VALUE with KEY one of {}", keys::numeric_keys(&cfg).join(", ")))
-        })?;
-        let key = keys::resolve(&cfg, key, &SHORT_FORMS).map_err(|e| invalid(e.to_string()))?;
-        cfg = keys::set(&cfg, &key, value).map_err(|e| invalid(e.to_string()))?;
-    }
-    Ok(cfg)
+/// `--set KEY=VALUE` texts as (key, value) pairs; a text that is not one is refused, listing
+/// the keys of `cfg`.
+fn set_pairs(sets: &[String], cfg: &Fig6Config) -> Result<Vec<(String, String)>, CliError> {
+    sets.iter()
+        .map(|kv| {
+            let (key, value) = keys::split_assignment(kv).ok_or_else(|| {
+                CliError::Invalid(format!(
+                    "--set {kv}: expected KEY=VALUE with KEY one of {}",
+                    keys::numeric_keys(cfg).join(", ")
+                ))
+            })?;
+            Ok((key.to_string(), value.to_string()))
+        })
+        .collect()
 }
 
 /// Runs `activepi batting fig6`.
@@ -159,11 +164,12 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     if common.lists_presets() {
         return Ok(());
     }
-    let base = resolve(common.run.load_config_over(common.preset_config())?, common);
+    let base = common.run.layered(common.preset_config(), flag_keys(common), &[], &SHORT_FORMS)?;
     if super::batting::lists_keys(&args.set, || keys::numeric_keys(&base)) {
         return Ok(());
     }
-    let cfg = Checked::new(apply_sets(base, &args.set)?)?;
+    let sets = set_pairs(&args.set, &base)?;
+    let cfg = Checked::new(common.run.layered(common.preset_config(), flag_keys(common), &sets, &SHORT_FORMS)?)?;
     common.run.run_protocol::<Fig6>(&cfg, common.shard, common.resume)
 }
 
@@ -174,7 +180,8 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
         return Ok(());
     }
     let file: SweepConfig = common.run.load_sweep_config(common.preset_config())?;
-    let base = resolve(file.base, common);
+    let base =
+        Fig6Config::from_table_over(flag_keys(common), file.base).map_err(|e| CliError::Invalid(e.to_string()))?;
     if super::batting::lists_keys(&args.set, || keys::numeric_keys(&base)) {
         return Ok(());
     }

@@ -46,14 +46,13 @@ pub struct Fig4Args {
 pub fn run(command: ChainCommand) -> Result<(), CliError> {
     match command {
         ChainCommand::Fig23(args) => {
-            let mut cfg: Fig23Config = args.run.load_config()?;
-            args.flags.apply(&mut cfg.learning);
+            let cfg: Fig23Config = args.run.layered(Fig23Config::default(), args.flags.table(), &[], &[])?;
             run_fig23(&args.run, &Checked::new(cfg)?)
         }
         ChainCommand::Fig4(args) => {
-            let mut cfg: Fig4Config = args.run.load_config()?;
-            args.flags.apply(&mut cfg.learning);
-            args.iteration.apply(&mut cfg.iteration);
+            let mut keys = args.flags.table();
+            keys.extend(args.iteration.table());
+            let cfg: Fig4Config = args.run.layered(Fig4Config::default(), keys, &[], &[])?;
             args.run.run_protocol::<Fig4>(&Checked::new(cfg)?, None, false)
         }
     }

@@ -8,6 +8,7 @@ use activepi::experiments::batting::fig6::Fig6Config;
 use activepi::experiments::batting::sweep::SweepConfig;
 use activepi::experiments::config::checked::Checked;
 use activepi::experiments::config::file::Layered;
+use activepi::experiments::config::layers::{layered, LayerError, Layers};
 use activepi::experiments::runs::job::Shard;
 use activepi::experiments::runs::protocol::{self, Outcome, Protocol};
 use activepi::experiments::runs::store::{DirKind, Existing};
@@ -37,17 +38,31 @@ pub struct RunOptions {
 }
 
 impl RunOptions {
-    /// The configuration file of `--config` read over `T`'s defaults, or the defaults.
-    pub fn load_config<T: Layered>(&self) -> Result<T, CliError> {
-        self.load_config_over(T::default())
-    }
-
-    /// The configuration file of `--config` read over `base`, or `base`.
-    pub fn load_config_over<T: Layered>(&self, base: T) -> Result<T, CliError> {
-        match self.config.as_deref() {
-            None => Ok(base),
-            Some(path) => read_config_with(path, |text| T::from_toml_over(text, base)),
-        }
+    /// `base` with the `--config` file, then `keys` (what the flags set), then `sets` (`--set`
+    /// pairs) layered over it by the library's one layering ([`layered`]); `short_forms` are the
+    /// tables a `--set` key may drop.
+    pub fn layered<T: Layered>(
+        &self,
+        base: T,
+        keys: toml::Table,
+        sets: &[(String, String)],
+        short_forms: &[&str],
+    ) -> Result<T, CliError> {
+        let text = match self.config.as_deref() {
+            None => None,
+            Some(path) => Some(std::fs::read_to_string(path).map_err(|e| {
+                CliError::Invalid(format!("invalid value for `--config`: {} (cannot read it: {e})", path.display()))
+            })?),
+        };
+        let layers = Layers { file: text.as_deref(), keys, sets };
+        layered(base, &layers, short_forms).map_err(|e| match e {
+            LayerError::File(e) => CliError::Invalid(format!(
+                "invalid value for `--config`: {} ({e})",
+                self.config.as_deref().unwrap_or(Path::new("")).display()
+            )),
+            LayerError::Keys(e) => CliError::Invalid(e.to_string()),
+            LayerError::Set { key, value, source } => CliError::Invalid(format!("--set {key}={value}: {source}")),
+        })
     }
 
     /// A sweep's `--config` read with its `[base]` over `base`, or `base` with no axes.

@@ -470,6 +470,13 @@ impl SceneConfig {
         keys::numeric_keys(&Self::default())
     }
 
+    /// [`SceneConfig::set`] for a key as a front end takes it: trimmed, and with the `scene.`
+    /// prefix a run's `config.toml` gives it allowed (docs/batting-scene.md §3.1 "validate each").
+    pub fn set_given(&mut self, key: &str, value: &str) -> Result<(), SceneError> {
+        let key = key.trim();
+        self.set(key.strip_prefix("scene.").unwrap_or(key), value)
+    }
+
     /// Sets the parameter `key` from its text form, checking the parameter's own range
     /// (relations between parameters are checked by [`SceneConfig::validate`]).
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), SceneError> {

@@ -27,7 +27,7 @@ use crate::physics::scene::{Hit, PreHitTrack, Scene, TrackError};
 use crate::physics::scene_config::{SceneConfig, SceneError};
 
 pub use bench::{bench, BenchReport, BenchRun, PathRuns, SimulationPath};
-pub use replay::{replay, replay_with_pre_hit, Noise, Replay, ReplayStep};
+pub use replay::{parse_paper_actions, replay, replay_with_pre_hit, Noise, Replay, ReplayInputError, ReplayStep};
 pub use rollout::{ceiling, zero_noise_rollout, Rollout, MAX_CEILING_STEPS};
 
 /// N, decision steps per episode of the paper's batting task (docs/batting-scene.md §3): the

@@ -3,7 +3,7 @@
 
 use nalgebra::Vector3;
 
-use super::{Batting, BattingState, PreHit, Trace};
+use super::{Batting, BattingState, PreHit, Trace, EPISODE_STEPS};
 use crate::learning::environment::Environment;
 use crate::physics::scene::Hit;
 use crate::physics::scene_config::{SceneConfig, SceneError};
@@ -17,6 +17,80 @@ pub enum Noise {
     Seed(u64),
     /// δ given per decision step, (δ1, δ2); at least one pair per action.
     Given(Vec<[f64; 2]>),
+}
+
+/// Why a replay's actions or noise, as the command line and Python give them, are refused.
+#[derive(Clone, Debug, thiserror::Error, PartialEq)]
+pub enum ReplayInputError {
+    /// An action other than the paper's 1 or 2.
+    #[error("action {0:?} is not allowed: each action is 1 or 2")]
+    Action(String),
+    /// Not one action per decision step.
+    #[error("got {got} actions ({text:?}), need exactly {EPISODE_STEPS} comma-separated values, each 1 or 2")]
+    ActionCount {
+        /// How many were given.
+        got: usize,
+        /// The text.
+        text: String,
+    },
+    /// A noise file that cannot be read or is not 12 lines of two finite numbers.
+    #[error("{text:?}: {reason}; allowed: `zero`, a seed (0..={max}) or a file of {EPISODE_STEPS} lines \"δ1 δ2\"", max = u64::MAX)]
+    Noise {
+        /// The argument.
+        text: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+}
+
+/// The paper's action numbers (1 = a1, 2 = a2), comma-separated, one per decision step, as
+/// action indices (0 or 1; docs/README.md "Conventions").
+pub fn parse_paper_actions(text: &str) -> Result<Vec<usize>, ReplayInputError> {
+    let actions = text
+        .split(',')
+        .map(|a| match a.trim() {
+            "1" => Ok(0),
+            "2" => Ok(1),
+            other => Err(ReplayInputError::Action(other.to_string())),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if actions.len() != EPISODE_STEPS {
+        return Err(ReplayInputError::ActionCount { got: actions.len(), text: text.to_string() });
+    }
+    Ok(actions)
+}
+
+impl Noise {
+    /// `zero`, a seed, or the path of a file of 12 lines `δ1 δ2` (one per decision step; blank
+    /// lines are skipped).
+    pub fn parse(text: &str) -> Result<Noise, ReplayInputError> {
+        if text == "zero" {
+            return Ok(Noise::Zero);
+        }
+        if let Ok(seed) = text.parse::<u64>() {
+            return Ok(Noise::Seed(seed));
+        }
+        let bad = |reason: String| ReplayInputError::Noise { text: text.to_string(), reason };
+        let content = std::fs::read_to_string(text).map_err(|e| bad(format!("cannot read the file ({e})")))?;
+        let lines: Vec<&str> = content.lines().filter(|l| !l.trim().is_empty()).collect();
+        if lines.len() != EPISODE_STEPS {
+            return Err(bad(format!("{} lines", lines.len())));
+        }
+        let deltas = lines
+            .iter()
+            .enumerate()
+            .map(|(i, line)| {
+                let values: Vec<f64> = line.split_whitespace().filter_map(|v| v.parse().ok()).collect();
+                match values[..] {
+                    [d1, d2] if d1.is_finite() && d2.is_finite() && line.split_whitespace().count() == 2 => {
+                        Ok([d1, d2])
+                    }
+                    _ => Err(bad(format!("line {} = {line:?} is not two finite numbers \"δ1 δ2\"", i + 1))),
+                }
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Noise::Given(deltas))
+    }
 }
 
 /// One decision step of a replay.
@@ -54,6 +128,39 @@ pub struct Replay {
     pub trace: Trace,
     /// `dWorldStep` calls, flight included.
     pub physics_steps: u64,
+}
+
+impl Replay {
+    /// The replay as `activepi batting simulate --json` prints it: per decision step its index,
+    /// state, paper action number (1 or 2), applied torques, reward and next state; then the
+    /// hit's sub-step and decision step (0-based), the landing point, the carry, the ball's start
+    /// and the physics steps.
+    pub fn json(&self) -> serde_json::Value {
+        let steps: Vec<_> = self
+            .steps
+            .iter()
+            .enumerate()
+            .map(|(n, s)| {
+                serde_json::json!({
+                    "step": n,
+                    "state": s.state.0,
+                    "action": s.action + 1,
+                    "torques": s.torques,
+                    "reward": s.reward,
+                    "next_state": s.next_state.0,
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "steps": steps,
+            "hit_substep": self.hit.map(|h| h.substep),
+            "hit_step": self.hit.map(|h| h.decision_step),
+            "landing": self.landing.map(|p| [p.x, p.y, p.z]),
+            "carry": self.carry,
+            "ball_start": [self.ball_start.x, self.ball_start.y, self.ball_start.z],
+            "physics_steps": self.physics_steps,
+        })
+    }
 }
 
 /// Replays one rewarded episode of `actions` (0 = a1, 1 = a2) on the scene `config` with

@@ -41,9 +41,14 @@ macro_rules! config_with_flags {
 
         #[cfg(feature = "cli")]
         impl $flags {
-            /// Copies every given flag over its field of `cfg`.
-            pub fn apply(&self, cfg: &mut $name) {
-                $( if let Some(v) = &self.$field { cfg.$field = v.clone(); } )*
+            /// Every given flag as a top-level configuration key, the layer of flags in
+            /// [`crate::experiments::config::layers::Layers::keys`].
+            pub fn table(&self) -> toml::Table {
+                let mut table = toml::Table::new();
+                $( if let Some(v) = &self.$field {
+                    table.insert(stringify!($field).to_string(), toml::Value::try_from(v).expect("a flag's value is TOML"));
+                } )*
+                table
             }
         }
     };

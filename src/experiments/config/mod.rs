@@ -4,4 +4,5 @@
 
 pub mod checked;
 pub mod file;
+pub mod layers;
 pub mod learning;
