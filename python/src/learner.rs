@@ -1,24 +1,27 @@
 //! Active policy iteration on a Gymnasium environment written in Python (docs/python.md §7.5): the
-//! library's learner (`run_trial`, docs/method.md §1.7) drives a Python object one step at a time
-//! through the [`Environment`] trait. With `library.rs`, this is the only file that calls the
-//! activepi library.
+//! library's comparison (`experiments::compare`, the runner of every experiment, docs/method.md
+//! §1.7) drives a Python object one step at a time through the [`Environment`] trait. With
+//! `library.rs`, this is the only file that calls the activepi library.
 //!
 //! The Python side hands over an adapter with `reset(seed) -> obs` and `step(action) -> (obs,
 //! reward, terminated, truncated)`, obs a float64 vector. The trait's methods cannot fail, so the
 //! first Python exception or bad value is kept, every later call returns a terminal state without
-//! calling Python, and [`compare`] raises the kept error once `run_trial` returns: no number
+//! calling Python, and [`compare`] raises the kept error once the comparison returns: no number
 //! computed after it is reported.
 
 use std::collections::HashMap;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
 
+use activepi::experiments::batting::fig6::Fig6Config;
+use activepi::experiments::compare::{compare_in, Compared, Comparison, Metric};
+use activepi::experiments::config::learning::{IterationConfig, LearningConfig};
+use activepi::experiments::results::rows::TrialRow;
+use activepi::experiments::runs::job::Job;
+use activepi::experiments::runs::store::{JobStore, StoreError};
 use activepi::learning::basis::{Basis, GaussianBasis};
 use activepi::learning::environment::{Environment, State, Step};
-use activepi::learning::evaluation::FitParams;
-use activepi::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
-use activepi::learning::performance::TestEpisodes;
-use activepi::learning::policy::{CandidateSpec, Policy, Ties};
-use activepi::learning::rng::TrialSeed;
+use activepi::learning::iteration::{Learner, Strategy};
+use activepi::learning::policy::{CandidateSpec, Policy};
 use numpy::PyReadonlyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -55,7 +58,8 @@ struct PythonEnv {
     keys: HashMap<Vec<u64>, u64>,
     step_in_episode: usize,
     seed: u64,
-    error: Option<PyErr>,
+    /// The first failure of any of the run's environments (they share the adapter).
+    error: Arc<Mutex<Option<PyErr>>>,
 }
 
 impl PythonEnv {
@@ -80,6 +84,14 @@ impl PythonEnv {
         let next = self.keys.len() as u64;
         let key = *self.keys.entry(values.iter().map(|x| x.to_bits()).collect()).or_insert(next);
         Ok(Observation { scaled: values.iter().zip(&self.widths).map(|(x, w)| x / w).collect(), key })
+    }
+
+    fn failed(&self) -> bool {
+        self.error.lock().unwrap_or_else(PoisonError::into_inner).is_some()
+    }
+
+    fn fail(&self, e: PyErr) {
+        self.error.lock().unwrap_or_else(PoisonError::into_inner).get_or_insert(e);
     }
 
     /// The state every call returns once one has failed: terminal, never looked at (the run is
@@ -129,20 +141,20 @@ impl Environment for PythonEnv {
     fn reset(&mut self, seed: u64, _observe_rewards: bool) -> Observation {
         self.step_in_episode = 0;
         self.seed = seed;
-        if self.error.is_none() {
+        if !self.failed() {
             match self.try_reset(seed) {
                 Ok(obs) => return obs,
-                Err(e) => self.error = Some(e),
+                Err(e) => self.fail(e),
             }
         }
         self.placeholder()
     }
 
     fn step(&mut self, action: usize) -> Step<Observation> {
-        if self.error.is_none() {
+        if !self.failed() {
             match self.try_step(action) {
                 Ok(step) => return step,
-                Err(e) => self.error = Some(e),
+                Err(e) => self.fail(e),
             }
         }
         Step { state: self.placeholder(), reward: 0.0, terminated: true }
@@ -199,7 +211,10 @@ fn invalid(e: impl ToString) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-/// Runs every strategy on every trial, serially, on the Python environment `adapter`.
+/// Runs every strategy on every trial through the library's comparison
+/// (`activepi::experiments::compare`, the runner of every experiment) on the Python environment
+/// `adapter`, on the calling thread (one worker: the environments share the adapter, and Python
+/// delivers Ctrl-C to this thread).
 pub fn compare(adapter: Py<PyAny>, spec: &CompareSpec) -> PyResult<CompareResult> {
     if spec.widths.is_empty() || spec.widths.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
         return Err(invalid(format!(
@@ -207,8 +222,6 @@ pub fn compare(adapter: Py<PyAny>, spec: &CompareSpec) -> PyResult<CompareResult
             spec.widths
         )));
     }
-    let scaled: Vec<Vec<f64>> =
-        spec.centres.iter().map(|c| c.iter().zip(&spec.widths).map(|(x, w)| x / w).collect()).collect();
     if let Some((i, c)) = spec.centres.iter().enumerate().find(|(_, c)| c.len() != spec.widths.len()) {
         return Err(invalid(format!(
             "invalid value for `basis.centres`: centre {i} has {} coordinates, the widths {}",
@@ -216,73 +229,118 @@ pub fn compare(adapter: Py<PyAny>, spec: &CompareSpec) -> PyResult<CompareResult
             spec.widths.len()
         )));
     }
+    let scaled: Vec<Vec<f64>> =
+        spec.centres.iter().map(|c| c.iter().zip(&spec.widths).map(|(x, w)| x / w).collect()).collect();
     let basis: Arc<dyn Basis<Observation>> =
         Arc::new(GaussianBasis::new(scaled, 1.0, spec.num_actions).map_err(|e| invalid(format!("basis: {e}")))?);
     let strategies: Vec<Strategy> =
         spec.strategies.iter().map(|s| s.parse().map_err(invalid)).collect::<Result<_, _>>()?;
-    let j_mode: JMode = spec.j_mode.parse().map_err(|e| invalid(format!("j_mode: {e}")))?;
-    let candidates = spec.candidates.iter().map(|&(epsilon, alpha, mu)| CandidateSpec { epsilon, alpha, mu }).collect();
-    let params = ApiParams {
-        iterations: spec.iterations,
+    // Figure 6's learning defaults (the fit, the improvement) with the call's values.
+    let defaults = Fig6Config::default();
+    let learning = LearningConfig {
         episodes: spec.episodes,
         steps: spec.steps,
+        gamma: spec.gamma,
         criterion_repeats: spec.criterion_repeats,
-        j_mode,
-        fit: FitParams::paper(spec.gamma),
-        candidates,
-        improvement: Improvement::EpsilonGreedy { offset: 1, ties: Ties::Lowest },
+        ..defaults.learning
     };
-    if spec.trials == 0 || spec.test_episodes == 0 {
-        return Err(invalid(format!(
-            "invalid value for `trials` or `test_episodes`: {} / {} (allowed: integers >= 1)",
-            spec.trials, spec.test_episodes
-        )));
-    }
-    let test = TestEpisodes { episodes: spec.test_episodes, steps: spec.steps, gamma: spec.gamma };
+    let iteration = IterationConfig {
+        iterations: spec.iterations,
+        j_mode: spec.j_mode.parse().map_err(|e| invalid(format!("j_mode: {e}")))?,
+    };
+    let candidates: Vec<CandidateSpec> =
+        spec.candidates.iter().map(|&(epsilon, alpha, mu)| CandidateSpec { epsilon, alpha, mu }).collect();
+    let params = learning.api_params(&iteration, &candidates, defaults.improvement);
     let learner = Learner::new(basis, Policy::Uniform { num_actions: spec.num_actions }, params).map_err(invalid)?;
-    let mut env = PythonEnv {
-        adapter,
-        num_actions: spec.num_actions,
-        widths: spec.widths.clone(),
-        steps: spec.steps,
+    let comparison = Comparison {
+        strategies: strategies.clone(),
+        trials: spec.trials,
+        seed: spec.seed,
+        test_episodes: spec.test_episodes,
+        test_steps: None,
+        test_gamma: None,
+    };
+    let error = Arc::new(Mutex::new(None));
+    let (num_actions, widths, steps, shared) = (spec.num_actions, spec.widths.clone(), spec.steps, Arc::clone(&error));
+    let make_env = move || PythonEnv {
+        adapter: Python::attach(|py| adapter.clone_ref(py)),
+        num_actions,
+        widths: widths.clone(),
+        steps,
         keys: HashMap::new(),
         step_in_episode: 0,
         seed: 0,
-        error: None,
+        error: Arc::clone(&shared),
     };
-    let mut result = CompareResult {
-        labels: strategies.iter().map(Strategy::label).collect(),
-        returns: Vec::new(),
-        discounted: Vec::new(),
-        chosen: Vec::new(),
-    };
-    for &strategy in &strategies {
-        let (mut returns, mut discounted, mut chosen) = (Vec::new(), Vec::new(), Vec::new());
-        for trial in 0..spec.trials as u64 {
-            // Keys need only be consistent within a trial: forget the last trial's observations.
-            env.keys.clear();
-            let (mut r, mut d, mut c) = (Vec::new(), Vec::new(), Vec::new());
-            let seed = TrialSeed { master: spec.seed, trial };
-            let ran = learner.run_trial(&mut env, strategy, seed, |rec, env| {
-                let perf = test.measure(env, &rec.policy, seed, rec.iteration)?;
-                r.push(perf.total / spec.test_episodes as f64);
-                d.push(perf.mean_discounted);
-                c.push(rec.log.chosen.map_or(0, |k| k + 1));
-                Ok(())
-            });
-            // A Python exception inside the environment comes first: the learning core only saw
-            // the placeholder it left behind.
-            if let Some(e) = env.error.take() {
-                return Err(e);
-            }
-            ran.map_err(invalid)?;
-            returns.push(r);
-            discounted.push(d);
-            chosen.push(c);
-        }
-        result.returns.push(returns);
-        result.discounted.push(discounted);
-        result.chosen.push(chosen);
+    let stop = StopOnError(Arc::clone(&error));
+    let compared = on_this_thread(|| compare_in(make_env, &learner, &comparison, &stop))?;
+    // A Python exception inside the environment comes first: the learning core only saw the
+    // placeholder it left behind.
+    if let Some(e) = error.lock().unwrap_or_else(PoisonError::into_inner).take() {
+        return Err(e);
     }
-    Ok(result)
+    let compared = compared.map_err(invalid)?;
+    let test_episodes = spec.test_episodes as f64;
+    Ok(CompareResult {
+        labels: strategies.iter().map(Strategy::label).collect(),
+        returns: cube(&compared, spec, |r| r.metrics[Metric::Total.column()] / test_episodes),
+        discounted: cube(&compared, spec, |r| r.metrics[Metric::Return.column()]),
+        chosen: cube(&compared, spec, |r| r.log.chosen.map_or(0, |k| k + 1)),
+    })
+}
+
+/// `value` of every row, indexed `[strategy][trial][iteration]` in the order the spec gives.
+fn cube<T: Copy + Default>(
+    compared: &Compared,
+    spec: &CompareSpec,
+    value: impl Fn(&TrialRow) -> T,
+) -> Vec<Vec<Vec<T>>> {
+    compared
+        .strategies
+        .iter()
+        .map(|&s| {
+            let mut trials = vec![vec![T::default(); spec.iterations + 1]; spec.trials];
+            for r in compared.rows.iter().filter(|r| r.strategy == s) {
+                trials[r.trial][r.iteration] = value(r);
+            }
+            trials
+        })
+        .collect()
+}
+
+thread_local! {
+    /// A one-worker rayon pool whose worker is this thread (rayon registers a thread in one pool
+    /// for good, so each thread builds its pool once).
+    static POOL: Result<rayon::ThreadPool, String> = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .use_current_thread()
+        .build()
+        .map_err(|e| format!("cannot start the run's worker: {e}"));
+}
+
+/// Runs `job` on this thread's one-worker pool, so that the library's parallel runner calls
+/// Python only from this thread.
+fn on_this_thread<T: Send>(job: impl FnOnce() -> T + Send) -> PyResult<T> {
+    POOL.with(|pool| pool.as_ref().map(|pool| pool.install(job)).map_err(invalid))
+}
+
+/// Stops the comparison at the first job that finishes after an environment failed (a Python
+/// exception, Ctrl-C included, or a bad value): the job is refused, so no further job starts.
+struct StopOnError(Arc<Mutex<Option<PyErr>>>);
+
+impl JobStore for StopOnError {
+    fn finished(&self, _: &Job) -> Option<Vec<TrialRow>> {
+        None
+    }
+
+    fn record(&self, _: &Job, _: &[TrialRow], _: f64) -> Result<(), StoreError> {
+        match self.0.lock().unwrap_or_else(PoisonError::into_inner).is_some() {
+            true => Err(StoreError::Io {
+                action: "keep a job of",
+                path: "a comparison whose environment failed".into(),
+                source: Arc::new(std::io::Error::from(std::io::ErrorKind::Interrupted)),
+            }),
+            false => Ok(()),
+        }
+    }
 }

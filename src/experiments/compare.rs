@@ -9,7 +9,7 @@ use crate::experiments::error::ExperimentError;
 use crate::experiments::results::rows::{paired_differences, per_trial, TrialRow};
 use crate::experiments::runs::job::Shard;
 use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
-use crate::experiments::runs::store::NoStore;
+use crate::experiments::runs::store::{JobStore, NoStore};
 use crate::learning::environment::Environment;
 use crate::learning::iteration::{Learner, Strategy};
 use crate::report::progress::Progress;
@@ -68,7 +68,8 @@ impl Metric {
         }
     }
 
-    fn column(self) -> usize {
+    /// Its position among a row's metrics.
+    pub fn column(self) -> usize {
         Metric::ALL.iter().position(|&m| m == self).expect("every metric is in ALL")
     }
 }
@@ -152,6 +153,21 @@ pub fn compare<E: Environment + 'static>(
 where
     E::State: 'static,
 {
+    compare_in(make_env, learner, cfg, &NoStore)
+}
+
+/// [`compare`] with a [`JobStore`] that sees every job as it finishes: it may keep the jobs, or
+/// stop the run by refusing one (the Python package stops a run so on Ctrl-C or an exception in
+/// the environment; docs/python.md §7.5).
+pub fn compare_in<E: Environment + 'static>(
+    make_env: impl Fn() -> E + Send + Sync + 'static,
+    learner: &Learner<E::State>,
+    cfg: &Comparison,
+    store: &dyn JobStore,
+) -> Result<Compared, ExperimentError>
+where
+    E::State: 'static,
+{
     if let Some(gamma) = cfg.test_gamma {
         crate::learning::params::discount("test_gamma", gamma)?;
     }
@@ -169,6 +185,6 @@ where
             rollout: None,
         },
     };
-    let rows = run_jobs(&[point], cfg.seed, cfg.trials, Shard::ALL, &NoStore, &Progress::hidden())?;
+    let rows = run_jobs(&[point], cfg.seed, cfg.trials, Shard::ALL, store, &Progress::hidden())?;
     Ok(Compared { strategies: cfg.strategies.clone(), rows })
 }
