@@ -293,7 +293,7 @@ impl<S: AsRef<[f64]>> Basis<S> for GaussianBasis {
         self.eval(s.as_ref(), a, out);
     }
     fn dot(&self, s: &S, a: usize, theta: &[f64]) -> f64 {
-        let mut q = [0.0; crate::learning::policy::MAX_ACTIONS];
+        let mut q = [0.0; crate::learning::environment::MAX_ACTIONS];
         self.q_values_slice(s.as_ref(), theta, &mut q[..self.num_actions]);
         q[a]
     }

@@ -74,8 +74,8 @@ impl<S> Dataset<S> {
     /// Checks that `pi`, whose probabilities the importance weights and ψ̂ use, is a distribution
     /// at every state of the set where it is evaluated ([`Policy::checked_probs`]).
     pub fn check_policy(&self, pi: &Policy<S>) -> Result<(), DataFault> {
-        let mut buffer = [0.0; super::policy::MAX_ACTIONS];
-        let probs = &mut buffer[..pi.num_actions().min(super::policy::MAX_ACTIONS)];
+        let mut buffer = [0.0; super::environment::MAX_ACTIONS];
+        let probs = &mut buffer[..pi.num_actions().min(super::environment::MAX_ACTIONS)];
         for (e, episode) in self.episodes.iter().enumerate() {
             for (n, s) in episode.states.iter().enumerate() {
                 pi.checked_probs(s, probs).map_err(|fault| DataFault { episode: e + 1, step: n + 1, fault })?;

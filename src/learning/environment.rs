@@ -10,6 +10,10 @@
 use std::fmt::Debug;
 use std::hash::Hash;
 
+/// The largest action set an environment may have: policies keep their action buffers on the
+/// stack (docs/method.md §1.9).
+pub const MAX_ACTIONS: usize = 16;
+
 /// A state the learning core can group by exact equality (docs/method.md §1.3: ψ̂ pools the transitions that
 /// start at exactly the same (s, a)).
 pub trait State: Clone + Debug + Send + Sync {

@@ -9,6 +9,7 @@ use super::dataset::Dataset;
 use super::environment::State;
 use super::error::NumericalFault;
 use super::least_squares::{iw_least_squares, lstd_q, Fit, Regularisation, WeightedBlock, DEFAULT_CUTOFF};
+use super::params::{in_range, invalid, InvalidParameter};
 use super::policy::Policy;
 use super::psi::{feature_matrices, Pooling, PsiHat};
 use super::weights::{flatten, importance_weights};
@@ -125,7 +126,7 @@ pub fn evaluate_policy<'b, S: State + 'static>(
     sets: &[&Dataset<S>],
     params: &FitParams,
 ) -> Result<(Evaluation, PsiHat<'b, S>), NumericalFault> {
-    super::params::nu_for_estimator(params.nu, params.estimator)?;
+    check_nu_for_estimator(params.nu, params.estimator)?;
     if sets.is_empty() || sets.iter().flat_map(|d| &d.episodes).any(|e| e.rewards.is_none()) {
         return Err(
             super::params::invalid("sets", "none, or a reward-free set", "one or more rewarded data sets").into()
@@ -220,4 +221,24 @@ pub fn iwcv_nu<S>(
         }
     }
     Ok(best.1)
+}
+
+/// ν ∈ [0, 1] or `iwcv`.
+pub fn check_nu(param: &str, value: Nu) -> Result<(), InvalidParameter> {
+    match value {
+        Nu::Fixed(v) => in_range(param, v, 0.0, 1.0),
+        Nu::Iwcv(_) => Ok(()),
+    }
+}
+
+/// IWCV chooses ν for the paper's estimator only: LSTD-Q takes a fixed ν.
+pub fn check_nu_for_estimator(nu: Nu, estimator: Estimator) -> Result<(), InvalidParameter> {
+    if matches!(nu, Nu::Iwcv(_)) && estimator == Estimator::LstdQ {
+        return Err(invalid(
+            "nu",
+            "iwcv",
+            "a number in [0, 1] with estimator = lstd-q (iwcv needs estimator = bellman)",
+        ));
+    }
+    Ok(())
 }

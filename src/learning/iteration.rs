@@ -9,11 +9,12 @@ use super::basis::Basis;
 use super::criterion::{generalization_error_estimate, second_moment};
 use super::dataset::{collect, Dataset};
 use super::environment::Environment;
+use super::environment::MAX_ACTIONS;
 use super::error::{LearningError, NumericalFault, Part, Stage};
-use super::evaluation::{evaluate_policy, Evaluation, FitParams};
+use super::evaluation::{check_nu, check_nu_for_estimator, evaluate_policy, Evaluation, FitParams};
 use super::least_squares::{Solver, WeightedBlock};
-use super::params::InvalidParameter;
-use super::policy::{CandidateSpec, LinearQ, Policy, Ties};
+use super::params::{count, discount, in_range, invalid, InvalidParameter, MAX_OFFSET, MAX_RIDGE, MAX_TRANSITIONS};
+use super::policy::{check_candidates, CandidateSpec, LinearQ, Policy, Ties};
 use super::psi::PsiHat;
 use super::rng::{Purpose, Stream, TrialSeed};
 use super::weights::importance_weights;
@@ -45,7 +46,7 @@ impl std::str::FromStr for JMode {
 pub enum Improvement {
     /// ε_l-greedy with `ε_l = 2^−(l + offset)` after iteration l (chain walk: offset 0; batting: 1).
     EpsilonGreedy {
-        /// The exponent offset: ε_l = 2^−(l + offset), in −1..=[`MAX_OFFSET`](super::params::MAX_OFFSET)
+        /// The exponent offset: ε_l = 2^−(l + offset), in −1..=[`MAX_OFFSET`]
         /// so that every ε_l (l ≥ 1) lies in [0, 1].
         offset: i32,
         /// How ties of the greedy action are broken (`lowest`, the default, or `split`).
@@ -512,4 +513,65 @@ impl<S: super::environment::State + 'static> Learner<S> {
         }
         Ok(records)
     }
+}
+
+impl ApiParams {
+    /// Checks every parameter of the policy-iteration loop (docs/method.md §1.4–§1.7) for an
+    /// environment with `num_actions` actions: counts in 1..=[`MAX_COUNT`](super::params::MAX_COUNT), at most
+    /// [`MAX_TRANSITIONS`] per data set, γ ∈ (0, 1), λ ∈ [0, [`MAX_RIDGE`]], ν, IWCV only with the Bellman
+    /// estimator, the candidates, the improvement rule, and 1..=[`MAX_ACTIONS`] actions.
+    pub fn check(&self, num_actions: usize) -> Result<(), InvalidParameter> {
+        if !(1..=MAX_ACTIONS).contains(&num_actions) {
+            return Err(invalid("num_actions", num_actions, &format!("an integer in 1..={MAX_ACTIONS}")));
+        }
+        for (name, v) in [
+            ("iterations", self.iterations),
+            ("episodes", self.episodes),
+            ("steps", self.steps),
+            ("criterion_repeats", self.criterion_repeats),
+        ] {
+            count(name, v)?;
+        }
+        if self.episodes * self.steps > MAX_TRANSITIONS {
+            let value = format!("{} episodes x {} steps", self.episodes, self.steps);
+            return Err(invalid("episodes", value, &format!("episodes x steps <= {MAX_TRANSITIONS}")));
+        }
+        discount("gamma", self.fit.gamma)?;
+        in_range("ridge", self.fit.ridge, 0.0, MAX_RIDGE)?;
+        in_range("cutoff", self.fit.cutoff, 1e-6, 1e12)?;
+        check_nu("nu", self.fit.nu)?;
+        check_nu_for_estimator(self.fit.nu, self.fit.estimator)?;
+        check_candidates("candidates", &self.candidates, num_actions)?;
+        check_improvement(self.improvement)
+    }
+}
+
+/// A softmax improvement needs τ > 0; the ε schedule's offset lies in −1..=[`MAX_OFFSET`], so
+/// that every ε_l = 2^−(l + offset) of l ≥ 1 lies in [0, 1].
+pub fn check_improvement(rule: Improvement) -> Result<(), InvalidParameter> {
+    match rule {
+        Improvement::Softmax { tau } if !(tau.is_finite() && tau > 0.0) => {
+            Err(invalid("improvement.tau", tau, "a finite number > 0"))
+        }
+        Improvement::EpsilonGreedy { offset, .. } if !(-1..=MAX_OFFSET).contains(&offset) => Err(invalid(
+            "improvement.offset",
+            offset,
+            &format!("an integer in -1..={MAX_OFFSET} (so that every epsilon 2^-(l + offset) lies in [0, 1])"),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The strategies of a run: at least one, none twice, and every fixed one naming a candidate.
+pub fn check_strategies(param: &str, list: &[Strategy], candidates: usize) -> Result<(), InvalidParameter> {
+    let allowed = format!("a non-empty list of distinct strategies from AL, k=1..k={candidates}, on-policy, random");
+    if list.is_empty() {
+        return Err(invalid(param, "[]", &allowed));
+    }
+    for (i, s) in list.iter().enumerate() {
+        if matches!(s, Strategy::Fixed(k) if *k >= candidates) || list[..i].contains(s) {
+            return Err(invalid(param, s, &allowed));
+        }
+    }
+    Ok(())
 }

@@ -7,8 +7,9 @@ use std::sync::Arc;
 use rand::Rng;
 
 use super::basis::Basis;
+use super::environment::MAX_ACTIONS;
 use super::error::Fault;
-use super::params::{invalid, InvalidParameter};
+use super::params::{in_range, invalid, InvalidParameter};
 
 /// The linear model Q̂(s, a; θ) = θᵀφ(s, a) (docs/method.md §1.1).
 pub struct LinearQ<S> {
@@ -100,9 +101,6 @@ impl Ties {
         }
     }
 }
-
-/// The largest action set a policy supports (action buffers live on the stack).
-pub const MAX_ACTIONS: usize = 16;
 
 /// Index of the largest value; ties go to the lowest index.
 pub fn argmax_lowest(values: &[f64]) -> usize {
@@ -435,4 +433,24 @@ impl<S> Policy<S> {
             _ => rest,
         }
     }
+}
+
+/// Candidates (ε, α, μ): at least one, ε and μ in [0, 1], α a valid action when μ > 0.
+pub fn check_candidates(param: &str, specs: &[CandidateSpec], num_actions: usize) -> Result<(), InvalidParameter> {
+    if specs.is_empty() {
+        return Err(invalid(param, "[]", "at least one candidate"));
+    }
+    for (k, c) in specs.iter().enumerate() {
+        let key = |field: &str| format!("{param}.{}.{field}", k + 1);
+        in_range(&key("epsilon"), c.epsilon, 0.0, 1.0)?;
+        in_range(&key("mu"), c.mu, 0.0, 1.0)?;
+        match c.alpha {
+            Some(a) if a >= num_actions => {
+                return Err(invalid(&key("alpha"), a, &format!("an action index in 0..{num_actions}")))
+            }
+            None if c.mu > 0.0 => return Err(invalid(&key("alpha"), "none", "an action index when mu > 0")),
+            _ => {}
+        }
+    }
+    Ok(())
 }

@@ -15,7 +15,7 @@ use super::policy::Policy;
 
 /// `E_{π(a'|s')}[φ(s', a')] = Σ_{a'} π(a'|s') φ(s', a')`, written into `out` (length B).
 pub fn expected_features<S>(basis: &dyn Basis<S>, pi: &Policy<S>, s: &S, out: &mut [f64]) {
-    let mut buffer = [0.0; super::policy::MAX_ACTIONS];
+    let mut buffer = [0.0; super::environment::MAX_ACTIONS];
     let probs = &mut buffer[..pi.num_actions()];
     pi.probs(s, probs);
     basis.expected_features(s, probs, out);

@@ -8,8 +8,8 @@ use super::policy::Policy;
 /// evaluation policy `pi` in the numerator and the set's own behaviour policy in the denominator.
 pub fn importance_weights<S>(set: &Dataset<S>, pi: &Policy<S>) -> Vec<f64> {
     let na = pi.num_actions();
-    let mut p_eval = [0.0; super::policy::MAX_ACTIONS];
-    let mut p_behaviour = [0.0; super::policy::MAX_ACTIONS];
+    let mut p_eval = [0.0; super::environment::MAX_ACTIONS];
+    let mut p_behaviour = [0.0; super::environment::MAX_ACTIONS];
     let (p_eval, p_behaviour) = (&mut p_eval[..na], &mut p_behaviour[..na]);
     let mut weights = Vec::with_capacity(set.transitions());
     for episode in &set.episodes {

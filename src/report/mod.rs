@@ -4,6 +4,7 @@
 
 pub mod diff;
 pub mod error;
+pub mod figure;
 pub mod files;
 pub mod plot;
 pub mod progress;

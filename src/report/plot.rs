@@ -1,30 +1,6 @@
 //! Figures of result curves with error bars, drawn like the paper's figures (docs/choices.md §4):
-//! what a figure shows (panels of lines, heatmaps) and its result files. The drawing itself, SVG
-//! and PNG through plotters, is `report::render` (the `plots` feature); without it a run writes
-//! its CSV and JSON files and no figures.
-
-#[cfg(feature = "plots")]
-pub use super::render::Drawable;
-
-/// Something drawn into one cell of a figure's row (without the `plots` feature, never drawn).
-#[cfg(not(feature = "plots"))]
-pub trait Drawable {}
-#[cfg(not(feature = "plots"))]
-impl Drawable for Panel {}
-#[cfg(not(feature = "plots"))]
-impl Drawable for Heatmap {}
-
-/// A figure in both formats, `<stem>.svg` and `<stem>.png`, as result files (none without the
-/// `plots` feature).
-pub fn figure_files<T: Drawable>(stem: &str, title: &str, items: &[T]) -> Vec<(String, Vec<u8>)> {
-    #[cfg(feature = "plots")]
-    return super::render::figure_files(stem, title, items);
-    #[cfg(not(feature = "plots"))]
-    {
-        let _ = (stem, title, items);
-        Vec::new()
-    }
-}
+//! what a figure shows (panels of lines, heatmaps). Drawing them, SVG and PNG through plotters,
+//! is `report::render` (the `plots` feature); `report::figure` turns them into result files.
 
 /// One line of a panel.
 #[derive(Clone, Debug, PartialEq)]

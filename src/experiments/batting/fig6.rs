@@ -146,7 +146,7 @@ impl Fig6Config {
         self.api_params().check(NUM_ACTIONS)?;
         checked::count("test_episodes", self.test_episodes)?;
         checked::in_range("initial_epsilon", self.initial_epsilon, 0.0, 1.0)?;
-        checked::strategies("strategies", &self.strategies, self.candidates.len())?;
+        crate::learning::iteration::check_strategies("strategies", &self.strategies, self.candidates.len())?;
         self.basis.validate()?;
         Ok(self.scene.validate()?)
     }

@@ -21,8 +21,9 @@ use crate::experiments::Experiment;
 use crate::experiments::RunOutput;
 use crate::keys;
 use crate::learning::iteration::Strategy;
+use crate::report::figure::figure_files;
 use crate::report::files::{num, Table};
-use crate::report::plot::{figure_files, Heatmap, Line, Panel};
+use crate::report::plot::{Heatmap, Line, Panel};
 use crate::report::progress::Progress;
 use crate::report::stats::Stats;
 

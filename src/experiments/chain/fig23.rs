@@ -33,8 +33,8 @@ use crate::learning::iteration::{argmin_lowest, mean_criterion, ApiParams, Impro
 use crate::learning::least_squares::Solver;
 use crate::learning::policy::{CandidateSpec, Greedy, Policy, Ties};
 use crate::learning::rng::{Purpose, TrialSeed};
+use crate::report::figure::figure_files;
 use crate::report::files::Num;
-use crate::report::plot::figure_files;
 use crate::report::progress::Progress;
 use crate::report::stats::spearman;
 

@@ -206,6 +206,6 @@ pub fn single_point_output(
         ("curves.csv".to_string(), curves.table().to_csv().into_bytes()),
         ("trials.csv".to_string(), TrialColumns { names, candidates, rollouts }.write(rows).into_bytes()),
     ];
-    files.extend(crate::report::plot::figure_files(figure.file, figure.title, &panels));
+    files.extend(crate::report::figure::figure_files(figure.file, figure.title, &panels));
     crate::experiments::RunOutput { files, summary }
 }

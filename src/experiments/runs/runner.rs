@@ -91,7 +91,7 @@ where
     crate::learning::params::count("trials", trials)?;
     crate::learning::params::seed("seed", seed)?;
     for p in points {
-        crate::learning::params::strategies("strategies", &p.strategies, p.learner.params().candidates.len())?;
+        crate::learning::iteration::check_strategies("strategies", &p.strategies, p.learner.params().candidates.len())?;
         p.measurement.test(p.learner.params().fit.gamma).check()?;
     }
     let strategies: Vec<Vec<Strategy>> = points.iter().map(|p| p.strategies.clone()).collect();
