@@ -19,6 +19,7 @@ use activepi::experiments::config::file::Layered;
 use activepi::experiments::config::layers::{self, LayerError, Layers};
 use activepi::experiments::results::rows::TrialRow;
 use activepi::experiments::runs::job::{Job, Shard};
+use activepi::experiments::runs::pool;
 use activepi::experiments::runs::store::JobStore;
 use activepi::experiments::runs::store::StoreError;
 use activepi::experiments::RunOutput;
@@ -253,15 +254,7 @@ fn layered<T: Layered>(base: T, file: Option<&str>, keys_json: &str, sets: &[(St
 }
 
 fn in_pool<T: Send>(threads: Option<usize>, job: impl FnOnce() -> T + Send) -> Result<T, String> {
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        if !(1..=1024).contains(&n) {
-            return Err(format!("invalid value for `threads`: {n} (allowed: an integer from 1 to 1024)"));
-        }
-        builder = builder.num_threads(n);
-    }
-    let pool = builder.build().map_err(|e| format!("cannot start worker threads: {e}"))?;
-    Ok(pool.install(job))
+    pool::in_pool(threads, job).map_err(|e| e.to_string())
 }
 
 fn run_files<C: serde::Serialize>(cfg: &C, out: RunOutput) -> RunFiles {

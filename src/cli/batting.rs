@@ -10,6 +10,7 @@ use super::CliError;
 use activepi::environments::batting::{
     bench, ceiling, parse_paper_actions, replay, BenchReport, BenchRun, Noise, Replay, EPISODE_STEPS, MAX_CEILING_STEPS,
 };
+use activepi::experiments::runs::pool::in_pool;
 use activepi::physics::phases::Phase;
 use activepi::physics::scene_config::SceneConfig;
 use activepi::report::files::write_atomic;
@@ -296,12 +297,8 @@ fn run_ceiling(args: &CeilingArgs) -> Result<(), CliError> {
         return Err(CliError::Invalid("invalid value for `--top`: 0 (allowed: an integer >= 1)".to_string()));
     }
     let config = scene_config(&args.set)?;
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = args.threads {
-        builder = builder.num_threads(n as usize);
-    }
-    let pool = builder.build().map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
-    let all = pool.install(|| ceiling(&config, args.steps)).map_err(|e| CliError::Invalid(e.to_string()))?;
+    let all = in_pool(args.threads.map(|n| n as usize), || ceiling(&config, args.steps))?
+        .map_err(|e| CliError::Invalid(e.to_string()))?;
     let best = &all[..args.top.min(all.len())];
     if args.json {
         let rows: Vec<_> = best

@@ -15,6 +15,7 @@ use std::process::ExitCode;
 
 use activepi::experiments::config::checked::ConfigError;
 use activepi::experiments::error::ExperimentError;
+use activepi::experiments::runs::pool::PoolError;
 use activepi::experiments::runs::store::{Role, StoreError};
 use clap::{Parser, Subcommand};
 use thiserror::Error;
@@ -43,6 +44,15 @@ impl From<ExperimentError> for CliError {
             ExperimentError::Trial { .. } | ExperimentError::Design { .. } | ExperimentError::Statistics { .. } => {
                 CliError::Failed(e.to_string())
             }
+        }
+    }
+}
+
+impl From<PoolError> for CliError {
+    fn from(e: PoolError) -> Self {
+        match e {
+            PoolError::Threads(_) => CliError::Invalid(e.to_string()),
+            PoolError::Start(_) => CliError::Failed(e.to_string()),
         }
     }
 }

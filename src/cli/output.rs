@@ -16,6 +16,7 @@ use activepi::experiments::Experiment;
 use activepi::report::progress::Progress;
 
 use super::CliError;
+use activepi::experiments::runs::pool::{in_pool, MAX_THREADS};
 
 /// Options every experiment command shares.
 #[derive(Debug, Clone, clap::Args)]
@@ -79,15 +80,15 @@ impl RunOptions {
     }
 }
 
-/// Parses `--threads`: an integer in 1..=1024.
+/// Parses `--threads`: an integer in 1..=[`MAX_THREADS`].
 pub fn parse_threads(s: &str) -> Result<u64, String> {
     if s.trim().is_empty() {
-        return Err("empty (allowed: an integer from 1 to 1024; under Slurm, $SLURM_CPUS_PER_TASK is empty unless the job sets --cpus-per-task)".into());
+        return Err(format!("empty (allowed: an integer from 1 to {MAX_THREADS}; under Slurm, $SLURM_CPUS_PER_TASK is empty unless the job sets --cpus-per-task)"));
     }
     match s.trim().parse::<i128>() {
-        Ok(n) if (1..=1024).contains(&n) => Ok(n as u64),
-        Ok(n) => Err(format!("{n} is outside 1..=1024")),
-        Err(_) => Err(format!("`{s}` is not an integer from 1 to 1024")),
+        Ok(n) if (1..=MAX_THREADS as i128).contains(&n) => Ok(n as u64),
+        Ok(n) => Err(format!("{n} is outside 1..={MAX_THREADS}")),
+        Err(_) => Err(format!("`{s}` is not an integer from 1 to {MAX_THREADS}")),
     }
 }
 
@@ -115,12 +116,7 @@ impl RunOptions {
 
     /// Runs `job` on a rayon pool of the requested size.
     pub fn in_pool<T: Send>(&self, job: impl FnOnce() -> T + Send) -> Result<T, CliError> {
-        let mut builder = rayon::ThreadPoolBuilder::new();
-        if let Some(n) = self.threads {
-            builder = builder.num_threads(n as usize);
-        }
-        let pool = builder.build().map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
-        Ok(pool.install(job))
+        Ok(in_pool(self.threads.map(|n| n as usize), job)?)
     }
 
     /// The number of worker threads a run uses.

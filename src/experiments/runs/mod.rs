@@ -5,6 +5,7 @@
 pub mod equivalence;
 pub mod job;
 pub mod merge;
+pub mod pool;
 pub mod protocol;
 pub mod provenance;
 pub mod registry;
