@@ -21,6 +21,17 @@ fn an_axis_parses_its_key_and_values_in_order() {
 }
 
 #[test]
+fn a_given_axis_replaces_the_files_axis_of_its_key_and_others_follow_in_order() {
+    let file = SweepConfig {
+        base: Fig6Config::default(),
+        axes: vec![axis("ball.distance=0.9,1.0").unwrap(), axis("noise.std=0.5,1").unwrap()],
+    };
+    let merged = file.with_axes(vec![axis("noise.std=2").unwrap(), axis("gamma=0.9").unwrap()]);
+    let keys: Vec<(&str, &[f64])> = merged.axes.iter().map(|a| (a.key.as_str(), a.values.as_slice())).collect();
+    assert_eq!(keys, [("ball.distance", &[0.9, 1.0][..]), ("noise.std", &[2.0][..]), ("gamma", &[0.9][..])]);
+}
+
+#[test]
 fn the_grid_is_cartesian_with_the_first_axis_slowest() {
     let cfg = SweepConfig {
         base: Fig6Config::default(),

@@ -191,13 +191,12 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
         .iter()
         .map(|s| Axis::parse(&base, s).map_err(|e| CliError::Invalid(format!("--set {s}: {e}"))))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut axes: Vec<_> = file.axes.into_iter().filter(|a| !given.iter().any(|g| g.key == a.key)).collect();
-    axes.extend(given);
-    if axes.is_empty() {
+    let sweep = SweepConfig { base, axes: file.axes }.with_axes(given);
+    if sweep.axes.is_empty() {
         return Err(CliError::Invalid(
             "invalid value for `--set`: none given (allowed: at least one KEY=V1,V2,... here or as [[axes]] in --config)".into(),
         ));
     }
-    let cfg = Checked::new(SweepConfig { base, axes }).map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
+    let cfg = Checked::new(sweep).map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
     common.run.run_protocol::<Sweep>(&cfg, common.shard, common.resume)
 }

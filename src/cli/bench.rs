@@ -7,7 +7,7 @@ use activepi::experiments::config::checked::Checked;
 use clap::Args;
 
 use super::CliError;
-use activepi::experiments::batting::bench::{bench_fig6, ridge_side_by_side, PathRun, RIDGE_COMPARED};
+use activepi::experiments::batting::bench::{bench_fig6, ridge_side_by_side, RIDGE_COMPARED};
 use activepi::experiments::batting::fig6::Fig6Config;
 use activepi::experiments::chain::fig23::{self, Fig23Config};
 use activepi::experiments::chain::fig4::Fig4;
@@ -74,12 +74,11 @@ fn fig6(cores: usize) -> Result<(), CliError> {
     for phase in Phase::ALL {
         let (o, n) = (old_steps.steps(phase), new_steps.steps(phase));
         let us = b.cost.us_per_step(phase).unwrap_or(0.0);
+        let (work_old, work_new) = (b.old.phase_work(&b.cost, phase), b.new.phase_work(&b.cost, phase));
         println!(
-            "{:<22} {us:>11.2}  {o:>13}  {n:>13}  {:>12.2}  {:>12.2}  {:>10.1} %",
+            "{:<22} {us:>11.2}  {o:>13}  {n:>13}  {work_old:>12.2}  {work_new:>12.2}  {:>10.1} %",
             phase.name(),
-            o as f64 * us * 1e-6,
-            n as f64 * us * 1e-6,
-            100.0 * n as f64 * us * 1e-6 / b.new.work
+            100.0 * work_new / b.new.work
         );
     }
     println!(
@@ -94,8 +93,7 @@ fn fig6(cores: usize) -> Result<(), CliError> {
          episodes simulated again on the new path: {})",
         b.new.tally.simulated_again
     );
-    let rest = |run: &PathRun| job_time(&run.rows).as_secs_f64() - run.work;
-    println!("{:<66}{:>12.2}  {:>12.2}", "outside the physics", rest(&b.old), rest(&b.new));
+    println!("{:<66}{:>12.2}  {:>12.2}", "outside the physics", b.old.outside_physics(), b.new.outside_physics());
     println!("  (the learning core, policies and bookkeeping: the jobs' time minus the physics work above)");
     println!("  physics work new / old = {:.3}", b.new.work / b.old.work);
     for (name, run) in [("old", &b.old), ("new", &b.new)] {

@@ -16,7 +16,7 @@ use crate::experiments::batting::fig6::Fig6;
 use crate::experiments::batting::fig6::Fig6Config;
 use crate::experiments::config::checked::{Checked, ConfigError};
 use crate::experiments::error::ExperimentError;
-use crate::experiments::results::rows::TrialRow;
+use crate::experiments::results::rows::{job_time, TrialRow};
 use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
 use crate::experiments::runs::store::NoStore;
 use crate::experiments::runs::timing::{alternate, alternate_protocol, Alternated};
@@ -85,6 +85,17 @@ impl PathRun {
     /// The physics floor: work ÷ `cores`, in seconds.
     pub fn floor(&self, cores: usize) -> f64 {
         self.work / cores as f64
+    }
+
+    /// The physics work of `phase` at `cost` µs per sub-step: its sub-steps × cost, in seconds.
+    pub fn phase_work(&self, cost: &PhaseLog, phase: Phase) -> f64 {
+        self.tally.phases.steps(phase) as f64 * cost.us_per_step(phase).unwrap_or(0.0) * 1e-6
+    }
+
+    /// The jobs' time outside the physics (the learning core, policies and bookkeeping): the
+    /// jobs' summed wall time minus the physics work, in seconds.
+    pub fn outside_physics(&self) -> f64 {
+        job_time(&self.rows).as_secs_f64() - self.work
     }
 }
 

@@ -190,6 +190,14 @@ impl SweepConfig {
         Ok(SweepConfig { base, axes: rest.axes })
     }
 
+    /// This sweep with the axes `given` (the command line's `--set`) added after its own: a given
+    /// axis replaces the sweep's axis of the same key.
+    pub fn with_axes(mut self, given: Vec<Axis>) -> SweepConfig {
+        self.axes.retain(|a| !given.iter().any(|g| g.key == a.key));
+        self.axes.extend(given);
+        self
+    }
+
     /// The grid points in order (first axis slowest), each as its values, one per axis.
     pub fn grid(&self) -> Vec<Vec<f64>> {
         self.grid_indices().iter().map(|ix| self.axes.iter().zip(ix).map(|(a, &i)| a.values[i]).collect()).collect()
