@@ -18,6 +18,7 @@ use crate::experiments::config::checked::{self, Check, Checked, ConfigError};
 use crate::experiments::config::file::Layered;
 use crate::experiments::config::learning::{IterationConfig, LearningConfig};
 use crate::experiments::error::ExperimentError;
+use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::rows::TrialRow;
 use crate::experiments::results::summary::{rollout_summary, single_point_output, FigureSpec};
 use crate::experiments::results::trial_files::PolicyRow;
@@ -357,10 +358,12 @@ pub fn output(cfg: &Checked<Fig6Config>, rows: &[TrialRow]) -> Result<RunOutput,
         &cfg.strategies,
         &figure(&references, cfg.test_episodes),
     );
-    out.files
-        .push(("policies.csv".to_string(), PolicyRow::write(&PolicyRow::of(rows, |_| cfg.test_episodes)).into_bytes()));
+    out.files.push((
+        ResultFile::Policies.name().to_string(),
+        PolicyRow::write(&PolicyRow::of(rows, |_| cfg.test_episodes)).into_bytes(),
+    ));
     let claims = crate::experiments::results::claims::figure6(rows, 0, &cfg.strategies, PAPER_RANGE);
-    out.files.push(("claims.csv".to_string(), crate::experiments::results::claims::table(&claims)));
+    out.files.push((ResultFile::Claims.name().to_string(), crate::experiments::results::claims::table(&claims)));
     out.summary["claims"] = crate::experiments::results::claims::json(&claims);
     out.summary["greedy_rollouts_final"] = rollout_summary(rows, 0);
     out.summary["reference"] = references.json();

@@ -10,6 +10,7 @@ use crate::experiments::batting::fig6::{Fig6Config, References, METRICS};
 use crate::experiments::config::checked::{Check, Checked, ConfigError, SweepError};
 use crate::experiments::config::file::{layered, ConfigFileError, Layered};
 use crate::experiments::error::ExperimentError;
+use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::rows::{paired, per_trial, point_curves, TrialRow};
 use crate::experiments::results::summary::totals;
 use crate::experiments::results::trial_files::{PolicyRow, TrialColumns};
@@ -401,14 +402,17 @@ pub fn output(cfg: &Checked<SweepConfig>, rows: &[TrialRow]) -> Result<RunOutput
     summary["grid_points"] = serde_json::json!(grid.len());
     let rollouts = rows.iter().any(|r| r.rollout.is_some());
     let mut files = vec![
-        ("sweep.csv".to_string(), sweep.to_csv().into_bytes()),
-        ("grid.csv".to_string(), grid_table.to_csv().into_bytes()),
-        ("finals.csv".to_string(), finals_table.to_csv().into_bytes()),
+        (ResultFile::Sweep.name().to_string(), sweep.to_csv().into_bytes()),
+        (ResultFile::Grid.name().to_string(), grid_table.to_csv().into_bytes()),
+        (ResultFile::Finals.name().to_string(), finals_table.to_csv().into_bytes()),
         (
-            "trials.csv".to_string(),
+            ResultFile::Trials.name().to_string(),
             TrialColumns { names: &METRICS, candidates: cfg.base.candidates.len(), rollouts }.write(rows).into_bytes(),
         ),
-        ("policies.csv".to_string(), PolicyRow::write(&PolicyRow::of(rows, |p| points[p].test_episodes)).into_bytes()),
+        (
+            ResultFile::Policies.name().to_string(),
+            PolicyRow::write(&PolicyRow::of(rows, |p| points[p].test_episodes)).into_bytes(),
+        ),
     ];
     files.extend(figure_files("sweep", "Batting sweep: final performance", &marginals(cfg, &grid, &all_finals)));
     if let Some(maps) = heatmaps(cfg, &all_finals) {

@@ -20,6 +20,7 @@ use crate::experiments::config::file::Layered;
 use crate::experiments::config::learning::{IterationConfig, LearningConfig};
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::curves::{Band, Curves};
+use crate::experiments::results::file::ResultFile;
 use crate::experiments::runs::merge::Inputs;
 use crate::experiments::runs::protocol::Outcome;
 use crate::experiments::runs::registry::{Entry, MakeProgress, Target};
@@ -270,8 +271,10 @@ pub fn run(cfg: &Checked<Fig23Config>, progress: &Progress) -> Result<RunOutput,
     };
 
     let transitions = rows.len() * cfg.learning.episodes * cfg.learning.steps * (1 + cfg.learning.criterion_repeats);
-    let mut files =
-        vec![("curves.csv".to_string(), curves.table().to_csv().into_bytes()), ("trials.csv".to_string(), trials)];
+    let mut files = vec![
+        (ResultFile::Curves.name().to_string(), curves.table().to_csv().into_bytes()),
+        (ResultFile::Trials.name().to_string(), trials),
+    ];
     files.extend(figure_files(
         "figure2",
         &format!("True generalisation error G (Figure 2), {what}"),

@@ -12,6 +12,7 @@ use crate::experiments::config::checked::{self, Check, Checked, ConfigError, Inv
 use crate::experiments::config::file::Layered;
 use crate::experiments::config::learning::{IterationConfig, LearningConfig};
 use crate::experiments::error::ExperimentError;
+use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::rows::TrialRow;
 use crate::experiments::results::summary::{single_point_output, FigureSpec};
 use crate::experiments::runs::job::Shard;
@@ -149,7 +150,7 @@ pub fn output(cfg: &Checked<Fig4Config>, rows: &[TrialRow]) -> RunOutput {
     let strategies = strategies(cfg);
     let mut out = single_point_output(rows, &METRICS, cfg.candidates.len(), &strategies, &figure(cfg.test_episodes));
     let claims = crate::experiments::results::claims::figure4(rows, 1, &strategies);
-    out.files.push(("claims.csv".to_string(), crate::experiments::results::claims::table(&claims)));
+    out.files.push((ResultFile::Claims.name().to_string(), crate::experiments::results::claims::table(&claims)));
     out.summary["claims"] = crate::experiments::results::claims::json(&claims);
     out
 }

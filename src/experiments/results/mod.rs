@@ -3,6 +3,7 @@
 
 pub mod claims;
 pub mod curves;
+pub mod file;
 pub mod rows;
 pub mod summary;
 pub mod trial_files;

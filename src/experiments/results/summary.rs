@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::experiments::results::curves::Band;
+use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::rows::{paired, per_trial, point_curves, TrialRow};
 use crate::experiments::results::trial_files::TrialColumns;
 use crate::learning::iteration::Strategy;
@@ -203,8 +204,8 @@ pub fn single_point_output(
         Summary { final_means: Some(final_means), paired_final: Some(paired_final(rows, 0, 0)), ..totals(rows) }.json();
     let rollouts = rows.iter().any(|r| r.rollout.is_some());
     let mut files = vec![
-        ("curves.csv".to_string(), curves.table().to_csv().into_bytes()),
-        ("trials.csv".to_string(), TrialColumns { names, candidates, rollouts }.write(rows).into_bytes()),
+        (ResultFile::Curves.name().to_string(), curves.table().to_csv().into_bytes()),
+        (ResultFile::Trials.name().to_string(), TrialColumns { names, candidates, rollouts }.write(rows).into_bytes()),
     ];
     files.extend(crate::report::figure::figure_files(figure.file, figure.title, &panels));
     crate::experiments::RunOutput { files, summary }

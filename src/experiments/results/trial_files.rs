@@ -5,6 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::rows::TrialRow;
 use crate::learning::iteration::{IterationLog, Strategy};
 use crate::learning::least_squares::Solver;
@@ -140,7 +141,7 @@ impl TrialColumns<'_> {
     /// without rollouts); the header must be exactly the one [`TrialColumns::write`] gives.
     pub fn read(names: &[&str], candidates: usize, text: &str) -> Result<Vec<TrialRow>, ReportError> {
         let mut reader = csv::Reader::from_reader(text.as_bytes());
-        let header = reader.headers().map_err(|e| ReportError::table("trials.csv", e))?.clone();
+        let header = reader.headers().map_err(|e| ReportError::table(ResultFile::Trials.name(), e))?.clone();
         let rollouts = header.iter().any(|h| h == "greedy_actions");
         let columns = TrialColumns { names, candidates, rollouts };
         let expected = columns.header();
@@ -149,7 +150,7 @@ impl TrialColumns<'_> {
             && header.iter().ne(without_rank.iter().map(String::as_str))
         {
             return Err(ReportError::table(
-                "trials.csv",
+                ResultFile::Trials.name(),
                 format!("unexpected columns {:?} (expected {expected:?})", header.iter().collect::<Vec<_>>()),
             ));
         }
@@ -160,7 +161,7 @@ impl TrialColumns<'_> {
             .records()
             .enumerate()
             .map(|(i, record)| {
-                let bad = |what: String| ReportError::table(format!("trials.csv row {}", i + 2), what);
+                let bad = |what: String| ReportError::table(format!("{} row {}", ResultFile::Trials, i + 2), what);
                 let record = record.map_err(|e| bad(e.to_string()))?;
                 let fixed: FixedColumns = record.deserialize(Some(&header)).map_err(|e| bad(e.to_string()))?;
                 let number = |c: usize| record[c].parse::<f64>().map_err(|_| bad(format!("bad {}", &header[c])));
@@ -270,7 +271,7 @@ impl PolicyRow {
         csv::Reader::from_reader(text.as_bytes())
             .deserialize()
             .enumerate()
-            .map(|(i, r)| r.map_err(|e| ReportError::table(format!("policies.csv row {}", i + 2), e)))
+            .map(|(i, r)| r.map_err(|e| ReportError::table(format!("{} row {}", ResultFile::Policies, i + 2), e)))
             .collect()
     }
 }

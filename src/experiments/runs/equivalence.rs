@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 use thiserror::Error;
 
+use crate::experiments::results::file::ResultFile;
 use crate::experiments::runs::provenance::Provenance;
 use crate::experiments::runs::store::{config_difference, Manifest, Role, StoreError};
 use crate::report::error::ReportError;
@@ -158,7 +159,7 @@ fn read_run(dir: &Path) -> Result<RunFiles, EquivalenceError> {
     if !manifest.complete {
         return Err(EquivalenceError::Runs(format!("{} holds an incomplete run", dir.display())));
     }
-    let trials_path = dir.join("trials.csv");
+    let trials_path = dir.join(ResultFile::Trials.name());
     let trials = Table::read(&trials_path)?;
     let [strategy, iteration, trial, performance, point] =
         ["strategy", "iteration", "trial", "performance", "point"].map(|c| column(&trials, c, &trials_path));
@@ -178,15 +179,14 @@ fn read_run(dir: &Path) -> Result<RunFiles, EquivalenceError> {
         let perf: f64 = row[performance].parse().map_err(|_| bad(i, "performance is not a number"))?;
         by_cell.entry((row[strategy].clone(), it)).or_default().insert(t, perf);
     }
-    let claims_path = dir.join("claims.csv");
+    let claims_path = dir.join(ResultFile::Claims.name());
     let claims = Table::read(&claims_path)?;
     let [claim, comparison, verdict] = ["claim", "comparison", "verdict"].map(|c| column(&claims, c, &claims_path));
     let (claim, comparison, verdict) = (claim?, comparison?, verdict?);
     let claims = claims.rows.iter().map(|r| (r[claim].clone(), r[comparison].clone(), r[verdict].clone())).collect();
-    let config = String::from_utf8(
-        read_result(&dir.join("config.toml"))
-            .map_err(|e| EquivalenceError::Runs(format!("cannot read {}: {e}", dir.join("config.toml").display())))?,
-    )
+    let config = String::from_utf8(read_result(&dir.join(ResultFile::Config.name())).map_err(|e| {
+        EquivalenceError::Runs(format!("cannot read {}: {e}", dir.join(ResultFile::Config.name()).display()))
+    })?)
     .map_err(|e| EquivalenceError::Runs(format!("{}/config.toml: {e}", dir.display())))?;
     Ok(RunFiles { performance: by_cell, claims, config, build: manifest.provenance })
 }

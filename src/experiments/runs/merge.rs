@@ -10,6 +10,7 @@ use std::time::Instant;
 use crate::experiments::config::checked::Checked;
 use crate::experiments::config::file::Layered;
 use crate::experiments::error::ExperimentError;
+use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::rows::TrialRow;
 use crate::experiments::results::trial_files::TrialColumns;
 use crate::experiments::runs::job::{Job, Shard};
@@ -33,7 +34,7 @@ fn invalid(dir: &Path, what: String) -> StoreError {
 }
 
 /// The files a merge reads from each input directory.
-const INPUTS: [&str; 2] = ["trials.csv", "config.toml"];
+const INPUTS: [&str; 2] = [ResultFile::Trials.name(), ResultFile::Config.name()];
 
 /// Reads one input and checks it against its manifest: a complete shard whose files have the
 /// sizes and digests it records, or a complete whole run (its own shard 1/1: merging it alone
@@ -78,11 +79,11 @@ fn read_shard(dir: &Path) -> Result<ShardDir, StoreError> {
         texts.push((name.clone(), String::from_utf8(bytes).map_err(|e| bad(format!("{name}: {e}")))?));
     }
     let text = |name: &str| texts.iter().find(|(n, _)| n == name).map(|(_, t)| t.clone()).unwrap_or_default();
-    let config = text("config.toml");
+    let config = text(ResultFile::Config.name());
     if digest(config.as_bytes()) != manifest.config_digest {
-        return Err(bad(format!("config.toml does not match the config_digest of its {MANIFEST_FILE}")));
+        return Err(bad(format!("{} does not match the config_digest of its {MANIFEST_FILE}", ResultFile::Config)));
     }
-    let trials = text("trials.csv");
+    let trials = text(ResultFile::Trials.name());
     Ok(ShardDir { dir: dir.to_path_buf(), manifest, config, trials })
 }
 

@@ -21,6 +21,7 @@ use serde::Serialize;
 use crate::experiments::config::checked::{Check, Checked};
 use crate::experiments::config::file::Layered;
 use crate::experiments::error::ExperimentError;
+use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::rows::TrialRow;
 use crate::experiments::results::trial_files::TrialColumns;
 use crate::experiments::runs::job::{shard_jobs, Job, Shard};
@@ -119,7 +120,7 @@ pub fn run<P: Protocol>(
     let manifest = match shard {
         Some(_) => {
             let csv = plan.columns().write(&rows).into_bytes();
-            run.finish(&info, &[("trials.csv".to_string(), csv)], None)?
+            run.finish(&info, &[(ResultFile::Trials.name().to_string(), csv)], None)?
         }
         None => {
             let output = P::output(cfg, &rows)?;

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use crate::experiments::config::checked::Checked;
 use crate::experiments::error::ExperimentError;
+use crate::experiments::results::file::ResultFile;
 use crate::experiments::runs::job::Shard;
 use crate::experiments::runs::protocol::Protocol;
 use crate::experiments::runs::store::{config_toml, NoStore};
@@ -66,7 +67,7 @@ pub fn check(dir: &Path, runs: &[CiRun]) -> Result<Vec<Difference>, ReportError>
 
 /// The experiment's part of `summary.json` under `results/ci/` (no timing, so it is
 /// deterministic).
-pub const SUMMARY_FILE: &str = "summary.json";
+pub const SUMMARY_FILE: &str = ResultFile::Summary.name();
 
 /// Writes the suite's files, its summary and each configuration under `dir`.
 pub fn update(dir: &Path, runs: &[CiRun]) -> std::io::Result<()> {
@@ -77,7 +78,7 @@ pub fn update(dir: &Path, runs: &[CiRun]) -> std::io::Result<()> {
         }
         let summary = serde_json::to_string_pretty(&run.output.summary).map_err(std::io::Error::other)?;
         out.write(SUMMARY_FILE, format!("{summary}\n").as_bytes())?;
-        out.write("config.toml", run.config.as_bytes())?;
+        out.write(ResultFile::Config.name(), run.config.as_bytes())?;
     }
     Ok(())
 }

@@ -13,6 +13,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::rows::TrialRow;
 use crate::experiments::results::trial_files::TrialColumns;
 use crate::experiments::runs::job::{Job, Shard};
@@ -307,7 +308,7 @@ fn inspect(dir: &Path, manifest: &Manifest, config: &str, existing: Existing) ->
             }
         }
         if old.config_digest != manifest.config_digest {
-            let stored = std::fs::read_to_string(dir.join("config.toml")).unwrap_or_default();
+            let stored = std::fs::read_to_string(dir.join(ResultFile::Config.name())).unwrap_or_default();
             let why = config_difference(&stored, "the directory", config, "this run")
                 .unwrap_or_else(|| "its config.toml differs from its manifest".to_string());
             return Err(invalid(format!("it holds another run: {why}; give another --out, or --force to replace it")));
@@ -430,7 +431,8 @@ impl RunDir {
         remove_temporaries(dir);
         remove_temporaries(&dir.join(JOBS_DIR));
         manifest.timing.job_seconds.retain(|id, _| dir.join(JOBS_DIR).join(format!("{id}.csv")).exists());
-        out.write("config.toml", config.as_bytes()).map_err(StoreError::io("write", &dir.join("config.toml")))?;
+        out.write(ResultFile::Config.name(), config.as_bytes())
+            .map_err(StoreError::io("write", &dir.join(ResultFile::Config.name())))?;
         out.write(MANIFEST_FILE, &manifest.json()).map_err(StoreError::io("write", &dir.join(MANIFEST_FILE)))?;
         Ok(Opened::Run(Box::new(RunDir { out, manifest: Mutex::new(manifest), format, config })))
     }
@@ -461,12 +463,12 @@ impl RunDir {
                 all.extend(extra.clone());
             }
             let json = serde_json::to_string_pretty(&all).expect("JSON of plain values");
-            written.push(("summary.json".to_string(), format!("{json}\n").into_bytes()));
+            written.push((ResultFile::Summary.name().to_string(), format!("{json}\n").into_bytes()));
         }
         for (name, contents) in &written {
             self.out.write(name, contents).map_err(StoreError::io("write", &dir.join(name)))?;
         }
-        written.push(("config.toml".to_string(), self.config.into_bytes()));
+        written.push((ResultFile::Config.name().to_string(), self.config.into_bytes()));
         manifest.files = written.iter().map(|(n, c)| (n.clone(), FileEntry::of(n, c))).collect();
         manifest.complete = true;
         manifest.timing.wall_time_s = info.started.elapsed().as_secs_f64();
