@@ -8,8 +8,6 @@ use activepi::experiments::chain::fig23::{Fig23, Fig23Config};
 use activepi::experiments::chain::fig4::{Fig4, Fig4Config};
 use activepi::experiments::config::checked::Checked;
 use activepi::experiments::config::learning::{IterationFlags, LearningFlags};
-use activepi::experiments::runs::registry::Target;
-use activepi::experiments::runs::store::Existing;
 use activepi::report::progress::Progress;
 
 /// The chain-walk experiments.
@@ -60,17 +58,11 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
 
 /// Runs Figures 2 and 3 (a one-step design, run in one piece) into its result directory.
 fn run_fig23(run: &RunOptions, cfg: &Checked<Fig23Config>) -> Result<(), CliError> {
-    let out = run.out_dir(&Fig23::EXPERIMENT);
-    let target = Target {
-        dir: out.clone(),
-        shard: None,
-        existing: Existing::from_flags(run.force, false),
-        threads: run.thread_count(),
-    };
+    let target = run.target(&Fig23::EXPERIMENT, None, false);
     let quiet = run.quiet;
     let outcome = run.in_pool(|| {
         Fig23::run_into(cfg, &target, &|experiment, jobs| Progress::new(experiment.name(), jobs as u64, quiet))
     })??;
-    report(&Fig23::EXPERIMENT, &out, &outcome, quiet);
+    report(&Fig23::EXPERIMENT, &target.dir, &outcome, quiet);
     Ok(())
 }

@@ -10,7 +10,7 @@ use activepi::experiments::config::checked::Checked;
 use activepi::experiments::config::file::Layered;
 use activepi::experiments::config::layers::{layered, LayerError, Layers};
 use activepi::experiments::runs::job::Shard;
-use activepi::experiments::runs::protocol::{self, Outcome, Protocol};
+use activepi::experiments::runs::protocol::{self, Outcome, Protocol, Target};
 use activepi::experiments::runs::store::{DirKind, Existing};
 use activepi::experiments::Experiment;
 use activepi::report::progress::Progress;
@@ -102,16 +102,24 @@ impl RunOptions {
         shard: Option<Shard>,
         resume: bool,
     ) -> Result<(), CliError> {
-        let out = self.out_dir(&P::EXPERIMENT);
-        let existing = Existing::from_flags(self.force, resume);
-        let (quiet, threads) = (self.quiet, self.thread_count());
+        let target = self.target(&P::EXPERIMENT, shard, resume);
+        let quiet = self.quiet;
         let outcome = self.in_pool(|| {
-            protocol::run::<P>(cfg, &out, shard, existing, threads, |jobs| {
-                Progress::new(P::EXPERIMENT.name(), jobs as u64, quiet)
-            })
+            protocol::run::<P>(cfg, &target, |jobs| Progress::new(P::EXPERIMENT.name(), jobs as u64, quiet))
         })??;
-        report(&P::EXPERIMENT, &out, &outcome, quiet);
+        report(&P::EXPERIMENT, &target.dir, &outcome, quiet);
         Ok(())
+    }
+
+    /// Where a run of `experiment` writes: `--out` (or `results/<experiment>`), `shard`, what
+    /// `--force` and `resume` say about results already there, and the worker threads.
+    pub fn target(&self, experiment: &Experiment, shard: Option<Shard>, resume: bool) -> Target {
+        Target {
+            dir: self.out_dir(experiment),
+            shard,
+            existing: Existing::from_flags(self.force, resume),
+            threads: self.thread_count(),
+        }
     }
 
     /// Runs `job` on a rayon pool of the requested size.

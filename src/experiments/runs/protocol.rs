@@ -13,7 +13,7 @@
 //! iterations, write rows of their own and run in one piece, registered through their own
 //! [`crate::experiments::runs::registry::Entry`] (`chain::fig23::Fig23`).
 
-use std::path::Path;
+use std::path::PathBuf;
 use std::time::Instant;
 
 use serde::Serialize;
@@ -92,18 +92,33 @@ pub enum Outcome {
     AlreadyComplete,
 }
 
-/// Runs experiment `P` of `cfg` (or its `shard`) into `dir` on the current rayon pool: claims the
-/// directory as `existing` says (a resumed run keeps its finished jobs and runs the missing ones),
-/// records every job as it finishes, then writes the run's files, or a shard's `trials.csv` for
-/// [`crate::experiments::runs::merge`]. `progress` is made for the number of jobs the shard runs.
+/// Where and how a run writes: its result directory, its shard (`None`: the whole run), what it
+/// does with results already there, and the worker threads it records (it runs on the current
+/// rayon pool).
+#[derive(Clone, Debug)]
+pub struct Target {
+    /// The result directory (`--out`).
+    pub dir: PathBuf,
+    /// `--shard I/N`, or the whole run.
+    pub shard: Option<Shard>,
+    /// `--force` / `--resume`.
+    pub existing: Existing,
+    /// Worker threads, for the record (timing only).
+    pub threads: usize,
+}
+
+/// Runs experiment `P` of `cfg` (or its shard) into `target` on the current rayon pool: claims
+/// the directory as `target.existing` says (a resumed run keeps its finished jobs and runs the
+/// missing ones), records every job as it finishes, then writes the run's files, or a shard's
+/// `trials.csv` for [`crate::experiments::runs::merge`]. `progress` is made for the number of
+/// jobs the shard runs.
 pub fn run<P: Protocol>(
     cfg: &Checked<P::Config>,
-    dir: &Path,
-    shard: Option<Shard>,
-    existing: Existing,
-    threads: usize,
+    target: &Target,
     progress: impl FnOnce(usize) -> Progress,
 ) -> Result<Outcome, ExperimentError> {
+    let Target { dir, shard, existing, threads } = target;
+    let (shard, existing, threads) = (*shard, *existing, *threads);
     let started = Instant::now();
     let plan = P::plan(cfg)?;
     let jobs = plan.jobs(shard.unwrap_or(Shard::ALL));

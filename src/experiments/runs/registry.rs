@@ -9,31 +9,15 @@ use std::path::{Path, PathBuf};
 use crate::experiments::config::checked::Checked;
 use crate::experiments::config::file::Layered;
 use crate::experiments::error::ExperimentError;
-use crate::experiments::runs::job::Shard;
 use crate::experiments::runs::merge::{merge_as, Inputs};
-use crate::experiments::runs::protocol::{self, Outcome, Protocol};
+use crate::experiments::runs::protocol::{self, Outcome, Protocol, Target};
 use crate::experiments::runs::regression::CiRun;
-use crate::experiments::runs::store::{Existing, Manifest, Role, StoreError};
+use crate::experiments::runs::store::{Manifest, Role, StoreError};
 use crate::experiments::Experiment;
 use crate::report::progress::Progress;
 
 /// How a run reports progress: given the number of jobs it runs, the [`Progress`] it ticks.
 pub type MakeProgress<'a> = &'a dyn Fn(&Experiment, usize) -> Progress;
-
-/// Where and how a run writes: its result directory, its shard (`None`: the whole run), what it
-/// does with results already there, and the worker threads it records (it runs on the current
-/// rayon pool).
-#[derive(Clone, Debug)]
-pub struct Target {
-    /// The result directory (`--out`).
-    pub dir: PathBuf,
-    /// `--shard I/N`, or the whole run.
-    pub shard: Option<Shard>,
-    /// `--force` / `--resume`.
-    pub existing: Existing,
-    /// Worker threads, for the record (timing only).
-    pub threads: usize,
-}
 
 /// One registered experiment, as the front ends reach it.
 pub trait Entry: Send + Sync {
@@ -66,9 +50,7 @@ where
     }
     fn run(&self, config: &str, target: &Target, progress: MakeProgress<'_>) -> Result<Outcome, ExperimentError> {
         let cfg = Checked::new(P::Config::from_toml(config)?)?;
-        protocol::run::<P>(&cfg, &target.dir, target.shard, target.existing, target.threads, |jobs| {
-            progress(&P::EXPERIMENT, jobs)
-        })
+        protocol::run::<P>(&cfg, target, |jobs| progress(&P::EXPERIMENT, jobs))
     }
     fn merge(&self, inputs: &Inputs, out: &Path, force: bool) -> Result<Manifest, ExperimentError> {
         merge_as::<P>(inputs, out, force)
