@@ -12,6 +12,7 @@ use activepi::experiments::batting::sweep::Sweep;
 use activepi::experiments::batting::sweep::{Axis, SweepConfig, SHORT_FORMS};
 use activepi::experiments::config::checked::Checked;
 use activepi::experiments::config::file::Layered;
+use activepi::experiments::config::layers::{layered, Layers};
 use activepi::experiments::config::learning::{IterationFlags, LearningFlags};
 use activepi::experiments::runs::job::Shard;
 use activepi::keys;
@@ -169,7 +170,9 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
         return Ok(());
     }
     let sets = set_pairs(&args.set, &base)?;
-    let cfg = Checked::new(common.run.layered(common.preset_config(), flag_keys(common), &sets, &SHORT_FORMS)?)?;
+    let cfg = layered(base, &Layers { sets: &sets, ..Layers::default() }, &SHORT_FORMS)
+        .map_err(|e| common.run.layer_error(e))?;
+    let cfg = Checked::new(cfg)?;
     common.run.run_protocol::<Fig6>(&cfg, common.shard, common.resume)
 }
 

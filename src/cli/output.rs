@@ -56,14 +56,19 @@ impl RunOptions {
             })?),
         };
         let layers = Layers { file: text.as_deref(), keys, sets };
-        layered(base, &layers, short_forms).map_err(|e| match e {
+        layered(base, &layers, short_forms).map_err(|e| self.layer_error(e))
+    }
+
+    /// A refused layer as the command line names it: `--config FILE`, a flag's key, or `--set`.
+    pub fn layer_error(&self, e: LayerError) -> CliError {
+        match e {
             LayerError::File(e) => CliError::Invalid(format!(
                 "invalid value for `--config`: {} ({e})",
                 self.config.as_deref().unwrap_or(Path::new("")).display()
             )),
             LayerError::Keys(e) => CliError::Invalid(e.to_string()),
             LayerError::Set { key, value, source } => CliError::Invalid(format!("--set {key}={value}: {source}")),
-        })
+        }
     }
 
     /// A sweep's `--config` read with its `[base]` over `base`, or `base` with no axes.

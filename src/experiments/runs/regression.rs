@@ -54,22 +54,19 @@ pub fn check(dir: &Path, runs: &[CiRun]) -> Result<Vec<Difference>, ReportError>
             let fresh = Table::parse(text).map_err(|e| ReportError::table(what.clone(), e))?;
             differences.extend(compare_tables(&what, &stored, &fresh, TOLERANCE));
         }
-        let path = dir.join(run.name.name()).join(SUMMARY_FILE);
+        let path = dir.join(run.name.name()).join(ResultFile::Summary.name());
         let text = std::fs::read_to_string(&path)
             .map_err(|e| ReportError::Read { path: path.clone(), source: std::sync::Arc::new(e) })?;
         let stored: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| ReportError::table(path.display().to_string(), e))?;
-        let what = format!("{}/{SUMMARY_FILE}", run.name);
+        let what = format!("{}/{}", run.name, ResultFile::Summary);
         differences.extend(compare_json(&what, &stored, &run.output.summary, TOLERANCE));
     }
     Ok(differences)
 }
 
-/// The experiment's part of `summary.json` under `results/ci/` (no timing, so it is
-/// deterministic).
-pub const SUMMARY_FILE: &str = ResultFile::Summary.name();
-
-/// Writes the suite's files, its summary and each configuration under `dir`.
+/// Writes the suite's files, its summary (the experiment's part of `summary.json`, with no
+/// timing, so it is deterministic) and each configuration under `dir`.
 pub fn update(dir: &Path, runs: &[CiRun]) -> std::io::Result<()> {
     for run in runs {
         let out = OutputDir::create(&dir.join(run.name.name()))?;
@@ -77,7 +74,7 @@ pub fn update(dir: &Path, runs: &[CiRun]) -> std::io::Result<()> {
             out.write(name, contents)?;
         }
         let summary = serde_json::to_string_pretty(&run.output.summary).map_err(std::io::Error::other)?;
-        out.write(SUMMARY_FILE, format!("{summary}\n").as_bytes())?;
+        out.write(ResultFile::Summary.name(), format!("{summary}\n").as_bytes())?;
         out.write(ResultFile::Config.name(), run.config.as_bytes())?;
     }
     Ok(())
