@@ -16,8 +16,6 @@ use activepi::experiments::batting::fig6::Fig6Config;
 use activepi::experiments::compare::{compare_in, Compared, Comparison, Metric};
 use activepi::experiments::config::learning::{IterationConfig, LearningConfig};
 use activepi::experiments::results::rows::TrialRow;
-use activepi::experiments::runs::job::Job;
-use activepi::experiments::runs::store::{JobStore, StoreError};
 use activepi::learning::basis::{Basis, GaussianBasis};
 use activepi::learning::environment::{Environment, State, Step};
 use activepi::learning::iteration::{Learner, Strategy};
@@ -25,6 +23,8 @@ use activepi::learning::policy::{CandidateSpec, Policy};
 use numpy::PyReadonlyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+
+use crate::library::Cancel;
 
 /// An observation of the Python environment, divided coordinate-wise by the basis widths (so a
 /// Gaussian of per-coordinate widths σ_d is one of width 1 on the scaled state), and keyed by the
@@ -60,6 +60,8 @@ struct PythonEnv {
     seed: u64,
     /// The first failure of any of the run's environments (they share the adapter).
     error: Arc<Mutex<Option<PyErr>>>,
+    /// Told of a failure, so that the run starts no further job.
+    cancel: Arc<Cancel>,
 }
 
 impl PythonEnv {
@@ -92,6 +94,7 @@ impl PythonEnv {
 
     fn fail(&self, e: PyErr) {
         self.error.lock().unwrap_or_else(PoisonError::into_inner).get_or_insert(e);
+        self.cancel.cancel();
     }
 
     /// The state every call returns once one has failed: terminal, never looked at (the run is
@@ -260,8 +263,9 @@ pub fn compare(adapter: Py<PyAny>, spec: &CompareSpec) -> PyResult<CompareResult
         test_steps: None,
         test_gamma: None,
     };
-    let error = Arc::new(Mutex::new(None));
-    let (num_actions, widths, steps, shared) = (spec.num_actions, spec.widths.clone(), spec.steps, Arc::clone(&error));
+    let (error, cancel) = (Arc::new(Mutex::new(None)), Arc::new(Cancel::default()));
+    let (num_actions, widths, steps) = (spec.num_actions, spec.widths.clone(), spec.steps);
+    let (shared, stop) = (Arc::clone(&error), Arc::clone(&cancel));
     let make_env = move || PythonEnv {
         adapter: Python::attach(|py| adapter.clone_ref(py)),
         num_actions,
@@ -271,9 +275,9 @@ pub fn compare(adapter: Py<PyAny>, spec: &CompareSpec) -> PyResult<CompareResult
         step_in_episode: 0,
         seed: 0,
         error: Arc::clone(&shared),
+        cancel: Arc::clone(&stop),
     };
-    let stop = StopOnError(Arc::clone(&error));
-    let compared = on_this_thread(|| compare_in(make_env, &learner, &comparison, &stop))?;
+    let compared = on_this_thread(|| compare_in(make_env, &learner, &comparison, &*cancel))?;
     // A Python exception inside the environment comes first: the learning core only saw the
     // placeholder it left behind.
     if let Some(e) = error.lock().unwrap_or_else(PoisonError::into_inner).take() {
@@ -322,25 +326,4 @@ thread_local! {
 /// Python only from this thread.
 fn on_this_thread<T: Send>(job: impl FnOnce() -> T + Send) -> PyResult<T> {
     POOL.with(|pool| pool.as_ref().map(|pool| pool.install(job)).map_err(invalid))
-}
-
-/// Stops the comparison at the first job that finishes after an environment failed (a Python
-/// exception, Ctrl-C included, or a bad value): the job is refused, so no further job starts.
-struct StopOnError(Arc<Mutex<Option<PyErr>>>);
-
-impl JobStore for StopOnError {
-    fn finished(&self, _: &Job) -> Option<Vec<TrialRow>> {
-        None
-    }
-
-    fn record(&self, _: &Job, _: &[TrialRow], _: f64) -> Result<(), StoreError> {
-        match self.0.lock().unwrap_or_else(PoisonError::into_inner).is_some() {
-            true => Err(StoreError::Io {
-                action: "keep a job of",
-                path: "a comparison whose environment failed".into(),
-                source: Arc::new(std::io::Error::from(std::io::ErrorKind::Interrupted)),
-            }),
-            false => Ok(()),
-        }
-    }
 }
