@@ -707,3 +707,28 @@ fn a_basis_of_zero_features_is_a_rank_zero_error_and_a_fit_records_its_rank() {
     assert_eq!(records[0].log.rank, None);
     assert!(records[1..].iter().all(|r| matches!(r.log.rank, Some(k) if (1..=6).contains(&k))));
 }
+
+#[test]
+fn a_front_ends_chain_walk_is_checked_and_refuses_an_action_it_does_not_have() {
+    let e = ChainModel::checked(1.5, "opposite").err().unwrap();
+    assert_eq!((e.param.as_str(), e.value.as_str()), ("success", "1.5"));
+    let e = ChainModel::checked(0.9, "sideways").err().unwrap();
+    assert!(e.param == "failed_move" && e.allowed.contains("stay"), "{e}");
+    let mut walk = ChainWalk::new(Arc::new(ChainModel::checked(1.0, "stay").unwrap()));
+    let s = walk.reset(4, true).0;
+    // Success 1: R moves right (or stays at the end).
+    assert_eq!(walk.checked_step(1).unwrap().state.0, (s + 1).min(9));
+    assert_eq!(walk.checked_step(2).err().unwrap().param, "action");
+}
+
+#[test]
+fn a_front_ends_scene_keys_are_checked_by_range_and_name() {
+    use activepi::physics::scene_config::SceneConfig;
+    let given = |k: &str, v: &str| SceneConfig::with_given(&[(k.to_string(), v.to_string())]);
+    let e = given("ball.distance", "-1").err().unwrap().to_string();
+    assert!(e.contains("ball.distance") && e.contains("[0, 5] m"), "{e}");
+    let e = given("ball.colour", "1").err().unwrap().to_string();
+    assert!(e.contains("ball.colour") && e.contains("ball.distance"), "{e}");
+    // The `scene.` prefix of a run's config.toml is accepted.
+    assert_eq!(given(" scene.ball.distance", "1.05").unwrap().ball.distance, 1.05);
+}

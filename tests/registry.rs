@@ -7,6 +7,7 @@ use std::sync::Arc;
 use activepi::environments::chain_walk::{ChainBasis, ChainModel, ChainWalk, NUM_ACTIONS};
 use activepi::experiments::config::checked::{count, Check, Checked, ConfigError};
 use activepi::experiments::config::file::Layered;
+use activepi::experiments::config::layers::Layers;
 use activepi::experiments::error::ExperimentError;
 use activepi::experiments::results::rows::TrialRow;
 use activepi::experiments::results::summary::{single_point_output, FigureSpec};
@@ -15,7 +16,7 @@ use activepi::experiments::runs::protocol::{Outcome, Plan, Protocol, Target};
 use activepi::experiments::runs::registry::Registry;
 use activepi::experiments::runs::regression::{check, update};
 use activepi::experiments::runs::runner::{run_jobs, Measurement, Point};
-use activepi::experiments::runs::store::{Existing, JobStore};
+use activepi::experiments::runs::store::{Cancel, Existing, JobStore, NoStore, StoreError};
 use activepi::experiments::standard;
 use activepi::experiments::{Experiment, RunOutput};
 use activepi::learning::iteration::{ApiParams, Learner, Strategy};
@@ -199,4 +200,84 @@ fn the_standard_registry_holds_the_papers_experiments_once_each() {
     for name in &names {
         assert!(stored.join(name).join("summary.json").is_file(), "results/ci/{name}");
     }
+}
+
+#[test]
+fn a_run_in_memory_layers_its_configuration_writes_nothing_and_equals_the_directory_run() {
+    let registry = standard::registry().with::<Tiny>();
+    let entry = registry.named(" chain-tiny").unwrap();
+    let hidden = |_: &Experiment, _: usize| Progress::hidden();
+    let keys: toml::Table = toml::from_str("trials = 4").unwrap();
+    let sets = [("iterations".to_string(), "1".to_string())];
+    let layers = Layers { file: Some("trials = 9\nseed = 3\n"), keys, sets: &sets };
+    let run = entry.run_layered(None, &layers, &NoStore, &hidden).unwrap();
+    // The keys beat the file; the file beats the defaults; `--set` comes last.
+    for line in ["trials = 4", "seed = 3", "iterations = 1"] {
+        assert!(run.config_toml.contains(line), "{line} in {}", run.config_toml);
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    entry.run(&run.config_toml, &target(tmp.path(), None, Existing::Refuse), &hidden).unwrap();
+    let trials = run.output.csv_texts().into_iter().find(|(n, _)| n == "trials.csv").unwrap().1;
+    assert_eq!(trials, read(tmp.path(), "trials.csv"), "the same rows as the run into a directory");
+
+    // Refusals name what they refuse: the experiment, a preset it does not have, a layer's key.
+    let e = registry.named("chain-fig5").err().unwrap().to_string();
+    assert!(e.contains("chain-fig5") && e.contains("chain-fig4"), "{e}");
+    let e = entry.run_layered(Some("paper"), &Layers::default(), &NoStore, &hidden).err().unwrap().to_string();
+    assert!(e.contains("preset") && e.contains("no presets"), "{e}");
+    let keys: toml::Table = toml::from_str("gama = 0.8").unwrap();
+    let e = entry.run_layered(None, &Layers { keys, ..Layers::default() }, &NoStore, &hidden).err().unwrap();
+    assert!(e.to_string().contains("gama") && e.to_string().contains("trials"), "{e}");
+    let sets = [("trials".to_string(), "-1".to_string())];
+    let e = entry.run_layered(None, &Layers { sets: &sets, ..Layers::default() }, &NoStore, &hidden).err().unwrap();
+    assert!(e.to_string().starts_with("set trials=-1"), "{e}");
+}
+
+/// A [`Cancel`] that counts the jobs that reached it.
+#[derive(Default)]
+struct Counted {
+    cancel: Cancel,
+    records: std::sync::atomic::AtomicUsize,
+}
+
+impl JobStore for Counted {
+    fn finished(&self, job: &activepi::experiments::runs::job::Job) -> Option<Vec<TrialRow>> {
+        self.cancel.finished(job)
+    }
+    fn record(&self, job: &activepi::experiments::runs::job::Job, rows: &[TrialRow], s: f64) -> Result<(), StoreError> {
+        self.records.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.cancel.record(job, rows, s)
+    }
+}
+
+#[test]
+fn a_cancelled_run_starts_no_further_job_and_fails_as_interrupted() {
+    let registry = standard::registry().with::<Tiny>();
+    let entry = registry.named("chain-tiny").unwrap();
+    let hidden = |_: &Experiment, _: usize| Progress::hidden();
+    let store = Counted::default();
+    assert!(entry.run_layered(None, &Layers::default(), &store, &hidden).is_ok());
+    let all = store.records.swap(0, std::sync::atomic::Ordering::Relaxed);
+    store.cancel.cancel();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let e = pool.install(|| entry.run_layered(None, &Layers::default(), &store, &hidden)).err().unwrap();
+    assert!(matches!(e, ExperimentError::Store(StoreError::Interrupted)), "{e}");
+    assert_eq!(e.to_string(), "interrupted");
+    // One job (the first) runs and is refused; none of the others starts.
+    assert!(all > 1, "{all} jobs");
+    assert_eq!(store.records.load(std::sync::atomic::Ordering::Relaxed), 1);
+}
+
+#[test]
+fn the_batting_experiment_starts_from_its_presets() {
+    let registry = standard::registry();
+    let fig6 = registry.named("batting-fig6").unwrap();
+    let hidden = |_: &Experiment, _: usize| Progress::hidden();
+    let e = fig6.run_layered(Some("nope"), &Layers::default(), &NoStore, &hidden).err().unwrap().to_string();
+    assert!(e.contains("nope") && e.contains("paper"), "{e}");
+    // A scene key may drop `scene.`; a bad one is refused before anything runs.
+    let sets = [("ball.distance".to_string(), "-1".to_string())];
+    let e = fig6.run_layered(Some("ridge"), &Layers { sets: &sets, ..Layers::default() }, &NoStore, &hidden);
+    let e = e.err().unwrap().to_string();
+    assert!(e.contains("ball.distance") && e.contains("-1"), "{e}");
 }

@@ -67,18 +67,18 @@ def _count(name: str, value, lo: int) -> None:
 
 
 class _Adapter:
-    """What the Rust learner calls: float64 observations and plain Python numbers."""
+    """What the Rust learner calls: observations as lists of floats, and plain Python numbers."""
 
     def __init__(self, env: gymnasium.Env):
         self.env = env
 
     def reset(self, seed: int):
         obs, _ = self.env.reset(seed=seed)
-        return np.asarray(obs, dtype=np.float64).reshape(-1)
+        return np.asarray(obs, dtype=np.float64).reshape(-1).tolist()
 
     def step(self, action: int):
         obs, reward, terminated, truncated, _ = self.env.step(action)
-        return np.asarray(obs, dtype=np.float64).reshape(-1), float(reward), bool(terminated), bool(truncated)
+        return np.asarray(obs, dtype=np.float64).reshape(-1).tolist(), float(reward), bool(terminated), bool(truncated)
 
 
 @dataclass
@@ -95,6 +95,9 @@ class Comparison:
     returns: np.ndarray
     discounted: np.ndarray
     chosen: np.ndarray
+    #: [strategy, iteration]: the mean of ``returns`` over the trials and its standard error.
+    means: np.ndarray
+    ses: np.ndarray
 
     @property
     def uniform(self) -> np.ndarray:
@@ -102,13 +105,11 @@ class Comparison:
 
     def mean(self) -> dict:
         """Strategy → mean return over the trials at each iteration."""
-        return {s: self.returns[i].mean(axis=0) for i, s in enumerate(self.strategies)}
+        return dict(zip(self.strategies, self.means))
 
     def se(self) -> dict:
-        """Strategy → standard error of that mean."""
-        n = self.returns.shape[1]
-        return {s: self.returns[i].std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(self.returns.shape[2], np.nan)
-                for i, s in enumerate(self.strategies)}
+        """Strategy → standard error of that mean (NaN for one trial)."""
+        return dict(zip(self.strategies, self.ses))
 
     #: The metrics of ``records()``, by array.
     METRICS = ("return", "discounted", "chosen")
@@ -177,8 +178,7 @@ def compare(
         specs.append((float(epsilon), None if alpha is None else int(alpha), float(mu)))
     if strategies is None:
         strategies = [f"k={k + 1}" for k in range(len(specs))] + ["AL", "on-policy", "random"]
-    out = _activepi.compare(
-        _Adapter(env),
+    out = _activepi.compare(_Adapter(env), dict(
         num_actions=int(env.action_space.n),
         centres=b.centres.tolist(),
         widths=b.widths.tolist(),
@@ -193,6 +193,6 @@ def compare(
         gamma=gamma,
         test_episodes=test_episodes,
         j_mode=j_mode,
-    )
+    ))
     env.close()
-    return Comparison(list(out["strategies"]), out["returns"], out["discounted"], out["chosen"])
+    return Comparison(list(out["strategies"]), out["returns"], out["discounted"], out["chosen"], out["mean"], out["se"])

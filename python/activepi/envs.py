@@ -209,7 +209,7 @@ class BattingEnv(_Episodes):
         picture = self._core.picture()
         if picture is None:
             raise RuntimeError("BattingEnv.render: call reset() first")
-        return draw_batting(picture)
+        return draw_batting(dict(zip(("arm", "link_radii", "ball", "pin"), picture)))
 
 
 class ChainWalkEnv(_Episodes):

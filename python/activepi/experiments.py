@@ -159,8 +159,9 @@ def _config_text(config: Optional[PathLike]) -> Optional[str]:
         raise ValueError(f"invalid value for `config`: {os.fspath(config)!r} cannot be read ({e})") from e
 
 
-def _run(result) -> Run:
-    files, config, summary = result
+def _run(experiment: str, preset, config, keys, sets, threads) -> Run:
+    keys_json = json.dumps(_plain(keys, "keys"))
+    files, config, summary = _activepi.run(experiment, preset, _config_text(config), keys_json, sets, threads)
     text = dict(files)
     tables = {name: table(body) for name, body in files}
     return Run(tables["curves.csv"], tables["trials.csv"], tables, config, json.loads(summary), text)
@@ -180,15 +181,14 @@ def fig6(
 ) -> Run:
     """Figure 6, ``activepi batting fig6`` (docs/batting-scene.md §3): e.g.
     ``fig6(trials=4, iterations=2, set={"ball.distance": 1.05})``."""
-    keys_json = json.dumps(_plain(keys, "keys"))
-    return _run(_activepi.fig6(preset, _config_text(config), keys_json, _set_text(set), threads))
+    return _run("batting-fig6", preset, config, keys, _set_text(set), threads)
 
 
 def fig4(config: Optional[PathLike] = None, threads: Optional[int] = None, **keys: Any) -> Run:
     """Figure 4, ``activepi chain fig4`` (docs/chain-walk.md §2.2)."""
-    return _run(_activepi.fig4(_config_text(config), json.dumps(_plain(keys, "keys")), threads))
+    return _run("chain-fig4", None, config, keys, [], threads)
 
 
 def fig23(config: Optional[PathLike] = None, threads: Optional[int] = None, **keys: Any) -> Run:
     """Figures 2 and 3, ``activepi chain fig23`` (docs/chain-walk.md §2.1)."""
-    return _run(_activepi.fig23(_config_text(config), json.dumps(_plain(keys, "keys")), threads))
+    return _run("chain-fig23", None, config, keys, [], threads)

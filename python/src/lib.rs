@@ -1,40 +1,50 @@
 //! `activepi._activepi`, the extension module under the Python package `activepi`
 //! (docs/python.md): the batting robot and the chain walk one step at a time, the paper's
-//! experiments, and active policy iteration on a Python environment. This file converts between
-//! Python and Rust; `library.rs` and `learner.rs` hold every call into the activepi library.
-//! Library errors are raised as `ValueError` with the library's message; a panic of the library
-//! never crosses into Python: [`guarded`] raises it as `RuntimeError` (docs/python.md §7.1). The
-//! experiments run on a thread of their own while the caller watches for Ctrl-C
-//! ([`interruptible`], docs/python.md §7.4).
+//! experiments through the library's registry, and active policy iteration on a Python
+//! environment (`env.rs` adapts it). This crate only converts between Python and Rust: every
+//! check, loop and statistic is the library's. Library errors are raised as `ValueError` with the
+//! library's message; a panic of the library never crosses into Python: [`guarded`] raises it as
+//! `RuntimeError` (docs/python.md §7.1). The experiments run on a thread of their own while the
+//! caller watches for Ctrl-C ([`interruptible`], docs/python.md §7.4).
 
-mod learner;
-mod library;
+mod env;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use numpy::{PyArray1, PyArray3};
+use activepi::environments::batting::{time_episodes, Stepwise, EPISODE_STEPS};
+use activepi::environments::chain_walk::{ChainModel, ChainWalk, NUM_STATES};
+use activepi::experiments::batting::presets::Preset;
+use activepi::experiments::compare::{compare_in, Comparison, GaussianComparison, Metric};
+use activepi::experiments::config::layers::Layers;
+use activepi::experiments::config::learning::IterationConfig;
+use activepi::experiments::runs::pool::{self, Background};
+use activepi::experiments::runs::store::Cancel;
+use activepi::experiments::standard::registry;
+use activepi::learning::environment::Environment;
+use activepi::learning::policy::CandidateSpec;
+use activepi::physics::scene_config::SceneConfig;
+use activepi::report::progress::Progress;
+use numpy::{PyArray1, PyArray2, PyArray3};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-fn value_error(message: String) -> PyErr {
-    PyValueError::new_err(message)
+fn value_error(message: impl ToString) -> PyErr {
+    PyValueError::new_err(message.to_string())
 }
 
 /// The `RuntimeError` a panic of the library becomes: `what` failed, with the panic's message.
-fn panic_error(what: &str, payload: Box<dyn std::any::Any + Send>) -> PyErr {
-    PyRuntimeError::new_err(format!(
-        "{what}: internal error of the activepi library: {}",
-        library::panic_message(&*payload)
-    ))
+fn panic_error(what: &str, message: String) -> PyErr {
+    PyRuntimeError::new_err(format!("{what}: internal error of the activepi library: {message}"))
 }
 
 /// `call`, with a panic inside it raised as `RuntimeError` naming `what` instead of pyo3's
 /// `PanicException` (a `BaseException`, which `except Exception` does not catch).
 fn guarded<T>(what: &str, call: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
-    catch_unwind(AssertUnwindSafe(call)).unwrap_or_else(|payload| Err(panic_error(what, payload)))
+    catch_unwind(AssertUnwindSafe(call))
+        .unwrap_or_else(|payload| Err(panic_error(what, pool::panic_message(&*payload))))
 }
 
 /// How often a running experiment looks for Ctrl-C.
@@ -42,48 +52,39 @@ const SIGNAL_POLL: Duration = Duration::from_millis(50);
 
 /// Runs `job` on a thread of its own and waits for it with the GIL released, checking for
 /// signals every [`SIGNAL_POLL`]. On Ctrl-C (or any signal handler that raises) its exception is
-/// raised at once and `cancel`, when given, tells the run to start no further job; the run's
-/// thread then ends in the background after the jobs it is running, and its result is dropped.
-/// `what` names the call in the message of a panic.
+/// raised at once and `cancel` tells the run to start no further job; the run's thread then ends
+/// in the background after the jobs it is running, and its result is dropped. `what` names the
+/// call in the message of a panic.
 fn interruptible<T: Send + 'static>(
     py: Python<'_>,
     what: &str,
-    cancel: Option<Arc<library::Cancel>>,
+    cancel: Arc<Cancel>,
     job: impl FnOnce() -> Result<T, String> + Send + 'static,
 ) -> PyResult<T> {
     let caller = std::thread::current();
-    let run = std::thread::Builder::new()
-        .name(format!("activepi {what}"))
-        .spawn(move || {
-            let result = catch_unwind(AssertUnwindSafe(job));
-            caller.unpark();
-            result
-        })
-        .map_err(|e| PyRuntimeError::new_err(format!("{what}: cannot start the run's thread: {e}")))?;
+    let run = Background::spawn(&format!("activepi {what}"), move || caller.unpark(), job)
+        .map_err(|e| PyRuntimeError::new_err(format!("{what}: {e}")))?;
     while !run.is_finished() {
         py.detach(|| std::thread::park_timeout(SIGNAL_POLL));
         if let Err(e) = py.check_signals() {
-            if let Some(cancel) = cancel {
-                cancel.cancel();
-            }
+            cancel.cancel();
             return Err(e);
         }
     }
-    match run.join() {
-        Ok(Ok(result)) => result.map_err(value_error),
-        Ok(Err(payload)) | Err(payload) => Err(panic_error(what, payload)),
-    }
+    run.join().map_err(|message| panic_error(what, message))?.map_err(value_error)
 }
 
 fn locked<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
+type Picture = ([[f64; 2]; 4], [f64; 2], [f64; 4], [f64; 5]);
+
 /// The batting robot, one decision step at a time (docs/batting-scene.md §3); `Batting-v0` in
 /// `activepi/envs.py` wraps it.
 #[pyclass(module = "activepi._activepi")]
 struct BattingCore {
-    episode: Mutex<library::BattingEpisode>,
+    episode: Mutex<Stepwise>,
 }
 
 #[pymethods]
@@ -92,9 +93,8 @@ impl BattingCore {
     #[new]
     fn new(scene: Vec<(String, String)>, zero_noise: bool) -> PyResult<Self> {
         guarded("BattingEnv()", || {
-            let config = library::scene_config(&scene).map_err(value_error)?;
-            let episode = library::BattingEpisode::new(config, zero_noise).map_err(value_error)?;
-            Ok(Self { episode: Mutex::new(episode) })
+            let config = SceneConfig::with_given(&scene).map_err(value_error)?;
+            Ok(Self { episode: Mutex::new(Stepwise::new(config, zero_noise).map_err(value_error)?) })
         })
     }
 
@@ -105,12 +105,8 @@ impl BattingCore {
 
     /// One decision step (0 = a1, 1 = a2); returns the next state.
     fn step<'py>(&self, py: Python<'py>, action: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        if action > 1 {
-            return Err(value_error(format!("invalid action {action} (allowed: 0 = a1 or 1 = a2)")));
-        }
         guarded("BattingEnv.step", || {
-            let state = locked(&self.episode).step(action).map_err(PyValueError::new_err)?;
-            Ok(PyArray1::from_slice(py, &state))
+            Ok(PyArray1::from_slice(py, &locked(&self.episode).step(action).map_err(value_error)?))
         })
     }
 
@@ -124,98 +120,81 @@ impl BattingCore {
         guarded("BattingEnv.step", || Ok(locked(&self.episode).finish()))
     }
 
-    /// The current pose seen from above: arm (4 × 2), link radii, ball (x, y, z, r), pin
-    /// (x, y, z, width, depth); None before the first reset.
-    fn picture<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        let Some(p) = guarded("BattingEnv.render", || Ok(locked(&self.episode).picture()))? else { return Ok(None) };
-        let d = PyDict::new(py);
-        d.set_item("arm", p.arm.to_vec())?;
-        d.set_item("link_radii", p.link_radii.to_vec())?;
-        d.set_item("ball", p.ball.to_vec())?;
-        d.set_item("pin", p.pin.to_vec())?;
-        Ok(Some(d))
+    /// The current pose seen from above: (arm (4 × 2), link radii, ball (x, y, z, r), pin (x, y,
+    /// z, width, depth)); None before the first reset.
+    fn picture(&self) -> PyResult<Option<Picture>> {
+        guarded("BattingEnv.render", || {
+            Ok(locked(&self.episode).picture().map(|p| (p.arm, p.link_radii, p.ball, p.pin)))
+        })
     }
 }
 
 /// The chain walk, one step at a time (docs/chain-walk.md §2); `ChainWalk-v0` wraps it.
 #[pyclass(module = "activepi._activepi")]
 struct ChainCore {
-    episode: Mutex<library::ChainEpisode>,
+    walk: Mutex<ChainWalk>,
 }
 
 #[pymethods]
 impl ChainCore {
     #[new]
     fn new(success: f64, failed_move: &str) -> PyResult<Self> {
-        guarded("ChainWalkEnv()", || {
-            Ok(Self { episode: Mutex::new(library::ChainEpisode::new(success, failed_move).map_err(value_error)?) })
-        })
+        let model = ChainModel::checked(success, failed_move).map_err(value_error)?;
+        Ok(Self { walk: Mutex::new(ChainWalk::new(Arc::new(model))) })
     }
 
     /// Starts an episode on the episode stream of `seed`; returns the 0-based state.
     fn reset(&self, seed: u64) -> PyResult<usize> {
-        guarded("ChainWalkEnv.reset", || Ok(locked(&self.episode).reset(seed)))
+        guarded("ChainWalkEnv.reset", || Ok(locked(&self.walk).reset(seed, true).0))
     }
 
     /// One step (0 = L, 1 = R): (next state, reward).
     fn step(&self, action: usize) -> PyResult<(usize, f64)> {
-        if action > 1 {
-            return Err(value_error(format!("invalid action {action} (allowed: 0 = L or 1 = R)")));
-        }
-        guarded("ChainWalkEnv.step", || Ok(locked(&self.episode).step(action)))
+        guarded("ChainWalkEnv.step", || {
+            let step = locked(&self.walk).checked_step(action).map_err(value_error)?;
+            Ok((step.state.0, step.reward))
+        })
     }
 }
 
+/// The CSV files (name, text), the resolved `config.toml` and the summary JSON of a run.
 type Files = (Vec<(String, String)>, String, String);
 
-fn files(run: library::RunFiles) -> Files {
-    let files = run.files.into_iter().map(|(n, b)| (n, String::from_utf8_lossy(&b).into_owned())).collect();
-    (files, run.config_toml, run.summary_json)
-}
-
-/// Figure 6: (files, config.toml, summary JSON) of `activepi batting fig6`; Ctrl-C interrupts it.
+/// A registered experiment (`batting-fig6`, `chain-fig4`, `chain-fig23`, ...) run in memory as
+/// `activepi` runs it: its base (the defaults, or `preset`), then the `config` file's text, then
+/// top-level keys (a JSON object), then `sets` (dotted KEY, value text). Returns the CSV files
+/// (name, text), the resolved `config.toml` and the summary JSON; Ctrl-C interrupts it.
 #[pyfunction]
-#[pyo3(signature = (preset, config, keys_json, sets, threads))]
-fn fig6(
+#[pyo3(signature = (experiment, preset, config, keys_json, sets, threads))]
+fn run(
     py: Python<'_>,
+    experiment: String,
     preset: Option<String>,
     config: Option<String>,
     keys_json: String,
     sets: Vec<(String, String)>,
     threads: Option<usize>,
 ) -> PyResult<Files> {
-    let cancel = Arc::new(library::Cancel::default());
-    let run = Arc::clone(&cancel);
-    interruptible(py, "fig6", Some(cancel), move || {
-        library::fig6(preset.as_deref(), config.as_deref(), &keys_json, &sets, threads, &run)
-    })
-    .map(files)
+    let cancel = Arc::new(Cancel::default());
+    let store = Arc::clone(&cancel);
+    let (config_toml, out) = interruptible(py, &experiment.clone(), cancel, move || {
+        let keys: toml::Table = serde_json::from_str(&keys_json).map_err(|e| format!("config keys: {e}"))?;
+        let layers = Layers { file: config.as_deref(), keys, sets: &sets };
+        let registry = registry();
+        let entry = registry.named(&experiment).map_err(|e| e.to_string())?;
+        let run = pool::in_pool(threads, || {
+            entry.run_layered(preset.as_deref(), &layers, &*store, &|_, _| Progress::hidden())
+        });
+        let run = run.map_err(|e| e.to_string())?.map_err(|e| e.to_string())?;
+        Ok((run.config_toml, run.output))
+    })?;
+    Ok((out.csv_texts(), config_toml, out.summary.to_string()))
 }
 
-/// Figure 4: (files, config.toml, summary JSON) of `activepi chain fig4`; Ctrl-C interrupts it.
-#[pyfunction]
-fn fig4(py: Python<'_>, config: Option<String>, keys_json: String, threads: Option<usize>) -> PyResult<Files> {
-    let cancel = Arc::new(library::Cancel::default());
-    let run = Arc::clone(&cancel);
-    interruptible(py, "fig4", Some(cancel), move || library::fig4(config.as_deref(), &keys_json, threads, &run))
-        .map(files)
-}
-
-/// Figures 2 and 3: (files, config.toml, summary JSON) of `activepi chain fig23`; Ctrl-C
-/// interrupts the call (the run itself has no job store to stop it: it ends in the background).
-#[pyfunction]
-fn fig23(py: Python<'_>, config: Option<String>, keys_json: String, threads: Option<usize>) -> PyResult<Files> {
-    interruptible(py, "fig23", None, move || library::fig23(config.as_deref(), &keys_json, threads)).map(files)
-}
-
-/// Active policy iteration on a Python environment adapter (docs/python.md §7.5); returns a dict of
-/// numpy arrays indexed [strategy, trial, iteration].
-#[pyfunction]
-#[pyo3(signature = (adapter, *, num_actions, centres, widths, candidates, strategies, trials, seed, iterations, episodes, steps, criterion_repeats, gamma, test_episodes, j_mode))]
-#[allow(clippy::too_many_arguments)]
-fn compare<'py>(
-    py: Python<'py>,
-    adapter: Py<PyAny>,
+/// What `compare.py` hands over, as a dict: the fields of [`GaussianComparison`] in Python's types.
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct Spec {
     num_actions: usize,
     centres: Vec<Vec<f64>>,
     widths: Vec<f64>,
@@ -230,69 +209,102 @@ fn compare<'py>(
     gamma: f64,
     test_episodes: usize,
     j_mode: String,
-) -> PyResult<Bound<'py, PyDict>> {
-    let spec = learner::CompareSpec {
-        num_actions,
-        centres,
-        widths,
-        candidates,
-        strategies,
-        trials,
-        seed,
-        iterations,
-        episodes,
-        steps,
-        criterion_repeats,
-        gamma,
-        test_episodes,
-        j_mode,
+}
+
+/// Active policy iteration on a Python environment adapter (docs/python.md §7.5), on the calling
+/// thread; returns a dict of numpy arrays: `returns`, `discounted`, `chosen` indexed [strategy,
+/// trial, iteration], and the mean and standard error of `returns` indexed [strategy, iteration].
+#[pyfunction]
+fn compare<'py>(py: Python<'py>, adapter: Py<PyAny>, spec: Spec) -> PyResult<Bound<'py, PyDict>> {
+    let strategies = spec.strategies.iter().map(|s| s.parse()).collect::<Result<Vec<_>, _>>().map_err(value_error)?;
+    let (trials, seed, test_episodes) = (spec.trials, spec.seed, spec.test_episodes);
+    let spec = GaussianComparison {
+        num_actions: spec.num_actions,
+        centres: spec.centres,
+        widths: spec.widths,
+        candidates: spec.candidates.into_iter().map(CandidateSpec::from).collect(),
+        iteration: IterationConfig { iterations: spec.iterations, j_mode: spec.j_mode.parse().map_err(value_error)? },
+        episodes: spec.episodes,
+        steps: spec.steps,
+        criterion_repeats: spec.criterion_repeats,
+        gamma: spec.gamma,
+        comparison: Comparison { strategies, trials, seed, test_episodes, test_steps: None, test_gamma: None },
     };
-    let result = guarded("compare", || learner::compare(adapter, &spec))?;
-    let cube = |v: Vec<Vec<Vec<f64>>>| PyArray3::from_vec3(py, &v);
+    let failure = env::Failure::default();
+    let compared = guarded("compare", || {
+        let learner = spec.learner().map_err(value_error)?;
+        let cancel = Arc::new(Cancel::default());
+        let (shared, stop, of) = (Arc::clone(&failure), Arc::clone(&cancel), spec.clone());
+        let make_env = move || env::PythonEnv::new(&adapter, &of, Arc::clone(&shared), Arc::clone(&stop));
+        on_this_thread(|| compare_in(make_env, &learner, &spec.comparison, &*cancel))
+    })?;
+    // A Python exception inside the environment comes first: the learning core only saw the
+    // placeholder it left behind.
+    if let Some(e) = locked(&failure).take() {
+        return Err(e);
+    }
+    let compared = compared.map_err(value_error)?;
+    let stats = compared.stats_table(Metric::Undiscounted).map_err(value_error)?;
+    let table = |f: fn(&activepi::report::stats::Stats) -> f64| {
+        PyArray2::from_vec2(py, &stats.iter().map(|row| row.iter().map(f).collect()).collect::<Vec<Vec<f64>>>())
+    };
     let d = PyDict::new(py);
-    d.set_item("strategies", result.labels)?;
-    d.set_item("returns", cube(result.returns)?)?;
-    d.set_item("discounted", cube(result.discounted)?)?;
-    d.set_item("chosen", PyArray3::from_vec3(py, &result.chosen)?)?;
+    d.set_item("strategies", compared.strategies.iter().map(|s| s.label()).collect::<Vec<_>>())?;
+    d.set_item("returns", PyArray3::from_vec3(py, &compared.metric_cube(Metric::Undiscounted))?)?;
+    d.set_item("discounted", PyArray3::from_vec3(py, &compared.metric_cube(Metric::Return))?)?;
+    d.set_item("chosen", PyArray3::from_vec3(py, &compared.chosen_cube())?)?;
+    d.set_item("mean", table(|s| s.mean)?)?;
+    d.set_item("se", table(|s| s.se)?)?;
     Ok(d)
+}
+
+thread_local! {
+    /// A one-worker rayon pool whose worker is this thread (rayon registers a thread in one pool
+    /// for good, so each thread builds its pool once).
+    static POOL: Result<rayon::ThreadPool, String> = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .use_current_thread()
+        .build()
+        .map_err(|e| format!("cannot start the run's worker: {e}"));
+}
+
+/// Runs `job` on this thread's one-worker pool, so that the library's parallel runner calls
+/// Python only from this thread (where Python delivers Ctrl-C).
+fn on_this_thread<T: Send>(job: impl FnOnce() -> T + Send) -> PyResult<T> {
+    POOL.with(|pool| pool.as_ref().map(|pool| pool.install(job)).map_err(value_error))
 }
 
 /// The benchmark's Rust loop: wall seconds of the episodes `actions` (episode e seeded e) on the
 /// canonical scene, with the environment's fast paths or (`full_simulation`) without them.
 #[pyfunction]
 fn rust_loop(py: Python<'_>, actions: Vec<Vec<usize>>, full_simulation: bool) -> PyResult<f64> {
-    if let Some(a) = actions.iter().flatten().find(|&&a| a > 1) {
-        return Err(value_error(format!("invalid action {a} (allowed: 0 = a1 or 1 = a2)")));
-    }
     guarded("rust_loop", || {
-        py.detach(|| library::rust_loop(&actions, full_simulation)).map(|t| t.as_secs_f64()).map_err(value_error)
+        py.detach(|| time_episodes(&actions, full_simulation)).map(|t| t.as_secs_f64()).map_err(value_error)
     })
 }
 
 /// Every scene key of `activepi batting simulate --set list`.
 #[pyfunction]
 fn scene_keys() -> Vec<String> {
-    library::scene_keys()
+    SceneConfig::keys()
 }
 
 /// The built-in Figure 6 configurations: (name, description).
 #[pyfunction]
 fn presets() -> Vec<(String, String)> {
-    library::presets()
+    Preset::ALL.iter().map(|p| (p.name().to_string(), p.about().to_string())).collect()
 }
 
 #[pymodule]
 fn _activepi(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<BattingCore>()?;
     m.add_class::<ChainCore>()?;
-    m.add_function(wrap_pyfunction!(fig6, m)?)?;
-    m.add_function(wrap_pyfunction!(fig4, m)?)?;
-    m.add_function(wrap_pyfunction!(fig23, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_function(wrap_pyfunction!(scene_keys, m)?)?;
     m.add_function(wrap_pyfunction!(rust_loop, m)?)?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
-    m.add("BATTING_STEPS", library::BATTING_STEPS)?;
-    m.add("CHAIN_STATES", library::CHAIN_STATES)?;
+    m.add("BATTING_STEPS", EPISODE_STEPS)?;
+    m.add("CHAIN_STATES", NUM_STATES)?;
     Ok(())
 }

@@ -3,17 +3,18 @@
 
 use clap::Args;
 
+use super::flags::{IterationFlags, LearningFlags};
 use super::output::RunOptions;
 use super::CliError;
 use activepi::experiments::batting::fig6::Fig6;
+use activepi::experiments::batting::fig6::SHORT_FORMS;
 use activepi::experiments::batting::fig6::{Fig6Config, TestPolicy};
 use activepi::experiments::batting::presets::Preset;
 use activepi::experiments::batting::sweep::Sweep;
-use activepi::experiments::batting::sweep::{Axis, SweepConfig, SHORT_FORMS};
+use activepi::experiments::batting::sweep::{Axis, SweepConfig};
 use activepi::experiments::config::checked::Checked;
 use activepi::experiments::config::file::Layered;
 use activepi::experiments::config::layers::{layered, Layers};
-use activepi::experiments::config::learning::{IterationFlags, LearningFlags};
 use activepi::experiments::runs::job::Shard;
 use activepi::keys;
 use activepi::learning::iteration::Strategy;

@@ -2,12 +2,12 @@
 
 use clap::{Args, Subcommand};
 
+use super::flags::{IterationFlags, LearningFlags};
 use super::output::{report, RunOptions};
 use super::CliError;
 use activepi::experiments::chain::fig23::{Fig23, Fig23Config};
 use activepi::experiments::chain::fig4::{Fig4, Fig4Config};
 use activepi::experiments::config::checked::Checked;
-use activepi::experiments::config::learning::{IterationFlags, LearningFlags};
 use activepi::report::progress::Progress;
 
 /// The chain-walk experiments.

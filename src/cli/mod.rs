@@ -7,6 +7,7 @@ mod batting_runs;
 mod bench;
 mod chain;
 mod equivalence;
+mod flags;
 mod merge;
 mod output;
 mod regress;
@@ -40,6 +41,8 @@ impl From<ExperimentError> for CliError {
             ExperimentError::Config(_)
             | ExperimentError::File(_)
             | ExperimentError::Sweep(_)
+            | ExperimentError::Layer(_)
+            | ExperimentError::Basis(_)
             | ExperimentError::Parts(_) => CliError::Invalid(e.to_string()),
             ExperimentError::Trial { .. } | ExperimentError::Design { .. } | ExperimentError::Statistics { .. } => {
                 CliError::Failed(e.to_string())
@@ -67,7 +70,9 @@ impl From<StoreError> for CliError {
                 };
                 CliError::Invalid(format!("invalid value for `{flag}`: {e}"))
             }
-            StoreError::Io { .. } | StoreError::Serialise(_) => CliError::Failed(e.to_string()),
+            StoreError::Io { .. } | StoreError::Serialise(_) | StoreError::Interrupted => {
+                CliError::Failed(e.to_string())
+            }
         }
     }
 }

@@ -88,6 +88,13 @@ impl ChainModel {
         Self { transition, expected_reward }
     }
 
+    /// The model of a user's `success` (in [0, 1]) and `failed_move` (`opposite` or `stay`),
+    /// checked as `chain fig4` checks them.
+    pub fn checked(success: f64, failed_move: &str) -> Result<Self, crate::learning::params::InvalidParameter> {
+        crate::learning::params::in_range("success", success, 0.0, 1.0)?;
+        Ok(Self::new(success, crate::learning::params::parse_variant("failed_move", failed_move)?))
+    }
+
     /// The paper's chain walk (success 0.9, failed moves go the opposite way).
     pub fn paper() -> Self {
         Self::new(0.9, FailedMove::Opposite)
@@ -341,6 +348,18 @@ impl ChainWalk {
     /// A chain walk following `model`.
     pub fn new(model: Arc<ChainModel>) -> Self {
         Self { model, state: 0, rng: episode_stream(0) }
+    }
+
+    /// [`Environment::step`] for a caller outside the learning core: an action other than L (0)
+    /// or R (1) is refused instead of a panic.
+    pub fn checked_step(
+        &mut self,
+        action: usize,
+    ) -> Result<Step<ChainState>, crate::learning::params::InvalidParameter> {
+        if action >= NUM_ACTIONS {
+            return Err(crate::learning::params::invalid("action", action, "0 (L) or 1 (R)"));
+        }
+        Ok(self.step(action))
     }
 }
 

@@ -5,13 +5,16 @@
 
 use std::sync::Arc;
 
+use crate::experiments::config::learning::{IterationConfig, LearningConfig};
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::rows::{paired_differences, per_trial, TrialRow};
 use crate::experiments::runs::job::Shard;
 use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
 use crate::experiments::runs::store::{JobStore, NoStore};
 use crate::learning::environment::Environment;
-use crate::learning::iteration::{Learner, Strategy};
+use crate::learning::iteration::{Improvement, Learner, Strategy};
+use crate::learning::observation::{scaled_basis, Observation, Observations};
+use crate::learning::policy::{CandidateSpec, Policy};
 use crate::report::progress::Progress;
 use crate::report::stats::Stats;
 
@@ -54,17 +57,20 @@ pub enum Metric {
     Return,
     /// The total undiscounted reward of all test episodes (the batting measure).
     Total,
+    /// The mean undiscounted return per test episode.
+    Undiscounted,
 }
 
 impl Metric {
     /// Every metric, in the rows' column order.
-    pub const ALL: [Metric; 2] = [Metric::Return, Metric::Total];
+    pub const ALL: [Metric; 3] = [Metric::Return, Metric::Total, Metric::Undiscounted];
 
     /// The column name.
     pub fn name(self) -> &'static str {
         match self {
             Metric::Return => "return",
             Metric::Total => "total",
+            Metric::Undiscounted => "undiscounted",
         }
     }
 
@@ -137,6 +143,91 @@ impl Compared {
     pub fn last_iteration(&self) -> usize {
         self.rows.iter().map(|r| r.iteration).max().unwrap_or(0)
     }
+
+    /// `value` of every row, indexed `[strategy][trial][iteration]` in the order of
+    /// [`Compared::strategies`] (`T::default()` where no row is).
+    pub fn cube<T: Copy + Default>(&self, value: impl Fn(&TrialRow) -> T) -> Vec<Vec<Vec<T>>> {
+        let trials = self.rows.iter().map(|r| r.trial + 1).max().unwrap_or(0);
+        let iterations = self.last_iteration() + 1;
+        self.strategies
+            .iter()
+            .map(|&s| {
+                let mut cube = vec![vec![T::default(); iterations]; trials];
+                for r in self.rows.iter().filter(|r| r.strategy == s) {
+                    cube[r.trial][r.iteration] = value(r);
+                }
+                cube
+            })
+            .collect()
+    }
+
+    /// `metric` of every row, indexed as [`Compared::cube`].
+    pub fn metric_cube(&self, metric: Metric) -> Vec<Vec<Vec<f64>>> {
+        self.cube(|r| r.metrics[metric.column()])
+    }
+
+    /// The candidate each row's iteration sampled with (1-based; 0 at iteration 0 and where
+    /// none chose, as `on-policy`), indexed as [`Compared::cube`].
+    pub fn chosen_cube(&self) -> Vec<Vec<Vec<usize>>> {
+        self.cube(|r| r.log.chosen.map_or(0, |k| k + 1))
+    }
+
+    /// The statistics of `metric` of every strategy after every iteration, `[strategy][iteration]`.
+    pub fn stats_table(&self, metric: Metric) -> Result<Vec<Vec<Stats>>, ExperimentError> {
+        self.strategies
+            .iter()
+            .map(|&s| (0..=self.last_iteration()).map(|l| self.stats_of(metric, s, l)).collect())
+            .collect()
+    }
+}
+
+/// A comparison on an environment of real-vector [`Observations`] with a Gaussian basis of
+/// per-coordinate widths, from the uniform policy, with the paper's fit (`LearningConfig::paper`) and the batting improvement: what a
+/// front end of an outside environment gives (docs/python.md §7.5).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GaussianComparison {
+    /// |A|.
+    pub num_actions: usize,
+    /// The Gaussian centres, one row per centre.
+    pub centres: Vec<Vec<f64>>,
+    /// σ_d per observation coordinate.
+    pub widths: Vec<f64>,
+    /// The sampling candidates (ε, α, μ).
+    pub candidates: Vec<CandidateSpec>,
+    /// L and the J-mode.
+    pub iteration: IterationConfig,
+    /// M.
+    pub episodes: usize,
+    /// N.
+    pub steps: usize,
+    /// R_J.
+    pub criterion_repeats: usize,
+    /// γ.
+    pub gamma: f64,
+    /// The strategies, trials, seed and test episodes.
+    pub comparison: Comparison,
+}
+
+impl GaussianComparison {
+    /// The checked learner: the basis ([`scaled_basis`]), the uniform policy and the loop's
+    /// parameters, every one checked.
+    pub fn learner(&self) -> Result<Learner<Observation>, ExperimentError> {
+        let basis = Arc::new(scaled_basis(&self.centres, &self.widths, self.num_actions)?);
+        let learning = LearningConfig {
+            episodes: self.episodes,
+            steps: self.steps,
+            gamma: self.gamma,
+            criterion_repeats: self.criterion_repeats,
+            ..LearningConfig::paper()
+        };
+        let params = learning.api_params(&self.iteration, &self.candidates, Improvement::BATTING);
+        Ok(Learner::new(basis, Policy::Uniform { num_actions: self.num_actions }, params)?)
+    }
+
+    /// The observations of one environment, scaled as the basis of [`GaussianComparison::learner`].
+    pub fn observations(&self) -> Observations {
+        Observations::new(self.widths.clone())
+    }
 }
 
 /// Runs `cfg.strategies` × `cfg.trials` of `learner` on environments from `make_env`, on the
@@ -171,6 +262,7 @@ where
     if let Some(gamma) = cfg.test_gamma {
         crate::learning::params::discount("test_gamma", gamma)?;
     }
+    let episodes = cfg.test_episodes as f64;
     let point = Point {
         make_env: Arc::new(make_env),
         learner: learner.clone(),
@@ -180,7 +272,7 @@ where
             steps: cfg.test_steps.unwrap_or(learner.params().steps),
             gamma: cfg.test_gamma,
             names: Metric::ALL.map(Metric::name).to_vec(),
-            metrics: Arc::new(|perf, _| vec![perf.mean_discounted, perf.total]),
+            metrics: Arc::new(move |perf, _| vec![perf.mean_discounted, perf.total, perf.total / episodes]),
             test_policy: None,
             rollout: None,
         },

@@ -19,6 +19,12 @@ pub enum ExperimentError {
     /// A configuration file that cannot be read as the experiment's configuration.
     #[error(transparent)]
     File(#[from] crate::experiments::config::file::ConfigFileError),
+    /// A layer of a front end's configuration (file, keys, `--set`) is refused.
+    #[error(transparent)]
+    Layer(#[from] crate::experiments::config::layers::LayerError),
+    /// A basis that cannot be built.
+    #[error("basis: {0}")]
+    Basis(#[from] crate::learning::basis::BasisError),
     /// A sweep's axes or grid points are refused.
     #[error(transparent)]
     Sweep(#[from] crate::experiments::config::checked::SweepError),

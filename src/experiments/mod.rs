@@ -51,3 +51,11 @@ pub struct RunOutput {
     /// Experiment-specific summary fields.
     pub summary: serde_json::Value,
 }
+
+impl RunOutput {
+    /// The CSV files among [`RunOutput::files`] as (name, text).
+    pub fn csv_texts(&self) -> Vec<(String, String)> {
+        let csv = self.files.iter().filter(|(name, _)| name.ends_with(".csv"));
+        csv.map(|(name, body)| (name.clone(), String::from_utf8_lossy(body).into_owned())).collect()
+    }
+}

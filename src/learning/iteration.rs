@@ -61,6 +61,10 @@ pub enum Improvement {
 }
 
 impl Improvement {
+    /// The batting experiment's improvement (docs/batting-scene.md §3): ε_l = 2^−(l + 1), ties
+    /// to the lowest action.
+    pub const BATTING: Improvement = Improvement::EpsilonGreedy { offset: 1, ties: Ties::Lowest };
+
     /// The tie rule of the greedy action (softmax has no ties to break: the default).
     pub fn ties(&self) -> Ties {
         match *self {

@@ -12,6 +12,7 @@ pub mod error;
 pub mod evaluation;
 pub mod iteration;
 pub mod least_squares;
+pub mod observation;
 pub mod params;
 pub mod performance;
 pub mod policy;

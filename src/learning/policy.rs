@@ -215,6 +215,13 @@ pub struct CandidateSpec {
     pub mu: f64,
 }
 
+impl From<(f64, Option<usize>, f64)> for CandidateSpec {
+    /// The candidate (ε, α, μ).
+    fn from((epsilon, alpha, mu): (f64, Option<usize>, f64)) -> Self {
+        CandidateSpec { epsilon, alpha, mu }
+    }
+}
+
 impl<S> Policy<S> {
     /// |A|.
     pub fn num_actions(&self) -> usize {

@@ -477,6 +477,17 @@ impl SceneConfig {
         self.set(key.strip_prefix("scene.").unwrap_or(key), value)
     }
 
+    /// The canonical scene with every `(key, value)` of a front end applied
+    /// ([`SceneConfig::set_given`]) and the whole scene validated.
+    pub fn with_given(sets: &[(String, String)]) -> Result<Self, SceneError> {
+        let mut config = Self::default();
+        for (key, value) in sets {
+            config.set_given(key, value)?;
+        }
+        config.validate()?;
+        Ok(config)
+    }
+
     /// Sets the parameter `key` from its text form, checking the parameter's own range
     /// (relations between parameters are checked by [`SceneConfig::validate`]).
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), SceneError> {

@@ -12,6 +12,7 @@
 mod bench;
 mod replay;
 mod rollout;
+mod stepwise;
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -29,6 +30,7 @@ use crate::physics::scene_config::{SceneConfig, SceneError};
 pub use bench::{bench, BenchReport, BenchRun, PathRuns, SimulationPath};
 pub use replay::{parse_paper_actions, replay, replay_with_pre_hit, Noise, Replay, ReplayInputError, ReplayStep};
 pub use rollout::{ceiling, zero_noise_rollout, Rollout, MAX_CEILING_STEPS};
+pub use stepwise::{time_episodes, Picture, Stepwise};
 
 /// N, decision steps per episode of the paper's batting task (docs/batting-scene.md §3): the
 /// length the pre-hit track covers.

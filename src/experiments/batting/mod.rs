@@ -3,6 +3,7 @@
 
 pub mod basis;
 pub mod bench;
+pub mod config;
 pub mod fig6;
 pub mod presets;
 pub mod sweep;

@@ -4,7 +4,7 @@
 //! `config.toml`, so a preset's run is reproducible without the binary that defined it.
 
 use crate::experiments::batting::basis::{BasisConfig, Width};
-use crate::experiments::batting::fig6::Fig6Config;
+use crate::experiments::batting::config::Fig6Config;
 use crate::physics::scene_config::EARLIER_ARM_HEIGHT;
 
 /// A named Figure 6 configuration; [`Preset::name`] is its one spelling.

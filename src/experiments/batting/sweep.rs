@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiments::batting::fig6::{Fig6Config, References, METRICS};
+use crate::experiments::batting::fig6::{Fig6Config, References, METRICS, SHORT_FORMS};
 use crate::experiments::config::checked::{Check, Checked, ConfigError, SweepError};
 use crate::experiments::config::file::{layered, ConfigFileError, Layered};
 use crate::experiments::error::ExperimentError;
@@ -55,9 +55,6 @@ pub struct SweepConfig {
 
 /// Keys whose value is shared by the whole grid: they define the jobs.
 const NOT_SWEEPABLE: [&str; 2] = ["seed", "trials"];
-
-/// Scene keys may drop their `scene.` prefix (`ball.distance`).
-pub const SHORT_FORMS: [&str; 1] = ["scene"];
 
 impl Axis {
     /// The key's canonical spelling in `base`.

@@ -17,14 +17,16 @@ use crate::environments::chain_walk::{
 use crate::experiments::config::checked::{self, invalid, InvalidParameter};
 use crate::experiments::config::checked::{Check, Checked, ConfigError};
 use crate::experiments::config::file::Layered;
+use crate::experiments::config::layers::{layered, Layers};
 use crate::experiments::config::learning::{IterationConfig, LearningConfig};
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::curves::{Band, Curves};
 use crate::experiments::results::file::ResultFile;
 use crate::experiments::runs::merge::Inputs;
 use crate::experiments::runs::protocol::{Outcome, Target};
-use crate::experiments::runs::registry::{Entry, MakeProgress};
+use crate::experiments::runs::registry::{Entry, InMemory, MakeProgress};
 use crate::experiments::runs::regression::CiRun;
+use crate::experiments::runs::store::JobStore;
 use crate::experiments::runs::store::{config_toml, Manifest, Opened, Role, RunDir, RunInfo, StoreError};
 use crate::experiments::{Experiment, RunOutput};
 use crate::learning::dataset::collect;
@@ -342,6 +344,23 @@ impl Entry for Fig23 {
     }
     fn run(&self, config: &str, target: &Target, progress: MakeProgress<'_>) -> Result<Outcome, ExperimentError> {
         Self::run_into(&Checked::new(Fig23Config::from_toml(config)?)?, target, progress)
+    }
+    /// Runs in one piece: `store` is not consulted, so nothing stops the run before its end.
+    fn run_layered(
+        &self,
+        preset: Option<&str>,
+        layers: &Layers<'_>,
+        _: &dyn JobStore,
+        progress: MakeProgress<'_>,
+    ) -> Result<InMemory, ExperimentError> {
+        if let Some(name) = preset {
+            return Err(invalid("preset", name, &format!("none: {} has no presets", Self::EXPERIMENT)).into());
+        }
+        let cfg = Checked::new(layered(Fig23Config::default(), layers, &[])?)?;
+        let progress = progress(&Self::EXPERIMENT, jobs(&cfg));
+        let output = run(&cfg, &progress)?;
+        progress.finish();
+        Ok(InMemory { config_toml: config_toml(&cfg)?, output })
     }
     fn merge(&self, inputs: &Inputs, _: &Path, _: bool) -> Result<Manifest, ExperimentError> {
         let reason = format!("experiment {} runs in one piece and has no shards to merge", Self::EXPERIMENT);

@@ -23,13 +23,13 @@ pub struct Layers<'a> {
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum LayerError {
     /// The configuration file.
-    #[error("{0}")]
+    #[error("config: {0}")]
     File(ConfigFileError),
     /// A top-level key.
     #[error("{0}")]
     Keys(ConfigFileError),
     /// A dotted assignment.
-    #[error("{key}={value}: {source}")]
+    #[error("set {key}={value}: {source}")]
     Set {
         /// The key as given.
         key: String,
@@ -86,6 +86,6 @@ mod tests {
         let sets = [("gama".to_string(), "1".to_string())];
         let set = layered(Fig4Config::default(), &Layers { sets: &sets, ..Layers::default() }, &[]).unwrap_err();
         assert!(matches!(&set, LayerError::Set { key, .. } if key == "gama"), "{set}");
-        assert!(set.to_string().starts_with("gama=1: "), "{set}");
+        assert!(set.to_string().starts_with("set gama=1: "), "{set}");
     }
 }

@@ -1,7 +1,7 @@
 //! The learning parameters every experiment shares (docs/choices.md §4.1), defined once: each is a
 //! field of [`LearningConfig`] (or [`IterationConfig`] for the experiments that iterate), a key of
-//! the experiment's `config.toml` at its top level, a dotted `--set` key, and a command-line flag of
-//! `LearningFlags` (or `IterationFlags`, with the `cli` feature) that overrides the file. The experiments embed these
+//! the experiment's `config.toml` at its top level, a dotted `--set` key, and a command-line flag that overrides the file,
+//! all from one list of fields ([`crate::learning_fields`], [`crate::iteration_fields`]). The experiments embed these
 //! structs with `#[serde(flatten)]` and give them their own defaults; [`crate::experiments::config::file`]
 //! reads a file over those defaults and refuses unknown keys.
 
@@ -9,13 +9,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::experiments::config::checked::{count, seed, InvalidParameter};
 use crate::learning::evaluation::{Estimator, FitParams, Nu};
-use crate::learning::iteration::{ApiParams, Improvement, JMode};
+use crate::learning::iteration::{ApiParams, Improvement};
 use crate::learning::policy::CandidateSpec;
 
-/// Defines a configuration struct and, with the `cli` feature, its command-line overlay from one
-/// list of fields: the overlay has an `Option` flag per field (with the field's doc comment and
-/// clap attributes) and `apply` copies every given flag over its field.
-macro_rules! config_with_flags {
+/// Defines a configuration struct from one list of fields (docs/choices.md §4.1): each field with
+/// its doc comment and the clap attributes of its command-line flag, which the command line's
+/// flags (`src/cli/flags.rs`) read from the same list and this definition leaves out.
+macro_rules! config_struct {
     (
         $(#[doc = $doc:expr])*
         pub struct $name:ident, flags $flags:ident {
@@ -31,80 +31,77 @@ macro_rules! config_with_flags {
         pub struct $name {
             $( $(#[doc = $fdoc])* pub $field: $ty, )*
         }
+    };
+}
 
-        #[cfg(feature = "cli")]
-        #[doc = concat!("Command-line overrides of [`", stringify!($name), "`]: each given flag replaces its field.")]
-        #[derive(Clone, Debug, Default, clap::Args)]
-        pub struct $flags {
-            $( $(#[doc = $fdoc])* #[arg($($arg)*)] pub $field: Option<$ty>, )*
-        }
-
-        #[cfg(feature = "cli")]
-        impl $flags {
-            /// Every given flag as a top-level configuration key, the layer of flags in
-            /// [`crate::experiments::config::layers::Layers::keys`].
-            pub fn table(&self) -> toml::Table {
-                let mut table = toml::Table::new();
-                $( if let Some(v) = &self.$field {
-                    table.insert(stringify!($field).to_string(), toml::Value::try_from(v).expect("a flag's value is TOML"));
-                } )*
-                table
+/// The fields of [`LearningConfig`](crate::experiments::config::learning::LearningConfig), given to the macro `$define`: the one
+/// list from which the library defines the configuration and the command line its flags.
+#[macro_export]
+macro_rules! learning_fields {
+    ($define:ident) => {
+        $define! {
+            /// The parameters of sample collection and of the fit, shared by every experiment
+            /// (docs/method.md §1.4–§1.7). Each experiment starts from [`LearningConfig::paper`] and
+            /// states what differs.
+            pub struct LearningConfig, flags LearningFlags {
+                /// Master seed (0 to 2^63 − 1, what a config.toml can hold).
+                #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(0..=i64::MAX as u64))]
+                pub seed: u64,
+                /// Number of trials (>= 1).
+                #[arg(long, allow_negative_numbers = true)]
+                pub trials: usize,
+                /// M: episodes per data set (>= 1).
+                #[arg(long, short = 'M', allow_negative_numbers = true)]
+                pub episodes: usize,
+                /// N: steps per episode (>= 1).
+                #[arg(long, short = 'N', allow_negative_numbers = true)]
+                pub steps: usize,
+                /// γ: discount factor in (0, 1).
+                #[arg(long, allow_negative_numbers = true)]
+                pub gamma: f64,
+                /// λ: ridge on the per-sample least-squares objective (in [0, 1e6]; 0 is the literal paper).
+                #[arg(long, allow_negative_numbers = true)]
+                pub ridge: f64,
+                /// Multiple of the minimum-norm cut-off σ_max · (rows + B) · ε (in [1e-6, 1e12]; 1 is the default rule).
+                #[arg(long, allow_negative_numbers = true)]
+                pub cutoff: f64,
+                /// R_J: reward-free draws averaged in J̄ (>= 1).
+                #[arg(long, allow_negative_numbers = true)]
+                pub criterion_repeats: usize,
+                /// ν: flattening of the importance weights, a number in [0, 1] or `iwcv`.
+                #[arg(long, allow_negative_numbers = true)]
+                pub nu: $crate::learning::evaluation::Nu,
+                /// Estimator: `bellman` (the paper's), `bellman-unpooled` (ψ̂ from each transition's own successor) or `lstd-q`.
+                #[arg(long)]
+                pub estimator: $crate::learning::evaluation::Estimator,
             }
         }
     };
 }
 
-config_with_flags! {
-    /// The parameters of sample collection and of the fit, shared by every experiment
-    /// (docs/method.md §1.4–§1.7). Each experiment starts from [`LearningConfig::paper`] and
-    /// states what differs.
-    pub struct LearningConfig, flags LearningFlags {
-        /// Master seed (0 to 2^63 − 1, what a config.toml can hold).
-        #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(0..=i64::MAX as u64))]
-        pub seed: u64,
-        /// Number of trials (>= 1).
-        #[arg(long, allow_negative_numbers = true)]
-        pub trials: usize,
-        /// M: episodes per data set (>= 1).
-        #[arg(long, short = 'M', allow_negative_numbers = true)]
-        pub episodes: usize,
-        /// N: steps per episode (>= 1).
-        #[arg(long, short = 'N', allow_negative_numbers = true)]
-        pub steps: usize,
-        /// γ: discount factor in (0, 1).
-        #[arg(long, allow_negative_numbers = true)]
-        pub gamma: f64,
-        /// λ: ridge on the per-sample least-squares objective (in [0, 1e6]; 0 is the literal paper).
-        #[arg(long, allow_negative_numbers = true)]
-        pub ridge: f64,
-        /// Multiple of the minimum-norm cut-off σ_max · (rows + B) · ε (in [1e-6, 1e12]; 1 is the default rule).
-        #[arg(long, allow_negative_numbers = true)]
-        pub cutoff: f64,
-        /// R_J: reward-free draws averaged in J̄ (>= 1).
-        #[arg(long, allow_negative_numbers = true)]
-        pub criterion_repeats: usize,
-        /// ν: flattening of the importance weights, a number in [0, 1] or `iwcv`.
-        #[arg(long, allow_negative_numbers = true)]
-        pub nu: Nu,
-        /// Estimator: `bellman` (the paper's), `bellman-unpooled` (ψ̂ from each transition's own successor) or `lstd-q`.
-        #[arg(long)]
-        pub estimator: Estimator,
-    }
+learning_fields!(config_struct);
+
+/// The fields of [`IterationConfig`](crate::experiments::config::learning::IterationConfig), given to the macro `$define`, as [`crate::learning_fields`].
+#[macro_export]
+macro_rules! iteration_fields {
+    ($define:ident) => {
+        $define! {
+            /// The parameters of the policy-iteration loop itself, for the experiments that iterate
+            /// (docs/method.md §1.7).
+            pub struct IterationConfig, flags IterationFlags {
+                /// L: policy-iteration steps (>= 1).
+                #[arg(long, allow_negative_numbers = true)]
+                pub iterations: usize,
+                /// J-mode: `candidate` (the paper's one-step design at every iteration) or `cumulative`
+                /// (score the estimator actually fitted, with the stored sets).
+                #[arg(long)]
+                pub j_mode: $crate::learning::iteration::JMode,
+            }
+        }
+    };
 }
 
-config_with_flags! {
-    /// The parameters of the policy-iteration loop itself, for the experiments that iterate
-    /// (docs/method.md §1.7).
-    pub struct IterationConfig, flags IterationFlags {
-        /// L: policy-iteration steps (>= 1).
-        #[arg(long, allow_negative_numbers = true)]
-        pub iterations: usize,
-        /// J-mode: `candidate` (the paper's one-step design at every iteration) or `cumulative`
-        /// (score the estimator actually fitted, with the stored sets).
-        #[arg(long)]
-        pub j_mode: JMode,
-    }
-}
+iteration_fields!(config_struct);
 
 impl LearningConfig {
     /// The paper's chain-walk values (docs/chain-walk.md §2.2, as [`ApiParams::paper`]): seed 1,

@@ -38,6 +38,51 @@ pub fn in_pool<T: Send>(threads: Option<usize>, job: impl FnOnce() -> T + Send) 
     Ok(pool.install(job))
 }
 
+/// A job on a thread of its own, its panic caught: what a front end waits for while it watches
+/// for Ctrl-C (docs/python.md §7.4).
+pub struct Background<T> {
+    handle: std::thread::JoinHandle<std::thread::Result<T>>,
+}
+
+impl<T: Send + 'static> Background<T> {
+    /// Starts `job` on a thread called `name`; `done` runs on that thread once the job ended
+    /// (returned or panicked), to wake the waiter.
+    pub fn spawn(
+        name: &str,
+        done: impl FnOnce() + Send + 'static,
+        job: impl FnOnce() -> T + Send + 'static,
+    ) -> Result<Self, PoolError> {
+        let handle = std::thread::Builder::new()
+            .name(name.to_string())
+            .spawn(move || {
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(job));
+                done();
+                result
+            })
+            .map_err(|e| PoolError::Start(e.to_string()))?;
+        Ok(Self { handle })
+    }
+
+    /// Whether the job ended.
+    pub fn is_finished(&self) -> bool {
+        self.handle.is_finished()
+    }
+
+    /// The job's result, or the message of its panic.
+    pub fn join(self) -> Result<T, String> {
+        self.handle.join().unwrap_or_else(Err).map_err(|payload| panic_message(&*payload))
+    }
+}
+
+/// The text of a panic's payload (`panic!` with a message gives a `&str` or a `String`).
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    match (payload.downcast_ref::<&str>(), payload.downcast_ref::<String>()) {
+        (Some(s), _) => (*s).to_string(),
+        (_, Some(s)) => s.clone(),
+        _ => "a panic without a message".to_string(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -49,5 +94,17 @@ mod tests {
             let e = in_pool(Some(bad), || ()).unwrap_err().to_string();
             assert!(e.contains("`threads`") && e.contains(&bad.to_string()) && e.contains("1 to 1024"), "{e}");
         }
+    }
+
+    #[test]
+    fn a_background_job_gives_its_result_or_its_panic_message() {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let job = Background::spawn("test", move || tx.send(()).unwrap(), || 6 * 7).unwrap();
+        rx.recv().unwrap();
+        assert_eq!(job.join(), Ok(42));
+        let failed = Background::spawn("test", || {}, || -> u8 { panic!("dt = {:e} is absurd", 1e300) }).unwrap();
+        assert_eq!(failed.join(), Err("dt = 1e300 is absurd".to_string()));
+        let payload = std::panic::catch_unwind(|| std::panic::panic_any(7_u8)).unwrap_err();
+        assert_eq!(panic_message(&*payload), "a panic without a message");
     }
 }

@@ -68,8 +68,24 @@ pub trait Protocol {
     const EXPERIMENT: Experiment;
     /// One line on what it is, as `activepi experiments` lists it.
     const ABOUT: &'static str;
+    /// Dotted keys a `--set` may give without their leading table (`ball.distance` for
+    /// `scene.ball.distance`).
+    const SHORT_FORMS: &'static [&'static str] = &[];
     /// The small, fixed-seed configuration of the CI regression suite (`results/ci/NAME/`).
     fn ci_config() -> Self::Config;
+    /// The configuration a run layers its own over: the named preset (docs/choices.md §4.2), or
+    /// the defaults. An experiment without presets refuses every name.
+    fn base(preset: Option<&str>) -> Result<Self::Config, ExperimentError> {
+        match preset {
+            None => Ok(Self::Config::default()),
+            Some(name) => Err(crate::learning::params::invalid(
+                "preset",
+                name,
+                &format!("none: {} has no presets", Self::EXPERIMENT),
+            )
+            .into()),
+        }
+    }
     /// How the checked configuration deals its jobs.
     fn plan(cfg: &Checked<Self::Config>) -> Result<Plan, ExperimentError>;
     /// Runs the jobs of `shard` that `store` has not finished, on the current rayon pool,

@@ -8,13 +8,25 @@ use std::path::{Path, PathBuf};
 
 use crate::experiments::config::checked::Checked;
 use crate::experiments::config::file::Layered;
+use crate::experiments::config::layers::{layered, Layers};
 use crate::experiments::error::ExperimentError;
+use crate::experiments::runs::job::Shard;
 use crate::experiments::runs::merge::{merge_as, Inputs};
 use crate::experiments::runs::protocol::{self, Outcome, Protocol, Target};
 use crate::experiments::runs::regression::CiRun;
+use crate::experiments::runs::store::{config_toml, JobStore};
 use crate::experiments::runs::store::{Manifest, Role, StoreError};
-use crate::experiments::Experiment;
+use crate::experiments::{Experiment, RunOutput};
 use crate::report::progress::Progress;
+
+/// What a run in memory gives a front end (docs/python.md §7.4): the resolved configuration, a
+/// valid configuration file for the same run, and the run's output.
+pub struct InMemory {
+    /// The resolved configuration as TOML.
+    pub config_toml: String,
+    /// The result files and the experiment's part of `summary.json`.
+    pub output: RunOutput,
+}
 
 /// How a run reports progress: given the number of jobs it runs, the [`Progress`] it ticks.
 pub type MakeProgress<'a> = &'a dyn Fn(&Experiment, usize) -> Progress;
@@ -28,6 +40,15 @@ pub trait Entry: Send + Sync {
     /// Runs it with the configuration `config` (TOML keys over its defaults; `""` is the
     /// defaults) into `target`.
     fn run(&self, config: &str, target: &Target, progress: MakeProgress<'_>) -> Result<Outcome, ExperimentError>;
+    /// Runs it whole in memory, writing nothing: its base (the defaults, or `preset`), `layers`
+    /// over it, checked once; every job on the current rayon pool until `store` refuses one.
+    fn run_layered(
+        &self,
+        preset: Option<&str>,
+        layers: &Layers<'_>,
+        store: &dyn JobStore,
+        progress: MakeProgress<'_>,
+    ) -> Result<InMemory, ExperimentError>;
     /// Merges `inputs`, shards of one run of it, into `out` (`force`: replace results there).
     fn merge(&self, inputs: &Inputs, out: &Path, force: bool) -> Result<Manifest, ExperimentError>;
     /// Its CI-scale regression run.
@@ -51,6 +72,20 @@ where
     fn run(&self, config: &str, target: &Target, progress: MakeProgress<'_>) -> Result<Outcome, ExperimentError> {
         let cfg = Checked::new(P::Config::from_toml(config)?)?;
         protocol::run::<P>(&cfg, target, |jobs| progress(&P::EXPERIMENT, jobs))
+    }
+    fn run_layered(
+        &self,
+        preset: Option<&str>,
+        layers: &Layers<'_>,
+        store: &dyn JobStore,
+        progress: MakeProgress<'_>,
+    ) -> Result<InMemory, ExperimentError> {
+        let cfg = Checked::new(layered(P::base(preset)?, layers, P::SHORT_FORMS)?)?;
+        let plan = P::plan(&cfg)?;
+        let progress = progress(&P::EXPERIMENT, plan.jobs(Shard::ALL).len());
+        let rows = P::rows(&cfg, Shard::ALL, store, &progress)?;
+        progress.finish();
+        Ok(InMemory { config_toml: config_toml(&cfg)?, output: P::output(&cfg, &rows)? })
     }
     fn merge(&self, inputs: &Inputs, out: &Path, force: bool) -> Result<Manifest, ExperimentError> {
         merge_as::<P>(inputs, out, force)
@@ -106,6 +141,13 @@ impl Registry {
     /// The entry of `experiment`, if registered.
     pub fn get(&self, experiment: &Experiment) -> Option<&dyn Entry> {
         self.entries.iter().find(|e| e.experiment() == *experiment).map(|e| e.as_ref())
+    }
+
+    /// The entry called `name` (as a front end gives it), or a refusal that lists the names.
+    pub fn named(&self, name: &str) -> Result<&dyn Entry, ExperimentError> {
+        self.entries()
+            .find(|e| e.experiment().name() == name.trim())
+            .ok_or_else(|| crate::learning::params::invalid("experiment", name, &self.names()).into())
     }
 
     /// Every entry, in registration order.
