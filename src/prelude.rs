@@ -11,8 +11,9 @@
 //! assert!((0.0..1.0).contains(&x));
 //! ```
 
-pub use crate::experiments::compare::{compare, Compared, Comparison, Metric};
+pub use crate::experiments::compare::{self, compare, Compared, Comparison};
 pub use crate::experiments::error::ExperimentError;
+pub use crate::experiments::results::metric::Metric;
 pub use crate::learning::basis::{Basis, GaussianBasis, TabularBasis};
 pub use crate::learning::environment::{Environment, State, Step};
 pub use crate::learning::error::{Fault, LearningError, NumericalFault, Place, Stage};

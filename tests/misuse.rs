@@ -6,7 +6,7 @@ use std::sync::Arc;
 use activepi::environments::chain_walk::{ChainBasis, ChainModel, ChainState, ChainWalk};
 use activepi::experiments::chain::fig23::Fig23Config;
 use activepi::experiments::chain::fig4::Fig4Config;
-use activepi::experiments::compare::Metric;
+use activepi::experiments::compare;
 use activepi::experiments::config::checked::Checked;
 use activepi::learning::basis::BasisError;
 use activepi::learning::dataset::collect;
@@ -339,11 +339,11 @@ fn a_comparison_runs_and_pairs_its_strategies() {
     let missing = result.stats(Strategy::Random, last).unwrap_err().to_string();
     assert!(missing.contains("random") && missing.contains("empty"), "{missing}");
     // Totals beside the discounted returns, and the shared iteration-0 baseline.
-    let total = result.stats_of(Metric::Total, Strategy::Active, last).unwrap();
+    let total = result.stats_of(compare::TOTAL, Strategy::Active, last).unwrap();
     assert!(total.mean >= 0.0 && total.mean <= 3.0 * 4.0, "at most one per step of the 3 × 4 test steps");
-    let base = result.baseline(Metric::Return).unwrap();
+    let base = result.baseline(compare::RETURN).unwrap();
     assert_eq!(base, result.stats(Strategy::Fixed(0), 0).unwrap());
-    assert_eq!(result.paired_of(Metric::Total, Strategy::Active, Strategy::Fixed(0), 0).unwrap().mean, 0.0);
+    assert_eq!(result.paired_of(compare::TOTAL, Strategy::Active, Strategy::Fixed(0), 0).unwrap().mean, 0.0);
 }
 
 #[test]
@@ -352,7 +352,7 @@ fn a_default_comparison_follows_the_learner_and_runs_the_passive_baselines() {
     let result = compare(|| line::<1>(Fault::None, 0), &learner(), &cfg).unwrap();
     assert_eq!(result.strategies, [Strategy::Active, Strategy::OnPolicy, Strategy::Random]);
     // Test episodes of the learner's N = 4 steps: a total of at most 20 episodes × 4 steps × 1.
-    let total = result.stats_of(Metric::Total, Strategy::Active, 2).unwrap();
+    let total = result.stats_of(compare::TOTAL, Strategy::Active, 2).unwrap();
     assert!(total.mean <= 80.0);
     let bad = Comparison { test_gamma: Some(1.5), ..cfg };
     assert!(compare_error(&bad, Fault::None).to_string().contains("`test_gamma`"));

@@ -9,6 +9,7 @@ use activepi::experiments::config::checked::{count, Check, Checked, ConfigError}
 use activepi::experiments::config::file::Layered;
 use activepi::experiments::config::layers::Layers;
 use activepi::experiments::error::ExperimentError;
+use activepi::experiments::results::metric::{Metric, Metrics};
 use activepi::experiments::results::rows::TrialRow;
 use activepi::experiments::results::summary::{single_point_output, FigureSpec};
 use activepi::experiments::runs::job::Shard;
@@ -47,7 +48,8 @@ impl Check for TinyConfig {
     }
 }
 
-const METRICS: [&str; 1] = ["performance"];
+const PERFORMANCE: Metric = Metric::named("performance");
+const METRICS: [Metric; 1] = [PERFORMANCE];
 
 fn candidates() -> Vec<CandidateSpec> {
     vec![
@@ -91,8 +93,7 @@ impl Protocol for Tiny {
                 episodes: 5,
                 steps: 10,
                 gamma: None,
-                names: METRICS.to_vec(),
-                metrics: Arc::new(|perf, _| vec![perf.mean_discounted]),
+                metrics: Arc::new(|perf, _| Metrics::of([(PERFORMANCE, perf.mean_discounted)])),
                 test_policy: None,
                 rollout: None,
             },
@@ -103,7 +104,7 @@ impl Protocol for Tiny {
         let figure = FigureSpec {
             file: "tiny",
             title: "A tiny experiment",
-            panels: vec![("performance", "Performance".to_string(), "performance")],
+            panels: vec![(PERFORMANCE, "Performance".to_string(), "performance")],
             references: Vec::new(),
         };
         Ok(single_point_output(rows, &METRICS, 2, &Strategy::paper(2), &figure))
@@ -280,4 +281,33 @@ fn the_batting_experiment_starts_from_its_presets() {
     let e = fig6.run_layered(Some("ridge"), &Layers { sets: &sets, ..Layers::default() }, &NoStore, &hidden);
     let e = e.err().unwrap().to_string();
     assert!(e.contains("ball.distance") && e.contains("-1"), "{e}");
+}
+
+#[test]
+fn figures_2_3_shard_resume_and_merge_into_the_files_of_the_whole_run() {
+    let registry = standard::registry();
+    let fig23 = registry.named("chain-fig23").unwrap();
+    let hidden = |_: &Experiment, _: usize| Progress::hidden();
+    let config = "trials = 5\nseed = 4\n";
+    let tmp = tempfile::tempdir().unwrap();
+    let whole = tmp.path().join("whole");
+    fig23.run(config, &target(&whole, None, Existing::Refuse), &hidden).unwrap();
+    let shards = [tmp.path().join("s1"), tmp.path().join("s2"), tmp.path().join("s3")];
+    for (i, dir) in shards.iter().enumerate() {
+        let shard = Some(Shard { index: i + 1, count: 3 });
+        fig23.run(config, &target(dir, shard, Existing::Refuse), &hidden).unwrap();
+    }
+    let again = fig23.run(config, &target(&shards[2], Some(Shard { index: 3, count: 3 }), Existing::Resume), &hidden);
+    assert!(matches!(again.unwrap(), Outcome::AlreadyComplete));
+    let merged = tmp.path().join("merged");
+    registry.merge(&shards, &merged, false).unwrap();
+    for name in ["trials.csv", "curves.csv", "config.toml"] {
+        assert_eq!(read(&merged, name), read(&whole, name), "{name}");
+    }
+    // The whole run's trials.csv is Figures 2-3's own: one row per base policy, trial and k.
+    let trials = read(&whole, "trials.csv");
+    assert!(trials.starts_with("trial,base_policy,k,G,J,solver\n"), "{}", &trials[..60]);
+    assert_eq!(trials.lines().count() - 1, 3 * 5 * 10);
+    let summary = |dir: &Path| -> serde_json::Value { serde_json::from_str(&read(dir, "summary.json")).unwrap() };
+    assert_eq!(summary(&merged)["claims"], summary(&whole)["claims"]);
 }

@@ -237,7 +237,7 @@ fn with_a_ridge_a_basis_that_covers_the_visited_states_lifts_active_learning_abo
             .expect("no store, no failure")
             .iter()
             .filter(|r| r.iteration == cfg.iteration.iterations)
-            .map(|r| r.metrics[0])
+            .filter_map(|r| r.metrics.get(activepi::experiments::batting::fig6::PERFORMANCE))
             .collect()
     };
     let (a, b) = (finals(&paper), finals(&visited));

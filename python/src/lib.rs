@@ -16,7 +16,7 @@ use std::time::Duration;
 use activepi::environments::batting::{time_episodes, Stepwise, EPISODE_STEPS};
 use activepi::environments::chain_walk::{ChainModel, ChainWalk, NUM_STATES};
 use activepi::experiments::batting::presets::Preset;
-use activepi::experiments::compare::{compare_in, Comparison, GaussianComparison, Metric};
+use activepi::experiments::compare::{compare_in, Comparison, GaussianComparison, RETURN, UNDISCOUNTED};
 use activepi::experiments::config::layers::Layers;
 use activepi::experiments::config::learning::IterationConfig;
 use activepi::experiments::runs::pool::{self, Background};
@@ -188,7 +188,7 @@ fn run(
         let run = run.map_err(|e| e.to_string())?.map_err(|e| e.to_string())?;
         Ok((run.config_toml, run.output))
     })?;
-    Ok((out.csv_texts(), config_toml, out.summary.to_string()))
+    Ok((out.csv_texts(), config_toml, out.summary.json().to_string()))
 }
 
 /// What `compare.py` hands over, as a dict: the fields of [`GaussianComparison`] in Python's types.
@@ -244,14 +244,14 @@ fn compare<'py>(py: Python<'py>, adapter: Py<PyAny>, spec: Spec) -> PyResult<Bou
         return Err(e);
     }
     let compared = compared.map_err(value_error)?;
-    let stats = compared.stats_table(Metric::Undiscounted).map_err(value_error)?;
+    let stats = compared.stats_table(UNDISCOUNTED).map_err(value_error)?;
     let table = |f: fn(&activepi::report::stats::Stats) -> f64| {
         PyArray2::from_vec2(py, &stats.iter().map(|row| row.iter().map(f).collect()).collect::<Vec<Vec<f64>>>())
     };
     let d = PyDict::new(py);
     d.set_item("strategies", compared.strategies.iter().map(|s| s.label()).collect::<Vec<_>>())?;
-    d.set_item("returns", PyArray3::from_vec3(py, &compared.metric_cube(Metric::Undiscounted))?)?;
-    d.set_item("discounted", PyArray3::from_vec3(py, &compared.metric_cube(Metric::Return))?)?;
+    d.set_item("returns", PyArray3::from_vec3(py, &compared.metric_cube(UNDISCOUNTED))?)?;
+    d.set_item("discounted", PyArray3::from_vec3(py, &compared.metric_cube(RETURN))?)?;
     d.set_item("chosen", PyArray3::from_vec3(py, &compared.chosen_cube())?)?;
     d.set_item("mean", table(|s| s.mean)?)?;
     d.set_item("se", table(|s| s.se)?)?;

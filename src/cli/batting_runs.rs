@@ -4,7 +4,7 @@
 use clap::Args;
 
 use super::flags::{IterationFlags, LearningFlags};
-use super::output::RunOptions;
+use super::output::{RunOptions, ShardFlags};
 use super::CliError;
 use activepi::experiments::batting::fig6::Fig6;
 use activepi::experiments::batting::fig6::SHORT_FORMS;
@@ -15,7 +15,6 @@ use activepi::experiments::batting::sweep::{Axis, SweepConfig};
 use activepi::experiments::config::checked::Checked;
 use activepi::experiments::config::file::Layered;
 use activepi::experiments::config::layers::{layered, Layers};
-use activepi::experiments::runs::job::Shard;
 use activepi::keys;
 use activepi::learning::iteration::Strategy;
 
@@ -59,14 +58,8 @@ pub struct BattingRunFlags {
     /// (default: the paper's k=1,k=2,k=3,AL).
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     strategies: Option<Vec<Strategy>>,
-    /// Run only shard I of N (1 <= I <= N): every N-th trial, all its strategies;
-    /// `activepi merge` combines the shards.
-    #[arg(long, value_name = "I/N", value_parser = parse_shard, allow_hyphen_values = true)]
-    shard: Option<Shard>,
-    /// Continue the run that `--out` holds: keep its finished jobs and run only the missing ones
-    /// (an empty or missing `--out` starts the run).
-    #[arg(long)]
-    resume: bool,
+    #[command(flatten)]
+    shards: ShardFlags,
     #[command(flatten)]
     run: RunOptions,
 }
@@ -95,16 +88,6 @@ pub struct SweepArgs {
     set: Vec<String>,
     #[command(flatten)]
     common: BattingRunFlags,
-}
-
-fn parse_shard(s: &str) -> Result<Shard, String> {
-    let bad = || format!("`{s}` is not I/N with 1 <= I <= N");
-    let (i, n) = s.split_once('/').ok_or_else(bad)?;
-    let (index, count) = (i.trim().parse::<usize>().map_err(|_| bad())?, n.trim().parse::<usize>().map_err(|_| bad())?);
-    if count == 0 || index == 0 || index > count {
-        return Err(bad());
-    }
-    Ok(Shard { index, count })
 }
 
 impl BattingRunFlags {
@@ -174,7 +157,7 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     let cfg = layered(base, &Layers { sets: &sets, ..Layers::default() }, &SHORT_FORMS)
         .map_err(|e| common.run.layer_error(e))?;
     let cfg = Checked::new(cfg)?;
-    common.run.run_protocol::<Fig6>(&cfg, common.shard, common.resume)
+    common.run.run_protocol::<Fig6>(&cfg, &common.shards)
 }
 
 /// Runs `activepi batting sweep`.
@@ -202,5 +185,5 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
         ));
     }
     let cfg = Checked::new(sweep).map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
-    common.run.run_protocol::<Sweep>(&cfg, common.shard, common.resume)
+    common.run.run_protocol::<Sweep>(&cfg, &common.shards)
 }

@@ -9,13 +9,12 @@ use clap::Args;
 use super::CliError;
 use activepi::experiments::batting::bench::{bench_fig6, ridge_side_by_side, RIDGE_COMPARED};
 use activepi::experiments::batting::fig6::Fig6Config;
-use activepi::experiments::chain::fig23::{self, Fig23Config};
+use activepi::experiments::chain::fig23::{Fig23, Fig23Config};
 use activepi::experiments::chain::fig4::Fig4;
 use activepi::experiments::chain::fig4::Fig4Config;
 use activepi::experiments::results::rows::job_time;
-use activepi::experiments::runs::timing::{repeated, repeated_protocol};
+use activepi::experiments::runs::timing::repeated_protocol;
 use activepi::physics::phases::Phase;
-use activepi::report::progress::Progress;
 
 /// `activepi bench`.
 #[derive(Debug, Args)]
@@ -36,8 +35,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let repeats = args.repeats as usize;
     println!("activepi bench: paper scale, {cores} worker threads, {repeats} repeats (min / median wall time)");
     let fig23 = Checked::new(Fig23Config::default())?;
-    let quiet = Progress::hidden();
-    let t = repeated(repeats, || fig23::run(&fig23, &quiet).map(drop))?;
+    let t = repeated_protocol::<Fig23>(&fig23, repeats)?;
     println!(
         "chain fig23 (3 bases x 10 candidates x {} trials): {:8.3} s / {:8.3} s",
         fig23.learning.trials,

@@ -3,12 +3,11 @@
 use clap::{Args, Subcommand};
 
 use super::flags::{IterationFlags, LearningFlags};
-use super::output::{report, RunOptions};
+use super::output::{RunOptions, ShardFlags};
 use super::CliError;
 use activepi::experiments::chain::fig23::{Fig23, Fig23Config};
 use activepi::experiments::chain::fig4::{Fig4, Fig4Config};
 use activepi::experiments::config::checked::Checked;
-use activepi::report::progress::Progress;
 
 /// The chain-walk experiments.
 #[derive(Debug, Subcommand)]
@@ -26,6 +25,8 @@ pub struct Fig23Args {
     #[command(flatten)]
     flags: LearningFlags,
     #[command(flatten)]
+    shards: ShardFlags,
+    #[command(flatten)]
     run: RunOptions,
 }
 
@@ -37,6 +38,8 @@ pub struct Fig4Args {
     #[command(flatten)]
     iteration: IterationFlags,
     #[command(flatten)]
+    shards: ShardFlags,
+    #[command(flatten)]
     run: RunOptions,
 }
 
@@ -45,24 +48,13 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
     match command {
         ChainCommand::Fig23(args) => {
             let cfg: Fig23Config = args.run.layered(Fig23Config::default(), args.flags.table(), &[], &[])?;
-            run_fig23(&args.run, &Checked::new(cfg)?)
+            args.run.run_protocol::<Fig23>(&Checked::new(cfg)?, &args.shards)
         }
         ChainCommand::Fig4(args) => {
             let mut keys = args.flags.table();
             keys.extend(args.iteration.table());
             let cfg: Fig4Config = args.run.layered(Fig4Config::default(), keys, &[], &[])?;
-            args.run.run_protocol::<Fig4>(&Checked::new(cfg)?, None, false)
+            args.run.run_protocol::<Fig4>(&Checked::new(cfg)?, &args.shards)
         }
     }
-}
-
-/// Runs Figures 2 and 3 (a one-step design, run in one piece) into its result directory.
-fn run_fig23(run: &RunOptions, cfg: &Checked<Fig23Config>) -> Result<(), CliError> {
-    let target = run.target(&Fig23::EXPERIMENT, None, false);
-    let quiet = run.quiet;
-    let outcome = run.in_pool(|| {
-        Fig23::run_into(cfg, &target, &|experiment, jobs| Progress::new(experiment.name(), jobs as u64, quiet))
-    })??;
-    report(&Fig23::EXPERIMENT, &target.dir, &outcome, quiet);
-    Ok(())
 }

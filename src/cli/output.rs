@@ -85,6 +85,29 @@ impl RunOptions {
     }
 }
 
+/// `--shard I/N` and `--resume`, of every experiment that runs jobs.
+#[derive(Debug, Default, clap::Args)]
+pub struct ShardFlags {
+    /// Run only shard I of N (1 <= I <= N): every N-th trial, all its strategies;
+    /// `activepi merge` combines the shards.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard, allow_hyphen_values = true)]
+    pub shard: Option<Shard>,
+    /// Continue the run that `--out` holds: keep its finished jobs and run only the missing ones
+    /// (an empty or missing `--out` starts the run).
+    #[arg(long)]
+    pub resume: bool,
+}
+
+fn parse_shard(s: &str) -> Result<Shard, String> {
+    let bad = || format!("`{s}` is not I/N with 1 <= I <= N");
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (index, count) = (i.trim().parse::<usize>().map_err(|_| bad())?, n.trim().parse::<usize>().map_err(|_| bad())?);
+    if count == 0 || index == 0 || index > count {
+        return Err(bad());
+    }
+    Ok(Shard { index, count })
+}
+
 /// Parses `--threads`: an integer in 1..=[`MAX_THREADS`].
 pub fn parse_threads(s: &str) -> Result<u64, String> {
     if s.trim().is_empty() {
@@ -101,13 +124,8 @@ impl RunOptions {
     /// Runs experiment `P` of `cfg` (or its `shard`) into `--out` through the library's protocol,
     /// on a pool of the requested size (`resume`: keep the finished jobs of a stopped run), with
     /// progress, and says where the files went.
-    pub fn run_protocol<P: Protocol>(
-        &self,
-        cfg: &Checked<P::Config>,
-        shard: Option<Shard>,
-        resume: bool,
-    ) -> Result<(), CliError> {
-        let target = self.target(&P::EXPERIMENT, shard, resume);
+    pub fn run_protocol<P: Protocol>(&self, cfg: &Checked<P::Config>, shards: &ShardFlags) -> Result<(), CliError> {
+        let target = self.target(&P::EXPERIMENT, shards.shard, shards.resume);
         let quiet = self.quiet;
         let outcome = self.in_pool(|| {
             protocol::run::<P>(cfg, &target, |jobs| Progress::new(P::EXPERIMENT.name(), jobs as u64, quiet))

@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use crate::experiments::config::learning::{IterationConfig, LearningConfig};
 use crate::experiments::error::ExperimentError;
+use crate::experiments::results::metric::{Metric, Metrics};
 use crate::experiments::results::rows::{paired_differences, per_trial, TrialRow};
 use crate::experiments::runs::job::Shard;
 use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
@@ -50,35 +51,12 @@ impl Default for Comparison {
     }
 }
 
-/// What a comparison measures of each iteration's policy on its test episodes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Metric {
-    /// The mean discounted return per test episode (the chain walk's measure).
-    Return,
-    /// The total undiscounted reward of all test episodes (the batting measure).
-    Total,
-    /// The mean undiscounted return per test episode.
-    Undiscounted,
-}
-
-impl Metric {
-    /// Every metric, in the rows' column order.
-    pub const ALL: [Metric; 3] = [Metric::Return, Metric::Total, Metric::Undiscounted];
-
-    /// The column name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Metric::Return => "return",
-            Metric::Total => "total",
-            Metric::Undiscounted => "undiscounted",
-        }
-    }
-
-    /// Its position among a row's metrics.
-    pub fn column(self) -> usize {
-        Metric::ALL.iter().position(|&m| m == self).expect("every metric is in ALL")
-    }
-}
+/// The mean discounted return per test episode (the chain walk's measure).
+pub const RETURN: Metric = Metric::named("return");
+/// The total undiscounted reward of all test episodes (the batting measure).
+pub const TOTAL: Metric = Metric::named("total");
+/// The mean undiscounted return per test episode.
+pub const UNDISCOUNTED: Metric = Metric::named("undiscounted");
 
 /// The result of [`compare`]: the mean discounted return and the total reward of every strategy
 /// after every iteration, over the trials.
@@ -86,7 +64,7 @@ impl Metric {
 pub struct Compared {
     /// The strategies, as given.
     pub strategies: Vec<Strategy>,
-    /// Per trial, strategy and iteration, every row (metrics in [`Metric::ALL`] order).
+    /// Per trial, strategy and iteration, every row ([`RETURN`], [`TOTAL`] and [`UNDISCOUNTED`]).
     pub rows: Vec<TrialRow>,
 }
 
@@ -94,15 +72,15 @@ impl Compared {
     /// The statistics of `strategy`'s mean discounted return after iteration `iteration` (0: the
     /// initial policy). A strategy or iteration the comparison did not run is an error.
     pub fn stats(&self, strategy: Strategy, iteration: usize) -> Result<Stats, ExperimentError> {
-        self.stats_of(Metric::Return, strategy, iteration)
+        self.stats_of(RETURN, strategy, iteration)
     }
 
     /// The statistics of `metric` of `strategy` after iteration `iteration`.
     pub fn stats_of(&self, metric: Metric, strategy: Strategy, iteration: usize) -> Result<Stats, ExperimentError> {
         let values: Vec<f64> =
-            per_trial(&self.rows, 0, strategy, iteration, metric.column()).into_iter().map(|(_, v)| v).collect();
+            per_trial(&self.rows, 0, strategy, iteration, metric).into_iter().map(|(_, v)| v).collect();
         Stats::of(&values).map_err(|source| ExperimentError::Statistics {
-            what: format!("{} of {strategy} after iteration {iteration}", metric.name()),
+            what: format!("{} of {strategy} after iteration {iteration}", metric.column()),
             source,
         })
     }
@@ -117,7 +95,7 @@ impl Compared {
     /// The paired difference of the mean discounted return `a − b` after `iteration`, over the
     /// trials both ran.
     pub fn paired(&self, a: Strategy, b: Strategy, iteration: usize) -> Result<Stats, ExperimentError> {
-        self.paired_of(Metric::Return, a, b, iteration)
+        self.paired_of(RETURN, a, b, iteration)
     }
 
     /// The paired difference of `metric`, `a − b`, after `iteration`.
@@ -128,13 +106,12 @@ impl Compared {
         b: Strategy,
         iteration: usize,
     ) -> Result<Stats, ExperimentError> {
-        let c = metric.column();
         Stats::of(&paired_differences(
-            &per_trial(&self.rows, 0, a, iteration, c),
-            &per_trial(&self.rows, 0, b, iteration, c),
+            &per_trial(&self.rows, 0, a, iteration, metric),
+            &per_trial(&self.rows, 0, b, iteration, metric),
         ))
         .map_err(|source| ExperimentError::Statistics {
-            what: format!("{} of {a} − {b} after iteration {iteration}", metric.name()),
+            what: format!("{} of {a} − {b} after iteration {iteration}", metric.column()),
             source,
         })
     }
@@ -163,7 +140,7 @@ impl Compared {
 
     /// `metric` of every row, indexed as [`Compared::cube`].
     pub fn metric_cube(&self, metric: Metric) -> Vec<Vec<Vec<f64>>> {
-        self.cube(|r| r.metrics[metric.column()])
+        self.cube(|r| r.metrics.get(metric).unwrap_or(f64::NAN))
     }
 
     /// The candidate each row's iteration sampled with (1-based; 0 at iteration 0 and where
@@ -271,8 +248,13 @@ where
             episodes: cfg.test_episodes,
             steps: cfg.test_steps.unwrap_or(learner.params().steps),
             gamma: cfg.test_gamma,
-            names: Metric::ALL.map(Metric::name).to_vec(),
-            metrics: Arc::new(move |perf, _| vec![perf.mean_discounted, perf.total, perf.total / episodes]),
+            metrics: Arc::new(move |perf, _| {
+                Metrics::of([
+                    (RETURN, perf.mean_discounted),
+                    (TOTAL, perf.total),
+                    (UNDISCOUNTED, perf.total / episodes),
+                ])
+            }),
             test_policy: None,
             rollout: None,
         },

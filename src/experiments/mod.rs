@@ -48,8 +48,8 @@ impl std::fmt::Display for Experiment {
 pub struct RunOutput {
     /// Result files (name, bytes) in writing order.
     pub files: Vec<(String, Vec<u8>)>,
-    /// Experiment-specific summary fields.
-    pub summary: serde_json::Value,
+    /// The experiment's part of `summary.json`.
+    pub summary: crate::experiments::results::summary::Summary,
 }
 
 impl RunOutput {

@@ -8,7 +8,7 @@ use crate::experiments::runs::registry::Registry;
 /// `physics` feature, Figure 6 and physics sweeps of the batting robot.
 pub fn registry() -> Registry {
     let registry = Registry::new()
-        .with_entry(Box::new(crate::experiments::chain::fig23::Fig23))
+        .with::<crate::experiments::chain::fig23::Fig23>()
         .with::<crate::experiments::chain::fig4::Fig4>();
     #[cfg(feature = "physics")]
     let registry =

@@ -185,7 +185,7 @@ fn row_bits(rows: &[TrialRow]) -> Vec<Vec<u64>> {
     rows.iter()
         .map(|r| {
             let mut bits = vec![r.trial as u64, r.iteration as u64, r.log.physics_steps, r.log.reward_samples as u64];
-            bits.extend(r.metrics.iter().chain(&r.log.criterion).map(|x| x.to_bits()));
+            bits.extend(r.metrics.iter().map(|(_, x)| x).chain(r.log.criterion.iter().copied()).map(f64::to_bits));
             bits
         })
         .collect()

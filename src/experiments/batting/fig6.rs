@@ -16,8 +16,11 @@ use crate::experiments::batting::presets::Preset;
 use crate::experiments::config::checked::{Checked, ConfigError};
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::file::ResultFile;
+use crate::experiments::results::metric::{Metric, Metrics};
 use crate::experiments::results::rows::TrialRow;
-use crate::experiments::results::summary::{rollout_summary, single_point_output, FigureSpec};
+use crate::experiments::results::summary::{
+    rollout_summary, single_point_output, Ceiling, Claims, FigureSpec, ReferenceLevels,
+};
 use crate::experiments::results::trial_files::PolicyRow;
 use crate::experiments::runs::job::Shard;
 use crate::experiments::runs::protocol::{Plan, Protocol};
@@ -39,8 +42,13 @@ pub const PAPER_RANGE: (f64, f64) = (30.0, 90.0);
 /// Scene keys may drop their `scene.` prefix (`ball.distance`).
 pub const SHORT_FORMS: [&str; 1] = ["scene"];
 
-/// The metrics of `trials.csv`: the paper's undiscounted total and the discounted total.
-pub const METRICS: [&str; 2] = ["performance", "discounted_performance"];
+/// The paper's performance: the undiscounted total carry of the test episodes.
+pub const PERFORMANCE: Metric = Metric::named("performance");
+/// The discounted total beside it.
+pub const DISCOUNTED_PERFORMANCE: Metric = Metric::named("discounted_performance");
+
+/// The metrics of `trials.csv`.
+pub const METRICS: [Metric; 2] = [PERFORMANCE, DISCOUNTED_PERFORMANCE];
 
 /// Figure 6 (docs/batting-scene.md §3).
 pub struct Fig6;
@@ -102,8 +110,9 @@ impl Checked<Fig6Config> {
                 episodes: self.test_episodes,
                 steps: self.learning.steps,
                 gamma: None,
-                names: METRICS.to_vec(),
-                metrics: Arc::new(|perf, _| vec![perf.total, perf.total_discounted]),
+                metrics: Arc::new(|perf, _| {
+                    Metrics::of([(PERFORMANCE, perf.total), (DISCOUNTED_PERFORMANCE, perf.total_discounted)])
+                }),
                 test_policy: match self.test_policy {
                     TestPolicy::Evaluation => None,
                     TestPolicy::Greedy => Some(Arc::new(|pi: &Policy<BattingState>| pi.epsilon_greedy_version(0.0))),
@@ -181,17 +190,17 @@ impl References {
     }
 
     /// The levels for `summary.json`.
-    pub fn json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "ceiling": self.ceiling.as_ref().map(|c| serde_json::json!({
-                "actions": c.action_string(),
-                "hit_step": c.hit_step,
-                "carry": c.carry,
-                "performance": self.ceiling_performance,
-            })),
-            "random_policy_performance": self.random_policy,
-            "random_policy_episodes": REFERENCE_EPISODES,
-        })
+    pub fn levels(&self) -> ReferenceLevels {
+        ReferenceLevels {
+            ceiling: self.ceiling.as_ref().map(|c| Ceiling {
+                actions: c.action_string(),
+                hit_step: c.hit_step,
+                carry: c.carry,
+                performance: self.ceiling_performance,
+            }),
+            random_policy_performance: self.random_policy,
+            random_policy_episodes: REFERENCE_EPISODES,
+        }
     }
 }
 
@@ -210,8 +219,8 @@ pub fn figure(references: &References, test_episodes: usize) -> FigureSpec {
         file: "figure6",
         title: "Ball batting: active policy iteration (Figure 6)",
         panels: vec![
-            ("performance", format!("Total carry of {test_episodes} test episodes"), "performance"),
-            ("discounted_performance", "Discounted total".to_string(), "discounted performance"),
+            (PERFORMANCE, format!("Total carry of {test_episodes} test episodes"), "performance"),
+            (DISCOUNTED_PERFORMANCE, "Discounted total".to_string(), "discounted performance"),
         ],
         references: references.lines(),
     }
@@ -244,10 +253,10 @@ pub fn output(cfg: &Checked<Fig6Config>, rows: &[TrialRow]) -> Result<RunOutput,
         ResultFile::Policies.name().to_string(),
         PolicyRow::write(&PolicyRow::of(rows, |_| cfg.test_episodes)).into_bytes(),
     ));
-    let claims = crate::experiments::results::claims::figure6(rows, 0, &cfg.strategies, PAPER_RANGE);
+    let claims = crate::experiments::results::claims::figure6(rows, PERFORMANCE, &cfg.strategies, PAPER_RANGE);
     out.files.push((ResultFile::Claims.name().to_string(), crate::experiments::results::claims::table(&claims)));
-    out.summary["claims"] = crate::experiments::results::claims::json(&claims);
-    out.summary["greedy_rollouts_final"] = rollout_summary(rows, 0);
-    out.summary["reference"] = references.json();
+    out.summary.claims = Some(Claims::Paired(claims));
+    out.summary.greedy_rollouts = Some(rollout_summary(rows, 0));
+    out.summary.reference = Some(references.levels());
     Ok(out)
 }

@@ -6,13 +6,13 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiments::batting::fig6::{Fig6Config, References, METRICS, SHORT_FORMS};
+use crate::experiments::batting::fig6::{Fig6Config, References, METRICS, PERFORMANCE, SHORT_FORMS};
 use crate::experiments::config::checked::{Check, Checked, ConfigError, SweepError};
 use crate::experiments::config::file::{layered, ConfigFileError, Layered};
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::rows::{paired, per_trial, point_curves, TrialRow};
-use crate::experiments::results::summary::totals;
+use crate::experiments::results::summary::{totals, Summary};
 use crate::experiments::results::trial_files::{PolicyRow, TrialColumns};
 use crate::experiments::runs::job::Shard;
 use crate::experiments::runs::protocol::{Plan, Protocol};
@@ -279,12 +279,18 @@ struct PointFinals {
 
 fn point_finals(rows: &[TrialRow], point: usize, last: usize, strategies: &[Strategy]) -> PointFinals {
     let stats = |s: Strategy| {
-        let v: Vec<f64> = per_trial(rows, point, s, last, 0).iter().map(|x| x.1).collect();
+        let v: Vec<f64> = per_trial(rows, point, s, last, PERFORMANCE).iter().map(|x| x.1).collect();
         Stats::of(&v).ok()
     };
     let list: Vec<_> = strategies
         .iter()
-        .map(|&s| (s, stats(s), paired(&per_trial(rows, point, s, last, 0), &per_trial(rows, point, s, 1, 0))))
+        .map(|&s| {
+            (
+                s,
+                stats(s),
+                paired(&per_trial(rows, point, s, last, PERFORMANCE), &per_trial(rows, point, s, 1, PERFORMANCE)),
+            )
+        })
         .collect();
     let best = list
         .iter()
@@ -296,9 +302,15 @@ fn point_finals(rows: &[TrialRow], point: usize, last: usize, strategies: &[Stra
                 .expect("finite means: Stats::of refuses the rest")
         })
         .map(|(s, _, _)| *s);
-    let best_fixed = best
-        .filter(|_| strategies.contains(&Strategy::Active))
-        .map(|b| (b, paired(&per_trial(rows, point, Strategy::Active, last, 0), &per_trial(rows, point, b, last, 0))));
+    let best_fixed = best.filter(|_| strategies.contains(&Strategy::Active)).map(|b| {
+        (
+            b,
+            paired(
+                &per_trial(rows, point, Strategy::Active, last, PERFORMANCE),
+                &per_trial(rows, point, b, last, PERFORMANCE),
+            ),
+        )
+    });
     PointFinals { strategies: list, best_fixed }
 }
 
@@ -353,10 +365,10 @@ pub fn output(cfg: &Checked<SweepConfig>, rows: &[TrialRow]) -> Result<RunOutput
     for (p, (values, point)) in cells_of.iter().zip(points).enumerate() {
         let cells: Vec<String> = std::iter::once(p.to_string()).chain(values.iter().map(|&v| num(v))).collect();
         let last = point.iteration.iterations;
-        let curves = point_curves(rows, p, &METRICS);
+        let curves = point_curves(rows, p);
         for s in strategies {
             for l in 0..=last {
-                if let Some(st) = curves.stats(&s.label(), l, METRICS[0]) {
+                if let Some(st) = curves.stats(&s.label(), l, PERFORMANCE) {
                     let mut row = cells.clone();
                     row.extend([s.label(), l.to_string(), num(st.mean), num(st.std), num(st.se), st.n.to_string()]);
                     sweep.push(row);
@@ -395,8 +407,7 @@ pub fn output(cfg: &Checked<SweepConfig>, rows: &[TrialRow]) -> Result<RunOutput
         all_finals.push(finals);
     }
 
-    let mut summary = totals(rows).json();
-    summary["grid_points"] = serde_json::json!(grid.len());
+    let summary = Summary { grid_points: Some(grid.len()), ..totals(rows) };
     let rollouts = rows.iter().any(|r| r.rollout.is_some());
     let mut files = vec![
         (ResultFile::Sweep.name().to_string(), sweep.to_csv().into_bytes()),

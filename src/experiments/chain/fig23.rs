@@ -3,11 +3,9 @@
 //! Table 1 a rewarded set (M = 10, N = 5) gives θ̂ and its exact true error G (Figure 2), and five
 //! independent reward-free draws give J̄ (Figure 3). The paper's claim: J̄ follows G across k.
 
-use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::environments::chain_walk::{
@@ -17,22 +15,23 @@ use crate::environments::chain_walk::{
 use crate::experiments::config::checked::{self, invalid, InvalidParameter};
 use crate::experiments::config::checked::{Check, Checked, ConfigError};
 use crate::experiments::config::file::Layered;
-use crate::experiments::config::layers::{layered, Layers};
 use crate::experiments::config::learning::{IterationConfig, LearningConfig};
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::curves::{Band, Curves};
 use crate::experiments::results::file::ResultFile;
-use crate::experiments::runs::merge::Inputs;
-use crate::experiments::runs::protocol::{Outcome, Target};
-use crate::experiments::runs::registry::{Entry, InMemory, MakeProgress};
-use crate::experiments::runs::regression::CiRun;
+use crate::experiments::results::metric::{Metric, Metrics};
+use crate::experiments::results::summary::{Claims, DesignClaim, Summary};
+use crate::experiments::runs::job::Shard;
+use crate::experiments::runs::protocol::{Plan, Protocol};
+use crate::experiments::runs::runner::run_each;
 use crate::experiments::runs::store::JobStore;
-use crate::experiments::runs::store::{config_toml, Manifest, Opened, Role, RunDir, RunInfo, StoreError};
 use crate::experiments::{Experiment, RunOutput};
 use crate::learning::dataset::collect;
 use crate::learning::error::{LearningError, Stage};
 use crate::learning::evaluation::evaluate_policy;
-use crate::learning::iteration::{argmin_lowest, mean_criterion, ApiParams, Improvement, JMode};
+use crate::learning::iteration::{
+    argmin_lowest, mean_criterion, ApiParams, Improvement, IterationLog, JMode, Strategy,
+};
 use crate::learning::least_squares::Solver;
 use crate::learning::policy::{CandidateSpec, Greedy, Policy, Ties};
 use crate::learning::rng::{Purpose, TrialSeed};
@@ -40,6 +39,11 @@ use crate::report::figure::figure_files;
 use crate::report::files::Num;
 use crate::report::progress::Progress;
 use crate::report::stats::spearman;
+
+/// The true generalisation error G of a candidate's fit (docs/chain-walk.md §2.1).
+pub const G: Metric = Metric::named("G");
+/// The criterion J̄ of the candidate, from reward-free samples.
+pub const J: Metric = Metric::named("J");
 
 /// Every parameter of the Figures 2–3 experiment; defaults are docs/chain-walk.md §2.1.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -132,6 +136,7 @@ impl Fig23Config {
     }
 }
 
+/// One candidate's result in one trial of one base policy.
 struct TrialRow {
     base: usize,
     trial: usize,
@@ -139,6 +144,37 @@ struct TrialRow {
     g: f64,
     j: f64,
     solver: Solver,
+}
+
+impl TrialRow {
+    /// As a row of the runner (see [`run_rows`]).
+    fn row(&self) -> crate::experiments::results::rows::TrialRow {
+        crate::experiments::results::rows::TrialRow {
+            point: self.base,
+            trial: self.trial,
+            strategy: Strategy::Active,
+            iteration: self.k,
+            metrics: Metrics::of([(G, self.g), (J, self.j)]),
+            scoring_episodes: 0,
+            rollout: None,
+            log: IterationLog { solver: Some(self.solver), ..IterationLog::default() },
+            job_time: std::time::Duration::ZERO,
+        }
+    }
+
+    /// Back from a row of the runner (written by [`TrialRow::row`], or read from a shard).
+    fn of(r: &crate::experiments::results::rows::TrialRow) -> Result<Self, ExperimentError> {
+        let missing =
+            |what: &str| invalid("trials.csv", format!("row of trial {}", r.trial), &format!("a row with {what}"));
+        Ok(TrialRow {
+            base: r.point,
+            trial: r.trial,
+            k: r.iteration,
+            g: r.metrics.get(G).ok_or_else(|| missing("G"))?,
+            j: r.metrics.get(J).ok_or_else(|| missing("J"))?,
+            solver: r.log.solver.ok_or_else(|| missing("a solver"))?,
+        })
+    }
 }
 
 /// One row of this experiment's `trials.csv` (k is 1-based).
@@ -193,51 +229,59 @@ fn run_one(
         .collect()
 }
 
-/// The jobs of a run (base policies × trials), one progress unit each.
-pub fn jobs(cfg: &Fig23Config) -> usize {
-    cfg.learning.trials * cfg.base_policies.len()
-}
-
-/// Runs the experiment on the current rayon pool (the result does not depend on the thread count).
-pub fn run(cfg: &Checked<Fig23Config>, progress: &Progress) -> Result<RunOutput, ExperimentError> {
+/// Runs the jobs of `shard` (one per base policy and trial) that `store` has not finished, on the
+/// current rayon pool (the result does not depend on the thread count). A job's rows are the
+/// runner's [`crate::experiments::results::rows::TrialRow`]s, one per candidate: the grid point is
+/// the base policy, the strategy `AL` (the design scores every candidate), the row's `iteration`
+/// the candidate index k − 1, and its metrics [`G`] and [`J`].
+pub fn run_rows(
+    cfg: &Checked<Fig23Config>,
+    shard: Shard,
+    store: &dyn JobStore,
+    progress: &Progress,
+) -> Result<Vec<crate::experiments::results::rows::TrialRow>, ExperimentError> {
     let model = Arc::new(ChainModel::new(cfg.success, cfg.failed_move));
     let basis = ChainBasis::paper();
-    let jobs: Vec<(usize, usize)> =
-        (0..cfg.base_policies.len()).flat_map(|b| (0..cfg.learning.trials).map(move |t| (b, t))).collect();
-    let rows: Vec<TrialRow> = jobs
-        .par_iter()
-        .map(|&(b, t)| {
-            let rows = run_one(cfg, &model, &basis, b, t).map_err(|source| ExperimentError::Design {
-                base_policy: cfg.base_policies[b].clone(),
-                trial: t,
-                source,
-            })?;
-            progress.tick();
-            Ok(rows)
-        })
-        .collect::<Result<Vec<_>, ExperimentError>>()?
-        .into_iter()
-        .flatten()
-        .collect();
+    run_each(&Fig23::plan(cfg)?.jobs(shard), store, progress, |job| {
+        let started = Instant::now();
+        let rows = run_one(cfg, &model, &basis, job.point, job.trial).map_err(|source| ExperimentError::Design {
+            base_policy: cfg.base_policies[job.point].clone(),
+            trial: job.trial,
+            source,
+        })?;
+        let mut rows: Vec<_> = rows.into_iter().map(|r| r.row()).collect();
+        if let Some(last) = rows.last_mut() {
+            last.job_time = started.elapsed();
+        }
+        Ok(rows)
+    })
+}
 
+/// The result files of the whole run from all its rows (in any order).
+pub fn output(
+    cfg: &Checked<Fig23Config>,
+    rows: &[crate::experiments::results::rows::TrialRow],
+) -> Result<RunOutput, ExperimentError> {
+    let mut rows = rows.iter().map(TrialRow::of).collect::<Result<Vec<_>, _>>()?;
+    rows.sort_by_key(|r| (r.base, r.trial, r.k));
     let mut curves = Curves::default();
     let mut trials = csv::Writer::from_writer(Vec::new());
     for r in &rows {
         let base = &cfg.base_policies[r.base];
-        curves.add(base, r.k + 1, "G", r.g);
-        curves.add(base, r.k + 1, "J", r.j);
+        curves.add(base, r.k + 1, G, r.g);
+        curves.add(base, r.k + 1, J, r.j);
         let record =
             TrialRecord { trial: r.trial, base_policy: base, k: r.k + 1, g: Num(r.g), j: Num(r.j), solver: r.solver };
         trials.serialize(record).expect("writing to memory");
     }
     let trials = trials.into_inner().expect("writing to memory");
     let ks = 1..=cfg.candidates.len();
-    let mut claims = serde_json::Map::new();
+    let mut claims = std::collections::BTreeMap::new();
     for base in &cfg.base_policies {
-        let stats = |metric: &str| -> Vec<_> {
+        let stats = |metric: Metric| -> Vec<_> {
             ks.clone().map(|k| curves.stats(base, k, metric).expect("every k ran")).collect()
         };
-        let (g, j) = (stats("G"), stats("J"));
+        let (g, j) = (stats(G), stats(J));
         let claim = |centre: fn(&crate::report::stats::Stats) -> f64| {
             let g: Vec<f64> = g.iter().map(centre).collect();
             let j: Vec<f64> = j.iter().map(centre).collect();
@@ -247,25 +291,25 @@ pub fn run(cfg: &Checked<Fig23Config>, progress: &Progress) -> Result<RunOutput,
         let (rho_median, chosen_median, best_median, g_median) = claim(|s| s.median);
         claims.insert(
             base.clone(),
-            serde_json::json!({
-                "spearman_J_G": rho,
-                "argmin_J": chosen + 1,
-                "G_at_argmin_J": g_mean[chosen],
-                "argmin_G": best + 1,
-                "min_G": g_mean[best],
-                "spearman_median_J_G": rho_median,
-                "argmin_median_J": chosen_median + 1,
-                "median_G_at_argmin_median_J": g_median[chosen_median],
-                "argmin_median_G": best_median + 1,
-                "min_median_G": g_median[best_median],
-            }),
+            DesignClaim {
+                spearman_J_G: rho,
+                argmin_J: chosen + 1,
+                G_at_argmin_J: g_mean[chosen],
+                argmin_G: best + 1,
+                min_G: g_mean[best],
+                spearman_median_J_G: rho_median,
+                argmin_median_J: chosen_median + 1,
+                median_G_at_argmin_median_J: g_median[chosen_median],
+                argmin_median_G: best_median + 1,
+                min_median_G: g_median[best_median],
+            },
         );
     }
     // At λ = 0 a few rank-deficient one-step fits make the mean explode; the median shows the
     // trend (docs/chain-walk.md §2.1). With a ridge the paper's mean ± std is drawn.
     let band = if cfg.learning.ridge == 0.0 { Band::Median } else { Band::MeanStd };
     let what = if band == Band::Median { "median over trials" } else { "mean ± std over trials" };
-    let panels = |metric: &str, label: &str| -> Vec<crate::report::plot::Panel> {
+    let panels = |metric: Metric, label: &str| -> Vec<crate::report::plot::Panel> {
         cfg.base_policies
             .iter()
             .map(|b| curves.panel(&format!("'{b}'"), "sampling policy k", label, metric, &[(b.clone(), false)], band))
@@ -277,98 +321,60 @@ pub fn run(cfg: &Checked<Fig23Config>, progress: &Progress) -> Result<RunOutput,
         (ResultFile::Curves.name().to_string(), curves.table().to_csv().into_bytes()),
         (ResultFile::Trials.name().to_string(), trials),
     ];
-    files.extend(figure_files(
-        "figure2",
-        &format!("True generalisation error G (Figure 2), {what}"),
-        &panels("G", "G"),
-    ));
+    files.extend(figure_files("figure2", &format!("True generalisation error G (Figure 2), {what}"), &panels(G, "G")));
     files.extend(figure_files(
         "figure3",
         &format!("Estimated generalisation error J (Figure 3), {what}"),
-        &panels("J", "J"),
+        &panels(J, "J"),
     ));
     Ok(RunOutput {
         files,
-        summary: serde_json::json!({
-            "reward_samples": rows.len() * cfg.learning.episodes * cfg.learning.steps,
-            "transitions": transitions,
-            "claims": claims,
-        }),
+        summary: Summary {
+            reward_samples: rows.len() * cfg.learning.episodes * cfg.learning.steps,
+            transitions,
+            claims: Some(Claims::Design(claims)),
+            ..Summary::default()
+        },
     })
 }
 
-/// Figures 2 and 3 as a registered experiment: one design, run in one piece into its result
-/// directory (no shards, so nothing to merge; a resumed run that is complete does nothing, one
-/// that stopped runs again).
+/// Figures 2 and 3 as a [`Protocol`] experiment: one job per base policy and trial, so a run
+/// shards, resumes and merges like the others.
 pub struct Fig23;
 
-impl Fig23 {
-    /// Its name in manifests and result directories.
-    pub const EXPERIMENT: Experiment = Experiment::named("chain-fig23");
-
-    /// The small, fixed-seed configuration of the CI regression suite.
-    pub fn ci_config() -> Fig23Config {
+impl Protocol for Fig23 {
+    type Config = Fig23Config;
+    const EXPERIMENT: Experiment = Experiment::named("chain-fig23");
+    const ABOUT: &'static str =
+        "Figures 2 and 3: one-step sampling-policy selection on the chain walk (docs/chain-walk.md §2.1)";
+    fn ci_config() -> Fig23Config {
         let mut cfg = Fig23Config::default();
         (cfg.learning.seed, cfg.learning.trials) = (11, 10);
         cfg
     }
-
-    /// Runs `cfg` into `target` (which must name no shard) on the current rayon pool.
-    pub fn run_into(
+    fn plan(cfg: &Checked<Fig23Config>) -> Result<Plan, ExperimentError> {
+        let bases = cfg.base_policies.len();
+        Ok(Plan {
+            seed: cfg.learning.seed,
+            strategies: vec![vec![Strategy::Active]; bases],
+            trials: cfg.learning.trials,
+            iterations: vec![cfg.candidates.len().saturating_sub(1); bases],
+            metrics: vec![G, J],
+            candidates: 0,
+        })
+    }
+    fn rows(
         cfg: &Checked<Fig23Config>,
-        target: &Target,
-        progress: MakeProgress<'_>,
-    ) -> Result<Outcome, ExperimentError> {
-        if let Some(shard) = target.shard {
-            let given = format!("{}/{}", shard.index, shard.count);
-            return Err(invalid("shard", given, "none: Figures 2-3 run in one piece").into());
-        }
-        let info = RunInfo::new(Self::EXPERIMENT, cfg.learning.seed, target.threads, Instant::now());
-        let dir = match RunDir::open(&target.dir, &info, cfg, None, Vec::new(), None, target.existing)? {
-            Opened::Run(dir) => dir,
-            Opened::Complete => return Ok(Outcome::AlreadyComplete),
-        };
-        let progress = progress(&Self::EXPERIMENT, jobs(cfg));
-        let output = run(cfg, &progress)?;
-        progress.finish();
-        Ok(Outcome::Finished(Box::new(dir.finish(&info, &output.files, Some(&output.summary))?)))
+        shard: Shard,
+        store: &dyn JobStore,
+        progress: &Progress,
+    ) -> Result<Vec<crate::experiments::results::rows::TrialRow>, ExperimentError> {
+        run_rows(cfg, shard, store, progress)
     }
-}
-
-impl Entry for Fig23 {
-    fn experiment(&self) -> Experiment {
-        Self::EXPERIMENT
-    }
-    fn about(&self) -> &'static str {
-        "Figures 2 and 3: one-step sampling-policy selection on the chain walk (docs/chain-walk.md §2.1)"
-    }
-    fn run(&self, config: &str, target: &Target, progress: MakeProgress<'_>) -> Result<Outcome, ExperimentError> {
-        Self::run_into(&Checked::new(Fig23Config::from_toml(config)?)?, target, progress)
-    }
-    /// Runs in one piece: `store` is not consulted, so nothing stops the run before its end.
-    fn run_layered(
-        &self,
-        preset: Option<&str>,
-        layers: &Layers<'_>,
-        _: &dyn JobStore,
-        progress: MakeProgress<'_>,
-    ) -> Result<InMemory, ExperimentError> {
-        if let Some(name) = preset {
-            return Err(invalid("preset", name, &format!("none: {} has no presets", Self::EXPERIMENT)).into());
-        }
-        let cfg = Checked::new(layered(Fig23Config::default(), layers, &[])?)?;
-        let progress = progress(&Self::EXPERIMENT, jobs(&cfg));
-        let output = run(&cfg, &progress)?;
-        progress.finish();
-        Ok(InMemory { config_toml: config_toml(&cfg)?, output })
-    }
-    fn merge(&self, inputs: &Inputs, _: &Path, _: bool) -> Result<Manifest, ExperimentError> {
-        let reason = format!("experiment {} runs in one piece and has no shards to merge", Self::EXPERIMENT);
-        Err(StoreError::Refused { role: Role::Shard, dir: inputs.first_dir().to_path_buf(), reason }.into())
-    }
-    fn ci_run(&self) -> Result<CiRun, ExperimentError> {
-        let cfg = Checked::new(Self::ci_config())?;
-        let output = run(&cfg, &Progress::hidden())?;
-        Ok(CiRun { name: Self::EXPERIMENT, config: config_toml(&cfg)?, output })
+    fn output(
+        cfg: &Checked<Fig23Config>,
+        rows: &[crate::experiments::results::rows::TrialRow],
+    ) -> Result<RunOutput, ExperimentError> {
+        output(cfg, rows)
     }
 }

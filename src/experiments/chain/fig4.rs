@@ -13,8 +13,9 @@ use crate::experiments::config::file::Layered;
 use crate::experiments::config::learning::{IterationConfig, LearningConfig};
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::file::ResultFile;
+use crate::experiments::results::metric::{Metric, Metrics};
 use crate::experiments::results::rows::TrialRow;
-use crate::experiments::results::summary::{single_point_output, FigureSpec};
+use crate::experiments::results::summary::{single_point_output, Claims, FigureSpec};
 use crate::experiments::runs::job::Shard;
 use crate::experiments::runs::protocol::{Plan, Protocol};
 use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
@@ -91,8 +92,13 @@ impl Fig4Config {
     }
 }
 
-/// The metrics of `trials.csv`: the Monte-Carlo performance and its exact expectation.
-pub const METRICS: [&str; 2] = ["performance", "exact_performance"];
+/// The Monte-Carlo performance: the mean discounted return of the test episodes.
+pub const PERFORMANCE: Metric = Metric::named("performance");
+/// Its exact expectation under the chain's model.
+pub const EXACT_PERFORMANCE: Metric = Metric::named("exact_performance");
+
+/// The metrics of `trials.csv`.
+pub const METRICS: [Metric; 2] = [PERFORMANCE, EXACT_PERFORMANCE];
 
 /// The figure: Monte-Carlo and exact performance against iteration, `test_episodes` per point.
 pub fn figure(test_episodes: usize) -> FigureSpec {
@@ -100,8 +106,8 @@ pub fn figure(test_episodes: usize) -> FigureSpec {
         file: "figure4",
         title: "Chain walk: active policy iteration (Figure 4)",
         panels: vec![
-            ("performance", format!("Performance ({test_episodes} test episodes)"), "performance"),
-            ("exact_performance", "Exact expected performance".to_string(), "performance"),
+            (PERFORMANCE, format!("Performance ({test_episodes} test episodes)"), "performance"),
+            (EXACT_PERFORMANCE, "Exact expected performance".to_string(), "performance"),
         ],
         references: Vec::new(),
     }
@@ -135,8 +141,12 @@ pub fn run_rows(
             episodes: cfg.test_episodes,
             steps: cfg.test_steps,
             gamma: None,
-            names: METRICS.to_vec(),
-            metrics: Arc::new(move |perf, pi| vec![perf.mean_discounted, model.expected_performance(pi, steps, gamma)]),
+            metrics: Arc::new(move |perf, pi| {
+                Metrics::of([
+                    (PERFORMANCE, perf.mean_discounted),
+                    (EXACT_PERFORMANCE, model.expected_performance(pi, steps, gamma)),
+                ])
+            }),
             test_policy: Some(Arc::new(ChainModel::tabulated)),
             rollout: None,
         },
@@ -149,9 +159,9 @@ pub fn run_rows(
 pub fn output(cfg: &Checked<Fig4Config>, rows: &[TrialRow]) -> RunOutput {
     let strategies = strategies(cfg);
     let mut out = single_point_output(rows, &METRICS, cfg.candidates.len(), &strategies, &figure(cfg.test_episodes));
-    let claims = crate::experiments::results::claims::figure4(rows, 1, &strategies);
+    let claims = crate::experiments::results::claims::figure4(rows, EXACT_PERFORMANCE, &strategies);
     out.files.push((ResultFile::Claims.name().to_string(), crate::experiments::results::claims::table(&claims)));
-    out.summary["claims"] = crate::experiments::results::claims::json(&claims);
+    out.summary.claims = Some(Claims::Paired(claims));
     out
 }
 

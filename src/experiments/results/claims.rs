@@ -10,6 +10,7 @@
 
 use serde::Serialize;
 
+use crate::experiments::results::metric::Metric;
 use crate::experiments::results::rows::{paired_differences, per_trial, TrialRow};
 use crate::learning::iteration::Strategy;
 use crate::report::files::Num;
@@ -139,7 +140,7 @@ pub fn holm(p: &[f64]) -> Vec<f64> {
 /// Per-trial differences `a@ia − b@ib` over the trials both have, optionally only those `keep`s.
 fn differences(
     rows: &[TrialRow],
-    metric: usize,
+    metric: Metric,
     (a, ia): (Strategy, usize),
     (b, ib): (Strategy, usize),
     keep: impl Fn(usize) -> bool,
@@ -153,7 +154,7 @@ fn differences(
 /// when every adjusted test is positive, fails when any is significantly negative.
 fn beats_each(
     rows: &[TrialRow],
-    metric: usize,
+    metric: Metric,
     claim: &'static str,
     first: Strategy,
     others: &[Strategy],
@@ -184,7 +185,7 @@ fn beats_each(
 #[cfg(feature = "physics")]
 /// AL against the best fixed strategy, chosen by its final mean on the even trials and tested on
 /// the odd ones: comparable when AL is at most [`COMPARABLE_MARGIN`] of the best's mean below it.
-fn active_against_best_fixed(rows: &[TrialRow], metric: usize, fixed: &[Strategy], last: usize) -> Option<ClaimRow> {
+fn active_against_best_fixed(rows: &[TrialRow], metric: Metric, fixed: &[Strategy], last: usize) -> Option<ClaimRow> {
     let mean_on = |s: Strategy, half: usize| {
         let v: Vec<f64> =
             per_trial(rows, 0, s, last, metric).into_iter().filter(|(t, _)| t % 2 == half).map(|(_, x)| x).collect();
@@ -215,7 +216,7 @@ fn active_against_best_fixed(rows: &[TrialRow], metric: usize, fixed: &[Strategy
 /// the last; AL is comparable to or better than the best fixed strategy; k = 2 is the best fixed
 /// strategy; the final levels lie in `range` (the paper's 30–90); and, not in the paper, AL
 /// against the passive baselines where they ran.
-pub fn figure6(rows: &[TrialRow], metric: usize, strategies: &[Strategy], range: (f64, f64)) -> Vec<ClaimRow> {
+pub fn figure6(rows: &[TrialRow], metric: Metric, strategies: &[Strategy], range: (f64, f64)) -> Vec<ClaimRow> {
     let last = rows.iter().map(|r| r.iteration).max().unwrap_or(0);
     let paper: Vec<Strategy> = strategies.iter().copied().filter(|s| s.is_fixed() || *s == Strategy::Active).collect();
     let fixed: Vec<Strategy> = paper.iter().copied().filter(Strategy::is_fixed).collect();
@@ -266,7 +267,7 @@ pub fn figure6(rows: &[TrialRow], metric: usize, strategies: &[Strategy], range:
 
 /// The claims of Figure 4 (the paper's §4): k = 2 beats k = 1, and AL beats every fixed strategy
 /// (Holm), at the last iteration.
-pub fn figure4(rows: &[TrialRow], metric: usize, strategies: &[Strategy]) -> Vec<ClaimRow> {
+pub fn figure4(rows: &[TrialRow], metric: Metric, strategies: &[Strategy]) -> Vec<ClaimRow> {
     let last = rows.iter().map(|r| r.iteration).max().unwrap_or(0);
     let fixed: Vec<Strategy> = strategies.iter().copied().filter(Strategy::is_fixed).collect();
     let mut out = Vec::new();
@@ -290,11 +291,6 @@ pub fn table(rows: &[ClaimRow]) -> Vec<u8> {
         w.serialize(r).expect("writing to memory");
     }
     w.into_inner().expect("writing to memory")
-}
-
-/// The claims as summary JSON: one object per row.
-pub fn json(rows: &[ClaimRow]) -> serde_json::Value {
-    serde_json::to_value(rows).expect("claims serialise")
 }
 
 #[cfg(test)]

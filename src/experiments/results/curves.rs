@@ -3,6 +3,7 @@
 
 use std::collections::BTreeMap;
 
+use crate::experiments::results::metric::Metric;
 use crate::report::files::{num, Table};
 use crate::report::plot::{Line, Panel};
 use crate::report::stats::Stats;
@@ -21,17 +22,29 @@ pub enum Band {
     Median,
 }
 
-/// Per-trial values grouped by (series, x, metric), kept in first-seen order.
+/// One point of a curve: its series (a strategy's label, or Figures 2–3's base policy), its x
+/// (the iteration, or the candidate k) and its metric.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct CurvePoint {
+    /// The series.
+    pub series: String,
+    /// x.
+    pub x: usize,
+    /// The metric.
+    pub metric: Metric,
+}
+
+/// Per-trial values grouped by curve point, kept in first-seen order.
 #[derive(Clone, Debug, Default)]
 pub struct Curves {
-    order: Vec<(String, usize, String)>,
-    values: BTreeMap<(String, usize, String), Vec<f64>>,
+    order: Vec<CurvePoint>,
+    values: BTreeMap<CurvePoint, Vec<f64>>,
 }
 
 impl Curves {
     /// Adds one trial's value.
-    pub fn add(&mut self, series: &str, x: usize, metric: &str, value: f64) {
-        let key = (series.to_string(), x, metric.to_string());
+    pub fn add(&mut self, series: &str, x: usize, metric: Metric, value: f64) {
+        let key = CurvePoint { series: series.to_string(), x, metric };
         let entry = self.values.entry(key.clone()).or_default();
         if entry.is_empty() {
             self.order.push(key);
@@ -40,8 +53,9 @@ impl Curves {
     }
 
     /// The statistics of one curve point.
-    pub fn stats(&self, series: &str, x: usize, metric: &str) -> Option<Stats> {
-        self.values.get(&(series.to_string(), x, metric.to_string())).and_then(|v| Stats::of(v).ok())
+    pub fn stats(&self, series: &str, x: usize, metric: Metric) -> Option<Stats> {
+        let key = CurvePoint { series: series.to_string(), x, metric };
+        self.values.get(&key).and_then(|v| Stats::of(v).ok())
     }
 
     /// `curves.csv`.
@@ -51,9 +65,9 @@ impl Curves {
             // Every key holds at least the value that created it.
             let Ok(s) = Stats::of(&self.values[key]) else { continue };
             t.push(vec![
-                key.0.clone(),
-                key.1.to_string(),
-                key.2.clone(),
+                key.series.clone(),
+                key.x.to_string(),
+                key.metric.column().to_string(),
                 num(s.mean),
                 num(s.median),
                 num(s.std),
@@ -71,7 +85,7 @@ impl Curves {
         title: &str,
         x_label: &str,
         y_label: &str,
-        metric: &str,
+        metric: Metric,
         series: &[(String, bool)],
         band: Band,
     ) -> Panel {
@@ -81,13 +95,14 @@ impl Curves {
                 let points = self
                     .order
                     .iter()
-                    .filter(|k| &k.0 == name && k.2 == metric)
+                    .filter(|k| &k.series == name && k.metric == metric)
                     .filter_map(|k| {
                         let s = Stats::of(&self.values[k]).ok()?;
+                        let x = k.x as f64;
                         Some(match band {
-                            Band::MeanStd => (k.1 as f64, s.mean, s.std),
-                            Band::MeanSe => (k.1 as f64, s.mean, s.se),
-                            Band::Median => (k.1 as f64, s.median, 0.0),
+                            Band::MeanStd => (x, s.mean, s.std),
+                            Band::MeanSe => (x, s.mean, s.se),
+                            Band::Median => (x, s.median, 0.0),
                         })
                     })
                     .collect();

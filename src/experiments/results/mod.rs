@@ -4,6 +4,7 @@
 pub mod claims;
 pub mod curves;
 pub mod file;
+pub mod metric;
 pub mod rows;
 pub mod summary;
 pub mod trial_files;

@@ -5,6 +5,7 @@
 use std::time::Duration;
 
 use crate::experiments::results::curves::Curves;
+use crate::experiments::results::metric::{Metric, Metrics};
 use crate::learning::iteration::{IterationLog, Strategy};
 use crate::learning::performance::Rollout;
 use crate::report::stats::Stats;
@@ -21,7 +22,7 @@ pub struct TrialRow {
     /// l (0: the initial policy).
     pub iteration: usize,
     /// The measurement's metrics.
-    pub metrics: Vec<f64>,
+    pub metrics: Metrics,
     /// Test episodes with a non-zero reward (batting: episodes with a hit).
     pub scoring_episodes: usize,
     /// The greedy policy's zero-noise rollout, where the measurement records one.
@@ -40,12 +41,12 @@ pub fn job_time(rows: &[TrialRow]) -> Duration {
     rows.iter().map(|r| r.job_time).sum()
 }
 
-/// The curves of one grid point: series = strategy, x = iteration, one metric per name.
-pub fn point_curves(rows: &[TrialRow], point: usize, names: &[&str]) -> Curves {
+/// The curves of one grid point: series = strategy, x = iteration, one curve per metric.
+pub fn point_curves(rows: &[TrialRow], point: usize) -> Curves {
     let mut curves = Curves::default();
     for r in rows.iter().filter(|r| r.point == point) {
-        for (name, value) in names.iter().zip(&r.metrics) {
-            curves.add(&r.strategy.label(), r.iteration, name, *value);
+        for (metric, value) in r.metrics.iter() {
+            curves.add(&r.strategy.label(), r.iteration, metric, value);
         }
     }
     curves
@@ -57,11 +58,11 @@ pub fn per_trial(
     point: usize,
     strategy: Strategy,
     iteration: usize,
-    metric: usize,
+    metric: Metric,
 ) -> Vec<(usize, f64)> {
     rows.iter()
         .filter(|r| r.point == point && r.strategy == strategy && r.iteration == iteration)
-        .map(|r| (r.trial, r.metrics[metric]))
+        .filter_map(|r| Some((r.trial, r.metrics.get(metric)?)))
         .collect()
 }
 

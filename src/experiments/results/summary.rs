@@ -8,6 +8,7 @@ use serde::Serialize;
 
 use crate::experiments::results::curves::Band;
 use crate::experiments::results::file::ResultFile;
+use crate::experiments::results::metric::Metric;
 use crate::experiments::results::rows::{paired, per_trial, point_curves, TrialRow};
 use crate::experiments::results::trial_files::TrialColumns;
 use crate::learning::iteration::Strategy;
@@ -15,9 +16,11 @@ use crate::learning::iteration::Strategy;
 use crate::learning::performance::Rollout;
 use crate::report::stats::Stats;
 
-/// The typed part of every policy-iteration run's `summary.json`: what the run cost, and the
-/// final means and paired differences of a single-point run. An experiment adds its own fields
-/// (claims, reference levels, rollouts, the sweep's grid) to the JSON it becomes.
+/// The experiment's part of `summary.json` (docs/choices.md §4, "Result files"), typed end to
+/// end: what the run cost, and what each experiment adds (final means, paired differences,
+/// claims, greedy rollouts, reference levels, the sweep's grid, a merge's timing). A field an
+/// experiment does not give is left out of the file. The run store puts the run's header
+/// ([`SummaryFile`]) in front of it.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Summary {
     /// Reward samples used, summed over the jobs' last iterations.
@@ -25,15 +28,176 @@ pub struct Summary {
     /// Transitions simulated (rewarded and reward-free), summed likewise.
     pub transitions: usize,
     /// Physics steps (training and test environments), summed likewise.
-    pub physics_steps: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub physics_steps: Option<u64>,
     /// Test episodes with a non-zero reward, per strategy label, over every measurement.
-    pub scoring_test_episodes: BTreeMap<String, u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scoring_test_episodes: Option<BTreeMap<String, u64>>,
     /// The final mean of the figure's metric per strategy (single-point runs).
     #[serde(rename = "final", skip_serializing_if = "Option::is_none")]
     pub final_means: Option<BTreeMap<String, MeanSe>>,
     /// AL − strategy at the last iteration, paired over trials (single-point runs).
     #[serde(rename = "paired_final_AL_minus_fixed", skip_serializing_if = "Option::is_none")]
     pub paired_final: Option<BTreeMap<String, MeanSe>>,
+    /// The paper's claims, tested.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub claims: Option<Claims>,
+    /// The greedy rollouts of the last iteration, per strategy.
+    #[serde(rename = "greedy_rollouts_final", skip_serializing_if = "Option::is_none")]
+    pub greedy_rollouts: Option<BTreeMap<String, Rollouts>>,
+    /// The scene's reference levels (Figure 6).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference: Option<ReferenceLevels>,
+    /// The grid points of a sweep.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grid_points: Option<usize>,
+    /// A merge's timing, in place of the run's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timing: Option<MergedTiming>,
+}
+
+/// The claims of a run: paired tests (Figures 4 and 6, `claims.csv`), or per base policy the
+/// one-step design's agreement of J with G (Figures 2–3).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Claims {
+    /// One row per comparison.
+    Paired(Vec<crate::experiments::results::claims::ClaimRow>),
+    /// Per base policy.
+    Design(BTreeMap<String, DesignClaim>),
+}
+
+/// How well J̄ picks the candidate G would pick, for one base policy (docs/chain-walk.md §2.1),
+/// on the means over trials and on the medians. Candidates are numbered from 1.
+#[allow(non_snake_case)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DesignClaim {
+    /// Spearman's ρ of the mean J̄ and the mean G over the candidates.
+    pub spearman_J_G: f64,
+    /// The candidate of the least mean J̄.
+    pub argmin_J: usize,
+    /// The mean G of that candidate.
+    pub G_at_argmin_J: f64,
+    /// The candidate of the least mean G.
+    pub argmin_G: usize,
+    /// That least mean G.
+    pub min_G: f64,
+    /// ρ of the medians.
+    pub spearman_median_J_G: f64,
+    /// The candidate of the least median J̄.
+    pub argmin_median_J: usize,
+    /// The median G of that candidate.
+    pub median_G_at_argmin_median_J: f64,
+    /// The candidate of the least median G.
+    pub argmin_median_G: usize,
+    /// That least median G.
+    pub min_median_G: f64,
+}
+
+/// One strategy's greedy rollouts at the last iteration.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Rollouts {
+    /// Trials with a rollout.
+    pub trials: usize,
+    /// Distinct action strings.
+    pub distinct: usize,
+    /// The share of rollouts that hit the ball.
+    pub hitting_share: f64,
+    /// Their mean carry.
+    pub mean_carry: f64,
+    /// The most common action strings, most common first.
+    pub most_common: Vec<RolloutKind>,
+}
+
+/// One action string of the greedy rollouts.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RolloutKind {
+    /// The actions (`1` = a1, `2` = a2).
+    pub actions: String,
+    /// The share of trials that gave it.
+    pub share: f64,
+    /// The decision step of the hit, if any.
+    pub hit_step: Option<usize>,
+    /// The carry.
+    pub carry: f64,
+}
+
+/// The scene's reference levels in `summary.json` (docs/batting-scene.md §3.2).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReferenceLevels {
+    /// The best zero-noise action sequence, where computed.
+    pub ceiling: Option<Ceiling>,
+    /// The uniformly random policy's performance.
+    pub random_policy_performance: f64,
+    /// The episodes that estimate it.
+    pub random_policy_episodes: usize,
+}
+
+/// The ceiling: the best zero-noise action sequence and what it scores.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Ceiling {
+    /// Its actions.
+    pub actions: String,
+    /// The decision step of its hit.
+    pub hit_step: Option<usize>,
+    /// Its carry.
+    pub carry: f64,
+    /// The performance of repeating it in every test episode.
+    pub performance: Option<f64>,
+}
+
+/// The timing of a merged run: the merge's own wall time, and the shards' wall and compute
+/// (summed job) times.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MergedTiming {
+    /// The merge's wall time.
+    pub merge_wall_time_s: f64,
+    /// Shards merged.
+    pub shards: usize,
+    /// Each shard's wall time, in shard order.
+    pub shard_wall_time_s: Vec<f64>,
+    /// Each shard's compute time.
+    pub shard_compute_time_s: Vec<f64>,
+    /// Their sum.
+    pub compute_time_s: f64,
+    /// The largest shard compute time over the mean (1: balanced).
+    pub max_over_mean_shard_compute: f64,
+}
+
+/// The timing of a run in its header.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunTiming {
+    /// Worker threads.
+    pub threads: usize,
+    /// Wall time.
+    pub wall_time_s: f64,
+}
+
+/// `summary.json` as written: the run's header and the experiment's [`Summary`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SummaryFile<'a> {
+    /// The experiment.
+    pub experiment: &'a crate::experiments::Experiment,
+    /// The crate version of the build.
+    pub version: &'a str,
+    /// The build.
+    pub provenance: &'a Option<crate::experiments::runs::provenance::Provenance>,
+    /// The master seed.
+    pub seed: u64,
+    /// The run's timing (a merge gives its own in `summary`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timing: Option<RunTiming>,
+    /// The experiment's part.
+    #[serde(flatten)]
+    pub summary: &'a Summary,
+}
+
+impl SummaryFile<'_> {
+    /// The file's text: its keys sorted, pretty, with a final newline.
+    pub fn text(&self) -> String {
+        let value = serde_json::to_value(self).expect("a summary is JSON");
+        format!("{}\n", serde_json::to_string_pretty(&value).expect("JSON of plain values"))
+    }
 }
 
 /// A mean with its standard error and n.
@@ -54,7 +218,7 @@ impl From<Stats> for MeanSe {
 }
 
 impl Summary {
-    /// The summary as the JSON object an experiment extends.
+    /// The summary as a JSON object (keys sorted).
     pub fn json(&self) -> serde_json::Value {
         serde_json::to_value(self).unwrap_or_default()
     }
@@ -79,10 +243,9 @@ pub fn totals(rows: &[TrialRow]) -> Summary {
     Summary {
         reward_samples: finals.iter().map(|r| r.log.reward_samples).sum(),
         transitions: finals.iter().map(|r| r.log.transitions).sum(),
-        physics_steps: finals.iter().map(|r| r.log.physics_steps).sum(),
-        scoring_test_episodes,
-        final_means: None,
-        paired_final: None,
+        physics_steps: Some(finals.iter().map(|r| r.log.physics_steps).sum()),
+        scoring_test_episodes: Some(scoring_test_episodes),
+        ..Summary::default()
     }
 }
 
@@ -94,7 +257,7 @@ pub struct FigureSpec {
     /// Figure title.
     pub title: &'static str,
     /// Panels.
-    pub panels: Vec<(&'static str, String, &'static str)>,
+    pub panels: Vec<(Metric, String, &'static str)>,
     /// Reference levels (label, value) drawn across the first panel.
     pub references: Vec<(String, f64)>,
 }
@@ -106,11 +269,11 @@ const ROLLOUTS_LISTED: usize = 5;
 #[cfg(feature = "physics")]
 /// The distribution of greedy rollouts per strategy at the last iteration of `point`: the most
 /// common action strings with their share of trials, hit step and carry.
-pub fn rollout_summary(rows: &[TrialRow], point: usize) -> serde_json::Value {
+pub fn rollout_summary(rows: &[TrialRow], point: usize) -> BTreeMap<String, Rollouts> {
     let last = rows.iter().filter(|r| r.point == point).map(|r| r.iteration).max().unwrap_or(0);
     let finals: Vec<&TrialRow> =
         rows.iter().filter(|r| r.point == point && r.iteration == last && r.rollout.is_some()).collect();
-    let mut out = serde_json::Map::new();
+    let mut out = BTreeMap::new();
     let mut order: Vec<Strategy> = Vec::new();
     for r in &finals {
         if !order.contains(&r.strategy) {
@@ -128,37 +291,35 @@ pub fn rollout_summary(rows: &[TrialRow], point: usize) -> serde_json::Value {
             }
         }
         kinds.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.actions.cmp(&b.0.actions)));
-        let listed: Vec<serde_json::Value> = kinds
+        let most_common = kinds
             .iter()
             .take(ROLLOUTS_LISTED)
-            .map(|(g, n)| {
-                serde_json::json!({
-                    "actions": g.action_string(),
-                    "share": *n as f64 / mine.len() as f64,
-                    "hit_step": g.hit_step,
-                    "carry": g.carry,
-                })
+            .map(|(g, n)| RolloutKind {
+                actions: g.action_string(),
+                share: *n as f64 / mine.len() as f64,
+                hit_step: g.hit_step,
+                carry: g.carry,
             })
             .collect();
         let hits = mine.iter().filter(|g| g.hit_step.is_some()).count();
         out.insert(
             strategy.label(),
-            serde_json::json!({
-                "trials": mine.len(),
-                "distinct": kinds.len(),
-                "hitting_share": hits as f64 / mine.len() as f64,
-                "mean_carry": mine.iter().map(|g| g.carry).sum::<f64>() / mine.len() as f64,
-                "most_common": listed,
-            }),
+            Rollouts {
+                trials: mine.len(),
+                distinct: kinds.len(),
+                hitting_share: hits as f64 / mine.len() as f64,
+                mean_carry: mine.iter().map(|g| g.carry).sum::<f64>() / mine.len() as f64,
+                most_common,
+            },
         );
     }
-    serde_json::Value::Object(out)
+    out
 }
 
 /// Paired comparison at the last iteration: for every other strategy, the mean and standard
 /// error of the per-trial difference AL − strategy in `metric` (common random numbers make it
 /// paired).
-pub fn paired_final(rows: &[TrialRow], metric: usize, point: usize) -> BTreeMap<String, MeanSe> {
+pub fn paired_final(rows: &[TrialRow], metric: Metric, point: usize) -> BTreeMap<String, MeanSe> {
     let last = rows.iter().filter(|r| r.point == point).map(|r| r.iteration).max().unwrap_or(0);
     let mut others: Vec<Strategy> = Vec::new();
     for r in rows.iter().filter(|r| r.point == point && r.iteration == last && r.strategy != Strategy::Active) {
@@ -180,12 +341,12 @@ pub fn paired_final(rows: &[TrialRow], metric: usize, point: usize) -> BTreeMap<
 /// summary (totals, final means, paired comparisons). Also used by `merge`.
 pub fn single_point_output(
     rows: &[TrialRow],
-    names: &[&str],
+    names: &[Metric],
     candidates: usize,
     strategies: &[Strategy],
     figure: &FigureSpec,
 ) -> crate::experiments::RunOutput {
-    let curves = point_curves(rows, 0, names);
+    let curves = point_curves(rows, 0);
     let labels: Vec<String> = strategies.iter().map(Strategy::label).collect();
     let series: Vec<(String, bool)> = strategies.iter().map(|s| (s.label(), s.is_fixed())).collect();
     let last = rows.iter().map(|r| r.iteration).max().unwrap_or(0);
@@ -194,14 +355,14 @@ pub fn single_point_output(
     let mut panels: Vec<_> = figure
         .panels
         .iter()
-        .map(|(metric, title, y)| curves.panel(title, "iteration", y, metric, &series, Band::MeanSe))
+        .map(|(metric, title, y)| curves.panel(title, "iteration", y, *metric, &series, Band::MeanSe))
         .collect();
     if let Some(first) = panels.first_mut() {
         first.references = figure.references.clone();
     }
 
     let summary =
-        Summary { final_means: Some(final_means), paired_final: Some(paired_final(rows, 0, 0)), ..totals(rows) }.json();
+        Summary { final_means: Some(final_means), paired_final: Some(paired_final(rows, names[0], 0)), ..totals(rows) };
     let rollouts = rows.iter().any(|r| r.rollout.is_some());
     let mut files = vec![
         (ResultFile::Curves.name().to_string(), curves.table().to_csv().into_bytes()),

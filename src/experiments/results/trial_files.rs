@@ -6,6 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::experiments::results::file::ResultFile;
+use crate::experiments::results::metric::{Metric, Metrics};
 use crate::experiments::results::rows::TrialRow;
 use crate::learning::iteration::{IterationLog, Strategy};
 use crate::learning::least_squares::Solver;
@@ -17,7 +18,7 @@ use crate::report::files::Num;
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrialColumns<'a> {
     /// The measurement's metrics, one column each after `iteration`.
-    pub names: &'a [&'a str],
+    pub names: &'a [Metric],
     /// The number of candidates: columns `J_1 … J_K`.
     pub candidates: usize,
     /// Whether the rows carry the greedy rollout's three columns at the end.
@@ -31,7 +32,7 @@ struct TrialRecord {
     trial: usize,
     strategy: Strategy,
     iteration: usize,
-    metrics: Vec<Num>,
+    metrics: Vec<Option<Num>>,
     scoring_episodes: usize,
     chosen_k: Option<usize>,
     criterion: Vec<Option<Num>>,
@@ -88,7 +89,7 @@ impl TrialColumns<'_> {
     /// (they are read with no rank).
     fn header_with(&self, rank: bool) -> Vec<String> {
         let mut header: Vec<String> = ["point", "trial", "strategy", "iteration"].map(String::from).to_vec();
-        header.extend(self.names.iter().map(|n| n.to_string()));
+        header.extend(self.names.iter().map(|n| n.column().to_string()));
         header.extend(["scoring_episodes", "chosen_k"].map(String::from));
         header.extend((1..=self.candidates).map(Self::j_column));
         header.push("solver".to_string());
@@ -120,7 +121,7 @@ impl TrialColumns<'_> {
                 trial: r.trial,
                 strategy: r.strategy,
                 iteration: r.iteration,
-                metrics: r.metrics.iter().copied().map(Num).collect(),
+                metrics: self.names.iter().map(|&m| r.metrics.get(m).map(Num)).collect(),
                 scoring_episodes: r.scoring_episodes,
                 chosen_k: r.log.chosen.map(|k| k + 1),
                 criterion: (0..self.candidates).map(|i| r.log.criterion.get(i).copied().map(Num)).collect(),
@@ -139,7 +140,7 @@ impl TrialColumns<'_> {
 
     /// Reads the rows of a `trials.csv` written with these metric names and candidates (with or
     /// without rollouts); the header must be exactly the one [`TrialColumns::write`] gives.
-    pub fn read(names: &[&str], candidates: usize, text: &str) -> Result<Vec<TrialRow>, ReportError> {
+    pub fn read(names: &[Metric], candidates: usize, text: &str) -> Result<Vec<TrialRow>, ReportError> {
         let mut reader = csv::Reader::from_reader(text.as_bytes());
         let header = reader.headers().map_err(|e| ReportError::table(ResultFile::Trials.name(), e))?.clone();
         let rollouts = header.iter().any(|h| h == "greedy_actions");
@@ -155,7 +156,7 @@ impl TrialColumns<'_> {
             ));
         }
         let column = |name: &str| header.iter().position(|h| h == name).expect("the header was checked");
-        let metric_columns: Vec<usize> = names.iter().map(|n| column(n)).collect();
+        let metric_columns: Vec<(Metric, usize)> = names.iter().map(|&n| (n, column(n.column()))).collect();
         let j_columns: Vec<usize> = (1..=candidates).map(|k| column(&Self::j_column(k))).collect();
         reader
             .records()
@@ -185,7 +186,9 @@ impl TrialColumns<'_> {
                     trial: fixed.trial,
                     strategy: fixed.strategy,
                     iteration: fixed.iteration,
-                    metrics: metric_columns.iter().map(|&c| number(c)).collect::<Result<_, _>>()?,
+                    metrics: Metrics::of(
+                        metric_columns.iter().map(|&(m, c)| Ok((m, number(c)?))).collect::<Result<Vec<_>, _>>()?,
+                    ),
                     scoring_episodes: fixed.scoring_episodes,
                     rollout,
                     log: IterationLog {
@@ -300,7 +303,7 @@ mod tests {
     #[test]
     fn a_trials_file_with_other_columns_is_refused() {
         let text = stored("batting-fig6/trials.csv");
-        let err = TrialColumns::read(&["performance", "exact_performance"], 3, &text).unwrap_err().to_string();
+        let err = TrialColumns::read(&crate::experiments::chain::fig4::METRICS, 3, &text).unwrap_err().to_string();
         assert!(err.starts_with("trials.csv: unexpected columns"), "{err}");
         let bad = text.replacen("\n0,0,k=1,0,", "\n0,0,k=9x,0,", 1);
         let err = TrialColumns::read(&METRICS, 3, &bad).unwrap_err().to_string();

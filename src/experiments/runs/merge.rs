@@ -12,6 +12,7 @@ use crate::experiments::config::file::Layered;
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::rows::TrialRow;
+use crate::experiments::results::summary::{MergedTiming, Summary};
 use crate::experiments::results::trial_files::TrialColumns;
 use crate::experiments::runs::job::{Job, Shard};
 use crate::experiments::runs::protocol::{Plan, Protocol};
@@ -213,21 +214,22 @@ fn check_out(out: &Path, inputs: &[PathBuf]) -> Result<(), StoreError> {
 
 /// The merged summary's timing: the merge's own wall time, and the shards' wall and compute
 /// (summed job) times.
-fn merged_timing(shards: &[ShardDir], started: Instant) -> serde_json::Value {
+fn merged_timing(shards: &[ShardDir], started: Instant) -> MergedTiming {
     let mut ordered: Vec<&ShardDir> = shards.iter().collect();
     ordered.sort_by_key(|s| s.manifest.shard.index);
     let wall: Vec<f64> = ordered.iter().map(|s| s.manifest.timing.wall_time_s).collect();
     let compute: Vec<f64> = ordered.iter().map(|s| s.manifest.compute_time_s()).collect();
     let total: f64 = compute.iter().sum();
     let max = compute.iter().copied().fold(0.0, f64::max);
-    serde_json::json!({
-        "merge_wall_time_s": started.elapsed().as_secs_f64(),
-        "shards": ordered.len(),
-        "shard_wall_time_s": wall,
-        "shard_compute_time_s": compute,
-        "compute_time_s": total,
-        "max_over_mean_shard_compute": if total > 0.0 { max / (total / compute.len() as f64) } else { 1.0 },
-    })
+    let max_over_mean = if total > 0.0 { max / (total / compute.len() as f64) } else { 1.0 };
+    MergedTiming {
+        merge_wall_time_s: started.elapsed().as_secs_f64(),
+        shards: ordered.len(),
+        shard_wall_time_s: wall,
+        shard_compute_time_s: compute,
+        compute_time_s: total,
+        max_over_mean_shard_compute: max_over_mean,
+    }
 }
 
 /// The checked inputs of a merge: every shard (or one whole run) of one run, read and checked
@@ -283,7 +285,6 @@ pub fn merge_as<P: Protocol>(inputs: &Inputs, out: &Path, force: bool) -> Result
     let jobs = plan.jobs(Shard::ALL).iter().map(|j| j.id).collect();
     let dir = RunDir::fresh(out, &info, &cfg, jobs, force)?;
     let output = P::output(&cfg, &rows)?;
-    let mut summary = output.summary;
-    summary["timing"] = merged_timing(shards, started);
+    let summary = Summary { timing: Some(merged_timing(shards, started)), ..output.summary };
     Ok(dir.finish(&info, &output.files, Some(&summary))?)
 }

@@ -1,5 +1,5 @@
-//! One protocol for the experiments that run jobs of policy iteration (docs/choices.md §4,
-//! docs/adding-an-experiment.md): Figure 4, Figure 6 and physics sweeps. Each says how its
+//! One protocol for the experiments that run jobs (docs/choices.md §4,
+//! docs/adding-an-experiment.md): Figures 2–3, Figure 4, Figure 6 and physics sweeps. Each says how its
 //! checked configuration deals its jobs ([`Protocol::plan`]), runs the jobs of a shard
 //! ([`Protocol::rows`]), turns all rows into its result files ([`Protocol::output`]) and gives
 //! the small configuration of the CI regression suite ([`Protocol::ci_config`]). Running into a
@@ -9,9 +9,9 @@
 //! [`crate::experiments::runs::registry::Registry`], so adding such an experiment is one module
 //! with one `impl` and one registry entry.
 //!
-//! Figures 2 and 3 are a one-step design, not policy iteration: they have no strategies and no
-//! iterations, write rows of their own and run in one piece, registered through their own
-//! [`crate::experiments::runs::registry::Entry`] (`chain::fig23::Fig23`).
+//! Figures 2 and 3 are a one-step design, not policy iteration: a job is one base policy's trial,
+//! and its rows are one per candidate (`chain::fig23::run_rows` says how they sit in the rows of
+//! the runner); their own `trials.csv` is written from these rows by their `output`.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -22,6 +22,7 @@ use crate::experiments::config::checked::{Check, Checked};
 use crate::experiments::config::file::Layered;
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::file::ResultFile;
+use crate::experiments::results::metric::Metric;
 use crate::experiments::results::rows::TrialRow;
 use crate::experiments::results::trial_files::TrialColumns;
 use crate::experiments::runs::job::{shard_jobs, Job, Shard};
@@ -43,7 +44,7 @@ pub struct Plan {
     /// L of every grid point (each job has rows for iterations 0..=L).
     pub iterations: Vec<usize>,
     /// The metrics of `trials.csv`.
-    pub metrics: Vec<&'static str>,
+    pub metrics: Vec<Metric>,
     /// The number of candidates (J columns of `trials.csv`).
     pub candidates: usize,
 }

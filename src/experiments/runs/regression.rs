@@ -60,7 +60,7 @@ pub fn check(dir: &Path, runs: &[CiRun]) -> Result<Vec<Difference>, ReportError>
         let stored: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| ReportError::table(path.display().to_string(), e))?;
         let what = format!("{}/{}", run.name, ResultFile::Summary);
-        differences.extend(compare_json(&what, &stored, &run.output.summary, TOLERANCE));
+        differences.extend(compare_json(&what, &stored, &run.output.summary.json(), TOLERANCE));
     }
     Ok(differences)
 }
@@ -73,7 +73,7 @@ pub fn update(dir: &Path, runs: &[CiRun]) -> std::io::Result<()> {
         for (name, contents) in &run.output.files {
             out.write(name, contents)?;
         }
-        let summary = serde_json::to_string_pretty(&run.output.summary).map_err(std::io::Error::other)?;
+        let summary = serde_json::to_string_pretty(&run.output.summary.json()).map_err(std::io::Error::other)?;
         out.write(ResultFile::Summary.name(), format!("{summary}\n").as_bytes())?;
         out.write(ResultFile::Config.name(), run.config.as_bytes())?;
     }

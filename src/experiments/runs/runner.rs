@@ -12,6 +12,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 use rayon::prelude::*;
 
 use crate::experiments::error::ExperimentError;
+use crate::experiments::results::metric::Metrics;
 use crate::experiments::results::rows::TrialRow;
 use crate::experiments::runs::job::{shard_jobs, Job, Shard};
 use crate::experiments::runs::store::JobStore;
@@ -44,8 +45,6 @@ pub struct Measurement<S> {
     pub steps: usize,
     /// γ of the discounted totals; `None`: the learner's.
     pub gamma: Option<f64>,
-    /// Metric names, in `trials.csv` column order; `metrics[0]` is the curve of the figure.
-    pub names: Vec<&'static str>,
     /// The metric values of a measured policy.
     pub metrics: MetricsFn<S>,
     /// The policy the test episodes follow instead of the learned one: an equivalent, cheaper
@@ -64,7 +63,7 @@ impl<S> Measurement<S> {
 }
 
 /// The metric values of a measured policy, from its test episodes' performance.
-pub type MetricsFn<S> = Arc<dyn Fn(&Performance, &Policy<S>) -> Vec<f64> + Send + Sync>;
+pub type MetricsFn<S> = Arc<dyn Fn(&Performance, &Policy<S>) -> Metrics + Send + Sync>;
 
 /// A policy built from another (the form the test episodes follow).
 pub type PolicyMap<S> = Arc<dyn Fn(&Policy<S>) -> Policy<S> + Send + Sync>;
@@ -97,8 +96,24 @@ where
     let strategies: Vec<Vec<Strategy>> = points.iter().map(|p| p.strategies.clone()).collect();
     let jobs = shard_jobs(&strategies, trials, shard);
     let initial: Vec<InitialSlot> = (0..points.len() * trials).map(|_| Mutex::new(None)).collect();
-    // On a failure, the error reported is the one of the first failing job in job order, whatever
-    // the thread count: jobs after the first failure found so far are skipped, jobs before it run.
+    run_each(&jobs, store, progress, |job| {
+        run_job(&points[job.point], seed, job, &initial[job.point * trials + job.trial]).map_err(|source| {
+            ExperimentError::Trial { point: job.point, trial: job.trial, strategy: job.strategy, source }
+        })
+    })
+}
+
+/// Runs `jobs` in parallel, each by `run` (its rows, the last carrying the job's wall time), except
+/// those `store` has finished; records each job as it finishes and ticks `progress` once per job.
+/// The rows come back in job order. On a failure the error reported is the one of the first
+/// failing job in job order, whatever the thread count: jobs after the first failure found so
+/// far are skipped, jobs before it run.
+pub fn run_each(
+    jobs: &[Job],
+    store: &dyn JobStore,
+    progress: &Progress,
+    run: impl Fn(&Job) -> Result<Vec<TrialRow>, ExperimentError> + Sync,
+) -> Result<Vec<TrialRow>, ExperimentError> {
     let first_failure = AtomicUsize::new(usize::MAX);
     let per_job: Vec<Result<Option<Vec<TrialRow>>, ExperimentError>> = jobs
         .par_iter()
@@ -109,21 +124,11 @@ where
             let rows = match store.finished(job) {
                 Some(rows) => rows,
                 None => {
-                    let rows = run_job(&points[job.point], seed, job, &initial[job.point * trials + job.trial])
-                        .map_err(|source| ExperimentError::Trial {
-                            point: job.point,
-                            trial: job.trial,
-                            strategy: job.strategy,
-                            source,
-                        })
-                        .and_then(|rows| {
-                            store.record(
-                                job,
-                                &rows,
-                                crate::experiments::results::rows::job_time(&rows).as_secs_f64(),
-                            )?;
-                            Ok(rows)
-                        });
+                    let rows = run(job).and_then(|rows| {
+                        let seconds = crate::experiments::results::rows::job_time(&rows).as_secs_f64();
+                        store.record(job, &rows, seconds)?;
+                        Ok(rows)
+                    });
                     if rows.is_err() {
                         first_failure.fetch_min(job.id, Ordering::Relaxed);
                     }
@@ -144,7 +149,7 @@ where
 /// What one measurement of a policy gave, for its row.
 #[derive(Clone)]
 struct Measured {
-    metrics: Vec<f64>,
+    metrics: Metrics,
     scoring_episodes: usize,
     rollout: Option<Rollout>,
     /// The test environment's physics steps for it.
@@ -281,8 +286,9 @@ mod tests {
                 episodes: 7,
                 steps: 9,
                 gamma: None,
-                names: vec!["return"],
-                metrics: Arc::new(|perf, _| vec![perf.mean_discounted]),
+                metrics: Arc::new(|perf, _| {
+                    Metrics::of([(crate::experiments::results::metric::Metric::named("return"), perf.mean_discounted)])
+                }),
                 test_policy: None,
                 rollout: None,
             },

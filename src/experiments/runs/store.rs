@@ -15,6 +15,7 @@ use thiserror::Error;
 
 use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::rows::TrialRow;
+use crate::experiments::results::summary::{RunTiming, Summary, SummaryFile};
 use crate::experiments::results::trial_files::TrialColumns;
 use crate::experiments::runs::job::{Job, Shard};
 use crate::experiments::runs::provenance::Provenance;
@@ -148,14 +149,18 @@ impl RunInfo {
         RunInfo { experiment, seed, threads, started, provenance: Some(Provenance::of_this_build()) }
     }
 
-    fn header(&self) -> serde_json::Value {
-        serde_json::json!({
-            "experiment": self.experiment,
-            "version": env!("CARGO_PKG_VERSION"),
-            "provenance": self.provenance,
-            "seed": self.seed,
-            "timing": {"threads": self.threads, "wall_time_s": self.started.elapsed().as_secs_f64()},
-        })
+    /// `summary.json` of this run with the experiment's `summary` (a merge's timing replaces
+    /// the run's).
+    fn summary_file<'a>(&'a self, summary: &'a Summary) -> SummaryFile<'a> {
+        let timing = RunTiming { threads: self.threads, wall_time_s: self.started.elapsed().as_secs_f64() };
+        SummaryFile {
+            experiment: &self.experiment,
+            version: env!("CARGO_PKG_VERSION"),
+            provenance: &self.provenance,
+            seed: self.seed,
+            timing: summary.timing.is_none().then_some(timing),
+            summary,
+        }
     }
 }
 
@@ -381,8 +386,8 @@ fn remove_jobs(dir: &Path) -> Result<(), StoreError> {
 
 /// How the rows of one job are kept under `jobs/`: `trials.csv` columns of the experiment.
 pub struct JobFormat {
-    /// The measurement's metric names.
-    pub names: Vec<&'static str>,
+    /// The measurement's metrics.
+    pub names: Vec<crate::experiments::results::metric::Metric>,
     /// The number of candidates (J columns).
     pub candidates: usize,
 }
@@ -488,18 +493,13 @@ impl RunDir {
         self,
         info: &RunInfo,
         files: &[(String, Vec<u8>)],
-        summary: Option<&serde_json::Value>,
+        summary: Option<&Summary>,
     ) -> Result<Manifest, StoreError> {
         let dir = self.out.path().to_path_buf();
         let mut manifest = self.manifest.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
         let mut written: Vec<(String, Vec<u8>)> = files.to_vec();
-        if let Some(extra) = summary {
-            let mut all = info.header();
-            if let (Some(all), Some(extra)) = (all.as_object_mut(), extra.as_object()) {
-                all.extend(extra.clone());
-            }
-            let json = serde_json::to_string_pretty(&all).expect("JSON of plain values");
-            written.push((ResultFile::Summary.name().to_string(), format!("{json}\n").into_bytes()));
+        if let Some(summary) = summary {
+            written.push((ResultFile::Summary.name().to_string(), info.summary_file(summary).text().into_bytes()));
         }
         for (name, contents) in &written {
             self.out.write(name, contents).map_err(StoreError::io("write", &dir.join(name)))?;
