@@ -53,17 +53,14 @@ def _basis(basis, dim: int) -> GaussianBasis:
             f"invalid value for `basis.centres`: shape {centres.shape} (allowed: (C, {dim}) with C >= 1, "
             f"{dim} = the observation's size)"
         )
-    widths = np.broadcast_to(np.asarray(widths, dtype=np.float64), (dim,))
-    if not np.all(np.isfinite(widths) & (widths > 0)) or not np.all(np.isfinite(centres)):
-        raise ValueError(
-            f"invalid value for `basis`: widths {widths.tolist()} (allowed: finite and > 0) and centres must be finite"
-        )
-    return GaussianBasis(centres, widths.copy())
+    # Widths and centres are checked by the library (experiments::compare::GaussianComparison).
+    return GaussianBasis(centres, np.broadcast_to(np.asarray(widths, dtype=np.float64), (dim,)).copy())
 
 
-def _count(name: str, value, lo: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= value < 2**64:
-        raise ValueError(f"invalid value for `{name}`: {value!r} (allowed: an integer >= {lo})")
+def _integer(name: str, value) -> None:
+    """Refuses what is no integer the library can take (its ranges are the library's)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= value < 2**64:
+        raise ValueError(f"invalid value for `{name}`: {value!r} (allowed: an integer >= 0)")
 
 
 class _Adapter:
@@ -155,9 +152,8 @@ def compare(
     (docs/method.md §1.6). Bad values raise ``ValueError`` naming the parameter; a non-finite
     observation or reward from the environment raises ``ValueError`` naming the call."""
     for name, value in (("trials", trials), ("iterations", iterations), ("episodes", episodes), ("steps", steps),
-                        ("criterion_repeats", criterion_repeats), ("test_episodes", test_episodes)):
-        _count(name, value, 1)
-    _count("seed", seed, 0)
+                        ("criterion_repeats", criterion_repeats), ("test_episodes", test_episodes), ("seed", seed)):
+        _integer(name, value)
     env = env_fn()
     if not isinstance(env.action_space, spaces.Discrete):
         raise ValueError(f"invalid value for `env_fn`: its action space is {env.action_space} (allowed: Discrete)")

@@ -111,7 +111,7 @@ pub fn scene_config(sets: &[String]) -> Result<SceneConfig, CliError> {
 /// the `scene.` prefix that a run's `config.toml` gives them.
 pub fn apply_sets(mut config: SceneConfig, sets: &[String]) -> Result<SceneConfig, CliError> {
     for kv in sets {
-        let (key, value) = kv.split_once('=').ok_or_else(|| {
+        let (key, value) = activepi::keys::split_assignment(kv).ok_or_else(|| {
             CliError::Invalid(format!(
                 "--set {kv:?}: expected KEY=VALUE with KEY one of {}",
                 SceneConfig::keys().join(", ")

@@ -86,6 +86,14 @@ pub enum BasisError {
         /// The first centre's dimension.
         expected: usize,
     },
+    /// A per-coordinate width that is not finite and > 0.
+    #[error("basis widths[{index}] = {value} is out of range (allowed: finite and > 0)")]
+    Width {
+        /// The coordinate.
+        index: usize,
+        /// The width given.
+        value: f64,
+    },
     /// Neither one width nor one per grid axis.
     #[error("basis has {got} widths for {axes} grid axes (allowed: one common width, or one per axis)")]
     Widths {

@@ -121,8 +121,8 @@ impl Observations {
 /// and |A| = `num_actions`, as a basis of width 1 on the [`Observations`] these widths scale.
 /// Refuses no widths, a width that is not finite and > 0, and a centre of another dimension.
 pub fn scaled_basis(centres: &[Vec<f64>], widths: &[f64], num_actions: usize) -> Result<GaussianBasis, BasisError> {
-    if let Some(&w) = widths.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
-        return Err(BasisError::Sigma(w));
+    if let Some((index, &value)) = widths.iter().enumerate().find(|(_, w)| !(w.is_finite() && **w > 0.0)) {
+        return Err(BasisError::Width { index, value });
     }
     if let Some((index, c)) = centres.iter().enumerate().find(|(_, c)| c.len() != widths.len()) {
         return Err(BasisError::Dimension { index, got: c.len(), expected: widths.len() });
@@ -171,7 +171,7 @@ mod tests {
         basis.features(&s, 0, &mut phi);
         let exact = (-(2.0f64 * 2.0) / (2.0 * 4.0) - 0.25 / (2.0 * 0.25)).exp();
         assert!((phi[0] - exact).abs() < 1e-15, "{} vs {exact}", phi[0]);
-        assert!(matches!(scaled_basis(&[vec![0.0]], &[0.0], 1), Err(BasisError::Sigma(_))));
+        assert!(matches!(scaled_basis(&[vec![0.0]], &[0.0], 1), Err(BasisError::Width { index: 0, .. })));
         assert!(matches!(scaled_basis(&[vec![0.0, 1.0]], &[1.0], 1), Err(BasisError::Dimension { index: 0, .. })));
         assert!(scaled_basis(&[vec![0.0]], &[], 1).is_err());
     }
