@@ -41,21 +41,4 @@ impl std::fmt::Display for Experiment {
     }
 }
 
-/// What an experiment produces (docs/choices.md §4): its result files (name, contents) — tidy curves, the
-/// per-trial rows, figures — and the experiment-specific part of `summary.json`. The run store
-/// adds the resolved configuration, seed, version and timing when it writes them.
-#[derive(Clone, Debug)]
-pub struct RunOutput {
-    /// Result files (name, bytes) in writing order.
-    pub files: Vec<(String, Vec<u8>)>,
-    /// The experiment's part of `summary.json`.
-    pub summary: crate::experiments::results::summary::Summary,
-}
-
-impl RunOutput {
-    /// The CSV files among [`RunOutput::files`] as (name, text).
-    pub fn csv_texts(&self) -> Vec<(String, String)> {
-        let csv = self.files.iter().filter(|(name, _)| name.ends_with(".csv"));
-        csv.map(|(name, body)| (name.clone(), String::from_utf8_lossy(body).into_owned())).collect()
-    }
-}
+pub use results::summary::RunOutput;

@@ -16,11 +16,30 @@ use crate::learning::iteration::Strategy;
 use crate::learning::performance::Rollout;
 use crate::report::stats::Stats;
 
+/// What an experiment produces (docs/choices.md §4): its result files (name, contents) — tidy curves, the
+/// per-trial rows, figures — and the experiment-specific part of `summary.json`. The run store
+/// adds the resolved configuration, seed, version and timing when it writes them.
+#[derive(Clone, Debug)]
+pub struct RunOutput {
+    /// Result files (name, bytes) in writing order.
+    pub files: Vec<(String, Vec<u8>)>,
+    /// The experiment's part of `summary.json`.
+    pub summary: Summary,
+}
+
+impl RunOutput {
+    /// The CSV files among [`RunOutput::files`] as (name, text).
+    pub fn csv_texts(&self) -> Vec<(String, String)> {
+        let csv = self.files.iter().filter(|(name, _)| name.ends_with(".csv"));
+        csv.map(|(name, body)| (name.clone(), String::from_utf8_lossy(body).into_owned())).collect()
+    }
+}
+
 /// The experiment's part of `summary.json` (docs/choices.md §4, "Result files"), typed end to
 /// end: what the run cost, and what each experiment adds (final means, paired differences,
 /// claims, greedy rollouts, reference levels, the sweep's grid, a merge's timing). A field an
 /// experiment does not give is left out of the file. The run store puts the run's header
-/// ([`SummaryFile`]) in front of it.
+/// (`runs::store::SummaryFile`) in front of it.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Summary {
     /// Reward samples used, summed over the jobs' last iterations.
@@ -162,42 +181,6 @@ pub struct MergedTiming {
     pub compute_time_s: f64,
     /// The largest shard compute time over the mean (1: balanced).
     pub max_over_mean_shard_compute: f64,
-}
-
-/// The timing of a run in its header.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct RunTiming {
-    /// Worker threads.
-    pub threads: usize,
-    /// Wall time.
-    pub wall_time_s: f64,
-}
-
-/// `summary.json` as written: the run's header and the experiment's [`Summary`].
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct SummaryFile<'a> {
-    /// The experiment.
-    pub experiment: &'a crate::experiments::Experiment,
-    /// The crate version of the build.
-    pub version: &'a str,
-    /// The build.
-    pub provenance: &'a Option<crate::experiments::runs::provenance::Provenance>,
-    /// The master seed.
-    pub seed: u64,
-    /// The run's timing (a merge gives its own in `summary`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub timing: Option<RunTiming>,
-    /// The experiment's part.
-    #[serde(flatten)]
-    pub summary: &'a Summary,
-}
-
-impl SummaryFile<'_> {
-    /// The file's text: its keys sorted, pretty, with a final newline.
-    pub fn text(&self) -> String {
-        let value = serde_json::to_value(self).expect("a summary is JSON");
-        format!("{}\n", serde_json::to_string_pretty(&value).expect("JSON of plain values"))
-    }
 }
 
 /// A mean with its standard error and n.
@@ -345,7 +328,7 @@ pub fn single_point_output(
     candidates: usize,
     strategies: &[Strategy],
     figure: &FigureSpec,
-) -> crate::experiments::RunOutput {
+) -> RunOutput {
     let curves = point_curves(rows, 0);
     let labels: Vec<String> = strategies.iter().map(Strategy::label).collect();
     let series: Vec<(String, bool)> = strategies.iter().map(|s| (s.label(), s.is_fixed())).collect();
@@ -369,5 +352,5 @@ pub fn single_point_output(
         (ResultFile::Trials.name().to_string(), TrialColumns { names, candidates, rollouts }.write(rows).into_bytes()),
     ];
     files.extend(crate::report::figure::figure_files(figure.file, figure.title, &panels));
-    crate::experiments::RunOutput { files, summary }
+    RunOutput { files, summary }
 }

@@ -15,7 +15,7 @@ use thiserror::Error;
 
 use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::rows::TrialRow;
-use crate::experiments::results::summary::{RunTiming, Summary, SummaryFile};
+use crate::experiments::results::summary::Summary;
 use crate::experiments::results::trial_files::TrialColumns;
 use crate::experiments::runs::job::{Job, Shard};
 use crate::experiments::runs::provenance::Provenance;
@@ -161,6 +161,42 @@ impl RunInfo {
             timing: summary.timing.is_none().then_some(timing),
             summary,
         }
+    }
+}
+
+/// The timing of a run in its header.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunTiming {
+    /// Worker threads.
+    pub threads: usize,
+    /// Wall time.
+    pub wall_time_s: f64,
+}
+
+/// `summary.json` as written: the run's header and the experiment's [`Summary`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SummaryFile<'a> {
+    /// The experiment.
+    pub experiment: &'a Experiment,
+    /// The crate version of the build.
+    pub version: &'a str,
+    /// The build.
+    pub provenance: &'a Option<Provenance>,
+    /// The master seed.
+    pub seed: u64,
+    /// The run's timing (a merge gives its own in `summary`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timing: Option<RunTiming>,
+    /// The experiment's part.
+    #[serde(flatten)]
+    pub summary: &'a Summary,
+}
+
+impl SummaryFile<'_> {
+    /// The file's text: its keys sorted, pretty, with a final newline.
+    pub fn text(&self) -> String {
+        let value = serde_json::to_value(self).expect("a summary is JSON");
+        format!("{}\n", serde_json::to_string_pretty(&value).expect("JSON of plain values"))
     }
 }
 
