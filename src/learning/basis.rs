@@ -153,6 +153,9 @@ fn non_finite_row(rows: &[Vec<f64>]) -> Result<(), BasisError> {
     }
 }
 
+/// Grid axes with at most this many values evaluate their factors in a stack buffer.
+const MAX_AXIS_ON_STACK: usize = 32;
+
 /// Bases with at most this many centres evaluate their Gaussians in a stack buffer.
 const MAX_CENTRES_ON_STACK: usize = 256;
 
@@ -218,7 +221,17 @@ impl GaussianBasis {
                 let mut filled = 1;
                 for (d, (axis, &x)) in axes.iter().zip(s).enumerate() {
                     let inv = self.inv_two_sigma_sq[d.min(self.inv_two_sigma_sq.len() - 1)];
-                    let factors: Vec<f64> = axis.iter().map(|c| (-(x - c) * (x - c) * inv).exp()).collect();
+                    let mut on_stack = [0.0; MAX_AXIS_ON_STACK];
+                    let mut on_heap = Vec::new();
+                    let factors: &mut [f64] = if axis.len() <= MAX_AXIS_ON_STACK {
+                        &mut on_stack[..axis.len()]
+                    } else {
+                        on_heap.resize(axis.len(), 0.0);
+                        &mut on_heap
+                    };
+                    for (f, c) in factors.iter_mut().zip(axis) {
+                        *f = (-(x - c) * (x - c) * inv).exp();
+                    }
                     for i in (0..filled).rev() {
                         let prefix = g[i];
                         for (j, f) in factors.iter().enumerate() {

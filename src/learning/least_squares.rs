@@ -13,7 +13,8 @@ use super::error::{check_input, check_result, NumericalFault, Quantity};
 /// The numerical path of every fit, as result files record it (docs/choices.md §4 "provenance"):
 /// a change to it may move numbers in their last digits, so a result names the path that made it.
 pub const NUMERICAL_PATH: &str = "minimum-norm least squares by Householder QR of the weighted design and SVD of its \
-triangle (lambda = 0, and lambda > 0 when ill conditioned); Cholesky of the normal matrix for lambda > 0 when its \
+triangle (lambda = 0, and lambda > 0 when ill conditioned), the SVD skipped for the triangle's inverse when norm bounds \
+certify every singular value above twice the cut-off; Cholesky of the normal matrix for lambda > 0 when its \
 squared-pivot ratio is below 1e3; LU for LSTD-Q";
 
 /// The most iterations an SVD of a `dim`-column matrix may take before it is reported as not
@@ -184,6 +185,9 @@ impl MinNorm {
         let qr = z.qr();
         let r = qr.r();
         check_result(r.as_slice(), Quantity::Triangle)?;
+        if let Some(pinv_r) = certified_inverse(&r, rows, b, cutoff) {
+            return Ok(MinNorm { qr, pinv_r, rank: b });
+        }
         let svd = limited_svd(r, Quantity::Design)?;
         let tol = cutoff_tolerance(svd.singular_values.max(), rows, b, cutoff);
         let mut v_sigma = svd.v_t.as_ref().expect("SVD computed with Vᵀ").transpose();
@@ -225,6 +229,50 @@ impl MinNorm {
         let c = p.transpose() * &p;
         &self.pinv_r * c * self.pinv_r.transpose()
     }
+}
+
+/// How far inside the cut-off a triangle's certified smallest singular value must lie for
+/// [`certified_inverse`] to skip the SVD: every singular value is then at least this many times the
+/// cut-off tolerance, far beyond the SVD's own rounding (about ε · σ_max), so the SVD would keep
+/// every direction and `R⁺ = R⁻¹`.
+const CERTIFIED_MARGIN: f64 = 2.0;
+
+/// An upper bound on the spectral norm of `m`: the smaller of ‖m‖_F and √(‖m‖₁ ‖m‖_∞).
+fn spectral_norm_bound(m: &DMatrix<f64>) -> f64 {
+    let mut row_sums = vec![0.0; m.nrows()];
+    let (mut one, mut frobenius) = (0.0f64, 0.0);
+    for c in m.column_iter() {
+        let mut column = 0.0;
+        for (x, r) in c.iter().zip(row_sums.iter_mut()) {
+            column += x.abs();
+            *r += x.abs();
+            frobenius += x * x;
+        }
+        one = one.max(column);
+    }
+    let inf = row_sums.into_iter().fold(0.0, f64::max);
+    frobenius.sqrt().min((one * inf).sqrt())
+}
+
+/// `R⁻¹` of the square upper triangle `r` of a `rows` × `b` design when the cut-off rule provably
+/// keeps every singular value (docs/method.md §1.4): `σ_min ≥ 1/‖R⁻¹‖₂` and `σ_max ≤ ‖R‖₂`, each
+/// bounded above by [`spectral_norm_bound`], so `‖R‖ ‖R⁻¹‖ · cutoff · (rows + b) ε ≤ 1/`[`CERTIFIED_MARGIN`]
+/// means `σ_min` exceeds the tolerance by that margin. The minimum-norm solution is then `R⁻¹Qᵀ`, the
+/// same (to rounding) as the SVD's `VΣ⁻¹UᵀQᵀ`. `None` (take the SVD) otherwise.
+fn certified_inverse(r: &DMatrix<f64>, rows: usize, b: usize, cutoff: f64) -> Option<DMatrix<f64>> {
+    if r.nrows() != b || b == 0 {
+        return None;
+    }
+    // σ_max ≥ max |r_ii| and σ_min ≤ min |r_ii|: a diagonal this spread cannot be certified, and
+    // the inverse is not worth computing.
+    let limit = 1.0 / (CERTIFIED_MARGIN * cutoff * (rows + b) as f64 * f64::EPSILON);
+    let (lo, hi) = r.diagonal().iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), d| (lo.min(d.abs()), hi.max(d.abs())));
+    if !(lo > 0.0 && hi <= limit * lo) {
+        return None;
+    }
+    let inv = r.solve_upper_triangular(&DMatrix::identity(b, b))?;
+    let bound = spectral_norm_bound(r) * spectral_norm_bound(&inv) * cutoff * (rows + b) as f64 * f64::EPSILON;
+    (bound.is_finite() && bound * CERTIFIED_MARGIN <= 1.0).then_some(inv)
 }
 
 /// Minimum-norm least squares through the SVD of the whole design, the path before
