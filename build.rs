@@ -83,8 +83,14 @@ fn provenance() {
             .and_then(|i| lock[i + entry.len()..].split('"').next().map(str::to_string))
             .unwrap_or_else(|| "unknown".to_string())
     };
+    // The matrix-product kernels matrixmultiply may take (`.cargo/config.toml` pins them).
+    println!("cargo:rerun-if-env-changed=MMTEST_FEATURE");
+    let kernels = match std::env::var("MMTEST_FEATURE") {
+        Ok(features) if !features.is_empty() => format!("kernels {features} only"),
+        _ => "kernels chosen at run time by the CPU".to_string(),
+    };
     println!(
-        "cargo:rustc-env=ACTIVEPI_LINEAR_ALGEBRA=nalgebra {} (matrixmultiply {})",
+        "cargo:rustc-env=ACTIVEPI_LINEAR_ALGEBRA=nalgebra {} (matrixmultiply {}, {kernels})",
         version("nalgebra"),
         version("matrixmultiply")
     );

@@ -66,6 +66,8 @@ mod tests {
         assert!(p.commit == "unknown" || (p.commit.len() == 40 && p.commit.chars().all(|c| c.is_ascii_hexdigit())));
         assert!(p.numerical_path.linear_algebra.starts_with("nalgebra 0."), "{}", p.numerical_path.linear_algebra);
         assert!(!p.numerical_path.linear_algebra.contains("unknown"));
+        // The products take one portable kernel on every CPU (`.cargo/config.toml`).
+        assert!(p.numerical_path.linear_algebra.ends_with("kernels sse2 only)"), "{}", p.numerical_path.linear_algebra);
         assert!(p.numerical_path.solver.contains("QR") && p.numerical_path.solver.contains("SVD"));
     }
 }
