@@ -444,6 +444,20 @@ mod batting {
     }
 
     #[test]
+    fn a_refused_noisy_step_draws_no_noise_and_a_valid_one_is_the_environments_step() {
+        use activepi::learning::environment::Environment;
+        let mut checked = Batting::new(SceneConfig::default()).unwrap();
+        assert_eq!(checked.checked_step(0).unwrap_err(), SceneError::NotReset);
+        checked.reset(5, true);
+        assert_eq!(checked.checked_step(2).unwrap_err(), SceneError::Action { step: 1, action: 2 });
+        let mut plain = Batting::new(SceneConfig::default()).unwrap();
+        plain.reset(5, true);
+        for a in [1, 1, 0, 1] {
+            assert_eq!(checked.checked_step(a).unwrap(), plain.step(a).state);
+        }
+    }
+
+    #[test]
     fn a_ceiling_search_beyond_its_limit_is_an_error() {
         let e = ceiling(&SceneConfig::default(), MAX_CEILING_STEPS + 1).unwrap_err();
         assert_eq!(e, SceneError::CeilingSteps { steps: MAX_CEILING_STEPS + 1, max: MAX_CEILING_STEPS });

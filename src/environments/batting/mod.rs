@@ -339,6 +339,23 @@ impl Batting {
         Ok((applied, BattingState(scene.arm_state())))
     }
 
+    /// [`Environment::step`] as a `Result`, for a caller outside the learning core: refuses an
+    /// action other than 0 or 1 and a step before [`Environment::reset`] before any noise is
+    /// drawn from the episode stream; a simulation that diverged gives the state NaN.
+    pub fn checked_step(&mut self, action: usize) -> Result<BattingState, SceneError> {
+        let step = self.decision_steps + 1;
+        self.commanded_torques(action).ok_or(SceneError::Action { step, action })?;
+        if self.scene.is_none() {
+            return Err(SceneError::NotReset);
+        }
+        let deltas = self.draw_step_noise();
+        match self.step_with_noises(action, &deltas) {
+            Ok((_, state)) => Ok(state),
+            Err(SceneError::Diverged { .. }) => Ok(BattingState([f64::NAN; 4])),
+            Err(e) => Err(e),
+        }
+    }
+
     /// Draws one decision step's noise from the episode stream: one pair (δ1, δ2), or with
     /// `noise.per_substep = 1` one pair per sub-step, in sub-step order.
     fn draw_step_noise(&mut self) -> Vec<[f64; 2]> {
@@ -413,14 +430,10 @@ impl Environment for Batting {
     ///
     /// # Panics
     /// On an action outside `0..num_actions()` or a step before `reset`: the `Environment`
-    /// contract, which the learning core keeps (use [`Batting::step_with_noise`] for a `Result`).
+    /// contract, which the learning core keeps (use [`Batting::checked_step`] for a `Result`).
     fn step(&mut self, action: usize) -> Step<BattingState> {
-        let deltas = self.draw_step_noise();
-        match self.step_with_noises(action, &deltas) {
-            Ok((_, state)) => Step { state, reward: 0.0, terminated: false },
-            Err(SceneError::Diverged { .. }) => {
-                Step { state: BattingState([f64::NAN; 4]), reward: 0.0, terminated: false }
-            }
+        match self.checked_step(action) {
+            Ok(state) => Step { state, reward: 0.0, terminated: false },
             Err(e) => panic!("{e}"),
         }
     }

@@ -55,13 +55,7 @@ impl Stepwise {
         if self.zero_noise {
             return self.env.step_with_noise(action, [0.0, 0.0]).map(|(_, s)| s.0);
         }
-        if self.env.commanded_torques(action).is_none() {
-            return Err(SceneError::Action { step: self.env.decision_steps + 1, action });
-        }
-        if self.env.scene().is_none() {
-            return Err(SceneError::NotReset);
-        }
-        Ok(self.env.step(action).state.0)
+        self.env.checked_step(action).map(|s| s.0)
     }
 
     /// The decision step (0-based) of the first arm–ball contact so far.
