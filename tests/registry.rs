@@ -9,6 +9,7 @@ use activepi::experiments::config::checked::{count, Check, Checked, ConfigError}
 use activepi::experiments::config::file::Layered;
 use activepi::experiments::config::layers::Layers;
 use activepi::experiments::error::ExperimentError;
+use activepi::experiments::results::file::ResultFile;
 use activepi::experiments::results::metric::{Metric, Metrics};
 use activepi::experiments::results::rows::TrialRow;
 use activepi::experiments::results::summary::{single_point_output, FigureSpec};
@@ -22,6 +23,7 @@ use activepi::experiments::standard;
 use activepi::experiments::{Experiment, RunOutput};
 use activepi::learning::iteration::{ApiParams, Learner, Strategy};
 use activepi::learning::policy::{CandidateSpec, Policy};
+use activepi::report::columns::Kind;
 use activepi::report::progress::Progress;
 
 /// The chain walk with two candidate sampling policies and a few short iterations.
@@ -220,6 +222,21 @@ fn a_run_in_memory_layers_its_configuration_writes_nothing_and_equals_the_direct
     entry.run(&run.config_toml, &target(tmp.path(), None, Existing::Refuse), &hidden).unwrap();
     let trials = run.output.csv_texts().into_iter().find(|(n, _)| n == "trials.csv").unwrap().1;
     assert_eq!(trials, read(tmp.path(), "trials.csv"), "the same rows as the run into a directory");
+    // Loaded back through the registry, the directory gives the same typed tables and config.
+    let loaded = registry.load(&[tmp.path().to_path_buf()]).unwrap();
+    assert_eq!(loaded.config_toml, run.config_toml);
+    assert_eq!(loaded.output.tables(), run.output.tables());
+    let trials = run.output.table(ResultFile::Trials).unwrap();
+    let kind = |name: &str| trials.columns().iter().find(|c| c.name == name).map(|c| c.values.kind());
+    assert_eq!(
+        (kind("trial"), kind("chosen_k"), kind("strategy")),
+        (Some(Kind::Int), Some(Kind::OptInt), Some(Kind::Text))
+    );
+    assert_eq!(trials.rows(), trials.to_csv().lines().count() - 1);
+    let e = standard::registry().load(&[tmp.path().to_path_buf()]).err().unwrap().to_string();
+    assert!(e.contains("experiment chain-tiny") && e.contains("chain-fig4"), "{e}");
+    let e = registry.load(&[tmp.path().join("absent")]).err().unwrap().to_string();
+    assert!(e.contains("absent") && e.contains("manifest.json"), "{e}");
 
     // Refusals name what they refuse: the experiment, a preset it does not have, a layer's key.
     let e = registry.named("chain-fig5").err().unwrap().to_string();

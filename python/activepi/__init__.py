@@ -2,7 +2,7 @@
 
 Importing the package registers two Gymnasium environments, ``activepi/Batting-v0`` (the ODE
 ball-batting robot) and ``activepi/ChainWalk-v0`` (the 10-state chain walk); ``fig6``, ``fig4``
-and ``fig23`` run the paper's experiments as the CLI does; ``compare`` runs active policy
+and ``fig23`` run the paper's experiments as the CLI does, ``load`` reads a run the CLI wrote; ``compare`` runs active policy
 iteration on any Gymnasium environment with discrete actions. See docs/python.md.
 """
 
@@ -11,7 +11,7 @@ import gymnasium
 from . import _activepi
 from .compare import FIG6_CANDIDATES, Comparison, GaussianBasis, compare
 from .envs import CHAIN_STEPS, BattingEnv, ChainWalkEnv
-from .experiments import Run, fig4, fig6, fig23, presets, table
+from .experiments import Run, fig4, fig6, fig23, load, presets
 
 __all__ = [
     "BattingEnv",
@@ -24,9 +24,9 @@ __all__ = [
     "fig4",
     "fig6",
     "fig23",
+    "load",
     "presets",
     "scene_keys",
-    "table",
 ]
 
 scene_keys = _activepi.scene_keys

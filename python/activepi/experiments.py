@@ -12,8 +12,6 @@ for ``fig6``, ``set`` (the CLI's ``--set KEY=VALUE``: any numeric dotted key, sc
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import os
 from dataclasses import dataclass
@@ -26,38 +24,19 @@ from . import _activepi
 
 PathLike = Union[str, "os.PathLike[str]"]
 
-#: Columns that hold text even when every value looks like a number (`222211111111`).
-_TEXT_COLUMNS = {"greedy_actions"}
-
-
-def table(text: str) -> np.ndarray:
-    """A CSV file of a run as a numpy structured array: one field per column, named by the header
-    (``t["mean"]``); integers as int64, other numbers as float64 (an empty cell is NaN), text as str."""
-    rows = list(csv.reader(io.StringIO(text)))
-    header, body = rows[0], rows[1:]
-    columns = list(zip(*body)) if body else [() for _ in header]
-    arrays = []
-    for name, column in zip(header, columns):
-        arrays.append(_column(name, column))
-    return np.rec.fromarrays(arrays, names=header).view(np.ndarray)
-
-
-def _column(name: str, values) -> np.ndarray:
-    if name not in _TEXT_COLUMNS:
-        try:
-            return np.array([int(v) for v in values], dtype=np.int64)
-        except ValueError:
-            pass
-        try:
-            return np.array([float(v) if v != "" else np.nan for v in values], dtype=np.float64)
-        except ValueError:
-            pass
-    return np.array(values, dtype=str)
+def _table(columns: list) -> np.ndarray:
+    """A result table as a numpy structured array, from the library's typed columns (one field per
+    column, named by the header: ``t["mean"]``): counts as int64, numbers as float64 (a missing
+    cell, and a count that may be missing, as float64 with NaN), labels as str ("" if missing)."""
+    names = [name for name, _ in columns]
+    arrays = [cells if isinstance(cells, np.ndarray) else np.array(cells, dtype=str) for _, cells in columns]
+    return np.rec.fromarrays(arrays, names=names).view(np.ndarray)
 
 
 @dataclass
 class Run:
-    """A run's results, as the CLI writes them to its output directory (docs/choices.md §4).
+    """A run's results, as the CLI writes them to its output directory (docs/choices.md §4), with
+    every table built from the library's typed columns.
 
     ``curves``: one record per series × x × metric with ``mean, median, std, se, n`` (curves.csv);
     ``trials``: one record per trial, strategy and iteration (trials.csv), both structured arrays
@@ -161,10 +140,24 @@ def _config_text(config: Optional[PathLike]) -> Optional[str]:
 
 def _run(experiment: str, preset, config, keys, sets, threads) -> Run:
     keys_json = json.dumps(_plain(keys, "keys"))
-    files, config, summary = _activepi.run(experiment, preset, _config_text(config), keys_json, sets, threads)
-    text = dict(files)
-    tables = {name: table(body) for name, body in files}
-    return Run(tables["curves.csv"], tables["trials.csv"], tables, config, json.loads(summary), text)
+    return _result(_activepi.run(experiment, preset, _config_text(config), keys_json, sets, threads))
+
+
+def _result(returned) -> Run:
+    texts, columns, config, summary = returned
+    tables = {name: _table(cols) for name, cols in columns}
+    return Run(tables["curves.csv"], tables["trials.csv"], tables, config, json.loads(summary), dict(texts))
+
+
+def load(*dirs: PathLike, threads: Optional[int] = None) -> Run:
+    """The run in ``dirs`` (one result directory of ``activepi``, or every shard directory of one
+    run) as ``fig6``/``fig4``/``fig23`` return it: rebuilt through the library from the run's
+    ``trials.csv`` and ``config.toml`` after checking them against its ``manifest.json``, so its
+    tables are typed as the library writes them (docs/python.md §7.4). Figure 6 recomputes its
+    reference levels (a few seconds)."""
+    if not dirs:
+        raise ValueError("invalid value for `dirs`: none given (allowed: one run directory, or all shards of one)")
+    return _result(_activepi.load([os.fspath(d) for d in dirs], threads))
 
 
 def presets() -> dict:

@@ -10,6 +10,7 @@
 mod env;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -19,17 +20,19 @@ use activepi::experiments::batting::presets::Preset;
 use activepi::experiments::compare::{compare_in, Comparison, GaussianComparison, RETURN, UNDISCOUNTED};
 use activepi::experiments::config::layers::Layers;
 use activepi::experiments::config::learning::IterationConfig;
+use activepi::experiments::results::summary::InMemory;
 use activepi::experiments::runs::pool::{self, Background};
 use activepi::experiments::runs::store::Cancel;
 use activepi::experiments::standard::registry;
 use activepi::learning::environment::Environment;
 use activepi::learning::policy::CandidateSpec;
 use activepi::physics::scene_config::SceneConfig;
+use activepi::report::columns::Values;
 use activepi::report::progress::Progress;
 use numpy::{PyArray1, PyArray2, PyArray3};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 
 fn value_error(message: impl ToString) -> PyErr {
     PyValueError::new_err(message.to_string())
@@ -157,27 +160,51 @@ impl ChainCore {
     }
 }
 
-/// The CSV files (name, text), the resolved `config.toml` and the summary JSON of a run.
-type Files = (Vec<(String, String)>, String, String);
+/// A run as Python gets it: the CSV files (name, text), their tables (name, columns), the
+/// resolved `config.toml` and the summary JSON.
+type Files<'py> = (Vec<(String, String)>, Vec<(String, Vec<Column<'py>>)>, String, String);
+
+/// A table's column: its name and its cells as a numpy array (int64; float64 for numbers and for
+/// counts that may be missing, a missing cell NaN) or, for labels, a list of str ("" if missing).
+type Column<'py> = (String, Bound<'py, PyAny>);
+
+fn files<'py>(py: Python<'py>, run: InMemory) -> PyResult<Files<'py>> {
+    let column = |c: &activepi::report::columns::Column| -> PyResult<Column<'py>> {
+        let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
+        let cells = match &c.values {
+            Values::Int(v) => PyArray1::from_slice(py, v).into_any(),
+            Values::OptInt(v) => PyArray1::from_iter(py, v.iter().map(|n| nan(n.map(|n| n as f64)))).into_any(),
+            Values::Float(v, _) => PyArray1::from_iter(py, v.iter().copied().map(nan)).into_any(),
+            Values::Text(v) => PyList::new(py, v.iter().map(|s| s.as_deref().unwrap_or("")))?.into_any(),
+        };
+        Ok((c.name.clone(), cells))
+    };
+    let out = &run.output;
+    let tables = out
+        .tables()
+        .iter()
+        .map(|(file, t)| Ok((file.name().to_string(), t.columns().iter().map(column).collect::<PyResult<_>>()?)))
+        .collect::<PyResult<_>>()?;
+    Ok((out.csv_texts(), tables, run.config_toml, out.summary.json().to_string()))
+}
 
 /// A registered experiment (`batting-fig6`, `chain-fig4`, `chain-fig23`, ...) run in memory as
 /// `activepi` runs it: its base (the defaults, or `preset`), then the `config` file's text, then
-/// top-level keys (a JSON object), then `sets` (dotted KEY, value text). Returns the CSV files
-/// (name, text), the resolved `config.toml` and the summary JSON; Ctrl-C interrupts it.
+/// top-level keys (a JSON object), then `sets` (dotted KEY, value text). Ctrl-C interrupts it.
 #[pyfunction]
 #[pyo3(signature = (experiment, preset, config, keys_json, sets, threads))]
-fn run(
-    py: Python<'_>,
+fn run<'py>(
+    py: Python<'py>,
     experiment: String,
     preset: Option<String>,
     config: Option<String>,
     keys_json: String,
     sets: Vec<(String, String)>,
     threads: Option<usize>,
-) -> PyResult<Files> {
+) -> PyResult<Files<'py>> {
     let cancel = Arc::new(Cancel::default());
     let store = Arc::clone(&cancel);
-    let (config_toml, out) = interruptible(py, &experiment.clone(), cancel, move || {
+    let run = interruptible(py, &experiment.clone(), cancel, move || {
         let keys: toml::Table = serde_json::from_str(&keys_json).map_err(|e| format!("config keys: {e}"))?;
         let layers = Layers { file: config.as_deref(), keys, sets: &sets };
         let registry = registry();
@@ -185,10 +212,21 @@ fn run(
         let run = pool::in_pool(threads, || {
             entry.run_layered(preset.as_deref(), &layers, &*store, &|_, _| Progress::hidden())
         });
-        let run = run.map_err(|e| e.to_string())?.map_err(|e| e.to_string())?;
-        Ok((run.config_toml, run.output))
+        run.map_err(|e| e.to_string())?.map_err(|e| e.to_string())
     })?;
-    Ok((out.csv_texts(), config_toml, out.summary.json().to_string()))
+    files(py, run)
+}
+
+/// The run written to the directories `dirs` (one whole run, or all shards of one) by `activepi`
+/// or `run`, rebuilt from its rows through the registry, as `run` returns it.
+#[pyfunction]
+#[pyo3(signature = (dirs, threads))]
+fn load<'py>(py: Python<'py>, dirs: Vec<PathBuf>, threads: Option<usize>) -> PyResult<Files<'py>> {
+    let run = interruptible(py, "load", Arc::new(Cancel::default()), move || {
+        let run = pool::in_pool(threads, || registry().load(&dirs));
+        run.map_err(|e| e.to_string())?.map_err(|e| e.to_string())
+    })?;
+    files(py, run)
 }
 
 /// What `compare.py` hands over, as a dict: the fields of [`GaussianComparison`] in Python's types.
@@ -300,6 +338,7 @@ fn _activepi(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<BattingCore>()?;
     m.add_class::<ChainCore>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_function(wrap_pyfunction!(scene_keys, m)?)?;
     m.add_function(wrap_pyfunction!(rust_loop, m)?)?;

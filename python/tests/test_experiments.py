@@ -23,8 +23,15 @@ def test_fig6_at_small_scale_equals_the_cli_curves_and_trials(cli, tmp_path):
     for name in ["curves.csv", "trials.csv", "policies.csv", "claims.csv"]:
         assert run.text[name] == (out / name).read_text(), name
     assert run.config == (out / "config.toml").read_text()
-    expected = activepi.table((out / "curves.csv").read_text())
-    assert np.array_equal(run.curves["mean"], expected["mean"]) and run.curves["mean"].dtype == np.float64
+    loaded = activepi.load(out, threads=2)
+    assert loaded.files.keys() == run.files.keys() and loaded.config == run.config
+    for name, table in run.files.items():
+        assert loaded.text[name] == run.text[name], name
+        assert table.dtype == loaded.files[name].dtype, name
+        for field in table.dtype.names:
+            assert np.array_equal(table[field], loaded.files[name][field], equal_nan=table.dtype[field].kind == "f")
+    assert run.curves["mean"].dtype == np.float64 and run.curves["x"].dtype == np.int64
+    assert run.files["claims.csv"]["p"].dtype == np.float64 and run.files["claims.csv"]["verdict"].dtype.kind == "U"
     assert run.curves["n"].tolist() == [2] * len(run.curves)  # two trials behind every point
     x, mean, se = run.curve("AL")
     assert x.tolist() == [0, 1, 2] and mean.shape == se.shape == (3,)
@@ -52,6 +59,13 @@ def test_fig4_and_fig23_equal_the_cli(cli, tmp_path):
     file.write_text('base_policies = ["RRRRRLLLLL"]\n')
     out = cli_run(cli, tmp_path / "b", "chain", "fig23", "--trials", "3", "--config", str(file))
     assert run.text["curves.csv"] == (out / "curves.csv").read_text()
+
+
+def test_load_refuses_a_directory_that_holds_no_run(tmp_path):
+    with pytest.raises(ValueError, match="manifest.json"):
+        activepi.load(tmp_path)
+    with pytest.raises(ValueError, match="dirs"):
+        activepi.load()
 
 
 @pytest.mark.parametrize(

@@ -56,6 +56,17 @@ pub enum Solver {
     Svd,
 }
 
+impl Solver {
+    /// Its name in result files (as serde writes it).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Solver::Cholesky => "cholesky",
+            Solver::Lu => "lu",
+            Solver::Svd => "svd",
+        }
+    }
+}
+
 /// A fitted parameter vector θ̂ with the branch that produced it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Fit {

@@ -2,6 +2,7 @@
 //! plots of the curves with error bars, and progress on long runs. The experiments never print;
 //! the command line hands them a [`progress::Progress`] and writes their outcome with this module.
 
+pub mod columns;
 pub mod diff;
 pub mod error;
 pub mod figure;

@@ -249,12 +249,9 @@ pub fn output(cfg: &Checked<Fig6Config>, rows: &[TrialRow]) -> Result<RunOutput,
         &cfg.strategies,
         &figure(&references, cfg.test_episodes),
     );
-    out.files.push((
-        ResultFile::Policies.name().to_string(),
-        PolicyRow::write(&PolicyRow::of(rows, |_| cfg.test_episodes)).into_bytes(),
-    ));
+    out.push_table(ResultFile::Policies, PolicyRow::table(&PolicyRow::of(rows, |_| cfg.test_episodes)));
     let claims = crate::experiments::results::claims::figure6(rows, PERFORMANCE, &cfg.strategies, PAPER_RANGE);
-    out.files.push((ResultFile::Claims.name().to_string(), crate::experiments::results::claims::table(&claims)));
+    out.push_table(ResultFile::Claims, crate::experiments::results::claims::table(&claims));
     out.summary.claims = Some(Claims::Paired(claims));
     out.summary.greedy_rollouts = Some(rollout_summary(rows, 0));
     out.summary.reference = Some(references.levels());

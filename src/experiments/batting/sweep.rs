@@ -22,8 +22,8 @@ use crate::experiments::Experiment;
 use crate::experiments::RunOutput;
 use crate::keys;
 use crate::learning::iteration::Strategy;
+use crate::report::columns::{Cell, Columns, Kind};
 use crate::report::figure::figure_files;
-use crate::report::files::{num, Table};
 use crate::report::plot::{Heatmap, Line, Panel};
 use crate::report::progress::Progress;
 use crate::report::stats::Stats;
@@ -315,11 +315,8 @@ fn point_finals(rows: &[TrialRow], point: usize, last: usize, strategies: &[Stra
 }
 
 /// The cells of a statistic: mean and standard error, or two empty cells.
-fn mean_se(s: &Option<Stats>) -> [String; 2] {
-    match s {
-        Some(s) => [num(s.mean), num(s.se)],
-        None => [String::new(), String::new()],
-    }
+fn mean_se(s: &Option<Stats>) -> [Cell; 2] {
+    [s.as_ref().map(|s| s.mean).into(), s.as_ref().map(|s| s.se).into()]
 }
 
 /// A difference is marked significant beyond this many standard errors.
@@ -342,35 +339,45 @@ pub fn output(cfg: &Checked<SweepConfig>, rows: &[TrialRow]) -> Result<RunOutput
     let cells_of = cfg.grid_cells();
     let keys: Vec<&str> = cfg.axes.iter().flat_map(Axis::members).map(|a| a.key.as_str()).collect();
     let strategies = &cfg.base.strategies;
-    let mut header = vec!["point"];
-    header.extend(&keys);
-    let mut grid_header = header.clone();
-    grid_header.extend([
-        "ceiling_actions",
-        "ceiling_carry",
-        "ceiling_performance",
-        "random_performance",
-        "best_fixed",
-        "al_minus_best_fixed_mean",
-        "al_minus_best_fixed_se",
-    ]);
-    let mut grid_table = Table::new(&grid_header);
-    let mut finals_header = header.clone();
-    finals_header.extend(["strategy", "final_mean", "final_se", "rise_mean", "rise_se", "n"]);
-    let mut finals_table = Table::new(&finals_header);
-    header.extend(["strategy", "iteration", "mean", "std", "se", "n"]);
-    let mut sweep = Table::new(&header);
+    let mut header = vec![("point", Kind::Int)];
+    header.extend(keys.iter().map(|&k| (k, Kind::Float)));
+    let with = |more: &[(&'static str, Kind)]| header.iter().chain(more).copied().collect::<Vec<_>>();
+    let mut grid_table = Columns::new(with(&[
+        ("ceiling_actions", Kind::Text),
+        ("ceiling_carry", Kind::Float),
+        ("ceiling_performance", Kind::Float),
+        ("random_performance", Kind::Float),
+        ("best_fixed", Kind::Text),
+        ("al_minus_best_fixed_mean", Kind::Float),
+        ("al_minus_best_fixed_se", Kind::Float),
+    ]));
+    let mut finals_table = Columns::new(with(&[
+        ("strategy", Kind::Text),
+        ("final_mean", Kind::Float),
+        ("final_se", Kind::Float),
+        ("rise_mean", Kind::Float),
+        ("rise_se", Kind::Float),
+        ("n", Kind::Int),
+    ]));
+    let mut sweep = Columns::new(with(&[
+        ("strategy", Kind::Text),
+        ("iteration", Kind::Int),
+        ("mean", Kind::Float),
+        ("std", Kind::Float),
+        ("se", Kind::Float),
+        ("n", Kind::Int),
+    ]));
     let mut references: Vec<(&Fig6Config, References)> = Vec::new();
     let mut all_finals = Vec::new();
     for (p, (values, point)) in cells_of.iter().zip(points).enumerate() {
-        let cells: Vec<String> = std::iter::once(p.to_string()).chain(values.iter().map(|&v| num(v))).collect();
+        let cells: Vec<Cell> = std::iter::once(p.into()).chain(values.iter().map(|&v| v.into())).collect();
         let last = point.iteration.iterations;
         let curves = point_curves(rows, p);
         for s in strategies {
             for l in 0..=last {
                 if let Some(st) = curves.stats(&s.label(), l, PERFORMANCE) {
                     let mut row = cells.clone();
-                    row.extend([s.label(), l.to_string(), num(st.mean), num(st.std), num(st.se), st.n.to_string()]);
+                    row.extend([s.label().into(), l.into(), st.mean.into(), st.std.into(), st.se.into(), st.n.into()]);
                     sweep.push(row);
                 }
             }
@@ -388,20 +395,20 @@ pub fn output(cfg: &Checked<SweepConfig>, rows: &[TrialRow]) -> Result<RunOutput
         let finals = point_finals(rows, p, last, strategies);
         let mut row = cells.clone();
         row.extend([
-            refs.ceiling.as_ref().map(|c| c.action_string()).unwrap_or_default(),
-            refs.ceiling.as_ref().map(|c| num(c.carry)).unwrap_or_default(),
-            refs.ceiling_performance.map(num).unwrap_or_default(),
-            num(refs.random_policy),
-            finals.best_fixed.as_ref().map(|b| b.0.label()).unwrap_or_default(),
+            refs.ceiling.as_ref().map(|c| c.action_string()).into(),
+            refs.ceiling.as_ref().map(|c| c.carry).into(),
+            refs.ceiling_performance.into(),
+            refs.random_policy.into(),
+            finals.best_fixed.as_ref().map(|b| b.0.label()).into(),
         ]);
         row.extend(mean_se(&finals.best_fixed.as_ref().and_then(|b| b.1)));
         grid_table.push(row);
         for (s, fin, rise) in &finals.strategies {
             let mut row = cells.clone();
-            row.push(s.label());
+            row.push(s.label().into());
             row.extend(mean_se(fin));
             row.extend(mean_se(rise));
-            row.push(fin.as_ref().map_or(0, |f| f.n).to_string());
+            row.push(fin.as_ref().map_or(0, |f| f.n).into());
             finals_table.push(row);
         }
         all_finals.push(finals);
@@ -409,24 +416,20 @@ pub fn output(cfg: &Checked<SweepConfig>, rows: &[TrialRow]) -> Result<RunOutput
 
     let summary = Summary { grid_points: Some(grid.len()), ..totals(rows) };
     let rollouts = rows.iter().any(|r| r.rollout.is_some());
-    let mut files = vec![
-        (ResultFile::Sweep.name().to_string(), sweep.to_csv().into_bytes()),
-        (ResultFile::Grid.name().to_string(), grid_table.to_csv().into_bytes()),
-        (ResultFile::Finals.name().to_string(), finals_table.to_csv().into_bytes()),
-        (
-            ResultFile::Trials.name().to_string(),
-            TrialColumns { names: &METRICS, candidates: cfg.base.candidates.len(), rollouts }.write(rows).into_bytes(),
-        ),
-        (
-            ResultFile::Policies.name().to_string(),
-            PolicyRow::write(&PolicyRow::of(rows, |p| points[p].test_episodes)).into_bytes(),
-        ),
-    ];
-    files.extend(figure_files("sweep", "Batting sweep: final performance", &marginals(cfg, &grid, &all_finals)));
+    let mut out = RunOutput::new(summary);
+    out.push_table(ResultFile::Sweep, sweep);
+    out.push_table(ResultFile::Grid, grid_table);
+    out.push_table(ResultFile::Finals, finals_table);
+    out.push_table(
+        ResultFile::Trials,
+        TrialColumns { names: &METRICS, candidates: cfg.base.candidates.len(), rollouts }.table(rows),
+    );
+    out.push_table(ResultFile::Policies, PolicyRow::table(&PolicyRow::of(rows, |p| points[p].test_episodes)));
+    out.extend_files(figure_files("sweep", "Batting sweep: final performance", &marginals(cfg, &grid, &all_finals)));
     if let Some(maps) = heatmaps(cfg, &all_finals) {
-        files.extend(figure_files("heatmap", "Batting sweep: final performance per grid point", &maps));
+        out.extend_files(figure_files("heatmap", "Batting sweep: final performance per grid point", &maps));
     }
-    Ok(RunOutput { files, summary })
+    Ok(out)
 }
 
 /// One panel per axis: each strategy's final performance against the axis's values, averaged

@@ -35,8 +35,8 @@ use crate::learning::iteration::{
 use crate::learning::least_squares::Solver;
 use crate::learning::policy::{CandidateSpec, Greedy, Policy, Ties};
 use crate::learning::rng::{Purpose, TrialSeed};
+use crate::report::columns::{Columns, Kind};
 use crate::report::figure::figure_files;
-use crate::report::files::Num;
 use crate::report::progress::Progress;
 use crate::report::stats::spearman;
 
@@ -177,19 +177,6 @@ impl TrialRow {
     }
 }
 
-/// One row of this experiment's `trials.csv` (k is 1-based).
-#[derive(Serialize)]
-struct TrialRecord<'a> {
-    trial: usize,
-    base_policy: &'a str,
-    k: usize,
-    #[serde(rename = "G")]
-    g: Num,
-    #[serde(rename = "J")]
-    j: Num,
-    solver: Solver,
-}
-
 fn run_one(
     cfg: &Fig23Config,
     model: &Arc<ChainModel>,
@@ -265,16 +252,28 @@ pub fn output(
     let mut rows = rows.iter().map(TrialRow::of).collect::<Result<Vec<_>, _>>()?;
     rows.sort_by_key(|r| (r.base, r.trial, r.k));
     let mut curves = Curves::default();
-    let mut trials = csv::Writer::from_writer(Vec::new());
+    // This experiment's `trials.csv`, k 1-based.
+    let mut trials = Columns::new([
+        ("trial", Kind::Int),
+        ("base_policy", Kind::Text),
+        ("k", Kind::Int),
+        (G.column(), Kind::Float),
+        (J.column(), Kind::Float),
+        ("solver", Kind::Text),
+    ]);
     for r in &rows {
         let base = &cfg.base_policies[r.base];
         curves.add(base, r.k + 1, G, r.g);
         curves.add(base, r.k + 1, J, r.j);
-        let record =
-            TrialRecord { trial: r.trial, base_policy: base, k: r.k + 1, g: Num(r.g), j: Num(r.j), solver: r.solver };
-        trials.serialize(record).expect("writing to memory");
+        trials.push(vec![
+            r.trial.into(),
+            base.as_str().into(),
+            (r.k + 1).into(),
+            r.g.into(),
+            r.j.into(),
+            r.solver.name().into(),
+        ]);
     }
-    let trials = trials.into_inner().expect("writing to memory");
     let ks = 1..=cfg.candidates.len();
     let mut claims = std::collections::BTreeMap::new();
     for base in &cfg.base_policies {
@@ -317,25 +316,25 @@ pub fn output(
     };
 
     let transitions = rows.len() * cfg.learning.episodes * cfg.learning.steps * (1 + cfg.learning.criterion_repeats);
-    let mut files = vec![
-        (ResultFile::Curves.name().to_string(), curves.table().to_csv().into_bytes()),
-        (ResultFile::Trials.name().to_string(), trials),
-    ];
-    files.extend(figure_files("figure2", &format!("True generalisation error G (Figure 2), {what}"), &panels(G, "G")));
-    files.extend(figure_files(
+    let mut out = RunOutput::new(Summary {
+        reward_samples: rows.len() * cfg.learning.episodes * cfg.learning.steps,
+        transitions,
+        claims: Some(Claims::Design(claims)),
+        ..Summary::default()
+    });
+    out.push_table(ResultFile::Curves, curves.table());
+    out.push_table(ResultFile::Trials, trials);
+    out.extend_files(figure_files(
+        "figure2",
+        &format!("True generalisation error G (Figure 2), {what}"),
+        &panels(G, "G"),
+    ));
+    out.extend_files(figure_files(
         "figure3",
         &format!("Estimated generalisation error J (Figure 3), {what}"),
         &panels(J, "J"),
     ));
-    Ok(RunOutput {
-        files,
-        summary: Summary {
-            reward_samples: rows.len() * cfg.learning.episodes * cfg.learning.steps,
-            transitions,
-            claims: Some(Claims::Design(claims)),
-            ..Summary::default()
-        },
-    })
+    Ok(out)
 }
 
 /// Figures 2 and 3 as a [`Protocol`] experiment: one job per base policy and trial, so a run

@@ -160,7 +160,7 @@ pub fn output(cfg: &Checked<Fig4Config>, rows: &[TrialRow]) -> RunOutput {
     let strategies = strategies(cfg);
     let mut out = single_point_output(rows, &METRICS, cfg.candidates.len(), &strategies, &figure(cfg.test_episodes));
     let claims = crate::experiments::results::claims::figure4(rows, EXACT_PERFORMANCE, &strategies);
-    out.files.push((ResultFile::Claims.name().to_string(), crate::experiments::results::claims::table(&claims)));
+    out.push_table(ResultFile::Claims, crate::experiments::results::claims::table(&claims));
     out.summary.claims = Some(Claims::Paired(claims));
     out
 }

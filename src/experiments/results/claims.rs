@@ -13,6 +13,7 @@ use serde::Serialize;
 use crate::experiments::results::metric::Metric;
 use crate::experiments::results::rows::{paired_differences, per_trial, TrialRow};
 use crate::learning::iteration::Strategy;
+use crate::report::columns::{Columns, Kind};
 use crate::report::files::Num;
 use crate::report::stats::Stats;
 
@@ -34,6 +35,17 @@ pub enum Verdict {
     Fails,
     /// Neither, at this number of trials.
     Undecided,
+}
+
+impl Verdict {
+    /// Its name in `claims.csv` and `summary.json` (as serde writes it).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Verdict::Holds => "holds",
+            Verdict::Fails => "fails",
+            Verdict::Undecided => "undecided",
+        }
+    }
 }
 
 /// One row of `claims.csv`.
@@ -285,12 +297,34 @@ pub fn figure4(rows: &[TrialRow], metric: Metric, strategies: &[Strategy]) -> Ve
 }
 
 /// `claims.csv`.
-pub fn table(rows: &[ClaimRow]) -> Vec<u8> {
-    let mut w = csv::Writer::from_writer(Vec::new());
+pub fn table(rows: &[ClaimRow]) -> Columns {
+    let mut t = Columns::new([
+        ("claim", Kind::Text),
+        ("comparison", Kind::Text),
+        ("mean", Kind::Float),
+        ("se", Kind::Float),
+        ("ci_low", Kind::Float),
+        ("ci_high", Kind::Float),
+        ("n", Kind::Int),
+        ("p", Kind::RyuFloat),
+        ("verdict", Kind::Text),
+        ("trials_needed", Kind::OptInt),
+    ]);
     for r in rows {
-        w.serialize(r).expect("writing to memory");
+        t.push(vec![
+            r.claim.into(),
+            r.comparison.as_str().into(),
+            r.mean.0.into(),
+            r.se.0.into(),
+            r.ci_low.0.into(),
+            r.ci_high.0.into(),
+            r.n.into(),
+            r.p.into(),
+            r.verdict.name().into(),
+            r.trials_needed.into(),
+        ]);
     }
-    w.into_inner().expect("writing to memory")
+    t
 }
 
 #[cfg(test)]

@@ -4,12 +4,21 @@
 use std::collections::BTreeMap;
 
 use crate::experiments::results::metric::Metric;
-use crate::report::files::{num, Table};
+use crate::report::columns::{Columns, Kind};
 use crate::report::plot::{Line, Panel};
 use crate::report::stats::Stats;
 
 /// The columns of `curves.csv`.
-pub const CURVE_COLUMNS: [&str; 8] = ["series", "x", "metric", "mean", "median", "std", "se", "n"];
+pub const CURVE_COLUMNS: [(&str, Kind); 8] = [
+    ("series", Kind::Text),
+    ("x", Kind::Int),
+    ("metric", Kind::Text),
+    ("mean", Kind::Float),
+    ("median", Kind::Float),
+    ("std", Kind::Float),
+    ("se", Kind::Float),
+    ("n", Kind::Int),
+];
 
 /// What a panel draws at each x.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -59,20 +68,20 @@ impl Curves {
     }
 
     /// `curves.csv`.
-    pub fn table(&self) -> Table {
-        let mut t = Table::new(&CURVE_COLUMNS);
+    pub fn table(&self) -> Columns {
+        let mut t = Columns::new(CURVE_COLUMNS);
         for key in &self.order {
             // Every key holds at least the value that created it.
             let Ok(s) = Stats::of(&self.values[key]) else { continue };
             t.push(vec![
-                key.series.clone(),
-                key.x.to_string(),
-                key.metric.column().to_string(),
-                num(s.mean),
-                num(s.median),
-                num(s.std),
-                num(s.se),
-                s.n.to_string(),
+                key.series.as_str().into(),
+                key.x.into(),
+                key.metric.column().into(),
+                s.mean.into(),
+                s.median.into(),
+                s.std.into(),
+                s.se.into(),
+                s.n.into(),
             ]);
         }
         t

@@ -14,25 +14,68 @@ use crate::experiments::results::trial_files::TrialColumns;
 use crate::learning::iteration::Strategy;
 #[cfg(feature = "physics")]
 use crate::learning::performance::Rollout;
+use crate::report::columns::Columns;
 use crate::report::stats::Stats;
 
 /// What an experiment produces (docs/choices.md §4): its result files (name, contents) — tidy curves, the
 /// per-trial rows, figures — and the experiment-specific part of `summary.json`. The run store
-/// adds the resolved configuration, seed, version and timing when it writes them.
+/// adds the resolved configuration, seed, version and timing when it writes them. A CSV file is
+/// added as a typed table ([`RunOutput::push_table`]), which a front end can read column by
+/// column; its bytes are written from it.
 #[derive(Clone, Debug)]
 pub struct RunOutput {
-    /// Result files (name, bytes) in writing order.
-    pub files: Vec<(String, Vec<u8>)>,
+    files: Vec<(String, Vec<u8>)>,
+    tables: Vec<(ResultFile, Columns)>,
     /// The experiment's part of `summary.json`.
     pub summary: Summary,
 }
 
 impl RunOutput {
+    /// No file yet, and `summary`.
+    pub fn new(summary: Summary) -> Self {
+        Self { files: Vec::new(), tables: Vec::new(), summary }
+    }
+
+    /// Adds the CSV file `file`, written from `table`.
+    pub fn push_table(&mut self, file: ResultFile, table: Columns) {
+        self.files.push((file.name().to_string(), table.to_csv().into_bytes()));
+        self.tables.push((file, table));
+    }
+
+    /// Adds files that are not tables (figures).
+    pub fn extend_files(&mut self, files: impl IntoIterator<Item = (String, Vec<u8>)>) {
+        self.files.extend(files);
+    }
+
+    /// Result files (name, bytes) in writing order.
+    pub fn files(&self) -> &[(String, Vec<u8>)] {
+        &self.files
+    }
+
+    /// The CSV files as typed tables, in writing order.
+    pub fn tables(&self) -> &[(ResultFile, Columns)] {
+        &self.tables
+    }
+
+    /// The typed table of `file`, if the run wrote it.
+    pub fn table(&self, file: ResultFile) -> Option<&Columns> {
+        self.tables.iter().find(|(f, _)| *f == file).map(|(_, t)| t)
+    }
+
     /// The CSV files among [`RunOutput::files`] as (name, text).
     pub fn csv_texts(&self) -> Vec<(String, String)> {
         let csv = self.files.iter().filter(|(name, _)| name.ends_with(".csv"));
         csv.map(|(name, body)| (name.clone(), String::from_utf8_lossy(body).into_owned())).collect()
     }
+}
+
+/// What a run in memory gives a front end (docs/python.md §7.4): the resolved configuration, a
+/// valid configuration file for the same run, and the run's output.
+pub struct InMemory {
+    /// The resolved configuration as TOML.
+    pub config_toml: String,
+    /// The result files and the experiment's part of `summary.json`.
+    pub output: RunOutput,
 }
 
 /// The experiment's part of `summary.json` (docs/choices.md §4, "Result files"), typed end to
@@ -347,10 +390,9 @@ pub fn single_point_output(
     let summary =
         Summary { final_means: Some(final_means), paired_final: Some(paired_final(rows, names[0], 0)), ..totals(rows) };
     let rollouts = rows.iter().any(|r| r.rollout.is_some());
-    let mut files = vec![
-        (ResultFile::Curves.name().to_string(), curves.table().to_csv().into_bytes()),
-        (ResultFile::Trials.name().to_string(), TrialColumns { names, candidates, rollouts }.write(rows).into_bytes()),
-    ];
-    files.extend(crate::report::figure::figure_files(figure.file, figure.title, &panels));
-    RunOutput { files, summary }
+    let mut out = RunOutput::new(summary);
+    out.push_table(ResultFile::Curves, curves.table());
+    out.push_table(ResultFile::Trials, TrialColumns { names, candidates, rollouts }.table(rows));
+    out.extend_files(crate::report::figure::figure_files(figure.file, figure.title, &panels));
+    out
 }

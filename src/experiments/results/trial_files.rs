@@ -3,7 +3,7 @@
 //! on the experiment, the metrics and `J_1 … J_K`; [`TrialColumns`] names them, rows are written
 //! in that order and read back by column name. Numbers round-trip exactly.
 
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::metric::{Metric, Metrics};
@@ -11,8 +11,8 @@ use crate::experiments::results::rows::TrialRow;
 use crate::learning::iteration::{IterationLog, Strategy};
 use crate::learning::least_squares::Solver;
 use crate::learning::performance::Rollout;
+use crate::report::columns::{Cell, Columns, Kind};
 use crate::report::error::ReportError;
-use crate::report::files::Num;
 
 /// The columns of one `trials.csv`.
 #[derive(Clone, Debug, PartialEq)]
@@ -23,35 +23,6 @@ pub struct TrialColumns<'a> {
     pub candidates: usize,
     /// Whether the rows carry the greedy rollout's three columns at the end.
     pub rollouts: bool,
-}
-
-/// One row as written: field order is column order, the metric and J groups flattened in place.
-#[derive(Serialize)]
-struct TrialRecord {
-    point: usize,
-    trial: usize,
-    strategy: Strategy,
-    iteration: usize,
-    metrics: Vec<Option<Num>>,
-    scoring_episodes: usize,
-    chosen_k: Option<usize>,
-    criterion: Vec<Option<Num>>,
-    solver: Option<Solver>,
-    rank: Option<usize>,
-    nu: Option<Num>,
-    reward_samples: usize,
-    transitions: usize,
-    physics_steps: u64,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    rollout: Option<RolloutCells>,
-}
-
-/// The greedy rollout's columns (all empty for a row without one in a table with rollouts).
-#[derive(Serialize)]
-struct RolloutCells {
-    greedy_actions: Option<String>,
-    greedy_hit_step: Option<usize>,
-    greedy_carry: Option<Num>,
 }
 
 /// The fixed columns of a row as read, by name (the metric and J columns are read by name too).
@@ -88,58 +59,60 @@ impl TrialColumns<'_> {
     /// The header with or without the fit's `rank` column, which files written before it lack
     /// (they are read with no rank).
     fn header_with(&self, rank: bool) -> Vec<String> {
-        let mut header: Vec<String> = ["point", "trial", "strategy", "iteration"].map(String::from).to_vec();
-        header.extend(self.names.iter().map(|n| n.column().to_string()));
-        header.extend(["scoring_episodes", "chosen_k"].map(String::from));
-        header.extend((1..=self.candidates).map(Self::j_column));
-        header.push("solver".to_string());
-        if rank {
-            header.push("rank".to_string());
-        }
-        header.extend(["nu", "reward_samples", "transitions", "physics_steps"].map(String::from));
-        if self.rollouts {
-            header.extend(["greedy_actions", "greedy_hit_step", "greedy_carry"].map(String::from));
-        }
-        header
+        self.columns_with(rank).into_iter().map(|(name, _)| name).collect()
     }
 
-    /// `rows` as `trials.csv` text.
-    pub fn write(&self, rows: &[TrialRow]) -> String {
-        let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
-        w.write_record(self.header()).expect("writing to memory");
-        for r in rows {
-            let rollout = self.rollouts.then(|| {
-                let g = r.rollout.as_ref();
-                RolloutCells {
-                    greedy_actions: g.map(Rollout::action_string),
-                    greedy_hit_step: g.and_then(|g| g.hit_step),
-                    greedy_carry: g.map(|g| Num(g.carry)),
-                }
-            });
-            w.serialize(TrialRecord {
-                point: r.point,
-                trial: r.trial,
-                strategy: r.strategy,
-                iteration: r.iteration,
-                metrics: self.names.iter().map(|&m| r.metrics.get(m).map(Num)).collect(),
-                scoring_episodes: r.scoring_episodes,
-                chosen_k: r.log.chosen.map(|k| k + 1),
-                criterion: (0..self.candidates).map(|i| r.log.criterion.get(i).copied().map(Num)).collect(),
-                solver: r.log.solver,
-                rank: r.log.rank,
-                nu: r.log.nu.map(Num),
-                reward_samples: r.log.reward_samples,
-                transitions: r.log.transitions,
-                physics_steps: r.log.physics_steps,
-                rollout,
-            })
-            .expect("writing to memory");
+    /// The columns with their kinds, in order, with or without `rank`.
+    fn columns_with(&self, rank: bool) -> Vec<(String, Kind)> {
+        let named = |names: &[&str], kind: Kind| names.iter().map(move |n| (n.to_string(), kind)).collect::<Vec<_>>();
+        let mut columns = named(&["point", "trial"], Kind::Int);
+        columns.push(("strategy".into(), Kind::Text));
+        columns.push(("iteration".into(), Kind::Int));
+        columns.extend(self.names.iter().map(|n| (n.column().to_string(), Kind::Float)));
+        columns.push(("scoring_episodes".into(), Kind::Int));
+        columns.push(("chosen_k".into(), Kind::OptInt));
+        columns.extend((1..=self.candidates).map(|k| (Self::j_column(k), Kind::Float)));
+        columns.push(("solver".into(), Kind::Text));
+        if rank {
+            columns.push(("rank".into(), Kind::OptInt));
         }
-        String::from_utf8(w.into_inner().expect("writing to memory")).expect("CSV of UTF-8 cells")
+        columns.push(("nu".into(), Kind::Float));
+        columns.extend(named(&["reward_samples", "transitions", "physics_steps"], Kind::Int));
+        if self.rollouts {
+            columns.push(("greedy_actions".into(), Kind::Text));
+            columns.push(("greedy_hit_step".into(), Kind::OptInt));
+            columns.push(("greedy_carry".into(), Kind::Float));
+        }
+        columns
+    }
+
+    /// `rows` as the table of `trials.csv`.
+    pub fn table(&self, rows: &[TrialRow]) -> Columns {
+        let mut t = Columns::new(self.columns_with(true));
+        for r in rows {
+            let mut row: Vec<Cell> =
+                vec![r.point.into(), r.trial.into(), r.strategy.label().into(), r.iteration.into()];
+            row.extend(self.names.iter().map(|&m| r.metrics.get(m).into()));
+            row.push(r.scoring_episodes.into());
+            row.push(r.log.chosen.map(|k| k + 1).into());
+            row.extend((0..self.candidates).map(|i| r.log.criterion.get(i).copied().into()));
+            row.push(r.log.solver.map(Solver::name).into());
+            row.push(r.log.rank.into());
+            row.push(r.log.nu.into());
+            row.extend([r.log.reward_samples.into(), r.log.transitions.into(), r.log.physics_steps.into()]);
+            if self.rollouts {
+                let g = r.rollout.as_ref();
+                row.push(g.map(Rollout::action_string).into());
+                row.push(g.and_then(|g| g.hit_step).into());
+                row.push(g.map(|g| g.carry).into());
+            }
+            t.push(row);
+        }
+        t
     }
 
     /// Reads the rows of a `trials.csv` written with these metric names and candidates (with or
-    /// without rollouts); the header must be exactly the one [`TrialColumns::write`] gives.
+    /// without rollouts); the header must be exactly the one [`TrialColumns::table`] gives.
     pub fn read(names: &[Metric], candidates: usize, text: &str) -> Result<Vec<TrialRow>, ReportError> {
         let mut reader = csv::Reader::from_reader(text.as_bytes());
         let header = reader.headers().map_err(|e| ReportError::table(ResultFile::Trials.name(), e))?.clone();
@@ -218,7 +191,7 @@ impl TrialColumns<'_> {
 #[cfg(feature = "physics")]
 /// One row of `policies.csv`: per trial × strategy × iteration, the greedy policy's zero-noise
 /// rollout and the share of scoring test episodes.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize)]
 pub struct PolicyRow {
     /// Grid point index.
     pub point: usize,
@@ -233,9 +206,9 @@ pub struct PolicyRow {
     /// The step of the first hit, if any.
     pub greedy_hit_step: Option<usize>,
     /// The rollout's carry.
-    pub greedy_carry: Num,
+    pub greedy_carry: f64,
     /// Scoring test episodes / test episodes.
-    pub scoring_fraction: Num,
+    pub scoring_fraction: f64,
 }
 
 #[cfg(feature = "physics")]
@@ -252,20 +225,38 @@ impl PolicyRow {
                     iteration: r.iteration,
                     greedy_actions: g.action_string(),
                     greedy_hit_step: g.hit_step,
-                    greedy_carry: Num(g.carry),
-                    scoring_fraction: Num(r.scoring_episodes as f64 / test_episodes(r.point) as f64),
+                    greedy_carry: g.carry,
+                    scoring_fraction: r.scoring_episodes as f64 / test_episodes(r.point) as f64,
                 })
             })
             .collect()
     }
 
-    /// `rows` as `policies.csv` text (the header comes from the field names; no rows, no text).
-    pub fn write(rows: &[PolicyRow]) -> String {
-        let mut w = csv::Writer::from_writer(Vec::new());
+    /// `rows` as the table of `policies.csv`.
+    pub fn table(rows: &[PolicyRow]) -> Columns {
+        let mut t = Columns::new([
+            ("point", Kind::Int),
+            ("trial", Kind::Int),
+            ("strategy", Kind::Text),
+            ("iteration", Kind::Int),
+            ("greedy_actions", Kind::Text),
+            ("greedy_hit_step", Kind::OptInt),
+            ("greedy_carry", Kind::Float),
+            ("scoring_fraction", Kind::Float),
+        ]);
         for r in rows {
-            w.serialize(r).expect("writing to memory");
+            t.push(vec![
+                r.point.into(),
+                r.trial.into(),
+                r.strategy.label().into(),
+                r.iteration.into(),
+                r.greedy_actions.as_str().into(),
+                r.greedy_hit_step.into(),
+                r.greedy_carry.into(),
+                r.scoring_fraction.into(),
+            ]);
         }
-        String::from_utf8(w.into_inner().expect("writing to memory")).expect("CSV of UTF-8 cells")
+        t
     }
 
     /// Reads a `policies.csv` (the round-trip test's reader: nothing reads the file back).
@@ -295,9 +286,9 @@ mod tests {
         let rows = TrialColumns::read(&METRICS, 3, &text).unwrap();
         assert!(rows.iter().any(|r| r.log.solver == Some(Solver::Svd) && r.log.chosen.is_some()));
         assert!(rows.iter().any(|r| r.strategy == Strategy::Active && r.log.criterion.len() == 3));
-        assert_eq!(TrialColumns { names: &METRICS, candidates: 3, rollouts: true }.write(&rows), text);
+        assert_eq!(TrialColumns { names: &METRICS, candidates: 3, rollouts: true }.table(&rows).to_csv(), text);
         let policies = stored("batting-sweep/policies.csv");
-        assert_eq!(PolicyRow::write(&PolicyRow::read(&policies).unwrap()), policies);
+        assert_eq!(PolicyRow::table(&PolicyRow::read(&policies).unwrap()).to_csv(), policies);
     }
 
     #[test]

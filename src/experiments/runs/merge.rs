@@ -12,12 +12,12 @@ use crate::experiments::config::file::Layered;
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::rows::TrialRow;
-use crate::experiments::results::summary::{MergedTiming, Summary};
+use crate::experiments::results::summary::{InMemory, MergedTiming};
 use crate::experiments::results::trial_files::TrialColumns;
 use crate::experiments::runs::job::{Job, Shard};
 use crate::experiments::runs::protocol::{Plan, Protocol};
 use crate::experiments::runs::store::{
-    config_difference, DirKind, FileEntry, Manifest, Role, RunDir, RunInfo, StoreError, MANIFEST_FILE,
+    config_difference, config_toml, DirKind, FileEntry, Manifest, Role, RunDir, RunInfo, StoreError, MANIFEST_FILE,
 };
 use crate::experiments::Experiment;
 use crate::learning::iteration::Strategy;
@@ -242,8 +242,13 @@ pub struct Inputs {
 impl Inputs {
     /// Reads the shard directories `shards` (all N of one run) for a merge into `out`.
     pub fn read(shards: &[PathBuf], out: &Path) -> Result<Inputs, StoreError> {
-        let started = Instant::now();
         check_out(out, shards)?;
+        Self::of(shards)
+    }
+
+    /// Reads the directories `shards`: one whole run, or all N shards of one.
+    pub fn of(shards: &[PathBuf]) -> Result<Inputs, StoreError> {
+        let started = Instant::now();
         let shards = shards.iter().map(|d| read_shard(d)).collect::<Result<Vec<_>, _>>()?;
         if shards.is_empty() {
             return Err(invalid(Path::new(""), "no shard directory given".into()));
@@ -270,21 +275,39 @@ impl Inputs {
 /// rayon pool.
 pub fn merge_as<P: Protocol>(inputs: &Inputs, out: &Path, force: bool) -> Result<Manifest, ExperimentError> {
     let (shards, started) = (&inputs.shards, inputs.started);
-    let first = &shards[0];
-    let config_error = |e: String| invalid(&first.dir, format!("its config.toml is not a valid configuration: {e}"));
-    let cfg = P::Config::from_toml(&first.config).map_err(|e| config_error(e.to_string()))?;
-    let cfg = Checked::new(cfg).map_err(|e| config_error(e.to_string()))?;
-    let plan = P::plan(&cfg)?;
-    let mut rows = checked_rows(shards, &plan)?;
-    let order: Vec<Strategy> = plan.strategies.first().cloned().unwrap_or_default();
-    canonical_order(&mut rows, &order);
+    let (cfg, plan, rows) = whole::<P>(inputs)?;
     let info = RunInfo {
-        provenance: first.manifest.provenance.clone(),
+        provenance: shards[0].manifest.provenance.clone(),
         ..RunInfo::new(P::EXPERIMENT, plan.seed, rayon::current_num_threads(), started)
     };
     let jobs = plan.jobs(Shard::ALL).iter().map(|j| j.id).collect();
     let dir = RunDir::fresh(out, &info, &cfg, jobs, force)?;
-    let output = P::output(&cfg, &rows)?;
-    let summary = Summary { timing: Some(merged_timing(shards, started)), ..output.summary };
-    Ok(dir.finish(&info, &output.files, Some(&summary))?)
+    let mut output = P::output(&cfg, &rows)?;
+    output.summary.timing = Some(merged_timing(shards, started));
+    Ok(dir.finish(&info, output.files(), Some(&output.summary))?)
+}
+
+/// The run of `inputs` (a whole run of experiment `P`, or all its shards) as a front end gets it
+/// from a run in memory (docs/python.md §7.4): its configuration, checked, and the output its
+/// rows give, with the typed tables. Writes nothing; computes the reference levels on the current
+/// rayon pool.
+pub fn load_as<P: Protocol>(inputs: &Inputs) -> Result<InMemory, ExperimentError> {
+    let (cfg, _, rows) = whole::<P>(inputs)?;
+    Ok(InMemory { config_toml: config_toml(&cfg)?, output: P::output(&cfg, &rows)? })
+}
+
+/// The checked configuration, plan and rows (in the unsharded order) of a whole run.
+type Whole<C> = (Checked<C>, Plan, Vec<TrialRow>);
+
+/// The run of `inputs`, whole.
+fn whole<P: Protocol>(inputs: &Inputs) -> Result<Whole<P::Config>, ExperimentError> {
+    let first = &inputs.shards[0];
+    let config_error = |e: String| invalid(&first.dir, format!("its config.toml is not a valid configuration: {e}"));
+    let cfg = P::Config::from_toml(&first.config).map_err(|e| config_error(e.to_string()))?;
+    let cfg = Checked::new(cfg).map_err(|e| config_error(e.to_string()))?;
+    let plan = P::plan(&cfg)?;
+    let mut rows = checked_rows(&inputs.shards, &plan)?;
+    let order: Vec<Strategy> = plan.strategies.first().cloned().unwrap_or_default();
+    canonical_order(&mut rows, &order);
+    Ok((cfg, plan, rows))
 }

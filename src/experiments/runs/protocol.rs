@@ -151,12 +151,12 @@ pub fn run<P: Protocol>(
     progress.finish();
     let manifest = match shard {
         Some(_) => {
-            let csv = plan.columns().write(&rows).into_bytes();
+            let csv = plan.columns().table(&rows).to_csv().into_bytes();
             run.finish(&info, &[(ResultFile::Trials.name().to_string(), csv)], None)?
         }
         None => {
             let output = P::output(cfg, &rows)?;
-            run.finish(&info, &output.files, Some(&output.summary))?
+            run.finish(&info, output.files(), Some(&output.summary))?
         }
     };
     Ok(Outcome::Finished(Box::new(manifest)))

@@ -10,23 +10,15 @@ use crate::experiments::config::checked::Checked;
 use crate::experiments::config::file::Layered;
 use crate::experiments::config::layers::{layered, Layers};
 use crate::experiments::error::ExperimentError;
+use crate::experiments::results::summary::InMemory;
 use crate::experiments::runs::job::Shard;
-use crate::experiments::runs::merge::{merge_as, Inputs};
+use crate::experiments::runs::merge::{load_as, merge_as, Inputs};
 use crate::experiments::runs::protocol::{self, Outcome, Protocol, Target};
 use crate::experiments::runs::regression::CiRun;
 use crate::experiments::runs::store::{config_toml, JobStore};
 use crate::experiments::runs::store::{Manifest, Role, StoreError};
-use crate::experiments::{Experiment, RunOutput};
+use crate::experiments::Experiment;
 use crate::report::progress::Progress;
-
-/// What a run in memory gives a front end (docs/python.md §7.4): the resolved configuration, a
-/// valid configuration file for the same run, and the run's output.
-pub struct InMemory {
-    /// The resolved configuration as TOML.
-    pub config_toml: String,
-    /// The result files and the experiment's part of `summary.json`.
-    pub output: RunOutput,
-}
 
 /// How a run reports progress: given the number of jobs it runs, the [`Progress`] it ticks.
 pub type MakeProgress<'a> = &'a dyn Fn(&Experiment, usize) -> Progress;
@@ -49,6 +41,9 @@ pub trait Entry: Send + Sync {
         store: &dyn JobStore,
         progress: MakeProgress<'_>,
     ) -> Result<InMemory, ExperimentError>;
+    /// The run of `inputs` (one whole run of it, or all its shards) rebuilt in memory from its
+    /// rows, writing nothing.
+    fn load(&self, inputs: &Inputs) -> Result<InMemory, ExperimentError>;
     /// Merges `inputs`, shards of one run of it, into `out` (`force`: replace results there).
     fn merge(&self, inputs: &Inputs, out: &Path, force: bool) -> Result<Manifest, ExperimentError>;
     /// Its CI-scale regression run.
@@ -86,6 +81,9 @@ where
         let rows = P::rows(&cfg, Shard::ALL, store, &progress)?;
         progress.finish();
         Ok(InMemory { config_toml: config_toml(&cfg)?, output: P::output(&cfg, &rows)? })
+    }
+    fn load(&self, inputs: &Inputs) -> Result<InMemory, ExperimentError> {
+        load_as::<P>(inputs)
     }
     fn merge(&self, inputs: &Inputs, out: &Path, force: bool) -> Result<Manifest, ExperimentError> {
         merge_as::<P>(inputs, out, force)
@@ -164,17 +162,29 @@ impl Registry {
     /// through the entry of their experiment.
     pub fn merge(&self, shards: &[PathBuf], out: &Path, force: bool) -> Result<Merged, ExperimentError> {
         let inputs = Inputs::read(shards, out)?;
-        let experiment = inputs.experiment().clone();
-        let entry = self.get(&experiment).ok_or_else(|| StoreError::Refused {
+        let manifest = self.entry_of(&inputs)?.merge(&inputs, out, force)?;
+        Ok(Merged { experiment: inputs.experiment().clone(), manifest })
+    }
+
+    /// The run in the directories `dirs` (one whole run, or all N shards of one), rebuilt in
+    /// memory through the entry of its experiment: the result tables a front end reads
+    /// (docs/python.md §7.4), from the run's rows rather than its CSV text.
+    pub fn load(&self, dirs: &[PathBuf]) -> Result<InMemory, ExperimentError> {
+        let inputs = Inputs::of(dirs)?;
+        self.entry_of(&inputs)?.load(&inputs)
+    }
+
+    /// The entry of the experiment of `inputs`, or a refusal that names it and the registered ones.
+    fn entry_of(&self, inputs: &Inputs) -> Result<&dyn Entry, StoreError> {
+        let experiment = inputs.experiment();
+        self.get(experiment).ok_or_else(|| StoreError::Refused {
             role: Role::Shard,
             dir: inputs.first_dir().to_path_buf(),
             reason: format!(
                 "it holds experiment {experiment}, which this build does not have (allowed: {})",
                 self.names()
             ),
-        })?;
-        let manifest = entry.merge(&inputs, out, force)?;
-        Ok(Merged { experiment, manifest })
+        })
     }
 
     /// The CI-scale regression run of every entry, in registration order.

@@ -46,7 +46,7 @@ impl CiRun {
 pub fn check(dir: &Path, runs: &[CiRun]) -> Result<Vec<Difference>, ReportError> {
     let mut differences = Vec::new();
     for run in runs {
-        for (name, contents) in run.output.files.iter().filter(|(n, _)| n.ends_with(".csv")) {
+        for (name, contents) in run.output.files().iter().filter(|(n, _)| n.ends_with(".csv")) {
             let path = dir.join(run.name.name()).join(name);
             let stored = Table::read(&path)?;
             let what = format!("{}/{name}", run.name);
@@ -70,7 +70,7 @@ pub fn check(dir: &Path, runs: &[CiRun]) -> Result<Vec<Difference>, ReportError>
 pub fn update(dir: &Path, runs: &[CiRun]) -> std::io::Result<()> {
     for run in runs {
         let out = OutputDir::create(&dir.join(run.name.name()))?;
-        for (name, contents) in &run.output.files {
+        for (name, contents) in run.output.files() {
             out.write(name, contents)?;
         }
         let summary = serde_json::to_string_pretty(&run.output.summary.json()).map_err(std::io::Error::other)?;

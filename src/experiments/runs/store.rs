@@ -575,7 +575,8 @@ impl JobStore for RunDir {
 
     fn record(&self, job: &Job, rows: &[TrialRow], seconds: f64) -> Result<(), StoreError> {
         let Some(format) = &self.format else { return Ok(()) };
-        let csv = TrialColumns { names: &format.names, candidates: format.candidates, rollouts: true }.write(rows);
+        let csv =
+            TrialColumns { names: &format.names, candidates: format.candidates, rollouts: true }.table(rows).to_csv();
         {
             // The time goes first: a kill between the two writes leaves a time without a job
             // file, which the next attempt drops, never a finished job without its time.

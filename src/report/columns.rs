@@ -1,0 +1,252 @@
+//! Result tables with typed columns (docs/choices.md §4, "Result files"): every CSV file of a
+//! run is built as a [`Columns`], whose columns each declare what they hold (a count, a number,
+//! a label), and is written from it. A front end reads the columns themselves, so Python gets
+//! int64, float64 and str arrays from the types (docs/python.md §7.4), never by guessing them
+//! from CSV text.
+
+use std::borrow::Cow;
+
+/// How a column of numbers is written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Notation {
+    /// Rust's shortest round-trip form (`1`, `0.0001`), as every result number is written
+    /// ([`crate::report::files::num`]).
+    Shortest,
+    /// The csv crate's form for a float (`1.0`, `1e-7`): claims' p-values are written so.
+    Ryu,
+}
+
+/// What a column holds: its kind, and the cells, missing ones as `None` (an empty CSV cell).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Values {
+    /// Counts and indices (never missing).
+    Int(Vec<i64>),
+    /// Counts that may be missing (a fixed strategy's `chosen_k`).
+    OptInt(Vec<Option<i64>>),
+    /// Numbers, written in their notation.
+    Float(Vec<Option<f64>>, Notation),
+    /// Labels.
+    Text(Vec<Option<String>>),
+}
+
+impl Values {
+    /// The kind of these values.
+    pub fn kind(&self) -> Kind {
+        match self {
+            Values::Int(_) => Kind::Int,
+            Values::OptInt(_) => Kind::OptInt,
+            Values::Float(_, Notation::Shortest) => Kind::Float,
+            Values::Float(_, Notation::Ryu) => Kind::RyuFloat,
+            Values::Text(_) => Kind::Text,
+        }
+    }
+}
+
+/// The kind of a column, declared with its name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// [`Values::Int`].
+    Int,
+    /// [`Values::OptInt`].
+    OptInt,
+    /// [`Values::Float`] in [`Notation::Shortest`].
+    Float,
+    /// [`Values::Float`] in [`Notation::Ryu`].
+    RyuFloat,
+    /// [`Values::Text`].
+    Text,
+}
+
+/// One cell of a row being added.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Cell {
+    /// A count or index.
+    Int(i64),
+    /// A number.
+    Float(f64),
+    /// A label.
+    Text(String),
+    /// A missing value.
+    Empty,
+}
+
+impl From<usize> for Cell {
+    fn from(n: usize) -> Self {
+        Cell::Int(i64::try_from(n).unwrap_or(i64::MAX))
+    }
+}
+
+impl From<u64> for Cell {
+    fn from(n: u64) -> Self {
+        Cell::Int(i64::try_from(n).unwrap_or(i64::MAX))
+    }
+}
+
+impl From<f64> for Cell {
+    fn from(x: f64) -> Self {
+        Cell::Float(x)
+    }
+}
+
+impl From<String> for Cell {
+    fn from(s: String) -> Self {
+        Cell::Text(s)
+    }
+}
+
+impl From<&str> for Cell {
+    fn from(s: &str) -> Self {
+        Cell::Text(s.to_string())
+    }
+}
+
+impl<T: Into<Cell>> From<Option<T>> for Cell {
+    fn from(x: Option<T>) -> Self {
+        x.map_or(Cell::Empty, Into::into)
+    }
+}
+
+/// One named column.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Column {
+    /// Its name in the header.
+    pub name: String,
+    /// Its cells.
+    pub values: Values,
+}
+
+impl Column {
+    fn text(&self, row: usize) -> Cow<'_, str> {
+        match &self.values {
+            Values::Int(v) => Cow::Owned(v[row].to_string()),
+            Values::OptInt(v) => v[row].map_or(Cow::Borrowed(""), |n| Cow::Owned(n.to_string())),
+            Values::Float(v, notation) => match (v[row], notation) {
+                (None, _) => Cow::Borrowed(""),
+                (Some(x), Notation::Shortest) => Cow::Owned(crate::report::files::num(x)),
+                (Some(x), Notation::Ryu) => Cow::Owned(ryu::Buffer::new().format(x).to_string()),
+            },
+            Values::Text(v) => v[row].as_deref().map_or(Cow::Borrowed(""), Cow::Borrowed),
+        }
+    }
+
+    /// Appends `cell`, or gives it back when it does not fit the column's kind.
+    fn push(&mut self, cell: Cell) -> Result<(), Cell> {
+        match (&mut self.values, cell) {
+            (Values::Int(v), Cell::Int(n)) => v.push(n),
+            (Values::OptInt(v), Cell::Int(n)) => v.push(Some(n)),
+            (Values::OptInt(v), Cell::Empty) => v.push(None),
+            (Values::Float(v, _), Cell::Float(x)) => v.push(Some(x)),
+            (Values::Float(v, _), Cell::Empty) => v.push(None),
+            (Values::Text(v), Cell::Text(s)) => v.push(Some(s)),
+            (Values::Text(v), Cell::Empty) => v.push(None),
+            (_, cell) => return Err(cell),
+        }
+        Ok(())
+    }
+}
+
+/// A table of typed columns, filled a row at a time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Columns {
+    columns: Vec<Column>,
+    rows: usize,
+}
+
+impl Columns {
+    /// An empty table with these columns.
+    pub fn new<S: Into<String>>(header: impl IntoIterator<Item = (S, Kind)>) -> Self {
+        let columns = header
+            .into_iter()
+            .map(|(name, kind)| Column {
+                name: name.into(),
+                values: match kind {
+                    Kind::Int => Values::Int(Vec::new()),
+                    Kind::OptInt => Values::OptInt(Vec::new()),
+                    Kind::Float => Values::Float(Vec::new(), Notation::Shortest),
+                    Kind::RyuFloat => Values::Float(Vec::new(), Notation::Ryu),
+                    Kind::Text => Values::Text(Vec::new()),
+                },
+            })
+            .collect();
+        Self { columns, rows: 0 }
+    }
+
+    /// Appends a row, one cell per column in header order.
+    ///
+    /// # Panics
+    /// When the row's length differs from the header's or a cell does not fit its column's kind
+    /// (a programming error of the writer, which the writer's tests catch).
+    pub fn push(&mut self, row: Vec<Cell>) {
+        assert_eq!(row.len(), self.columns.len(), "row length matches the header");
+        for (column, cell) in self.columns.iter_mut().zip(row) {
+            if let Err(cell) = column.push(cell) {
+                panic!("column {} of kind {:?} cannot hold {cell:?}", column.name, column.values.kind());
+            }
+        }
+        self.rows += 1;
+    }
+
+    /// The columns, in header order.
+    pub fn columns(&self) -> &[Column] {
+        &self.columns
+    }
+
+    /// The number of rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// The table as CSV text: the header, then one line per row.
+    pub fn to_csv(&self) -> String {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(self.columns.iter().map(|c| c.name.as_str())).expect("writing to memory");
+        for row in 0..self.rows {
+            w.write_record(self.columns.iter().map(|c| c.text(row).into_owned())).expect("writing to memory");
+        }
+        String::from_utf8(w.into_inner().expect("writing to memory")).expect("CSV of UTF-8 cells")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Columns {
+        let mut t = Columns::new([
+            ("k", Kind::Int),
+            ("chosen", Kind::OptInt),
+            ("mean", Kind::Float),
+            ("p", Kind::RyuFloat),
+            ("label", Kind::Text),
+        ]);
+        t.push(vec![3usize.into(), Some(2usize).into(), 1.0.into(), 1e-7.into(), "a,b".into()]);
+        t.push(vec![4usize.into(), None::<usize>.into(), Cell::Empty, 0.5.into(), Cell::Empty]);
+        t
+    }
+
+    #[test]
+    fn cells_are_written_in_their_columns_notation_and_missing_ones_empty() {
+        assert_eq!(sample().to_csv(), "k,chosen,mean,p,label\n3,2,1,1e-7,\"a,b\"\n4,,,0.5,\n");
+    }
+
+    #[test]
+    fn the_columns_keep_their_kinds_for_a_front_end() {
+        let t = sample();
+        assert_eq!(t.rows(), 2);
+        assert_eq!(t.columns()[0].values, Values::Int(vec![3, 4]));
+        assert_eq!(t.columns()[1].values, Values::OptInt(vec![Some(2), None]));
+        assert_eq!(t.columns()[2].values, Values::Float(vec![Some(1.0), None], Notation::Shortest));
+        assert_eq!(t.columns()[4].values, Values::Text(vec![Some("a,b".into()), None]));
+    }
+
+    #[test]
+    #[should_panic(expected = "column k of kind")]
+    fn a_cell_of_another_kind_is_a_writer_error() {
+        sample().push(vec![1.5.into(), Cell::Empty, Cell::Empty, Cell::Empty, Cell::Empty]);
+    }
+
+    #[test]
+    fn an_empty_table_is_its_header() {
+        assert_eq!(Columns::new([("a", Kind::Int), ("b", Kind::Text)]).to_csv(), "a,b\n");
+    }
+}
