@@ -14,7 +14,9 @@ use activepi::experiments::batting::sweep::Sweep;
 use activepi::experiments::batting::sweep::{Axis, SweepConfig};
 use activepi::experiments::config::checked::Checked;
 use activepi::experiments::config::file::Layered;
-use activepi::experiments::config::layers::{layered, Layers};
+use activepi::experiments::config::layers::Layers;
+use activepi::experiments::runs::protocol::Protocol;
+use activepi::experiments::runs::store::config_toml;
 use activepi::keys;
 use activepi::learning::iteration::Strategy;
 
@@ -102,6 +104,14 @@ impl BattingRunFlags {
         asked
     }
 
+    /// The preset's name, if one was given.
+    fn preset_name(&self) -> Option<&'static str> {
+        match self.preset {
+            Some(PresetArg::Named(p)) => Some(p.name()),
+            _ => None,
+        }
+    }
+
     /// The preset's configuration (the paper's without `--preset`).
     fn preset_config(&self) -> Fig6Config {
         match self.preset {
@@ -128,39 +138,46 @@ fn flag_keys(common: &BattingRunFlags) -> toml::Table {
 }
 
 /// `--set KEY=VALUE` texts as (key, value) pairs; a text that is not one is refused, listing
-/// the keys of `cfg`.
-fn set_pairs(sets: &[String], cfg: &Fig6Config) -> Result<Vec<(String, String)>, CliError> {
+/// the keys `known` gives.
+fn set_pairs(
+    sets: &[String],
+    known: impl Fn() -> Result<Vec<String>, CliError>,
+) -> Result<Vec<(String, String)>, CliError> {
     sets.iter()
-        .map(|kv| {
-            let (key, value) = keys::split_assignment(kv).ok_or_else(|| {
-                CliError::Invalid(format!(
-                    "--set {kv}: expected KEY=VALUE with KEY one of {}",
-                    keys::numeric_keys(cfg).join(", ")
-                ))
-            })?;
-            Ok((key.to_string(), value.to_string()))
+        .map(|kv| match keys::split_assignment(kv) {
+            Some((key, value)) => Ok((key.to_string(), value.to_string())),
+            None => Err(CliError::Invalid(format!(
+                "--set {kv}: expected KEY=VALUE with KEY one of {}",
+                known()?.join(", ")
+            ))),
         })
         .collect()
 }
 
-/// Runs `activepi batting fig6`.
+/// Runs `activepi batting fig6` through the registry: the preset, `--config`, the flags and
+/// `--set`, layered once by the library.
 pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
     let common = &args.common;
     if common.lists_presets() {
         return Ok(());
     }
-    let base = common.run.layered(common.preset_config(), flag_keys(common), &[], &SHORT_FORMS)?;
-    if super::batting::lists_keys(&args.set, || keys::numeric_keys(&base)) {
+    // The keys a `--set` may name: those of the configuration the other layers give.
+    let known =
+        || Ok(keys::numeric_keys(&common.run.layered(common.preset_config(), flag_keys(common), &[], &SHORT_FORMS)?));
+    if args.set.iter().any(|s| s.trim() == "list") {
+        let keys = known()?;
+        super::batting::lists_keys(&args.set, || keys);
         return Ok(());
     }
-    let sets = set_pairs(&args.set, &base)?;
-    let cfg = layered(base, &Layers { sets: &sets, ..Layers::default() }, &SHORT_FORMS)
-        .map_err(|e| common.run.layer_error(e))?;
-    let cfg = Checked::new(cfg)?;
-    common.run.run_protocol::<Fig6>(&cfg, &common.shards)
+    let sets = set_pairs(&args.set, known)?;
+    let text = common.run.config_text()?;
+    let layers = Layers { file: text.as_deref(), keys: flag_keys(common), sets: &sets };
+    common.run.run_registered(&Fig6::EXPERIMENT, common.preset_name(), &layers, &common.shards)
 }
 
-/// Runs `activepi batting sweep`.
+/// Runs `activepi batting sweep` through the registry: the sweep's configuration (the preset,
+/// the `--config` file's `[base]` and `[[axes]]`, the flags, and `--set` axes), checked, then run
+/// from its `config.toml` text.
 pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
     let common = &args.common;
     if common.lists_presets() {
@@ -185,5 +202,11 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
         ));
     }
     let cfg = Checked::new(sweep).map_err(|e| CliError::Invalid(format!("--set: {e}")))?;
-    common.run.run_protocol::<Sweep>(&cfg, &common.shards)
+    let text = config_toml(&cfg)?;
+    common.run.run_registered(
+        &Sweep::EXPERIMENT,
+        None,
+        &Layers { file: Some(&text), ..Layers::default() },
+        &common.shards,
+    )
 }

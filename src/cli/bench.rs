@@ -12,8 +12,11 @@ use activepi::experiments::batting::fig6::Fig6Config;
 use activepi::experiments::chain::fig23::{Fig23, Fig23Config};
 use activepi::experiments::chain::fig4::Fig4;
 use activepi::experiments::chain::fig4::Fig4Config;
+use activepi::experiments::config::layers::Layers;
 use activepi::experiments::results::rows::job_time;
-use activepi::experiments::runs::timing::repeated_protocol;
+use activepi::experiments::runs::protocol::Protocol;
+use activepi::experiments::runs::timing::repeated_entry;
+use activepi::experiments::standard;
 use activepi::physics::phases::Phase;
 
 /// `activepi bench`.
@@ -34,16 +37,17 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let cores = rayon::current_num_threads();
     let repeats = args.repeats as usize;
     println!("activepi bench: paper scale, {cores} worker threads, {repeats} repeats (min / median wall time)");
-    let fig23 = Checked::new(Fig23Config::default())?;
-    let t = repeated_protocol::<Fig23>(&fig23, repeats)?;
+    let registry = standard::registry();
+    let fig23 = Fig23Config::default();
+    let t = repeated_entry(registry.named(Fig23::EXPERIMENT.name())?, &Layers::default(), repeats)?;
     println!(
         "chain fig23 (3 bases x 10 candidates x {} trials): {:8.3} s / {:8.3} s",
         fig23.learning.trials,
         t.min.as_secs_f64(),
         t.median.as_secs_f64()
     );
-    let fig4 = Checked::new(Fig4Config::default())?;
-    let t = repeated_protocol::<Fig4>(&fig4, repeats)?;
+    let fig4 = Fig4Config::default();
+    let t = repeated_entry(registry.named(Fig4::EXPERIMENT.name())?, &Layers::default(), repeats)?;
     println!(
         "chain fig4  (3 strategies x {} trials x {} iterations): {:8.3} s / {:8.3} s",
         fig4.learning.trials,

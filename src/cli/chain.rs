@@ -5,9 +5,10 @@ use clap::{Args, Subcommand};
 use super::flags::{IterationFlags, LearningFlags};
 use super::output::{RunOptions, ShardFlags};
 use super::CliError;
-use activepi::experiments::chain::fig23::{Fig23, Fig23Config};
-use activepi::experiments::chain::fig4::{Fig4, Fig4Config};
-use activepi::experiments::config::checked::Checked;
+use activepi::experiments::chain::fig23::Fig23;
+use activepi::experiments::chain::fig4::Fig4;
+use activepi::experiments::config::layers::Layers;
+use activepi::experiments::runs::protocol::Protocol;
 
 /// The chain-walk experiments.
 #[derive(Debug, Subcommand)]
@@ -47,14 +48,16 @@ pub struct Fig4Args {
 pub fn run(command: ChainCommand) -> Result<(), CliError> {
     match command {
         ChainCommand::Fig23(args) => {
-            let cfg: Fig23Config = args.run.layered(Fig23Config::default(), args.flags.table(), &[], &[])?;
-            args.run.run_protocol::<Fig23>(&Checked::new(cfg)?, &args.shards)
+            let text = args.run.config_text()?;
+            let layers = Layers { file: text.as_deref(), keys: args.flags.table(), sets: &[] };
+            args.run.run_registered(&Fig23::EXPERIMENT, None, &layers, &args.shards)
         }
         ChainCommand::Fig4(args) => {
             let mut keys = args.flags.table();
             keys.extend(args.iteration.table());
-            let cfg: Fig4Config = args.run.layered(Fig4Config::default(), keys, &[], &[])?;
-            args.run.run_protocol::<Fig4>(&Checked::new(cfg)?, &args.shards)
+            let text = args.run.config_text()?;
+            let layers = Layers { file: text.as_deref(), keys, sets: &[] };
+            args.run.run_registered(&Fig4::EXPERIMENT, None, &layers, &args.shards)
         }
     }
 }

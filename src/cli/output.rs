@@ -6,12 +6,13 @@ use std::path::{Path, PathBuf};
 
 use activepi::experiments::batting::fig6::Fig6Config;
 use activepi::experiments::batting::sweep::SweepConfig;
-use activepi::experiments::config::checked::Checked;
 use activepi::experiments::config::file::Layered;
 use activepi::experiments::config::layers::{layered, LayerError, Layers};
+use activepi::experiments::error::ExperimentError;
 use activepi::experiments::runs::job::Shard;
-use activepi::experiments::runs::protocol::{self, Outcome, Protocol, Target};
+use activepi::experiments::runs::protocol::{Outcome, Target};
 use activepi::experiments::runs::store::{DirKind, Existing};
+use activepi::experiments::standard;
 use activepi::experiments::Experiment;
 use activepi::report::progress::Progress;
 
@@ -49,14 +50,21 @@ impl RunOptions {
         sets: &[(String, String)],
         short_forms: &[&str],
     ) -> Result<T, CliError> {
-        let text = match self.config.as_deref() {
-            None => None,
-            Some(path) => Some(std::fs::read_to_string(path).map_err(|e| {
-                CliError::Invalid(format!("invalid value for `--config`: {} (cannot read it: {e})", path.display()))
-            })?),
-        };
+        let text = self.config_text()?;
         let layers = Layers { file: text.as_deref(), keys, sets };
         layered(base, &layers, short_forms).map_err(|e| self.layer_error(e))
+    }
+
+    /// The `--config` file's text, if given.
+    pub fn config_text(&self) -> Result<Option<String>, CliError> {
+        self.config
+            .as_deref()
+            .map(|path| {
+                std::fs::read_to_string(path).map_err(|e| {
+                    CliError::Invalid(format!("invalid value for `--config`: {} (cannot read it: {e})", path.display()))
+                })
+            })
+            .transpose()
     }
 
     /// A refused layer as the command line names it: `--config FILE`, a flag's key, or `--set`.
@@ -121,16 +129,29 @@ pub fn parse_threads(s: &str) -> Result<u64, String> {
 }
 
 impl RunOptions {
-    /// Runs experiment `P` of `cfg` (or its `shard`) into `--out` through the library's protocol,
-    /// on a pool of the requested size (`resume`: keep the finished jobs of a stopped run), with
-    /// progress, and says where the files went.
-    pub fn run_protocol<P: Protocol>(&self, cfg: &Checked<P::Config>, shards: &ShardFlags) -> Result<(), CliError> {
-        let target = self.target(&P::EXPERIMENT, shards.shard, shards.resume);
+    /// Runs the registered experiment `experiment` through the library's registry (the path every
+    /// front end takes, docs/adding-an-experiment.md): from `preset` (or its defaults) and
+    /// `layers` (the `--config` file's text from [`RunOptions::config_text`], what the flags set,
+    /// the `--set` pairs), checked once, into `--out` (or its `shard`; `resume`: keep the
+    /// finished jobs of a stopped run) on a pool of the requested size, with progress; then says
+    /// where the files went.
+    pub fn run_registered(
+        &self,
+        experiment: &Experiment,
+        preset: Option<&str>,
+        layers: &Layers<'_>,
+        shards: &ShardFlags,
+    ) -> Result<(), CliError> {
+        let registry = standard::registry();
+        let entry = registry.named(experiment.name())?;
+        let target = self.target(experiment, shards.shard, shards.resume);
         let quiet = self.quiet;
-        let outcome = self.in_pool(|| {
-            protocol::run::<P>(cfg, &target, |jobs| Progress::new(P::EXPERIMENT.name(), jobs as u64, quiet))
-        })??;
-        report(&P::EXPERIMENT, &target.dir, &outcome, quiet);
+        let progress = |e: &Experiment, jobs: usize| Progress::new(e.name(), jobs as u64, quiet);
+        let outcome = self.in_pool(|| entry.run_in(preset, layers, &target, &progress))?.map_err(|e| match e {
+            ExperimentError::Layer(e) => self.layer_error(e),
+            other => other.into(),
+        })?;
+        report(experiment, &target.dir, &outcome, quiet);
         Ok(())
     }
 

@@ -7,7 +7,6 @@
 use std::path::{Path, PathBuf};
 
 use crate::experiments::config::checked::Checked;
-use crate::experiments::config::file::Layered;
 use crate::experiments::config::layers::{layered, Layers};
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::summary::InMemory;
@@ -29,9 +28,20 @@ pub trait Entry: Send + Sync {
     fn experiment(&self) -> Experiment;
     /// One line on what it is.
     fn about(&self) -> &'static str;
+    /// Runs it into `target` from its base (the defaults, or `preset`) with `layers` over it,
+    /// checked once: the one path by which the command line runs an experiment.
+    fn run_in(
+        &self,
+        preset: Option<&str>,
+        layers: &Layers<'_>,
+        target: &Target,
+        progress: MakeProgress<'_>,
+    ) -> Result<Outcome, ExperimentError>;
     /// Runs it with the configuration `config` (TOML keys over its defaults; `""` is the
     /// defaults) into `target`.
-    fn run(&self, config: &str, target: &Target, progress: MakeProgress<'_>) -> Result<Outcome, ExperimentError>;
+    fn run(&self, config: &str, target: &Target, progress: MakeProgress<'_>) -> Result<Outcome, ExperimentError> {
+        self.run_in(None, &Layers { file: Some(config), ..Layers::default() }, target, progress)
+    }
     /// Runs it whole in memory, writing nothing: its base (the defaults, or `preset`), `layers`
     /// over it, checked once; every job on the current rayon pool until `store` refuses one.
     fn run_layered(
@@ -54,6 +64,13 @@ pub trait Entry: Send + Sync {
 /// the protocol.
 struct Registered<P>(std::marker::PhantomData<fn() -> P>);
 
+impl<P: Protocol> Registered<P> {
+    /// Its configuration from `preset` (or the defaults) and `layers`, checked.
+    fn checked(preset: Option<&str>, layers: &Layers<'_>) -> Result<Checked<P::Config>, ExperimentError> {
+        Ok(Checked::new(layered(P::base(preset)?, layers, P::SHORT_FORMS)?)?)
+    }
+}
+
 impl<P: Protocol + 'static> Entry for Registered<P>
 where
     P::Config: 'static,
@@ -64,8 +81,14 @@ where
     fn about(&self) -> &'static str {
         P::ABOUT
     }
-    fn run(&self, config: &str, target: &Target, progress: MakeProgress<'_>) -> Result<Outcome, ExperimentError> {
-        let cfg = Checked::new(P::Config::from_toml(config)?)?;
+    fn run_in(
+        &self,
+        preset: Option<&str>,
+        layers: &Layers<'_>,
+        target: &Target,
+        progress: MakeProgress<'_>,
+    ) -> Result<Outcome, ExperimentError> {
+        let cfg = Self::checked(preset, layers)?;
         protocol::run::<P>(&cfg, target, |jobs| progress(&P::EXPERIMENT, jobs))
     }
     fn run_layered(
@@ -75,7 +98,7 @@ where
         store: &dyn JobStore,
         progress: MakeProgress<'_>,
     ) -> Result<InMemory, ExperimentError> {
-        let cfg = Checked::new(layered(P::base(preset)?, layers, P::SHORT_FORMS)?)?;
+        let cfg = Self::checked(preset, layers)?;
         let plan = P::plan(&cfg)?;
         let progress = progress(&P::EXPERIMENT, plan.jobs(Shard::ALL).len());
         let rows = P::rows(&cfg, Shard::ALL, store, &progress)?;

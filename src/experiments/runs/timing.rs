@@ -6,10 +6,12 @@
 use std::time::{Duration, Instant};
 
 use crate::experiments::config::checked::Checked;
+use crate::experiments::config::layers::Layers;
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::rows::TrialRow;
 use crate::experiments::runs::job::Shard;
 use crate::experiments::runs::protocol::Protocol;
+use crate::experiments::runs::registry::Entry;
 use crate::experiments::runs::store::NoStore;
 use crate::learning::params::count;
 use crate::report::progress::Progress;
@@ -41,10 +43,11 @@ pub fn repeated(
     Ok(Timing { min: times[0], median: times[times.len() / 2] })
 }
 
-/// Repeated whole runs of a protocol's experiment: every job, then its result files.
-pub fn repeated_protocol<P: Protocol>(cfg: &Checked<P::Config>, repeats: usize) -> Result<Timing, ExperimentError> {
-    let quiet = Progress::hidden();
-    repeated(repeats, || P::output(cfg, &P::rows(cfg, Shard::ALL, &NoStore, &quiet)?).map(drop))
+/// Repeated whole runs in memory of the registered `entry` with `layers` over its defaults:
+/// every job, then its result files.
+pub fn repeated_entry(entry: &dyn Entry, layers: &Layers<'_>, repeats: usize) -> Result<Timing, ExperimentError> {
+    let hidden = |_: &crate::experiments::Experiment, _: usize| Progress::hidden();
+    repeated(repeats, || entry.run_layered(None, layers, &NoStore, &hidden).map(drop))
 }
 
 /// One variant's share of a side-by-side run: its rows in job order and its wall time.
@@ -123,7 +126,10 @@ mod tests {
 
     #[test]
     fn the_minimum_and_median_are_of_the_timed_repeats_after_one_warm_up_and_errors_stop_the_timing() {
-        let t = repeated_protocol::<Fig4>(&small(), 3).unwrap();
+        let registry = crate::experiments::runs::registry::Registry::new().with::<Fig4>();
+        let keys = toml::from_str("trials = 3\niterations = 2").unwrap();
+        let t =
+            repeated_entry(registry.named("chain-fig4").unwrap(), &Layers { keys, ..Layers::default() }, 3).unwrap();
         assert!(t.min > Duration::ZERO);
         // A warm-up call (untimed, 300 ms), then repeats of 30, 10 and 20 ms: the minimum is at
         // least 10 ms and the median at least 20 ms, and neither includes the warm-up.
