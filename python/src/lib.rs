@@ -170,12 +170,10 @@ type Column<'py> = (String, Bound<'py, PyAny>);
 
 fn files<'py>(py: Python<'py>, run: InMemory) -> PyResult<Files<'py>> {
     let column = |c: &activepi::report::columns::Column| -> PyResult<Column<'py>> {
-        let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
-        let cells = match &c.values {
-            Values::Int(v) => PyArray1::from_slice(py, v).into_any(),
-            Values::OptInt(v) => PyArray1::from_iter(py, v.iter().map(|n| nan(n.map(|n| n as f64)))).into_any(),
-            Values::Float(v, _) => PyArray1::from_iter(py, v.iter().copied().map(nan)).into_any(),
-            Values::Text(v) => PyList::new(py, v.iter().map(|s| s.as_deref().unwrap_or("")))?.into_any(),
+        let cells = match (&c.values, c.values.numbers()) {
+            (Values::Int(v), _) => PyArray1::from_slice(py, v).into_any(),
+            (Values::Text(v), _) => PyList::new(py, v.iter().map(|s| s.as_deref().unwrap_or("")))?.into_any(),
+            (_, numbers) => PyArray1::from_vec(py, numbers.unwrap_or_default()).into_any(),
         };
         Ok((c.name.clone(), cells))
     };

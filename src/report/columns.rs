@@ -30,6 +30,17 @@ pub enum Values {
 }
 
 impl Values {
+    /// The cells as numbers, a missing one NaN (a front end's float array); `None` for labels.
+    pub fn numbers(&self) -> Option<Vec<f64>> {
+        let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
+        match self {
+            Values::Int(v) => Some(v.iter().map(|&n| n as f64).collect()),
+            Values::OptInt(v) => Some(v.iter().map(|n| nan(n.map(|n| n as f64))).collect()),
+            Values::Float(v, _) => Some(v.iter().copied().map(nan).collect()),
+            Values::Text(_) => None,
+        }
+    }
+
     /// The kind of these values.
     pub fn kind(&self) -> Kind {
         match self {
@@ -237,6 +248,11 @@ mod tests {
         assert_eq!(t.columns()[1].values, Values::OptInt(vec![Some(2), None]));
         assert_eq!(t.columns()[2].values, Values::Float(vec![Some(1.0), None], Notation::Shortest));
         assert_eq!(t.columns()[4].values, Values::Text(vec![Some("a,b".into()), None]));
+        let numbers = t.columns()[1].values.numbers().unwrap();
+        assert_eq!(numbers[0], 2.0);
+        assert!(numbers[1].is_nan());
+        assert_eq!(t.columns()[0].values.numbers(), Some(vec![3.0, 4.0]));
+        assert_eq!(t.columns()[4].values.numbers(), None);
     }
 
     #[test]
