@@ -86,3 +86,26 @@ fn runs_of_two_configurations_are_refused_with_the_key_that_differs() {
     assert_eq!(code, Some(2), "{text}");
     assert!(text.contains("config key `scene.arm.height` is 0.35"), "{text}");
 }
+
+#[test]
+fn a_key_added_after_the_old_run_counts_at_its_default_and_is_named() {
+    // The stored run's config.toml predates keys that today's build writes; a run of today's
+    // build writes them all. The gate compares both over today's defaults.
+    let completed = copy("completed", |trials, claims| (trials, claims));
+    let text = std::fs::read_to_string(paper().join("config.toml")).unwrap();
+    let registry = activepi::experiments::standard::registry();
+    let resolved = registry.named("batting-fig6").unwrap().resolve(&text).unwrap();
+    assert_ne!(resolved, text, "the stored configuration lacks keys of today's build");
+    std::fs::write(completed.join("config.toml"), &resolved).unwrap();
+    let (code, out) = gate(&paper(), &completed);
+    assert_eq!(code, Some(0), "{out}");
+    let old = out.lines().find(|l| l.starts_with("old: its config.toml lacks")).expect("the old run's keys named");
+    assert!(old.contains("scene.") && old.ends_with("compared at today's defaults"), "{old}");
+    assert!(!out.contains("new: its config.toml lacks"), "{out}");
+    // A value that differs is still refused, the key named.
+    std::fs::write(completed.join("config.toml"), resolved.replacen("gamma = 0.95", "gamma = 0.9", 1)).unwrap();
+    let (code, out) = gate(&paper(), &completed);
+    assert_eq!(code, Some(2), "{out}");
+    assert!(out.contains("config key `gamma`"), "{out}");
+    let _ = std::fs::remove_dir_all(completed);
+}

@@ -10,6 +10,7 @@ use clap::Args;
 
 use super::CliError;
 use activepi::experiments::runs::equivalence::{gate, EquivalenceError, Report, MIN_TRIALS};
+use activepi::experiments::standard;
 use activepi::report::files::OutputDir;
 
 /// `activepi equivalence`.
@@ -38,6 +39,11 @@ fn print(report: &Report) {
     };
     println!("old: {} (build {})", report.old.display(), build(&report.old_build));
     println!("new: {} (build {})", report.new.display(), build(&report.new_build));
+    for (run, keys) in ["old", "new"].iter().zip(&report.defaulted) {
+        if !keys.is_empty() {
+            println!("{run}: its config.toml lacks {}, compared at today's defaults", keys.join(", "));
+        }
+    }
     println!(
         "{:<10} {:>4} {:>6} {:>9} {:>9} {:>9} {:>21} {:>7}  verdict",
         "strategy", "iter", "n", "old", "new", "new-old", "90% interval", "margin"
@@ -71,7 +77,7 @@ fn print(report: &Report) {
 
 /// Runs `activepi equivalence`.
 pub fn run(args: EquivalenceArgs) -> Result<(), CliError> {
-    let report = gate(&args.old, &args.new)?;
+    let report = gate(&standard::registry(), &args.old, &args.new)?;
     if let Some(out) = &args.out {
         let failed = |e: std::io::Error| CliError::Failed(format!("cannot write {}: {e}", out.display()));
         let dir = OutputDir::create(out).map_err(failed)?;

@@ -18,7 +18,9 @@ use thiserror::Error;
 
 use crate::experiments::results::file::ResultFile;
 use crate::experiments::runs::provenance::Provenance;
+use crate::experiments::runs::registry::Registry;
 use crate::experiments::runs::store::{config_difference, Manifest, Role, StoreError};
+use crate::experiments::Experiment;
 use crate::report::error::ReportError;
 use crate::report::files::{read_result, Num, Table};
 use crate::report::stats::{Stats, StatsError};
@@ -117,6 +119,9 @@ pub struct Report {
     pub claims: Vec<ClaimCheck>,
     /// Paired trials per cell.
     pub trials: usize,
+    /// The keys each run's `config.toml` lacks (added after it was made), compared at this
+    /// build's defaults: [old, new].
+    pub defaulted: [Vec<String>; 2],
 }
 
 impl Report {
@@ -142,6 +147,7 @@ struct RunFiles {
     performance: BTreeMap<(String, usize), BTreeMap<usize, f64>>,
     claims: Vec<(String, String, String)>,
     config: String,
+    experiment: Experiment,
     build: Option<Provenance>,
 }
 
@@ -188,16 +194,35 @@ fn read_run(dir: &Path) -> Result<RunFiles, EquivalenceError> {
         EquivalenceError::Runs(format!("cannot read {}: {e}", dir.join(ResultFile::Config.name()).display()))
     })?)
     .map_err(|e| EquivalenceError::Runs(format!("{}/config.toml: {e}", dir.display())))?;
-    Ok(RunFiles { performance: by_cell, claims, config, build: manifest.provenance })
+    Ok(RunFiles { performance: by_cell, claims, config, experiment: manifest.experiment, build: manifest.provenance })
 }
 
-/// The configurations of two runs with their `trials` removed (the gate pairs the common ones).
+/// A configuration text with its `trials` removed (the gate pairs the common ones).
 fn without_trials(config: &str) -> String {
     let mut value: toml::Value = config.parse().unwrap_or(toml::Value::String(config.to_string()));
     if let Some(table) = value.as_table_mut() {
         table.remove("trials");
     }
     toml::to_string(&value).unwrap_or_else(|_| config.to_string())
+}
+
+/// The dotted keys of tables in `resolved` that `original` lacks.
+fn added_keys(original: &str, resolved: &str) -> Vec<String> {
+    fn walk(original: Option<&toml::Table>, resolved: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+        for (key, value) in resolved {
+            let path = if prefix.is_empty() { key.clone() } else { format!("{prefix}.{key}") };
+            match (original.and_then(|t| t.get(key)), value) {
+                (None, _) => out.push(path),
+                (Some(toml::Value::Table(o)), toml::Value::Table(r)) => walk(Some(o), r, &path, out),
+                _ => {}
+            }
+        }
+    }
+    let mut out = Vec::new();
+    if let (Ok(o), Ok(r)) = (original.parse::<toml::Table>(), resolved.parse::<toml::Table>()) {
+        walk(Some(&o), &r, "", &mut out);
+    }
+    out
 }
 
 /// The TOST of the paired differences `d` with `margin`.
@@ -217,13 +242,29 @@ fn tost(d: &Stats, margin: f64) -> (f64, f64, f64, bool) {
 }
 
 /// Compares the run in `old` with the run in `new` (each a complete run directory of one grid
-/// point, with `trials.csv` or `trials.csv.gz` and `claims.csv`).
-pub fn gate(old: &Path, new: &Path) -> Result<Report, EquivalenceError> {
+/// point, with `trials.csv` or `trials.csv.gz` and `claims.csv`) of an experiment of `registry`.
+/// Both configurations are read over this build's defaults ([`crate::experiments::runs::registry::Entry::resolve`]), so a key added
+/// after a run was made counts at its default; the report names such keys.
+pub fn gate(registry: &Registry, old: &Path, new: &Path) -> Result<Report, EquivalenceError> {
     let (a, b) = (read_run(old)?, read_run(new)?);
     let (what_a, what_b) = (old.display().to_string(), new.display().to_string());
-    if let Some(why) = config_difference(&without_trials(&a.config), &what_a, &without_trials(&b.config), &what_b) {
+    if a.experiment != b.experiment {
+        return Err(EquivalenceError::Runs(format!(
+            "the runs are of two experiments: {} in {what_a}, {} in {what_b}",
+            a.experiment, b.experiment
+        )));
+    }
+    let entry = registry.get(&a.experiment).ok_or_else(|| {
+        EquivalenceError::Runs(format!("{what_a} holds experiment {}, which this build does not have", a.experiment))
+    })?;
+    let resolve = |run: &RunFiles, what: &str| {
+        entry.resolve(&run.config).map_err(|e| EquivalenceError::Runs(format!("{what}/config.toml: {e}")))
+    };
+    let (config_a, config_b) = (resolve(&a, &what_a)?, resolve(&b, &what_b)?);
+    if let Some(why) = config_difference(&without_trials(&config_a), &what_a, &without_trials(&config_b), &what_b) {
         return Err(EquivalenceError::Runs(format!("the runs are not of one configuration: {why}")));
     }
+    let defaulted = [added_keys(&a.config, &config_a), added_keys(&b.config, &config_b)];
     if a.performance.keys().ne(b.performance.keys()) {
         return Err(EquivalenceError::Runs("the runs hold different strategies or iterations".into()));
     }
@@ -285,6 +326,7 @@ pub fn gate(old: &Path, new: &Path) -> Result<Report, EquivalenceError> {
         cells,
         claims,
         trials: if trials == usize::MAX { 0 } else { trials },
+        defaulted,
     })
 }
 

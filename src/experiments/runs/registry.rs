@@ -51,6 +51,10 @@ pub trait Entry: Send + Sync {
         store: &dyn JobStore,
         progress: MakeProgress<'_>,
     ) -> Result<InMemory, ExperimentError>;
+    /// The configuration text `config` (a run's `config.toml`) read over its defaults and
+    /// checked, as this build writes it: a key the text lacks (one added after the run) comes
+    /// at its default.
+    fn resolve(&self, config: &str) -> Result<String, ExperimentError>;
     /// The run of `inputs` (one whole run of it, or all its shards) rebuilt in memory from its
     /// rows, writing nothing.
     fn load(&self, inputs: &Inputs) -> Result<InMemory, ExperimentError>;
@@ -104,6 +108,9 @@ where
         let rows = P::rows(&cfg, Shard::ALL, store, &progress)?;
         progress.finish();
         Ok(InMemory { config_toml: config_toml(&cfg)?, output: P::output(&cfg, &rows)? })
+    }
+    fn resolve(&self, config: &str) -> Result<String, ExperimentError> {
+        Ok(config_toml(&Self::checked(None, &Layers { file: Some(config), ..Layers::default() })?)?)
     }
     fn load(&self, inputs: &Inputs) -> Result<InMemory, ExperimentError> {
         load_as::<P>(inputs)
