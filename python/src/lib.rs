@@ -272,7 +272,7 @@ fn compare<'py>(py: Python<'py>, adapter: Py<PyAny>, spec: Spec) -> PyResult<Bou
         let cancel = Arc::new(Cancel::default());
         let (shared, stop, of) = (Arc::clone(&failure), Arc::clone(&cancel), spec.clone());
         let make_env = move || env::PythonEnv::new(&adapter, &of, Arc::clone(&shared), Arc::clone(&stop));
-        on_this_thread(|| compare_in(make_env, &learner, &spec.comparison, &*cancel))
+        pool::on_this_thread(|| compare_in(make_env, &learner, &spec.comparison, &*cancel)).map_err(value_error)
     })?;
     // A Python exception inside the environment comes first: the learning core only saw the
     // placeholder it left behind.
@@ -292,22 +292,6 @@ fn compare<'py>(py: Python<'py>, adapter: Py<PyAny>, spec: Spec) -> PyResult<Bou
     d.set_item("mean", table(|s| s.mean)?)?;
     d.set_item("se", table(|s| s.se)?)?;
     Ok(d)
-}
-
-thread_local! {
-    /// A one-worker rayon pool whose worker is this thread (rayon registers a thread in one pool
-    /// for good, so each thread builds its pool once).
-    static POOL: Result<rayon::ThreadPool, String> = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .use_current_thread()
-        .build()
-        .map_err(|e| format!("cannot start the run's worker: {e}"));
-}
-
-/// Runs `job` on this thread's one-worker pool, so that the library's parallel runner calls
-/// Python only from this thread (where Python delivers Ctrl-C).
-fn on_this_thread<T: Send>(job: impl FnOnce() -> T + Send) -> PyResult<T> {
-    POOL.with(|pool| pool.as_ref().map(|pool| pool.install(job)).map_err(value_error))
 }
 
 /// The benchmark's Rust loop: wall seconds of the episodes `actions` (episode e seeded e) on the

@@ -38,6 +38,23 @@ pub fn in_pool<T: Send>(threads: Option<usize>, job: impl FnOnce() -> T + Send) 
     Ok(pool.install(job))
 }
 
+thread_local! {
+    /// A one-worker pool whose worker is this thread (rayon registers a thread in one pool for
+    /// good, so each thread builds its pool once).
+    static THIS_THREAD: Result<rayon::ThreadPool, String> =
+        rayon::ThreadPoolBuilder::new().num_threads(1).use_current_thread().build().map_err(|e| e.to_string());
+}
+
+/// Runs `job` on a one-worker pool whose worker is the calling thread, so that every job of a
+/// parallel run inside it runs on this thread: for a front end whose environment may be called
+/// only from the thread that made it (Python's, docs/python.md §7.5).
+pub fn on_this_thread<T: Send>(job: impl FnOnce() -> T + Send) -> Result<T, PoolError> {
+    THIS_THREAD.with(|pool| match pool {
+        Ok(pool) => Ok(pool.install(job)),
+        Err(e) => Err(PoolError::Start(e.clone())),
+    })
+}
+
 /// A job on a thread of its own, its panic caught: what a front end waits for while it watches
 /// for Ctrl-C (docs/python.md §7.4).
 pub struct Background<T> {
@@ -94,6 +111,22 @@ mod tests {
             let e = in_pool(Some(bad), || ()).unwrap_err().to_string();
             assert!(e.contains("`threads`") && e.contains(&bad.to_string()) && e.contains("1 to 1024"), "{e}");
         }
+    }
+
+    #[test]
+    fn a_pool_on_this_thread_runs_every_parallel_job_here() {
+        use rayon::prelude::*;
+        let here = std::thread::current().id();
+        let ran = std::thread::spawn(move || {
+            let me = std::thread::current().id();
+            let ids =
+                on_this_thread(|| (0..64).into_par_iter().map(|_| std::thread::current().id()).collect::<Vec<_>>());
+            (me, ids.unwrap(), on_this_thread(rayon::current_num_threads).unwrap())
+        })
+        .join()
+        .unwrap();
+        assert!(ran.1.iter().all(|id| *id == ran.0) && ran.0 != here, "every job on the calling thread");
+        assert_eq!(ran.2, 1);
     }
 
     #[test]
