@@ -150,3 +150,14 @@ fn lambda_zero_always_takes_the_minimum_norm_path_and_j_uses_it() {
     let expected = &gram_inv * x.transpose() * &wm * &wm * &x * &gram_inv;
     assert!((lhat_lhat_t - &expected).amax() < 1e-12 * expected.amax());
 }
+
+#[test]
+fn a_solver_is_written_and_read_by_its_one_name_and_an_unknown_name_is_refused() {
+    for solver in Solver::ALL {
+        let json = serde_json::to_string(&solver).unwrap();
+        assert_eq!(json, format!("\"{}\"", solver.name()));
+        assert_eq!(serde_json::from_str::<Solver>(&json).unwrap(), solver);
+    }
+    let e = serde_json::from_str::<Solver>("\"qr\"").unwrap_err().to_string();
+    assert!(e.contains("`solver`") && e.contains("qr") && e.contains("cholesky, lu, svd"), "{e}");
+}

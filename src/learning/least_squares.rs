@@ -45,7 +45,7 @@ const MAX_NORMAL_CONDITION: f64 = 1e3;
 
 /// Which factorisation solved a system.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(into = "&'static str", try_from = "String")]
 pub enum Solver {
     /// Cholesky of the regularised normal matrix `XᵀWX + nλI`.
     Cholesky,
@@ -57,13 +57,32 @@ pub enum Solver {
 }
 
 impl Solver {
-    /// Its name in result files (as serde writes it).
+    /// Every branch.
+    pub const ALL: [Solver; 3] = [Solver::Cholesky, Solver::Lu, Solver::Svd];
+
+    /// Its name in result files, the one serde reads and writes.
     pub const fn name(self) -> &'static str {
         match self {
             Solver::Cholesky => "cholesky",
             Solver::Lu => "lu",
             Solver::Svd => "svd",
         }
+    }
+}
+
+impl From<Solver> for &'static str {
+    fn from(s: Solver) -> Self {
+        s.name()
+    }
+}
+
+impl TryFrom<String> for Solver {
+    type Error = crate::learning::params::InvalidParameter;
+    fn try_from(name: String) -> Result<Self, Self::Error> {
+        Solver::ALL
+            .into_iter()
+            .find(|s| s.name() == name)
+            .ok_or_else(|| crate::learning::params::invalid("solver", &name, &Solver::ALL.map(Solver::name).join(", ")))
     }
 }
 

@@ -27,7 +27,7 @@ pub const COMPARABLE_MARGIN: f64 = 0.05;
 
 /// The outcome of one test.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
+#[serde(into = "&'static str")]
 pub enum Verdict {
     /// The interval (or Holm-adjusted test) supports the claim.
     Holds,
@@ -38,13 +38,19 @@ pub enum Verdict {
 }
 
 impl Verdict {
-    /// Its name in `claims.csv` and `summary.json` (as serde writes it).
+    /// Its name in `claims.csv` and `summary.json` (serde writes it).
     pub const fn name(self) -> &'static str {
         match self {
             Verdict::Holds => "holds",
             Verdict::Fails => "fails",
             Verdict::Undecided => "undecided",
         }
+    }
+}
+
+impl From<Verdict> for &'static str {
+    fn from(v: Verdict) -> Self {
+        v.name()
     }
 }
 
@@ -330,6 +336,14 @@ pub fn table(rows: &[ClaimRow]) -> Columns {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_verdict_serialises_as_its_name() {
+        for v in [Verdict::Holds, Verdict::Fails, Verdict::Undecided] {
+            assert_eq!(serde_json::to_string(&v).unwrap(), format!("\"{}\"", v.name()));
+        }
+        assert_eq!(Verdict::Undecided.name(), "undecided");
+    }
 
     #[test]
     fn holm_adjusts_step_down_and_keeps_order() {

@@ -208,19 +208,19 @@ fn without_trials(config: &str) -> String {
 
 /// The dotted keys of tables in `resolved` that `original` lacks.
 fn added_keys(original: &str, resolved: &str) -> Vec<String> {
-    fn walk(original: Option<&toml::Table>, resolved: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+    fn walk(original: &toml::Table, resolved: &toml::Table, prefix: &str, out: &mut Vec<String>) {
         for (key, value) in resolved {
             let path = if prefix.is_empty() { key.clone() } else { format!("{prefix}.{key}") };
-            match (original.and_then(|t| t.get(key)), value) {
+            match (original.get(key), value) {
                 (None, _) => out.push(path),
-                (Some(toml::Value::Table(o)), toml::Value::Table(r)) => walk(Some(o), r, &path, out),
+                (Some(toml::Value::Table(o)), toml::Value::Table(r)) => walk(o, r, &path, out),
                 _ => {}
             }
         }
     }
     let mut out = Vec::new();
     if let (Ok(o), Ok(r)) = (original.parse::<toml::Table>(), resolved.parse::<toml::Table>()) {
-        walk(Some(&o), &r, "", &mut out);
+        walk(&o, &r, "", &mut out);
     }
     out
 }
