@@ -6,6 +6,8 @@
 
 use std::borrow::Cow;
 
+use crate::report::error::ReportError;
+
 /// How a column of numbers is written.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Notation {
@@ -140,19 +142,29 @@ impl Column {
         }
     }
 
-    /// Appends `cell`, or gives it back when it does not fit the column's kind.
-    fn push(&mut self, cell: Cell) -> Result<(), Cell> {
+    /// Whether `cell` fits the column's kind.
+    fn fits(&self, cell: &Cell) -> bool {
+        matches!(
+            (&self.values, cell),
+            (Values::Int(_), Cell::Int(_))
+                | (Values::OptInt(_), Cell::Int(_) | Cell::Empty)
+                | (Values::Float(..), Cell::Float(_) | Cell::Empty)
+                | (Values::Text(_), Cell::Text(_) | Cell::Empty)
+        )
+    }
+
+    /// Appends `cell`, which [`Column::fits`] accepted.
+    fn push(&mut self, cell: Cell) {
         match (&mut self.values, cell) {
             (Values::Int(v), Cell::Int(n)) => v.push(n),
             (Values::OptInt(v), Cell::Int(n)) => v.push(Some(n)),
-            (Values::OptInt(v), Cell::Empty) => v.push(None),
             (Values::Float(v, _), Cell::Float(x)) => v.push(Some(x)),
-            (Values::Float(v, _), Cell::Empty) => v.push(None),
             (Values::Text(v), Cell::Text(s)) => v.push(Some(s)),
-            (Values::Text(v), Cell::Empty) => v.push(None),
-            (_, cell) => return Err(cell),
+            (Values::OptInt(v), _) => v.push(None),
+            (Values::Float(v, _), _) => v.push(None),
+            (Values::Text(v), _) => v.push(None),
+            (Values::Int(_), cell) => unreachable!("an Int column was given {cell:?} after fits() refused it"),
         }
-        Ok(())
     }
 }
 
@@ -182,19 +194,22 @@ impl Columns {
         Self { columns, rows: 0 }
     }
 
-    /// Appends a row, one cell per column in header order.
-    ///
-    /// # Panics
-    /// When the row's length differs from the header's or a cell does not fit its column's kind
-    /// (a programming error of the writer, which the writer's tests catch).
-    pub fn push(&mut self, row: Vec<Cell>) {
-        assert_eq!(row.len(), self.columns.len(), "row length matches the header");
+    /// Appends a row, one cell per column in header order. A row of another length, or a cell
+    /// that does not fit its column's kind, is refused and the table is left as it was.
+    pub fn push(&mut self, row: Vec<Cell>) -> Result<(), ReportError> {
+        if row.len() != self.columns.len() {
+            let reason = format!("a row of {} cells for {} columns", row.len(), self.columns.len());
+            return Err(ReportError::table("a result table", reason));
+        }
+        if let Some((column, cell)) = self.columns.iter().zip(&row).find(|(c, cell)| !c.fits(cell)) {
+            let reason = format!("of kind {:?} cannot hold {cell:?}", column.values.kind());
+            return Err(ReportError::table(format!("column {}", column.name), reason));
+        }
         for (column, cell) in self.columns.iter_mut().zip(row) {
-            if let Err(cell) = column.push(cell) {
-                panic!("column {} of kind {:?} cannot hold {cell:?}", column.name, column.values.kind());
-            }
+            column.push(cell);
         }
         self.rows += 1;
+        Ok(())
     }
 
     /// The columns, in header order.
@@ -230,8 +245,8 @@ mod tests {
             ("p", Kind::RyuFloat),
             ("label", Kind::Text),
         ]);
-        t.push(vec![3usize.into(), Some(2usize).into(), 1.0.into(), 1e-7.into(), "a,b".into()]);
-        t.push(vec![4usize.into(), None::<usize>.into(), Cell::Empty, 0.5.into(), Cell::Empty]);
+        t.push(vec![3usize.into(), Some(2usize).into(), 1.0.into(), 1e-7.into(), "a,b".into()]).unwrap();
+        t.push(vec![4usize.into(), None::<usize>.into(), Cell::Empty, 0.5.into(), Cell::Empty]).unwrap();
         t
     }
 
@@ -256,9 +271,16 @@ mod tests {
     }
 
     #[test]
-    #[should_panic(expected = "column k of kind")]
-    fn a_cell_of_another_kind_is_a_writer_error() {
-        sample().push(vec![1.5.into(), Cell::Empty, Cell::Empty, Cell::Empty, Cell::Empty]);
+    fn a_cell_of_another_kind_or_a_short_row_is_refused_and_changes_nothing() {
+        let mut t = sample();
+        let e = t.push(vec![1.5.into(), Cell::Empty, Cell::Empty, Cell::Empty, Cell::Empty]).unwrap_err().to_string();
+        assert!(e.starts_with("column k: of kind Int cannot hold Float(1.5)"), "{e}");
+        // The first cells fit: nothing of the refused row may stay behind.
+        let e = t.push(vec![5usize.into(), Cell::Empty, 2.0.into(), 0.1.into(), Cell::Int(1)]).unwrap_err().to_string();
+        assert!(e.starts_with("column label: of kind Text"), "{e}");
+        let e = t.push(vec![5usize.into()]).unwrap_err().to_string();
+        assert!(e.contains("a row of 1 cells for 5 columns"), "{e}");
+        assert_eq!(t, sample());
     }
 
     #[test]

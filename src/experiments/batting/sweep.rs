@@ -378,7 +378,7 @@ pub fn output(cfg: &Checked<SweepConfig>, rows: &[TrialRow]) -> Result<RunOutput
                 if let Some(st) = curves.stats(&s.label(), l, PERFORMANCE) {
                     let mut row = cells.clone();
                     row.extend([s.label().into(), l.into(), st.mean.into(), st.std.into(), st.se.into(), st.n.into()]);
-                    sweep.push(row);
+                    sweep.push(row).expect("cells of the declared kinds");
                 }
             }
         }
@@ -402,14 +402,14 @@ pub fn output(cfg: &Checked<SweepConfig>, rows: &[TrialRow]) -> Result<RunOutput
             finals.best_fixed.as_ref().map(|b| b.0.label()).into(),
         ]);
         row.extend(mean_se(&finals.best_fixed.as_ref().and_then(|b| b.1)));
-        grid_table.push(row);
+        grid_table.push(row).expect("cells of the declared kinds");
         for (s, fin, rise) in &finals.strategies {
             let mut row = cells.clone();
             row.push(s.label().into());
             row.extend(mean_se(fin));
             row.extend(mean_se(rise));
             row.push(fin.as_ref().map_or(0, |f| f.n).into());
-            finals_table.push(row);
+            finals_table.push(row).expect("cells of the declared kinds");
         }
         all_finals.push(finals);
     }

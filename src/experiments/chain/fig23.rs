@@ -265,14 +265,16 @@ pub fn output(
         let base = &cfg.base_policies[r.base];
         curves.add(base, r.k + 1, G, r.g);
         curves.add(base, r.k + 1, J, r.j);
-        trials.push(vec![
-            r.trial.into(),
-            base.as_str().into(),
-            (r.k + 1).into(),
-            r.g.into(),
-            r.j.into(),
-            r.solver.name().into(),
-        ]);
+        trials
+            .push(vec![
+                r.trial.into(),
+                base.as_str().into(),
+                (r.k + 1).into(),
+                r.g.into(),
+                r.j.into(),
+                r.solver.name().into(),
+            ])
+            .expect("cells of the declared kinds");
     }
     let ks = 1..=cfg.candidates.len();
     let mut claims = std::collections::BTreeMap::new();

@@ -328,7 +328,8 @@ pub fn table(rows: &[ClaimRow]) -> Columns {
             r.p.into(),
             r.verdict.name().into(),
             r.trials_needed.into(),
-        ]);
+        ])
+        .expect("cells of the declared kinds");
     }
     t
 }

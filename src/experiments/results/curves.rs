@@ -82,7 +82,8 @@ impl Curves {
                 s.std.into(),
                 s.se.into(),
                 s.n.into(),
-            ]);
+            ])
+            .expect("cells of the declared kinds");
         }
         t
     }

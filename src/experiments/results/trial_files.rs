@@ -106,7 +106,7 @@ impl TrialColumns<'_> {
                 row.push(g.and_then(|g| g.hit_step).into());
                 row.push(g.map(|g| g.carry).into());
             }
-            t.push(row);
+            t.push(row).expect("cells of the declared kinds");
         }
         t
     }
@@ -254,7 +254,8 @@ impl PolicyRow {
                 r.greedy_hit_step.into(),
                 r.greedy_carry.into(),
                 r.scoring_fraction.into(),
-            ]);
+            ])
+            .expect("cells of the declared kinds");
         }
         t
     }
