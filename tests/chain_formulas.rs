@@ -7,7 +7,7 @@ use activepi::environments::chain_walk::{
     parse_base_policy, ChainBasis, ChainModel, ChainState, TrueErrorPsi, NUM_STATES,
 };
 use activepi::learning::basis::Basis;
-use activepi::learning::criterion::{generalization_error_estimate, second_moment};
+use activepi::learning::criterion::{generalization_error_estimate, second_moment, JForm, SecondMoment};
 use activepi::learning::dataset::{Dataset, Episode};
 use activepi::learning::least_squares::{iw_least_squares, Regularisation, WeightedBlock};
 use activepi::learning::policy::{CandidateSpec, Greedy, Policy};
@@ -172,9 +172,12 @@ fn pooled_psi_second_moment_and_criterion_match_the_vectors() {
     let u = second_moment(&all);
     assert_close("U", &rows(&u), &f64s(&v["U"]), TOL);
     let want_j = f64s(&v["J"]);
-    for k in 0..10 {
-        let (j, _) = generalization_error_estimate(&u, &[&blocks[k]], Regularisation::ridge(0.0)).unwrap();
-        assert_close(&format!("J_{}", k + 1), &[j], &[want_j[k]], TOL);
+    for form in JForm::ALL {
+        let u = SecondMoment::new(&all, form);
+        for k in 0..10 {
+            let (j, _) = generalization_error_estimate(&u, &[&blocks[k]], Regularisation::ridge(0.0)).unwrap();
+            assert_close(&format!("J_{} ({form:?})", k + 1), &[j], &[want_j[k]], TOL);
+        }
     }
 }
 

@@ -161,3 +161,73 @@ fn a_solver_is_written_and_read_by_its_one_name_and_an_unknown_name_is_refused()
     let e = serde_json::from_str::<Solver>("\"qr\"").unwrap_err().to_string();
     assert!(e.contains("`solver`") && e.contains("qr") && e.contains("cholesky, lu, svd"), "{e}");
 }
+
+/// `(1/n) Σ_i w_i ‖L̂ᵀψ_i‖²` over the rows of `u_block`, with `L̂` formed the textbook way:
+/// `(XᵀWX + nλI)⁻¹XᵀW` (full rank, so this is also the minimum-norm `L̂` at λ = 0).
+fn literal_j(blocks: &[&WeightedBlock], u_block: &WeightedBlock, ridge: f64) -> f64 {
+    let x = DMatrix::from_rows(&blocks.iter().flat_map(|b| b.x.row_iter().map(|r| r.into_owned())).collect::<Vec<_>>());
+    let w: Vec<f64> = blocks.iter().flat_map(|b| b.w.iter().copied()).collect();
+    let n = x.nrows();
+    let wm = DMatrix::from_diagonal(&DVector::from_vec(w));
+    let a = x.transpose() * &wm * &x + DMatrix::identity(x.ncols(), x.ncols()) * (n as f64 * ridge);
+    let lhat = a.try_inverse().unwrap() * x.transpose() * &wm;
+    let sum: f64 = u_block.x.row_iter().zip(&u_block.w).map(|(psi, wi)| wi * (lhat.transpose() * psi.transpose()).norm_squared()).sum();
+    sum / u_block.len() as f64
+}
+
+#[test]
+fn j_norm_is_the_weighted_sum_of_squares_on_every_branch_and_equals_the_trace_where_both_are_accurate() {
+    use activepi::learning::criterion::{generalization_error_estimate, JForm, SecondMoment};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut block = |rows: usize| {
+        let x = DMatrix::from_fn(rows, 5, |_, _| rng.random_range(-1.0..1.0));
+        let w: Vec<f64> = (0..rows).map(|_| rng.random_range(0.2..3.0)).collect();
+        WeightedBlock::new(x, w)
+    };
+    let (stored, fresh, pool) = (block(40), block(30), block(90));
+    // λ = 0 (minimum norm), λ > 0 well conditioned (Cholesky), one block and two stacked.
+    for (ridge, solver) in [(0.0, Solver::Svd), (1e-2, Solver::Cholesky)] {
+        for blocks in [vec![&fresh], vec![&stored, &fresh]] {
+            let want = literal_j(&blocks, &pool, ridge);
+            for form in JForm::ALL {
+                let u = SecondMoment::new(&[&pool], form);
+                let (j, used) = generalization_error_estimate(&u, &blocks, Regularisation::ridge(ridge)).unwrap();
+                assert_eq!(used, solver);
+                assert!((j - want).abs() < 1e-10 * want, "{form:?} λ = {ridge}, {} blocks: {j} against {want}", blocks.len());
+            }
+        }
+    }
+    // The λ > 0 fallback to the augmented minimum-norm design (an ill-conditioned normal matrix).
+    let x = DMatrix::from_fn(30, 5, |i, j| if j == 4 { (i as f64 * 0.1).sin() * 1e-3 } else { ((i * (j + 1)) as f64).cos() });
+    let thin = WeightedBlock::new(x, vec![1.0; 30]);
+    let reg = Regularisation::ridge(1e-9);
+    assert_eq!(Regression::new(&[&thin], reg).unwrap().solver(), Solver::Svd);
+    let want = literal_j(&[&thin], &pool, 1e-9);
+    let (j, _) = generalization_error_estimate(&SecondMoment::new(&[&pool], JForm::Norm), &[&thin], reg).unwrap();
+    assert!((j - want).abs() < 1e-6 * want, "{j} against {want}");
+}
+
+#[test]
+fn j_norm_is_never_negative_on_the_batting_designs_whose_trace_cancels_below_zero() {
+    use activepi::learning::criterion::{generalization_error_estimate, JForm, SecondMoment};
+    let (mut negative_traces, mut designs) = (0, 0);
+    for seed in 0..12 {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(100 + seed);
+        // A candidate's 240 rows and the pool of three candidates' 720 reward-free rows, with
+        // importance weights spread as the batting experiment's are.
+        let mut weights = |n: usize| (0..n).map(|_| 2f64.powf(rng.random_range(-4.0..4.0))).collect::<Vec<f64>>();
+        let candidate = WeightedBlock::new(batting_like_design(240, seed), weights(240));
+        let pool = WeightedBlock::new(batting_like_design(720, 1000 + seed), weights(720));
+        let j = |form| {
+            generalization_error_estimate(&SecondMoment::new(&[&pool], form), &[&candidate], Regularisation::ridge(0.0))
+                .unwrap()
+                .0
+        };
+        let (norm, trace) = (j(JForm::Norm), j(JForm::Trace));
+        assert!(norm >= 0.0, "seed {seed}: J = {norm}");
+        negative_traces += usize::from(trace < 0.0);
+        designs += 1;
+    }
+    // The fixture is one where the old form fails: some of its traces are negative.
+    assert!(negative_traces >= 1, "no trace below zero in {designs} designs");
+}

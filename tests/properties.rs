@@ -10,7 +10,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use activepi::environments::batting::Batting;
-use activepi::learning::criterion::{generalization_error_estimate, second_moment};
+use activepi::learning::criterion::{generalization_error_estimate, JForm, SecondMoment};
 use activepi::learning::least_squares::{iw_least_squares, lstd_q, Regularisation, WeightedBlock};
 use activepi::physics::scene_config::SceneConfig;
 use activepi::prelude::*;
@@ -108,8 +108,7 @@ proptest! {
             let reg = Regularisation { ridge, cutoff };
             let block = WeightedBlock::new(x.clone(), w.clone());
             let fit = iw_least_squares(&[&block], &r, reg);
-            let u = second_moment(&[&block]);
-            let j = generalization_error_estimate(&u, &[&block], reg);
+            let j = JForm::ALL.map(|form| generalization_error_estimate(&SecondMoment::new(&[&block], form), &[&block], reg));
             let next = x.map(|v| 0.5 * v);
             let lstd = lstd_q(&x, &next, &w, &r, 0.9, ridge.abs().min(1e6));
             (fit, j, lstd)
@@ -118,8 +117,14 @@ proptest! {
             prop_assert!(fit.theta.iter().all(|t| t.is_finite()), "θ̂ {:?}", fit.theta);
             prop_assert!(fit.rank >= 1);
         }
-        if let Ok((j, _)) = j {
-            prop_assert!(j.is_finite());
+        for (form, j) in JForm::ALL.iter().zip(&j) {
+            if let Ok((j, _)) = j {
+                prop_assert!(j.is_finite(), "{form:?}: {j}");
+            }
+        }
+        // The default form is a sum of squares: never negative, whatever the design.
+        if let Ok((j, _)) = &j[0] {
+            prop_assert!(*j >= 0.0, "J = {j}");
         }
         if let Ok(fit) = lstd {
             prop_assert!(fit.theta.iter().all(|t| t.is_finite()));

@@ -145,6 +145,7 @@ def compare(
     gamma: float = 0.95,
     test_episodes: int = 20,
     j_mode: str = "candidate",
+    j_form: str = "norm",
 ) -> Comparison:
     """Runs ``strategies`` (default: every fixed candidate ``k=1..``, ``AL``, ``on-policy`` and
     ``random``) for ``trials`` trials on the environment ``env_fn()`` builds. Each iteration draws
@@ -189,6 +190,7 @@ def compare(
         gamma=gamma,
         test_episodes=test_episodes,
         j_mode=j_mode,
+        j_form=j_form,
     ))
     env.close()
     return Comparison(list(out["strategies"]), out["returns"], out["discounted"], out["chosen"], out["mean"], out["se"])

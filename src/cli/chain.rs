@@ -9,6 +9,7 @@ use activepi::experiments::chain::fig23::Fig23;
 use activepi::experiments::chain::fig4::Fig4;
 use activepi::experiments::config::layers::Layers;
 use activepi::experiments::runs::protocol::Protocol;
+use activepi::learning::iteration::Strategy;
 
 /// The chain-walk experiments.
 #[derive(Debug, Subcommand)]
@@ -38,6 +39,10 @@ pub struct Fig4Args {
     flags: LearningFlags,
     #[command(flatten)]
     iteration: IterationFlags,
+    /// The strategies to run, comma-separated, from AL, k=1, k=2, on-policy, random,
+    /// random:k=1+k=2 and anti-AL (default: the paper's k=1,k=2,AL).
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    strategies: Option<Vec<Strategy>>,
     #[command(flatten)]
     shards: ShardFlags,
     #[command(flatten)]
@@ -55,6 +60,9 @@ pub fn run(command: ChainCommand) -> Result<(), CliError> {
         ChainCommand::Fig4(args) => {
             let mut keys = args.flags.table();
             keys.extend(args.iteration.table());
+            if let Some(list) = &args.strategies {
+                keys.insert("strategies".into(), toml::Value::try_from(list).expect("strategies are TOML"));
+            }
             let text = args.run.config_text()?;
             let layers = Layers { file: text.as_deref(), keys, sets: &[] };
             args.run.run_registered(&Fig4::EXPERIMENT, None, &layers, &args.shards)

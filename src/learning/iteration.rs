@@ -6,7 +6,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::basis::Basis;
-use super::criterion::{generalization_error_estimate, second_moment};
+use super::criterion::{generalization_error_estimate, JForm, SecondMoment};
 use super::dataset::{collect, Dataset};
 use super::environment::Environment;
 use super::environment::MAX_ACTIONS;
@@ -86,16 +86,63 @@ impl Improvement {
     }
 }
 
-/// A sampling strategy: active learning, a fixed candidate (docs/method.md §1.7), or one of the passive
-/// baselines of docs/batting-scene.md §3.2. Written as `AL`, `k=<1-based index>`, `on-policy` and `random`.
+/// A set of candidates (0-based indices below [`CandidateSet::MAX`]), for [`Strategy::RandomAmong`].
+/// Written `k=2+k=3`, in increasing order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct CandidateSet(u64);
+
+impl CandidateSet {
+    /// The largest number of candidates a set can name.
+    pub const MAX: usize = 64;
+
+    /// The set of `indices` (0-based), or `None` when one is at least [`CandidateSet::MAX`].
+    pub fn new(indices: impl IntoIterator<Item = usize>) -> Option<Self> {
+        let mut bits = 0u64;
+        for k in indices {
+            bits |= 1u64.checked_shl(u32::try_from(k).ok()?)?;
+        }
+        Some(CandidateSet(bits))
+    }
+
+    /// Its members, in increasing order.
+    pub fn members(self) -> impl Iterator<Item = usize> {
+        (0..Self::MAX).filter(move |k| self.0 >> k & 1 == 1)
+    }
+
+    /// The number of members.
+    pub fn len(self) -> usize {
+        self.0.count_ones() as usize
+    }
+
+    /// True when it names no candidate.
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+}
+
+impl std::fmt::Display for CandidateSet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let labels: Vec<String> = self.members().map(|k| Strategy::Fixed(k).to_string()).collect();
+        write!(f, "{}", labels.join("+"))
+    }
+}
+
+/// A sampling strategy: active learning, a fixed candidate (docs/method.md §1.7), one of the passive
+/// baselines of docs/batting-scene.md §3.2, or one of the controls of docs/method.md §1.8. Written
+/// as `AL`, `k=<1-based index>`, `on-policy`, `random`, `random:k=2+k=3` and `anti-AL`.
 ///
 /// ```
-/// use activepi::learning::iteration::Strategy;
+/// use activepi::learning::iteration::{CandidateSet, Strategy};
 /// // Labels agree with indices: candidate 0 is written k=1.
 /// assert_eq!(Strategy::Fixed(0).to_string(), "k=1");
 /// assert_eq!("k=2".parse::<Strategy>(), Ok(Strategy::Fixed(1)));
 /// assert_eq!(Strategy::paper(2), ["k=1", "k=2", "AL"].map(|s| s.parse().unwrap()));
 /// assert!("k=0".parse::<Strategy>().is_err());
+/// // The controls: random among a subset, and the argmax of J.
+/// let mixed = Strategy::RandomAmong(CandidateSet::new([1, 2]).unwrap());
+/// assert_eq!(("random:k=3+k=2".parse::<Strategy>(), mixed.to_string().as_str()), (Ok(mixed), "random:k=2+k=3"));
+/// assert_eq!("anti-AL".parse::<Strategy>(), Ok(Strategy::AntiActive));
+/// assert!("random:k=2".parse::<Strategy>().is_err());
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(try_from = "String", into = "String")]
@@ -108,10 +155,17 @@ pub enum Strategy {
     OnPolicy,
     /// A candidate drawn uniformly at random each iteration (from the trial's own stream).
     Random,
+    /// A candidate drawn uniformly at random from a set of at least two, each iteration (the same
+    /// stream as [`Strategy::Random`]): the control for "mixing candidates helps".
+    RandomAmong(CandidateSet),
+    /// k = argmax_k J̄_k each iteration (ties to the lowest k): the control for "J carries
+    /// information", which should then do worse than random.
+    AntiActive,
 }
 
 impl Strategy {
-    /// The label used in result files: `AL`, `k=<1-based index>`, `on-policy` or `random`.
+    /// The label used in result files: `AL`, `k=<1-based index>`, `on-policy`, `random`,
+    /// `random:k=…+k=…` or `anti-AL`.
     pub fn label(&self) -> String {
         self.to_string()
     }
@@ -119,6 +173,11 @@ impl Strategy {
     /// True for the fixed-candidate strategies (drawn dashed, as in the paper's figures).
     pub fn is_fixed(&self) -> bool {
         matches!(self, Strategy::Fixed(_))
+    }
+
+    /// True for the strategies that compute J̄ each iteration (AL and anti-AL).
+    pub fn uses_criterion(&self) -> bool {
+        matches!(self, Strategy::Active | Strategy::AntiActive)
     }
 
     /// The paper's strategies for `candidates` candidates: each fixed candidate, then AL.
@@ -134,6 +193,8 @@ impl std::fmt::Display for Strategy {
             Strategy::Fixed(k) => write!(f, "k={}", k + 1),
             Strategy::OnPolicy => write!(f, "on-policy"),
             Strategy::Random => write!(f, "random"),
+            Strategy::RandomAmong(set) => write!(f, "random:{set}"),
+            Strategy::AntiActive => write!(f, "anti-AL"),
         }
     }
 }
@@ -151,18 +212,42 @@ impl TryFrom<String> for Strategy {
     }
 }
 
+/// The 0-based index of a fixed candidate's label `k=<1-based index>`.
+fn fixed_index(label: &str) -> Option<usize> {
+    match label.trim().strip_prefix("k=").map(str::parse::<usize>) {
+        Some(Ok(k)) if k >= 1 => Some(k - 1),
+        _ => None,
+    }
+}
+
 impl std::str::FromStr for Strategy {
     type Err = InvalidParameter;
     fn from_str(s: &str) -> Result<Self, InvalidParameter> {
-        let bad = || super::params::invalid("strategy", s, "AL, k=1, k=2, ..., on-policy, random");
+        let bad = || {
+            super::params::invalid(
+                "strategy",
+                s,
+                "AL, k=1, k=2, ..., on-policy, random, random:k=I+k=J+... (two or more candidates), anti-AL",
+            )
+        };
         match s.trim() {
             "AL" => Ok(Strategy::Active),
+            "anti-AL" => Ok(Strategy::AntiActive),
             "on-policy" => Ok(Strategy::OnPolicy),
             "random" => Ok(Strategy::Random),
-            other => match other.strip_prefix("k=").map(str::parse::<usize>) {
-                Some(Ok(k)) if k >= 1 => Ok(Strategy::Fixed(k - 1)),
-                _ => Err(bad()),
-            },
+            other => {
+                if let Some(list) = other.strip_prefix("random:") {
+                    let indices: Option<Vec<usize>> = list.split('+').map(fixed_index).collect();
+                    let indices = indices.ok_or_else(bad)?;
+                    let set = CandidateSet::new(indices.iter().copied()).ok_or_else(bad)?;
+                    return if set.len() >= 2 && set.len() == indices.len() {
+                        Ok(Strategy::RandomAmong(set))
+                    } else {
+                        Err(bad())
+                    };
+                }
+                fixed_index(other).map(Strategy::Fixed).ok_or_else(bad)
+            }
         }
     }
 }
@@ -180,6 +265,8 @@ pub struct ApiParams {
     pub criterion_repeats: usize,
     /// J-mode.
     pub j_mode: JMode,
+    /// How J is evaluated (the weighted sum of squares by default).
+    pub j_form: JForm,
     /// γ, ridge, ν and the estimator.
     pub fit: FitParams,
     /// The candidates (ε_k, α_k, μ_k).
@@ -200,6 +287,7 @@ impl ApiParams {
             steps: 5,
             criterion_repeats: 5,
             j_mode: JMode::Candidate,
+            j_form: JForm::Norm,
             fit: FitParams::paper(0.9),
             candidates,
             improvement: Improvement::EpsilonGreedy { offset: 0, ties: Ties::Lowest },
@@ -305,7 +393,7 @@ pub fn criterion_draw<S: super::environment::State + 'static>(
     let fresh_blocks: Vec<WeightedBlock> = fresh.iter().map(block).collect();
     let stored_blocks: Vec<WeightedBlock> =
         if cumulative { stored.iter().map(|d| block(d)).collect() } else { Vec::new() };
-    let u = second_moment(&fresh_blocks.iter().collect::<Vec<_>>());
+    let u = SecondMoment::new(&fresh_blocks.iter().collect::<Vec<_>>(), params.j_form);
     fresh_blocks
         .iter()
         .enumerate()
@@ -326,6 +414,27 @@ pub fn argmin_lowest(values: &[f64]) -> usize {
         }
     }
     best
+}
+
+/// Index of the largest value (ties to the lowest index): anti-AL's k = argmax_k J̄_k.
+pub fn argmax_lowest(values: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, &v) in values.iter().enumerate().skip(1) {
+        if v > values[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+/// True when every candidate `strategy` names (a fixed one, the members of a random set) is one of
+/// `candidates`.
+fn names_candidates(strategy: Strategy, candidates: usize) -> bool {
+    match strategy {
+        Strategy::Fixed(k) => k < candidates,
+        Strategy::RandomAmong(set) => set.members().all(|k| k < candidates),
+        _ => true,
+    }
 }
 
 /// The checked parts of (active) policy iteration that every trial shares (docs/method.md §1.7):
@@ -412,15 +521,14 @@ impl<S: super::environment::State + 'static> Learner<S> {
         &self.params
     }
 
-    /// Checks that `strategy` can run here: a fixed strategy must name one of the candidates.
+    /// Checks that `strategy` can run here: a fixed strategy, and every member of a random set,
+    /// must name one of the candidates.
     pub fn check_strategy(&self, strategy: Strategy) -> Result<(), LearningError> {
         let n = self.params.candidates.len();
-        match strategy {
-            Strategy::Fixed(k) if k >= n => {
-                Err(super::params::invalid("strategy", strategy, &format!("k=1..=k={n} (one of the {n} candidates)"))
-                    .into())
-            }
-            _ => Ok(()),
+        if names_candidates(strategy, n) {
+            Ok(())
+        } else {
+            Err(super::params::invalid("strategy", strategy, &format!("k=1..=k={n} (one of the {n} candidates)")).into())
         }
     }
 
@@ -480,14 +588,19 @@ impl<S: super::environment::State + 'static> Learner<S> {
                     let mut rng = seed.stream(Purpose::StrategyChoice, l as u64);
                     (Some(rng.random_range(0..candidates.len())), Vec::new())
                 }
-                Strategy::Active => {
+                Strategy::RandomAmong(set) => {
+                    let mut rng = seed.stream(Purpose::StrategyChoice, l as u64);
+                    (set.members().nth(rng.random_range(0..set.len())), Vec::new())
+                }
+                Strategy::Active | Strategy::AntiActive => {
                     let refs: Vec<&Dataset<S>> = stored.iter().collect();
                     let (j, transitions) =
                         mean_criterion(env, basis.as_ref(), &pi, &candidates, &refs, params, l, |r| {
                             seed.stream(Purpose::Criterion, (l * params.criterion_repeats + r) as u64)
                         })?;
                     record.log.transitions += transitions;
-                    (Some(argmin_lowest(&j)), j)
+                    let k = if strategy == Strategy::Active { argmin_lowest(&j) } else { argmax_lowest(&j) };
+                    (Some(k), j)
                 }
             };
             let mut rng = seed.stream(Purpose::Collect, l as u64);
@@ -568,12 +681,15 @@ pub fn check_improvement(rule: Improvement) -> Result<(), InvalidParameter> {
 
 /// The strategies of a run: at least one, none twice, and every fixed one naming a candidate.
 pub fn check_strategies(param: &str, list: &[Strategy], candidates: usize) -> Result<(), InvalidParameter> {
-    let allowed = format!("a non-empty list of distinct strategies from AL, k=1..k={candidates}, on-policy, random");
+    let allowed = format!(
+        "a non-empty list of distinct strategies from AL, k=1..k={candidates}, on-policy, random, \
+         random:k=I+k=J+... (candidates among k=1..k={candidates}), anti-AL"
+    );
     if list.is_empty() {
         return Err(invalid(param, "[]", &allowed));
     }
     for (i, s) in list.iter().enumerate() {
-        if matches!(s, Strategy::Fixed(k) if *k >= candidates) || list[..i].contains(s) {
+        if !names_candidates(*s, candidates) || list[..i].contains(s) {
             return Err(invalid(param, s, &allowed));
         }
     }

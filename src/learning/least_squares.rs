@@ -15,7 +15,8 @@ use super::error::{check_input, check_result, NumericalFault, Quantity};
 pub const NUMERICAL_PATH: &str = "minimum-norm least squares by Householder QR of the weighted design and SVD of its \
 triangle (lambda = 0, and lambda > 0 when ill conditioned), the SVD skipped for the triangle's inverse when norm bounds \
 certify every singular value above twice the cut-off; Cholesky of the normal matrix for lambda > 0 when its \
-squared-pivot ratio is below 1e3; LU for LSTD-Q";
+squared-pivot ratio is below 1e3; LU for LSTD-Q; J (j_form = norm) as (1/n) ||R_U Lhat||_F^2 with R_U the Householder QR \
+triangle of the reward-free rows sqrt(w) psi and Lhat = R+ (W^1/2 Q)^T or, on the Cholesky branch, A^-1 X^T W by triangular solves";
 
 /// The most iterations an SVD of a `dim`-column matrix may take before it is reported as not
 /// converging (docs/method.md §1.9). The implicit-shift QR iteration takes about two per singular
@@ -248,16 +249,27 @@ impl MinNorm {
         &self.pinv_r * qty.rows(0, m)
     }
 
-    /// `Z⁺ D Z⁺ᵀ` with `D = diag(sqrt_d)²` over the first `sqrt_d.len()` design rows (the other rows
-    /// get 0): `R⁺ (Q₁ᵀ D Q₁) R⁺ᵀ` with `Q₁` those rows of Q.
-    fn pinv_diag_pinv_t(&self, sqrt_d: &[f64]) -> DMatrix<f64> {
+    /// `D^½ Q₁` with `D^½ = diag(sqrt_d)` and `Q₁` the first `sqrt_d.len()` rows of Q.
+    fn scaled_q(&self, sqrt_d: &[f64]) -> DMatrix<f64> {
         let mut p = self.qr.q();
         if p.nrows() > sqrt_d.len() {
             p = p.rows(0, sqrt_d.len()).into_owned();
         }
         scale_rows_in_place(&mut p, sqrt_d);
+        p
+    }
+
+    /// `Z⁺ D Z⁺ᵀ` with `D = diag(sqrt_d)²` over the first `sqrt_d.len()` design rows (the other rows
+    /// get 0): `R⁺ (Q₁ᵀ D Q₁) R⁺ᵀ` with `Q₁` those rows of Q.
+    fn pinv_diag_pinv_t(&self, sqrt_d: &[f64]) -> DMatrix<f64> {
+        let p = self.scaled_q(sqrt_d);
         let c = p.transpose() * &p;
         &self.pinv_r * c * self.pinv_r.transpose()
+    }
+
+    /// The first `sqrt_d.len()` columns of `Z⁺`, each scaled by its `sqrt_d`: `R⁺ (D^½ Q₁)ᵀ`.
+    fn pinv_diag(&self, sqrt_d: &[f64]) -> DMatrix<f64> {
+        &self.pinv_r * self.scaled_q(sqrt_d).transpose()
     }
 }
 
@@ -416,6 +428,28 @@ impl Regression {
                 &a_inv * xtw2x * &a_inv
             }
             Regression::MinNorm { design, sqrt_w } => design.pinv_diag_pinv_t(sqrt_w),
+        }
+    }
+
+    /// `L̂` itself (B × n), the map from the n stacked rewards to θ̂: `A⁻¹ XᵀW` by the Cholesky
+    /// factor's triangular solves, or `R⁺ Q₁ᵀ W^½` from the minimum-norm factorisation
+    /// (docs/method.md §1.5). The criterion's [`JForm::Norm`](super::criterion::JForm::Norm) needs it.
+    pub fn lhat(&self, blocks: &[&WeightedBlock]) -> DMatrix<f64> {
+        match self {
+            Regression::Cholesky(chol) => {
+                let b = blocks[0].x.ncols();
+                let n: usize = blocks.iter().map(|blk| blk.len()).sum();
+                let mut xtw = DMatrix::<f64>::zeros(b, n);
+                let mut offset = 0;
+                for blk in blocks {
+                    for (i, (row, w)) in blk.x.row_iter().zip(&blk.w).enumerate() {
+                        xtw.column_mut(offset + i).copy_from(&(row.transpose() * *w));
+                    }
+                    offset += blk.len();
+                }
+                chol.solve(&xtw)
+            }
+            Regression::MinNorm { design, sqrt_w } => design.pinv_diag(sqrt_w),
         }
     }
 

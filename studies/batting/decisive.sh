@@ -6,7 +6,10 @@
 #   studies/batting/decisive.sh PRESET TRIALS [activepi flags...]
 #   studies/batting/decisive.sh paper 2400
 #   NAME=paper-cumulative studies/batting/decisive.sh paper 400 --j-mode cumulative
+#   STRATEGIES=k=1,k=2,AL studies/batting/decisive.sh paper 100
 #
+# The strategies default to the paper's four, the passive baselines and the controls of
+# docs/method.md §1.8: k=1,k=2,k=3,AL,on-policy,random,random:k=2+k=3,anti-AL.
 # Writes results/studies/batting/decisive/${NAME:-PRESET}/ (curves, trials.csv.gz, summary with
 # the claims, figures and policies).
 set -euo pipefail
@@ -38,7 +41,8 @@ activepi batting fig6 \
 JOB
 export PATH=$BIN_DIR:$PATH
 cd "$T/work"
-ARGS=(--preset "$PRESET" --trials "$TRIALS" --strategies k=1,k=2,k=3,AL,on-policy,random "$@")
+STRATEGIES=${STRATEGIES:-k=1,k=2,k=3,AL,on-policy,random,random:k=2+k=3,anti-AL}
+ARGS=(--preset "$PRESET" --trials "$TRIALS" --strategies "$STRATEGIES" "$@")
 JOB=$(sbatch --parsable --array=1-$SHARDS --cpus-per-task=1 job.sh "${ARGS[@]}")
 echo "$TAG [${SECONDS} s]: submitted job array $JOB: activepi batting fig6 ${ARGS[*]} in $SHARDS shards" >&2
 

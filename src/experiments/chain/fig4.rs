@@ -22,7 +22,8 @@ use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
 use crate::experiments::runs::store::{JobStore, NoStore};
 use crate::experiments::Experiment;
 use crate::experiments::RunOutput;
-use crate::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
+use crate::learning::criterion::JForm;
+use crate::learning::iteration::{check_strategies, ApiParams, Improvement, JMode, Learner, Strategy};
 use crate::learning::policy::{CandidateSpec, Policy, Ties};
 use crate::report::progress::Progress;
 
@@ -48,13 +49,15 @@ pub struct Fig4Config {
     pub success: f64,
     /// Where a failed move goes.
     pub failed_move: FailedMove,
+    /// The strategies of every trial (default: each fixed candidate, then AL, the paper's).
+    pub strategies: Vec<Strategy>,
 }
 
 impl Default for Fig4Config {
     fn default() -> Self {
         Self {
             learning: LearningConfig::paper(),
-            iteration: IterationConfig { iterations: 5, j_mode: JMode::Candidate },
+            iteration: IterationConfig { iterations: 5, j_mode: JMode::Candidate, j_form: JForm::Norm },
             improvement: Improvement::EpsilonGreedy { offset: 0, ties: Ties::Lowest },
             candidates: vec![
                 CandidateSpec { epsilon: 0.4, alpha: Some(RIGHT), mu: 0.8 },
@@ -64,6 +67,7 @@ impl Default for Fig4Config {
             test_steps: 50,
             success: 0.9,
             failed_move: FailedMove::Opposite,
+            strategies: Strategy::paper(2),
         }
     }
 }
@@ -84,6 +88,7 @@ impl Fig4Config {
         self.api_params().check(NUM_ACTIONS)?;
         checked::count("test_episodes", self.test_episodes)?;
         checked::count("test_steps", self.test_steps)?;
+        check_strategies("strategies", &self.strategies, self.candidates.len())?;
         checked::in_range("success", self.success, 0.0, 1.0)
     }
 
@@ -113,9 +118,9 @@ pub fn figure(test_episodes: usize) -> FigureSpec {
     }
 }
 
-/// The strategies of every trial: each fixed candidate, then AL (the paper's).
+/// The strategies of every trial.
 pub fn strategies(cfg: &Fig4Config) -> Vec<Strategy> {
-    Strategy::paper(cfg.candidates.len())
+    cfg.strategies.clone()
 }
 
 /// Runs the jobs of `shard` that `store` has not finished, on the current rayon pool (the result

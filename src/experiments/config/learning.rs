@@ -96,6 +96,10 @@ macro_rules! iteration_fields {
                 /// (score the estimator actually fitted, with the stored sets).
                 #[arg(long)]
                 pub j_mode: $crate::learning::iteration::JMode,
+                /// J-form: `norm` (the weighted sum of squares `(1/n) Σ w ‖L̂ᵀψ̂‖²`, never negative) or
+                /// `trace` (the elementwise trace `Σ Û ∘ L̂L̂ᵀ`, which can cancel below zero).
+                #[arg(long)]
+                pub j_form: $crate::learning::criterion::JForm,
             }
         }
     };
@@ -141,6 +145,7 @@ impl LearningConfig {
             steps: self.steps,
             criterion_repeats: self.criterion_repeats,
             j_mode: iteration.j_mode,
+            j_form: iteration.j_form,
             fit: self.fit(),
             candidates: candidates.to_vec(),
             improvement,

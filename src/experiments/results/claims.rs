@@ -270,17 +270,36 @@ pub fn figure6(rows: &[TrialRow], metric: Metric, strategies: &[Strategy], range
             verdict,
         ));
     }
-    for baseline in [Strategy::Random, Strategy::OnPolicy] {
-        if strategies.contains(&baseline) && strategies.contains(&Strategy::Active) {
-            let Some(t) = Test::of(&differences(rows, metric, (Strategy::Active, last), (baseline, last), |_| true))
-            else {
-                continue;
-            };
-            let p = t.p();
-            out.push(t.row("AL beats a passive baseline", format!("AL - {baseline} @{last}"), Some(p), t.above(0.0)));
-        }
-    }
+    out.extend(controls(rows, metric, strategies, last));
     out
+}
+
+/// The controls' claims, not in the paper (docs/method.md §1.8), for the strategies that ran: AL
+/// beats each passive baseline (on-policy, random, random among a subset); AL beats anti-AL and
+/// anti-AL does worse than each random strategy, which both hold if J carries information.
+pub fn controls(rows: &[TrialRow], metric: Metric, strategies: &[Strategy], last: usize) -> Vec<ClaimRow> {
+    let ran = |s: &Strategy| strategies.contains(s);
+    let random: Vec<Strategy> =
+        strategies.iter().copied().filter(|s| matches!(s, Strategy::Random | Strategy::RandomAmong(_))).collect();
+    let mut pairs: Vec<(&'static str, Strategy, Strategy)> = Vec::new();
+    if ran(&Strategy::Active) {
+        let passive = strategies.iter().filter(|s| matches!(s, Strategy::OnPolicy) || random.contains(s));
+        pairs.extend(passive.map(|&b| ("AL beats a passive baseline", Strategy::Active, b)));
+    }
+    if ran(&Strategy::AntiActive) {
+        if ran(&Strategy::Active) {
+            pairs.push(("J carries information: AL beats anti-AL", Strategy::Active, Strategy::AntiActive));
+        }
+        pairs.extend(random.iter().map(|&r| ("J carries information: anti-AL is worse than random", r, Strategy::AntiActive)));
+    }
+    pairs
+        .into_iter()
+        .filter_map(|(claim, a, b)| {
+            let t = Test::of(&differences(rows, metric, (a, last), (b, last), |_| true))?;
+            let p = t.p();
+            Some(t.row(claim, format!("{a} - {b} @{last}"), Some(p), t.above(0.0)))
+        })
+        .collect()
 }
 
 /// The claims of Figure 4 (the paper's §4): k = 2 beats k = 1, and AL beats every fixed strategy
@@ -299,6 +318,7 @@ pub fn figure4(rows: &[TrialRow], metric: Metric, strategies: &[Strategy]) -> Ve
     if strategies.contains(&Strategy::Active) {
         out.extend(beats_each(rows, metric, "AL beats every fixed strategy (Holm)", Strategy::Active, &fixed, last));
     }
+    out.extend(controls(rows, metric, strategies, last));
     out
 }
 
