@@ -374,6 +374,49 @@ where
     Ok((total.into_iter().map(|t| t / params.criterion_repeats as f64).collect(), transitions))
 }
 
+/// The weighted designs of one reward-free draw (docs/method.md §1.5 steps 3–4): one block per
+/// candidate's fresh set, and in cumulative mode one per stored rewarded set, all with ψ̂ pooled
+/// over the draw (and the stored sets) and weights against each set's own sampling policy.
+pub struct CriterionBlocks {
+    /// One block per candidate, in candidate order: together they are Û's pool.
+    pub fresh: Vec<WeightedBlock>,
+    /// The stored rewarded sets' blocks (cumulative mode; empty in candidate mode).
+    pub stored: Vec<WeightedBlock>,
+}
+
+impl CriterionBlocks {
+    /// The blocks of the draw `fresh` (one set per candidate) under `params`' J-mode.
+    pub fn new<S: super::environment::State + 'static>(
+        basis: &dyn Basis<S>,
+        pi: &Policy<S>,
+        fresh: &[Dataset<S>],
+        stored: &[&Dataset<S>],
+        params: &ApiParams,
+    ) -> Self {
+        let cumulative = params.j_mode == JMode::Cumulative;
+        let mut pool: Vec<&Dataset<S>> = fresh.iter().collect();
+        if cumulative {
+            pool.extend_from_slice(stored);
+        }
+        let psi = PsiHat::pool(basis, params.fit.gamma, pi, &pool, params.fit.estimator.pooling());
+        let block = |d: &Dataset<S>| WeightedBlock::new(psi.design_matrix(d), importance_weights(d, pi));
+        CriterionBlocks {
+            fresh: fresh.iter().map(block).collect(),
+            stored: if cumulative { stored.iter().map(|d| block(d)).collect() } else { Vec::new() },
+        }
+    }
+
+    /// The blocks candidate `k`'s estimator is fitted on: the stored ones, then its own.
+    pub fn fitted(&self, k: usize) -> Vec<&WeightedBlock> {
+        self.stored.iter().chain([&self.fresh[k]]).collect()
+    }
+
+    /// Û's pool: every candidate's fresh block.
+    pub fn pool(&self) -> Vec<&WeightedBlock> {
+        self.fresh.iter().collect()
+    }
+}
+
 /// J_k for one reward-free draw `fresh` (one set per candidate, docs/method.md §1.5 steps 3–4 and §1.7).
 /// A J that cannot be computed comes back with its 0-based candidate.
 pub fn criterion_draw<S: super::environment::State + 'static>(
@@ -383,24 +426,13 @@ pub fn criterion_draw<S: super::environment::State + 'static>(
     stored: &[&Dataset<S>],
     params: &ApiParams,
 ) -> Result<Vec<f64>, (usize, NumericalFault)> {
-    let cumulative = params.j_mode == JMode::Cumulative;
-    let mut pool: Vec<&Dataset<S>> = fresh.iter().collect();
-    if cumulative {
-        pool.extend_from_slice(stored);
-    }
-    let psi = PsiHat::pool(basis, params.fit.gamma, pi, &pool, params.fit.estimator.pooling());
-    let block = |d: &Dataset<S>| WeightedBlock::new(psi.design_matrix(d), importance_weights(d, pi));
-    let fresh_blocks: Vec<WeightedBlock> = fresh.iter().map(block).collect();
-    let stored_blocks: Vec<WeightedBlock> =
-        if cumulative { stored.iter().map(|d| block(d)).collect() } else { Vec::new() };
-    let u = SecondMoment::new(&fresh_blocks.iter().collect::<Vec<_>>(), params.j_form);
-    fresh_blocks
-        .iter()
-        .enumerate()
-        .map(|(k, candidate)| {
-            let mut blocks: Vec<&WeightedBlock> = stored_blocks.iter().collect();
-            blocks.push(candidate);
-            generalization_error_estimate(&u, &blocks, params.fit.regularisation()).map(|(j, _)| j).map_err(|f| (k, f))
+    let blocks = CriterionBlocks::new(basis, pi, fresh, stored, params);
+    let u = SecondMoment::new(&blocks.pool(), params.j_form);
+    (0..blocks.fresh.len())
+        .map(|k| {
+            generalization_error_estimate(&u, &blocks.fitted(k), params.fit.regularisation())
+                .map(|(j, _)| j)
+                .map_err(|f| (k, f))
         })
         .collect()
 }
