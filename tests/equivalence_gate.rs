@@ -1,5 +1,5 @@
 //! The equivalence gate (`activepi equivalence OLD NEW`, docs/choices.md §4) on the stored
-//! 2,400-trial `paper` run: a run is equivalent to itself; a shift of one strategy's final level
+//! 2,400-trial `paper` run of the old J (`decisive-trace/paper`): a run is equivalent to itself; a shift of one strategy's final level
 //! beyond the margin, or one moved verdict, fails the gate; runs of two configurations are refused.
 
 use std::path::{Path, PathBuf};
@@ -10,13 +10,18 @@ use flate2::write::GzEncoder;
 use std::io::{Read, Write};
 
 fn paper() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("results/studies/batting/decisive/paper")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("results/studies/batting/decisive-trace/paper")
 }
 
 fn gate(old: &Path, new: &Path) -> (Option<i32>, String) {
+    gate_with(old, new, &[])
+}
+
+fn gate_with(old: &Path, new: &Path, flags: &[&str]) -> (Option<i32>, String) {
     let out: Output = Command::new(env!("CARGO_BIN_EXE_activepi"))
         .arg("equivalence")
         .args([old, new])
+        .args(flags)
         .output()
         .expect("the binary runs");
     (out.status.code(), String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr))
@@ -108,4 +113,24 @@ fn a_key_added_after_the_old_run_counts_at_its_default_and_is_named() {
     assert_eq!(code, Some(2), "{out}");
     assert!(out.contains("config key `gamma`"), "{out}");
     let _ = std::fs::remove_dir_all(completed);
+}
+
+#[test]
+fn with_common_the_gate_compares_the_strategies_and_claims_both_runs_hold_and_names_the_rest() {
+    // The new run lacks `random` (its rows and its claim): refused as a whole, compared with --common.
+    let fewer = copy("fewer", |trials, claims| {
+        let trials: Vec<&str> = trials.lines().filter(|l| l.split(',').nth(2) != Some("random")).collect();
+        let claims: Vec<&str> = claims.lines().filter(|l| !l.contains("AL - random @")).collect();
+        (trials.join("\n") + "\n", claims.join("\n") + "\n")
+    });
+    let (code, text) = gate(&paper(), &fewer);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("different strategies or iterations"), "{text}");
+    let (code, text) = gate_with(&paper(), &fewer, &["--common"]);
+    assert_eq!(code, Some(0), "{text}");
+    let left = text.lines().find(|l| l.starts_with("left out, only in the old run:")).expect("the rest named");
+    assert!(left.contains("random;") && left.contains("AL beats a passive baseline / AL - random @4"), "{left}");
+    assert_eq!(text.matches("equivalent (bit-identical)").count(), 25, "5 strategies × 5 iterations: {text}");
+    assert!(!text.lines().any(|l| l.starts_with("random ")), "{text}");
+    let _ = std::fs::remove_dir_all(fewer);
 }

@@ -9,6 +9,7 @@ use activepi::environments::chain_walk::{ChainBasis, ChainModel, ChainState, Cha
 use activepi::experiments::batting::fig6::Fig6Config;
 use activepi::experiments::config::checked::Checked;
 use activepi::learning::basis::Basis;
+use activepi::learning::criterion::JForm;
 use activepi::learning::dataset::collect;
 use activepi::learning::evaluation::{evaluate_policy, Estimator, FitParams, Nu};
 use activepi::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
@@ -22,6 +23,7 @@ fn chain_params() -> ApiParams {
         steps: 5,
         criterion_repeats: 2,
         j_mode: JMode::Cumulative,
+        j_form: JForm::Norm,
         fit: FitParams::paper(0.9),
         candidates: vec![
             CandidateSpec { epsilon: 0.4, alpha: Some(1), mu: 0.8 },

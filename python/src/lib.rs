@@ -260,11 +260,8 @@ fn compare<'py>(py: Python<'py>, adapter: Py<PyAny>, spec: Spec) -> PyResult<Bou
         centres: spec.centres,
         widths: spec.widths,
         candidates: spec.candidates.into_iter().map(CandidateSpec::from).collect(),
-        iteration: IterationConfig {
-            iterations: spec.iterations,
-            j_mode: spec.j_mode.parse().map_err(value_error)?,
-            j_form: spec.j_form.parse().map_err(value_error)?,
-        },
+        iteration: IterationConfig { iterations: spec.iterations, j_mode: spec.j_mode.parse().map_err(value_error)? },
+        j_form: spec.j_form.parse().map_err(value_error)?,
         episodes: spec.episodes,
         steps: spec.steps,
         criterion_repeats: spec.criterion_repeats,

@@ -100,3 +100,28 @@ def test_records_and_to_frame_give_every_number_in_long_format(cartpole):
     assert np.array_equal(discounted.loc["random"].to_numpy(), cartpole.discounted[2])
     means = frame[frame.metric == "return"].groupby(["strategy", "iteration"])["value"].mean()
     assert np.allclose(means.loc["AL"].to_numpy(), cartpole.mean()["AL"], rtol=0, atol=1e-12)
+
+
+def test_the_controls_run_and_choose_as_they_are_defined():
+    # random among k=2 and k=3 never picks k=1; anti-AL picks the candidate of the largest J̄,
+    # so it never agrees with AL at the first iteration, where both see the same draws.
+    out = activepi.compare(lambda: gymnasium.make("CartPole-v1"), BASIS, ["AL", "anti-AL", "random:k=2+k=3"],
+                           **dict(SMALL, trials=3, iterations=2))
+    assert out.strategies == ["AL", "anti-AL", "random:k=2+k=3"]
+    assert set(out.chosen[2, :, 1:].ravel().tolist()) <= {2, 3}
+    assert (out.chosen[0, :, 1] != out.chosen[1, :, 1]).all()
+    assert np.isfinite(out.returns).all()
+
+
+def test_a_control_that_names_no_candidate_or_one_candidate_is_refused():
+    for bad in ["random:k=2+k=9", "random:k=2", "anti-al"]:
+        with pytest.raises(ValueError, match="strateg"):
+            activepi.compare(lambda: gymnasium.make("CartPole-v1"), BASIS, [bad], trials=1, iterations=1)
+
+
+def test_j_form_is_a_choice_and_an_unknown_form_is_refused():
+    common = dict(SMALL, trials=1, iterations=1)
+    trace = activepi.compare(lambda: gymnasium.make("CartPole-v1"), BASIS, ["AL"], j_form="trace", **common)
+    assert np.isfinite(trace.returns).all()
+    with pytest.raises(ValueError, match="j_form"):
+        activepi.compare(lambda: gymnasium.make("CartPole-v1"), BASIS, ["AL"], j_form="frobenius", **common)

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::CliError;
-use activepi::experiments::runs::equivalence::{gate, EquivalenceError, Report, MIN_TRIALS};
+use activepi::experiments::runs::equivalence::{gate, EquivalenceError, Report, Scope, MIN_TRIALS};
 use activepi::experiments::standard;
 use activepi::report::files::OutputDir;
 
@@ -25,6 +25,10 @@ pub struct EquivalenceArgs {
     /// Directory to write the report into (`equivalence.csv`, `equivalence.json`).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Compare the strategies and claims both runs hold, when their strategy lists differ (the
+    /// rest is named as left out).
+    #[arg(long)]
+    common: bool,
 }
 
 impl From<EquivalenceError> for CliError {
@@ -64,6 +68,11 @@ fn print(report: &Report) {
             if c.identical == c.n { " (bit-identical)" } else { "" }
         );
     }
+    for (run, items) in ["old", "new"].iter().zip(&report.left_out) {
+        if !items.is_empty() {
+            println!("left out, only in the {run} run: {}", items.join("; "));
+        }
+    }
     let moved: Vec<_> = report.claims.iter().filter(|c| c.old != c.new).collect();
     println!("claims: {} verdicts, {} moved", report.claims.len(), moved.len());
     for c in moved {
@@ -77,7 +86,8 @@ fn print(report: &Report) {
 
 /// Runs `activepi equivalence`.
 pub fn run(args: EquivalenceArgs) -> Result<(), CliError> {
-    let report = gate(&standard::registry(), &args.old, &args.new)?;
+    let scope = if args.common { Scope::Common } else { Scope::Whole };
+    let report = gate(&standard::registry(), &args.old, &args.new, scope)?;
     if let Some(out) = &args.out {
         let failed = |e: std::io::Error| CliError::Failed(format!("cannot write {}: {e}", out.display()));
         let dir = OutputDir::create(out).map_err(failed)?;

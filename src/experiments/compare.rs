@@ -12,6 +12,7 @@ use crate::experiments::results::rows::{paired_differences, per_trial, TrialRow}
 use crate::experiments::runs::job::Shard;
 use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
 use crate::experiments::runs::store::{JobStore, NoStore};
+use crate::learning::criterion::JForm;
 use crate::learning::environment::Environment;
 use crate::learning::iteration::{Improvement, Learner, Strategy};
 use crate::learning::observation::{scaled_basis, Observation, Observations};
@@ -179,6 +180,8 @@ pub struct GaussianComparison {
     pub steps: usize,
     /// R_J.
     pub criterion_repeats: usize,
+    /// How J is evaluated.
+    pub j_form: JForm,
     /// γ.
     pub gamma: f64,
     /// The strategies, trials, seed and test episodes.
@@ -195,6 +198,7 @@ impl GaussianComparison {
             steps: self.steps,
             gamma: self.gamma,
             criterion_repeats: self.criterion_repeats,
+            j_form: self.j_form,
             ..LearningConfig::paper()
         };
         let params = learning.api_params(&self.iteration, &self.candidates, Improvement::BATTING);

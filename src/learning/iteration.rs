@@ -128,7 +128,7 @@ impl std::fmt::Display for CandidateSet {
 }
 
 /// A sampling strategy: active learning, a fixed candidate (docs/method.md §1.7), one of the passive
-/// baselines of docs/batting-scene.md §3.2, or one of the controls of docs/method.md §1.8. Written
+/// baselines of docs/batting-scene.md §3.2, or one of the controls of docs/method.md §1.7. Written
 /// as `AL`, `k=<1-based index>`, `on-policy`, `random`, `random:k=2+k=3` and `anti-AL`.
 ///
 /// ```

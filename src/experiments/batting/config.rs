@@ -9,7 +9,6 @@ use crate::experiments::batting::basis::BasisConfig;
 use crate::experiments::config::checked::{self, Check, ConfigError};
 use crate::experiments::config::file::Layered;
 use crate::experiments::config::learning::{IterationConfig, LearningConfig};
-use crate::learning::criterion::JForm;
 use crate::learning::iteration::{ApiParams, Improvement, JMode, Strategy};
 use crate::learning::policy::CandidateSpec;
 use crate::physics::scene_config::SceneConfig;
@@ -92,7 +91,7 @@ impl Default for Fig6Config {
                 gamma: 0.95,
                 ..LearningConfig::paper()
             },
-            iteration: IterationConfig { iterations: 4, j_mode: JMode::Candidate, j_form: JForm::Norm },
+            iteration: IterationConfig { iterations: 4, j_mode: JMode::Candidate },
             improvement: Improvement::BATTING,
             initial_epsilon: 0.5,
             candidates: vec![

@@ -252,6 +252,9 @@ pub fn output(cfg: &Checked<Fig6Config>, rows: &[TrialRow]) -> Result<RunOutput,
     out.push_table(ResultFile::Policies, PolicyRow::table(&PolicyRow::of(rows, |_| cfg.test_episodes)));
     let claims = crate::experiments::results::claims::figure6(rows, PERFORMANCE, &cfg.strategies, PAPER_RANGE);
     out.push_table(ResultFile::Claims, crate::experiments::results::claims::table(&claims));
+    let discounted =
+        crate::experiments::results::claims::figure6(rows, DISCOUNTED_PERFORMANCE, &cfg.strategies, PAPER_RANGE);
+    out.push_table(ResultFile::DiscountedClaims, crate::experiments::results::claims::table(&discounted));
     out.summary.claims = Some(Claims::Paired(claims));
     out.summary.greedy_rollouts = Some(rollout_summary(rows, 0));
     out.summary.reference = Some(references.levels());

@@ -29,7 +29,6 @@ use crate::experiments::{Experiment, RunOutput};
 use crate::learning::dataset::collect;
 use crate::learning::error::{LearningError, Stage};
 use crate::learning::evaluation::evaluate_policy;
-use crate::learning::criterion::JForm;
 use crate::learning::iteration::{
     argmin_lowest, mean_criterion, ApiParams, Improvement, IterationLog, JMode, Strategy,
 };
@@ -128,7 +127,7 @@ impl Fig23Config {
     }
 
     fn api_params(&self) -> ApiParams {
-        let one_step = IterationConfig { iterations: 1, j_mode: JMode::Candidate, j_form: JForm::Norm };
+        let one_step = IterationConfig { iterations: 1, j_mode: JMode::Candidate };
         self.learning.api_params(
             &one_step,
             &self.candidates,

@@ -22,7 +22,6 @@ use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
 use crate::experiments::runs::store::{JobStore, NoStore};
 use crate::experiments::Experiment;
 use crate::experiments::RunOutput;
-use crate::learning::criterion::JForm;
 use crate::learning::iteration::{check_strategies, ApiParams, Improvement, JMode, Learner, Strategy};
 use crate::learning::policy::{CandidateSpec, Policy, Ties};
 use crate::report::progress::Progress;
@@ -57,7 +56,7 @@ impl Default for Fig4Config {
     fn default() -> Self {
         Self {
             learning: LearningConfig::paper(),
-            iteration: IterationConfig { iterations: 5, j_mode: JMode::Candidate, j_form: JForm::Norm },
+            iteration: IterationConfig { iterations: 5, j_mode: JMode::Candidate },
             improvement: Improvement::EpsilonGreedy { offset: 0, ties: Ties::Lowest },
             candidates: vec![
                 CandidateSpec { epsilon: 0.4, alpha: Some(RIGHT), mu: 0.8 },

@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::experiments::config::checked::{count, seed, InvalidParameter};
+use crate::learning::criterion::JForm;
 use crate::learning::evaluation::{Estimator, FitParams, Nu};
 use crate::learning::iteration::{ApiParams, Improvement};
 use crate::learning::policy::CandidateSpec;
@@ -68,6 +69,10 @@ macro_rules! learning_fields {
                 /// R_J: reward-free draws averaged in J̄ (>= 1).
                 #[arg(long, allow_negative_numbers = true)]
                 pub criterion_repeats: usize,
+                /// J-form (docs/method.md §1.5): `norm` (the weighted sum of squares `(1/n) Σ w ‖L̂ᵀψ̂‖²`, never negative) or
+                /// `trace` (the elementwise trace `Σ Û ∘ L̂L̂ᵀ`, which can cancel below zero).
+                #[arg(long)]
+                pub j_form: $crate::learning::criterion::JForm,
                 /// ν: flattening of the importance weights, a number in [0, 1] or `iwcv`.
                 #[arg(long, allow_negative_numbers = true)]
                 pub nu: $crate::learning::evaluation::Nu,
@@ -96,10 +101,6 @@ macro_rules! iteration_fields {
                 /// (score the estimator actually fitted, with the stored sets).
                 #[arg(long)]
                 pub j_mode: $crate::learning::iteration::JMode,
-                /// J-form: `norm` (the weighted sum of squares `(1/n) Σ w ‖L̂ᵀψ̂‖²`, never negative) or
-                /// `trace` (the elementwise trace `Σ Û ∘ L̂L̂ᵀ`, which can cancel below zero).
-                #[arg(long)]
-                pub j_form: $crate::learning::criterion::JForm,
             }
         }
     };
@@ -122,6 +123,7 @@ impl LearningConfig {
             ridge: 0.0,
             cutoff: 1.0,
             criterion_repeats: 5,
+            j_form: JForm::Norm,
             nu: Nu::Fixed(1.0),
             estimator: Estimator::Bellman,
         }
@@ -145,7 +147,7 @@ impl LearningConfig {
             steps: self.steps,
             criterion_repeats: self.criterion_repeats,
             j_mode: iteration.j_mode,
-            j_form: iteration.j_form,
+            j_form: self.j_form,
             fit: self.fit(),
             candidates: candidates.to_vec(),
             improvement,

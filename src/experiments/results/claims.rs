@@ -85,13 +85,29 @@ struct Test {
     stats: Stats,
     lo: f64,
     hi: f64,
+    /// The normal quantile of the interval (and of the trials needed): [`Z95`], or a Holm
+    /// comparison's adjusted quantile ([`Test::holm_adjusted`]).
+    z: f64,
 }
 
 impl Test {
     /// The test of `values`; `None` for an empty sample (the claim is then left out).
     fn of(values: &[f64]) -> Option<Self> {
         let stats = Stats::of(values).ok()?;
-        Some(Test { stats, lo: stats.mean - Z95 * stats.se, hi: stats.mean + Z95 * stats.se })
+        Some(Test { stats, lo: stats.mean - Z95 * stats.se, hi: stats.mean + Z95 * stats.se, z: Z95 })
+    }
+
+    /// The same test with the interval of a Holm-adjusted comparison whose raw p-value `self.p()`
+    /// became `adjusted`: the `1 − 0.05 · p/adjusted` interval (for the smallest p of m comparisons
+    /// the Bonferroni `1 − 0.05/m` one), which excludes 0 exactly when `adjusted < 0.05`, so that
+    /// the interval and the Holm verdict never disagree (docs/batting-study.md §5). A p that
+    /// underflows to 0 takes its step's multiplier `step` (m − rank).
+    fn holm_adjusted(self, adjusted: f64, step: usize) -> Self {
+        let raw = self.p();
+        let factor = if raw > 0.0 { (adjusted / raw).max(1.0) } else { step.max(1) as f64 };
+        let z = normal_quantile(1.0 - 0.025 / factor);
+        let (mean, se) = (self.stats.mean, self.stats.se);
+        Test { lo: mean - z * se, hi: mean + z * se, z, ..self }
     }
 
     fn p(&self) -> f64 {
@@ -105,7 +121,7 @@ impl Test {
     fn trials_to_clear(&self, threshold: f64) -> Option<usize> {
         let gap = (self.stats.mean - threshold).abs();
         // One trial has no spread (std NaN) to project from.
-        (gap > 0.0 && self.stats.has_spread()).then(|| ((Z95 * self.stats.std / gap).powi(2)).ceil() as usize)
+        (gap > 0.0 && self.stats.has_spread()).then(|| ((self.z * self.stats.std / gap).powi(2)).ceil() as usize)
     }
 
     /// Holds above `threshold`, fails below it, undecided across it.
@@ -139,6 +155,24 @@ impl Test {
             trials_needed: verdict.1,
         }
     }
+}
+
+/// The standard normal quantile of `probability` in (0, 1).
+fn normal_quantile(probability: f64) -> f64 {
+    use statrs::distribution::{ContinuousCDF, Normal};
+    Normal::standard().inverse_cdf(probability)
+}
+
+/// Each comparison's Holm step multiplier m − rank, rank 0 for the smallest p (same order as `p`).
+fn holm_steps(p: &[f64]) -> Vec<usize> {
+    let m = p.len();
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&a, &b| p[a].total_cmp(&p[b]));
+    let mut steps = vec![0; m];
+    for (rank, &i) in order.iter().enumerate() {
+        steps[i] = m - rank;
+    }
+    steps
 }
 
 /// Holm's step-down adjustment of `p` (same order).
@@ -182,12 +216,14 @@ fn beats_each(
         .iter()
         .filter_map(|&o| Some((Test::of(&differences(rows, metric, (first, at), (o, at), |_| true))?, o)))
         .unzip();
-    let p = holm(&tests.iter().map(Test::p).collect::<Vec<_>>());
+    let raw: Vec<f64> = tests.iter().map(Test::p).collect();
+    let (p, steps) = (holm(&raw), holm_steps(&raw));
     tests
-        .iter()
+        .into_iter()
         .zip(&others)
-        .zip(&p)
-        .map(|((t, o), &p)| {
+        .zip(p.iter().zip(steps))
+        .map(|((t, o), (&p, step))| {
+            let t = t.holm_adjusted(p, step);
             let verdict = if p < 0.05 && t.stats.mean > 0.0 {
                 (Verdict::Holds, None)
             } else if p < 0.05 {
@@ -201,32 +237,50 @@ fn beats_each(
 }
 
 #[cfg(feature = "physics")]
-/// AL against the best fixed strategy, chosen by its final mean on the even trials and tested on
-/// the odd ones: comparable when AL is at most [`COMPARABLE_MARGIN`] of the best's mean below it.
-fn active_against_best_fixed(rows: &[TrialRow], metric: Metric, fixed: &[Strategy], last: usize) -> Option<ClaimRow> {
-    let mean_on = |s: Strategy, half: usize| {
+/// Which trials choose "the best fixed strategy" and which test AL against it.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum BestFixed {
+    /// Chosen on the even trials, tested on the odd ones: the choice cannot flatter AL.
+    HeldOut,
+    /// Chosen and tested on all trials: the strategy with the highest final mean, which the
+    /// held-out choice can miss (and then flatter AL).
+    AllTrials,
+}
+
+#[cfg(feature = "physics")]
+/// AL against the best fixed strategy, chosen by its final mean (on the trials `rule` names):
+/// comparable when AL is at most [`COMPARABLE_MARGIN`] of the best's mean below it.
+fn active_against_best_fixed(
+    rows: &[TrialRow],
+    metric: Metric,
+    fixed: &[Strategy],
+    last: usize,
+    rule: BestFixed,
+) -> Option<ClaimRow> {
+    let chooses = |t: usize| rule == BestFixed::AllTrials || t % 2 == 0;
+    let tests = move |t: usize| rule == BestFixed::AllTrials || t % 2 == 1;
+    let mean_on = |s: Strategy, keep: &dyn Fn(usize) -> bool| {
         let v: Vec<f64> =
-            per_trial(rows, 0, s, last, metric).into_iter().filter(|(t, _)| t % 2 == half).map(|(_, x)| x).collect();
+            per_trial(rows, 0, s, last, metric).into_iter().filter(|(t, _)| keep(*t)).map(|(_, x)| x).collect();
         Stats::of(&v).ok().map(|s| s.mean)
     };
     let best = *fixed
         .iter()
-        .filter(|s| mean_on(**s, 0).is_some())
-        .max_by(|a, b| mean_on(**a, 0).unwrap().total_cmp(&mean_on(**b, 0).unwrap()))?;
-    let diffs = differences(rows, metric, (Strategy::Active, last), (best, last), |t| t % 2 == 1);
+        .filter(|s| mean_on(**s, &chooses).is_some())
+        .max_by(|a, b| mean_on(**a, &chooses).unwrap().total_cmp(&mean_on(**b, &chooses).unwrap()))?;
+    let diffs = differences(rows, metric, (Strategy::Active, last), (best, last), tests);
     if diffs.len() < 2 {
         return None;
     }
     let t = Test::of(&diffs)?;
-    let margin = -COMPARABLE_MARGIN * mean_on(best, 1)?.abs();
+    let margin = -COMPARABLE_MARGIN * mean_on(best, &tests)?.abs();
     let p = t.p();
     let (verdict, needed) = t.above(margin);
-    Some(t.row(
-        "AL comparable to or better than the best fixed (chosen on even trials, tested on odd)",
-        format!("AL - {best} @{last}"),
-        Some(p),
-        (verdict, needed.map(|n| 2 * n)),
-    ))
+    let (claim, scale) = match rule {
+        BestFixed::HeldOut => ("AL comparable to or better than the best fixed (chosen on even trials, tested on odd)", 2),
+        BestFixed::AllTrials => ("AL comparable to or better than the best fixed (chosen and tested on all trials)", 1),
+    };
+    Some(t.row(claim, format!("AL - {best} @{last}"), Some(p), (verdict, needed.map(|n| scale * n))))
 }
 
 #[cfg(feature = "physics")]
@@ -247,7 +301,8 @@ pub fn figure6(rows: &[TrialRow], metric: Metric, strategies: &[Strategy], range
         }
     }
     if paper.contains(&Strategy::Active) {
-        out.extend(active_against_best_fixed(rows, metric, &fixed, last));
+        out.extend(active_against_best_fixed(rows, metric, &fixed, last, BestFixed::HeldOut));
+        out.extend(active_against_best_fixed(rows, metric, &fixed, last, BestFixed::AllTrials));
         out.extend(beats_each(rows, metric, "AL against each fixed strategy (Holm)", Strategy::Active, &fixed, last));
     }
     let k2 = Strategy::Fixed(1);
@@ -274,7 +329,7 @@ pub fn figure6(rows: &[TrialRow], metric: Metric, strategies: &[Strategy], range
     out
 }
 
-/// The controls' claims, not in the paper (docs/method.md §1.8), for the strategies that ran: AL
+/// The controls' claims, not in the paper (docs/method.md §1.7), for the strategies that ran: AL
 /// beats each passive baseline (on-policy, random, random among a subset); AL beats anti-AL and
 /// anti-AL does worse than each random strategy, which both hold if J carries information.
 pub fn controls(rows: &[TrialRow], metric: Metric, strategies: &[Strategy], last: usize) -> Vec<ClaimRow> {

@@ -15,6 +15,9 @@ pub enum ResultFile {
     Policies,
     /// The paper's claims as paired tests.
     Claims,
+    /// The same claims on the discounted measure (Figure 6: the paper's text's reading of its
+    /// performance, docs/batting-scene.md §3).
+    DiscountedClaims,
     /// A sweep's curves per grid point.
     Sweep,
     /// A sweep's grid points with their reference levels and AL against the best fixed strategy.
@@ -35,6 +38,7 @@ impl ResultFile {
             ResultFile::Trials => "trials.csv",
             ResultFile::Policies => "policies.csv",
             ResultFile::Claims => "claims.csv",
+            ResultFile::DiscountedClaims => "claims-discounted.csv",
             ResultFile::Sweep => "sweep.csv",
             ResultFile::Grid => "grid.csv",
             ResultFile::Finals => "finals.csv",

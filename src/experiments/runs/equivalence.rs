@@ -10,7 +10,7 @@
 //! in a thousand trials). Requiring every cell to pass is an intersection–union test: no
 //! multiplicity adjustment is needed for its level.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
@@ -122,6 +122,20 @@ pub struct Report {
     /// The keys each run's `config.toml` lacks (added after it was made), compared at this
     /// build's defaults: [old, new].
     pub defaulted: [Vec<String>; 2],
+    /// Under [`Scope::Common`], the strategies and the claims (`claim / comparison`) that only
+    /// one run holds and the gate left out: [old only, new only]. Empty under [`Scope::Whole`].
+    pub left_out: [Vec<String>; 2],
+}
+
+/// What the gate compares.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scope {
+    /// Both runs must hold the same strategies and claims, and every one is compared.
+    Whole,
+    /// The runs may differ in their strategy lists (the `strategies` key): the strategies both
+    /// hold, and the claims both list, are compared, and the rest is named in
+    /// [`Report::left_out`]. For a new build whose run added strategies to an old run's.
+    Common,
 }
 
 impl Report {
@@ -197,11 +211,14 @@ fn read_run(dir: &Path) -> Result<RunFiles, EquivalenceError> {
     Ok(RunFiles { performance: by_cell, claims, config, experiment: manifest.experiment, build: manifest.provenance })
 }
 
-/// A configuration text with its `trials` removed (the gate pairs the common ones).
-fn without_trials(config: &str) -> String {
+/// A configuration text with its top-level `keys` removed (the gate pairs the common trials, and
+/// under [`Scope::Common`] the common strategies).
+fn without(config: &str, keys: &[&str]) -> String {
     let mut value: toml::Value = config.parse().unwrap_or(toml::Value::String(config.to_string()));
     if let Some(table) = value.as_table_mut() {
-        table.remove("trials");
+        for key in keys {
+            table.remove(*key);
+        }
     }
     toml::to_string(&value).unwrap_or_else(|_| config.to_string())
 }
@@ -245,7 +262,7 @@ fn tost(d: &Stats, margin: f64) -> (f64, f64, f64, bool) {
 /// point, with `trials.csv` or `trials.csv.gz` and `claims.csv`) of an experiment of `registry`.
 /// Both configurations are read over this build's defaults ([`crate::experiments::runs::registry::Entry::resolve`]), so a key added
 /// after a run was made counts at its default; the report names such keys.
-pub fn gate(registry: &Registry, old: &Path, new: &Path) -> Result<Report, EquivalenceError> {
+pub fn gate(registry: &Registry, old: &Path, new: &Path, scope: Scope) -> Result<Report, EquivalenceError> {
     let (a, b) = (read_run(old)?, read_run(new)?);
     let (what_a, what_b) = (old.display().to_string(), new.display().to_string());
     if a.experiment != b.experiment {
@@ -261,12 +278,36 @@ pub fn gate(registry: &Registry, old: &Path, new: &Path) -> Result<Report, Equiv
         entry.resolve(&run.config).map_err(|e| EquivalenceError::Runs(format!("{what}/config.toml: {e}")))
     };
     let (config_a, config_b) = (resolve(&a, &what_a)?, resolve(&b, &what_b)?);
-    if let Some(why) = config_difference(&without_trials(&config_a), &what_a, &without_trials(&config_b), &what_b) {
+    let ignored: &[&str] = if scope == Scope::Common { &["trials", "strategies"] } else { &["trials"] };
+    if let Some(why) =
+        config_difference(&without(&config_a, ignored), &what_a, &without(&config_b, ignored), &what_b)
+    {
         return Err(EquivalenceError::Runs(format!("the runs are not of one configuration: {why}")));
     }
     let defaulted = [added_keys(&a.config, &config_a), added_keys(&b.config, &config_b)];
+    let mut left_out = [Vec::new(), Vec::new()];
+    let (mut a, mut b) = (a, b);
+    if scope == Scope::Common {
+        let strategies = |run: &RunFiles| run.performance.keys().map(|(s, _)| s.clone()).collect::<BTreeSet<_>>();
+        let (only_a, only_b) = (strategies(&a), strategies(&b));
+        left_out[0].extend(only_a.difference(&only_b).cloned());
+        left_out[1].extend(only_b.difference(&only_a).cloned());
+        a.performance.retain(|(s, _), _| only_b.contains(s));
+        b.performance.retain(|(s, _), _| only_a.contains(s));
+        let claims = |run: &RunFiles| run.claims.iter().map(|(c, k, _)| (c.clone(), k.clone())).collect::<BTreeSet<_>>();
+        let (claims_a, claims_b) = (claims(&a), claims(&b));
+        let name = |(c, k): &(String, String)| format!("{c} / {k}");
+        left_out[0].extend(claims_a.difference(&claims_b).map(name));
+        left_out[1].extend(claims_b.difference(&claims_a).map(name));
+        a.claims.retain(|(c, k, _)| claims_b.contains(&(c.clone(), k.clone())));
+        b.claims.retain(|(c, k, _)| claims_a.contains(&(c.clone(), k.clone())));
+        b.claims.sort_by_key(|(c, k, _)| a.claims.iter().position(|(c2, k2, _)| c2 == c && k2 == k));
+    }
     if a.performance.keys().ne(b.performance.keys()) {
         return Err(EquivalenceError::Runs("the runs hold different strategies or iterations".into()));
+    }
+    if a.performance.is_empty() {
+        return Err(EquivalenceError::Runs("the runs hold no strategy in common".into()));
     }
     let mut cells = Vec::new();
     let mut trials = usize::MAX;
@@ -327,6 +368,7 @@ pub fn gate(registry: &Registry, old: &Path, new: &Path) -> Result<Report, Equiv
         claims,
         trials: if trials == usize::MAX { 0 } else { trials },
         defaulted,
+        left_out,
     })
 }
 
