@@ -127,7 +127,7 @@ fn other_scenes_are_bit_identical_with_the_pre_hit_track() {
         // hit), and lower still it drags on the ground (arm–ground contacts during probe passes).
         &[("arm.height", "0.2")],
         &[("arm.height", "0.06"), ("link1.radius", "0.07"), ("link2.radius", "0.07")],
-        // Torque noise per sub-step, an open choice (docs/batting-study.md §8).
+        // Torque noise per sub-step, an open choice (docs/batting-study-archive.md §8).
         &[("noise.per_substep", "1")],
     ];
     for sets in variants {

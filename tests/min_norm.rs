@@ -171,7 +171,12 @@ fn literal_j(blocks: &[&WeightedBlock], u_block: &WeightedBlock, ridge: f64) -> 
     let wm = DMatrix::from_diagonal(&DVector::from_vec(w));
     let a = x.transpose() * &wm * &x + DMatrix::identity(x.ncols(), x.ncols()) * (n as f64 * ridge);
     let lhat = a.try_inverse().unwrap() * x.transpose() * &wm;
-    let sum: f64 = u_block.x.row_iter().zip(&u_block.w).map(|(psi, wi)| wi * (lhat.transpose() * psi.transpose()).norm_squared()).sum();
+    let sum: f64 = u_block
+        .x
+        .row_iter()
+        .zip(&u_block.w)
+        .map(|(psi, wi)| wi * (lhat.transpose() * psi.transpose()).norm_squared())
+        .sum();
     sum / u_block.len() as f64
 }
 
@@ -193,12 +198,20 @@ fn j_norm_is_the_weighted_sum_of_squares_on_every_branch_and_equals_the_trace_wh
                 let u = SecondMoment::new(&[&pool], form);
                 let (j, used) = generalization_error_estimate(&u, &blocks, Regularisation::ridge(ridge)).unwrap();
                 assert_eq!(used, solver);
-                assert!((j - want).abs() < 1e-10 * want, "{form:?} λ = {ridge}, {} blocks: {j} against {want}", blocks.len());
+                assert!(
+                    (j - want).abs() < 1e-10 * want,
+                    "{form:?} λ = {ridge}, {} blocks: {j} against {want}",
+                    blocks.len()
+                );
             }
         }
     }
     // The λ > 0 fallback to the augmented minimum-norm design (an ill-conditioned normal matrix).
-    let x = DMatrix::from_fn(30, 5, |i, j| if j == 4 { (i as f64 * 0.1).sin() * 1e-3 } else { ((i * (j + 1)) as f64).cos() });
+    let x = DMatrix::from_fn(
+        30,
+        5,
+        |i, j| if j == 4 { (i as f64 * 0.1).sin() * 1e-3 } else { ((i * (j + 1)) as f64).cos() },
+    );
     let thin = WeightedBlock::new(x, vec![1.0; 30]);
     let reg = Regularisation::ridge(1e-9);
     assert_eq!(Regression::new(&[&thin], reg).unwrap().solver(), Solver::Svd);

@@ -1,5 +1,5 @@
 //! The open choices that are code rather than a configuration value, made variable for the
-//! screen of docs/batting-study.md §8: the argmax tie rule, ψ̂'s grouping, torque noise per
+//! screen of docs/batting-study-archive.md §8: the argmax tie rule, ψ̂'s grouping, torque noise per
 //! sub-step and ODE's iterative stepper. Each default keeps the literal paper's numbers; each
 //! alternative does what its documentation says.
 

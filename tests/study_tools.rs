@@ -220,7 +220,7 @@ fn with_a_ridge_a_basis_that_covers_the_visited_states_lifts_active_learning_abo
     use activepi::experiments::runs::store::NoStore;
     use activepi::report::progress::Progress;
     use activepi::report::stats::Stats;
-    // The earlier study's main finding at reduced scale (docs/batting-study.md §6), under its own
+    // The earlier study's main finding at reduced scale (docs/batting-study-archive.md §6), under its own
     // settings: λ = 1e-3, J cumulative, the arm plane at 0.40 m. AL only, 12 trials. (At λ = 0 the
     // paper's basis needs no such help: §2.)
     use activepi::experiments::batting::presets::Preset;

@@ -22,7 +22,7 @@ pub enum Estimator {
     /// the transitions that start at exactly the same (s, a) (docs/method.md §1.3).
     Bellman,
     /// The same regression with ψ̂ of each transition from its own successor alone, no pooling
-    /// (docs/method.md §1.3, a choice varied in docs/batting-study.md §8).
+    /// (docs/method.md §1.3, a choice varied in docs/batting-study-archive.md §8).
     BellmanUnpooled,
     /// LSTD-Q's fixed point, for comparison.
     LstdQ,

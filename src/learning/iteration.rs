@@ -560,7 +560,8 @@ impl<S: super::environment::State + 'static> Learner<S> {
         if names_candidates(strategy, n) {
             Ok(())
         } else {
-            Err(super::params::invalid("strategy", strategy, &format!("k=1..=k={n} (one of the {n} candidates)")).into())
+            Err(super::params::invalid("strategy", strategy, &format!("k=1..=k={n} (one of the {n} candidates)"))
+                .into())
         }
     }
 

@@ -302,7 +302,7 @@ impl Default for StepConfig {
 pub const ARM_HEIGHT: f64 = 0.35;
 
 /// The arm-plane height of the canonical scene before the λ = 0 study, m: through the ball's
-/// centre (the preset `arm-0.40`, docs/batting-study.md §3).
+/// centre (the preset `arm-0.40`, docs/batting-study-archive.md §3).
 pub const EARLIER_ARM_HEIGHT: f64 = 0.40;
 
 impl Default for ArmConfig {

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Paired differences between the grid points of one sweep (docs/batting-study.md §2.3): for every
+"""Paired differences between the grid points of one sweep (docs/batting-study-archive.md §2.3): for every
 strategy, the final performance and the rise (iteration 1 to L) at each point minus at point 0,
 trial by trial on the shared seeds, with unadjusted 95 % intervals (mean ± 1.96 SE).
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The runs at power of docs/batting-study.md §6 (the cut-off and the arm-plane height), written
+# The runs at power of docs/batting-study-archive.md §6 (the cut-off and the arm-plane height), written
 # before they ran, with the binary of this checkout copied first (a rebuild meanwhile cannot mix
 # two binaries):
 #   - the arm-plane heights 0.30, 0.33 and 0.37 m through the decisive protocol (decisive.sh:

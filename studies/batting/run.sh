@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The batting study of docs/batting-study.md: what λ = 0 changes, the geometry map, and the
+# The batting study of docs/batting-study-archive.md: what λ = 0 changes, the geometry map, and the
 # earlier study's runs. Regenerates results/studies/batting/ (the decisive runs: decisive.sh).
 #
 #   studies/batting/run.sh            # every study, in order
@@ -24,7 +24,7 @@ study() {
 }
 SELECTED=("$@")
 
-# The λ = 0 study (docs/batting-study.md §1-§4): the paper's estimator, J in candidate mode, the
+# The λ = 0 study (docs/batting-study-archive.md §1-§4): the paper's estimator, J in candidate mode, the
 # canonical scene (arm plane at 0.35 m), 100 trials unless noted.
 LAMBDAS=ridge=0,1e-10,1e-8,1e-6,1e-3
 study lambda               batting sweep --set $LAMBDAS --trials 100

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The screen of docs/batting-study.md §8: every open choice that is a configuration value, varied
+# The screen of docs/batting-study-archive.md §8: every open choice that is a configuration value, varied
 # one at a time at today's defaults (λ = 0, J `candidate`, arm plane 0.35 m), 200 trials each on
 # the shared seeds of seed 1, the paper's strategies. Each run's claims.csv gives every claim's
 # verdict with its interval; a choice that moves a verdict is taken to 1,000 trials.

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The choice × claim table of docs/batting-study.md §8 from the runs of screen.sh: for every run
+"""The choice × claim table of docs/batting-study-archive.md §8 from the runs of screen.sh: for every run
 under results/studies/batting/screen/, each claim's verdict with its difference and unadjusted 95 %
 interval, read from the run's claims.csv (Holm verdicts as the run gives them).
 

@@ -17,10 +17,10 @@ pub enum Preset {
     /// default run exactly is `--preset arm-0.40 --ridge 1e-3 --j-mode cumulative`.
     Ridge,
     /// The paper with the batting study's 81-centre basis over the visited state ranges
-    /// (164 functions, docs/batting-study.md §2.1 and §6.2).
+    /// (164 functions, docs/batting-study-archive.md §2.1 and §6.2).
     VisitedBasis,
     /// The paper on the earlier canonical scene, whose arm plane passes through the ball's centre
-    /// (0.40 m instead of 0.35 m; docs/batting-study.md §3).
+    /// (0.40 m instead of 0.35 m; docs/batting-study-archive.md §3).
     Arm040,
 }
 
@@ -90,7 +90,7 @@ impl std::fmt::Display for Preset {
 
 /// Three centres per coordinate spread over its visited range (5 % to 95 % of random-action states
 /// on the canonical scene), widths equal to the spacing: 81 Gaussians, 164 functions
-/// (docs/batting-study.md §6.2).
+/// (docs/batting-study-archive.md §6.2).
 fn visited_basis() -> BasisConfig {
     BasisConfig {
         sigma: Width::PerDimension(vec![0.4, 3.5, 0.8, 15.0]),

@@ -257,7 +257,7 @@ fn active_against_best_fixed(
     last: usize,
     rule: BestFixed,
 ) -> Option<ClaimRow> {
-    let chooses = |t: usize| rule == BestFixed::AllTrials || t % 2 == 0;
+    let chooses = |t: usize| rule == BestFixed::AllTrials || t.is_multiple_of(2);
     let tests = move |t: usize| rule == BestFixed::AllTrials || t % 2 == 1;
     let mean_on = |s: Strategy, keep: &dyn Fn(usize) -> bool| {
         let v: Vec<f64> =
@@ -277,7 +277,9 @@ fn active_against_best_fixed(
     let p = t.p();
     let (verdict, needed) = t.above(margin);
     let (claim, scale) = match rule {
-        BestFixed::HeldOut => ("AL comparable to or better than the best fixed (chosen on even trials, tested on odd)", 2),
+        BestFixed::HeldOut => {
+            ("AL comparable to or better than the best fixed (chosen on even trials, tested on odd)", 2)
+        }
         BestFixed::AllTrials => ("AL comparable to or better than the best fixed (chosen and tested on all trials)", 1),
     };
     Some(t.row(claim, format!("AL - {best} @{last}"), Some(p), (verdict, needed.map(|n| scale * n))))
@@ -345,7 +347,9 @@ pub fn controls(rows: &[TrialRow], metric: Metric, strategies: &[Strategy], last
         if ran(&Strategy::Active) {
             pairs.push(("J carries information: AL beats anti-AL", Strategy::Active, Strategy::AntiActive));
         }
-        pairs.extend(random.iter().map(|&r| ("J carries information: anti-AL is worse than random", r, Strategy::AntiActive)));
+        pairs.extend(
+            random.iter().map(|&r| ("J carries information: anti-AL is worse than random", r, Strategy::AntiActive)),
+        );
     }
     pairs
         .into_iter()

@@ -279,9 +279,7 @@ pub fn gate(registry: &Registry, old: &Path, new: &Path, scope: Scope) -> Result
     };
     let (config_a, config_b) = (resolve(&a, &what_a)?, resolve(&b, &what_b)?);
     let ignored: &[&str] = if scope == Scope::Common { &["trials", "strategies"] } else { &["trials"] };
-    if let Some(why) =
-        config_difference(&without(&config_a, ignored), &what_a, &without(&config_b, ignored), &what_b)
-    {
+    if let Some(why) = config_difference(&without(&config_a, ignored), &what_a, &without(&config_b, ignored), &what_b) {
         return Err(EquivalenceError::Runs(format!("the runs are not of one configuration: {why}")));
     }
     let defaulted = [added_keys(&a.config, &config_a), added_keys(&b.config, &config_b)];
@@ -294,7 +292,8 @@ pub fn gate(registry: &Registry, old: &Path, new: &Path, scope: Scope) -> Result
         left_out[1].extend(only_b.difference(&only_a).cloned());
         a.performance.retain(|(s, _), _| only_b.contains(s));
         b.performance.retain(|(s, _), _| only_a.contains(s));
-        let claims = |run: &RunFiles| run.claims.iter().map(|(c, k, _)| (c.clone(), k.clone())).collect::<BTreeSet<_>>();
+        let claims =
+            |run: &RunFiles| run.claims.iter().map(|(c, k, _)| (c.clone(), k.clone())).collect::<BTreeSet<_>>();
         let (claims_a, claims_b) = (claims(&a), claims(&b));
         let name = |(c, k): &(String, String)| format!("{c} / {k}");
         left_out[0].extend(claims_a.difference(&claims_b).map(name));
