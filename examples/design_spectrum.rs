@@ -1,4 +1,4 @@
-//! Why a ridge flattens Figure 6 (docs/batting-study.md §2): the spectrum of one weighted batting
+//! Why a ridge flattens Figure 6 (docs/batting-study-archive.md §2): the spectrum of one weighted batting
 //! design with the paper's basis, and what each ridge λ removes from the λ = 0 fit.
 //!
 //! It collects the first rewarded set of a Figure 6 trial (M = 20 episodes of N = 12 steps with
