@@ -7,9 +7,10 @@ into a temporary directory), so that both columns follow the same rules.
 
     studies/batting/before_after.py [RUN...]        (default: every run both folders hold)
 
-Writes results/studies/batting/before-after.csv and prints the table as markdown. Also writes
-results/studies/batting/calibration.csv: for every decisive run of both folders, whether it meets
-the calibration rule (docs/batting-scene.md §3.2) on each measure.
+Writes results/studies/batting/before-after.csv and prints the table as markdown. Also writes, for
+every decisive run of both folders, results/studies/batting/verdicts.csv (the verdict table of
+docs/batting-study.md §1, printed first) and results/studies/batting/calibration.csv (whether the
+run meets the calibration rule of docs/batting-scene.md §3.2 on each measure).
 """
 import csv
 import os
@@ -49,8 +50,33 @@ def calibration(claims):
     return "meets" if meets else "fails: " + "; ".join(outside or ["a curve does not rise"])
 
 
+def find(claims, prefix, comparison=""):
+    return next((r for (c, k), r in claims.items() if c.startswith(prefix) and k.startswith(comparison)), None)
+
+
+def short(row, name=True):
+    """`+4.39 [2.29, 6.49] holds (k=3)`: a claim's mean, interval and verdict."""
+    if row is None:
+        return "–"
+    text = f'{float(row["mean"]):+.2f} [{float(row["ci_low"]):.2f}, {float(row["ci_high"]):.2f}] {row["verdict"]}'
+    return text + (f' ({row["comparison"].split(" - ")[1].split(" @")[0]})' if name else "")
+
+
+def verdicts(folder, run, claims):
+    """One row of the verdict table of docs/batting-study.md §1."""
+    each = [r for (c, _), r in claims.items() if c.startswith("AL against each fixed")]
+    return {
+        "run": run, "j": "stable" if folder == "decisive" else "trace",
+        "trials": next(iter(claims.values()))["n"],
+        "al_best_all": short(find(claims, "AL comparable to or better than the best fixed (chosen and tested")),
+        "al_best_held_out": short(find(claims, "AL comparable to or better than the best fixed (chosen on even")),
+        "al_each_fixed": "; ".join(short(r) for r in each) or "–",
+        "al_random_k2_k3": short(find(claims, "AL beats a passive baseline", "AL - random:k=2+k=3"), False),
+    }
+
+
 def main(runs):
-    rows, calibrations = [], []
+    rows, calibrations, table = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for folder in ("decisive-trace", "decisive"):
             for run in sorted(os.listdir(os.path.join(STUDY, folder))):
@@ -59,7 +85,9 @@ def main(runs):
                     continue
                 merged = os.path.join(tmp, folder, run)
                 subprocess.run([BIN, "merge", src, "--out", merged, "--force", "--quiet"], check=True)
-                trials = next(r for r in read(os.path.join(merged, "claims.csv")).values())["n"]
+                claims = read(os.path.join(merged, "claims.csv"))
+                trials = next(iter(claims.values()))["n"]
+                table.append(verdicts(folder, run, claims))
                 calibrations.append({"folder": folder, "run": run, "trials": trials,
                                      **{measure: calibration(read(os.path.join(merged, name)))
                                         for name, measure in MEASURES}})
@@ -70,10 +98,15 @@ def main(runs):
                 for key in list(new) + [k for k in old if k not in new]:
                     rows.append({"run": run, "measure": measure, "claim": key[0], "comparison": key[1],
                                  "old_j": cell(old.get(key)), "stable_j": cell(new.get(key))})
-    with open(os.path.join(STUDY, "calibration.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(calibrations[0]))
-        w.writeheader()
-        w.writerows(calibrations)
+    for name, records in (("calibration.csv", calibrations), ("verdicts.csv", table)):
+        with open(os.path.join(STUDY, name), "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(records[0]))
+            w.writeheader()
+            w.writerows(records)
+    for r in table:
+        print(f'| `{r["run"]}` | {r["j"]} | {r["trials"]} | {r["al_best_all"]} | {r["al_best_held_out"]} | '
+              f'{r["al_each_fixed"]} | {r["al_random_k2_k3"]} |')
+    print()
     out = os.path.join(STUDY, "before-after.csv")
     with open(out, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
