@@ -14,7 +14,7 @@ use super::error::{LearningError, NumericalFault, Part, Stage};
 use super::evaluation::{check_nu, check_nu_for_estimator, evaluate_policy, Evaluation, FitParams};
 use super::least_squares::{Solver, WeightedBlock};
 use super::params::{count, discount, in_range, invalid, InvalidParameter, MAX_OFFSET, MAX_RIDGE, MAX_TRANSITIONS};
-use super::policy::{check_candidates, CandidateSpec, LinearQ, Policy, Ties};
+use super::policy::{argmax_lowest, check_candidates, CandidateSpec, LinearQ, Policy, Ties};
 use super::psi::PsiHat;
 use super::rng::{Purpose, Stream, TrialSeed};
 use super::weights::importance_weights;
@@ -448,17 +448,6 @@ pub fn argmin_lowest(values: &[f64]) -> usize {
     best
 }
 
-/// Index of the largest value (ties to the lowest index): anti-AL's k = argmax_k J̄_k.
-pub fn argmax_lowest(values: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, &v) in values.iter().enumerate().skip(1) {
-        if v > values[best] {
-            best = i;
-        }
-    }
-    best
-}
-
 /// True when every candidate `strategy` names (a fixed one, the members of a random set) is one of
 /// `candidates`.
 fn names_candidates(strategy: Strategy, candidates: usize) -> bool {
@@ -632,6 +621,7 @@ impl<S: super::environment::State + 'static> Learner<S> {
                             seed.stream(Purpose::Criterion, (l * params.criterion_repeats + r) as u64)
                         })?;
                     record.log.transitions += transitions;
+                    // Anti-AL: k = argmax_k J̄_k, ties to the lowest k.
                     let k = if strategy == Strategy::Active { argmin_lowest(&j) } else { argmax_lowest(&j) };
                     (Some(k), j)
                 }
