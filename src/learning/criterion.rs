@@ -11,7 +11,7 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use super::error::{check_result, NumericalFault, Quantity};
-use super::least_squares::{Regression, Regularisation, Solver, WeightedBlock};
+use super::least_squares::{weighted_stack, Regression, Regularisation, Solver, WeightedBlock};
 use super::params::InvalidParameter;
 
 /// How J is evaluated (docs/method.md §1.5, a choice): both are `tr(Û L̂ L̂ᵀ)` in exact arithmetic.
@@ -60,28 +60,9 @@ impl SecondMoment {
         match form {
             JForm::Trace => SecondMoment::Matrix(second_moment(blocks)),
             JForm::Norm => {
-                let b = blocks[0].x.ncols();
-                let n: usize = blocks.iter().map(|blk| blk.len()).sum();
-                let mut s = DMatrix::<f64>::zeros(n, b);
-                let mut offset = 0;
-                for blk in blocks {
-                    let mut rows = s.rows_mut(offset, blk.len());
-                    rows.copy_from(&blk.x);
-                    for (mut row, w) in rows.row_iter_mut().zip(&blk.w) {
-                        row *= w.sqrt();
-                    }
-                    offset += blk.len();
-                }
-                SecondMoment::Factor { r: s.qr().r(), n }
+                let (s, sqrt_w) = weighted_stack(blocks, 0);
+                SecondMoment::Factor { r: s.qr().r(), n: sqrt_w.len() }
             }
-        }
-    }
-
-    /// Û as a matrix (for the factor, `R_UᵀR_U / n`).
-    pub fn matrix(&self) -> DMatrix<f64> {
-        match self {
-            SecondMoment::Matrix(u) => u.clone(),
-            SecondMoment::Factor { r, n } => r.transpose() * r / *n as f64,
         }
     }
 }

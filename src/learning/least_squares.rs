@@ -376,19 +376,8 @@ impl Regression {
                 return Ok(Regression::Cholesky(chol));
             }
         }
-        let sqrt_w: Vec<f64> = blocks.iter().flat_map(|blk| blk.w.iter().map(|w| w.sqrt())).collect();
         let extra = if ridge > 0.0 { b } else { 0 };
-        let mut z = DMatrix::<f64>::zeros(n + extra, b);
-        let mut offset = 0;
-        for blk in blocks {
-            let sw = &sqrt_w[offset..offset + blk.len()];
-            for (mut z_col, x_col) in z.rows_mut(offset, blk.len()).column_iter_mut().zip(blk.x.column_iter()) {
-                for ((zi, xi), swi) in z_col.iter_mut().zip(x_col.iter()).zip(sw) {
-                    *zi = xi * swi;
-                }
-            }
-            offset += blk.len();
-        }
+        let (mut z, sqrt_w) = weighted_stack(blocks, extra);
         if ridge > 0.0 {
             let root_ridge = (n as f64 * ridge).sqrt();
             for i in 0..b {
@@ -480,6 +469,25 @@ impl Regression {
             }
         }
     }
+}
+
+/// The stacked weighted design `W^½X` of `blocks` (row i is `√w_i x_iᵀ`) followed by `extra` zero
+/// rows, and the `√w_i`: the minimum-norm path's design, and the criterion's reward-free rows.
+pub fn weighted_stack(blocks: &[&WeightedBlock], extra: usize) -> (DMatrix<f64>, Vec<f64>) {
+    let b = blocks[0].x.ncols();
+    let sqrt_w: Vec<f64> = blocks.iter().flat_map(|blk| blk.w.iter().map(|w| w.sqrt())).collect();
+    let mut z = DMatrix::<f64>::zeros(sqrt_w.len() + extra, b);
+    let mut offset = 0;
+    for blk in blocks {
+        let sw = &sqrt_w[offset..offset + blk.len()];
+        for (mut z_col, x_col) in z.rows_mut(offset, blk.len()).column_iter_mut().zip(blk.x.column_iter()) {
+            for ((zi, xi), swi) in z_col.iter_mut().zip(x_col.iter()).zip(sw) {
+                *zi = xi * swi;
+            }
+        }
+        offset += blk.len();
+    }
+    (z, sqrt_w)
 }
 
 /// Cholesky of `a`, accepted only when it exists and its pivots bound the condition number below
