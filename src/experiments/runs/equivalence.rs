@@ -263,7 +263,7 @@ fn tost(d: &Stats, margin: f64) -> (f64, f64, f64, bool) {
 /// Both configurations are read over this build's defaults ([`crate::experiments::runs::registry::Entry::resolve`]), so a key added
 /// after a run was made counts at its default; the report names such keys.
 pub fn gate(registry: &Registry, old: &Path, new: &Path, scope: Scope) -> Result<Report, EquivalenceError> {
-    let (a, b) = (read_run(old)?, read_run(new)?);
+    let (mut a, mut b) = (read_run(old)?, read_run(new)?);
     let (what_a, what_b) = (old.display().to_string(), new.display().to_string());
     if a.experiment != b.experiment {
         return Err(EquivalenceError::Runs(format!(
@@ -284,14 +284,13 @@ pub fn gate(registry: &Registry, old: &Path, new: &Path, scope: Scope) -> Result
     }
     let defaulted = [added_keys(&a.config, &config_a), added_keys(&b.config, &config_b)];
     let mut left_out = [Vec::new(), Vec::new()];
-    let (mut a, mut b) = (a, b);
     if scope == Scope::Common {
         let strategies = |run: &RunFiles| run.performance.keys().map(|(s, _)| s.clone()).collect::<BTreeSet<_>>();
-        let (only_a, only_b) = (strategies(&a), strategies(&b));
-        left_out[0].extend(only_a.difference(&only_b).cloned());
-        left_out[1].extend(only_b.difference(&only_a).cloned());
-        a.performance.retain(|(s, _), _| only_b.contains(s));
-        b.performance.retain(|(s, _), _| only_a.contains(s));
+        let (in_a, in_b) = (strategies(&a), strategies(&b));
+        left_out[0].extend(in_a.difference(&in_b).cloned());
+        left_out[1].extend(in_b.difference(&in_a).cloned());
+        a.performance.retain(|(s, _), _| in_b.contains(s));
+        b.performance.retain(|(s, _), _| in_a.contains(s));
         let claims =
             |run: &RunFiles| run.claims.iter().map(|(c, k, _)| (c.clone(), k.clone())).collect::<BTreeSet<_>>();
         let (claims_a, claims_b) = (claims(&a), claims(&b));
