@@ -344,7 +344,7 @@ fn shards_hold_whole_trials_so_each_gets_the_same_mix_of_strategies() {
     for count in [4, 16] {
         let mut seen = Vec::new();
         for index in 1..=count {
-            let jobs = shard_jobs(&strategies, 20, Shard { index, count });
+            let jobs = shard_jobs(&strategies, 20, Shard::new(index, count).unwrap());
             let al = jobs.iter().filter(|j| j.strategy == Strategy::Active).count();
             assert_eq!(jobs.len(), 4 * al, "shard {index}/{count} holds AL in one job of four");
             assert!((12 * 20 / count..=12 * 20 / count + 1).contains(&al), "shard {index}/{count} holds {al} AL jobs");

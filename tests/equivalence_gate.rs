@@ -1,6 +1,8 @@
 //! The equivalence gate (`activepi equivalence OLD NEW`, docs/choices.md §4) on the stored
-//! 2,400-trial `paper` run of the old J (`decisive-trace/paper`): a run is equivalent to itself; a shift of one strategy's final level
-//! beyond the margin, or one moved verdict, fails the gate; runs of two configurations are refused.
+//! 2,400-trial `paper` run of the old J (`decisive-trace/paper`): a run of another build with the
+//! same numbers passes bit for bit; a shift of one strategy's final level beyond the margin, or one
+//! moved verdict, fails the gate; one run given twice, a file edited after its run, and runs of two
+//! configurations or two experiments are refused.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -27,8 +29,42 @@ fn gate_with(old: &Path, new: &Path, flags: &[&str]) -> (Option<i32>, String) {
     (out.status.code(), String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr))
 }
 
-/// A copy of the paper run in a fresh directory, with `edit` applied to its trials and claims.
+/// A copy of the paper run in a fresh directory, with `edit` applied to its trials and claims,
+/// written by another build: its manifest records the edited files and a build of its own, as a
+/// run of that build would.
 fn copy(name: &str, edit: impl Fn(String, String) -> (String, String)) -> PathBuf {
+    let dir = copy_unsealed(name, edit);
+    let path = dir.join("manifest.json");
+    let mut manifest: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    manifest["provenance"] = serde_json::json!({
+        "commit": "f".repeat(40), "dirty": false,
+        "numerical_path": {"solver": "another build", "linear_algebra": "another build"}
+    });
+    let mut trials = String::new();
+    GzDecoder::new(std::fs::File::open(dir.join("trials.csv.gz")).unwrap()).read_to_string(&mut trials).unwrap();
+    for (file, text) in
+        [("trials.csv", trials), ("claims.csv", std::fs::read_to_string(dir.join("claims.csv")).unwrap())]
+    {
+        let entry = activepi::experiments::runs::store::FileEntry::of(file, text.as_bytes());
+        manifest["files"][file] = serde_json::to_value(entry).unwrap();
+    }
+    std::fs::write(&path, serde_json::to_string_pretty(&manifest).unwrap()).unwrap();
+    dir
+}
+
+/// Records `config.toml` of `dir` in its manifest, as a run that wrote it would.
+fn reseal_config(dir: &Path) {
+    let path = dir.join("manifest.json");
+    let mut manifest: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let text = std::fs::read(dir.join("config.toml")).unwrap();
+    let entry = activepi::experiments::runs::store::FileEntry::of("config.toml", &text);
+    manifest["config_digest"] = serde_json::Value::String(entry.digest.clone());
+    manifest["files"]["config.toml"] = serde_json::to_value(entry).unwrap();
+    std::fs::write(&path, serde_json::to_string_pretty(&manifest).unwrap()).unwrap();
+}
+
+/// A copy of the paper run with `edit` applied to its trials and claims, its manifest as it was.
+fn copy_unsealed(name: &str, edit: impl Fn(String, String) -> (String, String)) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("activepi-gate-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -47,11 +83,55 @@ fn copy(name: &str, edit: impl Fn(String, String) -> (String, String)) -> PathBu
 }
 
 #[test]
-fn a_run_is_equivalent_to_itself_bit_for_bit() {
-    let (code, text) = gate(&paper(), &paper());
+fn a_run_of_another_build_with_the_same_numbers_passes_bit_for_bit() {
+    let same = copy("same", |trials, claims| (trials, claims));
+    let (code, text) = gate(&paper(), &same);
     assert_eq!(code, Some(0), "{text}");
     assert!(text.contains("gate: passes") && text.contains("claims: 16 verdicts, 0 moved"), "{text}");
     assert_eq!(text.matches("equivalent (bit-identical)").count(), 30, "6 strategies × 5 iterations: {text}");
+    let _ = std::fs::remove_dir_all(same);
+}
+
+#[test]
+fn one_run_given_twice_or_copied_is_refused() {
+    let (code, text) = gate(&paper(), &paper());
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("is given as both OLD and NEW"), "{text}");
+    // A copy keeps its build and its digests: still one run.
+    let copied = copy_unsealed("copied", |trials, claims| (trials, claims));
+    let (code, text) = gate(&paper(), &copied);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("hold one run: the same build wrote both"), "{text}");
+    let _ = std::fs::remove_dir_all(copied);
+}
+
+#[test]
+fn a_file_edited_after_its_run_is_refused_naming_it() {
+    // One trial's performance changed in the copy; its manifest still records the original.
+    let edited =
+        copy_unsealed("edited", |trials, claims| (trials.replacen("\n0,0,k=1,0,", "\n0,0,k=1,0,1", 1), claims));
+    let (code, text) = gate(&paper(), &edited);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("trials.csv was altered or truncated since it was written"), "{text}");
+    let claims = copy("claims", |trials, claims| (trials, claims));
+    std::fs::write(claims.join("claims.csv"), "claim,comparison,verdict\n").unwrap();
+    let (code, text) = gate(&paper(), &claims);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("claims.csv was altered or truncated"), "{text}");
+    for dir in [edited, claims] {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
+#[test]
+fn runs_of_two_experiments_are_refused_naming_both() {
+    let results = Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
+    let (code, text) = gate(&results.join("chain-fig4"), &results.join("chain-fig23"));
+    assert_eq!(code, Some(2), "{text}");
+    assert!(
+        text.contains("the runs are of two experiments: chain-fig4 in") && text.contains("chain-fig23 in"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -102,6 +182,7 @@ fn a_key_added_after_the_old_run_counts_at_its_default_and_is_named() {
     let resolved = registry.named("batting-fig6").unwrap().resolve(&text).unwrap();
     assert_ne!(resolved, text, "the stored configuration lacks keys of today's build");
     std::fs::write(completed.join("config.toml"), &resolved).unwrap();
+    reseal_config(&completed);
     let (code, out) = gate(&paper(), &completed);
     assert_eq!(code, Some(0), "{out}");
     let old = out.lines().find(|l| l.starts_with("old: its config.toml lacks")).expect("the old run's keys named");
@@ -109,6 +190,7 @@ fn a_key_added_after_the_old_run_counts_at_its_default_and_is_named() {
     assert!(!out.contains("new: its config.toml lacks"), "{out}");
     // A value that differs is still refused, the key named.
     std::fs::write(completed.join("config.toml"), resolved.replacen("gamma = 0.95", "gamma = 0.9", 1)).unwrap();
+    reseal_config(&completed);
     let (code, out) = gate(&paper(), &completed);
     assert_eq!(code, Some(2), "{out}");
     assert!(out.contains("config key `gamma`"), "{out}");

@@ -13,7 +13,7 @@ use activepi::experiments::results::file::ResultFile;
 use activepi::experiments::results::metric::{Metric, Metrics};
 use activepi::experiments::results::rows::TrialRow;
 use activepi::experiments::results::summary::{single_point_output, FigureSpec};
-use activepi::experiments::runs::job::Shard;
+use activepi::experiments::runs::job::{Job, Shard};
 use activepi::experiments::runs::protocol::{Outcome, Plan, Protocol, Target};
 use activepi::experiments::runs::registry::Registry;
 use activepi::experiments::runs::regression::{check, update};
@@ -62,6 +62,30 @@ fn candidates() -> Vec<CandidateSpec> {
 
 struct Tiny;
 
+thread_local! {
+    /// While set on the thread that runs it, a tiny run stops as a kill would: it keeps the jobs
+    /// before this id and fails.
+    static STOP_AT: std::cell::Cell<Option<usize>> = const { std::cell::Cell::new(None) };
+}
+
+/// A store that refuses the jobs from `at` on, so the run stops with the others kept.
+struct StopAt<'a> {
+    inner: &'a dyn JobStore,
+    at: usize,
+}
+
+impl JobStore for StopAt<'_> {
+    fn finished(&self, job: &Job) -> Option<Vec<TrialRow>> {
+        self.inner.finished(job)
+    }
+    fn record(&self, job: &Job, rows: &[TrialRow], seconds: f64) -> Result<(), StoreError> {
+        match job.id >= self.at {
+            true => Err(StoreError::Interrupted),
+            false => self.inner.record(job, rows, seconds),
+        }
+    }
+}
+
 impl Protocol for Tiny {
     type Config = TinyConfig;
     const EXPERIMENT: Experiment = Experiment::named("chain-tiny");
@@ -100,7 +124,10 @@ impl Protocol for Tiny {
                 rollout: None,
             },
         };
-        run_jobs(&[point], cfg.seed, cfg.trials, shard, store, progress)
+        match STOP_AT.with(std::cell::Cell::get) {
+            Some(at) => run_jobs(&[point], cfg.seed, cfg.trials, shard, &StopAt { inner: store, at }, progress),
+            None => run_jobs(&[point], cfg.seed, cfg.trials, shard, store, progress),
+        }
     }
     fn output(_: &Checked<TinyConfig>, rows: &[TrialRow]) -> Result<RunOutput, ExperimentError> {
         let figure = FigureSpec {
@@ -135,7 +162,7 @@ fn a_registered_experiment_runs_shards_resumes_merges_and_regresses_through_the_
     // The whole run, from a configuration text over the experiment's defaults.
     let whole = tmp.path().join("whole");
     let outcome = entry.run(config, &target(&whole, None, Existing::Refuse), &hidden).unwrap();
-    assert!(matches!(outcome, Outcome::Finished(m) if m.experiment == tiny && m.complete));
+    assert!(matches!(outcome, Outcome::Finished { manifest: m, .. } if m.experiment == tiny && m.complete));
     assert!(read(&whole, "config.toml").contains("trials = 5"));
     let trials = read(&whole, "trials.csv");
     assert_eq!(trials.lines().count() - 1, 5 * 3 * 3, "5 trials x 3 strategies x iterations 0..=2");
@@ -143,17 +170,17 @@ fn a_registered_experiment_runs_shards_resumes_merges_and_regresses_through_the_
     // Two shards; the second is stopped (its manifest marked incomplete) and resumed.
     let shards = [tmp.path().join("s1"), tmp.path().join("s2")];
     for (i, dir) in shards.iter().enumerate() {
-        let shard = Some(Shard { index: i + 1, count: 2 });
+        let shard = Some(Shard::new(i + 1, 2).unwrap());
         entry.run(config, &target(dir, shard, Existing::Refuse), &hidden).unwrap();
     }
-    let second = Some(Shard { index: 2, count: 2 });
+    let second = Some(Shard::new(2, 2).unwrap());
     let again = entry.run(config, &target(&shards[1], second, Existing::Resume), &hidden).unwrap();
     assert!(matches!(again, Outcome::AlreadyComplete));
     let before = read(&shards[1], "trials.csv");
     let manifest = read(&shards[1], "manifest.json").replace("\"complete\": true", "\"complete\": false");
     std::fs::write(shards[1].join("manifest.json"), manifest).unwrap();
     let resumed = entry.run(config, &target(&shards[1], second, Existing::Resume), &hidden).unwrap();
-    assert!(matches!(resumed, Outcome::Finished(m) if m.complete));
+    assert!(matches!(resumed, Outcome::Finished { manifest: m, .. } if m.complete));
     assert_eq!(read(&shards[1], "trials.csv"), before, "the resumed shard has the same rows");
     // A resumed run with another configuration is refused, naming the key.
     let other = entry.run("trials = 6\n", &target(&shards[1], second, Existing::Resume), &hidden);
@@ -311,10 +338,10 @@ fn figures_2_3_shard_resume_and_merge_into_the_files_of_the_whole_run() {
     fig23.run(config, &target(&whole, None, Existing::Refuse), &hidden).unwrap();
     let shards = [tmp.path().join("s1"), tmp.path().join("s2"), tmp.path().join("s3")];
     for (i, dir) in shards.iter().enumerate() {
-        let shard = Some(Shard { index: i + 1, count: 3 });
+        let shard = Some(Shard::new(i + 1, 3).unwrap());
         fig23.run(config, &target(dir, shard, Existing::Refuse), &hidden).unwrap();
     }
-    let again = fig23.run(config, &target(&shards[2], Some(Shard { index: 3, count: 3 }), Existing::Resume), &hidden);
+    let again = fig23.run(config, &target(&shards[2], Some(Shard::new(3, 3).unwrap()), Existing::Resume), &hidden);
     assert!(matches!(again.unwrap(), Outcome::AlreadyComplete));
     let merged = tmp.path().join("merged");
     registry.merge(&shards, &merged, false).unwrap();
@@ -327,4 +354,270 @@ fn figures_2_3_shard_resume_and_merge_into_the_files_of_the_whole_run() {
     assert_eq!(trials.lines().count() - 1, 3 * 5 * 10);
     let summary = |dir: &Path| -> serde_json::Value { serde_json::from_str(&read(dir, "summary.json")).unwrap() };
     assert_eq!(summary(&merged)["claims"], summary(&whole)["claims"]);
+}
+
+/// Copies the directory `from` (and its `jobs/`) to `to`.
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        if entry.file_type().unwrap().is_dir() {
+            copy_dir(&entry.path(), &to.join(entry.file_name()));
+        } else {
+            std::fs::copy(entry.path(), to.join(entry.file_name())).unwrap();
+        }
+    }
+}
+
+/// The files a tiny run writes whose bytes are deterministic.
+const TINY_FILES: [&str; 3] = ["trials.csv", "curves.csv", "config.toml"];
+
+/// A whole tiny run of `config` into `dir/whole`, and the same run stopped before job `at` into
+/// `dir/killed` (jobs `0..at` kept under `jobs/`, the manifest incomplete).
+fn whole_and_killed(
+    registry: &Registry,
+    config: &str,
+    dir: &Path,
+    at: usize,
+) -> (std::path::PathBuf, std::path::PathBuf) {
+    let entry = registry.get(&Tiny::EXPERIMENT).unwrap();
+    let hidden = |_: &Experiment, _: usize| Progress::hidden();
+    let (whole, killed) = (dir.join("whole"), dir.join("killed"));
+    entry.run(config, &target(&whole, None, Existing::Refuse), &hidden).unwrap();
+    STOP_AT.with(|s| s.set(Some(at)));
+    let stopped = entry.run(config, &target(&killed, None, Existing::Refuse), &hidden);
+    STOP_AT.with(|s| s.set(None));
+    assert!(matches!(stopped, Err(ExperimentError::Store(StoreError::Interrupted))), "{:?}", stopped.err());
+    let kept = std::fs::read_dir(killed.join("jobs")).unwrap().count();
+    assert_eq!(kept, at, "the stopped run kept jobs 0..{at}");
+    (whole, killed)
+}
+
+/// Records `contents` as what job `id` wrote: its file and its digest in the manifest (a job
+/// that itself wrote bad rows, which only the row checks can catch).
+fn forge_job(dir: &Path, id: usize, contents: &str) {
+    std::fs::write(dir.join(format!("jobs/{id}.csv")), contents).unwrap();
+    let mut manifest: serde_json::Value = serde_json::from_str(&read(dir, "manifest.json")).unwrap();
+    manifest["job_digests"][id.to_string()] = activepi::report::files::digest(contents.as_bytes()).into();
+    std::fs::write(dir.join("manifest.json"), manifest.to_string()).unwrap();
+}
+
+/// The lines of a CSV text, and the text of some lines back.
+fn lines(text: &str) -> Vec<String> {
+    text.lines().map(str::to_string).collect()
+}
+fn text(lines: &[String]) -> String {
+    lines.iter().map(|l| format!("{l}\n")).collect()
+}
+
+/// A NaN in place of the `performance` (5th) cell of line `i`.
+fn with_nan(text: &str, i: usize) -> String {
+    let mut l = lines(text);
+    let mut cells: Vec<&str> = l[i].split(',').collect();
+    cells[4] = "NaN";
+    l[i] = cells.join(",");
+    self::text(&l)
+}
+
+#[test]
+fn a_resume_reruns_every_job_file_that_is_damaged_unrecorded_or_not_the_jobs_own() {
+    let registry = standard::registry().with::<Tiny>();
+    let entry = registry.get(&Tiny::EXPERIMENT).unwrap();
+    let hidden = |_: &Experiment, _: usize| Progress::hidden();
+    let config = "trials = 5\n";
+    let tmp = tempfile::tempdir().unwrap();
+    let (whole, killed) = whole_and_killed(&registry, config, tmp.path(), 9);
+    let job = |id: usize| read(&killed, &format!("jobs/{id}.csv"));
+    type Damage = Box<dyn Fn(&Path)>;
+    let cases: Vec<(&str, usize, Damage, &str)> = vec![
+        (
+            "cut at a line end",
+            3,
+            Box::new(|d| {
+                let l = lines(&job(3));
+                std::fs::write(d.join("jobs/3.csv"), text(&l[..l.len() - 1])).unwrap()
+            }),
+            "altered or truncated since its job wrote it",
+        ),
+        (
+            "a NaN",
+            4,
+            Box::new(|d| std::fs::write(d.join("jobs/4.csv"), with_nan(&job(4), 2)).unwrap()),
+            "altered or truncated",
+        ),
+        (
+            "unrecorded",
+            5,
+            Box::new(|d| {
+                let mut m: serde_json::Value = serde_json::from_str(&read(d, "manifest.json")).unwrap();
+                m["job_digests"].as_object_mut().unwrap().remove("5");
+                std::fs::write(d.join("manifest.json"), m.to_string()).unwrap();
+            }),
+            "has no record that its job finished",
+        ),
+        (
+            "written cut",
+            6,
+            Box::new(|d| {
+                let l = lines(&job(6));
+                forge_job(d, 6, &text(&l[..l.len() - 1]))
+            }),
+            "1 of its 3 rows missing, the first for point 0 trial 2 strategy k=1 iteration 2",
+        ),
+        (
+            "written with a NaN",
+            7,
+            Box::new(|d| forge_job(d, 7, &with_nan(&job(7), 1))),
+            "performance is NaN (not finite)",
+        ),
+        (
+            "written swapped",
+            8,
+            Box::new(|d| {
+                let mut l = lines(&job(8));
+                l.swap(2, 3);
+                forge_job(d, 8, &text(&l))
+            }),
+            "out of order: iteration 1 after 2",
+        ),
+        (
+            "written twice",
+            1,
+            Box::new(|d| {
+                let mut l = lines(&job(1));
+                l.insert(2, l[1].clone());
+                forge_job(d, 1, &text(&l))
+            }),
+            "an extra or repeated row",
+        ),
+        (
+            "another job's rows",
+            2,
+            Box::new(|d| forge_job(d, 2, &job(0))),
+            "an extra or repeated row for point 0 trial 0 strategy k=1",
+        ),
+        ("not a table", 0, Box::new(|d| forge_job(d, 0, "point,trial\n0,0\n")), "unexpected columns"),
+    ];
+    for (what, id, damage, fault) in cases {
+        let dir = tmp.path().join(what.replace(' ', "-"));
+        copy_dir(&killed, &dir);
+        damage(&dir);
+        let outcome = entry.run(config, &target(&dir, None, Existing::Resume), &hidden).unwrap();
+        let Outcome::Finished { reran, .. } = outcome else { panic!("{what}: the run was complete") };
+        assert_eq!(reran.len(), 1, "{what}: {reran:?}");
+        assert_eq!(reran[0].file, Path::new(&format!("jobs/{id}.csv")), "{what}");
+        assert!(reran[0].to_string().contains(fault), "{what}: {}", reran[0]);
+        for name in TINY_FILES {
+            assert_eq!(read(&dir, name), read(&whole, name), "{what}: {name} differs from the uninterrupted run's");
+        }
+    }
+    // Undamaged, nothing is rerun.
+    let clean = tmp.path().join("clean");
+    copy_dir(&killed, &clean);
+    let outcome = entry.run(config, &target(&clean, None, Existing::Resume), &hidden).unwrap();
+    assert!(matches!(outcome, Outcome::Finished { reran, .. } if reran.is_empty()));
+}
+
+/// One way of damaging a file: what the property suite does to job files and shards.
+#[derive(Clone, Debug)]
+enum Harm {
+    /// Cut at byte `at` (as a share of the length).
+    Truncate(f64),
+    /// A NaN in a row's performance (row as a share of the rows).
+    Nan(f64),
+    /// Two rows swapped.
+    Swap(f64, f64),
+    /// A row written twice.
+    Duplicate(f64),
+    /// Another file's contents.
+    Other,
+}
+
+fn harm(text: &str, harm: &Harm, other: &str) -> String {
+    let l = lines(text);
+    let row = |f: f64| 1 + ((l.len() - 1) as f64 * f) as usize % (l.len() - 1);
+    match *harm {
+        Harm::Truncate(f) => text[..(text.len() as f64 * f) as usize].to_string(),
+        Harm::Nan(f) => with_nan(text, row(f)),
+        Harm::Swap(a, b) => {
+            let mut l = l.clone();
+            l.swap(row(a), row(b));
+            self::text(&l)
+        }
+        Harm::Duplicate(f) => {
+            let mut l = l.clone();
+            l.insert(row(f), l[row(f)].clone());
+            self::text(&l)
+        }
+        Harm::Other => other.to_string(),
+    }
+}
+
+fn harms() -> impl proptest::strategy::Strategy<Value = Harm> {
+    use proptest::prelude::*;
+    prop_oneof![
+        (0.0..1.0f64).prop_map(Harm::Truncate),
+        (0.0..1.0f64).prop_map(Harm::Nan),
+        (0.0..1.0f64, 0.0..1.0f64).prop_map(|(a, b)| Harm::Swap(a, b)),
+        (0.0..1.0f64).prop_map(Harm::Duplicate),
+        Just(Harm::Other),
+    ]
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::test_runner::Config { cases: 24, failure_persistence: None, ..Default::default() })]
+
+    /// Damage at random, to job files a resume finds (with or without the job's own record of
+    /// them), to a shard a merge reads and to a run the gate reads: each gives the uninterrupted
+    /// run's bytes or a refusal, never a different result.
+    #[test]
+    fn damage_gives_the_uninterrupted_bytes_or_a_refusal(
+        job in 0usize..9, other in 0usize..9, hurt in harms(), forged in proptest::bool::ANY, shard in 0usize..2,
+    ) {
+        let registry = standard::registry().with::<Tiny>();
+        let entry = registry.get(&Tiny::EXPERIMENT).unwrap();
+        let hidden = |_: &Experiment, _: usize| Progress::hidden();
+        let config = "trials = 5\n";
+        let tmp = tempfile::tempdir().unwrap();
+        let (whole, killed) = whole_and_killed(&registry, config, tmp.path(), 9);
+
+        // A resume over a damaged job file.
+        let name = format!("jobs/{job}.csv");
+        let damaged = harm(&read(&killed, &name), &hurt, &read(&killed, &format!("jobs/{other}.csv")));
+        match forged {
+            true => forge_job(&killed, job, &damaged),
+            false => std::fs::write(killed.join(&name), &damaged).unwrap(),
+        }
+        let resumed = entry.run(config, &target(&killed, None, Existing::Resume), &hidden);
+        proptest::prop_assert!(resumed.is_ok(), "a damaged job file stopped the resume: {:?}", resumed.err());
+        for f in TINY_FILES {
+            proptest::prop_assert_eq!(read(&killed, f), read(&whole, f), "{} after {:?}", f, hurt);
+        }
+
+        // A merge of two shards, one of them damaged.
+        let shards = [tmp.path().join("s1"), tmp.path().join("s2")];
+        for (i, dir) in shards.iter().enumerate() {
+            entry.run(config, &target(dir, Some(Shard::new(i + 1, 2).unwrap()), Existing::Refuse), &hidden).unwrap();
+        }
+        let trials = read(&shards[shard], "trials.csv");
+        std::fs::write(shards[shard].join("trials.csv"), harm(&trials, &hurt, &read(&shards[1 - shard], "trials.csv"))).unwrap();
+        let merged = tmp.path().join("merged");
+        match registry.merge(&shards, &merged, false) {
+            Ok(_) => for f in TINY_FILES {
+                proptest::prop_assert_eq!(read(&merged, f), read(&whole, f), "merged {} after {:?}", f, hurt);
+            },
+            Err(e) => proptest::prop_assert!(e.to_string().contains(&shards[shard].display().to_string()), "{}", e),
+        }
+
+        // The gate over a damaged copy of a run: refused (altered, or one run given twice).
+        let copy = tmp.path().join("copy");
+        copy_dir(&whole, &copy);
+        std::fs::write(copy.join("trials.csv"), harm(&read(&whole, "trials.csv"), &hurt, &trials)).unwrap();
+        let gated = activepi::experiments::runs::equivalence::gate(&registry, &whole, &copy, activepi::experiments::runs::equivalence::Scope::Whole);
+        let refused = gated.err().map(|e| e.to_string()).unwrap_or_default();
+        proptest::prop_assert!(
+            refused.contains("trials.csv was altered or truncated") || refused.contains("hold one run"),
+            "the gate after {:?}: {}", hurt, refused
+        );
+    }
 }

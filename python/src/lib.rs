@@ -74,7 +74,12 @@ fn interruptible<T: Send + 'static>(
             return Err(e);
         }
     }
-    run.join().map_err(|message| panic_error(what, message))?.map_err(value_error)
+    run.join()
+        .map_err(|e| match e {
+            pool::PoolError::Panicked { message, .. } => panic_error(what, message),
+            other => PyRuntimeError::new_err(format!("{what}: {other}")),
+        })?
+        .map_err(value_error)
 }
 
 fn locked<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {

@@ -110,10 +110,7 @@ fn parse_shard(s: &str) -> Result<Shard, String> {
     let bad = || format!("`{s}` is not I/N with 1 <= I <= N");
     let (i, n) = s.split_once('/').ok_or_else(bad)?;
     let (index, count) = (i.trim().parse::<usize>().map_err(|_| bad())?, n.trim().parse::<usize>().map_err(|_| bad())?);
-    if count == 0 || index == 0 || index > count {
-        return Err(bad());
-    }
-    Ok(Shard { index, count })
+    Shard::new(index, count).map_err(|_| bad())
 }
 
 /// Parses `--threads`: an integer in 1..=[`MAX_THREADS`].
@@ -191,15 +188,29 @@ fn read_config_with<T>(
 
 /// Says where a run's files went, unless `quiet`.
 pub fn report(experiment: &Experiment, dir: &Path, outcome: &Outcome, quiet: bool) {
+    // Damaged job files are said even when quiet: the run's results do not depend on them, but
+    // whoever damaged them should know.
+    if let Outcome::Finished { reran, .. } = outcome {
+        if !reran.is_empty() {
+            eprintln!(
+                "{experiment}: --resume reran {} job(s) whose files in {} it did not trust:",
+                reran.len(),
+                dir.display()
+            );
+            for r in reran {
+                eprintln!("  {r}");
+            }
+        }
+    }
     if quiet {
         return;
     }
     match outcome {
         Outcome::AlreadyComplete => eprintln!("{experiment}: {} is already complete; nothing to resume", dir.display()),
-        Outcome::Finished(manifest) => {
+        Outcome::Finished { manifest, .. } => {
             let what = match manifest.kind {
                 DirKind::Run => String::new(),
-                DirKind::Shard => format!("shard {}/{} ", manifest.shard.index, manifest.shard.count),
+                DirKind::Shard => format!("shard {}/{} ", manifest.shard.index(), manifest.shard.count()),
             };
             eprintln!("{experiment}: wrote {what}{} in {:.2} s", dir.display(), manifest.timing.wall_time_s);
         }

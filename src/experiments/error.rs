@@ -61,6 +61,10 @@ pub enum ExperimentError {
         /// Why there are none.
         source: crate::report::stats::StatsError,
     },
+    /// A run's rows break the invariants of its result files (a fault of this build, never of
+    /// the input: the run writes nothing).
+    #[error("the run's rows break an invariant of its result files: {0}")]
+    Rows(#[from] crate::experiments::runs::verify::RowFault),
     /// The run store refused a directory or could not write it.
     #[error(transparent)]
     Store(#[from] StoreError),

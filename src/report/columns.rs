@@ -176,9 +176,10 @@ pub struct Columns {
 }
 
 impl Columns {
-    /// An empty table with these columns.
-    pub fn new<S: Into<String>>(header: impl IntoIterator<Item = (S, Kind)>) -> Self {
-        let columns = header
+    /// An empty table with these columns; two columns of one name are refused (a front end reads
+    /// the columns by name).
+    pub fn new<S: Into<String>>(header: impl IntoIterator<Item = (S, Kind)>) -> Result<Self, ReportError> {
+        let columns: Vec<Column> = header
             .into_iter()
             .map(|(name, kind)| Column {
                 name: name.into(),
@@ -191,7 +192,13 @@ impl Columns {
                 },
             })
             .collect();
-        Self { columns, rows: 0 }
+        if let Some((i, c)) = columns.iter().enumerate().find(|(i, c)| columns[..*i].iter().any(|d| d.name == c.name)) {
+            return Err(ReportError::table(
+                "a result table",
+                format!("column {} is named `{}` as an earlier one", i + 1, c.name),
+            ));
+        }
+        Ok(Self { columns, rows: 0 })
     }
 
     /// Appends a row, one cell per column in header order. A row of another length, or a cell
@@ -244,7 +251,8 @@ mod tests {
             ("mean", Kind::Float),
             ("p", Kind::RyuFloat),
             ("label", Kind::Text),
-        ]);
+        ])
+        .unwrap();
         t.push(vec![3usize.into(), Some(2usize).into(), 1.0.into(), 1e-7.into(), "a,b".into()]).unwrap();
         t.push(vec![4usize.into(), None::<usize>.into(), Cell::Empty, 0.5.into(), Cell::Empty]).unwrap();
         t
@@ -285,6 +293,12 @@ mod tests {
 
     #[test]
     fn an_empty_table_is_its_header() {
-        assert_eq!(Columns::new([("a", Kind::Int), ("b", Kind::Text)]).to_csv(), "a,b\n");
+        assert_eq!(Columns::new([("a", Kind::Int), ("b", Kind::Text)]).unwrap().to_csv(), "a,b\n");
+    }
+
+    #[test]
+    fn two_columns_of_one_name_are_refused() {
+        let e = Columns::new([("a", Kind::Int), ("b", Kind::Text), ("a", Kind::Float)]).unwrap_err().to_string();
+        assert_eq!(e, "a result table: column 3 is named `a` as an earlier one");
     }
 }

@@ -57,7 +57,12 @@ impl Table {
         let bytes = read_result(path).map_err(read)?;
         let text =
             String::from_utf8(bytes).map_err(|e| read(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
-        Self::parse(&text).map_err(|e| match e {
+        Self::parse_file(path, &text)
+    }
+
+    /// Parses the text of the CSV file `path`, naming the file in an error.
+    pub fn parse_file(path: &Path, text: &str) -> Result<Self, ReportError> {
+        Self::parse(text).map_err(|e| match e {
             ReportError::Table { reason, .. } => ReportError::table(path.display().to_string(), reason),
             other => other,
         })
@@ -141,13 +146,30 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
 /// A run's output directory: created when the first file is written, after all validation.
 pub struct OutputDir {
     dir: PathBuf,
+    made: Vec<PathBuf>,
 }
 
 impl OutputDir {
-    /// Creates the directory (and its parents).
+    /// Creates the directory (and its parents). A failure removes the directories it made, so a
+    /// path that cannot be made (a name too long, say) leaves no empty parent behind.
     pub fn create(dir: &Path) -> std::io::Result<Self> {
-        fs::create_dir_all(dir)?;
-        Ok(Self { dir: dir.to_path_buf() })
+        // The directories missing now, deepest first.
+        let made: Vec<PathBuf> = dir
+            .ancestors()
+            .take_while(|p| !p.as_os_str().is_empty() && fs::symlink_metadata(p).is_err())
+            .map(Path::to_path_buf)
+            .collect();
+        if let Err(e) = fs::create_dir_all(dir) {
+            made.iter().for_each(|d| drop(fs::remove_dir(d)));
+            return Err(e);
+        }
+        Ok(Self { dir: dir.to_path_buf(), made })
+    }
+
+    /// Removes the directories [`OutputDir::create`] made, deepest first, as far as they are
+    /// empty: what a run that failed before writing anything calls.
+    pub fn remove_if_empty(&self) {
+        self.made.iter().for_each(|d| drop(fs::remove_dir(d)));
     }
 
     /// The directory.

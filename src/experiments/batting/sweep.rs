@@ -350,7 +350,8 @@ pub fn output(cfg: &Checked<SweepConfig>, rows: &[TrialRow]) -> Result<RunOutput
         ("best_fixed", Kind::Text),
         ("al_minus_best_fixed_mean", Kind::Float),
         ("al_minus_best_fixed_se", Kind::Float),
-    ]));
+    ]))
+    .expect("distinct axis keys, none a fixed column name");
     let mut finals_table = Columns::new(with(&[
         ("strategy", Kind::Text),
         ("final_mean", Kind::Float),
@@ -358,7 +359,8 @@ pub fn output(cfg: &Checked<SweepConfig>, rows: &[TrialRow]) -> Result<RunOutput
         ("rise_mean", Kind::Float),
         ("rise_se", Kind::Float),
         ("n", Kind::Int),
-    ]));
+    ]))
+    .expect("distinct axis keys, none a fixed column name");
     let mut sweep = Columns::new(with(&[
         ("strategy", Kind::Text),
         ("iteration", Kind::Int),
@@ -366,7 +368,8 @@ pub fn output(cfg: &Checked<SweepConfig>, rows: &[TrialRow]) -> Result<RunOutput
         ("std", Kind::Float),
         ("se", Kind::Float),
         ("n", Kind::Int),
-    ]));
+    ]))
+    .expect("distinct axis keys, none a fixed column name");
     let mut references: Vec<(&Fig6Config, References)> = Vec::new();
     let mut all_finals = Vec::new();
     for (p, (values, point)) in cells_of.iter().zip(points).enumerate() {

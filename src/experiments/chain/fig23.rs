@@ -260,7 +260,8 @@ pub fn output(
         (G.column(), Kind::Float),
         (J.column(), Kind::Float),
         ("solver", Kind::Text),
-    ]);
+    ])
+    .expect("fixed column names");
     for r in &rows {
         let base = &cfg.base_policies[r.base];
         curves.add(base, r.k + 1, G, r.g);

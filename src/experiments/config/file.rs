@@ -1,6 +1,7 @@
-//! Reading an experiment's `config.toml` (docs/choices.md §4.1): the file's top-level keys replace
-//! the experiment's defaults, so a file that sets only `gamma` keeps every other value of *that*
-//! experiment, and a key the experiment does not have is refused with the list of those it has.
+//! Reading an experiment's `config.toml` (docs/choices.md §4.1): the file's keys replace the
+//! experiment's defaults leaf by leaf ([`merge_deep`]), so a file that sets only `gamma`, or only
+//! `[scene.ball]`'s `mass`, keeps every other value of *that* experiment (or preset), and a key the
+//! experiment does not have is refused with the list of those it has.
 //! Nested tables (`[scene]`, `[basis]`, …) are read by their own types, which refuse unknown keys
 //! themselves.
 //!
@@ -69,18 +70,20 @@ pub trait Layered: Serialize + DeserializeOwned + Default {
             Ok(_) => return Err(ConfigFileError::Value { key: None, reason: "not a table of keys".into() }),
             Err(e) => return Err(ConfigFileError::Value { key: None, reason: e.to_string() }),
         };
-        let over = |entries: &mut dyn Iterator<Item = (&String, &toml::Value)>| {
+        let over = |layer: &toml::Table| {
             let mut merged = defaults.clone();
-            merged.extend(entries.map(|(k, v)| (k.clone(), v.clone())));
+            merge_deep(&mut merged, layer);
             Self::deserialize(toml::Value::Table(merged)).map_err(|e| e.to_string().trim().to_string())
         };
         if let Some(key) = table.keys().find(|k| !defaults.contains_key(*k)) {
             let known: Vec<&str> = defaults.keys().map(String::as_str).collect();
             return Err(ConfigFileError::UnknownKey { key: key.clone(), known: known.join(", ") });
         }
-        over(&mut table.iter()).map_err(|reason| {
+        over(&table).map_err(|reason| {
             // Name the key: the first that fails on its own over the defaults.
-            let culprit = table.iter().find_map(|(k, v)| over(&mut std::iter::once((k, v))).err().map(|e| (k, e)));
+            let culprit = table
+                .iter()
+                .find_map(|(k, v)| over(&toml::Table::from_iter([(k.clone(), v.clone())])).err().map(|e| (k, e)));
             match culprit {
                 Some((key, reason)) => ConfigFileError::Value { key: Some(key.clone()), reason },
                 None => ConfigFileError::Value { key: None, reason },
@@ -98,6 +101,28 @@ pub trait Layered: Serialize + DeserializeOwned + Default {
         let table: toml::Table =
             text.parse().map_err(|e: toml::de::Error| ConfigFileError::Syntax(e.to_string().trim().to_string()))?;
         Self::from_table_over(table, base)
+    }
+}
+
+/// The key that names the variant of a tagged table (`[improvement]`'s `kind`).
+pub const TAG: &str = "kind";
+
+/// Merges the `layer` entries into `base` (docs/choices.md §4.1): a key whose value is a table in
+/// both is merged key by key, so a layer replaces only the leaf keys it names; any other value
+/// (a number, a string, an array such as `[[candidates]]`) replaces the base's. A tagged table
+/// whose [`TAG`] the layer changes is replaced as a whole: its other keys belong to the variant.
+pub fn merge_deep(base: &mut toml::Table, layer: &toml::Table) {
+    for (key, value) in layer {
+        match (base.get_mut(key), value) {
+            (Some(toml::Value::Table(below)), toml::Value::Table(above))
+                if above.get(TAG).is_none_or(|tag| below.get(TAG) == Some(tag)) =>
+            {
+                merge_deep(below, above);
+            }
+            _ => {
+                base.insert(key.clone(), value.clone());
+            }
+        }
     }
 }
 

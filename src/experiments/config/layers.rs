@@ -89,3 +89,58 @@ mod tests {
         assert!(set.to_string().starts_with("set gama=1: "), "{set}");
     }
 }
+
+// Figure 6's presets and scene: the nested tables a shallow layering would lose.
+#[cfg(all(test, feature = "physics"))]
+mod deep {
+    use super::*;
+    use crate::experiments::batting::config::Fig6Config;
+    use crate::experiments::batting::presets::Preset;
+    use crate::experiments::batting::sweep::SweepConfig;
+    use crate::experiments::config::file::Layered;
+    use crate::learning::iteration::Improvement;
+    use crate::learning::policy::Ties;
+
+    const MASS: &str = "[scene.ball]\nmass = 0.15\n";
+
+    #[test]
+    fn a_layer_replaces_only_the_leaf_keys_it_names_in_nested_tables() {
+        let preset = Preset::Arm040.fig6();
+        assert_eq!(preset.scene.arm.height, 0.40);
+        // Preset + file.
+        let cfg = layered(preset.clone(), &Layers { file: Some(MASS), ..Layers::default() }, &[]).unwrap();
+        assert_eq!((cfg.scene.arm.height, cfg.scene.ball.mass), (0.40, 0.15));
+        assert_eq!(cfg.scene.ball.distance, preset.scene.ball.distance);
+        // File + keys (the flags, Python's keyword tables): the keys' table keeps the file's leaves.
+        let mut keys = toml::Table::new();
+        keys.insert("scene".into(), toml::Value::Table("[ball]\nradius = 0.05\n".parse().unwrap()));
+        let cfg = layered(preset.clone(), &Layers { file: Some(MASS), keys, sets: &[] }, &[]).unwrap();
+        assert_eq!((cfg.scene.arm.height, cfg.scene.ball.mass, cfg.scene.ball.radius), (0.40, 0.15, 0.05));
+        // File + --set.
+        let sets = [("ball.distance".to_string(), "0.9".to_string())];
+        let cfg = layered(preset.clone(), &Layers { file: Some(MASS), sets: &sets, ..Layers::default() }, &["scene"]);
+        let cfg = cfg.unwrap();
+        assert_eq!((cfg.scene.arm.height, cfg.scene.ball.mass, cfg.scene.ball.distance), (0.40, 0.15, 0.9));
+        // A sweep's [base] over Figure 6's defaults.
+        let sweep =
+            SweepConfig::from_toml("[base.scene.ball]\nmass = 0.15\n[[axes]]\nkey = \"gamma\"\nvalues = [0.9]\n")
+                .unwrap();
+        let mut expected = Fig6Config::default();
+        expected.scene.ball.mass = 0.15;
+        assert_eq!(sweep.base, expected);
+    }
+
+    #[test]
+    fn a_tagged_table_whose_kind_changes_is_replaced_whole_and_otherwise_merged() {
+        let base = Fig6Config {
+            improvement: Improvement::EpsilonGreedy { offset: 3, ties: Ties::Split },
+            ..Fig6Config::default()
+        };
+        let same_kind = "[improvement]\noffset = 2\n";
+        let cfg = layered(base.clone(), &Layers { file: Some(same_kind), ..Layers::default() }, &[]).unwrap();
+        assert_eq!(cfg.improvement, Improvement::EpsilonGreedy { offset: 2, ties: Ties::Split });
+        let other_kind = "[improvement]\nkind = \"softmax\"\ntau = 0.5\n";
+        let cfg = layered(base, &Layers { file: Some(other_kind), ..Layers::default() }, &[]).unwrap();
+        assert_eq!(cfg.improvement, Improvement::Softmax { tau: 0.5 });
+    }
+}

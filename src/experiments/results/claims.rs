@@ -394,7 +394,8 @@ pub fn table(rows: &[ClaimRow]) -> Columns {
         ("p", Kind::RyuFloat),
         ("verdict", Kind::Text),
         ("trials_needed", Kind::OptInt),
-    ]);
+    ])
+    .expect("fixed column names");
     for r in rows {
         t.push(vec![
             r.claim.into(),

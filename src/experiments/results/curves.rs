@@ -69,7 +69,7 @@ impl Curves {
 
     /// `curves.csv`.
     pub fn table(&self) -> Columns {
-        let mut t = Columns::new(CURVE_COLUMNS);
+        let mut t = Columns::new(CURVE_COLUMNS).expect("fixed column names");
         for key in &self.order {
             // Every key holds at least the value that created it.
             let Ok(s) = Stats::of(&self.values[key]) else { continue };

@@ -88,7 +88,7 @@ impl TrialColumns<'_> {
 
     /// `rows` as the table of `trials.csv`.
     pub fn table(&self, rows: &[TrialRow]) -> Columns {
-        let mut t = Columns::new(self.columns_with(true));
+        let mut t = Columns::new(self.columns_with(true)).expect("distinct metric and fixed column names");
         for r in rows {
             let mut row: Vec<Cell> =
                 vec![r.point.into(), r.trial.into(), r.strategy.label().into(), r.iteration.into()];
@@ -243,7 +243,8 @@ impl PolicyRow {
             ("greedy_hit_step", Kind::OptInt),
             ("greedy_carry", Kind::Float),
             ("scoring_fraction", Kind::Float),
-        ]);
+        ])
+        .expect("distinct metric and fixed column names");
         for r in rows {
             t.push(vec![
                 r.point.into(),

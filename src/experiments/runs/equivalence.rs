@@ -22,7 +22,7 @@ use crate::experiments::runs::registry::Registry;
 use crate::experiments::runs::store::{config_difference, Manifest, Role, StoreError};
 use crate::experiments::Experiment;
 use crate::report::error::ReportError;
-use crate::report::files::{read_result, Num, Table};
+use crate::report::files::{Num, Table};
 use crate::report::stats::{Stats, StatsError};
 
 /// The margin's floor, in the performance's units (the total carry of the test episodes).
@@ -173,14 +173,51 @@ fn column(table: &Table, name: &str, what: &Path) -> Result<usize, EquivalenceEr
         .ok_or_else(|| EquivalenceError::Runs(format!("{} has no column `{name}`", what.display())))
 }
 
-fn read_run(dir: &Path) -> Result<RunFiles, EquivalenceError> {
+/// The manifest of the complete run in `dir`.
+fn run_manifest(dir: &Path) -> Result<Manifest, EquivalenceError> {
     let manifest = Manifest::read(dir, Role::Input)?
         .ok_or_else(|| EquivalenceError::Runs(format!("{} holds no run (no manifest.json)", dir.display())))?;
     if !manifest.complete {
         return Err(EquivalenceError::Runs(format!("{} holds an incomplete run", dir.display())));
     }
+    Ok(manifest)
+}
+
+/// Refuses two manifests that cannot be compared: one run given twice (one directory, or one
+/// build's run whose files have the same digests: a copy), or runs of two experiments.
+fn check_pair(old: (&Path, &Manifest), new: (&Path, &Manifest)) -> Result<(), EquivalenceError> {
+    let (what_a, what_b) = (old.0.display(), new.0.display());
+    if let (Ok(a), Ok(b)) = (old.0.canonicalize(), new.0.canonicalize()) {
+        if a == b {
+            return Err(EquivalenceError::Runs(format!(
+                "{what_a} is given as both OLD and NEW; the gate compares the runs of two builds"
+            )));
+        }
+    }
+    let trials = |m: &Manifest| m.files.get(ResultFile::Trials.name()).map(|e| e.digest.clone());
+    if old.1.provenance == new.1.provenance && trials(old.1).is_some() && trials(old.1) == trials(new.1) {
+        return Err(EquivalenceError::Runs(format!(
+            "{what_a} and {what_b} hold one run: the same build wrote both, and their trials.csv have the same digest {}; the gate compares the runs of two builds",
+            trials(old.1).unwrap_or_default()
+        )));
+    }
+    if old.1.experiment != new.1.experiment {
+        return Err(EquivalenceError::Runs(format!(
+            "the runs are of two experiments: {} in {what_a}, {} in {what_b}",
+            old.1.experiment, new.1.experiment
+        )));
+    }
+    Ok(())
+}
+
+/// The files of the run in `dir`, each checked against `manifest` as `merge` and `load` check
+/// them.
+fn read_run(dir: &Path, manifest: Manifest) -> Result<RunFiles, EquivalenceError> {
+    let names = [ResultFile::Trials.name(), ResultFile::Claims.name(), ResultFile::Config.name()];
+    let [trials, claims, config]: [String; 3] =
+        manifest.read_files(dir, Role::Input, &names)?.try_into().expect("one text per name");
     let trials_path = dir.join(ResultFile::Trials.name());
-    let trials = Table::read(&trials_path)?;
+    let trials = Table::parse_file(&trials_path, &trials)?;
     let [strategy, iteration, trial, performance, point] =
         ["strategy", "iteration", "trial", "performance", "point"].map(|c| column(&trials, c, &trials_path));
     let (strategy, iteration, trial, performance, point) = (strategy?, iteration?, trial?, performance?, point?);
@@ -200,14 +237,10 @@ fn read_run(dir: &Path) -> Result<RunFiles, EquivalenceError> {
         by_cell.entry((row[strategy].clone(), it)).or_default().insert(t, perf);
     }
     let claims_path = dir.join(ResultFile::Claims.name());
-    let claims = Table::read(&claims_path)?;
+    let claims = Table::parse_file(&claims_path, &claims)?;
     let [claim, comparison, verdict] = ["claim", "comparison", "verdict"].map(|c| column(&claims, c, &claims_path));
     let (claim, comparison, verdict) = (claim?, comparison?, verdict?);
     let claims = claims.rows.iter().map(|r| (r[claim].clone(), r[comparison].clone(), r[verdict].clone())).collect();
-    let config = String::from_utf8(read_result(&dir.join(ResultFile::Config.name())).map_err(|e| {
-        EquivalenceError::Runs(format!("cannot read {}: {e}", dir.join(ResultFile::Config.name()).display()))
-    })?)
-    .map_err(|e| EquivalenceError::Runs(format!("{}/config.toml: {e}", dir.display())))?;
     Ok(RunFiles { performance: by_cell, claims, config, experiment: manifest.experiment, build: manifest.provenance })
 }
 
@@ -263,14 +296,10 @@ fn tost(d: &Stats, margin: f64) -> (f64, f64, f64, bool) {
 /// Both configurations are read over this build's defaults ([`crate::experiments::runs::registry::Entry::resolve`]), so a key added
 /// after a run was made counts at its default; the report names such keys.
 pub fn gate(registry: &Registry, old: &Path, new: &Path, scope: Scope) -> Result<Report, EquivalenceError> {
-    let (mut a, mut b) = (read_run(old)?, read_run(new)?);
+    let (manifest_a, manifest_b) = (run_manifest(old)?, run_manifest(new)?);
+    check_pair((old, &manifest_a), (new, &manifest_b))?;
+    let (mut a, mut b) = (read_run(old, manifest_a)?, read_run(new, manifest_b)?);
     let (what_a, what_b) = (old.display().to_string(), new.display().to_string());
-    if a.experiment != b.experiment {
-        return Err(EquivalenceError::Runs(format!(
-            "the runs are of two experiments: {} in {what_a}, {} in {what_b}",
-            a.experiment, b.experiment
-        )));
-    }
     let entry = registry.get(&a.experiment).ok_or_else(|| {
         EquivalenceError::Runs(format!("{what_a} holds experiment {}, which this build does not have", a.experiment))
     })?;

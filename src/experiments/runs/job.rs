@@ -4,18 +4,66 @@
 
 use crate::learning::iteration::Strategy;
 
-/// A shard `index` of `count` (1-based index, as `--shard I/N` spells it).
+/// A shard `index` of `count` (1-based index, as `--shard I/N` spells it), checked: N ≥ 1 and
+/// 1 ≤ I ≤ N, whether made by [`Shard::new`] or read from a manifest.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "ShardFields", into = "ShardFields")]
 pub struct Shard {
-    /// I, 1..=N.
+    index: usize,
+    count: usize,
+}
+
+/// A shard as a manifest spells it, before it is checked.
+#[derive(Clone, Copy, serde::Serialize, serde::Deserialize)]
+struct ShardFields {
+    index: usize,
+    count: usize,
+}
+
+/// A shard that does not exist.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("shard {index}/{count} does not exist (allowed: I/N with N >= 1 and 1 <= I <= N)")]
+pub struct ShardError {
+    /// The index given.
     pub index: usize,
-    /// N ≥ 1.
+    /// The count given.
     pub count: usize,
+}
+
+impl TryFrom<ShardFields> for Shard {
+    type Error = ShardError;
+    fn try_from(f: ShardFields) -> Result<Self, ShardError> {
+        Shard::new(f.index, f.count)
+    }
+}
+
+impl From<Shard> for ShardFields {
+    fn from(s: Shard) -> Self {
+        ShardFields { index: s.index, count: s.count }
+    }
 }
 
 impl Shard {
     /// The whole run.
     pub const ALL: Shard = Shard { index: 1, count: 1 };
+
+    /// Shard `index` of `count`: refused unless `count` ≥ 1 and 1 ≤ `index` ≤ `count`.
+    pub fn new(index: usize, count: usize) -> Result<Shard, ShardError> {
+        if count == 0 || index == 0 || index > count {
+            return Err(ShardError { index, count });
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// I, 1..=N.
+    pub fn index(&self) -> usize {
+        self.index
+    }
+
+    /// N ≥ 1.
+    pub fn count(&self) -> usize {
+        self.count
+    }
 
     /// True when `job` belongs to this shard. Trials are dealt round-robin over (point × trial),
     /// point-major, with all the strategies of a trial in one shard: every shard holds the same
@@ -51,4 +99,21 @@ pub fn shard_jobs(strategies: &[Vec<Strategy>], trials: usize, shard: Shard) -> 
     }
     jobs.retain(|j| shard.owns(j, trials));
     jobs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_shard_exists_only_for_one_to_n_of_n_at_least_one() {
+        assert_eq!(Shard::new(2, 3).map(|s| (s.index(), s.count())), Ok((2, 3)));
+        for (index, count) in [(1, 0), (0, 0), (0, 2), (3, 2)] {
+            assert_eq!(Shard::new(index, count), Err(ShardError { index, count }));
+        }
+        // A manifest holding a shard that cannot exist does not read.
+        assert!(serde_json::from_str::<Shard>(r#"{"index": 3, "count": 2}"#).is_err());
+        assert_eq!(serde_json::from_str::<Shard>(r#"{"index": 2, "count": 2}"#).unwrap(), Shard::new(2, 2).unwrap());
+        assert_eq!(serde_json::to_string(&Shard::ALL).unwrap(), r#"{"index":1,"count":1}"#);
+    }
 }

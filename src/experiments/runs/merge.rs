@@ -17,11 +17,11 @@ use crate::experiments::results::trial_files::TrialColumns;
 use crate::experiments::runs::job::{Job, Shard};
 use crate::experiments::runs::protocol::{Plan, Protocol};
 use crate::experiments::runs::store::{
-    config_difference, config_toml, DirKind, FileEntry, Manifest, Role, RunDir, RunInfo, StoreError, MANIFEST_FILE,
+    config_difference, config_toml, DirKind, Manifest, Role, RunDir, RunInfo, StoreError, MANIFEST_FILE,
 };
+use crate::experiments::runs::verify::check_rows;
 use crate::experiments::Experiment;
 use crate::learning::iteration::Strategy;
-use crate::report::files::{digest, read_result};
 
 struct ShardDir {
     dir: PathBuf,
@@ -46,45 +46,15 @@ fn read_shard(dir: &Path) -> Result<ShardDir, StoreError> {
     let manifest = Manifest::read(dir, Role::Shard)?.ok_or_else(|| {
         bad(format!("no {MANIFEST_FILE}: not a directory written by `--shard I/N --out DIR` or a whole run"))
     })?;
-    if !manifest.complete {
-        return Err(bad(format!(
-            "shard {}/{} is incomplete; finish it by rerunning its command with --resume",
-            manifest.shard.index, manifest.shard.count
-        )));
+    // A shard's every file is checked; of a whole run, the inputs (its other files are what the
+    // merge recomputes).
+    let mut names: Vec<&str> = INPUTS.to_vec();
+    if manifest.kind == DirKind::Shard {
+        names.extend(manifest.files.keys().map(String::as_str).filter(|n| !INPUTS.contains(n)));
     }
-    for name in INPUTS {
-        if !manifest.files.contains_key(name) {
-            return Err(bad(format!("its {MANIFEST_FILE} lists no {name}: not a shard or run directory")));
-        }
-    }
-    let mut texts = Vec::new();
-    for (name, entry) in &manifest.files {
-        // A shard's every file is checked; of a whole run, the inputs (its other files are what
-        // the merge recomputes).
-        if manifest.kind == DirKind::Run && !INPUTS.contains(&name.as_str()) {
-            continue;
-        }
-        let bytes = read_result(&dir.join(name)).map_err(|e| bad(format!("cannot read {name}: {e}")))?;
-        let now = FileEntry::of(name, &bytes);
-        if now != *entry {
-            return Err(bad(format!(
-                "{name} was altered or truncated since the shard was written: {} bytes, {} rows, {} instead of the manifest's {} bytes, {} rows, {}",
-                now.bytes,
-                now.rows.unwrap_or(0),
-                now.digest,
-                entry.bytes,
-                entry.rows.unwrap_or(0),
-                entry.digest
-            )));
-        }
-        texts.push((name.clone(), String::from_utf8(bytes).map_err(|e| bad(format!("{name}: {e}")))?));
-    }
-    let text = |name: &str| texts.iter().find(|(n, _)| n == name).map(|(_, t)| t.clone()).unwrap_or_default();
-    let config = text(ResultFile::Config.name());
-    if digest(config.as_bytes()) != manifest.config_digest {
-        return Err(bad(format!("{} does not match the config_digest of its {MANIFEST_FILE}", ResultFile::Config)));
-    }
-    let trials = text(ResultFile::Trials.name());
+    let texts = manifest.read_files(dir, Role::Shard, &names)?;
+    let text = |name: &str| names.iter().position(|&n| n == name).map(|i| texts[i].clone()).unwrap_or_default();
+    let (config, trials) = (text(ResultFile::Config.name()), text(ResultFile::Trials.name()));
     Ok(ShardDir { dir: dir.to_path_buf(), manifest, config, trials })
 }
 
@@ -97,7 +67,7 @@ fn canonical_order(rows: &mut [TrialRow], strategies: &[Strategy]) {
 /// Checks that every shard holds the same run, and each of shards 1..=N once.
 fn check_one_run(shards: &[ShardDir]) -> Result<(), StoreError> {
     let first = &shards[0];
-    let count = first.manifest.shard.count;
+    let count = first.manifest.shard.count();
     for s in &shards[1..] {
         let (a, b) = (&first.manifest, &s.manifest);
         let differs = |what: &str, x: String, y: String| {
@@ -112,8 +82,8 @@ fn check_one_run(shards: &[ShardDir]) -> Result<(), StoreError> {
         if a.experiment != b.experiment {
             return Err(differs("the experiment", a.experiment.to_string(), b.experiment.to_string()));
         }
-        if a.shard.count != b.shard.count {
-            return Err(differs("the shard count N", a.shard.count.to_string(), b.shard.count.to_string()));
+        if a.shard.count() != b.shard.count() {
+            return Err(differs("the shard count N", a.shard.count().to_string(), b.shard.count().to_string()));
         }
         if a.version != b.version {
             return Err(differs("the activepi version", a.version.clone(), b.version.clone()));
@@ -130,7 +100,7 @@ fn check_one_run(shards: &[ShardDir]) -> Result<(), StoreError> {
             return Err(invalid(&s.dir, format!("shards disagree: {why}; all must come from one run")));
         }
     }
-    let mut seen: Vec<usize> = shards.iter().map(|s| s.manifest.shard.index).collect();
+    let mut seen: Vec<usize> = shards.iter().map(|s| s.manifest.shard.index()).collect();
     seen.sort_unstable();
     if seen != (1..=count).collect::<Vec<_>>() {
         return Err(invalid(
@@ -142,14 +112,13 @@ fn check_one_run(shards: &[ShardDir]) -> Result<(), StoreError> {
 }
 
 /// Checks that each shard holds exactly the jobs its run deals it, each with every iteration
-/// `0..=iterations[point]` once, and returns the rows of all shards in the unsharded order.
+/// `0..=iterations[point]` once and finite numbers (the run's own [`check_rows`]), and returns the rows of all shards in the unsharded order.
 fn checked_rows(shards: &[ShardDir], plan: &Plan) -> Result<Vec<TrialRow>, StoreError> {
-    let iterations = &plan.iterations;
     let mut all = Vec::new();
     for s in shards {
         let dealt: Vec<Job> = plan.jobs(s.manifest.shard);
         let ids: Vec<usize> = dealt.iter().map(|j| j.id).collect();
-        let label = format!("shard {}/{}", s.manifest.shard.index, s.manifest.shard.count);
+        let label = format!("shard {}/{}", s.manifest.shard.index(), s.manifest.shard.count());
         if ids != s.manifest.jobs {
             let listed: BTreeSet<usize> = s.manifest.jobs.iter().copied().collect();
             let missing: Vec<usize> = ids.iter().filter(|j| !listed.contains(j)).copied().collect();
@@ -158,34 +127,8 @@ fn checked_rows(shards: &[ShardDir], plan: &Plan) -> Result<Vec<TrialRow>, Store
         }
         let rows = TrialColumns::read(&plan.metrics, plan.candidates, &s.trials)
             .map_err(|e| invalid(&s.dir, e.to_string()))?;
-        let mut expected: BTreeSet<(usize, usize, Strategy, usize)> = BTreeSet::new();
-        for j in &dealt {
-            expected.extend((0..=iterations[j.point]).map(|i| (j.point, j.trial, j.strategy, i)));
-        }
-        let mut got = BTreeSet::new();
-        for r in &rows {
-            let key = (r.point, r.trial, r.strategy, r.iteration);
-            if !expected.contains(&key) || !got.insert(key) {
-                return Err(invalid(
-                    &s.dir,
-                    format!("{label}: trials.csv has an extra or repeated row for point {} trial {} strategy {} iteration {}", key.0, key.1, key.2, key.3),
-                ));
-            }
-        }
-        if let Some(k) = expected.difference(&got).next() {
-            return Err(invalid(
-                &s.dir,
-                format!(
-                    "{label}: trials.csv lacks {} of its {} rows, the first for point {} trial {} strategy {} iteration {}",
-                    expected.len() - got.len(),
-                    expected.len(),
-                    k.0,
-                    k.1,
-                    k.2,
-                    k.3
-                ),
-            ));
-        }
+        check_rows(&dealt, &plan.iterations, &rows)
+            .map_err(|e| invalid(&s.dir, format!("{label}: {}: {e}", ResultFile::Trials)))?;
         all.extend(rows);
     }
     Ok(all)
@@ -205,7 +148,8 @@ fn check_out(out: &Path, inputs: &[PathBuf]) -> Result<(), StoreError> {
         if m.kind == DirKind::Shard {
             return Err(bad(format!(
                 "it holds shard {}/{} of a run; give a new directory",
-                m.shard.index, m.shard.count
+                m.shard.index(),
+                m.shard.count()
             )));
         }
     }
@@ -216,7 +160,7 @@ fn check_out(out: &Path, inputs: &[PathBuf]) -> Result<(), StoreError> {
 /// (summed job) times.
 fn merged_timing(shards: &[ShardDir], started: Instant) -> MergedTiming {
     let mut ordered: Vec<&ShardDir> = shards.iter().collect();
-    ordered.sort_by_key(|s| s.manifest.shard.index);
+    ordered.sort_by_key(|s| s.manifest.shard.index());
     let wall: Vec<f64> = ordered.iter().map(|s| s.manifest.timing.wall_time_s).collect();
     let compute: Vec<f64> = ordered.iter().map(|s| s.manifest.compute_time_s()).collect();
     let total: f64 = compute.iter().sum();

@@ -17,6 +17,14 @@ pub enum PoolError {
     /// The operating system refused the threads.
     #[error("cannot start worker threads: {0}")]
     Start(String),
+    /// A [`Background`] job panicked (a fault of the library, never of the input).
+    #[error("the job on thread `{thread}` panicked: {message}")]
+    Panicked {
+        /// The thread's name.
+        thread: String,
+        /// The panic's message.
+        message: String,
+    },
 }
 
 /// Checks a thread count: 1..=[`MAX_THREADS`].
@@ -59,6 +67,7 @@ pub fn on_this_thread<T: Send>(job: impl FnOnce() -> T + Send) -> Result<T, Pool
 /// for Ctrl-C (docs/python.md §7.4).
 pub struct Background<T> {
     handle: std::thread::JoinHandle<std::thread::Result<T>>,
+    name: String,
 }
 
 impl<T: Send + 'static> Background<T> {
@@ -77,7 +86,7 @@ impl<T: Send + 'static> Background<T> {
                 result
             })
             .map_err(|e| PoolError::Start(e.to_string()))?;
-        Ok(Self { handle })
+        Ok(Self { handle, name: name.to_string() })
     }
 
     /// Whether the job ended.
@@ -85,9 +94,13 @@ impl<T: Send + 'static> Background<T> {
         self.handle.is_finished()
     }
 
-    /// The job's result, or the message of its panic.
-    pub fn join(self) -> Result<T, String> {
-        self.handle.join().unwrap_or_else(Err).map_err(|payload| panic_message(&*payload))
+    /// The job's result, or [`PoolError::Panicked`] with the message of its panic.
+    pub fn join(self) -> Result<T, PoolError> {
+        let thread = self.name;
+        self.handle
+            .join()
+            .unwrap_or_else(Err)
+            .map_err(|payload| PoolError::Panicked { thread, message: panic_message(&*payload) })
     }
 }
 
@@ -134,9 +147,14 @@ mod tests {
         let (tx, rx) = std::sync::mpsc::channel();
         let job = Background::spawn("test", move || tx.send(()).unwrap(), || 6 * 7).unwrap();
         rx.recv().unwrap();
-        assert_eq!(job.join(), Ok(42));
+        assert_eq!(job.join().unwrap(), 42);
         let failed = Background::spawn("test", || {}, || -> u8 { panic!("dt = {:e} is absurd", 1e300) }).unwrap();
-        assert_eq!(failed.join(), Err("dt = 1e300 is absurd".to_string()));
+        match failed.join() {
+            Err(PoolError::Panicked { thread, message }) => {
+                assert_eq!((thread.as_str(), message.as_str()), ("test", "dt = 1e300 is absurd"))
+            }
+            other => panic!("{:?}", other.map(|_| ())),
+        }
         let payload = std::panic::catch_unwind(|| std::panic::panic_any(7_u8)).unwrap_err();
         assert_eq!(panic_message(&*payload), "a panic without a message");
     }

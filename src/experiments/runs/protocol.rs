@@ -27,7 +27,8 @@ use crate::experiments::results::rows::TrialRow;
 use crate::experiments::results::trial_files::TrialColumns;
 use crate::experiments::runs::job::{shard_jobs, Job, Shard};
 use crate::experiments::runs::store::JobStore;
-use crate::experiments::runs::store::{Existing, JobFormat, Manifest, Opened, RunDir, RunInfo};
+use crate::experiments::runs::store::{Existing, JobFormat, Manifest, Opened, Rerun, RunDir, RunInfo};
+use crate::experiments::runs::verify::check_rows;
 use crate::experiments::{Experiment, RunOutput};
 use crate::learning::iteration::Strategy;
 use crate::report::progress::Progress;
@@ -103,8 +104,14 @@ pub trait Protocol {
 
 /// What [`run`] did.
 pub enum Outcome {
-    /// The run (or its shard) finished; its complete manifest.
-    Finished(Box<Manifest>),
+    /// The run (or its shard) finished: its complete manifest, and the job files a resumed run
+    /// found damaged or unrecorded and ran again.
+    Finished {
+        /// The complete manifest.
+        manifest: Box<Manifest>,
+        /// The job files not kept.
+        reran: Vec<Rerun>,
+    },
     /// A resumed run whose directory was complete already: nothing ran.
     AlreadyComplete,
 }
@@ -126,7 +133,8 @@ pub struct Target {
 
 /// Runs experiment `P` of `cfg` (or its shard) into `target` on the current rayon pool: claims
 /// the directory as `target.existing` says (a resumed run keeps its finished jobs and runs the
-/// missing ones), records every job as it finishes, then writes the run's files, or a shard's
+/// missing ones, and reruns every kept job file that fails [`RunDir`]'s checks), records every job
+/// as it finishes, checks all rows as a merge will, then writes the run's files, or a shard's
 /// `trials.csv` for [`crate::experiments::runs::merge`]. `progress` is made for the number of
 /// jobs the shard runs.
 pub fn run<P: Protocol>(
@@ -140,7 +148,8 @@ pub fn run<P: Protocol>(
     let plan = P::plan(cfg)?;
     let jobs = plan.jobs(shard.unwrap_or(Shard::ALL));
     let info = RunInfo::new(P::EXPERIMENT.clone(), plan.seed, threads, started);
-    let format = JobFormat { names: plan.metrics.clone(), candidates: plan.candidates };
+    let format =
+        JobFormat { names: plan.metrics.clone(), candidates: plan.candidates, iterations: plan.iterations.clone() };
     let ids = jobs.iter().map(|j| j.id).collect();
     let run = match RunDir::open(dir, &info, cfg, shard, ids, Some(format), existing)? {
         Opened::Run(run) => *run,
@@ -149,6 +158,9 @@ pub fn run<P: Protocol>(
     let progress = progress(jobs.len());
     let rows = P::rows(cfg, shard.unwrap_or(Shard::ALL), &run, &progress)?;
     progress.finish();
+    // What a merge of this directory will check (a resumed run's rows come partly from files).
+    check_rows(&jobs, &plan.iterations, &rows)?;
+    let reran = run.reran();
     let manifest = match shard {
         Some(_) => {
             let csv = plan.columns().table(&rows).to_csv().into_bytes();
@@ -159,5 +171,5 @@ pub fn run<P: Protocol>(
             run.finish(&info, output.files(), Some(&output.summary))?
         }
     };
-    Ok(Outcome::Finished(Box::new(manifest)))
+    Ok(Outcome::Finished { manifest: Box::new(manifest), reran })
 }

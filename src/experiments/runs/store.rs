@@ -18,7 +18,9 @@ use crate::experiments::results::rows::TrialRow;
 use crate::experiments::results::summary::Summary;
 use crate::experiments::results::trial_files::TrialColumns;
 use crate::experiments::runs::job::{Job, Shard};
+use crate::experiments::runs::lock::{DirLock, LockError, LOCK_FILE};
 use crate::experiments::runs::provenance::Provenance;
+use crate::experiments::runs::verify::check_rows;
 use crate::experiments::Experiment;
 use crate::report::files::{digest, OutputDir};
 
@@ -253,6 +255,11 @@ pub struct Manifest {
     pub jobs: Vec<usize>,
     /// True once every file is written; false while the run is under way or after it stopped.
     pub complete: bool,
+    /// While the run goes: the [`digest`] of every job file under `jobs/`, recorded just before
+    /// the file is written, so that a resumed run keeps only the files its jobs wrote (empty once
+    /// the run is complete and `jobs/` is gone).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub job_digests: BTreeMap<usize, String>,
     /// The files of a complete directory (the manifest excluded).
     pub files: BTreeMap<String, FileEntry>,
     /// Wall time of the last attempt, worker threads, and the wall time of every finished job
@@ -292,6 +299,51 @@ impl Manifest {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
             Err(e) => Err(StoreError::refused(role, dir, format!("cannot read its {MANIFEST_FILE}: {e}"))),
         }
+    }
+
+    /// The texts of the files `names` of the complete directory `dir` (each may be stored
+    /// gzip-compressed beside its name), each checked against the size, rows and digest this
+    /// manifest records, and `config.toml` also against `config_digest`: what `merge`, `load` and
+    /// the equivalence gate read. Refuses an incomplete directory, a name the manifest does not
+    /// list, and a file that was altered, naming the file and what differs.
+    pub fn read_files(&self, dir: &Path, role: Role, names: &[&str]) -> Result<Vec<String>, StoreError> {
+        let bad = |what: String| StoreError::refused(role, dir, what);
+        if !self.complete {
+            return Err(bad(match self.kind {
+                DirKind::Shard => format!(
+                    "shard {}/{} is incomplete; finish it by rerunning its command with --resume",
+                    self.shard.index(),
+                    self.shard.count()
+                ),
+                DirKind::Run => "it holds an incomplete run; finish it by rerunning its command with --resume".into(),
+            }));
+        }
+        names
+            .iter()
+            .map(|&name| {
+                let entry = self.files.get(name).ok_or_else(|| {
+                    bad(format!("its {MANIFEST_FILE} lists no {name}: not a run or shard directory"))
+                })?;
+                let bytes = crate::report::files::read_result(&dir.join(name))
+                    .map_err(|e| bad(format!("cannot read {name}: {e}")))?;
+                let now = FileEntry::of(name, &bytes);
+                if now != *entry {
+                    return Err(bad(format!(
+                        "{name} was altered or truncated since it was written: {} bytes, {} rows, {} instead of the {MANIFEST_FILE}'s {} bytes, {} rows, {}",
+                        now.bytes,
+                        now.rows.unwrap_or(0),
+                        now.digest,
+                        entry.bytes,
+                        entry.rows.unwrap_or(0),
+                        entry.digest
+                    )));
+                }
+                if name == ResultFile::Config.name() && now.digest != self.config_digest {
+                    return Err(bad(format!("{name} does not match the config_digest of its {MANIFEST_FILE}")));
+                }
+                String::from_utf8(bytes).map_err(|e| bad(format!("{name}: {e}")))
+            })
+            .collect()
     }
 
     /// The summed wall time of its jobs, seconds.
@@ -354,7 +406,7 @@ fn inspect(dir: &Path, manifest: &Manifest, config: &str, existing: Existing) ->
         return Err(invalid("it is not a directory".into()));
     }
     let empty = match std::fs::read_dir(dir) {
-        Ok(mut entries) => entries.next().is_none(),
+        Ok(entries) => entries.filter_map(Result::ok).all(|e| e.file_name() == LOCK_FILE),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => true,
         Err(e) => return Err(invalid(format!("cannot read it: {e}"))),
     };
@@ -374,7 +426,7 @@ fn inspect(dir: &Path, manifest: &Manifest, config: &str, existing: Existing) ->
         }
         if (old.kind, old.shard) != (manifest.kind, manifest.shard) {
             let show = |m: &Manifest| match m.kind {
-                DirKind::Shard => format!("shard {}/{}", m.shard.index, m.shard.count),
+                DirKind::Shard => format!("shard {}/{}", m.shard.index(), m.shard.count()),
                 DirKind::Run => "the whole run (no --shard)".to_string(),
             };
             return Err(mismatch("shard", show(&old), show(manifest)));
@@ -426,6 +478,8 @@ pub struct JobFormat {
     pub names: Vec<crate::experiments::results::metric::Metric>,
     /// The number of candidates (J columns).
     pub candidates: usize,
+    /// L of every grid point: a job's file holds iterations 0..=L.
+    pub iterations: Vec<usize>,
 }
 
 /// A run's output directory while the run goes: its manifest, and the finished jobs under
@@ -435,6 +489,51 @@ pub struct RunDir {
     manifest: Mutex<Manifest>,
     format: Option<JobFormat>,
     config: String,
+    reran: Mutex<Vec<Rerun>>,
+    /// Held until the run ends (dropped last).
+    _lock: DirLock,
+}
+
+/// Why a resumed run reran a job whose file it found under `jobs/`.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum JobFileFault {
+    /// The file cannot be read.
+    #[error("cannot read it: {0}")]
+    Unreadable(String),
+    /// The manifest holds no record that the job finished writing it.
+    #[error("{MANIFEST_FILE} has no record that its job finished")]
+    Unrecorded,
+    /// Its contents are not what the job wrote.
+    #[error("altered or truncated since its job wrote it ({found} instead of the recorded {recorded})")]
+    Altered {
+        /// The file's digest now.
+        found: String,
+        /// The digest recorded when the job finished.
+        recorded: String,
+    },
+    /// It is not a `trials.csv` table of this run's columns.
+    #[error("{0}")]
+    Table(String),
+    /// Its rows are not exactly the job's.
+    #[error(transparent)]
+    Rows(#[from] crate::experiments::runs::verify::RowFault),
+}
+
+/// A job file a resumed run did not keep, and why: the job ran again.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rerun {
+    /// The job's id.
+    pub job: usize,
+    /// The file.
+    pub file: PathBuf,
+    /// What was wrong with it.
+    pub fault: JobFileFault,
+}
+
+impl std::fmt::Display for Rerun {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.file.display(), self.fault)
+    }
 }
 
 /// What opening a directory for a run found.
@@ -493,25 +592,66 @@ impl RunDir {
             shard: shard.unwrap_or(Shard::ALL),
             jobs,
             complete: false,
+            job_digests: BTreeMap::new(),
             files: BTreeMap::new(),
             timing: Timing { threads: info.threads, ..Timing::default() },
         };
-        match inspect(dir, &manifest, &config, existing)? {
+        if dir.exists() && !dir.is_dir() {
+            return Err(StoreError::refused(Role::Out, dir, "it is not a directory"));
+        }
+        // Locked before anything is looked at or removed. A refusal removes the lock and the
+        // directories the run made, which are then empty.
+        let out = OutputDir::create(dir).map_err(StoreError::io("create", dir))?;
+        let opened = DirLock::acquire(dir)
+            .map_err(|e| match e {
+                LockError::Held { .. } => StoreError::refused(Role::Out, dir, e.to_string()),
+                LockError::Io { path, source } => StoreError::Io { action: "lock", path, source: Arc::new(source) },
+            })
+            .and_then(|lock| {
+                let found = inspect(dir, &manifest, &config, existing)?;
+                Ok((lock, found))
+            });
+        let (lock, found) = match opened {
+            Ok(opened) => opened,
+            Err(e) => {
+                out.remove_if_empty();
+                return Err(e);
+            }
+        };
+        match found {
             Found::Complete => return Ok(Opened::Complete),
-            Found::Unfinished(old) => manifest.timing.job_seconds = old.timing.job_seconds,
+            Found::Unfinished(old) => {
+                manifest.timing.job_seconds = old.timing.job_seconds;
+                manifest.job_digests = old.job_digests;
+            }
             Found::Nothing => {}
         }
-        let out = OutputDir::create(dir).map_err(StoreError::io("create", dir))?;
-        if format.is_some() {
-            std::fs::create_dir_all(dir.join(JOBS_DIR)).map_err(StoreError::io("create", &dir.join(JOBS_DIR)))?;
+        let written = (|| {
+            if format.is_some() {
+                std::fs::create_dir_all(dir.join(JOBS_DIR)).map_err(StoreError::io("create", &dir.join(JOBS_DIR)))?;
+            }
+            remove_temporaries(dir);
+            remove_temporaries(&dir.join(JOBS_DIR));
+            let kept = |id: &usize| dir.join(JOBS_DIR).join(format!("{id}.csv")).exists();
+            manifest.timing.job_seconds.retain(|id, _| kept(id));
+            manifest.job_digests.retain(|id, _| kept(id));
+            out.write(ResultFile::Config.name(), config.as_bytes())
+                .map_err(StoreError::io("write", &dir.join(ResultFile::Config.name())))?;
+            out.write(MANIFEST_FILE, &manifest.json()).map_err(StoreError::io("write", &dir.join(MANIFEST_FILE)))
+        })();
+        if let Err(e) = written {
+            drop(lock);
+            out.remove_if_empty();
+            return Err(e);
         }
-        remove_temporaries(dir);
-        remove_temporaries(&dir.join(JOBS_DIR));
-        manifest.timing.job_seconds.retain(|id, _| dir.join(JOBS_DIR).join(format!("{id}.csv")).exists());
-        out.write(ResultFile::Config.name(), config.as_bytes())
-            .map_err(StoreError::io("write", &dir.join(ResultFile::Config.name())))?;
-        out.write(MANIFEST_FILE, &manifest.json()).map_err(StoreError::io("write", &dir.join(MANIFEST_FILE)))?;
-        Ok(Opened::Run(Box::new(RunDir { out, manifest: Mutex::new(manifest), format, config })))
+        Ok(Opened::Run(Box::new(RunDir {
+            out,
+            manifest: Mutex::new(manifest),
+            format,
+            config,
+            reran: Mutex::new(Vec::new()),
+            _lock: lock,
+        })))
     }
 
     /// The directory.
@@ -543,6 +683,7 @@ impl RunDir {
         written.push((ResultFile::Config.name().to_string(), self.config.into_bytes()));
         manifest.files = written.iter().map(|(n, c)| (n.clone(), FileEntry::of(n, c))).collect();
         manifest.complete = true;
+        manifest.job_digests.clear();
         manifest.timing.wall_time_s = info.started.elapsed().as_secs_f64();
         self.out.write(MANIFEST_FILE, &manifest.json()).map_err(StoreError::io("write", &dir.join(MANIFEST_FILE)))?;
         remove_jobs(&dir)?;
@@ -561,16 +702,54 @@ fn remove_temporaries(dir: &Path) {
     }
 }
 
+impl RunDir {
+    /// The job files this run found under `jobs/` and did not keep (their jobs ran again), in job
+    /// order.
+    pub fn reran(&self) -> Vec<Rerun> {
+        let mut reran = self.reran.lock().unwrap_or_else(std::sync::PoisonError::into_inner).clone();
+        reran.sort_by_key(|r| r.job);
+        reran
+    }
+
+    /// The rows of `job`'s file if the file is exactly what the job wrote: recorded as finished
+    /// with this digest, a table of this run's columns, and the job's every iteration once, in
+    /// order, with finite numbers ([`check_rows`]). `Ok(None)`: no file.
+    fn kept(&self, job: &Job, format: &JobFormat) -> Result<Option<Vec<TrialRow>>, JobFileFault> {
+        let text = match std::fs::read_to_string(self.job_path(job)) {
+            Ok(text) => text,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(JobFileFault::Unreadable(e.to_string())),
+        };
+        let recorded =
+            self.manifest.lock().unwrap_or_else(std::sync::PoisonError::into_inner).job_digests.get(&job.id).cloned();
+        let found = digest(text.as_bytes());
+        match recorded {
+            None => return Err(JobFileFault::Unrecorded),
+            Some(recorded) if recorded != found => return Err(JobFileFault::Altered { found, recorded }),
+            Some(_) => {}
+        }
+        let rows = TrialColumns::read(&format.names, format.candidates, &text)
+            .map_err(|e| JobFileFault::Table(e.to_string()))?;
+        check_rows(std::slice::from_ref(job), &format.iterations, &rows)?;
+        Ok(Some(rows))
+    }
+}
+
 impl JobStore for RunDir {
     fn finished(&self, job: &Job) -> Option<Vec<TrialRow>> {
         let format = self.format.as_ref()?;
-        let text = std::fs::read_to_string(self.job_path(job)).ok()?;
-        let rows = TrialColumns::read(&format.names, format.candidates, &text).ok()?;
-        let ours = rows
-            .iter()
-            .enumerate()
-            .all(|(i, r)| (r.point, r.trial, r.strategy, r.iteration) == (job.point, job.trial, job.strategy, i));
-        (ours && !rows.is_empty()).then_some(rows)
+        match self.kept(job, format) {
+            Ok(rows) => rows,
+            Err(fault) => {
+                let file = Path::new(JOBS_DIR).join(format!("{}.csv", job.id));
+                self.reran.lock().unwrap_or_else(std::sync::PoisonError::into_inner).push(Rerun {
+                    job: job.id,
+                    file,
+                    fault,
+                });
+                None
+            }
+        }
     }
 
     fn record(&self, job: &Job, rows: &[TrialRow], seconds: f64) -> Result<(), StoreError> {
@@ -578,10 +757,12 @@ impl JobStore for RunDir {
         let csv =
             TrialColumns { names: &format.names, candidates: format.candidates, rollouts: true }.table(rows).to_csv();
         {
-            // The time goes first: a kill between the two writes leaves a time without a job
-            // file, which the next attempt drops, never a finished job without its time.
+            // The time and the digest go first: a kill between the two writes leaves a record
+            // without a job file, which the next attempt drops, never a job file without its
+            // record (which the next attempt would rerun).
             let mut manifest = self.manifest.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
             manifest.timing.job_seconds.insert(job.id, seconds);
+            manifest.job_digests.insert(job.id, digest(csv.as_bytes()));
             self.out
                 .write(MANIFEST_FILE, &manifest.json())
                 .map_err(StoreError::io("write", &self.out.path().join(MANIFEST_FILE)))?;

@@ -70,7 +70,7 @@ pub fn alternate(
     count("parts", parts)?;
     let mut out = vec![Alternated { rows: Vec::new(), wall: Duration::ZERO }; variants];
     for index in 1..=parts {
-        let shard = Shard { index, count: parts };
+        let shard = Shard::new(index, parts).expect("1 <= index <= parts, parts >= 1");
         for (v, variant) in out.iter_mut().enumerate() {
             let start = Instant::now();
             let rows = run(v, shard)?;
