@@ -309,12 +309,30 @@ fn a_run_killed_by_sigkill_and_resumed_writes_the_files_of_an_uninterrupted_run(
     child.wait().unwrap();
     let manifest: serde_json::Value = serde_json::from_slice(&read(&killed, "manifest.json")).unwrap();
     assert_eq!(manifest["complete"], false, "a killed run's manifest says it is incomplete");
-    let kept = std::fs::read_dir(&jobs).unwrap().count();
-    assert!((3..32).contains(&kept), "{kept} of 32 jobs were kept");
+    let kept: Vec<std::path::PathBuf> = std::fs::read_dir(&jobs)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "csv"))
+        .collect();
+    assert!((3..32).contains(&kept.len()), "{} of 32 jobs were kept", kept.len());
     let refused = activepi(&args(&killed, &[]).iter().map(String::as_str).collect::<Vec<_>>());
     assert_eq!(refused.status.code(), Some(2), "a run into a non-empty --out without --resume or --force is refused");
+    // Two kept job files damaged: one cut at a line end, one given a NaN performance.
+    let text = String::from_utf8(std::fs::read(&kept[0]).unwrap()).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    std::fs::write(&kept[0], lines[..lines.len() - 1].iter().map(|l| format!("{l}\n")).collect::<String>()).unwrap();
+    let text = String::from_utf8(std::fs::read(&kept[1]).unwrap()).unwrap();
+    let mut cells: Vec<String> = text.lines().nth(1).unwrap().split(',').map(str::to_string).collect();
+    cells[4] = "NaN".into();
+    std::fs::write(&kept[1], text.replacen(text.lines().nth(1).unwrap(), &cells.join(","), 1)).unwrap();
     let resumed = activepi(&args(&killed, &["--resume"]).iter().map(String::as_str).collect::<Vec<_>>());
-    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    let stderr = String::from_utf8_lossy(&resumed.stderr);
+    assert!(resumed.status.success(), "{stderr}");
+    assert!(stderr.contains("--resume reran 2 job(s) whose files"), "{stderr}");
+    for file in &kept[..2] {
+        let name = format!("jobs/{}", file.file_name().unwrap().to_string_lossy());
+        assert!(stderr.contains(&format!("{name}: altered or truncated since its job wrote it")), "{name}: {stderr}");
+    }
     for f in ["sweep.csv", "grid.csv", "finals.csv", "trials.csv", "policies.csv", "config.toml", "sweep.svg"] {
         assert!(read(&whole, f) == read(&killed, f), "{f} differs after kill and resume");
     }
@@ -433,4 +451,46 @@ fn figure_titles_name_the_test_episodes_the_run_used() {
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let svg = std::fs::read_to_string(out6.join("figure6.svg")).unwrap();
     assert!(svg.contains("Total carry of 3 test episodes") && !svg.contains("20 test episodes"));
+}
+
+#[test]
+fn a_second_run_into_a_locked_directory_is_refused_naming_the_pid_and_a_stale_lock_is_taken_over() {
+    use activepi::experiments::runs::lock::{DirLock, LOCK_FILE};
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    std::fs::create_dir_all(&out).unwrap();
+    let args = |out: &Path| {
+        let mut a = vec!["chain", "fig4", "--trials", "2", "--iterations", "1", "--quiet", "--out"];
+        a.push(Box::leak(out.to_str().unwrap().to_string().into_boxed_str()));
+        a
+    };
+    // This test's process holds the lock, as a run under way would.
+    let held = DirLock::acquire(&out).unwrap();
+    let refused = activepi(&args(&out));
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains(&format!("another run (PID {}) is writing into it", std::process::id())), "{stderr}");
+    assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1, "the refused run wrote nothing beside the lock");
+    drop(held);
+    // A lock file whose process is gone (a killed run's) is taken over, and removed at the end.
+    std::fs::write(out.join(LOCK_FILE), "999999999\n").unwrap();
+    let ran = activepi(&args(&out));
+    assert!(ran.status.success(), "{}", String::from_utf8_lossy(&ran.stderr));
+    assert!(out.join("trials.csv").exists() && !out.join(LOCK_FILE).exists());
+}
+
+#[test]
+fn a_run_that_cannot_make_its_directory_leaves_no_empty_parent() {
+    let tmp = tempfile::tempdir().unwrap();
+    let parent = tmp.path().join("new-parent");
+    let out = parent.join("x".repeat(300));
+    let run =
+        activepi(&["chain", "fig4", "--trials", "2", "--iterations", "1", "--quiet", "--out", out.to_str().unwrap()]);
+    assert_eq!(run.status.code(), Some(1), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        String::from_utf8_lossy(&run.stderr).contains("File name too long"),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(!parent.exists(), "the failed run left {}", parent.display());
 }

@@ -428,8 +428,8 @@ fn a_resume_reruns_every_job_file_that_is_damaged_unrecorded_or_not_the_jobs_own
     let tmp = tempfile::tempdir().unwrap();
     let (whole, killed) = whole_and_killed(&registry, config, tmp.path(), 9);
     let job = |id: usize| read(&killed, &format!("jobs/{id}.csv"));
-    type Damage = Box<dyn Fn(&Path)>;
-    let cases: Vec<(&str, usize, Damage, &str)> = vec![
+    type Damage<'a> = Box<dyn Fn(&Path) + 'a>;
+    let cases: Vec<(&str, usize, Damage<'_>, &str)> = vec![
         (
             "cut at a line end",
             3,

@@ -44,9 +44,10 @@ impl From<ExperimentError> for CliError {
             | ExperimentError::Layer(_)
             | ExperimentError::Basis(_)
             | ExperimentError::Parts(_) => CliError::Invalid(e.to_string()),
-            ExperimentError::Trial { .. } | ExperimentError::Design { .. } | ExperimentError::Statistics { .. } => {
-                CliError::Failed(e.to_string())
-            }
+            ExperimentError::Trial { .. }
+            | ExperimentError::Design { .. }
+            | ExperimentError::Statistics { .. }
+            | ExperimentError::Rows(_) => CliError::Failed(e.to_string()),
         }
     }
 }
@@ -55,7 +56,7 @@ impl From<PoolError> for CliError {
     fn from(e: PoolError) -> Self {
         match e {
             PoolError::Threads(_) => CliError::Invalid(e.to_string()),
-            PoolError::Start(_) => CliError::Failed(e.to_string()),
+            PoolError::Start(_) | PoolError::Panicked { .. } => CliError::Failed(e.to_string()),
         }
     }
 }

@@ -92,41 +92,23 @@ fn non_finite(row: &TrialRow) -> Option<(String, f64)> {
 /// `0..=iterations[job.point]`, each job's rows in iteration order (jobs may interleave), no other
 /// row, and every number finite.
 pub fn check_rows(jobs: &[Job], iterations: &[usize], rows: &[TrialRow]) -> Result<(), RowFault> {
-    // Per job: the iterations it expects and the last one seen.
-    let mut seen: BTreeMap<(usize, usize, Strategy), (usize, Option<usize>)> = jobs
+    // Per job: which of its iterations 0..=L were seen, and the last one seen.
+    let mut seen: BTreeMap<(usize, usize, Strategy), (Vec<bool>, Option<usize>)> = jobs
         .iter()
-        .map(|j| ((j.point, j.trial, j.strategy), (iterations.get(j.point).copied().unwrap_or(0), None)))
+        .map(|j| ((j.point, j.trial, j.strategy), (vec![false; iterations.get(j.point).map_or(1, |l| l + 1)], None)))
         .collect();
-    let expected: usize = seen.values().map(|(last, _)| last + 1).sum();
-    let missing = |j: (usize, usize, Strategy), iteration: usize| RowFault::Missing {
-        missing: expected.saturating_sub(rows.len()).max(1),
-        expected,
-        point: j.0,
-        trial: j.1,
-        strategy: j.2,
-        iteration,
-    };
     for r in rows {
         let extra = RowFault::Extra { point: r.point, trial: r.trial, strategy: r.strategy, iteration: r.iteration };
-        let (last, previous) = seen.get_mut(&(r.point, r.trial, r.strategy)).ok_or_else(|| extra.clone())?;
-        if r.iteration > *last {
-            return Err(extra);
+        let (present, previous) = seen.get_mut(&(r.point, r.trial, r.strategy)).ok_or_else(|| extra.clone())?;
+        match present.get(r.iteration) {
+            None | Some(true) => return Err(extra),
+            Some(false) => {}
         }
-        match *previous {
-            Some(p) if p == r.iteration => return Err(extra),
-            Some(p) if p > r.iteration => {
-                return Err(RowFault::Order {
-                    point: r.point,
-                    trial: r.trial,
-                    strategy: r.strategy,
-                    iteration: r.iteration,
-                    after: p,
-                })
-            }
-            Some(p) if p + 1 != r.iteration => return Err(missing((r.point, r.trial, r.strategy), p + 1)),
-            None if r.iteration != 0 => return Err(missing((r.point, r.trial, r.strategy), 0)),
-            _ => {}
+        if let Some(after) = previous.filter(|&p| p > r.iteration) {
+            let (point, trial, strategy, iteration) = (r.point, r.trial, r.strategy, r.iteration);
+            return Err(RowFault::Order { point, trial, strategy, iteration, after });
         }
+        present[r.iteration] = true;
         *previous = Some(r.iteration);
         if let Some((column, value)) = non_finite(r) {
             return Err(RowFault::NotFinite {
@@ -139,12 +121,14 @@ pub fn check_rows(jobs: &[Job], iterations: &[usize], rows: &[TrialRow]) -> Resu
             });
         }
     }
-    // In job order, the first job whose rows stop short.
+    let expected: usize = seen.values().map(|(present, _)| present.len()).sum();
+    let found: usize = seen.values().map(|(present, _)| present.iter().filter(|&&p| p).count()).sum();
+    // In job order, the first job with an iteration missing.
     for j in jobs {
-        let key = (j.point, j.trial, j.strategy);
-        let (last, previous) = seen[&key];
-        if previous != Some(last) {
-            return Err(missing(key, previous.map_or(0, |p| p + 1)));
+        let (present, _) = &seen[&(j.point, j.trial, j.strategy)];
+        if let Some(iteration) = present.iter().position(|&p| !p) {
+            let (point, trial, strategy, missing) = (j.point, j.trial, j.strategy, expected - found);
+            return Err(RowFault::Missing { missing, expected, point, trial, strategy, iteration });
         }
     }
     Ok(())
