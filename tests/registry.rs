@@ -553,6 +553,19 @@ fn harm(text: &str, harm: &Harm, other: &str) -> String {
     }
 }
 
+/// A small Figure 4 run (it has claims, which the gate compares), made once for every case.
+fn fig4_run() -> &'static Path {
+    static RUN: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep().join("fig4");
+        let hidden = |_: &Experiment, _: usize| Progress::hidden();
+        let fig4 = standard::registry();
+        let fig4 = fig4.named("chain-fig4").unwrap();
+        fig4.run("trials = 6\niterations = 2\n", &target(&dir, None, Existing::Refuse), &hidden).unwrap();
+        dir
+    })
+}
+
 fn harms() -> impl proptest::strategy::Strategy<Value = Harm> {
     use proptest::prelude::*;
     prop_oneof![
@@ -609,11 +622,12 @@ proptest::proptest! {
             Err(e) => proptest::prop_assert!(e.to_string().contains(&shards[shard].display().to_string()), "{}", e),
         }
 
-        // The gate over a damaged copy of a run: refused (altered, or one run given twice).
+        // The gate over a damaged copy of a Figure 4 run: refused (altered, or one run given twice).
+        let fig4 = fig4_run();
         let copy = tmp.path().join("copy");
-        copy_dir(&whole, &copy);
-        std::fs::write(copy.join("trials.csv"), harm(&read(&whole, "trials.csv"), &hurt, &trials)).unwrap();
-        let gated = activepi::experiments::runs::equivalence::gate(&registry, &whole, &copy, activepi::experiments::runs::equivalence::Scope::Whole);
+        copy_dir(fig4, &copy);
+        std::fs::write(copy.join("trials.csv"), harm(&read(fig4, "trials.csv"), &hurt, &trials)).unwrap();
+        let gated = activepi::experiments::runs::equivalence::gate(&registry, fig4, &copy, activepi::experiments::runs::equivalence::Scope::Whole);
         let refused = gated.err().map(|e| e.to_string()).unwrap_or_default();
         proptest::prop_assert!(
             refused.contains("trials.csv was altered or truncated") || refused.contains("hold one run"),

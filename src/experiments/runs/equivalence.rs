@@ -183,8 +183,8 @@ fn run_manifest(dir: &Path) -> Result<Manifest, EquivalenceError> {
     Ok(manifest)
 }
 
-/// Refuses two manifests that cannot be compared: one run given twice (one directory, or one
-/// build's run whose files have the same digests: a copy), or runs of two experiments.
+/// Refuses two runs that cannot be compared, before their tables are read: one directory given
+/// twice, or runs of two experiments.
 fn check_pair(old: (&Path, &Manifest), new: (&Path, &Manifest)) -> Result<(), EquivalenceError> {
     let (what_a, what_b) = (old.0.display(), new.0.display());
     if let (Ok(a), Ok(b)) = (old.0.canonicalize(), new.0.canonicalize()) {
@@ -193,13 +193,6 @@ fn check_pair(old: (&Path, &Manifest), new: (&Path, &Manifest)) -> Result<(), Eq
                 "{what_a} is given as both OLD and NEW; the gate compares the runs of two builds"
             )));
         }
-    }
-    let trials = |m: &Manifest| m.files.get(ResultFile::Trials.name()).map(|e| e.digest.clone());
-    if old.1.provenance == new.1.provenance && trials(old.1).is_some() && trials(old.1) == trials(new.1) {
-        return Err(EquivalenceError::Runs(format!(
-            "{what_a} and {what_b} hold one run: the same build wrote both, and their trials.csv have the same digest {}; the gate compares the runs of two builds",
-            trials(old.1).unwrap_or_default()
-        )));
     }
     if old.1.experiment != new.1.experiment {
         return Err(EquivalenceError::Runs(format!(
@@ -210,12 +203,31 @@ fn check_pair(old: (&Path, &Manifest), new: (&Path, &Manifest)) -> Result<(), Eq
     Ok(())
 }
 
-/// The files of the run in `dir`, each checked against `manifest` as `merge` and `load` check
-/// them.
-fn read_run(dir: &Path, manifest: Manifest) -> Result<RunFiles, EquivalenceError> {
+/// Refuses one run under two names, once both were checked against their manifests: the same
+/// build wrote both, and their `trials.csv` have the same digest (a copy).
+fn check_copy(old: (&Path, &Manifest), new: (&Path, &Manifest)) -> Result<(), EquivalenceError> {
+    let trials = |m: &Manifest| m.files.get(ResultFile::Trials.name()).map(|e| e.digest.clone());
+    if old.1.provenance == new.1.provenance && trials(old.1).is_some() && trials(old.1) == trials(new.1) {
+        return Err(EquivalenceError::Runs(format!(
+            "{} and {} hold one run: the same build wrote both, and their trials.csv have the same digest {}; the gate compares the runs of two builds",
+            old.0.display(),
+            new.0.display(),
+            trials(old.1).unwrap_or_default()
+        )));
+    }
+    Ok(())
+}
+
+/// The texts of the files the gate reads (`trials.csv`, `claims.csv`, `config.toml`) of the run
+/// in `dir`, each checked against `manifest` as `merge` and `load` check them.
+fn read_texts(dir: &Path, manifest: &Manifest) -> Result<[String; 3], EquivalenceError> {
     let names = [ResultFile::Trials.name(), ResultFile::Claims.name(), ResultFile::Config.name()];
-    let [trials, claims, config]: [String; 3] =
-        manifest.read_files(dir, Role::Input, &names)?.try_into().expect("one text per name");
+    Ok(manifest.read_files(dir, Role::Input, &names)?.try_into().expect("one text per name"))
+}
+
+/// The run in `dir` from its checked texts ([`read_texts`]).
+fn read_run(dir: &Path, manifest: Manifest, texts: [String; 3]) -> Result<RunFiles, EquivalenceError> {
+    let [trials, claims, config] = texts;
     let trials_path = dir.join(ResultFile::Trials.name());
     let trials = Table::parse_file(&trials_path, &trials)?;
     let [strategy, iteration, trial, performance, point] =
@@ -298,7 +310,9 @@ fn tost(d: &Stats, margin: f64) -> (f64, f64, f64, bool) {
 pub fn gate(registry: &Registry, old: &Path, new: &Path, scope: Scope) -> Result<Report, EquivalenceError> {
     let (manifest_a, manifest_b) = (run_manifest(old)?, run_manifest(new)?);
     check_pair((old, &manifest_a), (new, &manifest_b))?;
-    let (mut a, mut b) = (read_run(old, manifest_a)?, read_run(new, manifest_b)?);
+    let (texts_a, texts_b) = (read_texts(old, &manifest_a)?, read_texts(new, &manifest_b)?);
+    check_copy((old, &manifest_a), (new, &manifest_b))?;
+    let (mut a, mut b) = (read_run(old, manifest_a, texts_a)?, read_run(new, manifest_b, texts_b)?);
     let (what_a, what_b) = (old.display().to_string(), new.display().to_string());
     let entry = registry.get(&a.experiment).ok_or_else(|| {
         EquivalenceError::Runs(format!("{what_a} holds experiment {}, which this build does not have", a.experiment))
