@@ -50,6 +50,18 @@ def test_a_preset_and_a_config_file_layer_as_on_the_cli(cli, tmp_path):
     assert "height = 0.4" in run.config and "gamma = 0.9" in run.config
 
 
+def test_keyword_tables_file_and_preset_each_replace_only_the_leaf_keys_they_name(tmp_path):
+    import tomllib
+
+    file = tmp_path / "ball.toml"
+    file.write_text("[scene.ball]\nmass = 0.15\n")
+    run = activepi.fig6(preset="arm-0.40", config=file, scene={"ball": {"radius": 0.05}}, threads=1, **FIG6)
+    scene = tomllib.loads(run.config)["scene"]
+    assert scene["arm"]["height"] == 0.4, "the preset's arm plane is kept"
+    assert (scene["ball"]["mass"], scene["ball"]["radius"]) == (0.15, 0.05)
+    assert scene["ball"]["distance"] == tomllib.loads(activepi.fig6(preset="arm-0.40", threads=1, **FIG6).config)["scene"]["ball"]["distance"]
+
+
 def test_fig4_and_fig23_equal_the_cli(cli, tmp_path):
     run = activepi.fig4(trials=5, iterations=2, threads=2)
     out = cli_run(cli, tmp_path, "chain", "fig4", "--trials", "5", "--iterations", "2")

@@ -22,7 +22,7 @@ TAG=slurm-test
 source "$ROOT/tests/slurm/cluster.sh"
 
 # The README's job script, verbatim (the first ```sh block after its Slurm heading).
-awk '/^### Splitting a run over machines/ {on = 1} on && /^```sh$/ {grab = 1; next} grab && /^```$/ {exit} grab {print}' \
+awk '/^##+ Splitting a run over machines/ {on = 1} on && /^```sh$/ {grab = 1; next} grab && /^```$/ {exit} grab {print}' \
     README.md >"$T/work/job.sh"
 grep -q -- '--resume' "$T/work/job.sh" || { echo "slurm-test [${SECONDS} s]: the README's job script has no --resume" >&2; exit 1; }
 export PATH=$BIN_DIR:$PATH
@@ -76,7 +76,7 @@ echo "slurm-test [${SECONDS} s]: all $TASKS tasks completed; task $KILLED restar
 [ "$REUSED" -ge "$KEPT" ] || { echo "slurm-test [${SECONDS} s]: the requeued task reran jobs its killed attempt had finished" >&2; exit 1; }
 
 # The README's merge command, then the unsharded run, file by file.
-awk '/^### Splitting a run over machines/ {on = 1} on && /^```sh$/ {n++; if (n == 2) {grab = 1; next}} grab && /^```$/ {exit} grab {print}' \
+awk '/^##+ Splitting a run over machines/ {on = 1} on && /^```sh$/ {n++; if (n == 2) {grab = 1; next}} grab && /^```$/ {exit} grab {print}' \
     "$ROOT/README.md" >merge.sh
 bash -eu merge.sh
 SWEEP=$(sed -n 's/^activepi \(batting sweep .*\) \\$/\1/p' job.sh)
