@@ -10,6 +10,7 @@ mod equivalence;
 mod flags;
 mod merge;
 mod output;
+mod pendulum;
 mod regress;
 
 use std::process::ExitCode;
@@ -114,6 +115,12 @@ enum Command {
         #[command(subcommand)]
         command: batting::BattingCommand,
     },
+    /// Lagoudakis & Parr's inverted pendulum (docs/pendulum.md): plain LSPI, the method this one
+    /// extends.
+    Pendulum {
+        #[command(subcommand)]
+        command: pendulum::PendulumCommand,
+    },
     /// Wall time of the paper-scale experiments (`--fig6` adds Figure 6 and its physics floor).
     Bench(bench::BenchArgs),
     /// Rerun the CI-scale suite and compare it with the stored results (`--update` rewrites them).
@@ -152,6 +159,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Chain { command } => chain::run(command),
         Command::Batting { command } => batting::run(command),
+        Command::Pendulum { command } => pendulum::run(command),
         Command::Merge(args) => merge::run(args),
         Command::Equivalence(args) => equivalence::run(args),
         Command::Regress(args) => regress::run(args),

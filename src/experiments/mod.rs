@@ -12,6 +12,7 @@ pub mod chain;
 pub mod compare;
 pub mod config;
 pub mod error;
+pub mod pendulum;
 pub mod results;
 pub mod runs;
 pub mod standard;

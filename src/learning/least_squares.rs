@@ -163,7 +163,7 @@ fn scale_rows_in_place(x: &mut DMatrix<f64>, w: &[f64]) {
 /// The multiple of `σ_max · (rows + B) · ε` below which a singular value of the weighted design
 /// counts as zero: the cut-off that defines the minimum-norm solution (docs/method.md §1.4). Where
 /// the design's spectrum has a gap (exactly rank-deficient designs) the solution does not depend on
-/// it; the paper's batting designs have none, so there it does (tests/min_norm.rs).
+/// it; the paper's batting designs have none, so there it does (tests/it/min_norm.rs).
 pub const DEFAULT_CUTOFF: f64 = 1.0;
 
 /// The singular value at or below which a direction of a `rows` × `b` design counts as zero:

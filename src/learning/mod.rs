@@ -2,7 +2,8 @@
 //!
 //! In the paper's order: the basis φ, policies, episodic data sets, the empirical ψ̂, importance
 //! weights, the importance-weighted least-squares fit, sample-reuse policy evaluation, the
-//! reward-free criterion J, active policy iteration, and the performance measure.
+//! reward-free criterion J, active policy iteration, and the performance measure; and plain LSPI,
+//! the method it extends.
 
 pub mod basis;
 pub mod criterion;
@@ -12,6 +13,7 @@ pub mod error;
 pub mod evaluation;
 pub mod iteration;
 pub mod least_squares;
+pub mod lspi;
 pub mod observation;
 pub mod params;
 pub mod performance;

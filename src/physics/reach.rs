@@ -13,7 +13,7 @@
 //!    penetration correction gives it: its kinetic energy (linear and rotational) plus potential
 //!    energy m·g·z stays at most (1 + [`ENERGY_MARGIN`]) times its kinetic energy now plus
 //!    m·g·(z + [`SINK`]) (a body sinks into the ground before a pass finds the contact, and is
-//!    pushed back out; tests/batting_detach.rs measures the gains on simulated episodes against
+//!    pushed back out; tests/it/batting_detach.rs measures the gains on simulated episodes against
 //!    this allowance).
 //!    A body sunk into the ground now is credited with the height it is pushed back to: its
 //!    potential energy counts its centre at least at its resting height (where, in its present

@@ -19,6 +19,7 @@ mod learning_properties;
 mod min_norm;
 mod misuse;
 mod open_choices;
+mod pendulum;
 mod properties;
 mod registry;
 mod regression;

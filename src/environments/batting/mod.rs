@@ -62,7 +62,7 @@ pub enum PreHit {
     /// In the dynamics from the first sub-step, as docs/batting-scene.md §3.1 builds the scene.
     Simulated,
     /// On the configuration's shared [`PreHitTrack`] until the first touch; bit-identical
-    /// results, faster (tests/batting_fast_path.rs proves the identity).
+    /// results, faster (tests/it/batting_fast_path.rs proves the identity).
     Tabulated,
 }
 
@@ -75,7 +75,7 @@ pub enum PostHit {
     /// the arm before the episode ends, or for good (a rewarded episode before its landing only
     /// for good, and then it flies the ball alone when the reward is asked for), and a flight
     /// after the last decision step without the arm; an episode whose bound check fails is
-    /// simulated again attached. Bit-identical results, less physics (tests/batting_detach.rs
+    /// simulated again attached. Bit-identical results, less physics (tests/it/batting_detach.rs
     /// proves the identity). A traced episode stays attached: the trace draws the ball every
     /// sub-step.
     Detached,
