@@ -5,9 +5,9 @@
 //! −50, 0 and +50 N, plus noise uniform in ±10 N. The pole (m = 2 kg, length 2l with l = 0.5 m)
 //! stands on a cart of M = 8 kg, and
 //! `θ̈ = (g sin θ − α m l θ̇² sin(2θ)/2 − α cos θ u) / (4l/3 − α m l cos² θ)`, α = 1/(m + M).
-//! A decision holds the force for 0.1 s, integrated by one classical Runge–Kutta step [choice].
+//! A decision holds the force for 0.1 s, integrated by one classical Runge–Kutta step \[choice\].
 //! The pole has fallen, and the episode terminates with reward −1, once |θ| > π/2; every other step
-//! gives 0. Episodes start at θ and θ̇ uniform in ±[`START_SPREAD`] [choice].
+//! gives 0. Episodes start at θ and θ̇ uniform in ±[`START_SPREAD`] \[choice\].
 
 use rand::Rng;
 
@@ -28,7 +28,7 @@ pub const FORCES: [f64; 3] = [-50.0, 0.0, 50.0];
 pub const FORCE_NOISE: f64 = 10.0;
 /// The duration of one decision step, s.
 pub const DT: f64 = 0.1;
-/// A start state has θ and θ̇ uniform in ± this (rad, rad/s) [choice].
+/// A start state has θ and θ̇ uniform in ± this (rad, rad/s) \[choice\].
 pub const START_SPREAD: f64 = 0.1;
 /// The pole has fallen once |θ| exceeds this.
 pub const FALLEN: f64 = std::f64::consts::FRAC_PI_2;

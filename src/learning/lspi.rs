@@ -28,7 +28,7 @@ pub struct LspiParams {
 }
 
 impl Default for LspiParams {
-    /// Lagoudakis & Parr's pendulum: γ = 0.95; tolerance 1e-5 and at most 20 iterations [choice].
+    /// Lagoudakis & Parr's pendulum: γ = 0.95; tolerance 1e-5 and at most 20 iterations \[choice\].
     fn default() -> Self {
         LspiParams { gamma: 0.95, tolerance: 1e-5, max_iterations: 20 }
     }

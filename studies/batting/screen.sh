@@ -41,7 +41,7 @@ screen arm-pin-mu-1       --set contact.arm_pin.mu=1
 screen soft-cfm-1e-3      --set contact.soft_cfm=1e-3
 screen bounce-vel-0.1     --set contact.bounce_vel=0.1
 screen max-points-4       --set contact.max_points=4
-# The choices that are code, made configurable for this screen (tests/open_choices.rs).
+# The choices that are code, made configurable for this screen (tests/it/open_choices.rs).
 screen ties-split         --config studies/batting/ties-split.toml
 screen psi-unpooled       --estimator bellman-unpooled
 screen noise-per-substep  --set noise.per_substep=1

@@ -397,14 +397,12 @@ enum Found {
     Complete,
 }
 
-/// Checks `dir` before a run writes anything: it must not exist, be empty, or (resumed) hold the
-/// same run (experiment, shard, configuration), or (replaced) its old results are removed (the
-/// files its manifest lists, its jobs and the manifest).
+/// Checks the directory `dir` (locked, and made if it was missing) before a run writes anything:
+/// it must be empty but for the lock, or (resumed) hold the same run (experiment, shard,
+/// configuration), or (replaced) its old results are removed (the files its manifest lists, its
+/// jobs and the manifest).
 fn inspect(dir: &Path, manifest: &Manifest, config: &str, existing: Existing) -> Result<Found, StoreError> {
     let invalid = |what: String| StoreError::refused(Role::Out, dir, what);
-    if dir.exists() && !dir.is_dir() {
-        return Err(invalid("it is not a directory".into()));
-    }
     let empty = match std::fs::read_dir(dir) {
         Ok(entries) => entries.filter_map(Result::ok).all(|e| e.file_name() == LOCK_FILE),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => true,

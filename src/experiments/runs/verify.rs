@@ -79,6 +79,9 @@ pub enum RowFault {
     },
 }
 
+/// A job by its (point, trial, strategy), as its rows name it.
+type JobKey = (usize, usize, Strategy);
+
 /// The first non-finite number of `row`, by its `trials.csv` column.
 fn non_finite(row: &TrialRow) -> Option<(String, f64)> {
     let metrics = row.metrics.iter().map(|(m, v)| (m.column().to_string(), v));
@@ -93,7 +96,7 @@ fn non_finite(row: &TrialRow) -> Option<(String, f64)> {
 /// row, and every number finite.
 pub fn check_rows(jobs: &[Job], iterations: &[usize], rows: &[TrialRow]) -> Result<(), RowFault> {
     // Per job: which of its iterations 0..=L were seen, and the last one seen.
-    let mut seen: BTreeMap<(usize, usize, Strategy), (Vec<bool>, Option<usize>)> = jobs
+    let mut seen: BTreeMap<JobKey, (Vec<bool>, Option<usize>)> = jobs
         .iter()
         .map(|j| ((j.point, j.trial, j.strategy), (vec![false; iterations.get(j.point).map_or(1, |l| l + 1)], None)))
         .collect();
