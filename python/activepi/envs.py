@@ -1,7 +1,8 @@
-"""Gymnasium environments of the batting robot and the chain walk (docs/python.md §7.2).
+"""Gymnasium environments of the batting robot, the chain walk (docs/python.md §7.2) and
+Lagoudakis & Parr's inverted pendulum (docs/pendulum.md §2).
 
-Both are thin layers over the Rust environments the learner itself uses (`BattingCore`,
-`ChainCore` of the extension module); a seed passed to ``reset`` names the same episode
+They are thin layers over the Rust environments the learner itself uses (`BattingCore`,
+`ChainCore`, `PendulumCore` of the extension module); a seed passed to ``reset`` names the same episode
 stream as ``activepi batting simulate --noise SEED`` (docs/python.md §7.3).
 """
 
@@ -22,6 +23,8 @@ _SEEDS = 2**64
 MAX_STEPS = 10_000
 #: The chain walk's default horizon: the length of Figure 4's test episodes.
 CHAIN_STEPS = 50
+#: The pendulum's default horizon: the 3,000 steps (five minutes) of Lagoudakis & Parr's tests.
+PENDULUM_STEPS = 3000
 #: The bound of the observation space on φ̇1 and φ̇2 (rad/s): 50 turns a second, about ten times the
 #: fastest rate of 24,000 random decision steps on the canonical scene (34 rad/s, docs/python.md §7.2).
 #: Hinge angles are in [−π, π] by construction.
@@ -270,3 +273,51 @@ class ChainWalkEnv(_Episodes):
             self._warn_no_render_mode()
             return None
         return draw_chain(self._state, _activepi.CHAIN_STATES)
+
+
+class InvertedPendulumEnv(_Episodes):
+    """Lagoudakis & Parr's inverted pendulum (2003, §9.1; docs/pendulum.md §2).
+
+    Observation: (θ, θ̇), the pole's angle from upright and its angular velocity, float64. Actions:
+    0, 1, 2 push the cart with −50, 0, +50 N, plus noise uniform in ±10 N; one step is 0.1 s. The
+    episode terminates with reward −1 when |θ| > π/2 (the pole has fallen); every other step gives
+    0. It starts with θ and θ̇ uniform in ±0.1 and is truncated after ``steps`` (default 3,000).
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, steps: int = PENDULUM_STEPS, render_mode: Optional[str] = None):
+        self.steps = _check_steps(steps)
+        self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
+        self._core = self._new_core()
+        high = np.array([math.pi, np.inf])
+        self.observation_space = spaces.Box(-high, high, dtype=np.float64)
+        self.action_space = spaces.Discrete(3)
+        self._obs = np.zeros(2)
+        self._reward, self._fallen = 0.0, False
+
+    def _new_core(self):
+        return _activepi.PendulumCore()
+
+    def _replay(self, action: int, t: int) -> None:
+        theta, rate, self._reward, self._fallen = self._core.step(action)
+        self._obs = np.array([theta, rate])
+
+    def _info(self) -> dict:
+        return {"episode_seed": np.uint64(self._episode[0])}
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        episode_seed = self._start(seed, options)
+        self._obs = np.array(self._core.reset(episode_seed))
+        self._fallen = False
+        self._t = 0
+        return self._obs.copy(), self._info()
+
+    def step(self, action):
+        if self._t is None or self._t >= self.steps or self._fallen:
+            raise RuntimeError("InvertedPendulumEnv.step: call reset() first (the episode is over or never started)")
+        if not self.action_space.contains(action):
+            raise ValueError(f"invalid action {action!r} (allowed: 0, 1 or 2)")
+        self._advance(int(action))
+        truncated = self._t == self.steps and not self._fallen
+        return self._obs.copy(), self._reward, self._fallen, truncated, self._info()

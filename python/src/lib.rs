@@ -16,6 +16,7 @@ use std::time::Duration;
 
 use activepi::environments::batting::{time_episodes, Stepwise, EPISODE_STEPS};
 use activepi::environments::chain_walk::{ChainModel, ChainWalk, NUM_STATES};
+use activepi::environments::inverted_pendulum::{InvertedPendulum, FORCES};
 use activepi::experiments::batting::presets::Preset;
 use activepi::experiments::compare::{compare_in, Comparison, GaussianComparison, RETURN, UNDISCOUNTED};
 use activepi::experiments::config::layers::Layers;
@@ -161,6 +162,40 @@ impl ChainCore {
         guarded("ChainWalkEnv.step", || {
             let step = locked(&self.walk).checked_step(action).map_err(value_error)?;
             Ok((step.state.0, step.reward))
+        })
+    }
+}
+
+/// Lagoudakis & Parr's inverted pendulum, one step at a time (docs/pendulum.md §2);
+/// `InvertedPendulum-v0` wraps it.
+#[pyclass(module = "activepi._activepi")]
+struct PendulumCore {
+    env: Mutex<InvertedPendulum>,
+}
+
+#[pymethods]
+impl PendulumCore {
+    #[new]
+    fn new() -> Self {
+        Self { env: Mutex::new(InvertedPendulum::default()) }
+    }
+
+    /// Starts an episode on the episode stream of `seed`; returns (θ, θ̇).
+    fn reset(&self, seed: u64) -> PyResult<(f64, f64)> {
+        guarded("InvertedPendulumEnv.reset", || {
+            let s = locked(&self.env).reset(seed, true);
+            Ok((s.0[0], s.0[1]))
+        })
+    }
+
+    /// One step (0: −50 N, 1: 0 N, 2: +50 N): (θ, θ̇, reward, fallen).
+    fn step(&self, action: usize) -> PyResult<(f64, f64, f64, bool)> {
+        guarded("InvertedPendulumEnv.step", || {
+            if action >= FORCES.len() {
+                return Err(value_error(format!("invalid action {action} (allowed: 0, 1 or 2)")));
+            }
+            let step = locked(&self.env).step(action);
+            Ok((step.state.0[0], step.state.0[1], step.reward, step.terminated))
         })
     }
 }
@@ -326,6 +361,7 @@ fn presets() -> Vec<(String, String)> {
 fn _activepi(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<BattingCore>()?;
     m.add_class::<ChainCore>()?;
+    m.add_class::<PendulumCore>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;

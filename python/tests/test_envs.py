@@ -93,3 +93,33 @@ def test_render_without_a_render_mode_warns_and_draws_nothing(env_id):
     env.reset(seed=0)
     with pytest.warns(UserWarning, match="without a render mode.*rgb_array"):
         assert env.render() is None
+
+
+def test_the_inverted_pendulum_falls_under_random_pushes_repeats_its_seed_and_passes_the_checker():
+    import copy
+    import pickle
+
+    env = gymnasium.make("activepi/InvertedPendulum-v0")
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, _ = env.reset(seed=5)
+    assert obs.shape == (2,) and np.all(np.abs(obs) <= 0.1)
+    rng = np.random.default_rng(0)
+    actions, rewards, terminated = [], [], False
+    while not terminated:
+        actions.append(int(rng.integers(3)))
+        obs, reward, terminated, truncated, _ = env.step(actions[-1])
+        rewards.append(reward)
+        assert not truncated and len(actions) < 100
+    assert rewards[-1] == -1.0 and set(rewards[:-1]) <= {0.0} and abs(obs[0]) > np.pi / 2
+    # The same seed and actions give the same episode; a pickled copy mid-episode goes on alike.
+    again = activepi.InvertedPendulumEnv()
+    again.reset(seed=5)
+    for a in actions[:-1]:
+        again.step(a)
+    copied = pickle.loads(pickle.dumps(again))
+    assert np.array_equal(again.step(actions[-1])[0], obs)
+    assert np.array_equal(copied.step(actions[-1])[0], obs) and copy.deepcopy(copied)._t == len(actions)
+    fresh = activepi.InvertedPendulumEnv()
+    fresh.reset(seed=1)
+    with pytest.raises(ValueError, match="allowed: 0, 1 or 2"):
+        fresh.step(3)
