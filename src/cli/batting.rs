@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Subcommand};
 use serde_json::json;
 
+use super::flags::lists_keys;
 use super::CliError;
 use activepi::environments::batting::{
     bench, ceiling, parse_paper_actions, replay, BenchReport, BenchRun, Noise, Replay, EPISODE_STEPS, MAX_CEILING_STEPS,
@@ -131,17 +132,6 @@ fn parse_actions(text: &str) -> Result<Vec<usize>, CliError> {
 /// Parses `--noise`: `zero`, a seed, or a file of 12 lines `δ1 δ2`.
 fn parse_noise(text: &str) -> Result<Noise, CliError> {
     Noise::parse(text).map_err(|e| CliError::Invalid(format!("--noise {e}")))
-}
-
-/// True when `--set list` asks for the keys; prints `keys`, one a line.
-pub fn lists_keys<K: AsRef<str>>(sets: &[String], keys: impl FnOnce() -> Vec<K>) -> bool {
-    let asked = sets.iter().any(|s| s.trim() == "list");
-    if asked {
-        for key in keys() {
-            println!("{}", key.as_ref());
-        }
-    }
-    asked
 }
 
 fn simulate(args: &SimulateArgs) -> Result<(), CliError> {

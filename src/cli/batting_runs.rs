@@ -166,7 +166,7 @@ pub fn fig6(args: Fig6Args) -> Result<(), CliError> {
         || Ok(keys::numeric_keys(&common.run.layered(common.preset_config(), flag_keys(common), &[], &SHORT_FORMS)?));
     if args.set.iter().any(|s| s.trim() == "list") {
         let keys = known()?;
-        super::batting::lists_keys(&args.set, || keys);
+        super::flags::lists_keys(&args.set, || keys);
         return Ok(());
     }
     let sets = set_pairs(&args.set, known)?;
@@ -186,7 +186,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
     let file: SweepConfig = common.run.load_sweep_config(common.preset_config())?;
     let base =
         Fig6Config::from_table_over(flag_keys(common), file.base).map_err(|e| CliError::Invalid(e.to_string()))?;
-    if super::batting::lists_keys(&args.set, || keys::numeric_keys(&base)) {
+    if super::flags::lists_keys(&args.set, || keys::numeric_keys(&base)) {
         return Ok(());
     }
     base.validate().map_err(|e| CliError::Invalid(e.to_string()))?;

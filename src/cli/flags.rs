@@ -1,7 +1,8 @@
 //! The command-line flags of the shared learning parameters (docs/choices.md §4.1), defined from
 //! the library's one list of their fields (`activepi::learning_fields`, `iteration_fields`): an
 //! `Option` flag per field, with the field's doc comment and clap attributes, and the table of the
-//! given flags, the layer of flags in `Layers::keys`.
+//! given flags, the layer of flags in `Layers::keys`; and `--set list`, which every command with
+//! `--set` shares.
 
 /// Defines the flags struct `$flags` of a field list.
 macro_rules! flags_struct {
@@ -36,3 +37,14 @@ macro_rules! flags_struct {
 
 activepi::learning_fields!(flags_struct);
 activepi::iteration_fields!(flags_struct);
+
+/// True when `--set list` asks for the keys; prints `keys`, one a line.
+pub fn lists_keys<K: AsRef<str>>(sets: &[String], keys: impl FnOnce() -> Vec<K>) -> bool {
+    let asked = sets.iter().any(|s| s.trim() == "list");
+    if asked {
+        for key in keys() {
+            println!("{}", key.as_ref());
+        }
+    }
+    asked
+}
