@@ -25,6 +25,10 @@ MAX_STEPS = 10_000
 CHAIN_STEPS = 50
 #: The pendulum's default horizon: the 3,000 steps (five minutes) of Lagoudakis & Parr's tests.
 PENDULUM_STEPS = 3000
+#: The bound of the pendulum's observation space on θ̇ (rad/s): more than ten times the fastest rate
+#: of 20,000 random episodes and of 6,000 pushed always one way (8.6 rad/s; |θ| stayed below 2.33,
+#: inside its bound π; docs/pendulum.md §2).
+PENDULUM_MAX_RATE = 100.0
 #: The bound of the observation space on φ̇1 and φ̇2 (rad/s): 50 turns a second, about ten times the
 #: fastest rate of 24,000 random decision steps on the canonical scene (34 rad/s, docs/python.md §7.2).
 #: Hinge angles are in [−π, π] by construction.
@@ -290,7 +294,7 @@ class InvertedPendulumEnv(_Episodes):
         self.steps = _check_steps(steps)
         self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
         self._core = self._new_core()
-        high = np.array([math.pi, np.inf])
+        high = np.array([math.pi, PENDULUM_MAX_RATE])
         self.observation_space = spaces.Box(-high, high, dtype=np.float64)
         self.action_space = spaces.Discrete(3)
         self._obs = np.zeros(2)

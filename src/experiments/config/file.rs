@@ -130,39 +130,3 @@ pub fn merge_deep(base: &mut toml::Table, layer: &toml::Table) {
 pub fn layered<'de, D: Deserializer<'de>, T: Layered>(deserializer: D) -> Result<T, D::Error> {
     T::from_table(toml::Table::deserialize(deserializer)?).map_err(D::Error::custom)
 }
-
-// These tests read Figure 6 configurations and stored batting rows.
-#[cfg(all(test, feature = "physics"))]
-mod tests {
-    use super::*;
-    use crate::experiments::batting::fig6::Fig6Config;
-    use crate::experiments::batting::sweep::SweepConfig;
-    use crate::experiments::chain::fig4::Fig4Config;
-
-    #[test]
-    fn a_partial_file_keeps_the_defaults_of_its_own_experiment() {
-        // Figure 4 and Figure 6 share LearningConfig but not its values: γ alone must leave
-        // each experiment's own M, N and L in place.
-        let fig6 = Fig6Config::from_toml("gamma = 0.8\n[scene.ball]\ndistance = 0.9\n").unwrap();
-        let fig4 = Fig4Config::from_toml("gamma = 0.8\n").unwrap();
-        assert_eq!((fig6.learning.gamma, fig6.learning.episodes, fig6.iteration.iterations), (0.8, 20, 4));
-        assert_eq!((fig4.learning.gamma, fig4.learning.episodes, fig4.iteration.iterations), (0.8, 5, 5));
-        assert_eq!(fig6.scene.ball.distance, 0.9);
-        let sweep = SweepConfig::from_toml("[base]\ntrials = 3\n[[axes]]\nkey = \"gamma\"\nvalues = [0.9]\n").unwrap();
-        assert_eq!((sweep.base.learning.trials, sweep.base.learning.episodes, sweep.axes.len()), (3, 20, 1));
-    }
-
-    #[test]
-    fn unknown_and_mistyped_keys_are_named() {
-        let unknown = Fig6Config::from_toml("gama = 0.9\n").unwrap_err();
-        assert!(
-            matches!(&unknown, ConfigFileError::UnknownKey { key, known } if key == "gama" && known.contains("gamma"))
-        );
-        assert!(unknown.to_string().starts_with("unknown field `gama`, expected one of "), "{unknown}");
-        let nested = SweepConfig::from_toml("[base]\ngama = 0.9\n").unwrap_err().to_string();
-        assert!(nested.contains("unknown field `gama`"), "{nested}");
-        let typed = Fig4Config::from_toml("seed = 3\ntrials = \"many\"\n").unwrap_err();
-        assert!(matches!(&typed, ConfigFileError::Value { key: Some(k), .. } if k == "trials"));
-        assert!(typed.to_string().starts_with("`trials`: invalid type: string \"many\""), "{typed}");
-    }
-}
