@@ -26,3 +26,4 @@ mod registry;
 mod regression;
 mod study_tools;
 mod sweep_grid;
+mod trial_files;
