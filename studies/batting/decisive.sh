@@ -18,6 +18,16 @@ ROOT=$PWD
 PRESET=$1
 TRIALS=$2
 shift 2
+# The shards run in the cluster's work directory: a relative `--config FILE` (relative to the
+# repository root, where this script runs) is made absolute, or every shard would exit 2.
+FLAGS=()
+PREVIOUS=
+for ARG in "$@"; do
+    if [ "$PREVIOUS" = --config ] && [ "${ARG#/}" = "$ARG" ]; then ARG=$ROOT/$ARG; fi
+    FLAGS+=("$ARG")
+    PREVIOUS=$ARG
+done
+set -- "${FLAGS[@]}"
 NAME=${NAME:-$PRESET}
 SHARDS=${SHARDS:-8}
 BIN_DIR=${BIN_DIR:-$ROOT/target/release}
