@@ -1,6 +1,6 @@
 //! The batting basis as a configuration table (docs/batting-scene.md §3): Gaussian widths and the
 //! centre grid per state dimension. The default is the paper's 110 functions; every other table
-//! is a named variant in `config.toml`'s `[basis]`.
+//! is given as a `[basis]` table in `config.toml` (`studies/batting/` holds the study's).
 
 use std::f64::consts::{FRAC_PI_4, PI};
 

@@ -137,7 +137,7 @@ impl Fig23Config {
 }
 
 /// One candidate's result in one trial of one base policy.
-struct TrialRow {
+struct CandidateRow {
     base: usize,
     trial: usize,
     k: usize,
@@ -146,7 +146,7 @@ struct TrialRow {
     solver: Solver,
 }
 
-impl TrialRow {
+impl CandidateRow {
     /// As a row of the runner (see [`run_rows`]).
     fn row(&self) -> crate::experiments::results::rows::TrialRow {
         crate::experiments::results::rows::TrialRow {
@@ -162,11 +162,11 @@ impl TrialRow {
         }
     }
 
-    /// Back from a row of the runner (written by [`TrialRow::row`], or read from a shard).
+    /// Back from a row of the runner (written by [`CandidateRow::row`], or read from a shard).
     fn of(r: &crate::experiments::results::rows::TrialRow) -> Result<Self, ExperimentError> {
         let missing =
             |what: &str| invalid("trials.csv", format!("row of trial {}", r.trial), &format!("a row with {what}"));
-        Ok(TrialRow {
+        Ok(CandidateRow {
             base: r.point,
             trial: r.trial,
             k: r.iteration,
@@ -183,7 +183,7 @@ fn run_one(
     basis: &ChainBasis,
     base: usize,
     trial: usize,
-) -> Result<Vec<TrialRow>, LearningError> {
+) -> Result<Vec<CandidateRow>, LearningError> {
     let params = cfg.api_params();
     let seed = TrialSeed { master: cfg.learning.seed, trial: trial as u64 };
     let pi = cfg.evaluation_policy(&cfg.base_policies[base]);
@@ -211,7 +211,7 @@ fn run_one(
                 &evaluation.fit.theta,
                 cfg.learning.steps,
             );
-            Ok(TrialRow { base, trial, k, g, j: j[k], solver: evaluation.fit.solver })
+            Ok(CandidateRow { base, trial, k, g, j: j[k], solver: evaluation.fit.solver })
         })
         .collect()
 }
@@ -249,7 +249,7 @@ pub fn output(
     cfg: &Checked<Fig23Config>,
     rows: &[crate::experiments::results::rows::TrialRow],
 ) -> Result<RunOutput, ExperimentError> {
-    let mut rows = rows.iter().map(TrialRow::of).collect::<Result<Vec<_>, _>>()?;
+    let mut rows = rows.iter().map(CandidateRow::of).collect::<Result<Vec<_>, _>>()?;
     rows.sort_by_key(|r| (r.base, r.trial, r.k));
     let mut curves = Curves::default();
     // This experiment's `trials.csv`, k 1-based.

@@ -68,7 +68,7 @@ pub trait Protocol {
     type Config: Check + Layered + Serialize + Sync;
     /// Its name in manifests and result directories.
     const EXPERIMENT: Experiment;
-    /// One line on what it is, as `activepi experiments` lists it.
+    /// One line on what it is (the registry's list of experiments).
     const ABOUT: &'static str;
     /// Dotted keys a `--set` may give without their leading table (`ball.distance` for
     /// `scene.ball.distance`).
