@@ -121,7 +121,7 @@ impl BattingCore {
 
     /// The 0-based decision step of the first hit so far, or None.
     fn hit_step(&self) -> PyResult<Option<usize>> {
-        guarded("BattingEnv.step", || Ok(locked(&self.episode).hit_step()))
+        guarded("BattingEnv info[\"hit_step\"]", || Ok(locked(&self.episode).hit_step()))
     }
 
     /// Simulates the flight and returns (hit step, carry), or None without a hit.

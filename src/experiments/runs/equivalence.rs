@@ -173,14 +173,10 @@ fn column(table: &Table, name: &str, what: &Path) -> Result<usize, EquivalenceEr
         .ok_or_else(|| EquivalenceError::Runs(format!("{} has no column `{name}`", what.display())))
 }
 
-/// The manifest of the complete run in `dir`.
+/// The manifest of the run in `dir` (whether it is complete, [`read_texts`] checks).
 fn run_manifest(dir: &Path) -> Result<Manifest, EquivalenceError> {
-    let manifest = Manifest::read(dir, Role::Input)?
-        .ok_or_else(|| EquivalenceError::Runs(format!("{} holds no run (no manifest.json)", dir.display())))?;
-    if !manifest.complete {
-        return Err(EquivalenceError::Runs(format!("{} holds an incomplete run", dir.display())));
-    }
-    Ok(manifest)
+    Manifest::read(dir, Role::Input)?
+        .ok_or_else(|| EquivalenceError::Runs(format!("{} holds no run (no manifest.json)", dir.display())))
 }
 
 /// Refuses two runs that cannot be compared, before their tables are read: one directory given
