@@ -12,7 +12,7 @@ use activepi::experiments::batting::fig6::{Fig6Config, TestPolicy};
 use activepi::experiments::batting::presets::Preset;
 use activepi::experiments::batting::sweep::Sweep;
 use activepi::experiments::batting::sweep::{Axis, SweepConfig};
-use activepi::experiments::config::checked::Checked;
+use activepi::experiments::config::checked::{Check, Checked};
 use activepi::experiments::config::file::Layered;
 use activepi::experiments::config::layers::Layers;
 use activepi::experiments::runs::protocol::Protocol;
@@ -189,7 +189,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), CliError> {
     if super::flags::lists_keys(&args.set, || keys::numeric_keys(&base)) {
         return Ok(());
     }
-    base.validate().map_err(|e| CliError::Invalid(e.to_string()))?;
+    Check::check(&base).map_err(|e| CliError::Invalid(e.to_string()))?;
     let given = args
         .set
         .iter()

@@ -111,17 +111,6 @@ impl Default for Fig6Config {
 impl Layered for Fig6Config {}
 
 impl Fig6Config {
-    /// Checks every parameter, the scene included, against its allowed range.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        self.learning.validate()?;
-        self.api_params().check(NUM_ACTIONS)?;
-        checked::count("test_episodes", self.test_episodes)?;
-        checked::in_range("initial_epsilon", self.initial_epsilon, 0.0, 1.0)?;
-        crate::learning::iteration::check_strategies("strategies", &self.strategies, self.candidates.len())?;
-        self.basis.validate()?;
-        Ok(self.scene.validate()?)
-    }
-
     /// The loop's parameters (docs/batting-scene.md §3).
     pub fn api_params(&self) -> ApiParams {
         self.learning.api_params(&self.iteration, &self.candidates, self.improvement)
@@ -130,7 +119,14 @@ impl Fig6Config {
 
 impl Check for Fig6Config {
     type Derived = ();
+    /// Every parameter, the scene included, against its allowed range.
     fn check(&self) -> Result<(), ConfigError> {
-        self.validate()
+        self.learning.validate()?;
+        self.api_params().check(NUM_ACTIONS)?;
+        checked::count("test_episodes", self.test_episodes)?;
+        checked::in_range("initial_epsilon", self.initial_epsilon, 0.0, 1.0)?;
+        crate::learning::iteration::check_strategies("strategies", &self.strategies, self.candidates.len())?;
+        self.basis.validate()?;
+        Ok(self.scene.validate()?)
     }
 }

@@ -108,7 +108,7 @@ mod tests {
     fn names_parse_back_and_each_preset_validates() {
         for p in Preset::ALL {
             assert_eq!(p.name().parse::<Preset>(), Ok(p));
-            p.fig6().validate().unwrap();
+            crate::experiments::config::checked::Check::check(&p.fig6()).unwrap();
         }
         assert!("papr"
             .parse::<Preset>()

@@ -97,7 +97,7 @@ impl Axis {
             .split(',')
             .map(|v| {
                 let cfg = keys::set(base, &canonical, v)?;
-                cfg.validate()?;
+                cfg.check()?;
                 Ok(keys::get(&cfg, &canonical).expect("the key was just set"))
             })
             .collect::<Result<Vec<f64>, SweepError>>()?;

@@ -12,7 +12,7 @@ use crate::environments::chain_walk::{
     parse_base_policy, ChainBasis, ChainModel, ChainState, ChainWalk, FailedMove, TrueErrorPsi, LEFT, NUM_ACTIONS,
     RIGHT,
 };
-use crate::experiments::config::checked::{self, invalid, InvalidParameter};
+use crate::experiments::config::checked::{self, invalid};
 use crate::experiments::config::checked::{Check, Checked, ConfigError};
 use crate::experiments::config::file::Layered;
 use crate::experiments::config::learning::{IterationConfig, LearningConfig};
@@ -96,27 +96,23 @@ impl Layered for Fig23Config {}
 
 impl Check for Fig23Config {
     type Derived = ();
+    /// Every parameter against its allowed range.
     fn check(&self) -> Result<(), ConfigError> {
-        Ok(self.validate()?)
-    }
-}
-
-impl Fig23Config {
-    /// Checks every parameter against its allowed range.
-    pub fn validate(&self) -> Result<(), InvalidParameter> {
         self.learning.validate()?;
         self.api_params().check(NUM_ACTIONS)?;
         checked::in_range("evaluation_epsilon", self.evaluation_epsilon, 0.0, 1.0)?;
         checked::in_range("success", self.success, 0.0, 1.0)?;
         if self.base_policies.is_empty() {
-            return Err(invalid("base_policies", "[]", "at least one policy of 10 letters L/R"));
+            return Err(invalid("base_policies", "[]", "at least one policy of 10 letters L/R").into());
         }
         for p in &self.base_policies {
             parse_base_policy(p)?;
         }
         Ok(())
     }
+}
 
+impl Fig23Config {
     fn evaluation_policy(&self, base: &str) -> Policy<ChainState> {
         let table = parse_base_policy(base).expect("validated base policy");
         Policy::EpsilonGreedy {

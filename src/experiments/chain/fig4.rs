@@ -8,7 +8,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::environments::chain_walk::{ChainBasis, ChainModel, ChainWalk, FailedMove, LEFT, NUM_ACTIONS, RIGHT};
-use crate::experiments::config::checked::{self, Check, Checked, ConfigError, InvalidParameter};
+use crate::experiments::config::checked::{self, Check, Checked, ConfigError};
 use crate::experiments::config::file::Layered;
 use crate::experiments::config::learning::{IterationConfig, LearningConfig};
 use crate::experiments::error::ExperimentError;
@@ -75,22 +75,18 @@ impl Layered for Fig4Config {}
 
 impl Check for Fig4Config {
     type Derived = ();
+    /// Every parameter against its allowed range.
     fn check(&self) -> Result<(), ConfigError> {
-        Ok(self.validate()?)
-    }
-}
-
-impl Fig4Config {
-    /// Checks every parameter against its allowed range.
-    pub fn validate(&self) -> Result<(), InvalidParameter> {
         self.learning.validate()?;
         self.api_params().check(NUM_ACTIONS)?;
         checked::count("test_episodes", self.test_episodes)?;
         checked::count("test_steps", self.test_steps)?;
         check_strategies("strategies", &self.strategies, self.candidates.len())?;
-        checked::in_range("success", self.success, 0.0, 1.0)
+        Ok(checked::in_range("success", self.success, 0.0, 1.0)?)
     }
+}
 
+impl Fig4Config {
     fn api_params(&self) -> ApiParams {
         self.learning.api_params(&self.iteration, &self.candidates, self.improvement)
     }
