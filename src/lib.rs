@@ -52,8 +52,9 @@
 //! that names its place (docs/method.md §1.9).
 //!
 //! The paper's experiments are library calls too: a checked configuration
-//! ([`experiments::config::checked::Checked`]) goes into `experiments::chain::fig4::run`,
-//! `experiments::batting::fig6::run_rows` and `output`; the result directories of the command
+//! ([`experiments::config::checked::Checked`]) goes into an experiment's `Protocol::rows` and
+//! `Protocol::output` (`experiments::chain::fig4::Fig4`, `experiments::batting::fig6::Fig6`); the
+//! result directories of the command
 //! line are [`experiments::runs::store`]'s, and [`experiments::standard::registry`] reaches every
 //! experiment by its name (docs/adding-an-experiment.md).
 //!

@@ -19,7 +19,7 @@ use crate::experiments::results::summary::{single_point_output, Claims, FigureSp
 use crate::experiments::runs::job::Shard;
 use crate::experiments::runs::protocol::{Plan, Protocol};
 use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
-use crate::experiments::runs::store::{JobStore, NoStore};
+use crate::experiments::runs::store::JobStore;
 use crate::experiments::Experiment;
 use crate::experiments::RunOutput;
 use crate::learning::iteration::{check_strategies, ApiParams, Improvement, JMode, Learner, Strategy};
@@ -118,59 +118,6 @@ pub fn strategies(cfg: &Fig4Config) -> Vec<Strategy> {
     cfg.strategies.clone()
 }
 
-/// Runs the jobs of `shard` that `store` has not finished, on the current rayon pool (the result
-/// does not depend on the thread count), and returns their rows.
-pub fn run_rows(
-    cfg: &Checked<Fig4Config>,
-    shard: Shard,
-    store: &dyn JobStore,
-    progress: &Progress,
-) -> Result<Vec<TrialRow>, ExperimentError> {
-    let model = Arc::new(ChainModel::new(cfg.success, cfg.failed_move));
-    let env_model = Arc::clone(&model);
-    let (steps, gamma) = (cfg.test_steps, cfg.learning.gamma);
-    let point = Point {
-        make_env: Arc::new(move || ChainWalk::new(Arc::clone(&env_model))),
-        learner: Learner::new(
-            Arc::new(ChainBasis::paper()),
-            Policy::Uniform { num_actions: NUM_ACTIONS },
-            cfg.api_params(),
-        )?,
-        strategies: strategies(cfg),
-        measurement: Measurement {
-            episodes: cfg.test_episodes,
-            steps: cfg.test_steps,
-            gamma: None,
-            metrics: Arc::new(move |perf, pi| {
-                Metrics::of([
-                    (PERFORMANCE, perf.mean_discounted),
-                    (EXACT_PERFORMANCE, model.expected_performance(pi, steps, gamma)),
-                ])
-            }),
-            test_policy: Some(Arc::new(ChainModel::tabulated)),
-            rollout: None,
-        },
-    };
-    run_jobs(&[point], cfg.learning.seed, cfg.learning.trials, shard, store, progress)
-}
-
-/// The files of a whole run from its rows: curves, trials, the figure, the claims (tested on the
-/// exact expected performance, free of test-episode noise) and the summary.
-pub fn output(cfg: &Checked<Fig4Config>, rows: &[TrialRow]) -> RunOutput {
-    let strategies = strategies(cfg);
-    let mut out = single_point_output(rows, &METRICS, cfg.candidates.len(), &strategies, &figure(cfg.test_episodes));
-    let claims = crate::experiments::results::claims::figure4(rows, EXACT_PERFORMANCE, &strategies);
-    out.push_table(ResultFile::Claims, crate::experiments::results::claims::table(&claims));
-    out.summary.claims = Some(Claims::Paired(claims));
-    out
-}
-
-/// Runs the whole experiment on the current rayon pool (trials in parallel; the result does not
-/// depend on the thread count).
-pub fn run(cfg: &Checked<Fig4Config>, progress: &Progress) -> Result<RunOutput, ExperimentError> {
-    Ok(output(cfg, &run_rows(cfg, Shard::ALL, &NoStore, progress)?))
-}
-
 /// Figure 4 (docs/chain-walk.md §2.2).
 pub struct Fig4;
 
@@ -199,16 +146,50 @@ impl Protocol for Fig4 {
         store: &dyn JobStore,
         progress: &Progress,
     ) -> Result<Vec<TrialRow>, ExperimentError> {
-        run_rows(cfg, shard, store, progress)
+        let model = Arc::new(ChainModel::new(cfg.success, cfg.failed_move));
+        let env_model = Arc::clone(&model);
+        let (steps, gamma) = (cfg.test_steps, cfg.learning.gamma);
+        let point = Point {
+            make_env: Arc::new(move || ChainWalk::new(Arc::clone(&env_model))),
+            learner: Learner::new(
+                Arc::new(ChainBasis::paper()),
+                Policy::Uniform { num_actions: NUM_ACTIONS },
+                cfg.api_params(),
+            )?,
+            strategies: strategies(cfg),
+            measurement: Measurement {
+                episodes: cfg.test_episodes,
+                steps: cfg.test_steps,
+                gamma: None,
+                metrics: Arc::new(move |perf, pi| {
+                    Metrics::of([
+                        (PERFORMANCE, perf.mean_discounted),
+                        (EXACT_PERFORMANCE, model.expected_performance(pi, steps, gamma)),
+                    ])
+                }),
+                test_policy: Some(Arc::new(ChainModel::tabulated)),
+                rollout: None,
+            },
+        };
+        run_jobs(&[point], cfg.learning.seed, cfg.learning.trials, shard, store, progress)
     }
+    /// The files of a whole run from its rows: curves, trials, the figure, the claims (tested on
+    /// the exact expected performance, free of test-episode noise) and the summary.
     fn output(cfg: &Checked<Fig4Config>, rows: &[TrialRow]) -> Result<RunOutput, ExperimentError> {
-        Ok(output(cfg, rows))
+        let strategies = strategies(cfg);
+        let mut out =
+            single_point_output(rows, &METRICS, cfg.candidates.len(), &strategies, &figure(cfg.test_episodes));
+        let claims = crate::experiments::results::claims::figure4(rows, EXACT_PERFORMANCE, &strategies);
+        out.push_table(ResultFile::Claims, crate::experiments::results::claims::table(&claims));
+        out.summary.claims = Some(Claims::Paired(claims));
+        Ok(out)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::experiments::runs::store::NoStore;
 
     #[test]
     fn the_progress_total_counts_every_job_the_run_ticks() {
@@ -217,7 +198,7 @@ mod tests {
         (cfg.learning.trials, cfg.iteration.iterations) = (4, 1);
         let cfg = Checked::new(cfg).unwrap();
         let progress = Progress::hidden();
-        run(&cfg, &progress).unwrap();
+        Fig4::rows(&cfg, Shard::ALL, &NoStore, &progress).unwrap();
         // The total the command line's progress is made for: the protocol's jobs of the run.
         let jobs = Fig4::plan(&cfg).unwrap().jobs(Shard::ALL);
         assert_eq!(progress.done(), jobs.len() as u64);
