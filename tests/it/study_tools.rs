@@ -215,8 +215,9 @@ fn a_sweep_over_a_learning_key_has_its_column_and_runs_each_point_with_its_value
 
 #[test]
 fn with_a_ridge_a_basis_that_covers_the_visited_states_lifts_active_learning_above_the_papers_basis() {
-    use activepi::experiments::batting::fig6::run_rows;
+    use activepi::experiments::batting::fig6::Fig6;
     use activepi::experiments::runs::job::Shard;
+    use activepi::experiments::runs::protocol::Protocol;
     use activepi::experiments::runs::store::NoStore;
     use activepi::report::progress::Progress;
     use activepi::report::stats::Stats;
@@ -235,7 +236,7 @@ fn with_a_ridge_a_basis_that_covers_the_visited_states_lifts_active_learning_abo
     });
     let [paper, visited] = [paper, visited].map(|cfg| Checked::new(cfg).unwrap());
     let finals = |cfg: &Checked<Fig6Config>| -> Vec<f64> {
-        run_rows(cfg, Shard::ALL, &NoStore, &Progress::hidden())
+        Fig6::rows(cfg, Shard::ALL, &NoStore, &Progress::hidden())
             .expect("no store, no failure")
             .iter()
             .filter(|r| r.iteration == cfg.iteration.iterations)

@@ -36,7 +36,8 @@ impl std::str::FromStr for TestPolicy {
 /// ```
 /// use activepi::experiments::runs::job::Shard;
 /// use activepi::experiments::runs::store::NoStore;
-/// use activepi::experiments::batting::fig6::{run_rows, Fig6Config};
+/// use activepi::experiments::batting::fig6::{Fig6, Fig6Config};
+/// use activepi::experiments::runs::protocol::Protocol;
 /// use activepi::experiments::config::file::Layered;
 /// use activepi::experiments::config::checked::Checked;
 /// use activepi::report::progress::Progress;
@@ -47,7 +48,7 @@ impl std::str::FromStr for TestPolicy {
 /// cfg.learning.criterion_repeats = 1;
 /// assert_eq!(cfg.learning.ridge, 0.0); // the paper's unregularised estimator
 /// let cfg = Checked::new(cfg).unwrap();
-/// let rows = run_rows(&cfg, Shard::ALL, &NoStore, &Progress::hidden()).unwrap();
+/// let rows = Fig6::rows(&cfg, Shard::ALL, &NoStore, &Progress::hidden()).unwrap();
 /// assert_eq!(rows.len(), 2 * 2); // 2 trials × iterations 0 and 1
 /// // A value out of range never reaches a run.
 /// let mut bad = Fig6Config::default();

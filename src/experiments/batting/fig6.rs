@@ -83,10 +83,30 @@ impl Protocol for Fig6 {
         store: &dyn JobStore,
         progress: &Progress,
     ) -> Result<Vec<TrialRow>, ExperimentError> {
-        run_rows(cfg, shard, store, progress)
+        run_jobs(&[cfg.point()?], cfg.learning.seed, cfg.learning.trials, shard, store, progress)
     }
+    /// The files of a whole run from its rows (also used to merge shards): those of every
+    /// single-point experiment plus `policies.csv`, with the rollouts and reference levels in the
+    /// summary. Computes the reference levels on the current rayon pool.
     fn output(cfg: &Checked<Fig6Config>, rows: &[TrialRow]) -> Result<RunOutput, ExperimentError> {
-        output(cfg, rows)
+        let references = References::of(cfg)?;
+        let mut out = single_point_output(
+            rows,
+            &METRICS,
+            cfg.candidates.len(),
+            &cfg.strategies,
+            &figure(&references, cfg.test_episodes),
+        );
+        out.push_table(ResultFile::Policies, PolicyRow::table(&PolicyRow::of(rows, |_| cfg.test_episodes)));
+        let claims = crate::experiments::results::claims::figure6(rows, PERFORMANCE, &cfg.strategies, PAPER_RANGE);
+        out.push_table(ResultFile::Claims, crate::experiments::results::claims::table(&claims));
+        let discounted =
+            crate::experiments::results::claims::figure6(rows, DISCOUNTED_PERFORMANCE, &cfg.strategies, PAPER_RANGE);
+        out.push_table(ResultFile::DiscountedClaims, crate::experiments::results::claims::table(&discounted));
+        out.summary.claims = Some(Claims::Paired(claims));
+        out.summary.greedy_rollouts = Some(rollout_summary(rows, 0));
+        out.summary.reference = Some(references.levels());
+        Ok(out)
     }
 }
 
@@ -224,39 +244,4 @@ pub fn figure(references: &References, test_episodes: usize) -> FigureSpec {
         ],
         references: references.lines(),
     }
-}
-
-/// Runs the jobs of `shard` that `store` has not finished on the current rayon pool and returns
-/// the shard's per-trial rows.
-pub fn run_rows(
-    cfg: &Checked<Fig6Config>,
-    shard: Shard,
-    store: &dyn JobStore,
-    progress: &Progress,
-) -> Result<Vec<TrialRow>, ExperimentError> {
-    run_jobs(&[cfg.point()?], cfg.learning.seed, cfg.learning.trials, shard, store, progress)
-}
-
-/// The files of a whole run from its rows (also used to merge shards): those of every
-/// single-point experiment plus `policies.csv`, with the rollouts and reference levels in the
-/// summary. Computes the reference levels on the current rayon pool.
-pub fn output(cfg: &Checked<Fig6Config>, rows: &[TrialRow]) -> Result<RunOutput, ExperimentError> {
-    let references = References::of(cfg)?;
-    let mut out = single_point_output(
-        rows,
-        &METRICS,
-        cfg.candidates.len(),
-        &cfg.strategies,
-        &figure(&references, cfg.test_episodes),
-    );
-    out.push_table(ResultFile::Policies, PolicyRow::table(&PolicyRow::of(rows, |_| cfg.test_episodes)));
-    let claims = crate::experiments::results::claims::figure6(rows, PERFORMANCE, &cfg.strategies, PAPER_RANGE);
-    out.push_table(ResultFile::Claims, crate::experiments::results::claims::table(&claims));
-    let discounted =
-        crate::experiments::results::claims::figure6(rows, DISCOUNTED_PERFORMANCE, &cfg.strategies, PAPER_RANGE);
-    out.push_table(ResultFile::DiscountedClaims, crate::experiments::results::claims::table(&discounted));
-    out.summary.claims = Some(Claims::Paired(claims));
-    out.summary.greedy_rollouts = Some(rollout_summary(rows, 0));
-    out.summary.reference = Some(references.levels());
-    Ok(out)
 }
