@@ -157,16 +157,139 @@ impl Protocol for Sweep {
             candidates: cfg.base.candidates.len(),
         })
     }
+    /// Runs the jobs of `shard` of the sweep that `store` has not finished and returns the shard's
+    /// rows.
     fn rows(
         cfg: &Checked<SweepConfig>,
         shard: Shard,
         store: &dyn JobStore,
         progress: &Progress,
     ) -> Result<Vec<TrialRow>, ExperimentError> {
-        run_rows(cfg, shard, store, progress)
+        let points = cfg.points().iter().map(Checked::<Fig6Config>::point).collect::<Result<Vec<_>, _>>()?;
+        run_jobs(&points, cfg.base.learning.seed, cfg.base.learning.trials, shard, store, progress)
     }
+    /// The files of a whole sweep from its rows (also used to merge shards):
+    /// - `sweep.csv`: grid values, strategy, iteration, mean, std, se, n of the performance;
+    /// - `grid.csv`: per point its values, the scene's reference levels, the best fixed strategy and
+    ///   AL minus it (paired over trials);
+    /// - `finals.csv`: per point and strategy the final performance and its rise from iteration 1;
+    /// - `trials.csv`, `policies.csv`;
+    /// - `sweep.svg`/`.png`: final performance against each swept parameter (mean over the other
+    ///   axes, standard-error bars), and for a two-axis grid `heatmap.svg`/`.png`: the final
+    ///   performance per strategy and AL minus the best fixed strategy, significant cells starred.
+    ///
+    /// Computes the reference levels of every distinct scene on the current rayon pool.
     fn output(cfg: &Checked<SweepConfig>, rows: &[TrialRow]) -> Result<RunOutput, ExperimentError> {
-        output(cfg, rows)
+        let points = cfg.points();
+        let grid = cfg.grid();
+        let cells_of = cfg.grid_cells();
+        let keys: Vec<&str> = cfg.axes.iter().flat_map(Axis::members).map(|a| a.key.as_str()).collect();
+        let strategies = &cfg.base.strategies;
+        let mut header = vec![("point", Kind::Int)];
+        header.extend(keys.iter().map(|&k| (k, Kind::Float)));
+        let with = |more: &[(&'static str, Kind)]| header.iter().chain(more).copied().collect::<Vec<_>>();
+        let mut grid_table = Columns::new(with(&[
+            ("ceiling_actions", Kind::Text),
+            ("ceiling_carry", Kind::Float),
+            ("ceiling_performance", Kind::Float),
+            ("random_performance", Kind::Float),
+            ("best_fixed", Kind::Text),
+            ("al_minus_best_fixed_mean", Kind::Float),
+            ("al_minus_best_fixed_se", Kind::Float),
+        ]))
+        .expect("distinct axis keys, none a fixed column name");
+        let mut finals_table = Columns::new(with(&[
+            ("strategy", Kind::Text),
+            ("final_mean", Kind::Float),
+            ("final_se", Kind::Float),
+            ("rise_mean", Kind::Float),
+            ("rise_se", Kind::Float),
+            ("n", Kind::Int),
+        ]))
+        .expect("distinct axis keys, none a fixed column name");
+        let mut sweep = Columns::new(with(&[
+            ("strategy", Kind::Text),
+            ("iteration", Kind::Int),
+            ("mean", Kind::Float),
+            ("std", Kind::Float),
+            ("se", Kind::Float),
+            ("n", Kind::Int),
+        ]))
+        .expect("distinct axis keys, none a fixed column name");
+        let mut references: Vec<(&Fig6Config, References)> = Vec::new();
+        let mut all_finals = Vec::new();
+        for (p, (values, point)) in cells_of.iter().zip(points).enumerate() {
+            let cells: Vec<Cell> = std::iter::once(p.into()).chain(values.iter().map(|&v| v.into())).collect();
+            let last = point.iteration.iterations;
+            let curves = point_curves(rows, p);
+            for s in strategies {
+                for l in 0..=last {
+                    if let Some(st) = curves.stats(&s.label(), l, PERFORMANCE) {
+                        let mut row = cells.clone();
+                        row.extend([
+                            s.label().into(),
+                            l.into(),
+                            st.mean.into(),
+                            st.std.into(),
+                            st.se.into(),
+                            st.n.into(),
+                        ]);
+                        sweep.push(row).expect("cells of the declared kinds");
+                    }
+                }
+            }
+            let same_scene = |c: &Fig6Config| {
+                c.scene == point.scene
+                    && c.learning.steps == point.learning.steps
+                    && c.test_episodes == point.test_episodes
+                    && c.learning.gamma == point.learning.gamma
+            };
+            if !references.iter().any(|(c, _)| same_scene(c)) {
+                references.push((point, References::of(point)?));
+            }
+            let refs = &references.iter().find(|(c, _)| same_scene(c)).expect("just added").1;
+            let finals = point_finals(rows, p, last, strategies);
+            let mut row = cells.clone();
+            row.extend([
+                refs.ceiling.as_ref().map(|c| c.action_string()).into(),
+                refs.ceiling.as_ref().map(|c| c.carry).into(),
+                refs.ceiling_performance.into(),
+                refs.random_policy.into(),
+                finals.best_fixed.as_ref().map(|b| b.0.label()).into(),
+            ]);
+            row.extend(mean_se(&finals.best_fixed.as_ref().and_then(|b| b.1)));
+            grid_table.push(row).expect("cells of the declared kinds");
+            for (s, fin, rise) in &finals.strategies {
+                let mut row = cells.clone();
+                row.push(s.label().into());
+                row.extend(mean_se(fin));
+                row.extend(mean_se(rise));
+                row.push(fin.as_ref().map_or(0, |f| f.n).into());
+                finals_table.push(row).expect("cells of the declared kinds");
+            }
+            all_finals.push(finals);
+        }
+
+        let summary = Summary { grid_points: Some(grid.len()), ..totals(rows) };
+        let rollouts = rows.iter().any(|r| r.rollout.is_some());
+        let mut out = RunOutput::new(summary);
+        out.push_table(ResultFile::Sweep, sweep);
+        out.push_table(ResultFile::Grid, grid_table);
+        out.push_table(ResultFile::Finals, finals_table);
+        out.push_table(
+            ResultFile::Trials,
+            TrialColumns { names: &METRICS, candidates: cfg.base.candidates.len(), rollouts }.table(rows),
+        );
+        out.push_table(ResultFile::Policies, PolicyRow::table(&PolicyRow::of(rows, |p| points[p].test_episodes)));
+        out.extend_files(figure_files(
+            "sweep",
+            "Batting sweep: final performance",
+            &marginals(cfg, &grid, &all_finals),
+        ));
+        if let Some(maps) = heatmaps(cfg, &all_finals) {
+            out.extend_files(figure_files("heatmap", "Batting sweep: final performance per grid point", &maps));
+        }
+        Ok(out)
     }
 }
 
@@ -257,18 +380,6 @@ impl SweepConfig {
     }
 }
 
-/// Runs the jobs of `shard` of the sweep that `store` has not finished and returns the shard's
-/// rows.
-pub fn run_rows(
-    cfg: &Checked<SweepConfig>,
-    shard: Shard,
-    store: &dyn JobStore,
-    progress: &Progress,
-) -> Result<Vec<TrialRow>, ExperimentError> {
-    let points = cfg.points().iter().map(Checked::<Fig6Config>::point).collect::<Result<Vec<_>, _>>()?;
-    run_jobs(&points, cfg.base.learning.seed, cfg.base.learning.trials, shard, store, progress)
-}
-
 /// What one grid point shows at its last iteration.
 struct PointFinals {
     /// Per strategy: final performance, and its rise from iteration 1 (paired), if present.
@@ -321,119 +432,6 @@ fn mean_se(s: &Option<Stats>) -> [Cell; 2] {
 
 /// A difference is marked significant beyond this many standard errors.
 pub const SIGNIFICANT_SE: f64 = 2.0;
-
-/// The files of a whole sweep from its rows (also used to merge shards):
-/// - `sweep.csv`: grid values, strategy, iteration, mean, std, se, n of the performance;
-/// - `grid.csv`: per point its values, the scene's reference levels, the best fixed strategy and
-///   AL minus it (paired over trials);
-/// - `finals.csv`: per point and strategy the final performance and its rise from iteration 1;
-/// - `trials.csv`, `policies.csv`;
-/// - `sweep.svg`/`.png`: final performance against each swept parameter (mean over the other
-///   axes, standard-error bars), and for a two-axis grid `heatmap.svg`/`.png`: the final
-///   performance per strategy and AL minus the best fixed strategy, significant cells starred.
-///
-/// Computes the reference levels of every distinct scene on the current rayon pool.
-pub fn output(cfg: &Checked<SweepConfig>, rows: &[TrialRow]) -> Result<RunOutput, ExperimentError> {
-    let points = cfg.points();
-    let grid = cfg.grid();
-    let cells_of = cfg.grid_cells();
-    let keys: Vec<&str> = cfg.axes.iter().flat_map(Axis::members).map(|a| a.key.as_str()).collect();
-    let strategies = &cfg.base.strategies;
-    let mut header = vec![("point", Kind::Int)];
-    header.extend(keys.iter().map(|&k| (k, Kind::Float)));
-    let with = |more: &[(&'static str, Kind)]| header.iter().chain(more).copied().collect::<Vec<_>>();
-    let mut grid_table = Columns::new(with(&[
-        ("ceiling_actions", Kind::Text),
-        ("ceiling_carry", Kind::Float),
-        ("ceiling_performance", Kind::Float),
-        ("random_performance", Kind::Float),
-        ("best_fixed", Kind::Text),
-        ("al_minus_best_fixed_mean", Kind::Float),
-        ("al_minus_best_fixed_se", Kind::Float),
-    ]))
-    .expect("distinct axis keys, none a fixed column name");
-    let mut finals_table = Columns::new(with(&[
-        ("strategy", Kind::Text),
-        ("final_mean", Kind::Float),
-        ("final_se", Kind::Float),
-        ("rise_mean", Kind::Float),
-        ("rise_se", Kind::Float),
-        ("n", Kind::Int),
-    ]))
-    .expect("distinct axis keys, none a fixed column name");
-    let mut sweep = Columns::new(with(&[
-        ("strategy", Kind::Text),
-        ("iteration", Kind::Int),
-        ("mean", Kind::Float),
-        ("std", Kind::Float),
-        ("se", Kind::Float),
-        ("n", Kind::Int),
-    ]))
-    .expect("distinct axis keys, none a fixed column name");
-    let mut references: Vec<(&Fig6Config, References)> = Vec::new();
-    let mut all_finals = Vec::new();
-    for (p, (values, point)) in cells_of.iter().zip(points).enumerate() {
-        let cells: Vec<Cell> = std::iter::once(p.into()).chain(values.iter().map(|&v| v.into())).collect();
-        let last = point.iteration.iterations;
-        let curves = point_curves(rows, p);
-        for s in strategies {
-            for l in 0..=last {
-                if let Some(st) = curves.stats(&s.label(), l, PERFORMANCE) {
-                    let mut row = cells.clone();
-                    row.extend([s.label().into(), l.into(), st.mean.into(), st.std.into(), st.se.into(), st.n.into()]);
-                    sweep.push(row).expect("cells of the declared kinds");
-                }
-            }
-        }
-        let same_scene = |c: &Fig6Config| {
-            c.scene == point.scene
-                && c.learning.steps == point.learning.steps
-                && c.test_episodes == point.test_episodes
-                && c.learning.gamma == point.learning.gamma
-        };
-        if !references.iter().any(|(c, _)| same_scene(c)) {
-            references.push((point, References::of(point)?));
-        }
-        let refs = &references.iter().find(|(c, _)| same_scene(c)).expect("just added").1;
-        let finals = point_finals(rows, p, last, strategies);
-        let mut row = cells.clone();
-        row.extend([
-            refs.ceiling.as_ref().map(|c| c.action_string()).into(),
-            refs.ceiling.as_ref().map(|c| c.carry).into(),
-            refs.ceiling_performance.into(),
-            refs.random_policy.into(),
-            finals.best_fixed.as_ref().map(|b| b.0.label()).into(),
-        ]);
-        row.extend(mean_se(&finals.best_fixed.as_ref().and_then(|b| b.1)));
-        grid_table.push(row).expect("cells of the declared kinds");
-        for (s, fin, rise) in &finals.strategies {
-            let mut row = cells.clone();
-            row.push(s.label().into());
-            row.extend(mean_se(fin));
-            row.extend(mean_se(rise));
-            row.push(fin.as_ref().map_or(0, |f| f.n).into());
-            finals_table.push(row).expect("cells of the declared kinds");
-        }
-        all_finals.push(finals);
-    }
-
-    let summary = Summary { grid_points: Some(grid.len()), ..totals(rows) };
-    let rollouts = rows.iter().any(|r| r.rollout.is_some());
-    let mut out = RunOutput::new(summary);
-    out.push_table(ResultFile::Sweep, sweep);
-    out.push_table(ResultFile::Grid, grid_table);
-    out.push_table(ResultFile::Finals, finals_table);
-    out.push_table(
-        ResultFile::Trials,
-        TrialColumns { names: &METRICS, candidates: cfg.base.candidates.len(), rollouts }.table(rows),
-    );
-    out.push_table(ResultFile::Policies, PolicyRow::table(&PolicyRow::of(rows, |p| points[p].test_episodes)));
-    out.extend_files(figure_files("sweep", "Batting sweep: final performance", &marginals(cfg, &grid, &all_finals)));
-    if let Some(maps) = heatmaps(cfg, &all_finals) {
-        out.extend_files(figure_files("heatmap", "Batting sweep: final performance per grid point", &maps));
-    }
-    Ok(out)
-}
 
 /// One panel per axis: each strategy's final performance against the axis's values, averaged
 /// over the other axes, with standard-error bars (the points' SEs combined).
