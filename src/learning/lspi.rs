@@ -61,8 +61,9 @@ pub struct LspiOutcome {
     pub converged: bool,
 }
 
-/// The greedy action of θ at `s` (ties to the lowest action).
-pub fn greedy_action<S, B: Basis<S> + ?Sized>(basis: &B, theta: &[f64], s: &S) -> usize {
+/// The greedy action of θ at `s` (ties to the lowest action); for a basis of at most
+/// [`MAX_ACTIONS`] actions and a θ of its length, which [`lspi`] checks.
+pub(crate) fn greedy_action<S, B: Basis<S> + ?Sized>(basis: &B, theta: &[f64], s: &S) -> usize {
     let mut q = [0.0; MAX_ACTIONS];
     let q = &mut q[..basis.num_actions()];
     basis.q_values(s, theta, q);
@@ -70,22 +71,38 @@ pub fn greedy_action<S, B: Basis<S> + ?Sized>(basis: &B, theta: &[f64], s: &S) -
 }
 
 /// LSPI on the rewarded `episodes` (every transition of every episode; the last state of a
-/// terminated episode has no future). Refuses a reward-free episode, a batch without transitions
-/// and parameters out of range; a system LSTD-Q cannot solve is a numerical error of its iteration.
+/// terminated episode has no future). Refuses parameters out of range, a basis of more than
+/// [`MAX_ACTIONS`] actions, a reward-free episode, an episode whose states, actions and rewards do
+/// not line up, an action the basis does not have, a state it cannot evaluate (non-finite, or of
+/// another dimension) and a batch without transitions, each named by its episode; non-finite
+/// rewards and a system LSTD-Q cannot solve are numerical errors of the iteration.
 pub fn lspi<S: State, B: Basis<S> + ?Sized>(
     basis: &B,
     episodes: &[Episode<S>],
     params: &LspiParams,
 ) -> Result<LspiOutcome, LearningError> {
     params.check()?;
+    let actions = basis.num_actions();
+    if actions > MAX_ACTIONS {
+        return Err(invalid("basis", format!("{actions} actions"), &format!("at most {MAX_ACTIONS} actions")).into());
+    }
     let b = basis.len();
     // (s, a, r, s' or None when s' is terminal), over the whole batch.
     let mut transitions: Vec<(&S, usize, f64, Option<&S>)> = Vec::new();
     for (e, episode) in episodes.iter().enumerate() {
-        let rewards = episode
-            .rewards
-            .as_ref()
-            .ok_or_else(|| invalid("episodes", format!("episode {} without rewards", e + 1), "rewarded episodes"))?;
+        let refused = |what: String, allowed: &str| invalid("episodes", format!("episode {}: {what}", e + 1), allowed);
+        let rewards = episode.rewards.as_ref().ok_or_else(|| refused("no rewards".into(), "rewarded episodes"))?;
+        let (n, states) = (episode.len(), episode.states.len());
+        if states != n + 1 || rewards.len() != n {
+            let what = format!("{states} states, {n} actions and {} rewards", rewards.len());
+            return Err(refused(what, "N + 1 states, N actions and N rewards").into());
+        }
+        if let Some(&a) = episode.actions.iter().find(|&&a| a >= actions) {
+            return Err(refused(format!("action {a}"), &format!("actions 0..{actions} of the basis")).into());
+        }
+        if let Some(fault) = episode.states.iter().find_map(|s| basis.check_state(s).err()) {
+            return Err(refused(fault.to_string(), "states the basis can evaluate").into());
+        }
         for (n, (&a, &r)) in episode.actions.iter().zip(rewards).enumerate() {
             let last = n + 1 == episode.len();
             let next = (!(last && episode.terminated)).then(|| &episode.states[n + 1]);
@@ -127,7 +144,8 @@ pub fn lspi<S: State, B: Basis<S> + ?Sized>(
 mod tests {
     use super::*;
     use crate::environments::chain_walk::ChainState;
-    use crate::learning::basis::TabularBasis;
+    use crate::environments::inverted_pendulum::PoleState;
+    use crate::learning::basis::{GaussianBasis, TabularBasis};
 
     fn episode(rewards: Option<Vec<f64>>) -> Episode<ChainState> {
         Episode { states: vec![ChainState(0), ChainState(1)], actions: vec![1], rewards, terminated: false }
@@ -137,13 +155,44 @@ mod tests {
     fn a_reward_free_episode_an_empty_batch_and_parameters_out_of_range_are_refused() {
         let basis = TabularBasis::new(10, 2);
         let e = lspi(&basis, &[episode(None)], &LspiParams::default()).unwrap_err().to_string();
-        assert!(e.contains("`episodes`") && e.contains("episode 1 without rewards"), "{e}");
+        assert!(e.contains("`episodes`") && e.contains("episode 1: no rewards"), "{e}");
         let e = lspi(&basis, &[] as &[Episode<ChainState>], &LspiParams::default()).unwrap_err().to_string();
         assert!(e.contains("no transition"), "{e}");
         let e = lspi(&basis, &[episode(Some(vec![1.0]))], &LspiParams { gamma: 1.0, ..LspiParams::default() });
         assert!(e.unwrap_err().to_string().contains("`gamma`: 1"));
         let e = lspi(&basis, &[episode(Some(vec![1.0]))], &LspiParams { max_iterations: 0, ..LspiParams::default() });
         assert!(e.unwrap_err().to_string().contains("`max_iterations`"));
+    }
+
+    #[test]
+    fn episodes_that_do_not_line_up_or_that_the_basis_cannot_evaluate_are_refused_by_episode() {
+        let tabular = TabularBasis::new(10, 2);
+        let good = episode(Some(vec![1.0]));
+        let short = Episode { rewards: Some(vec![]), ..good.clone() };
+        let e = lspi(&tabular, &[good.clone(), short], &LspiParams::default()).unwrap_err().to_string();
+        assert!(e.contains("episode 2: 2 states, 1 actions and 0 rewards"), "{e}");
+        let foreign = Episode { actions: vec![2], ..good.clone() };
+        let e = lspi(&tabular, &[foreign], &LspiParams::default()).unwrap_err().to_string();
+        assert!(e.contains("episode 1: action 2") && e.contains("0..2"), "{e}");
+        let outside = Episode { states: vec![ChainState(0), ChainState(10)], ..good };
+        assert!(lspi(&tabular, &[outside], &LspiParams::default()).unwrap_err().to_string().contains("episode 1: "));
+        // A Gaussian basis refuses a state of another dimension, and a NaN.
+        let pole = |s: [f64; 2]| Episode {
+            states: vec![PoleState(s), PoleState([0.0; 2])],
+            actions: vec![0],
+            rewards: Some(vec![0.0]),
+            terminated: false,
+        };
+        let three = GaussianBasis::grid(&[vec![0.0], vec![0.0], vec![0.0]], 1.0, 3).unwrap();
+        let e = lspi(&three, &[pole([0.0; 2])], &LspiParams::default()).unwrap_err().to_string();
+        assert!(e.contains("episode 1: ") && e.contains('2') && e.contains('3'), "{e}");
+        let two = GaussianBasis::grid(&[vec![0.0], vec![0.0]], 1.0, 3).unwrap();
+        assert!(lspi(&two, &[pole([0.0; 2])], &LspiParams::default()).is_ok());
+        let e = lspi(&two, &[pole([f64::NAN, 0.0])], &LspiParams::default()).unwrap_err().to_string();
+        assert!(e.contains("episode 1: ") && e.contains("NaN"), "{e}");
+        let basis = TabularBasis::new(10, MAX_ACTIONS + 1);
+        let e = lspi(&basis, &[episode(Some(vec![1.0]))], &LspiParams::default()).unwrap_err().to_string();
+        assert!(e.contains("`basis`") && e.contains("at most 16 actions"), "{e}");
     }
 
     #[test]
