@@ -27,11 +27,14 @@ fn file(files: &[(String, Vec<u8>)], name: &str) -> String {
 fn more_random_episodes_make_lspi_balance_in_more_runs() {
     let cfg = config(40, &[50, 1000]);
     let rows = run_rows(&cfg, &Progress::hidden()).unwrap();
-    let curve = file(&files(&cfg, &rows), "curve.csv");
+    let curve = file(&files(&cfg, &rows).unwrap(), "curve.csv");
     let (few, many) = (share(&curve, 50), share(&curve, 1000));
     assert!(many >= 0.75 && many - few >= 0.4, "balanced in {few} of the runs at 50 episodes, {many} at 1000");
     // Every test is capped at 3,000 steps, and a run that balanced them all says so.
     assert!(rows.iter().all(|r| r.balanced <= 3000) && rows.iter().any(|r| r.balanced == 3000));
+    // Rows that leave a count without runs have no curve.
+    let e = files(&cfg, &rows[..40]).unwrap_err().to_string();
+    assert!(e.contains("1000 training episodes"), "{e}");
 }
 
 #[test]
@@ -43,7 +46,7 @@ fn a_small_run_gives_the_stored_rows_on_any_thread_count() {
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         let rows = pool.install(|| run_rows(&cfg, &Progress::hidden())).unwrap();
-        assert_eq!(file(&files(&cfg, &rows), "runs.csv"), stored, "{threads} thread(s)");
+        assert_eq!(file(&files(&cfg, &rows).unwrap(), "runs.csv"), stored, "{threads} thread(s)");
     }
 }
 

@@ -199,20 +199,24 @@ pub fn run_rows(cfg: &Checked<PendulumConfig>, progress: &Progress) -> Result<Ve
     rows
 }
 
-/// Per count: (episodes, the balancing steps' statistics, the share of runs that balanced every step).
-fn curve(cfg: &PendulumConfig, rows: &[RunRow]) -> Vec<(usize, Stats, f64)> {
+/// Per count: (episodes, the balancing steps' statistics, the share of runs that balanced every
+/// step). A count without rows has no statistics.
+fn curve(cfg: &PendulumConfig, rows: &[RunRow]) -> Result<Vec<(usize, Stats, f64)>, ExperimentError> {
     cfg.episodes
         .iter()
         .map(|&n| {
             let steps: Vec<f64> = rows.iter().filter(|r| r.episodes == n).map(|r| r.balanced as f64).collect();
+            let stats = Stats::of(&steps)
+                .map_err(|source| ExperimentError::Statistics { what: format!("{n} training episodes"), source })?;
             let all = steps.iter().filter(|&&s| s as usize == cfg.test_steps).count() as f64 / steps.len() as f64;
-            (n, Stats::of(&steps).expect("every count has its runs, all finite"), all)
+            Ok((n, stats, all))
         })
         .collect()
 }
 
-/// The result files of `rows`: `runs.csv`, `curve.csv` and the figure.
-pub fn files(cfg: &PendulumConfig, rows: &[RunRow]) -> Vec<(String, Vec<u8>)> {
+/// The result files of `rows`: `runs.csv`, `curve.csv` and the figure. Refuses rows that leave a
+/// count of the configuration without a run.
+pub fn files(cfg: &PendulumConfig, rows: &[RunRow]) -> Result<Vec<(String, Vec<u8>)>, ExperimentError> {
     let mut runs = Columns::new([
         ("episodes", Kind::Int),
         ("run", Kind::Int),
@@ -242,7 +246,7 @@ pub fn files(cfg: &PendulumConfig, rows: &[RunRow]) -> Vec<(String, Vec<u8>)> {
         ("n", Kind::Int),
     ])
     .expect("fixed column names");
-    let points = curve(cfg, rows);
+    let points = curve(cfg, rows)?;
     for (n, stats, all) in &points {
         table
             .push(vec![
@@ -287,7 +291,7 @@ pub fn files(cfg: &PendulumConfig, rows: &[RunRow]) -> Vec<(String, Vec<u8>)> {
         ("curve.csv".to_string(), table.to_csv().into_bytes()),
     ];
     out.extend(figure_files("pendulum", "LSPI on the inverted pendulum", &panels));
-    out
+    Ok(out)
 }
 
 /// Runs the experiment into `dir` (new, empty, or with `force` a run directory whose results are
@@ -302,5 +306,5 @@ pub fn run_into(
     let info = RunInfo::new(EXPERIMENT, cfg.seed, threads, Instant::now());
     let store = RunDir::fresh(dir, &info, cfg, Vec::new(), force)?;
     let rows = run_rows(cfg, progress)?;
-    Ok(store.finish(&info, &files(cfg, &rows), None)?)
+    Ok(store.finish(&info, &files(cfg, &rows)?, None)?)
 }
