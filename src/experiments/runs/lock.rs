@@ -11,6 +11,10 @@ use std::path::{Path, PathBuf};
 /// The lock file's name inside a run directory.
 pub const LOCK_FILE: &str = ".lock";
 
+/// Attempts to lock before giving up, when each attempt finds the file replaced under it (a
+/// holder that ended and another run that took over, again and again).
+const ATTEMPTS: usize = 100;
+
 /// Why a directory could not be locked.
 #[derive(Debug, thiserror::Error)]
 pub enum LockError {
@@ -42,7 +46,7 @@ impl DirLock {
     pub fn acquire(dir: &Path) -> Result<DirLock, LockError> {
         let path = dir.join(LOCK_FILE);
         let io = |source| LockError::Io { path: path.clone(), source };
-        loop {
+        for _ in 0..ATTEMPTS {
             let mut file =
                 OpenOptions::new().read(true).write(true).create(true).truncate(false).open(&path).map_err(io)?;
             match file.try_lock() {
@@ -66,6 +70,8 @@ impl DirLock {
             file.flush().map_err(io)?;
             return Ok(DirLock { file, path });
         }
+        let replaced = std::io::Error::other(format!("replaced by other processes in each of {ATTEMPTS} attempts"));
+        Err(io(replaced))
     }
 }
 
