@@ -10,7 +10,7 @@ iteration on any Gymnasium environment with discrete actions. See docs/python.md
 import gymnasium
 
 from . import _activepi
-from .compare import FIG6_CANDIDATES, Comparison, GaussianBasis, compare
+from .compare import FIG6_CANDIDATES, Comparison, FourierBasis, GaussianBasis, RbfBasis, TileBasis, compare
 from .envs import CHAIN_STEPS, PENDULUM_STEPS, BattingEnv, ChainWalkEnv, InvertedPendulumEnv
 from .experiments import Run, fig4, fig6, fig23, load, presets
 
@@ -20,7 +20,10 @@ __all__ = [
     "InvertedPendulumEnv",
     "Comparison",
     "FIG6_CANDIDATES",
+    "FourierBasis",
     "GaussianBasis",
+    "RbfBasis",
+    "TileBasis",
     "Run",
     "compare",
     "fig4",
@@ -29,9 +32,11 @@ __all__ = [
     "load",
     "presets",
     "scene_keys",
+    "task_candidates",
 ]
 
 scene_keys = _activepi.scene_keys
+task_candidates = _activepi.task_candidates
 
 # max_episode_steps is each environment's default horizon (`steps`), so the TimeLimit wrapper of
 # gymnasium.make truncates where the environment itself does (docs/python.md §7.2).

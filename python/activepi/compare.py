@@ -10,6 +10,7 @@ action. Every strategy starts from the uniform policy and is tested on the same 
 from __future__ import annotations
 
 import itertools
+import json
 from dataclasses import dataclass
 from typing import Callable, Optional, Sequence
 
@@ -36,6 +37,77 @@ class GaussianBasis:
         fastest, as docs/batting-scene.md §3 orders the batting basis)."""
         centres = np.array(list(itertools.product(*[list(map(float, a)) for a in axes])), dtype=np.float64)
         return GaussianBasis(centres, np.broadcast_to(np.asarray(widths, dtype=np.float64), (len(axes),)).copy())
+
+
+@dataclass(frozen=True)
+class _TaskBasis:
+    """A basis built from the task (docs/bases.md) on coordinates normalised to [0, 1]:
+    ``bounds`` is ``"sampled"`` (the states of ``sample_episodes`` uniform-policy episodes, between
+    their ``quantile`` and ``1 - quantile`` quantiles), ``"space"`` (the observation space's finite
+    ``low`` and ``high``) or a pair ``(low, high)``."""
+
+    def features(self) -> dict:
+        raise NotImplementedError
+
+    def resolve_bounds(self, space: spaces.Box):
+        bounds = self.bounds
+        if isinstance(bounds, str) and bounds == "sampled":
+            return None
+        if isinstance(bounds, str) and bounds == "space":
+            low, high = np.asarray(space.low, dtype=np.float64).ravel(), np.asarray(space.high, dtype=np.float64).ravel()
+            if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
+                raise ValueError(
+                    f"invalid value for `basis.bounds`: 'space' on an observation space with infinite bounds "
+                    f"{space} (allowed: 'sampled', or a (low, high) pair)")
+            return low.tolist(), high.tolist()
+        try:
+            low, high = bounds
+            return np.asarray(low, dtype=np.float64).ravel().tolist(), np.asarray(high, dtype=np.float64).ravel().tolist()
+        except (TypeError, ValueError):
+            raise ValueError(f"invalid value for `basis.bounds`: {bounds!r} (allowed: 'sampled', 'space' or (low, high))") from None
+
+
+@dataclass(frozen=True)
+class RbfBasis(_TaskBasis):
+    """Gaussians on a grid of ``per_axis`` centres per normalised coordinate, of width the grid's
+    spacing, plus a constant, per action block (per_axis ** d + 1 features per action)."""
+
+    per_axis: int = 5
+    bounds: object = "sampled"
+    sample_episodes: int = 20
+    quantile: float = 0.01
+
+    def features(self) -> dict:
+        return {"kind": "rbf", "per_axis": self.per_axis}
+
+
+@dataclass(frozen=True)
+class FourierBasis(_TaskBasis):
+    """``cos(pi c . x)`` for every integer vector c in {0..order}^d on the normalised coordinates
+    ((order + 1) ** d features per action; c = 0 is the constant)."""
+
+    order: int = 3
+    bounds: object = "sampled"
+    sample_episodes: int = 20
+    quantile: float = 0.01
+
+    def features(self) -> dict:
+        return {"kind": "fourier", "order": self.order}
+
+
+@dataclass(frozen=True)
+class TileBasis(_TaskBasis):
+    """``tilings`` grids of ``tiles`` tiles per normalised coordinate, each shifted by a fraction
+    of a tile, one indicator per tile, plus a constant."""
+
+    tilings: int = 8
+    tiles: int = 4
+    bounds: object = "sampled"
+    sample_episodes: int = 20
+    quantile: float = 0.01
+
+    def features(self) -> dict:
+        return {"kind": "tiles", "tilings": self.tilings, "tiles": self.tiles}
 
 
 def _basis(basis, dim: int) -> GaussianBasis:
@@ -84,7 +156,7 @@ class Comparison:
 
     ``returns``: the mean undiscounted return of the test episodes; ``discounted``: their mean
     discounted return; ``chosen``: the candidate that sampled (1-based; 0 at iteration 0 and for
-    ``on-policy``). ``uniform``: per trial, the uniform policy's return (iteration 0, shared by
+    ``on-policy``); ``ess``, ``reward_samples`` and ``transitions``: what each fit cost. ``uniform``: per trial, the uniform policy's return (iteration 0, shared by
     every strategy).
     """
 
@@ -95,6 +167,12 @@ class Comparison:
     #: [strategy, iteration]: the mean of ``returns`` over the trials and its standard error.
     means: np.ndarray
     ses: np.ndarray
+    #: [strategy, trial, iteration]: the fit's effective sample size of its importance weights
+    #: (NaN at iteration 0), the rewarded samples and all transitions (rewarded and reward-free,
+    #: J's draws included) simulated so far.
+    ess: Optional[np.ndarray] = None
+    reward_samples: Optional[np.ndarray] = None
+    transitions: Optional[np.ndarray] = None
 
     @property
     def uniform(self) -> np.ndarray:
@@ -136,25 +214,41 @@ def compare(
     strategies: Optional[Sequence[str]] = None,
     trials: int = 10,
     *,
-    candidates: Sequence = FIG6_CANDIDATES,
+    candidates: Optional[Sequence] = None,
     seed: int = 1,
     iterations: int = 4,
     episodes: int = 20,
     steps: int = 20,
     criterion_repeats: int = 5,
     gamma: float = 0.95,
+    ridge: float = 0.0,
+    cutoff: float = 1.0,
+    nu=1.0,
+    estimator: str = "bellman",
+    weights: str = "per-decision",
     test_episodes: int = 20,
+    test_steps: Optional[int] = None,
+    test_gamma: Optional[float] = None,
+    test_policy: str = "evaluation",
     j_mode: str = "candidate",
     j_form: str = "norm",
 ) -> Comparison:
     """Runs ``strategies`` (default: every fixed candidate ``k=1..``, ``AL``, ``on-policy`` and
     ``random``) for ``trials`` trials on the environment ``env_fn()`` builds. Each iteration draws
     M = ``episodes`` episodes of N = ``steps`` steps; ``candidates`` are (ε, α, μ) triples
-    (docs/method.md §1.6). Bad values raise ``ValueError`` naming the parameter; a non-finite
-    observation or reward from the environment raises ``ValueError`` naming the call."""
+    (docs/method.md §1.6), by default ``task_candidates(n)`` (docs/bases.md §3). ``basis`` is a
+    ``GaussianBasis`` or one built from the task (``RbfBasis``, ``FourierBasis``, ``TileBasis``).
+    The fit takes ``ridge``, ``cutoff``, ``nu`` (a number or ``"iwcv"``), ``estimator`` and
+    ``weights`` (``per-decision``, ``truncated:C``, ``self-normalised``); test episodes run
+    ``test_steps`` steps (default N), discount by ``test_gamma`` (default γ) and follow
+    ``test_policy`` (``"evaluation"``, the learned ε-greedy policy, or ``"greedy"``). Bad values raise
+    ``ValueError`` naming the parameter; a non-finite observation or reward from the environment
+    raises ``ValueError`` naming the call."""
     for name, value in (("trials", trials), ("iterations", iterations), ("episodes", episodes), ("steps", steps),
                         ("criterion_repeats", criterion_repeats), ("test_episodes", test_episodes), ("seed", seed)):
         _integer(name, value)
+    if test_steps is not None:
+        _integer("test_steps", test_steps)
     env = env_fn()
     if not isinstance(env.action_space, spaces.Discrete):
         raise ValueError(f"invalid value for `env_fn`: its action space is {env.action_space} (allowed: Discrete)")
@@ -163,7 +257,19 @@ def compare(
     if int(env.action_space.start) != 0:
         raise ValueError(f"invalid value for `env_fn`: Discrete actions start at {env.action_space.start} (allowed: 0)")
     dim = int(np.prod(env.observation_space.shape))
-    b = _basis(basis, dim)
+    num_actions = int(env.action_space.n)
+    if isinstance(basis, _TaskBasis):
+        for name in ("sample_episodes",):
+            _integer(f"basis.{name}", getattr(basis, name))
+        task = dict(features=json.dumps(basis.features()), centres=[], widths=[],
+                    bounds=basis.resolve_bounds(env.observation_space),
+                    sample_episodes=basis.sample_episodes, quantile=float(basis.quantile))
+    else:
+        b = _basis(basis, dim)
+        task = dict(features=None, centres=b.centres.tolist(), widths=b.widths.tolist(), bounds=None,
+                    sample_episodes=1, quantile=0.0)
+    if candidates is None:
+        candidates = _activepi.task_candidates(num_actions)
     specs = []
     for i, c in enumerate(candidates):
         try:
@@ -176,9 +282,9 @@ def compare(
     if strategies is None:
         strategies = [f"k={k + 1}" for k in range(len(specs))] + ["AL", "on-policy", "random"]
     out = _activepi.compare(_Adapter(env), dict(
-        num_actions=int(env.action_space.n),
-        centres=b.centres.tolist(),
-        widths=b.widths.tolist(),
+        num_actions=num_actions,
+        dim=dim,
+        **task,
         candidates=specs,
         strategies=[str(s) for s in strategies],
         trials=trials,
@@ -187,10 +293,19 @@ def compare(
         episodes=episodes,
         steps=steps,
         criterion_repeats=criterion_repeats,
-        gamma=gamma,
+        gamma=float(gamma),
+        ridge=float(ridge),
+        cutoff=float(cutoff),
+        nu=str(nu),
+        estimator=str(estimator),
+        weights=str(weights),
         test_episodes=test_episodes,
+        test_steps=test_steps,
+        test_gamma=None if test_gamma is None else float(test_gamma),
+        test_policy=str(test_policy),
         j_mode=j_mode,
         j_form=j_form,
     ))
     env.close()
-    return Comparison(list(out["strategies"]), out["returns"], out["discounted"], out["chosen"], out["mean"], out["se"])
+    return Comparison(list(out["strategies"]), out["returns"], out["discounted"], out["chosen"], out["mean"], out["se"],
+                      out["ess"], out["reward_samples"], out["transitions"])

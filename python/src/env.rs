@@ -8,7 +8,7 @@
 
 use std::sync::{Arc, Mutex, PoisonError};
 
-use activepi::experiments::compare::GaussianComparison;
+use activepi::experiments::compare::TaskComparison;
 use activepi::experiments::runs::store::Cancel;
 use activepi::learning::environment::{Environment, Step};
 use activepi::learning::observation::{Observation, ObservationError, Observations};
@@ -32,7 +32,7 @@ pub struct PythonEnv {
 
 impl PythonEnv {
     /// An environment of `spec`'s actions, episode length and observations on `adapter`.
-    pub fn new(adapter: &Py<PyAny>, spec: &GaussianComparison, failure: Failure, cancel: Arc<Cancel>) -> Self {
+    pub fn new(adapter: &Py<PyAny>, spec: &TaskComparison, failure: Failure, cancel: Arc<Cancel>) -> Self {
         let adapter = Python::attach(|py| adapter.clone_ref(py));
         let (num_actions, steps, observations) = (spec.num_actions, spec.steps, spec.observations());
         Self { adapter, num_actions, steps, observations, step_in_episode: 0, seed: 0, failure, cancel }

@@ -18,7 +18,7 @@ use activepi::environments::batting::{time_episodes, Stepwise, EPISODE_STEPS};
 use activepi::environments::chain_walk::{ChainModel, ChainWalk, NUM_STATES};
 use activepi::environments::inverted_pendulum::{InvertedPendulum, FORCES};
 use activepi::experiments::batting::presets::Preset;
-use activepi::experiments::compare::{compare_in, Comparison, GaussianComparison, RETURN, UNDISCOUNTED};
+use activepi::experiments::compare::{compare_in, BasisSpec, Bounds, Comparison, TaskComparison, RETURN, UNDISCOUNTED};
 use activepi::experiments::config::layers::Layers;
 use activepi::experiments::config::learning::IterationConfig;
 use activepi::experiments::results::summary::InMemory;
@@ -26,7 +26,8 @@ use activepi::experiments::runs::pool::{self, Background};
 use activepi::experiments::runs::store::Cancel;
 use activepi::experiments::standard::registry;
 use activepi::learning::environment::Environment;
-use activepi::learning::policy::CandidateSpec;
+use activepi::learning::evaluation::FitParams;
+use activepi::learning::policy::{task_candidates, CandidateSpec};
 use activepi::physics::scene_config::SceneConfig;
 use activepi::report::columns::Values;
 use activepi::report::progress::Progress;
@@ -267,13 +268,21 @@ fn load<'py>(py: Python<'py>, dirs: Vec<PathBuf>, threads: Option<usize>) -> PyR
     files(py, run)
 }
 
-/// What `compare.py` hands over, as a dict: the fields of [`GaussianComparison`] in Python's types.
+/// What `compare.py` hands over, as a dict: the fields of [`TaskComparison`] in Python's types.
 #[derive(FromPyObject)]
 #[pyo3(from_item_all)]
 struct Spec {
     num_actions: usize,
+    dim: usize,
+    /// `None`: the Gaussian basis of `centres` and `widths`; otherwise the JSON of a
+    /// `FeatureKind` (`{"kind": "fourier", "order": 3}`).
+    features: Option<String>,
     centres: Vec<Vec<f64>>,
     widths: Vec<f64>,
+    /// A task basis's given bounds (low, high); `None`: sampled.
+    bounds: Option<(Vec<f64>, Vec<f64>)>,
+    sample_episodes: usize,
+    quantile: f64,
     candidates: Vec<(f64, Option<usize>, f64)>,
     strategies: Vec<String>,
     trials: usize,
@@ -283,37 +292,85 @@ struct Spec {
     steps: usize,
     criterion_repeats: usize,
     gamma: f64,
+    ridge: f64,
+    cutoff: f64,
+    nu: String,
+    estimator: String,
+    weights: String,
     test_episodes: usize,
+    test_steps: Option<usize>,
+    test_gamma: Option<f64>,
+    test_policy: String,
     j_mode: String,
     j_form: String,
 }
 
+impl Spec {
+    fn comparison(self) -> PyResult<TaskComparison> {
+        let strategies =
+            self.strategies.iter().map(|s| s.parse()).collect::<Result<Vec<_>, _>>().map_err(value_error)?;
+        let basis = match self.features {
+            None => BasisSpec::Gaussian { centres: self.centres, widths: self.widths },
+            Some(json) => BasisSpec::Task {
+                kind: serde_json::from_str(&json)
+                    .map_err(|e| value_error(format!("invalid value for `basis`: {json} ({e})")))?,
+                bounds: match self.bounds {
+                    Some((lo, hi)) => Bounds::Given { lo, hi },
+                    None => Bounds::Sampled { episodes: self.sample_episodes, quantile: self.quantile },
+                },
+            },
+        };
+        Ok(TaskComparison {
+            num_actions: self.num_actions,
+            dim: self.dim,
+            basis,
+            candidates: self.candidates.into_iter().map(CandidateSpec::from).collect(),
+            iteration: IterationConfig {
+                iterations: self.iterations,
+                j_mode: self.j_mode.parse().map_err(value_error)?,
+            },
+            j_form: self.j_form.parse().map_err(value_error)?,
+            episodes: self.episodes,
+            steps: self.steps,
+            criterion_repeats: self.criterion_repeats,
+            fit: FitParams {
+                gamma: self.gamma,
+                ridge: self.ridge,
+                cutoff: self.cutoff,
+                nu: self.nu.parse().map_err(value_error)?,
+                estimator: self.estimator.parse().map_err(value_error)?,
+                weights: self.weights.parse().map_err(value_error)?,
+            },
+            comparison: Comparison {
+                strategies,
+                trials: self.trials,
+                seed: self.seed,
+                test_episodes: self.test_episodes,
+                test_steps: self.test_steps,
+                test_gamma: self.test_gamma,
+                test_policy: self.test_policy.parse().map_err(value_error)?,
+            },
+        })
+    }
+}
+
 /// Active policy iteration on a Python environment adapter (docs/python.md §7.5), on the calling
-/// thread; returns a dict of numpy arrays: `returns`, `discounted`, `chosen` indexed [strategy,
-/// trial, iteration], and the mean and standard error of `returns` indexed [strategy, iteration].
+/// thread; returns a dict of numpy arrays: `returns`, `discounted`, `chosen`, `ess`,
+/// `reward_samples` and `transitions` indexed [strategy, trial, iteration], and the mean and
+/// standard error of `returns` indexed [strategy, iteration].
 #[pyfunction]
 fn compare<'py>(py: Python<'py>, adapter: Py<PyAny>, spec: Spec) -> PyResult<Bound<'py, PyDict>> {
-    let strategies = spec.strategies.iter().map(|s| s.parse()).collect::<Result<Vec<_>, _>>().map_err(value_error)?;
-    let (trials, seed, test_episodes) = (spec.trials, spec.seed, spec.test_episodes);
-    let spec = GaussianComparison {
-        num_actions: spec.num_actions,
-        centres: spec.centres,
-        widths: spec.widths,
-        candidates: spec.candidates.into_iter().map(CandidateSpec::from).collect(),
-        iteration: IterationConfig { iterations: spec.iterations, j_mode: spec.j_mode.parse().map_err(value_error)? },
-        j_form: spec.j_form.parse().map_err(value_error)?,
-        episodes: spec.episodes,
-        steps: spec.steps,
-        criterion_repeats: spec.criterion_repeats,
-        gamma: spec.gamma,
-        comparison: Comparison { strategies, trials, seed, test_episodes, test_steps: None, test_gamma: None },
-    };
+    let spec = spec.comparison()?;
     let failure = env::Failure::default();
     let compared = guarded("compare", || {
-        let learner = spec.learner().map_err(value_error)?;
         let cancel = Arc::new(Cancel::default());
         let (shared, stop, of) = (Arc::clone(&failure), Arc::clone(&cancel), spec.clone());
         let make_env = move || env::PythonEnv::new(&adapter, &of, Arc::clone(&shared), Arc::clone(&stop));
+        let learner = spec.learner(&mut make_env());
+        if let Some(e) = locked(&failure).take() {
+            return Err(e);
+        }
+        let learner = learner.map_err(value_error)?;
         pool::on_this_thread(|| compare_in(make_env, &learner, &spec.comparison, &*cancel)).map_err(value_error)
     })?;
     // A Python exception inside the environment comes first: the learning core only saw the
@@ -331,6 +388,9 @@ fn compare<'py>(py: Python<'py>, adapter: Py<PyAny>, spec: Spec) -> PyResult<Bou
     d.set_item("returns", PyArray3::from_vec3(py, &compared.metric_cube(UNDISCOUNTED))?)?;
     d.set_item("discounted", PyArray3::from_vec3(py, &compared.metric_cube(RETURN))?)?;
     d.set_item("chosen", PyArray3::from_vec3(py, &compared.chosen_cube())?)?;
+    d.set_item("ess", PyArray3::from_vec3(py, &compared.cube(|r| r.log.ess.unwrap_or(f64::NAN)))?)?;
+    d.set_item("reward_samples", PyArray3::from_vec3(py, &compared.cube(|r| r.log.reward_samples))?)?;
+    d.set_item("transitions", PyArray3::from_vec3(py, &compared.cube(|r| r.log.transitions))?)?;
     d.set_item("mean", table(|s| s.mean)?)?;
     d.set_item("se", table(|s| s.se)?)?;
     Ok(d)
@@ -346,6 +406,13 @@ fn rust_loop(py: Python<'_>, actions: Vec<Vec<usize>>, full_simulation: bool) ->
 }
 
 /// Every scene key of `activepi batting simulate --set list`.
+/// The default candidates (ε, α, μ) of a task with `num_actions` actions (docs/bases.md §3).
+#[pyfunction]
+#[pyo3(name = "task_candidates")]
+fn default_candidates(num_actions: usize) -> Vec<(f64, Option<usize>, f64)> {
+    task_candidates(num_actions).into_iter().map(|c| (c.epsilon, c.alpha, c.mu)).collect()
+}
+
 #[pyfunction]
 fn scene_keys() -> Vec<String> {
     SceneConfig::keys()
@@ -368,6 +435,7 @@ fn _activepi(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scene_keys, m)?)?;
     m.add_function(wrap_pyfunction!(rust_loop, m)?)?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
+    m.add_function(wrap_pyfunction!(default_candidates, m)?)?;
     m.add("BATTING_STEPS", EPISODE_STEPS)?;
     m.add("CHAIN_STATES", NUM_STATES)?;
     Ok(())

@@ -23,7 +23,8 @@ def test_compare_on_cartpole_returns_finite_numbers_and_al_beats_the_uniform_pol
     # Every strategy starts from the uniform policy, tested on the same episodes.
     assert (cartpole.returns[:, :, 0] == cartpole.uniform).all()
     assert cartpole.mean()["AL"][-1] > cartpole.uniform.mean() + 2.0
-    assert set(cartpole.chosen[1, :, 1:].ravel().tolist()) <= {1, 2, 3}
+    # The task's default candidates: three ε-greedy ones and one biased to each of the 2 actions.
+    assert set(cartpole.chosen[1, :, 1:].ravel().tolist()) <= {1, 2, 3, 4, 5}
     assert (cartpole.chosen[0, :, 1:] == 2).all()
 
 
@@ -125,3 +126,50 @@ def test_j_form_is_a_choice_and_an_unknown_form_is_refused():
     assert np.isfinite(trace.returns).all()
     with pytest.raises(ValueError, match="j_form"):
         activepi.compare(lambda: gymnasium.make("CartPole-v1"), BASIS, ["AL"], j_form="frobenius", **common)
+
+
+PENDULUM = dict(trials=2, seed=2, iterations=2, episodes=8, steps=20, criterion_repeats=2, test_episodes=5)
+
+
+@pytest.mark.parametrize("basis", [activepi.FourierBasis(order=2), activepi.RbfBasis(per_axis=3),
+                                   activepi.TileBasis(tilings=4, tiles=3), activepi.RbfBasis(per_axis=3, bounds="space")])
+def test_a_basis_built_from_the_task_learns_and_reports_what_each_fit_cost(basis):
+    c = activepi.compare(lambda: gymnasium.make("activepi/InvertedPendulum-v0"), basis, ["k=1", "AL"],
+                         weights="self-normalised", nu="iwcv", test_policy="greedy", test_steps=50, **PENDULUM)
+    assert c.returns.shape == (2, 2, 3) and np.isfinite(c.returns).all()
+    # Iteration 0 has no fit; every later fit has an effective sample size within (0, n].
+    assert np.isnan(c.ess[:, :, 0]).all()
+    assert ((c.ess[:, :, 1:] > 0) & (c.ess[:, :, 1:] <= c.reward_samples[:, :, 1:] + 1e-9)).all()
+    # Rewarded samples are M x N per iteration at most; AL also simulates J's reward-free draws.
+    assert (c.reward_samples[:, :, -1] <= 2 * 8 * 20).all()
+    assert (c.transitions[0] == c.reward_samples[0]).all()
+    assert (c.transitions[1, :, 1:] > c.reward_samples[1, :, 1:]).all()
+    assert c.chosen[1, :, 1:].max() <= 3 + 3  # the pendulum's 3 actions give 6 candidates
+
+
+def test_a_task_basis_and_the_learning_options_are_refused_by_name():
+    pendulum = lambda: gymnasium.make("activepi/InvertedPendulum-v0")
+    cases = [
+        (dict(basis=activepi.FourierBasis(order=0)), "basis.order"),
+        (dict(basis=activepi.TileBasis(tiles=0)), "basis.tiles"),
+        (dict(basis=activepi.FourierBasis(order=8, bounds=([0.0], [1.0]))), "bounds"),
+        (dict(basis=activepi.FourierBasis(bounds="nowhere")), "basis.bounds"),
+        (dict(basis=activepi.FourierBasis(quantile=0.5)), "basis.quantile"),
+        (dict(basis=activepi.FourierBasis(), weights="truncated:0.5"), "weights"),
+        (dict(basis=activepi.FourierBasis(), test_policy="lucky"), "test_policy"),
+        (dict(basis=activepi.FourierBasis(), nu="often"), "nu"),
+        (dict(basis=activepi.FourierBasis(), estimator="lasso"), "estimator"),
+    ]
+    for kwargs, name in cases:
+        basis = kwargs.pop("basis")
+        with pytest.raises(ValueError, match=name):
+            activepi.compare(pendulum, basis, ["k=1"], **kwargs, **PENDULUM)
+    # CartPole's velocities are unbounded: its space cannot normalise a basis.
+    with pytest.raises(ValueError, match=r"basis.bounds.*infinite"):
+        activepi.compare(lambda: gymnasium.make("CartPole-v1"), activepi.FourierBasis(bounds="space"), ["k=1"], **PENDULUM)
+
+
+def test_the_task_candidates_favour_no_action():
+    c = activepi.task_candidates(4)
+    assert len(c) == 7 and [a for (_, a, _) in c[3:]] == [0, 1, 2, 3]
+    assert all(alpha is None and mu == 0.0 for (_, alpha, mu) in c[:3])

@@ -11,6 +11,7 @@ macro_rules! flags_struct {
         pub struct $name:ident, flags $flags:ident {
             $(
                 $(#[doc = $fdoc:expr])*
+                $(#[serde($($serde:tt)*)])?
                 #[arg($($arg:tt)*)]
                 pub $field:ident: $ty:ty,
             )*

@@ -44,6 +44,7 @@ impl From<ExperimentError> for CliError {
             | ExperimentError::Sweep(_)
             | ExperimentError::Layer(_)
             | ExperimentError::Basis(_)
+            | ExperimentError::Features(_)
             | ExperimentError::Parts(_) => CliError::Invalid(e.to_string()),
             ExperimentError::Trial { .. }
             | ExperimentError::Design { .. }

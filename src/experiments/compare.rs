@@ -5,18 +5,25 @@
 
 use std::sync::Arc;
 
-use crate::experiments::config::learning::{IterationConfig, LearningConfig};
+use crate::experiments::config::learning::IterationConfig;
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::metric::{Metric, Metrics};
 use crate::experiments::results::rows::{paired_differences, per_trial, TrialRow};
 use crate::experiments::runs::job::Shard;
-use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
+use crate::experiments::runs::runner::{run_jobs, Measurement, Point, TestPolicy};
 use crate::experiments::runs::store::{JobStore, NoStore};
 use crate::learning::criterion::JForm;
+use crate::learning::dataset::collect;
 use crate::learning::environment::Environment;
+use crate::learning::error::Stage;
+use crate::learning::evaluation::FitParams;
+use crate::learning::features::{FeatureKind, Normaliser, TaskBasis};
+use crate::learning::iteration::ApiParams;
 use crate::learning::iteration::{Improvement, Learner, Strategy};
 use crate::learning::observation::{scaled_basis, Observation, Observations};
+use crate::learning::params::count;
 use crate::learning::policy::{CandidateSpec, Policy};
+use crate::learning::rng::{stream, Purpose};
 use crate::report::progress::Progress;
 use crate::report::stats::Stats;
 
@@ -37,6 +44,8 @@ pub struct Comparison {
     pub test_steps: Option<usize>,
     /// γ of the test's discounted return; `None`: the learner's.
     pub test_gamma: Option<f64>,
+    /// The policy the test episodes follow: the learned ε-greedy one (default) or its greedy version.
+    pub test_policy: TestPolicy,
 }
 
 impl Default for Comparison {
@@ -48,6 +57,7 @@ impl Default for Comparison {
             test_episodes: 20,
             test_steps: None,
             test_gamma: None,
+            test_policy: TestPolicy::Evaluation,
         }
     }
 }
@@ -159,18 +169,58 @@ impl Compared {
     }
 }
 
-/// A comparison on an environment of real-vector [`Observations`] with a Gaussian basis of
-/// per-coordinate widths, from the uniform policy, with the paper's fit (`LearningConfig::paper`) and the batting improvement: what a
-/// front end of an outside environment gives (docs/python.md §7.5).
+/// The basis of a [`TaskComparison`] (docs/bases.md).
 #[derive(Clone, Debug, PartialEq)]
-pub struct GaussianComparison {
+pub enum BasisSpec {
+    /// Gaussians `exp(−Σ_d (s_d − c_d)²/(2σ_d²))` at given centres (one row per centre) with
+    /// per-coordinate widths σ_d, plus one constant per action ([`scaled_basis`]).
+    Gaussian {
+        /// The centres.
+        centres: Vec<Vec<f64>>,
+        /// σ_d per observation coordinate.
+        widths: Vec<f64>,
+    },
+    /// State features built from the task ([`TaskBasis`]) on coordinates normalised by `bounds`.
+    Task {
+        /// The features.
+        kind: FeatureKind,
+        /// Where the normalisation's bounds come from.
+        bounds: Bounds,
+    },
+}
+
+/// Where a task basis takes the bounds of each coordinate from (docs/bases.md).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Bounds {
+    /// Given bounds (a Gymnasium `Box`'s `low` and `high`, where finite).
+    Given {
+        /// Lower bounds.
+        lo: Vec<f64>,
+        /// Upper bounds.
+        hi: Vec<f64>,
+    },
+    /// From the states of `episodes` episodes of the uniform policy (N steps each, their own
+    /// stream of the master seed), between their `quantile` and `1 − quantile` quantiles.
+    Sampled {
+        /// Episodes sampled (≥ 1).
+        episodes: usize,
+        /// q in [0, 0.5).
+        quantile: f64,
+    },
+}
+
+/// A comparison on an environment of real-vector [`Observations`], from the uniform policy, with
+/// the batting improvement: what a front end of an outside environment gives (docs/python.md
+/// §7.5). Every learning option is a field.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TaskComparison {
     /// |A|.
     pub num_actions: usize,
-    /// The Gaussian centres, one row per centre.
-    pub centres: Vec<Vec<f64>>,
-    /// σ_d per observation coordinate.
-    pub widths: Vec<f64>,
-    /// The sampling candidates (ε, α, μ).
+    /// d, the observation's size.
+    pub dim: usize,
+    /// The basis.
+    pub basis: BasisSpec,
+    /// The sampling candidates (ε, α, μ) ([`task_candidates`](crate::learning::policy::task_candidates) gives defaults).
     pub candidates: Vec<CandidateSpec>,
     /// L and the J-mode.
     pub iteration: IterationConfig,
@@ -182,32 +232,73 @@ pub struct GaussianComparison {
     pub criterion_repeats: usize,
     /// How J is evaluated.
     pub j_form: JForm,
-    /// γ.
-    pub gamma: f64,
+    /// γ, ridge, cut-off, ν, the estimator and the weight rule.
+    pub fit: FitParams,
     /// The strategies, trials, seed and test episodes.
     pub comparison: Comparison,
 }
 
-impl GaussianComparison {
-    /// The checked learner: the basis ([`scaled_basis`]), the uniform policy and the loop's
-    /// parameters, every one checked.
-    pub fn learner(&self) -> Result<Learner<Observation>, ExperimentError> {
-        let basis = Arc::new(scaled_basis(&self.centres, &self.widths, self.num_actions)?);
-        let learning = LearningConfig {
+impl TaskComparison {
+    /// The checked learner: the basis (its bounds sampled on `env` where [`Bounds::Sampled`]
+    /// asks), the uniform policy and the loop's parameters, every one checked.
+    pub fn learner<E: Environment<State = Observation>>(
+        &self,
+        env: &mut E,
+    ) -> Result<Learner<Observation>, ExperimentError> {
+        let basis: Arc<dyn crate::learning::basis::Basis<Observation>> = match &self.basis {
+            BasisSpec::Gaussian { centres, widths } => Arc::new(scaled_basis(centres, widths, self.num_actions)?),
+            BasisSpec::Task { kind, bounds } => {
+                Arc::new(TaskBasis::new(*kind, self.normaliser(bounds, env)?, self.num_actions)?)
+            }
+        };
+        let params = ApiParams {
+            iterations: self.iteration.iterations,
             episodes: self.episodes,
             steps: self.steps,
-            gamma: self.gamma,
             criterion_repeats: self.criterion_repeats,
+            j_mode: self.iteration.j_mode,
             j_form: self.j_form,
-            ..LearningConfig::paper()
+            fit: self.fit,
+            candidates: self.candidates.clone(),
+            improvement: Improvement::BATTING,
         };
-        let params = learning.api_params(&self.iteration, &self.candidates, Improvement::BATTING);
         Ok(Learner::new(basis, Policy::Uniform { num_actions: self.num_actions }, params)?)
     }
 
-    /// The observations of one environment, scaled as the basis of [`GaussianComparison::learner`].
+    fn normaliser<E: Environment<State = Observation>>(
+        &self,
+        bounds: &Bounds,
+        env: &mut E,
+    ) -> Result<Normaliser, ExperimentError> {
+        match bounds {
+            Bounds::Given { lo, hi } => {
+                if lo.len() != self.dim || hi.len() != self.dim {
+                    let value = format!("{} lower and {} upper bounds", lo.len(), hi.len());
+                    let allowed = format!("{} of each, one per observation coordinate", self.dim);
+                    return Err(crate::learning::params::invalid("basis.bounds", value, &allowed).into());
+                }
+                Ok(Normaliser::new(lo.clone(), hi.clone())?)
+            }
+            Bounds::Sampled { episodes, quantile } => {
+                count("basis.episodes", *episodes)?;
+                count("steps", self.steps)?;
+                let mut rng = stream(self.comparison.seed, &[u64::MAX, Purpose::BasisBounds as u64]);
+                let uniform = Policy::Uniform { num_actions: self.num_actions };
+                let set = collect(env, &uniform, *episodes, self.steps, false, &mut rng)
+                    .map_err(|f| f.at(Stage::Collect, 0))?;
+                let states: Vec<&[f64]> = set.episodes.iter().flat_map(|e| &e.states).map(|s| s.as_ref()).collect();
+                Ok(Normaliser::from_samples(&states, *quantile)?)
+            }
+        }
+    }
+
+    /// The observations of one environment, scaled as the basis of [`TaskComparison::learner`]
+    /// expects them: by the Gaussian widths, or not at all (a task basis normalises them itself).
     pub fn observations(&self) -> Observations {
-        Observations::new(self.widths.clone())
+        match &self.basis {
+            BasisSpec::Gaussian { widths, .. } => Observations::new(widths.clone()),
+            BasisSpec::Task { .. } => Observations::new(vec![1.0; self.dim]),
+        }
     }
 }
 
@@ -259,7 +350,7 @@ where
                     (UNDISCOUNTED, perf.total / episodes),
                 ])
             }),
-            test_policy: None,
+            test_policy: cfg.test_policy.map(),
             rollout: None,
         },
     };

@@ -25,6 +25,9 @@ pub enum ExperimentError {
     /// A basis that cannot be built.
     #[error("basis: {0}")]
     Basis(#[from] crate::learning::basis::BasisError),
+    /// A task basis (docs/bases.md) that cannot be built.
+    #[error("basis: {0}")]
+    Features(#[from] crate::learning::features::FeatureError),
     /// A sweep's axes or grid points are refused.
     #[error(transparent)]
     Sweep(#[from] crate::experiments::config::checked::SweepError),

@@ -12,7 +12,7 @@ use super::least_squares::{iw_least_squares, lstd_q, Fit, Regularisation, Weight
 use super::params::{in_range, invalid, InvalidParameter};
 use super::policy::Policy;
 use super::psi::{feature_matrices, Pooling, PsiHat};
-use super::weights::{flatten, importance_weights};
+use super::weights::{effective_sample_size, flatten, ruled_weights, WeightRule};
 
 /// The estimator of θ (docs/method.md §1.4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -93,13 +93,22 @@ pub struct FitParams {
     pub nu: Nu,
     /// The estimator.
     pub estimator: Estimator,
+    /// What is done to the per-decision weights before ν (the paper's weights unchanged by default).
+    pub weights: WeightRule,
 }
 
 impl FitParams {
     /// The paper's fit with discount `gamma`: the Bellman-residual estimator with no ridge
     /// (λ = 0, minimum-norm least squares) and unflattened weights (ν = 1) (docs/method.md §1.4).
     pub fn paper(gamma: f64) -> Self {
-        FitParams { gamma, ridge: 0.0, cutoff: DEFAULT_CUTOFF, nu: Nu::Fixed(1.0), estimator: Estimator::Bellman }
+        FitParams {
+            gamma,
+            ridge: 0.0,
+            cutoff: DEFAULT_CUTOFF,
+            nu: Nu::Fixed(1.0),
+            estimator: Estimator::Bellman,
+            weights: WeightRule::PerDecision,
+        }
     }
 
     /// The ridge and cut-off the least squares take.
@@ -115,6 +124,8 @@ pub struct Evaluation {
     pub fit: Fit,
     /// The ν actually used.
     pub nu: f64,
+    /// Kish's effective sample size of the weights the fit used (after the rule and ν; docs/method.md §1.4).
+    pub ess: f64,
 }
 
 /// Fits θ̂ of `pi` on all rewarded `sets` (docs/method.md §1.7). Returns the evaluation and the ψ̂
@@ -127,6 +138,7 @@ pub fn evaluate_policy<'b, S: State + 'static>(
     params: &FitParams,
 ) -> Result<(Evaluation, PsiHat<'b, S>), NumericalFault> {
     check_nu_for_estimator(params.nu, params.estimator)?;
+    params.weights.check("weights")?;
     if sets.is_empty() || sets.iter().flat_map(|d| &d.episodes).any(|e| e.rewards.is_none()) {
         return Err(
             super::params::invalid("sets", "none, or a reward-free set", "one or more rewarded data sets").into()
@@ -135,7 +147,7 @@ pub fn evaluate_policy<'b, S: State + 'static>(
     let psi = PsiHat::pool(basis, params.gamma, pi, sets, params.estimator.pooling());
     let rewards: Vec<f64> =
         sets.iter().flat_map(|d| d.episodes.iter()).flat_map(|e| e.rewards.iter().flatten().copied()).collect();
-    let weights: Vec<Vec<f64>> = sets.iter().map(|d| importance_weights(d, pi)).collect();
+    let weights: Vec<Vec<f64>> = sets.iter().map(|d| ruled_weights(d, pi, params.weights)).collect();
     let evaluation = match params.estimator {
         Estimator::Bellman | Estimator::BellmanUnpooled => {
             let designs: Vec<_> = sets.iter().map(|d| psi.design_matrix(d)).collect();
@@ -143,10 +155,12 @@ pub fn evaluate_policy<'b, S: State + 'static>(
                 Nu::Fixed(nu) => nu,
                 Nu::Iwcv(_) => iwcv_nu(sets, &designs, &weights, &rewards, params.regularisation())?,
             };
+            let flat: Vec<Vec<f64>> = weights.iter().map(|w| flatten(w, nu)).collect();
+            let ess = effective_sample_size(&flat.concat());
             let blocks: Vec<WeightedBlock> =
-                designs.into_iter().zip(&weights).map(|(x, w)| WeightedBlock::new(x, flatten(w, nu))).collect();
+                designs.into_iter().zip(flat).map(|(x, w)| WeightedBlock::new(x, w)).collect();
             let refs: Vec<&WeightedBlock> = blocks.iter().collect();
-            Evaluation { fit: iw_least_squares(&refs, &rewards, params.regularisation())?, nu }
+            Evaluation { fit: iw_least_squares(&refs, &rewards, params.regularisation())?, nu, ess }
         }
         Estimator::LstdQ => {
             let Nu::Fixed(nu) = params.nu else { unreachable!("nu_for_estimator refused iwcv with LSTD-Q above") };
@@ -154,7 +168,8 @@ pub fn evaluate_policy<'b, S: State + 'static>(
             let phi = stack(&phis);
             let next = stack(&nexts);
             let w: Vec<f64> = weights.iter().flat_map(|w| flatten(w, nu)).collect();
-            Evaluation { fit: lstd_q(&phi, &next, &w, &rewards, params.gamma, params.ridge)?, nu }
+            let ess = effective_sample_size(&w);
+            Evaluation { fit: lstd_q(&phi, &next, &w, &rewards, params.gamma, params.ridge)?, nu, ess }
         }
     };
     Ok((evaluation, psi))

@@ -17,7 +17,7 @@ use super::params::{count, discount, in_range, invalid, InvalidParameter, MAX_OF
 use super::policy::{argmax_lowest, check_candidates, CandidateSpec, LinearQ, Policy, Ties};
 use super::psi::PsiHat;
 use super::rng::{Purpose, Stream, TrialSeed};
-use super::weights::importance_weights;
+use super::weights::ruled_weights;
 
 use std::sync::Arc;
 
@@ -324,6 +324,9 @@ pub struct IterationLog {
     pub rank: Option<usize>,
     /// ν used by the fit.
     pub nu: Option<f64>,
+    /// Kish's effective sample size `(Σw)²/Σw²` of the fit's weights (after the weight rule and ν),
+    /// out of its `reward_samples` (docs/method.md §1.4): near 1 where one sample carries the fit.
+    pub ess: Option<f64>,
     /// Reward samples used so far.
     pub reward_samples: usize,
     /// Transitions simulated so far (rewarded and reward-free).
@@ -399,7 +402,8 @@ impl CriterionBlocks {
             pool.extend_from_slice(stored);
         }
         let psi = PsiHat::pool(basis, params.fit.gamma, pi, &pool, params.fit.estimator.pooling());
-        let block = |d: &Dataset<S>| WeightedBlock::new(psi.design_matrix(d), importance_weights(d, pi));
+        let rule = params.fit.weights;
+        let block = |d: &Dataset<S>| WeightedBlock::new(psi.design_matrix(d), ruled_weights(d, pi, rule));
         CriterionBlocks {
             fresh: fresh.iter().map(block).collect(),
             stored: if cumulative { stored.iter().map(|d| block(d)).collect() } else { Vec::new() },
@@ -636,7 +640,7 @@ impl<S: super::environment::State + 'static> Learner<S> {
             record.log.transitions += data.transitions();
             stored.push(data);
             let refs: Vec<&Dataset<S>> = stored.iter().collect();
-            let (Evaluation { fit, nu }, _) = evaluate_policy(basis.as_ref(), &pi, &refs, &params.fit)
+            let (Evaluation { fit, nu, ess }, _) = evaluate_policy(basis.as_ref(), &pi, &refs, &params.fit)
                 .map_err(|fault| LearningError::Numerical { stage: Stage::Fit, iteration: l, fault })?;
             record.iteration = l;
             record.log.chosen = chosen;
@@ -644,6 +648,7 @@ impl<S: super::environment::State + 'static> Learner<S> {
             record.log.solver = Some(fit.solver);
             record.log.rank = Some(fit.rank);
             record.log.nu = Some(nu);
+            record.log.ess = Some(ess);
             record.log.physics_steps = env.physics_steps();
             let q = LinearQ { theta: fit.theta, basis: Arc::clone(basis) };
             pi = params.improvement.improve(q, l, num_actions);
@@ -681,6 +686,7 @@ impl ApiParams {
         in_range("cutoff", self.fit.cutoff, 1e-6, 1e12)?;
         check_nu("nu", self.fit.nu)?;
         check_nu_for_estimator(self.fit.nu, self.fit.estimator)?;
+        self.fit.weights.check("weights")?;
         check_candidates("candidates", &self.candidates, num_actions)?;
         check_improvement(self.improvement)
     }

@@ -11,6 +11,7 @@ pub mod dataset;
 pub mod environment;
 pub mod error;
 pub mod evaluation;
+pub mod features;
 pub mod iteration;
 pub mod least_squares;
 pub mod lspi;

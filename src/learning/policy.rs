@@ -442,6 +442,23 @@ impl<S> Policy<S> {
     }
 }
 
+/// The default candidates of a task with `num_actions` actions (docs/bases.md §3, a choice):
+/// ε-greedy around the current policy at ε = 0.05, 0.2 and 0.5, then, for each action a, the
+/// policy that takes a with probability μ = 0.5 and is otherwise ε-greedy at ε = 0.1. Unlike
+/// Figure 6's three triples, they favour no action over another.
+///
+/// ```
+/// use activepi::learning::policy::task_candidates;
+/// let c = task_candidates(3);
+/// assert_eq!(c.len(), 3 + 3);
+/// assert_eq!((c[4].alpha, c[4].mu), (Some(1), 0.5));
+/// ```
+pub fn task_candidates(num_actions: usize) -> Vec<CandidateSpec> {
+    let greedy = [0.05, 0.2, 0.5].map(|epsilon| CandidateSpec { epsilon, alpha: None, mu: 0.0 });
+    let biased = (0..num_actions).map(|a| CandidateSpec { epsilon: 0.1, alpha: Some(a), mu: 0.5 });
+    greedy.into_iter().chain(biased).collect()
+}
+
 /// Candidates (ε, α, μ): at least one, ε and μ in [0, 1], α a valid action when μ > 0.
 pub fn check_candidates(param: &str, specs: &[CandidateSpec], num_actions: usize) -> Result<(), InvalidParameter> {
     if specs.is_empty() {

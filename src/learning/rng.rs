@@ -42,6 +42,8 @@ pub enum Purpose {
     StrategyChoice = 4,
     /// Reference levels of a run's scene: the uniformly random policy's performance.
     Reference = 5,
+    /// The uniform policy's episodes whose states give a task basis its bounds (docs/bases.md).
+    BasisBounds = 6,
 }
 
 /// One trial of a run: the run's master seed and the trial's index, named so that the two cannot

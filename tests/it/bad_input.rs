@@ -125,6 +125,9 @@ fn flag_cases(inputs: &Path) -> Vec<Case> {
             }
         }
         cases.push(case(&[command, &["--estimator", "lasso"]].concat(), "--estimator"));
+        for rule in ["truncated:0.5", "truncated:NaN", "truncated:", "clipped"] {
+            cases.push(case(&[command, &["--weights", rule]].concat(), "weights"));
+        }
         cases.push(case(&[command, &["--nu", "iwcv", "--estimator", "lstd-q"]].concat(), "nu"));
         cases.push(case(&[command, &["--no-such-flag"]].concat(), "--no-such-flag"));
         cases.push(case(&[command, &["--trials"]].concat(), "--trials"));

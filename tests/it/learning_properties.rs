@@ -5,6 +5,7 @@ use std::sync::Arc;
 use activepi::environments::chain_walk::{
     parse_base_policy, ChainBasis, ChainModel, ChainState, ChainWalk, LEFT, RIGHT,
 };
+use activepi::learning::basis::TabularBasis;
 use activepi::learning::dataset::collect;
 use activepi::learning::evaluation::{evaluate_policy, iwcv_nu, Estimator, FitParams, Nu};
 use activepi::learning::least_squares::{iw_least_squares, Regularisation, Solver, WeightedBlock};
@@ -12,7 +13,7 @@ use activepi::learning::performance::measure;
 use activepi::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy};
 use activepi::learning::psi::{Pooling, PsiHat};
 use activepi::learning::rng::stream;
-use activepi::learning::weights::importance_weights;
+use activepi::learning::weights::{effective_sample_size, importance_weights, ruled_weights, WeightRule};
 use activepi::report::stats::Stats;
 
 const GAMMA: f64 = 0.9;
@@ -52,6 +53,42 @@ fn weights_are_per_decision_products_of_probability_ratios() {
             assert!((w[5 * m + n] - product).abs() <= 1e-12 * product, "episode {m} step {n}");
         }
     }
+}
+
+#[test]
+fn the_weight_rules_cap_or_normalise_each_step_and_the_fit_reports_its_effective_sample_size() {
+    let pi = base_policy("RRRLLLRRRR", 0.1);
+    let cand = pi.candidate(&CandidateSpec { epsilon: 0.5, alpha: Some(LEFT), mu: 0.6 });
+    let data = collect(&mut env(), &cand, 40, 5, true, &mut stream(7, &[3])).unwrap();
+    let raw = importance_weights(&data, &pi);
+    assert!(raw.iter().any(|&w| w > 2.0), "the draw must have weights above the cap: {raw:?}");
+    let capped = ruled_weights(&data, &pi, WeightRule::Truncated(2.0));
+    assert!(raw.iter().zip(&capped).all(|(r, c)| *c == r.min(2.0)));
+    // Self-normalised: at every step the 40 episodes' weights average 1, in the raw ratios.
+    let normalised = ruled_weights(&data, &pi, WeightRule::SelfNormalised);
+    for n in 0..5 {
+        let mean: f64 = (0..40).map(|m| normalised[5 * m + n]).sum::<f64>() / 40.0;
+        assert!((mean - 1.0).abs() < 1e-12, "step {n}: mean {mean}");
+        let (a, b) = (5 * 3 + n, 5 * 7 + n);
+        assert!((normalised[a] / normalised[b] - raw[a] / raw[b]).abs() < 1e-12 * raw[a] / raw[b]);
+    }
+    // The fit reports Kish's ESS of the weights it used: ν = 0 makes them equal (ESS = n), the
+    // paper's per-decision weights give less, and the cap gives more than those.
+    let ess = |nu: f64, weights: WeightRule| {
+        let params = FitParams { nu: Nu::Fixed(nu), weights, ..FitParams::paper(GAMMA) };
+        evaluate_policy(&TabularBasis::new(10, 2), &pi, &[&data], &params).unwrap().0.ess
+    };
+    assert_eq!(ess(0.0, WeightRule::PerDecision), 200.0);
+    let paper = ess(1.0, WeightRule::PerDecision);
+    assert!((paper - effective_sample_size(&raw)).abs() < 1e-9 * paper && paper < 150.0, "{paper}");
+    assert!(ess(1.0, WeightRule::Truncated(2.0)) > paper);
+    // A cap below 1 is refused by the fit itself, not only by the parser.
+    let refused = FitParams { weights: WeightRule::Truncated(0.5), ..FitParams::paper(GAMMA) };
+    let Err(e) = evaluate_policy(&TabularBasis::new(10, 2), &pi, &[&data], &refused) else {
+        panic!("a cap below 1 was taken")
+    };
+    let e = e.to_string();
+    assert!(e.contains("`weights`") && e.contains("truncated:0.5"), "{e}");
 }
 
 #[test]
@@ -301,4 +338,62 @@ fn a_transition_into_a_terminal_state_has_no_future_in_psi_hat() {
     psi.psi(&ChainState(0), 0, &mut row).unwrap();
     basis.features(&ChainState(0), 0, &mut phi);
     assert_ne!(row, phi, "a non-terminal transition subtracts the discounted next features");
+}
+
+#[test]
+fn task_bases_put_the_state_features_in_the_action_block_and_agree_with_their_definitions() {
+    use activepi::learning::basis::Basis;
+    use activepi::learning::features::{FeatureKind, Normaliser, TaskBasis};
+    let norm = || Normaliser::new(vec![0.0, -2.0], vec![4.0, 2.0]).unwrap();
+    let s = vec![1.0, 1.0]; // normalised (0.25, 0.75)
+    let x = [0.25, 0.75];
+    let phi = |kind: FeatureKind, a: usize| {
+        let basis = TaskBasis::new(kind, norm(), 3).unwrap();
+        let mut out = vec![f64::NAN; Basis::<Vec<f64>>::len(&basis)];
+        basis.features(&s, a, &mut out);
+        let f = basis.features_per_action();
+        assert!(out.iter().enumerate().all(|(i, v)| (a * f..(a + 1) * f).contains(&i) || *v == 0.0));
+        // q_values and dot agree with θᵀφ.
+        let theta: Vec<f64> = (0..out.len()).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut q = [0.0; 3];
+        basis.q_values(&s, &theta, &mut q);
+        let direct: f64 = out.iter().zip(&theta).map(|(p, t)| p * t).sum();
+        assert!((q[a] - direct).abs() < 1e-12 && (basis.dot(&s, a, &theta) - direct).abs() < 1e-12);
+        out[a * f..(a + 1) * f].to_vec()
+    };
+    // Fourier order 1: c ∈ {0,1}², the last coordinate fastest.
+    let f = phi(FeatureKind::Fourier { order: 1 }, 2);
+    let pi = std::f64::consts::PI;
+    let expected = [1.0, (pi * x[1]).cos(), (pi * x[0]).cos(), (pi * (x[0] + x[1])).cos()];
+    assert!(f.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-15), "{f:?}");
+    // RBF 3 per axis: centres {0, 0.5, 1}², width 0.5, then the constant.
+    let f = phi(FeatureKind::Rbf { per_axis: 3 }, 0);
+    let g = |c0: f64, c1: f64| (-((x[0] - c0).powi(2) + (x[1] - c1).powi(2)) / (2.0 * 0.25)).exp();
+    assert_eq!(f.len(), 10);
+    assert!((f[5] - g(0.5, 1.0)).abs() < 1e-15 && f[9] == 1.0);
+    // Tiles: one active tile per tiling, then the constant.
+    let f = phi(FeatureKind::Tiles { tilings: 4, tiles: 2 }, 1);
+    assert_eq!((f.len(), f.iter().sum::<f64>()), (4 * 9 + 1, 5.0));
+    // Tiling 0 (no shift): x = (0.25, 0.75) lies in tile (0, 1) of 3 × 3 cells.
+    assert_eq!(f[1], 1.0);
+    // States beyond the bounds are clamped; refused: no actions, zero counts, too many features.
+    assert!(TaskBasis::new(FeatureKind::Fourier { order: 1 }, norm(), 0).is_err());
+    assert!(TaskBasis::new(FeatureKind::Tiles { tilings: 0, tiles: 3 }, norm(), 2).is_err());
+    let wide = Normaliser::new(vec![0.0; 12], vec![1.0; 12]).unwrap();
+    let e = TaskBasis::new(FeatureKind::Fourier { order: 3 }, wide, 2).unwrap_err().to_string();
+    assert!(e.contains("basis.kind") && e.contains("100000"), "{e}");
+    assert!(Normaliser::new(vec![1.0], vec![1.0]).is_err() && Normaliser::new(vec![f64::NAN], vec![1.0]).is_err());
+}
+
+#[test]
+fn sampled_bounds_cover_the_samples_between_their_quantiles() {
+    use activepi::learning::features::Normaliser;
+    let states: Vec<Vec<f64>> = (0..101).map(|i| vec![i as f64, 3.0]).collect();
+    let refs: Vec<&[f64]> = states.iter().map(|s| s.as_slice()).collect();
+    let n = Normaliser::from_samples(&refs, 0.01).unwrap();
+    // The 1 % and 99 % quantiles (1 and 99), widened by 1 % of their range; a constant coordinate ±1.
+    assert!((n.lo()[0] - (1.0 - 0.98)).abs() < 1e-12 && (n.hi()[0] - (99.0 + 0.98)).abs() < 1e-12);
+    assert_eq!((n.lo()[1], n.hi()[1]), (2.0, 4.0));
+    assert!(Normaliser::from_samples(&refs[..1], 0.0).is_err());
+    assert!(Normaliser::from_samples(&refs, 0.5).is_err());
 }

@@ -13,22 +13,7 @@ use crate::learning::iteration::{ApiParams, Improvement, JMode, Strategy};
 use crate::learning::policy::CandidateSpec;
 use crate::physics::scene_config::SceneConfig;
 
-/// The policy the test episodes follow.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum TestPolicy {
-    /// The learned ε-greedy policy itself (the paper's measure).
-    Evaluation,
-    /// Its greedy version (ε = 0).
-    Greedy,
-}
-
-impl std::str::FromStr for TestPolicy {
-    type Err = checked::InvalidParameter;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        crate::learning::params::parse_variant("test_policy", s)
-    }
-}
+pub use crate::experiments::runs::runner::TestPolicy;
 
 /// Every learning parameter of the Figure 6 experiment (the scene is a separate
 /// [`SceneConfig`]); defaults are docs/batting-scene.md §3, the literal paper.

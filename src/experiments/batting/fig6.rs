@@ -133,10 +133,7 @@ impl Checked<Fig6Config> {
                 metrics: Arc::new(|perf, _| {
                     Metrics::of([(PERFORMANCE, perf.total), (DISCOUNTED_PERFORMANCE, perf.total_discounted)])
                 }),
-                test_policy: match self.test_policy {
-                    TestPolicy::Evaluation => None,
-                    TestPolicy::Greedy => Some(Arc::new(|pi: &Policy<BattingState>| pi.epsilon_greedy_version(0.0))),
-                },
+                test_policy: self.test_policy.map(),
                 rollout: Some(Arc::new(move |pi: &Policy<BattingState>| {
                     let mut env = Batting::new(rollout_scene.clone()).expect("a checked scene builds");
                     let greedy = pi.greedy();

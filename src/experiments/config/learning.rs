@@ -12,6 +12,7 @@ use crate::learning::criterion::JForm;
 use crate::learning::evaluation::{Estimator, FitParams, Nu};
 use crate::learning::iteration::{ApiParams, Improvement};
 use crate::learning::policy::CandidateSpec;
+use crate::learning::weights::WeightRule;
 
 /// Defines a configuration struct from one list of fields (docs/choices.md §4.1): each field with
 /// its doc comment and the clap attributes of its command-line flag, which the command line's
@@ -22,6 +23,7 @@ macro_rules! config_struct {
         pub struct $name:ident, flags $flags:ident {
             $(
                 $(#[doc = $fdoc:expr])*
+                $(#[serde($($serde:tt)*)])?
                 #[arg($($arg:tt)*)]
                 pub $field:ident: $ty:ty,
             )*
@@ -30,7 +32,7 @@ macro_rules! config_struct {
         $(#[doc = $doc])*
         #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
         pub struct $name {
-            $( $(#[doc = $fdoc])* pub $field: $ty, )*
+            $( $(#[doc = $fdoc])* $(#[serde($($serde)*)])? pub $field: $ty, )*
         }
     };
 }
@@ -79,6 +81,12 @@ macro_rules! learning_fields {
                 /// Estimator: `bellman` (the paper's), `bellman-unpooled` (ψ̂ from each transition's own successor) or `lstd-q`.
                 #[arg(long)]
                 pub estimator: $crate::learning::evaluation::Estimator,
+                /// Weights: what is done to the per-decision importance weights before ν (docs/method.md §1.4):
+                /// `per-decision` (the paper's, unchanged), `truncated:C` (each capped at C >= 1) or
+                /// `self-normalised` (divided by their data set's mean at the same step).
+                #[serde(default, skip_serializing_if = "WeightRule::is_per_decision")]
+                #[arg(long)]
+                pub weights: $crate::learning::weights::WeightRule,
             }
         }
     };
@@ -126,12 +134,20 @@ impl LearningConfig {
             j_form: JForm::Norm,
             nu: Nu::Fixed(1.0),
             estimator: Estimator::Bellman,
+            weights: WeightRule::PerDecision,
         }
     }
 
     /// The fit's parameters.
     pub fn fit(&self) -> FitParams {
-        FitParams { gamma: self.gamma, ridge: self.ridge, cutoff: self.cutoff, nu: self.nu, estimator: self.estimator }
+        FitParams {
+            gamma: self.gamma,
+            ridge: self.ridge,
+            cutoff: self.cutoff,
+            nu: self.nu,
+            estimator: self.estimator,
+            weights: self.weights,
+        }
     }
 
     /// The loop's parameters with `iteration`, `candidates` and `improvement`.

@@ -38,6 +38,8 @@ struct FixedColumns {
     #[serde(default)]
     rank: Option<usize>,
     nu: Option<f64>,
+    #[serde(default)]
+    ess: Option<f64>,
     reward_samples: usize,
     transitions: usize,
     physics_steps: u64,
@@ -51,19 +53,24 @@ impl TrialColumns<'_> {
         format!("J_{k}")
     }
 
+    /// The columns that files written before them lack: such files are read with the column
+    /// empty (no rank, no effective sample size).
+    const ADDED_LATER: [&'static str; 2] = ["rank", "ess"];
+
     /// The header, in column order.
     pub fn header(&self) -> Vec<String> {
-        self.header_with(true)
+        self.columns().into_iter().map(|(name, _)| name).collect()
     }
 
-    /// The header with or without the fit's `rank` column, which files written before it lack
-    /// (they are read with no rank).
-    fn header_with(&self, rank: bool) -> Vec<String> {
-        self.columns_with(rank).into_iter().map(|(name, _)| name).collect()
+    /// Whether `header` is this header, possibly without some of the columns added later.
+    fn accepts(&self, header: &csv::StringRecord) -> bool {
+        let present = |name: &str| header.iter().any(|h| h == name);
+        let expected = self.header().into_iter().filter(|n| present(n) || !Self::ADDED_LATER.contains(&n.as_str()));
+        header.iter().eq(expected)
     }
 
-    /// The columns with their kinds, in order, with or without `rank`.
-    fn columns_with(&self, rank: bool) -> Vec<(String, Kind)> {
+    /// The columns with their kinds, in order.
+    fn columns(&self) -> Vec<(String, Kind)> {
         let named = |names: &[&str], kind: Kind| names.iter().map(move |n| (n.to_string(), kind)).collect::<Vec<_>>();
         let mut columns = named(&["point", "trial"], Kind::Int);
         columns.push(("strategy".into(), Kind::Text));
@@ -73,10 +80,9 @@ impl TrialColumns<'_> {
         columns.push(("chosen_k".into(), Kind::OptInt));
         columns.extend((1..=self.candidates).map(|k| (Self::j_column(k), Kind::Float)));
         columns.push(("solver".into(), Kind::Text));
-        if rank {
-            columns.push(("rank".into(), Kind::OptInt));
-        }
+        columns.push(("rank".into(), Kind::OptInt));
         columns.push(("nu".into(), Kind::Float));
+        columns.push(("ess".into(), Kind::Float));
         columns.extend(named(&["reward_samples", "transitions", "physics_steps"], Kind::Int));
         if self.rollouts {
             columns.push(("greedy_actions".into(), Kind::Text));
@@ -88,7 +94,7 @@ impl TrialColumns<'_> {
 
     /// `rows` as the table of `trials.csv`.
     pub fn table(&self, rows: &[TrialRow]) -> Columns {
-        let mut t = Columns::new(self.columns_with(true)).expect("distinct metric and fixed column names");
+        let mut t = Columns::new(self.columns()).expect("distinct metric and fixed column names");
         for r in rows {
             let mut row: Vec<Cell> =
                 vec![r.point.into(), r.trial.into(), r.strategy.label().into(), r.iteration.into()];
@@ -99,6 +105,7 @@ impl TrialColumns<'_> {
             row.push(r.log.solver.map(Solver::name).into());
             row.push(r.log.rank.into());
             row.push(r.log.nu.into());
+            row.push(r.log.ess.into());
             row.extend([r.log.reward_samples.into(), r.log.transitions.into(), r.log.physics_steps.into()]);
             if self.rollouts {
                 let g = r.rollout.as_ref();
@@ -118,14 +125,10 @@ impl TrialColumns<'_> {
         let header = reader.headers().map_err(|e| ReportError::table(ResultFile::Trials.name(), e))?.clone();
         let rollouts = header.iter().any(|h| h == "greedy_actions");
         let columns = TrialColumns { names, candidates, rollouts };
-        let expected = columns.header();
-        let without_rank = columns.header_with(false);
-        if header.iter().ne(expected.iter().map(String::as_str))
-            && header.iter().ne(without_rank.iter().map(String::as_str))
-        {
+        if !columns.accepts(&header) {
             return Err(ReportError::table(
                 ResultFile::Trials.name(),
-                format!("unexpected columns {:?} (expected {expected:?})", header.iter().collect::<Vec<_>>()),
+                format!("unexpected columns {:?} (expected {:?})", header.iter().collect::<Vec<_>>(), columns.header()),
             ));
         }
         let column = |name: &str| header.iter().position(|h| h == name).expect("the header was checked");
@@ -177,6 +180,7 @@ impl TrialColumns<'_> {
                         solver: fixed.solver,
                         rank: fixed.rank,
                         nu: fixed.nu,
+                        ess: fixed.ess,
                         reward_samples: fixed.reward_samples,
                         transitions: fixed.transitions,
                         physics_steps: fixed.physics_steps,

@@ -65,6 +65,34 @@ impl<S> Measurement<S> {
 /// The metric values of a measured policy, from its test episodes' performance.
 pub type MetricsFn<S> = Arc<dyn Fn(&Performance, &Policy<S>) -> Metrics + Send + Sync>;
 
+/// The policy the test episodes follow.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TestPolicy {
+    /// The learned ε-greedy policy itself (the paper's measure, the default).
+    #[default]
+    Evaluation,
+    /// Its greedy version (ε = 0).
+    Greedy,
+}
+
+impl TestPolicy {
+    /// The map from the learned policy to the tested one (`None`: the learned policy itself).
+    pub fn map<S: 'static>(self) -> Option<PolicyMap<S>> {
+        match self {
+            TestPolicy::Evaluation => None,
+            TestPolicy::Greedy => Some(Arc::new(|pi: &Policy<S>| pi.epsilon_greedy_version(0.0))),
+        }
+    }
+}
+
+impl std::str::FromStr for TestPolicy {
+    type Err = crate::learning::params::InvalidParameter;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        crate::learning::params::parse_variant("test_policy", s)
+    }
+}
+
 /// A policy built from another (the form the test episodes follow).
 pub type PolicyMap<S> = Arc<dyn Fn(&Policy<S>) -> Policy<S> + Send + Sync>;
 
