@@ -24,6 +24,7 @@ result = activepi.compare(
     lambda: gymnasium.make("CartPole-v1"),
     basis=basis,
     strategies=["k=1", "k=2", "k=3", "AL", "on-policy", "random"],
+    candidates=activepi.FIG6_CANDIDATES,
     trials=trials,
     seed=1,
     iterations=4,

@@ -62,6 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         test_steps: Some(TEST_STEPS),
                         test_gamma: None,
                         test_policy: TestPolicy::Greedy,
+                        held_out_episodes: 0,
                     };
                     let compared = compare(InvertedPendulum::default, &learner, &cfg)?;
                     for &s in &strategies {

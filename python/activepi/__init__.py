@@ -10,7 +10,16 @@ iteration on any Gymnasium environment with discrete actions. See docs/python.md
 import gymnasium
 
 from . import _activepi
-from .compare import FIG6_CANDIDATES, Comparison, FourierBasis, GaussianBasis, RbfBasis, TileBasis, compare
+from .compare import (
+    FIG6_CANDIDATES,
+    Comparison,
+    FourierBasis,
+    GaussianBasis,
+    LearnedPolicy,
+    RbfBasis,
+    TileBasis,
+    compare,
+)
 from .envs import CHAIN_STEPS, PENDULUM_STEPS, BattingEnv, ChainWalkEnv, InvertedPendulumEnv
 from .experiments import Run, fig4, fig6, fig23, load, presets
 
@@ -22,6 +31,7 @@ __all__ = [
     "FIG6_CANDIDATES",
     "FourierBasis",
     "GaussianBasis",
+    "LearnedPolicy",
     "RbfBasis",
     "TileBasis",
     "Run",

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import sys
 from dataclasses import dataclass
 from typing import Callable, Optional, Sequence
 
@@ -135,6 +136,32 @@ def _integer(name: str, value) -> None:
         raise ValueError(f"invalid value for `{name}`: {value!r} (allowed: an integer >= 0)")
 
 
+def _progress(progress):
+    """``compare``'s ``progress`` as a callable ``(done, total)``, or None."""
+    if progress is None or progress is False:
+        return None
+    if callable(progress):
+        return progress
+    if progress is not True:
+        raise ValueError(f"invalid value for `progress`: {progress!r} (allowed: None, True or a callable (done, total))")
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        def plain(done, total):
+            if done % max(1, -(-total // 10)) == 0 or done == total:
+                print(f"compare: {done}/{total} ({100 * done // total}%)", file=sys.stderr, flush=True)
+        return plain
+    bar = {}
+
+    def draw(done, total):
+        if "bar" not in bar:
+            bar["bar"] = tqdm(total=total, desc="compare")
+        bar["bar"].update(done - bar["bar"].n)
+        if done == total:
+            bar["bar"].close()
+    return draw
+
+
 class _Adapter:
     """What the Rust learner calls: observations as lists of floats, and plain Python numbers."""
 
@@ -148,6 +175,57 @@ class _Adapter:
     def step(self, action: int):
         obs, reward, terminated, truncated, _ = self.env.step(action)
         return np.asarray(obs, dtype=np.float64).reshape(-1).tolist(), float(reward), bool(terminated), bool(truncated)
+
+
+class LearnedPolicy:
+    """A greedy policy ``compare`` learned: θ̂ on the comparison's basis (its sampled bounds
+    resolved), acting by ``argmax_a θ̂ᵀφ(obs, a)`` with ties to the lowest action."""
+
+    def __init__(self, json_text: str):
+        self._policy = _activepi.Policy(json_text)
+
+    @property
+    def theta(self) -> np.ndarray:
+        return np.asarray(json.loads(self._policy.to_json())["theta"], dtype=np.float64)
+
+    def q(self, obs) -> np.ndarray:
+        """Q̂(obs, a) for every action."""
+        return np.asarray(self._policy.q(np.asarray(obs, dtype=np.float64).ravel().tolist()))
+
+    def act(self, obs) -> int:
+        """The greedy action at ``obs``."""
+        return self._policy.act(np.asarray(obs, dtype=np.float64).ravel().tolist())
+
+    def save(self, path) -> None:
+        """Writes the policy (basis, bounds and θ̂) as JSON."""
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(self._policy.to_json())
+
+    @staticmethod
+    def load(path) -> "LearnedPolicy":
+        """Reads a policy ``save`` wrote; a damaged file raises ``ValueError``."""
+        with open(path, encoding="utf-8") as f:
+            return LearnedPolicy(f.read())
+
+    def rollout(self, env: gymnasium.Env, seed: int = 0, steps: Optional[int] = None):
+        """One greedy episode on ``env`` from ``reset(seed=seed)``, for at most ``steps`` steps
+        (default: until it terminates or truncates). Returns the undiscounted return and, when the
+        environment renders ``rgb_array`` frames, the list of frames (else an empty list)."""
+        frames = []
+        obs, _ = env.reset(seed=seed)
+        rgb = getattr(env, "render_mode", None) == "rgb_array"
+        if rgb:
+            frames.append(env.render())
+        total, n = 0.0, 0
+        while steps is None or n < steps:
+            obs, reward, terminated, truncated, _ = env.step(self.act(obs))
+            total += float(reward)
+            n += 1
+            if rgb:
+                frames.append(env.render())
+            if terminated or truncated:
+                break
+        return total, frames
 
 
 @dataclass
@@ -173,6 +251,34 @@ class Comparison:
     ess: Optional[np.ndarray] = None
     reward_samples: Optional[np.ndarray] = None
     transitions: Optional[np.ndarray] = None
+    #: The basis with its bounds resolved (JSON) and, per [strategy][trial][iteration], θ̂ (None at
+    #: iteration 0): what ``policy`` builds the learned policies from.
+    basis: Optional[str] = None
+    theta: Optional[list] = None
+
+    def policy(self, strategy: str, trial: int, iteration: int) -> LearnedPolicy:
+        """The greedy version of the policy ``strategy`` learned in ``trial`` after ``iteration``
+        (≥ 1)."""
+        if strategy not in self.strategies:
+            raise ValueError(f"invalid value for `strategy`: {strategy!r} (allowed: one of {self.strategies})")
+        i = self.strategies.index(strategy)
+        last = self.returns.shape[2] - 1
+        if not (isinstance(iteration, (int, np.integer)) and 1 <= iteration <= last):
+            raise ValueError(f"invalid value for `iteration`: {iteration!r} (allowed: 1..={last})")
+        if not (isinstance(trial, (int, np.integer)) and 0 <= trial < self.returns.shape[1]):
+            raise ValueError(f"invalid value for `trial`: {trial!r} (allowed: 0..{self.returns.shape[1]})")
+        theta = self.theta[i][trial][iteration]
+        return LearnedPolicy(json.dumps({"basis": json.loads(self.basis), "theta": list(theta)}))
+
+    #: [strategy, trial]: the best iteration chosen on held-out rollouts (the iteration ≥ 1 whose
+    #: held-out episodes return most, ties to the earliest) and the test episodes' return there.
+    best_iteration: Optional[np.ndarray] = None
+    best_return: Optional[np.ndarray] = None
+
+    def best(self) -> dict:
+        """Strategy → the mean over the trials of the return at each trial's best iteration,
+        chosen on held-out rollouts and scored on the test episodes, beside ``mean()``'s last."""
+        return dict(zip(self.strategies, self.best_return.mean(axis=1)))
 
     @property
     def uniform(self) -> np.ndarray:
@@ -230,8 +336,11 @@ def compare(
     test_steps: Optional[int] = None,
     test_gamma: Optional[float] = None,
     test_policy: str = "evaluation",
+    held_out_episodes: int = 10,
     j_mode: str = "candidate",
     j_form: str = "norm",
+    threads: int = 1,
+    progress=None,
 ) -> Comparison:
     """Runs ``strategies`` (default: every fixed candidate ``k=1..``, ``AL``, ``on-policy`` and
     ``random``) for ``trials`` trials on the environment ``env_fn()`` builds. Each iteration draws
@@ -241,7 +350,12 @@ def compare(
     The fit takes ``ridge``, ``cutoff``, ``nu`` (a number or ``"iwcv"``), ``estimator`` and
     ``weights`` (``per-decision``, ``truncated:C``, ``self-normalised``); test episodes run
     ``test_steps`` steps (default N), discount by ``test_gamma`` (default γ) and follow
-    ``test_policy`` (``"evaluation"``, the learned ε-greedy policy, or ``"greedy"``). Bad values raise
+    ``test_policy`` (``"evaluation"``, the learned ε-greedy policy, or ``"greedy"``); each trial's
+    best iteration is chosen on ``held_out_episodes`` further episodes of their own. ``threads``
+    workers run the trials in parallel, each on environments of its own from ``env_fn`` (the
+    result does not depend on their number, provided an environment depends only on its reset
+    seeds); ``progress`` is ``True`` (a tqdm bar if tqdm is installed, plain lines otherwise) or a
+    callable ``(done, total)`` called once per finished trial of a strategy. Bad values raise
     ``ValueError`` naming the parameter; a non-finite observation or reward from the environment
     raises ``ValueError`` naming the call."""
     for name, value in (("trials", trials), ("iterations", iterations), ("episodes", episodes), ("steps", steps),
@@ -281,7 +395,9 @@ def compare(
         specs.append((float(epsilon), None if alpha is None else int(alpha), float(mu)))
     if strategies is None:
         strategies = [f"k={k + 1}" for k in range(len(specs))] + ["AL", "on-policy", "random"]
-    out = _activepi.compare(_Adapter(env), dict(
+    _integer("threads", threads)
+    _integer("held_out_episodes", held_out_episodes)
+    out = _activepi.compare(lambda: _Adapter(env_fn()), dict(
         num_actions=num_actions,
         dim=dim,
         **task,
@@ -303,9 +419,11 @@ def compare(
         test_steps=test_steps,
         test_gamma=None if test_gamma is None else float(test_gamma),
         test_policy=str(test_policy),
+        held_out_episodes=held_out_episodes,
         j_mode=j_mode,
         j_form=j_form,
-    ))
+    ), threads, _progress(progress))
     env.close()
     return Comparison(list(out["strategies"]), out["returns"], out["discounted"], out["chosen"], out["mean"], out["se"],
-                      out["ess"], out["reward_samples"], out["transitions"])
+                      out["ess"], out["reward_samples"], out["transitions"], out["basis"], out["theta"],
+                      np.asarray(out["best_iteration"], dtype=np.int64), np.asarray(out["best_return"], dtype=np.float64))

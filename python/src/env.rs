@@ -31,15 +31,27 @@ pub struct PythonEnv {
 }
 
 impl PythonEnv {
-    /// An environment of `spec`'s actions, episode length and observations on `adapter`.
-    pub fn new(adapter: &Py<PyAny>, spec: &TaskComparison, failure: Failure, cancel: Arc<Cancel>) -> Self {
-        let adapter = Python::attach(|py| adapter.clone_ref(py));
+    /// An environment of `spec`'s actions, episode length and observations on the adapter that
+    /// `make_adapter()` returns (a new Python environment for each, so that parallel trials never
+    /// share one). An exception of `make_adapter` is kept as the run's failure.
+    pub fn new(make_adapter: &Py<PyAny>, spec: &TaskComparison, failure: Failure, cancel: Arc<Cancel>) -> Self {
+        let adapter = Python::attach(|py| make_adapter.call0(py));
         let (num_actions, steps, observations) = (spec.num_actions, spec.steps, spec.observations());
-        Self { adapter, num_actions, steps, observations, step_in_episode: 0, seed: 0, failure, cancel }
+        let made = Python::attach(|py| match adapter {
+            Ok(a) => a,
+            Err(e) => {
+                failure.lock().unwrap_or_else(PoisonError::into_inner).get_or_insert(e);
+                cancel.cancel();
+                py.None()
+            }
+        });
+        Self { adapter: made, num_actions, steps, observations, step_in_episode: 0, seed: 0, failure, cancel }
     }
 
+    /// True once any environment of the run failed or the run was cancelled (Ctrl-C): no Python
+    /// code is called after that.
     fn failed(&self) -> bool {
-        self.failure.lock().unwrap_or_else(PoisonError::into_inner).is_some()
+        self.cancel.cancelled() || self.failure.lock().unwrap_or_else(PoisonError::into_inner).is_some()
     }
 
     fn fail(&self, e: PyErr) {

@@ -18,7 +18,9 @@ use activepi::environments::batting::{time_episodes, Stepwise, EPISODE_STEPS};
 use activepi::environments::chain_walk::{ChainModel, ChainWalk, NUM_STATES};
 use activepi::environments::inverted_pendulum::{InvertedPendulum, FORCES};
 use activepi::experiments::batting::presets::Preset;
-use activepi::experiments::compare::{compare_in, BasisSpec, Bounds, Comparison, TaskComparison, RETURN, UNDISCOUNTED};
+use activepi::experiments::compare::{
+    compare_in, BasisSpec, Bounds, Comparison, LearnedPolicy, TaskComparison, RETURN, UNDISCOUNTED,
+};
 use activepi::experiments::config::layers::Layers;
 use activepi::experiments::config::learning::IterationConfig;
 use activepi::experiments::results::summary::InMemory;
@@ -30,7 +32,7 @@ use activepi::learning::evaluation::FitParams;
 use activepi::learning::policy::{task_candidates, CandidateSpec};
 use activepi::physics::scene_config::SceneConfig;
 use activepi::report::columns::Values;
-use activepi::report::progress::Progress;
+use activepi::report::progress::{Observer, Progress};
 use numpy::{PyArray1, PyArray2, PyArray3};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -301,6 +303,7 @@ struct Spec {
     test_steps: Option<usize>,
     test_gamma: Option<f64>,
     test_policy: String,
+    held_out_episodes: usize,
     j_mode: String,
     j_form: String,
 }
@@ -349,30 +352,78 @@ impl Spec {
                 test_steps: self.test_steps,
                 test_gamma: self.test_gamma,
                 test_policy: self.test_policy.parse().map_err(value_error)?,
+                held_out_episodes: self.held_out_episodes,
             },
         })
     }
 }
 
-/// Active policy iteration on a Python environment adapter (docs/python.md §7.5), on the calling
-/// thread; returns a dict of numpy arrays: `returns`, `discounted`, `chosen`, `ess`,
-/// `reward_samples` and `transitions` indexed [strategy, trial, iteration], and the mean and
-/// standard error of `returns` indexed [strategy, iteration].
-#[pyfunction]
-fn compare<'py>(py: Python<'py>, adapter: Py<PyAny>, spec: Spec) -> PyResult<Bound<'py, PyDict>> {
-    let spec = spec.comparison()?;
-    let failure = env::Failure::default();
-    let compared = guarded("compare", || {
-        let cancel = Arc::new(Cancel::default());
-        let (shared, stop, of) = (Arc::clone(&failure), Arc::clone(&cancel), spec.clone());
-        let make_env = move || env::PythonEnv::new(&adapter, &of, Arc::clone(&shared), Arc::clone(&stop));
-        let learner = spec.learner(&mut make_env());
-        if let Some(e) = locked(&failure).take() {
-            return Err(e);
+/// The progress of a comparison told to a Python callable `(done, total)`, from whichever thread
+/// finished the job; an exception of the callable is kept as the run's failure and stops it.
+struct Callback {
+    call: Py<PyAny>,
+    failure: env::Failure,
+    cancel: Arc<Cancel>,
+}
+
+impl Observer for Callback {
+    fn advanced(&self, done: u64, total: u64) {
+        if self.cancel.cancelled() {
+            return;
         }
-        let learner = learner.map_err(value_error)?;
-        pool::on_this_thread(|| compare_in(make_env, &learner, &spec.comparison, &*cancel)).map_err(value_error)
-    })?;
+        if let Err(e) = Python::attach(|py| self.call.call1(py, (done, total)).map(drop)) {
+            locked(&self.failure).get_or_insert(e);
+            self.cancel.cancel();
+        }
+    }
+}
+
+/// Active policy iteration on Python environments (docs/python.md §7.5): `make_adapter()` gives
+/// one adapter per environment the run needs. With `threads` = 1 every trial runs on the calling
+/// thread; with more, on a pool of worker threads that take the GIL only to call the environments
+/// (the fits run without it). `progress(done, total)` is called once per finished job. Returns a
+/// dict of numpy arrays: `returns`, `discounted`, `chosen`, `ess`, `reward_samples` and
+/// `transitions` indexed [strategy, trial, iteration], and the mean and standard error of
+/// `returns` indexed [strategy, iteration].
+#[pyfunction]
+#[pyo3(signature = (make_adapter, spec, threads, progress))]
+fn compare<'py>(
+    py: Python<'py>,
+    make_adapter: Py<PyAny>,
+    spec: Spec,
+    threads: usize,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = spec.comparison()?;
+    pool::check_threads(threads).map_err(value_error)?;
+    let failure = env::Failure::default();
+    let cancel = Arc::new(Cancel::default());
+    let (shared, stop, of) = (Arc::clone(&failure), Arc::clone(&cancel), spec.clone());
+    let make_env = move || env::PythonEnv::new(&make_adapter, &of, Arc::clone(&shared), Arc::clone(&stop));
+    let learner = guarded("compare", || Ok(spec.learner(&mut make_env())))?;
+    if let Some(e) = locked(&failure).take() {
+        return Err(e);
+    }
+    let (learner, learned) = learner.map_err(value_error)?;
+    let jobs = (spec.comparison.trials * spec.comparison.strategies.len()) as u64;
+    let progress = match progress {
+        Some(call) => {
+            Progress::new(jobs, Box::new(Callback { call, failure: Arc::clone(&failure), cancel: Arc::clone(&cancel) }))
+        }
+        None => Progress::hidden(),
+    };
+    let compared = if threads == 1 {
+        guarded("compare", || {
+            pool::on_this_thread(|| compare_in(make_env, &learner, &spec.comparison, &*cancel, &progress))
+                .map_err(value_error)
+        })?
+    } else {
+        let (stop, comparison) = (Arc::clone(&cancel), spec.comparison.clone());
+        interruptible(py, "compare", Arc::clone(&cancel), move || {
+            pool::in_pool(Some(threads), || compare_in(make_env, &learner, &comparison, &*stop, &progress))
+                .map_err(|e| e.to_string())
+        })?
+    };
     // A Python exception inside the environment comes first: the learning core only saw the
     // placeholder it left behind.
     if let Some(e) = locked(&failure).take() {
@@ -388,6 +439,11 @@ fn compare<'py>(py: Python<'py>, adapter: Py<PyAny>, spec: Spec) -> PyResult<Bou
     d.set_item("returns", PyArray3::from_vec3(py, &compared.metric_cube(UNDISCOUNTED))?)?;
     d.set_item("discounted", PyArray3::from_vec3(py, &compared.metric_cube(RETURN))?)?;
     d.set_item("chosen", PyArray3::from_vec3(py, &compared.chosen_cube())?)?;
+    let best: Vec<Vec<(usize, f64)>> = compared.strategies.iter().map(|&s| compared.best(s, UNDISCOUNTED)).collect();
+    d.set_item("best_iteration", best.iter().map(|b| b.iter().map(|p| p.0).collect()).collect::<Vec<Vec<usize>>>())?;
+    d.set_item("best_return", best.iter().map(|b| b.iter().map(|p| p.1).collect()).collect::<Vec<Vec<f64>>>())?;
+    d.set_item("basis", serde_json::to_string(&learned).map_err(value_error)?)?;
+    d.set_item("theta", compared.cube(|r| r.theta.as_deref().map(<[f64]>::to_vec)))?;
     d.set_item("ess", PyArray3::from_vec3(py, &compared.cube(|r| r.log.ess.unwrap_or(f64::NAN)))?)?;
     d.set_item("reward_samples", PyArray3::from_vec3(py, &compared.cube(|r| r.log.reward_samples))?)?;
     d.set_item("transitions", PyArray3::from_vec3(py, &compared.cube(|r| r.log.transitions))?)?;
@@ -406,6 +462,36 @@ fn rust_loop(py: Python<'_>, actions: Vec<Vec<usize>>, full_simulation: bool) ->
 }
 
 /// Every scene key of `activepi batting simulate --set list`.
+/// A greedy policy a comparison learned (`LearnedPolicy` in the library), built from its JSON.
+#[pyclass(module = "activepi._activepi", frozen)]
+struct Policy(LearnedPolicy);
+
+#[pymethods]
+impl Policy {
+    #[new]
+    fn new(json: &str) -> PyResult<Self> {
+        let policy: LearnedPolicy =
+            serde_json::from_str(json).map_err(|e| value_error(format!("invalid value for `policy`: {e}")))?;
+        policy.q_values(&vec![0.0; policy.basis.observations().dim()]).map_err(value_error)?;
+        Ok(Policy(policy))
+    }
+
+    /// Q̂(obs, a) for every action.
+    fn q(&self, obs: Vec<f64>) -> PyResult<Vec<f64>> {
+        self.0.q_values(&obs).map_err(value_error)
+    }
+
+    /// The greedy action.
+    fn act(&self, obs: Vec<f64>) -> PyResult<usize> {
+        self.0.act(&obs).map_err(value_error)
+    }
+
+    /// The policy as JSON (its basis with resolved bounds, and θ̂).
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.0).map_err(value_error)
+    }
+}
+
 /// The default candidates (ε, α, μ) of a task with `num_actions` actions (docs/bases.md §3).
 #[pyfunction]
 #[pyo3(name = "task_candidates")]
@@ -429,6 +515,7 @@ fn _activepi(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<BattingCore>()?;
     m.add_class::<ChainCore>()?;
     m.add_class::<PendulumCore>()?;
+    m.add_class::<Policy>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;

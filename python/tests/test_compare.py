@@ -173,3 +173,65 @@ def test_the_task_candidates_favour_no_action():
     c = activepi.task_candidates(4)
     assert len(c) == 7 and [a for (_, a, _) in c[3:]] == [0, 1, 2, 3]
     assert all(alpha is None and mu == 0.0 for (_, alpha, mu) in c[:3])
+
+
+def test_parallel_trials_give_the_serial_result_and_progress_counts_every_job():
+    make = lambda: gymnasium.make("activepi/InvertedPendulum-v0")
+    basis = activepi.FourierBasis(order=2)
+    seen = []
+    serial = activepi.compare(make, basis, ["k=1", "AL"], progress=lambda done, total: seen.append((done, total)),
+                              **PENDULUM)
+    parallel = activepi.compare(make, basis, ["k=1", "AL"], threads=2, **PENDULUM)
+    for name in ("returns", "discounted", "chosen", "ess", "reward_samples", "transitions"):
+        assert np.array_equal(getattr(serial, name), getattr(parallel, name), equal_nan=True), name
+    # Two trials of two strategies: four jobs, each reported once, in order, out of four.
+    assert seen == [(1, 4), (2, 4), (3, 4), (4, 4)]
+
+
+def test_a_failing_progress_callback_stops_the_run_with_its_exception():
+    def broken(done, total):
+        raise RuntimeError("progress broke")
+
+    for threads in (1, 2):
+        with pytest.raises(RuntimeError, match="progress broke"):
+            activepi.compare(lambda: gymnasium.make("activepi/InvertedPendulum-v0"), activepi.FourierBasis(order=2),
+                             ["k=1"], threads=threads, progress=broken, **PENDULUM)
+    with pytest.raises(ValueError, match="threads"):
+        activepi.compare(lambda: gymnasium.make("activepi/InvertedPendulum-v0"), activepi.FourierBasis(order=2),
+                         ["k=1"], threads=0, **PENDULUM)
+    with pytest.raises(ValueError, match="progress"):
+        activepi.compare(lambda: gymnasium.make("activepi/InvertedPendulum-v0"), activepi.FourierBasis(order=2),
+                         ["k=1"], progress="loud", **PENDULUM)
+
+
+def test_the_learned_policies_come_back_act_as_their_theta_says_and_save_and_load(tmp_path):
+    make = lambda: gymnasium.make("activepi/InvertedPendulum-v0")
+    c = activepi.compare(make, activepi.FourierBasis(order=2), ["k=1", "AL"], test_policy="greedy", **PENDULUM)
+    policy = c.policy("AL", 1, 2)
+    # 3 actions x 9 Fourier features; θ̂ is the one the fit produced, Q̂ is linear in it.
+    assert policy.theta.shape == (27,) and np.isfinite(policy.theta).all()
+    obs = np.array([0.05, -0.2])
+    q = policy.q(obs)
+    assert policy.act(obs) == int(np.argmax(q))
+    path = tmp_path / "policy.json"
+    policy.save(path)
+    again = activepi.LearnedPolicy.load(path)
+    assert np.array_equal(again.theta, policy.theta) and np.array_equal(again.q(obs), q)
+    # A greedy rollout of the saved policy on the environment itself.
+    total, frames = again.rollout(make(), seed=3, steps=50)
+    assert total in (0.0, -1.0) and frames == []
+    # The best iteration is chosen per trial on held-out episodes and scored on the test ones.
+    assert c.best_iteration.shape == (2, 2) and ((c.best_iteration >= 1) & (c.best_iteration <= 2)).all()
+    for i in range(2):
+        for t in range(2):
+            assert c.best_return[i, t] == c.returns[i, t, c.best_iteration[i, t]]
+    # Refused: a damaged file, an iteration without a fit, a strategy that did not run.
+    path.write_text('{"basis": "task", "theta": [1.0]}')
+    with pytest.raises(ValueError, match="policy"):
+        activepi.LearnedPolicy.load(path)
+    with pytest.raises(ValueError, match="iteration"):
+        c.policy("AL", 0, 0)
+    with pytest.raises(ValueError, match="strategy"):
+        c.policy("k=9", 0, 1)
+    with pytest.raises(ValueError, match="obs"):
+        policy.act([0.0])

@@ -11,6 +11,7 @@ mod flags;
 mod merge;
 mod output;
 mod pendulum;
+mod progress;
 mod regress;
 
 use std::process::ExitCode;

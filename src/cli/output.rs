@@ -14,7 +14,6 @@ use activepi::experiments::runs::protocol::{Outcome, Target};
 use activepi::experiments::runs::store::{DirKind, Existing};
 use activepi::experiments::standard;
 use activepi::experiments::Experiment;
-use activepi::report::progress::Progress;
 
 use super::CliError;
 use activepi::experiments::runs::pool::{in_pool, MAX_THREADS};
@@ -143,7 +142,7 @@ impl RunOptions {
         let entry = registry.named(experiment.name())?;
         let target = self.target(experiment, shards.shard, shards.resume);
         let quiet = self.quiet;
-        let progress = |e: &Experiment, jobs: usize| Progress::new(e.name(), jobs as u64, quiet);
+        let progress = |e: &Experiment, jobs: usize| super::progress::progress(e.name(), jobs as u64, quiet);
         let outcome = self.in_pool(|| entry.run_in(preset, layers, &target, &progress))?.map_err(|e| match e {
             ExperimentError::Layer(e) => self.layer_error(e),
             other => other.into(),

@@ -7,7 +7,6 @@ use super::CliError;
 use activepi::experiments::config::checked::Checked;
 use activepi::experiments::error::ExperimentError;
 use activepi::experiments::pendulum::{run_into, PendulumConfig, EXPERIMENT};
-use activepi::report::progress::Progress;
 
 /// The inverted pendulum.
 #[derive(Debug, Subcommand)]
@@ -52,7 +51,7 @@ pub fn run(command: PendulumCommand) -> Result<(), CliError> {
     let cfg = args.run.layered(PendulumConfig::default(), keys, &[], &[])?;
     let cfg = Checked::new(cfg).map_err(ExperimentError::from)?;
     let dir = args.run.out_dir(&EXPERIMENT);
-    let progress = Progress::new(EXPERIMENT.name(), (cfg.runs * cfg.episodes.len()) as u64, args.run.quiet);
+    let progress = super::progress::progress(EXPERIMENT.name(), (cfg.runs * cfg.episodes.len()) as u64, args.run.quiet);
     let threads = args.run.thread_count();
     let manifest =
         args.run.in_pool(|| run_into(&cfg, &dir, args.run.force, threads, &progress))?.map_err(CliError::from)?;

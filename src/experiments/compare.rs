@@ -5,13 +5,16 @@
 
 use std::sync::Arc;
 
+use serde::{Deserialize, Serialize};
+
 use crate::experiments::config::learning::IterationConfig;
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::metric::{Metric, Metrics};
 use crate::experiments::results::rows::{paired_differences, per_trial, TrialRow};
 use crate::experiments::runs::job::Shard;
-use crate::experiments::runs::runner::{run_jobs, Measurement, Point, TestPolicy};
+use crate::experiments::runs::runner::{run_jobs, Measurement, Point, TestPolicy, HELD_OUT};
 use crate::experiments::runs::store::{JobStore, NoStore};
+use crate::learning::basis::Basis;
 use crate::learning::criterion::JForm;
 use crate::learning::dataset::collect;
 use crate::learning::environment::Environment;
@@ -46,6 +49,9 @@ pub struct Comparison {
     pub test_gamma: Option<f64>,
     /// The policy the test episodes follow: the learned ε-greedy one (default) or its greedy version.
     pub test_policy: TestPolicy,
+    /// Held-out episodes per measurement (0: none; the default is 10), on streams of their own,
+    /// on which [`Compared::best`] chooses each trial's iteration.
+    pub held_out_episodes: usize,
 }
 
 impl Default for Comparison {
@@ -58,6 +64,7 @@ impl Default for Comparison {
             test_steps: None,
             test_gamma: None,
             test_policy: TestPolicy::Evaluation,
+            held_out_episodes: 10,
         }
     }
 }
@@ -127,6 +134,29 @@ impl Compared {
         })
     }
 
+    /// Per trial of `strategy` (in trial order), the best iteration chosen on held-out rollouts:
+    /// the iteration l ≥ 1 whose [`HELD_OUT`] return is highest (ties to the earliest), with
+    /// `metric` there, as the test episodes (independent of the held-out ones) score it. Empty
+    /// when the comparison ran no held-out episodes or no iteration.
+    pub fn best(&self, strategy: Strategy, metric: Metric) -> Vec<(usize, f64)> {
+        let mut trials: Vec<usize> = self.rows.iter().filter(|r| r.strategy == strategy).map(|r| r.trial).collect();
+        trials.dedup();
+        trials
+            .into_iter()
+            .filter_map(|t| {
+                let rows = self.rows.iter().filter(|r| r.strategy == strategy && r.trial == t && r.iteration > 0);
+                let mut best: Option<(f64, &TrialRow)> = None;
+                for r in rows {
+                    let h = r.metrics.get(HELD_OUT)?;
+                    if best.is_none_or(|(b, _)| h > b) {
+                        best = Some((h, r));
+                    }
+                }
+                best.and_then(|(_, r)| Some((r.iteration, r.metrics.get(metric)?)))
+            })
+            .collect()
+    }
+
     /// L, the last iteration.
     pub fn last_iteration(&self) -> usize {
         self.rows.iter().map(|r| r.iteration).max().unwrap_or(0)
@@ -134,7 +164,7 @@ impl Compared {
 
     /// `value` of every row, indexed `[strategy][trial][iteration]` in the order of
     /// [`Compared::strategies`] (`T::default()` where no row is).
-    pub fn cube<T: Copy + Default>(&self, value: impl Fn(&TrialRow) -> T) -> Vec<Vec<Vec<T>>> {
+    pub fn cube<T: Clone + Default>(&self, value: impl Fn(&TrialRow) -> T) -> Vec<Vec<Vec<T>>> {
         let trials = self.rows.iter().map(|r| r.trial + 1).max().unwrap_or(0);
         let iterations = self.last_iteration() + 1;
         self.strategies
@@ -238,19 +268,116 @@ pub struct TaskComparison {
     pub comparison: Comparison,
 }
 
+/// The basis a comparison learned on, its bounds resolved (sampled ones included): what a
+/// learned policy needs to act, and what [`LearnedPolicy`] saves.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "basis", rename_all = "kebab-case")]
+pub enum LearnedBasis {
+    /// [`BasisSpec::Gaussian`].
+    Gaussian {
+        /// The centres.
+        centres: Vec<Vec<f64>>,
+        /// σ_d per observation coordinate.
+        widths: Vec<f64>,
+        /// |A|.
+        num_actions: usize,
+    },
+    /// [`BasisSpec::Task`] with its bounds.
+    Task {
+        /// The features.
+        features: FeatureKind,
+        /// Lower bounds.
+        lo: Vec<f64>,
+        /// Upper bounds.
+        hi: Vec<f64>,
+        /// |A|.
+        num_actions: usize,
+    },
+}
+
+impl LearnedBasis {
+    /// The basis, checked.
+    pub fn basis(&self) -> Result<Arc<dyn Basis<Observation>>, ExperimentError> {
+        Ok(match self {
+            LearnedBasis::Gaussian { centres, widths, num_actions } => {
+                Arc::new(scaled_basis(centres, widths, *num_actions)?)
+            }
+            LearnedBasis::Task { features, lo, hi, num_actions } => {
+                Arc::new(TaskBasis::new(*features, Normaliser::new(lo.clone(), hi.clone())?, *num_actions)?)
+            }
+        })
+    }
+
+    /// The observations of an environment, scaled as the basis expects them.
+    pub fn observations(&self) -> Observations {
+        match self {
+            LearnedBasis::Gaussian { widths, .. } => Observations::new(widths.clone()),
+            LearnedBasis::Task { lo, .. } => Observations::new(vec![1.0; lo.len()]),
+        }
+    }
+}
+
+/// A greedy policy learned by a comparison: θ̂ on its [`LearnedBasis`], acting by
+/// `argmax_a θ̂ᵀφ(s, a)` (ties to the lowest action). Saved and loaded as JSON.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LearnedPolicy {
+    /// The basis.
+    pub basis: LearnedBasis,
+    /// θ̂, one weight per basis function.
+    pub theta: Vec<f64>,
+}
+
+impl LearnedPolicy {
+    /// Q̂(obs, a) for every action; refuses an observation of the wrong size or with a NaN, and a
+    /// θ̂ of the wrong length.
+    pub fn q_values(&self, obs: &[f64]) -> Result<Vec<f64>, ExperimentError> {
+        let basis = self.basis.basis()?;
+        if self.theta.len() != basis.len() || self.theta.iter().any(|t| !t.is_finite()) {
+            let value = format!("{} weights", self.theta.len());
+            let allowed = format!("{} finite weights, one per basis function", basis.len());
+            return Err(crate::learning::params::invalid("theta", value, &allowed).into());
+        }
+        let state = self
+            .basis
+            .observations()
+            .evaluate(obs)
+            .map_err(|e| crate::learning::params::invalid("obs", format!("{obs:?}"), &e.to_string()))?;
+        let mut q = vec![0.0; basis.num_actions()];
+        basis.q_values(&state, &self.theta, &mut q);
+        Ok(q)
+    }
+
+    /// The greedy action at `obs`.
+    pub fn act(&self, obs: &[f64]) -> Result<usize, ExperimentError> {
+        Ok(crate::learning::policy::argmax_lowest(&self.q_values(obs)?))
+    }
+}
+
 impl TaskComparison {
     /// The checked learner: the basis (its bounds sampled on `env` where [`Bounds::Sampled`]
-    /// asks), the uniform policy and the loop's parameters, every one checked.
+    /// asks), the uniform policy and the loop's parameters, every one checked; and the basis with
+    /// its bounds resolved, for the learned policies.
     pub fn learner<E: Environment<State = Observation>>(
         &self,
         env: &mut E,
-    ) -> Result<Learner<Observation>, ExperimentError> {
-        let basis: Arc<dyn crate::learning::basis::Basis<Observation>> = match &self.basis {
-            BasisSpec::Gaussian { centres, widths } => Arc::new(scaled_basis(centres, widths, self.num_actions)?),
+    ) -> Result<(Learner<Observation>, LearnedBasis), ExperimentError> {
+        let learned = match &self.basis {
+            BasisSpec::Gaussian { centres, widths } => LearnedBasis::Gaussian {
+                centres: centres.clone(),
+                widths: widths.clone(),
+                num_actions: self.num_actions,
+            },
             BasisSpec::Task { kind, bounds } => {
-                Arc::new(TaskBasis::new(*kind, self.normaliser(bounds, env)?, self.num_actions)?)
+                let norm = self.normaliser(bounds, env)?;
+                LearnedBasis::Task {
+                    features: *kind,
+                    lo: norm.lo().to_vec(),
+                    hi: norm.hi().to_vec(),
+                    num_actions: self.num_actions,
+                }
             }
         };
+        let basis = learned.basis()?;
         let params = ApiParams {
             iterations: self.iteration.iterations,
             episodes: self.episodes,
@@ -262,7 +389,7 @@ impl TaskComparison {
             candidates: self.candidates.clone(),
             improvement: Improvement::BATTING,
         };
-        Ok(Learner::new(basis, Policy::Uniform { num_actions: self.num_actions }, params)?)
+        Ok((Learner::new(basis, Policy::Uniform { num_actions: self.num_actions }, params)?, learned))
     }
 
     fn normaliser<E: Environment<State = Observation>>(
@@ -316,23 +443,28 @@ pub fn compare<E: Environment + 'static>(
 where
     E::State: 'static,
 {
-    compare_in(make_env, learner, cfg, &NoStore)
+    compare_in(make_env, learner, cfg, &NoStore, &Progress::hidden())
 }
 
-/// [`compare`] with a [`JobStore`] that sees every job as it finishes: it may keep the jobs, or
-/// stop the run by refusing one (the Python package stops a run so on Ctrl-C or an exception in
-/// the environment; docs/python.md §7.5).
+/// [`compare`] with a [`JobStore`] that sees every job as it finishes (it may keep the jobs, or
+/// stop the run by refusing one: the Python package stops a run so on Ctrl-C or an exception in
+/// the environment; docs/python.md §7.5), and a [`Progress`] ticked once per job (one job is one
+/// trial of one strategy).
 pub fn compare_in<E: Environment + 'static>(
     make_env: impl Fn() -> E + Send + Sync + 'static,
     learner: &Learner<E::State>,
     cfg: &Comparison,
     store: &dyn JobStore,
+    progress: &Progress,
 ) -> Result<Compared, ExperimentError>
 where
     E::State: 'static,
 {
     if let Some(gamma) = cfg.test_gamma {
         crate::learning::params::discount("test_gamma", gamma)?;
+    }
+    if cfg.held_out_episodes > 0 {
+        count("held_out_episodes", cfg.held_out_episodes)?;
     }
     let episodes = cfg.test_episodes as f64;
     let point = Point {
@@ -352,8 +484,11 @@ where
             }),
             test_policy: cfg.test_policy.map(),
             rollout: None,
+            held_out: cfg.held_out_episodes,
+            keep_theta: true,
         },
     };
-    let rows = run_jobs(&[point], cfg.seed, cfg.trials, Shard::ALL, store, &Progress::hidden())?;
+    let rows = run_jobs(&[point], cfg.seed, cfg.trials, Shard::ALL, store, progress)?;
+    progress.finish();
     Ok(Compared { strategies: cfg.strategies.clone(), rows })
 }

@@ -90,6 +90,23 @@ impl Observations {
         Ok(Observation { scaled: values.iter().zip(&self.widths).map(|(x, w)| x / w).collect(), key })
     }
 
+    /// d, the number of coordinates.
+    pub fn dim(&self) -> usize {
+        self.widths.len()
+    }
+
+    /// `values` as a state to evaluate a policy at: checked and scaled as
+    /// [`Observations::observe`], keyed apart from every observation (it is never pooled).
+    pub fn evaluate(&self, values: &[f64]) -> Result<Observation, ObservationError> {
+        if values.len() != self.widths.len() {
+            return Err(ObservationError::Dimension { got: values.len(), expected: self.widths.len() });
+        }
+        if let Some((index, &value)) = values.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(ObservationError::NonFinite { index, value, values: values.to_vec() });
+        }
+        Ok(Observation { scaled: values.iter().zip(&self.widths).map(|(x, w)| x / w).collect(), key: u64::MAX })
+    }
+
     /// Step `step` (1-based) of an episode of `steps`, as a Gymnasium environment reports it:
     /// the observation `values` (as [`Observations::observe`]), a finite `reward`, and no
     /// truncation before the last step (the learner would then see a shorter episode than N).

@@ -129,7 +129,20 @@ impl TestEpisodes {
         seed: TrialSeed,
         iteration: usize,
     ) -> Result<Performance, LearningError> {
-        let mut rng = seed.stream(Purpose::Test, iteration as u64);
+        self.measure_on(env, pi, seed, iteration, Purpose::Test)
+    }
+
+    /// [`TestEpisodes::measure`] on the streams of `purpose` (held-out episodes take
+    /// [`Purpose::HeldOut`]).
+    pub fn measure_on<E: Environment>(
+        &self,
+        env: &mut E,
+        pi: &Policy<E::State>,
+        seed: TrialSeed,
+        iteration: usize,
+        purpose: Purpose,
+    ) -> Result<Performance, LearningError> {
+        let mut rng = seed.stream(purpose, iteration as u64);
         measure(env, pi, self.episodes, self.steps, self.gamma, &mut rng).map_err(|e| e.at(iteration))
     }
 }

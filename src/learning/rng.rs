@@ -44,6 +44,9 @@ pub enum Purpose {
     Reference = 5,
     /// The uniform policy's episodes whose states give a task basis its bounds (docs/bases.md).
     BasisBounds = 6,
+    /// Held-out test episodes, on which a front end chooses an iteration that the test episodes
+    /// then score (docs/python.md §7.5).
+    HeldOut = 7,
 }
 
 /// One trial of a run: the run's master seed and the trial's index, named so that the two cannot

@@ -37,11 +37,6 @@ impl WeightRule {
     /// The largest cap C a truncated rule takes.
     pub const MAX_CAP: f64 = 1e12;
 
-    /// True for the paper's rule (what a `config.toml` leaves out).
-    pub fn is_per_decision(&self) -> bool {
-        *self == WeightRule::PerDecision
-    }
-
     /// Checks C of a truncated rule: a finite number in [1, [`WeightRule::MAX_CAP`]].
     pub fn check(&self, param: &str) -> Result<(), InvalidParameter> {
         match *self {

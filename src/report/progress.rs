@@ -1,64 +1,65 @@
-//! Progress on long runs: a bar on a terminal (with the `cli` feature), a few plain lines
-//! otherwise, nothing when quiet.
+//! Progress on long runs: a thread-safe counter over a known number of units of work that tells
+//! an [`Observer`] of each unit done. The library draws nothing itself beyond [`PlainLines`]; the
+//! command line draws a bar (`src/cli/progress.rs`) and Python calls back (docs/python.md §7.5).
 
-use std::io::IsTerminal;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-#[cfg(feature = "cli")]
-use indicatif::{ProgressBar, ProgressStyle};
+/// What sees a run's progress (from any worker thread, once per unit of work done).
+pub trait Observer: Send + Sync {
+    /// `done` of `total` units are finished.
+    fn advanced(&self, done: u64, total: u64);
+    /// The run is over (its last unit may not have been reached, if it failed).
+    fn finished(&self) {}
+}
+
+/// A few plain lines on stderr, one per tenth of the work: `label: done/total (p%)`.
+pub struct PlainLines {
+    /// The run's name, at the start of each line.
+    pub label: String,
+}
+
+impl Observer for PlainLines {
+    fn advanced(&self, done: u64, total: u64) {
+        let step = total.div_ceil(10).max(1);
+        if done.is_multiple_of(step) || done == total {
+            eprintln!("{}: {done}/{total} ({}%)", self.label, 100 * done / total.max(1));
+        }
+    }
+}
 
 /// A thread-safe progress counter over a known number of units of work.
 pub struct Progress {
-    #[cfg(feature = "cli")]
-    bar: Option<ProgressBar>,
-    plain: bool,
+    observer: Option<Box<dyn Observer>>,
     total: u64,
     done: AtomicU64,
-    label: String,
 }
 
 impl Progress {
-    /// Progress over `total` units; `quiet` silences it.
-    pub fn new(label: &str, total: u64, quiet: bool) -> Self {
-        let bar_here = cfg!(feature = "cli") && std::io::stderr().is_terminal();
-        #[cfg(feature = "cli")]
-        let bar = (!quiet && bar_here).then(|| {
-            let bar = ProgressBar::new(total);
-            bar.set_style(
-                ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})")
-                    .expect("valid template")
-                    .progress_chars("=> "),
-            );
-            bar.set_message(label.to_string());
-            bar
-        });
-        Self {
-            #[cfg(feature = "cli")]
-            bar,
-            plain: !quiet && !bar_here,
-            total,
-            done: AtomicU64::new(0),
-            label: label.to_string(),
+    /// Progress over `total` units, told to `observer`.
+    pub fn new(total: u64, observer: Box<dyn Observer>) -> Self {
+        Self { observer: Some(observer), total, done: AtomicU64::new(0) }
+    }
+
+    /// Progress over `total` units in [`PlainLines`] labelled `label`, or none when `quiet`.
+    pub fn plain(label: &str, total: u64, quiet: bool) -> Self {
+        if quiet {
+            Self::hidden()
+        } else {
+            Self::new(total, Box::new(PlainLines { label: label.to_string() }))
         }
     }
 
     /// No output at all (library use, tests).
     pub fn hidden() -> Self {
-        Self::new("", 0, true)
+        Self { observer: None, total: 0, done: AtomicU64::new(0) }
     }
 
     /// One more unit done.
     pub fn tick(&self) {
         let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
-        #[cfg(feature = "cli")]
-        if let Some(bar) = &self.bar {
-            bar.inc(1);
-            return;
-        }
-        if self.plain && self.total > 0 {
-            let step = self.total.div_ceil(10);
-            if done.is_multiple_of(step) || done == self.total {
-                eprintln!("{}: {done}/{} ({}%)", self.label, self.total, 100 * done / self.total);
+        if let Some(observer) = &self.observer {
+            if self.total > 0 {
+                observer.advanced(done, self.total);
             }
         }
     }
@@ -68,11 +69,15 @@ impl Progress {
         self.done.load(Ordering::Relaxed)
     }
 
-    /// Ends the bar.
+    /// The units of work in all.
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+
+    /// Ends the run's progress.
     pub fn finish(&self) {
-        #[cfg(feature = "cli")]
-        if let Some(bar) = &self.bar {
-            bar.finish_and_clear();
+        if let Some(observer) = &self.observer {
+            observer.finished();
         }
     }
 }

@@ -494,3 +494,34 @@ fn a_run_that_cannot_make_its_directory_leaves_no_empty_parent() {
     );
     assert!(!parent.exists(), "the failed run left {}", parent.display());
 }
+
+#[test]
+fn a_weight_rule_given_as_a_flag_is_recorded_in_config_toml_and_moves_the_fits_weights() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |name: &str, extra: &[&str]| {
+        let dir = tmp.path().join(name);
+        let args = [&["chain", "fig4", "--trials", "3", "--quiet", "--out", dir.to_str().unwrap()], extra].concat();
+        let out = activepi(&args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        dir
+    };
+    let paper = run("paper", &[]);
+    let capped = run("capped", &["--weights", "truncated:1.5"]);
+    let config = String::from_utf8(read(&capped, "config.toml")).unwrap();
+    assert!(config.contains("weights = \"truncated:1.5\""), "{config}");
+    // The paper's rule is the default, and recorded too (a config.toml written before the key
+    // existed reads with it).
+    assert!(String::from_utf8(read(&paper, "config.toml")).unwrap().contains("weights = \"per-decision\""));
+    let ess = |dir: &Path| {
+        let text = String::from_utf8(read(dir, "trials.csv")).unwrap();
+        let rows = activepi::experiments::results::trial_files::TrialColumns::read(
+            &activepi::experiments::chain::fig4::METRICS,
+            2,
+            &text,
+        )
+        .unwrap();
+        rows.iter().filter_map(|r| r.log.ess).sum::<f64>()
+    };
+    // Capping the weights at 1.5 makes them more equal: the fits' effective sample sizes grow.
+    assert!(ess(&capped) > ess(&paper), "{} vs {}", ess(&capped), ess(&paper));
+}

@@ -13,6 +13,7 @@ mod batting_safety;
 mod batting_scene;
 mod chain_formulas;
 mod cli;
+mod compare;
 mod config_layers;
 mod decisive_files;
 mod equivalence_gate;

@@ -122,6 +122,8 @@ impl Protocol for Tiny {
                 metrics: Arc::new(|perf, _| Metrics::of([(PERFORMANCE, perf.mean_discounted)])),
                 test_policy: None,
                 rollout: None,
+                held_out: 0,
+                keep_theta: false,
             },
         };
         match STOP_AT.with(std::cell::Cell::get) {

@@ -139,6 +139,8 @@ impl Checked<Fig6Config> {
                     let greedy = pi.greedy();
                     zero_noise_rollout(&mut env, steps, |s| greedy.as_ref().map_or(0, |g| g.action(s, NUM_ACTIONS)))
                 })),
+                held_out: 0,
+                keep_theta: false,
             },
         })
     }

@@ -154,6 +154,7 @@ impl CandidateRow {
             scoring_episodes: 0,
             rollout: None,
             log: IterationLog { solver: Some(self.solver), ..IterationLog::default() },
+            theta: None,
             job_time: std::time::Duration::ZERO,
         }
     }

@@ -169,6 +169,8 @@ impl Protocol for Fig4 {
                 }),
                 test_policy: Some(Arc::new(ChainModel::tabulated)),
                 rollout: None,
+                held_out: 0,
+                keep_theta: false,
             },
         };
         run_jobs(&[point], cfg.learning.seed, cfg.learning.trials, shard, store, progress)

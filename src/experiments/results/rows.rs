@@ -31,6 +31,9 @@ pub struct TrialRow {
     /// `trials.csv` writes it 1-based as `chosen_k`), except that `physics_steps` also counts the
     /// test environment's steps: this job's steps so far.
     pub log: IterationLog,
+    /// θ̂ of the row's policy, where the measurement keeps it (`None` at iteration 0, whose
+    /// policy is the initial one, and in every result file).
+    pub theta: Option<Vec<f64>>,
     /// Wall time of the whole job on its thread, on its last row (zero on the others and on rows
     /// read back from a file): for benchmarks, never written, since it is not deterministic.
     pub job_time: Duration,

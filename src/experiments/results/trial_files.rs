@@ -185,6 +185,7 @@ impl TrialColumns<'_> {
                         transitions: fixed.transitions,
                         physics_steps: fixed.physics_steps,
                     },
+                    theta: None,
                     job_time: std::time::Duration::ZERO,
                 })
             })

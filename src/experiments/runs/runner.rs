@@ -12,7 +12,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 use rayon::prelude::*;
 
 use crate::experiments::error::ExperimentError;
-use crate::experiments::results::metric::Metrics;
+use crate::experiments::results::metric::{Metric, Metrics};
 use crate::experiments::results::rows::TrialRow;
 use crate::experiments::runs::job::{shard_jobs, Job, Shard};
 use crate::experiments::runs::store::JobStore;
@@ -20,7 +20,7 @@ use crate::learning::environment::Environment;
 use crate::learning::iteration::{IterationLog, Learner, Strategy};
 use crate::learning::performance::{Performance, Rollout, TestEpisodes};
 use crate::learning::policy::Policy;
-use crate::learning::rng::TrialSeed;
+use crate::learning::rng::{Purpose, TrialSeed};
 use crate::report::progress::Progress;
 
 /// One grid point of an experiment: its environment factory, the checked learner (basis, initial
@@ -53,6 +53,13 @@ pub struct Measurement<S> {
     /// What the learned policy's greedy actions do from the initial state without noise
     /// (`policies.csv`); `None` records nothing.
     pub rollout: Option<RolloutFn<S>>,
+    /// Held-out test episodes per measurement (0: none), on streams of their own: their mean
+    /// undiscounted return is the metric [`HELD_OUT`], on which a front end chooses the best
+    /// iteration for the test episodes to score.
+    pub held_out: usize,
+    /// Whether each row keeps the θ̂ of its policy ([`TrialRow::theta`]): for a front end that
+    /// returns the learned policies; result files never hold it.
+    pub keep_theta: bool,
 }
 
 impl<S> Measurement<S> {
@@ -92,6 +99,9 @@ impl std::str::FromStr for TestPolicy {
         crate::learning::params::parse_variant("test_policy", s)
     }
 }
+
+/// The mean undiscounted return of a measurement's held-out episodes ([`Measurement::held_out`]).
+pub const HELD_OUT: Metric = Metric::named("held_out");
 
 /// A policy built from another (the form the test episodes follow).
 pub type PolicyMap<S> = Arc<dyn Fn(&Policy<S>) -> Policy<S> + Send + Sync>;
@@ -216,8 +226,14 @@ where
             let tested = measurement.test_policy.as_ref().map(|f| f(&rec.policy));
             let pi = tested.as_ref().unwrap_or(&rec.policy);
             let perf = test.measure(test_env, pi, trial_seed, rec.iteration)?;
+            let mut metrics = (measurement.metrics)(&perf, pi);
+            if measurement.held_out > 0 {
+                let held_out = TestEpisodes { episodes: measurement.held_out, ..test };
+                let perf = held_out.measure_on(test_env, pi, trial_seed, rec.iteration, Purpose::HeldOut)?;
+                metrics = Metrics::of(metrics.iter().chain([(HELD_OUT, perf.total / measurement.held_out as f64)]));
+            }
             Ok(Measured {
-                metrics: (measurement.metrics)(&perf, pi),
+                metrics,
                 scoring_episodes: perf.scoring_episodes,
                 rollout,
                 test_steps: test_env.physics_steps() - before,
@@ -247,6 +263,7 @@ where
                 physics_steps: rec.log.physics_steps + test_env.physics_steps() + borrowed_steps,
                 ..rec.log.clone()
             },
+            theta: point.measurement.keep_theta.then(|| rec.policy.theta().map(<[f64]>::to_vec)).flatten(),
             job_time: std::time::Duration::ZERO,
         });
         Ok(())
@@ -319,6 +336,8 @@ mod tests {
                 }),
                 test_policy: None,
                 rollout: None,
+                held_out: 0,
+                keep_theta: false,
             },
         }
     }

@@ -1,0 +1,58 @@
+//! `experiments::compare` (docs/python.md §7.5): the best iteration chosen on held-out rollouts,
+//! and the learned policies it returns, on the chain walk.
+
+use std::sync::Arc;
+
+use activepi::environments::chain_walk::{ChainBasis, ChainModel, ChainWalk, LEFT, NUM_ACTIONS, RIGHT};
+use activepi::experiments::compare::{compare, Comparison, UNDISCOUNTED};
+use activepi::experiments::runs::runner::HELD_OUT;
+use activepi::learning::iteration::{ApiParams, Learner, Strategy};
+use activepi::learning::policy::{CandidateSpec, Policy};
+
+fn chain_comparison(held_out_episodes: usize) -> activepi::experiments::compare::Compared {
+    let candidates = vec![
+        CandidateSpec { epsilon: 0.4, alpha: Some(RIGHT), mu: 0.8 },
+        CandidateSpec { epsilon: 0.4, alpha: Some(LEFT), mu: 0.8 },
+    ];
+    let params = ApiParams { iterations: 4, ..ApiParams::paper(candidates) };
+    let learner =
+        Learner::new(Arc::new(ChainBasis::paper()), Policy::Uniform { num_actions: NUM_ACTIONS }, params).unwrap();
+    let cfg = Comparison {
+        strategies: vec![Strategy::Active, Strategy::Fixed(0)],
+        trials: 6,
+        held_out_episodes,
+        ..Comparison::default()
+    };
+    let model = Arc::new(ChainModel::paper());
+    compare(move || ChainWalk::new(Arc::clone(&model)), &learner, &cfg).unwrap()
+}
+
+#[test]
+fn the_best_iteration_is_chosen_on_held_out_episodes_and_scored_on_the_test_ones() {
+    let c = chain_comparison(10);
+    for s in [Strategy::Active, Strategy::Fixed(0)] {
+        let best = c.best(s, UNDISCOUNTED);
+        assert_eq!(best.len(), 6);
+        for (trial, (l, score)) in best.into_iter().enumerate() {
+            let rows: Vec<_> = c.rows.iter().filter(|r| r.strategy == s && r.trial == trial).collect();
+            let held: Vec<f64> = rows.iter().map(|r| r.metrics.get(HELD_OUT).unwrap()).collect();
+            let top = held[1..].iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            // The earliest iteration ≥ 1 of the highest held-out return, scored by its test episodes.
+            assert_eq!(l, 1 + held[1..].iter().position(|&h| h == top).unwrap());
+            assert_eq!(score, rows[l].metrics.get(UNDISCOUNTED).unwrap());
+            // The held-out episodes are their own: they do not repeat the test episodes' numbers.
+            assert!(rows.iter().any(|r| r.metrics.get(HELD_OUT) != r.metrics.get(UNDISCOUNTED)));
+            // Each fitted row keeps its θ̂ (the chain basis's 2 · (5 + 1) functions); iteration 0 has none.
+            assert!(
+                rows[0].theta.is_none() && rows[1..].iter().all(|r| r.theta.as_ref().is_some_and(|t| t.len() == 12))
+            );
+        }
+    }
+    // Without held-out episodes nothing is chosen, and the test rows are the same.
+    let plain = chain_comparison(0);
+    assert!(plain.best(Strategy::Active, UNDISCOUNTED).is_empty());
+    let same = |a: &activepi::experiments::compare::Compared, b: &activepi::experiments::compare::Compared| {
+        a.metric_cube(UNDISCOUNTED) == b.metric_cube(UNDISCOUNTED)
+    };
+    assert!(same(&c, &plain));
+}
