@@ -17,8 +17,9 @@ use activepi::experiments::compare::{compare, Comparison, UNDISCOUNTED};
 use activepi::experiments::pendulum::PendulumConfig;
 use activepi::experiments::runs::runner::TestPolicy;
 use activepi::learning::criterion::JForm;
+use activepi::learning::criterion::JMode;
 use activepi::learning::evaluation::{Estimator, FitParams, IwcvTag, Nu};
-use activepi::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
+use activepi::learning::iteration::{ApiParams, Improvement, Learner, Strategy};
 use activepi::learning::policy::{task_candidates, Policy, Ties};
 use activepi::learning::weights::WeightRule;
 

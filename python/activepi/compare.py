@@ -232,17 +232,18 @@ class LearnedPolicy:
 class Comparison:
     """What ``compare`` measured, per strategy, trial and iteration 0..L.
 
-    ``returns``: the mean undiscounted return of the test episodes; ``discounted``: their mean
+    ``undiscounted`` (also ``returns``): the mean undiscounted return of the test episodes;
+    ``discounted``: their mean
     discounted return; ``chosen``: the candidate that sampled (1-based; 0 at iteration 0 and for
     ``on-policy``); ``ess``, ``reward_samples`` and ``transitions``: what each fit cost. ``uniform``: per trial, the uniform policy's return (iteration 0, shared by
     every strategy).
     """
 
     strategies: list
-    returns: np.ndarray
+    undiscounted: np.ndarray
     discounted: np.ndarray
     chosen: np.ndarray
-    #: [strategy, iteration]: the mean of ``returns`` over the trials and its standard error.
+    #: [strategy, iteration]: the mean of ``undiscounted`` over the trials and its standard error.
     means: np.ndarray
     ses: np.ndarray
     #: [strategy, trial, iteration]: the fit's effective sample size of its importance weights
@@ -281,8 +282,13 @@ class Comparison:
         return dict(zip(self.strategies, self.best_return.mean(axis=1)))
 
     @property
+    def returns(self) -> np.ndarray:
+        """``undiscounted``, by the name earlier versions gave it."""
+        return self.undiscounted
+
+    @property
     def uniform(self) -> np.ndarray:
-        return self.returns[0, :, 0]
+        return self.undiscounted[0, :, 0]
 
     def mean(self) -> dict:
         """Strategy → mean return over the trials at each iteration."""
@@ -292,16 +298,17 @@ class Comparison:
         """Strategy → standard error of that mean (NaN for one trial)."""
         return dict(zip(self.strategies, self.ses))
 
-    #: The metrics of ``records()``, by array.
-    METRICS = ("return", "discounted", "chosen")
+    #: The metrics of ``records()``, by array: the library's metric names (``undiscounted`` and
+    #: ``discounted``, the mean undiscounted and discounted test return) and ``chosen``.
+    METRICS = ("undiscounted", "discounted", "chosen")
 
     def records(self) -> list:
         """Every number in long format: one dict per strategy, trial, iteration and metric
-        (``return``, ``discounted``, ``chosen``), with keys ``strategy``, ``trial``,
+        (``undiscounted``, ``discounted``, ``chosen``), with keys ``strategy``, ``trial``,
         ``iteration``, ``metric`` and ``value`` (a float)."""
-        arrays = (self.returns, self.discounted, self.chosen)
+        arrays = (self.undiscounted, self.discounted, self.chosen)
         out = []
-        for (i, trial, iteration) in np.ndindex(self.returns.shape):
+        for (i, trial, iteration) in np.ndindex(self.undiscounted.shape):
             for metric, array in zip(self.METRICS, arrays):
                 out.append({"strategy": self.strategies[i], "trial": trial, "iteration": iteration,
                             "metric": metric, "value": float(array[i, trial, iteration])})

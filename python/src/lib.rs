@@ -19,7 +19,7 @@ use activepi::environments::chain_walk::{ChainModel, ChainWalk, NUM_STATES};
 use activepi::environments::inverted_pendulum::{InvertedPendulum, FORCES};
 use activepi::experiments::batting::presets::Preset;
 use activepi::experiments::compare::{
-    compare_in, BasisSpec, Bounds, Comparison, LearnedPolicy, TaskComparison, RETURN, UNDISCOUNTED,
+    compare_in, BasisSpec, Bounds, Comparison, LearnedPolicy, TaskComparison, DISCOUNTED, UNDISCOUNTED,
 };
 use activepi::experiments::config::layers::Layers;
 use activepi::experiments::config::learning::IterationConfig;
@@ -437,7 +437,7 @@ fn compare<'py>(
     let d = PyDict::new(py);
     d.set_item("strategies", compared.strategies.iter().map(|s| s.label()).collect::<Vec<_>>())?;
     d.set_item("returns", PyArray3::from_vec3(py, &compared.metric_cube(UNDISCOUNTED))?)?;
-    d.set_item("discounted", PyArray3::from_vec3(py, &compared.metric_cube(RETURN))?)?;
+    d.set_item("discounted", PyArray3::from_vec3(py, &compared.metric_cube(DISCOUNTED))?)?;
     d.set_item("chosen", PyArray3::from_vec3(py, &compared.chosen_cube())?)?;
     let best: Vec<Vec<(usize, f64)>> = compared.strategies.iter().map(|&s| compared.best(s, UNDISCOUNTED)).collect();
     d.set_item("best_iteration", best.iter().map(|b| b.iter().map(|p| p.0).collect()).collect::<Vec<Vec<usize>>>())?;

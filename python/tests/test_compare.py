@@ -93,13 +93,14 @@ def test_an_environment_without_discrete_actions_is_refused():
 def test_records_and_to_frame_give_every_number_in_long_format(cartpole):
     records = cartpole.records()
     assert len(records) == 3 * 4 * 4 * 3  # strategies × trials × iterations 0..3 × metrics
-    assert {"strategy": "AL", "trial": 2, "iteration": 3, "metric": "return", "value": cartpole.returns[1, 2, 3]} in records
+    assert {"strategy": "AL", "trial": 2, "iteration": 3, "metric": "undiscounted",
+            "value": cartpole.undiscounted[1, 2, 3]} in records
     assert {"strategy": "k=2", "trial": 0, "iteration": 1, "metric": "chosen", "value": 2.0} in records
     frame = cartpole.to_frame()
     assert list(frame.columns) == ["strategy", "trial", "iteration", "metric", "value"]
     discounted = frame[frame.metric == "discounted"].pivot_table(index=["strategy", "trial"], columns="iteration", values="value")
     assert np.array_equal(discounted.loc["random"].to_numpy(), cartpole.discounted[2])
-    means = frame[frame.metric == "return"].groupby(["strategy", "iteration"])["value"].mean()
+    means = frame[frame.metric == "undiscounted"].groupby(["strategy", "iteration"])["value"].mean()
     assert np.allclose(means.loc["AL"].to_numpy(), cartpole.mean()["AL"], rtol=0, atol=1e-12)
 
 

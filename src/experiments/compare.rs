@@ -70,7 +70,7 @@ impl Default for Comparison {
 }
 
 /// The mean discounted return per test episode (the chain walk's measure).
-pub const RETURN: Metric = Metric::named("return");
+pub const DISCOUNTED: Metric = Metric::named("discounted");
 /// The total undiscounted reward of all test episodes (the batting measure).
 pub const TOTAL: Metric = Metric::named("total");
 /// The mean undiscounted return per test episode.
@@ -82,7 +82,7 @@ pub const UNDISCOUNTED: Metric = Metric::named("undiscounted");
 pub struct Compared {
     /// The strategies, as given.
     pub strategies: Vec<Strategy>,
-    /// Per trial, strategy and iteration, every row ([`RETURN`], [`TOTAL`] and [`UNDISCOUNTED`]).
+    /// Per trial, strategy and iteration, every row ([`DISCOUNTED`], [`TOTAL`] and [`UNDISCOUNTED`]).
     pub rows: Vec<TrialRow>,
 }
 
@@ -90,7 +90,7 @@ impl Compared {
     /// The statistics of `strategy`'s mean discounted return after iteration `iteration` (0: the
     /// initial policy). A strategy or iteration the comparison did not run is an error.
     pub fn stats(&self, strategy: Strategy, iteration: usize) -> Result<Stats, ExperimentError> {
-        self.stats_of(RETURN, strategy, iteration)
+        self.stats_of(DISCOUNTED, strategy, iteration)
     }
 
     /// The statistics of `metric` of `strategy` after iteration `iteration`.
@@ -113,7 +113,7 @@ impl Compared {
     /// The paired difference of the mean discounted return `a − b` after `iteration`, over the
     /// trials both ran.
     pub fn paired(&self, a: Strategy, b: Strategy, iteration: usize) -> Result<Stats, ExperimentError> {
-        self.paired_of(RETURN, a, b, iteration)
+        self.paired_of(DISCOUNTED, a, b, iteration)
     }
 
     /// The paired difference of `metric`, `a − b`, after `iteration`.
@@ -477,7 +477,7 @@ where
             gamma: cfg.test_gamma,
             metrics: Arc::new(move |perf, _| {
                 Metrics::of([
-                    (RETURN, perf.mean_discounted),
+                    (DISCOUNTED, perf.mean_discounted),
                     (TOTAL, perf.total),
                     (UNDISCOUNTED, perf.total / episodes),
                 ])

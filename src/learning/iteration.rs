@@ -6,39 +6,18 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::basis::Basis;
-use super::criterion::{generalization_error_estimate, JForm, SecondMoment};
+use super::criterion::{argmin_lowest, mean_criterion, CriterionParams, JForm, JMode};
 use super::dataset::{collect, Dataset};
 use super::environment::Environment;
 use super::environment::MAX_ACTIONS;
-use super::error::{LearningError, NumericalFault, Part, Stage};
+use super::error::{LearningError, Part, Stage};
 use super::evaluation::{check_nu, check_nu_for_estimator, evaluate_policy, Evaluation, FitParams};
-use super::least_squares::{Solver, WeightedBlock};
+use super::least_squares::Solver;
 use super::params::{count, discount, in_range, invalid, InvalidParameter, MAX_OFFSET, MAX_RIDGE, MAX_TRANSITIONS};
 use super::policy::{argmax_lowest, check_candidates, CandidateSpec, LinearQ, Policy, Ties};
-use super::psi::PsiHat;
-use super::rng::{Purpose, Stream, TrialSeed};
-use super::weights::ruled_weights;
+use super::rng::{Purpose, TrialSeed};
 
 use std::sync::Arc;
-
-/// Which estimator J scores (docs/method.md §1.7, a choice).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum JMode {
-    /// The estimator actually fitted at this iteration: the stored rewarded sets plus candidate k's
-    /// new reward-free samples.
-    Cumulative,
-    /// Only candidate k's new samples: the paper's one-step design applied at every iteration, as
-    /// its text describes it (default; docs/method.md §1.7).
-    Candidate,
-}
-
-impl std::str::FromStr for JMode {
-    type Err = InvalidParameter;
-    fn from_str(s: &str) -> Result<Self, InvalidParameter> {
-        super::params::parse_variant("j_mode", s)
-    }
-}
 
 /// How the next policy is built from θ̂ (docs/method.md §1.1).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -276,6 +255,18 @@ pub struct ApiParams {
 }
 
 impl ApiParams {
+    /// What J needs of the loop's parameters.
+    pub fn criterion(&self) -> CriterionParams {
+        CriterionParams {
+            episodes: self.episodes,
+            steps: self.steps,
+            repeats: self.criterion_repeats,
+            j_mode: self.j_mode,
+            j_form: self.j_form,
+            fit: self.fit,
+        }
+    }
+
     /// The paper's loop (docs/chain-walk.md §2.2) around `candidates`: L = 5 iterations of M = 5
     /// episodes × N = 5 steps, J averaged over 5 reward-free draws in candidate mode, the
     /// Bellman-residual fit with γ = 0.9, no ridge (λ = 0) and ν = 1, and ε_l = 2^−l. Change the rest
@@ -333,123 +324,6 @@ pub struct IterationLog {
     pub transitions: usize,
     /// Physics steps the environment has simulated so far.
     pub physics_steps: u64,
-}
-
-/// J̄_k averaged over `repeats` reward-free draws (docs/method.md §1.5 steps 2–5), with candidate k's draws
-/// taken one after another from each draw's stream. `stored` are the rewarded sets H (used only in
-/// cumulative mode). Returns J̄ and the number of reward-free transitions simulated; a fault of
-/// the environment comes back named by its draw and candidate (iteration `iteration`).
-#[allow(clippy::too_many_arguments)]
-pub fn mean_criterion<E: Environment>(
-    env: &mut E,
-    basis: &dyn Basis<E::State>,
-    pi: &Policy<E::State>,
-    candidates: &[Policy<E::State>],
-    stored: &[&Dataset<E::State>],
-    params: &ApiParams,
-    iteration: usize,
-    mut draw_stream: impl FnMut(usize) -> Stream,
-) -> Result<(Vec<f64>, usize), LearningError>
-where
-    E::State: 'static,
-{
-    let mut total = vec![0.0; candidates.len()];
-    let mut transitions = 0;
-    for r in 0..params.criterion_repeats {
-        let mut rng = draw_stream(r);
-        let mut fresh = Vec::with_capacity(candidates.len());
-        for (k, c) in candidates.iter().enumerate() {
-            let stage = Stage::Criterion { draw: r, candidate: k };
-            let set = collect(env, c, params.episodes, params.steps, false, &mut rng)
-                .and_then(|set| set.check(basis).map(|()| set))
-                .map_err(|f| f.at(stage, iteration))?;
-            fresh.push(set);
-        }
-        transitions += fresh.iter().map(Dataset::transitions).sum::<usize>();
-        for (k, set) in fresh.iter().enumerate() {
-            set.check_policy(pi).map_err(|f| f.at(Stage::Criterion { draw: r, candidate: k }, iteration))?;
-        }
-        let j = criterion_draw(basis, pi, &fresh, stored, params).map_err(|(candidate, fault)| {
-            LearningError::Numerical { stage: Stage::Criterion { draw: r, candidate }, iteration, fault }
-        })?;
-        total.iter_mut().zip(j).for_each(|(t, j)| *t += j);
-    }
-    Ok((total.into_iter().map(|t| t / params.criterion_repeats as f64).collect(), transitions))
-}
-
-/// The weighted designs of one reward-free draw (docs/method.md §1.5 steps 3–4): one block per
-/// candidate's fresh set, and in cumulative mode one per stored rewarded set, all with ψ̂ pooled
-/// over the draw (and the stored sets) and weights against each set's own sampling policy.
-pub struct CriterionBlocks {
-    /// One block per candidate, in candidate order: together they are Û's pool.
-    pub fresh: Vec<WeightedBlock>,
-    /// The stored rewarded sets' blocks (cumulative mode; empty in candidate mode).
-    pub stored: Vec<WeightedBlock>,
-}
-
-impl CriterionBlocks {
-    /// The blocks of the draw `fresh` (one set per candidate) under `params`' J-mode.
-    pub fn new<S: super::environment::State + 'static>(
-        basis: &dyn Basis<S>,
-        pi: &Policy<S>,
-        fresh: &[Dataset<S>],
-        stored: &[&Dataset<S>],
-        params: &ApiParams,
-    ) -> Self {
-        let cumulative = params.j_mode == JMode::Cumulative;
-        let mut pool: Vec<&Dataset<S>> = fresh.iter().collect();
-        if cumulative {
-            pool.extend_from_slice(stored);
-        }
-        let psi = PsiHat::pool(basis, params.fit.gamma, pi, &pool, params.fit.estimator.pooling());
-        let rule = params.fit.weights;
-        let block = |d: &Dataset<S>| WeightedBlock::new(psi.design_matrix(d), ruled_weights(d, pi, rule));
-        CriterionBlocks {
-            fresh: fresh.iter().map(block).collect(),
-            stored: if cumulative { stored.iter().map(|d| block(d)).collect() } else { Vec::new() },
-        }
-    }
-
-    /// The blocks candidate `k`'s estimator is fitted on: the stored ones, then its own.
-    pub fn fitted(&self, k: usize) -> Vec<&WeightedBlock> {
-        self.stored.iter().chain([&self.fresh[k]]).collect()
-    }
-
-    /// Û's pool: every candidate's fresh block.
-    pub fn pool(&self) -> Vec<&WeightedBlock> {
-        self.fresh.iter().collect()
-    }
-}
-
-/// J_k for one reward-free draw `fresh` (one set per candidate, docs/method.md §1.5 steps 3–4 and §1.7).
-/// A J that cannot be computed comes back with its 0-based candidate.
-pub fn criterion_draw<S: super::environment::State + 'static>(
-    basis: &dyn Basis<S>,
-    pi: &Policy<S>,
-    fresh: &[Dataset<S>],
-    stored: &[&Dataset<S>],
-    params: &ApiParams,
-) -> Result<Vec<f64>, (usize, NumericalFault)> {
-    let blocks = CriterionBlocks::new(basis, pi, fresh, stored, params);
-    let u = SecondMoment::new(&blocks.pool(), params.j_form);
-    (0..blocks.fresh.len())
-        .map(|k| {
-            generalization_error_estimate(&u, &blocks.fitted(k), params.fit.regularisation())
-                .map(|(j, _)| j)
-                .map_err(|f| (k, f))
-        })
-        .collect()
-}
-
-/// Index of the smallest value (ties to the lowest index): k* = argmin_k J̄_k.
-pub fn argmin_lowest(values: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, &v) in values.iter().enumerate().skip(1) {
-        if v < values[best] {
-            best = i;
-        }
-    }
-    best
 }
 
 /// True when every candidate `strategy` names (a fixed one, the members of a random set) is one of
@@ -621,7 +495,7 @@ impl<S: super::environment::State + 'static> Learner<S> {
                 Strategy::Active | Strategy::AntiActive => {
                     let refs: Vec<&Dataset<S>> = stored.iter().collect();
                     let (j, transitions) =
-                        mean_criterion(env, basis.as_ref(), &pi, &candidates, &refs, params, l, |r| {
+                        mean_criterion(env, basis.as_ref(), &pi, &candidates, &refs, &params.criterion(), l, |r| {
                             seed.stream(Purpose::Criterion, (l * params.criterion_repeats + r) as u64)
                         })?;
                     record.log.transitions += transitions;

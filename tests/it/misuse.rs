@@ -341,7 +341,7 @@ fn a_comparison_runs_and_pairs_its_strategies() {
     // Totals beside the discounted returns, and the shared iteration-0 baseline.
     let total = result.stats_of(compare::TOTAL, Strategy::Active, last).unwrap();
     assert!(total.mean >= 0.0 && total.mean <= 3.0 * 4.0, "at most one per step of the 3 × 4 test steps");
-    let base = result.baseline(compare::RETURN).unwrap();
+    let base = result.baseline(compare::DISCOUNTED).unwrap();
     assert_eq!(base, result.stats(Strategy::Fixed(0), 0).unwrap());
     assert_eq!(result.paired_of(compare::TOTAL, Strategy::Active, Strategy::Fixed(0), 0).unwrap().mean, 0.0);
 }

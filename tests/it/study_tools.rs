@@ -10,9 +10,10 @@ use activepi::experiments::batting::fig6::Fig6Config;
 use activepi::experiments::config::checked::Checked;
 use activepi::learning::basis::Basis;
 use activepi::learning::criterion::JForm;
+use activepi::learning::criterion::JMode;
 use activepi::learning::dataset::collect;
 use activepi::learning::evaluation::{evaluate_policy, Estimator, FitParams, Nu};
-use activepi::learning::iteration::{ApiParams, Improvement, JMode, Learner, Strategy};
+use activepi::learning::iteration::{ApiParams, Improvement, Learner, Strategy};
 use activepi::learning::policy::{CandidateSpec, Greedy, LinearQ, Policy, Ties};
 use activepi::learning::rng::{Purpose, TrialSeed};
 

@@ -9,7 +9,8 @@ use crate::experiments::batting::basis::BasisConfig;
 use crate::experiments::config::checked::{self, Check, ConfigError};
 use crate::experiments::config::file::Layered;
 use crate::experiments::config::learning::{IterationConfig, LearningConfig};
-use crate::learning::iteration::{ApiParams, Improvement, JMode, Strategy};
+use crate::learning::criterion::JMode;
+use crate::learning::iteration::{ApiParams, Improvement, Strategy};
 use crate::learning::policy::CandidateSpec;
 use crate::physics::scene_config::SceneConfig;
 

@@ -102,7 +102,7 @@ fn visited_basis() -> BasisConfig {
 mod tests {
     use super::*;
     use crate::experiments::config::file::Layered;
-    use crate::learning::iteration::JMode;
+    use crate::learning::criterion::JMode;
 
     #[test]
     fn names_parse_back_and_each_preset_validates() {

@@ -26,12 +26,11 @@ use crate::experiments::runs::protocol::{Plan, Protocol};
 use crate::experiments::runs::runner::run_each;
 use crate::experiments::runs::store::JobStore;
 use crate::experiments::{Experiment, RunOutput};
+use crate::learning::criterion::{argmin_lowest, mean_criterion, JMode};
 use crate::learning::dataset::collect;
 use crate::learning::error::{LearningError, Stage};
 use crate::learning::evaluation::evaluate_policy;
-use crate::learning::iteration::{
-    argmin_lowest, mean_criterion, ApiParams, Improvement, IterationLog, JMode, Strategy,
-};
+use crate::learning::iteration::{ApiParams, Improvement, IterationLog, Strategy};
 use crate::learning::least_squares::Solver;
 use crate::learning::policy::{CandidateSpec, Greedy, Policy, Ties};
 use crate::learning::rng::{Purpose, TrialSeed};
@@ -187,7 +186,7 @@ fn run_one(
     let candidates: Vec<Policy<ChainState>> = cfg.candidates.iter().map(|c| pi.candidate(c)).collect();
     let mut env = ChainWalk::new(Arc::clone(model));
     let index = (base * cfg.learning.criterion_repeats) as u64;
-    let (j, _) = mean_criterion(&mut env, basis, &pi, &candidates, &[], &params, 1, |r| {
+    let (j, _) = mean_criterion(&mut env, basis, &pi, &candidates, &[], &params.criterion(), 1, |r| {
         seed.stream(Purpose::Criterion, index + r as u64)
     })?;
     candidates

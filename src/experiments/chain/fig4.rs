@@ -22,7 +22,8 @@ use crate::experiments::runs::runner::{run_jobs, Measurement, Point};
 use crate::experiments::runs::store::JobStore;
 use crate::experiments::Experiment;
 use crate::experiments::RunOutput;
-use crate::learning::iteration::{check_strategies, ApiParams, Improvement, JMode, Learner, Strategy};
+use crate::learning::criterion::JMode;
+use crate::learning::iteration::{check_strategies, ApiParams, Improvement, Learner, Strategy};
 use crate::learning::policy::{CandidateSpec, Policy, Ties};
 use crate::report::progress::Progress;
 

@@ -10,8 +10,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::experiments::config::checked::{count, seed, InvalidParameter};
 use crate::learning::criterion::JForm;
+use crate::learning::criterion::JMode;
 use crate::learning::evaluation::{Estimator, FitParams, Nu};
-use crate::learning::iteration::{ApiParams, Improvement, JMode};
+use crate::learning::iteration::{ApiParams, Improvement};
 use crate::learning::policy::CandidateSpec;
 use crate::learning::weights::WeightRule;
 

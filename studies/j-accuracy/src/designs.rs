@@ -10,9 +10,10 @@ use std::path::Path;
 
 use activepi::learning::basis::Basis;
 use activepi::learning::criterion::{generalization_error_estimate, JForm, SecondMoment};
+use activepi::learning::criterion::{CriterionBlocks, JMode};
 use activepi::learning::dataset::{collect, Dataset};
 use activepi::learning::environment::{Environment, State};
-use activepi::learning::iteration::{CriterionBlocks, JMode, Learner, Strategy};
+use activepi::learning::iteration::{Learner, Strategy};
 use activepi::learning::least_squares::{Regression, Regularisation};
 use activepi::learning::policy::Policy;
 use activepi::learning::rng::{Purpose, TrialSeed};
@@ -126,7 +127,7 @@ where
                         .unwrap_or_else(|f| panic!("{task} trial {} l={l} r={r}: collect failed: {f:?}", seed.trial))
                 })
                 .collect();
-            let blocks = CriterionBlocks::new(basis, pi, &fresh, &[], params);
+            let blocks = CriterionBlocks::new(basis, pi, &fresh, &[], &params.criterion());
             let pool = blocks.pool();
             let u_norm = SecondMoment::new(&pool, JForm::Norm);
             let u_trace = SecondMoment::new(&pool, JForm::Trace);
