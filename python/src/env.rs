@@ -9,9 +9,9 @@
 use std::sync::{Arc, Mutex, PoisonError};
 
 use activepi::experiments::compare::TaskComparison;
-use activepi::experiments::runs::store::Cancel;
 use activepi::learning::environment::{Environment, Step};
 use activepi::learning::observation::{Observation, ObservationError, Observations};
+use activepi::report::progress::Cancel;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 

@@ -25,14 +25,14 @@ use activepi::experiments::config::layers::Layers;
 use activepi::experiments::config::learning::IterationConfig;
 use activepi::experiments::results::summary::InMemory;
 use activepi::experiments::runs::pool::{self, Background};
-use activepi::experiments::runs::store::Cancel;
+use activepi::experiments::runs::store::NoStore;
 use activepi::experiments::standard::registry;
 use activepi::learning::environment::Environment;
 use activepi::learning::evaluation::FitParams;
 use activepi::learning::policy::{task_candidates, CandidateSpec};
 use activepi::physics::scene_config::SceneConfig;
 use activepi::report::columns::Values;
-use activepi::report::progress::{Observer, Progress};
+use activepi::report::progress::{Cancel, Observer, Progress};
 use numpy::{PyArray1, PyArray2, PyArray3};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -244,14 +244,16 @@ fn run<'py>(
     threads: Option<usize>,
 ) -> PyResult<Files<'py>> {
     let cancel = Arc::new(Cancel::default());
-    let store = Arc::clone(&cancel);
+    let stop = Arc::clone(&cancel);
     let run = interruptible(py, &experiment.clone(), cancel, move || {
         let keys: toml::Table = serde_json::from_str(&keys_json).map_err(|e| format!("config keys: {e}"))?;
         let layers = Layers { file: config.as_deref(), keys, sets: &sets };
         let registry = registry();
         let entry = registry.named(&experiment).map_err(|e| e.to_string())?;
         let run = pool::in_pool(threads, || {
-            entry.run_layered(preset.as_deref(), &layers, &*store, &|_, _| Progress::hidden())
+            entry.run_layered(preset.as_deref(), &layers, &NoStore, &|_, _| {
+                Progress::hidden().with_cancel(Arc::clone(&stop))
+            })
         });
         run.map_err(|e| e.to_string())?.map_err(|e| e.to_string())
     })?;
@@ -411,16 +413,17 @@ fn compare<'py>(
             Progress::new(jobs, Box::new(Callback { call, failure: Arc::clone(&failure), cancel: Arc::clone(&cancel) }))
         }
         None => Progress::hidden(),
-    };
+    }
+    .with_cancel(Arc::clone(&cancel));
     let compared = if threads == 1 {
         guarded("compare", || {
-            pool::on_this_thread(|| compare_in(make_env, &learner, &spec.comparison, &*cancel, &progress))
+            pool::on_this_thread(|| compare_in(make_env, &learner, &spec.comparison, &NoStore, &progress))
                 .map_err(value_error)
         })?
     } else {
-        let (stop, comparison) = (Arc::clone(&cancel), spec.comparison.clone());
+        let comparison = spec.comparison.clone();
         interruptible(py, "compare", Arc::clone(&cancel), move || {
-            pool::in_pool(Some(threads), || compare_in(make_env, &learner, &comparison, &*stop, &progress))
+            pool::in_pool(Some(threads), || compare_in(make_env, &learner, &comparison, &NoStore, &progress))
                 .map_err(|e| e.to_string())
         })?
     };

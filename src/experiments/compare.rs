@@ -446,10 +446,10 @@ where
     compare_in(make_env, learner, cfg, &NoStore, &Progress::hidden())
 }
 
-/// [`compare`] with a [`JobStore`] that sees every job as it finishes (it may keep the jobs, or
-/// stop the run by refusing one: the Python package stops a run so on Ctrl-C or an exception in
-/// the environment; docs/python.md §7.5), and a [`Progress`] ticked once per job (one job is one
-/// trial of one strategy).
+/// [`compare`] with a [`JobStore`] that sees every job as it finishes (it may keep the jobs), and
+/// a [`Progress`] ticked once per job (one job is one trial of one strategy), whose
+/// [`Cancel`](crate::report::progress::Cancel) stops the run: the Python package stops it so on
+/// Ctrl-C or an exception in the environment (docs/python.md §7.5).
 pub fn compare_in<E: Environment + 'static>(
     make_env: impl Fn() -> E + Send + Sync + 'static,
     learner: &Learner<E::State>,

@@ -18,12 +18,13 @@ use activepi::experiments::runs::protocol::{Outcome, Plan, Protocol, Target};
 use activepi::experiments::runs::registry::Registry;
 use activepi::experiments::runs::regression::{check, update};
 use activepi::experiments::runs::runner::{run_jobs, Measurement, Point};
-use activepi::experiments::runs::store::{Cancel, Existing, JobStore, NoStore, StoreError};
+use activepi::experiments::runs::store::{Existing, JobStore, NoStore, StoreError};
 use activepi::experiments::standard;
 use activepi::experiments::{Experiment, RunOutput};
 use activepi::learning::iteration::{ApiParams, Learner, Strategy};
 use activepi::learning::policy::{CandidateSpec, Policy};
 use activepi::report::columns::Kind;
+use activepi::report::progress::Cancel;
 use activepi::report::progress::Progress;
 
 /// The chain walk with two candidate sampling policies and a few short iterations.
@@ -280,20 +281,22 @@ fn a_run_in_memory_layers_its_configuration_writes_nothing_and_equals_the_direct
     assert!(e.to_string().starts_with("set trials=-1"), "{e}");
 }
 
-/// A [`Cancel`] that counts the jobs that reached it.
-#[derive(Default)]
+/// A store that keeps nothing and counts the jobs recorded, cancelling the run after `after`.
 struct Counted {
-    cancel: Cancel,
+    cancel: std::sync::Arc<Cancel>,
+    after: usize,
     records: std::sync::atomic::AtomicUsize,
 }
 
 impl JobStore for Counted {
-    fn finished(&self, job: &activepi::experiments::runs::job::Job) -> Option<Vec<TrialRow>> {
-        self.cancel.finished(job)
+    fn finished(&self, _: &activepi::experiments::runs::job::Job) -> Option<Vec<TrialRow>> {
+        None
     }
-    fn record(&self, job: &activepi::experiments::runs::job::Job, rows: &[TrialRow], s: f64) -> Result<(), StoreError> {
-        self.records.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        self.cancel.record(job, rows, s)
+    fn record(&self, _: &activepi::experiments::runs::job::Job, _: &[TrialRow], _: f64) -> Result<(), StoreError> {
+        if self.records.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1 >= self.after {
+            self.cancel.cancel();
+        }
+        Ok(())
     }
 }
 
@@ -301,18 +304,22 @@ impl JobStore for Counted {
 fn a_cancelled_run_starts_no_further_job_and_fails_as_interrupted() {
     let registry = standard::registry().with::<Tiny>();
     let entry = registry.named("chain-tiny").unwrap();
-    let hidden = |_: &Experiment, _: usize| Progress::hidden();
-    let store = Counted::default();
-    assert!(entry.run_layered(None, &Layers::default(), &store, &hidden).is_ok());
-    let all = store.records.swap(0, std::sync::atomic::Ordering::Relaxed);
-    store.cancel.cancel();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let e = pool.install(|| entry.run_layered(None, &Layers::default(), &store, &hidden)).err().unwrap();
+    let run = |after: usize| {
+        let cancel = std::sync::Arc::new(Cancel::default());
+        let store = Counted { cancel: std::sync::Arc::clone(&cancel), after, records: Default::default() };
+        let progress = |_: &Experiment, _: usize| Progress::hidden().with_cancel(std::sync::Arc::clone(&cancel));
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let result = pool.install(|| entry.run_layered(None, &Layers::default(), &store, &progress));
+        (result, store.records.load(std::sync::atomic::Ordering::Relaxed))
+    };
+    let (whole, all) = run(usize::MAX);
+    assert!(whole.is_ok() && all > 2, "{all} jobs");
+    // Cancelled as the second job is recorded: that job is kept, none after it starts.
+    let (cut, recorded) = run(2);
+    let e = cut.err().unwrap();
     assert!(matches!(e, ExperimentError::Store(StoreError::Interrupted)), "{e}");
     assert_eq!(e.to_string(), "interrupted");
-    // One job (the first) runs and is refused; none of the others starts.
-    assert!(all > 1, "{all} jobs");
-    assert_eq!(store.records.load(std::sync::atomic::Ordering::Relaxed), 1);
+    assert_eq!(recorded, 2);
 }
 
 #[test]

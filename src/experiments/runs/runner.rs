@@ -15,7 +15,7 @@ use crate::experiments::error::ExperimentError;
 use crate::experiments::results::metric::{Metric, Metrics};
 use crate::experiments::results::rows::TrialRow;
 use crate::experiments::runs::job::{shard_jobs, Job, Shard};
-use crate::experiments::runs::store::JobStore;
+use crate::experiments::runs::store::{JobStore, StoreError};
 use crate::learning::environment::Environment;
 use crate::learning::iteration::{IterationLog, Learner, Strategy};
 use crate::learning::performance::{Performance, Rollout, TestEpisodes};
@@ -162,7 +162,8 @@ pub fn run_each(
             let rows = match store.finished(job) {
                 Some(rows) => rows,
                 None => {
-                    let rows = run(job).and_then(|rows| {
+                    let rows = interrupted(progress).and_then(|()| run(job)).and_then(|rows| {
+                        interrupted(progress)?;
                         let seconds = crate::experiments::results::rows::job_time(&rows).as_secs_f64();
                         store.record(job, &rows, seconds)?;
                         Ok(rows)
@@ -182,6 +183,16 @@ pub fn run_each(
         all.extend(rows?.into_iter().flatten());
     }
     Ok(all)
+}
+
+/// A cancelled run's error ([`StoreError::Interrupted`]): no job starts, and no finished one is
+/// kept, once the run's [`Progress`] is cancelled.
+fn interrupted(progress: &Progress) -> Result<(), ExperimentError> {
+    if progress.cancelled() {
+        Err(StoreError::Interrupted.into())
+    } else {
+        Ok(())
+    }
 }
 
 /// What one measurement of a policy gave, for its row.

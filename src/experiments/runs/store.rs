@@ -44,39 +44,6 @@ impl JobStore for NoStore {
     }
 }
 
-/// A store that keeps nothing, as [`NoStore`], and refuses every job that finishes once
-/// [`Cancel::cancel`] was called, so that the runner starts no further job and the run fails with
-/// [`StoreError::Interrupted`] (Ctrl-C in Python, docs/python.md §7.4; an environment that failed).
-#[derive(Debug, Default)]
-pub struct Cancel {
-    cancelled: std::sync::atomic::AtomicBool,
-}
-
-impl Cancel {
-    /// From now on every finishing job fails, and the run with it.
-    pub fn cancel(&self) {
-        self.cancelled.store(true, std::sync::atomic::Ordering::Relaxed);
-    }
-
-    /// Whether [`Cancel::cancel`] was called.
-    pub fn cancelled(&self) -> bool {
-        self.cancelled.load(std::sync::atomic::Ordering::Relaxed)
-    }
-}
-
-impl JobStore for Cancel {
-    fn finished(&self, _: &Job) -> Option<Vec<TrialRow>> {
-        None
-    }
-    fn record(&self, _: &Job, _: &[TrialRow], _: f64) -> Result<(), StoreError> {
-        if self.cancelled() {
-            Err(StoreError::Interrupted)
-        } else {
-            Ok(())
-        }
-    }
-}
-
 /// Which directory a [`StoreError`] is about, as the command line names it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {
