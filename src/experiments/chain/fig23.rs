@@ -212,130 +212,6 @@ fn run_one(
         .collect()
 }
 
-/// Runs the jobs of `shard` (one per base policy and trial) that `store` has not finished, on the
-/// current rayon pool (the result does not depend on the thread count). A job's rows are the
-/// runner's [`crate::experiments::results::rows::TrialRow`]s, one per candidate: the grid point is
-/// the base policy, the strategy `AL` (the design scores every candidate), the row's `iteration`
-/// the candidate index k − 1, and its metrics [`G`] and [`J`].
-pub fn run_rows(
-    cfg: &Checked<Fig23Config>,
-    shard: Shard,
-    store: &dyn JobStore,
-    progress: &Progress,
-) -> Result<Vec<crate::experiments::results::rows::TrialRow>, ExperimentError> {
-    let model = Arc::new(ChainModel::new(cfg.success, cfg.failed_move));
-    let basis = ChainBasis::paper();
-    run_each(&Fig23::plan(cfg)?.jobs(shard), store, progress, |job| {
-        let started = Instant::now();
-        let rows = run_one(cfg, &model, &basis, job.point, job.trial).map_err(|source| ExperimentError::Design {
-            base_policy: cfg.base_policies[job.point].clone(),
-            trial: job.trial,
-            source,
-        })?;
-        let mut rows: Vec<_> = rows.into_iter().map(|r| r.row()).collect();
-        if let Some(last) = rows.last_mut() {
-            last.job_time = started.elapsed();
-        }
-        Ok(rows)
-    })
-}
-
-/// The result files of the whole run from all its rows (in any order).
-pub fn output(
-    cfg: &Checked<Fig23Config>,
-    rows: &[crate::experiments::results::rows::TrialRow],
-) -> Result<RunOutput, ExperimentError> {
-    let mut rows = rows.iter().map(CandidateRow::of).collect::<Result<Vec<_>, _>>()?;
-    rows.sort_by_key(|r| (r.base, r.trial, r.k));
-    let mut curves = Curves::default();
-    // This experiment's `trials.csv`, k 1-based.
-    let mut trials = Columns::new([
-        ("trial", Kind::Int),
-        ("base_policy", Kind::Text),
-        ("k", Kind::Int),
-        (G.column(), Kind::Float),
-        (J.column(), Kind::Float),
-        ("solver", Kind::Text),
-    ])
-    .expect("fixed column names");
-    for r in &rows {
-        let base = &cfg.base_policies[r.base];
-        curves.add(base, r.k + 1, G, r.g);
-        curves.add(base, r.k + 1, J, r.j);
-        trials
-            .push(vec![
-                r.trial.into(),
-                base.as_str().into(),
-                (r.k + 1).into(),
-                r.g.into(),
-                r.j.into(),
-                r.solver.name().into(),
-            ])
-            .expect("cells of the declared kinds");
-    }
-    let ks = 1..=cfg.candidates.len();
-    let mut claims = std::collections::BTreeMap::new();
-    for base in &cfg.base_policies {
-        let stats = |metric: Metric| -> Vec<_> {
-            ks.clone().map(|k| curves.stats(base, k, metric).expect("every k ran")).collect()
-        };
-        let (g, j) = (stats(G), stats(J));
-        let claim = |centre: fn(&crate::report::stats::Stats) -> f64| {
-            let g: Vec<f64> = g.iter().map(centre).collect();
-            let j: Vec<f64> = j.iter().map(centre).collect();
-            (spearman(&j, &g).unwrap_or(f64::NAN), argmin_lowest(&j), argmin_lowest(&g), g)
-        };
-        let (rho, chosen, best, g_mean) = claim(|s| s.mean);
-        let (rho_median, chosen_median, best_median, g_median) = claim(|s| s.median);
-        claims.insert(
-            base.clone(),
-            DesignClaim {
-                spearman_J_G: rho,
-                argmin_J: chosen + 1,
-                G_at_argmin_J: g_mean[chosen],
-                argmin_G: best + 1,
-                min_G: g_mean[best],
-                spearman_median_J_G: rho_median,
-                argmin_median_J: chosen_median + 1,
-                median_G_at_argmin_median_J: g_median[chosen_median],
-                argmin_median_G: best_median + 1,
-                min_median_G: g_median[best_median],
-            },
-        );
-    }
-    // At λ = 0 a few rank-deficient one-step fits make the mean explode; the median shows the
-    // trend (docs/chain-walk.md §2.1). With a ridge the paper's mean ± std is drawn.
-    let band = if cfg.learning.ridge == 0.0 { Band::Median } else { Band::MeanStd };
-    let what = if band == Band::Median { "median over trials" } else { "mean ± std over trials" };
-    let panels = |metric: Metric, label: &str| -> Vec<crate::report::plot::Panel> {
-        cfg.base_policies
-            .iter()
-            .map(|b| curves.panel(&format!("'{b}'"), "sampling policy k", label, metric, &[(b.clone(), false)], band))
-            .collect()
-    };
-
-    let transitions = rows.len() * cfg.learning.episodes * cfg.learning.steps * (1 + cfg.learning.criterion_repeats);
-    let mut out = RunOutput::new(Summary {
-        reward_samples: rows.len() * cfg.learning.episodes * cfg.learning.steps,
-        transitions,
-        claims: Some(Claims::Design(claims)),
-        ..Summary::default()
-    });
-    out.push_table(ResultFile::Curves, curves.table());
-    out.push_table(ResultFile::Trials, trials);
-    out.extend_files(figure_files(
-        "figure2",
-        &format!("True generalisation error G (Figure 2), {what}"),
-        &panels(G, "G"),
-    ));
-    out.extend_files(figure_files(
-        "figure3",
-        &format!("Estimated generalisation error J (Figure 3), {what}"),
-        &panels(J, "J"),
-    ));
-    Ok(out)
-}
-
 /// Figures 2 and 3 as a [`Protocol`] experiment: one job per base policy and trial, so a run
 /// shards, resumes and merges like the others.
 pub struct Fig23;
@@ -361,18 +237,128 @@ impl Protocol for Fig23 {
             candidates: 0,
         })
     }
+    /// Runs the jobs of `shard` (one per base policy and trial) that `store` has not finished, on the
+    /// current rayon pool (the result does not depend on the thread count). A job's rows are the
+    /// runner's [`crate::experiments::results::rows::TrialRow`]s, one per candidate: the grid point is
+    /// the base policy, the strategy `AL` (the design scores every candidate), the row's `iteration`
+    /// the candidate index k − 1, and its metrics [`G`] and [`J`].
     fn rows(
         cfg: &Checked<Fig23Config>,
         shard: Shard,
         store: &dyn JobStore,
         progress: &Progress,
     ) -> Result<Vec<crate::experiments::results::rows::TrialRow>, ExperimentError> {
-        run_rows(cfg, shard, store, progress)
+        let model = Arc::new(ChainModel::new(cfg.success, cfg.failed_move));
+        let basis = ChainBasis::paper();
+        run_each(&Fig23::plan(cfg)?.jobs(shard), store, progress, |job| {
+            let started = Instant::now();
+            let rows = run_one(cfg, &model, &basis, job.point, job.trial).map_err(|source| {
+                ExperimentError::Design { base_policy: cfg.base_policies[job.point].clone(), trial: job.trial, source }
+            })?;
+            let mut rows: Vec<_> = rows.into_iter().map(|r| r.row()).collect();
+            if let Some(last) = rows.last_mut() {
+                last.job_time = started.elapsed();
+            }
+            Ok(rows)
+        })
     }
+
+    /// The result files of the whole run from all its rows (in any order).
     fn output(
         cfg: &Checked<Fig23Config>,
         rows: &[crate::experiments::results::rows::TrialRow],
     ) -> Result<RunOutput, ExperimentError> {
-        output(cfg, rows)
+        let mut rows = rows.iter().map(CandidateRow::of).collect::<Result<Vec<_>, _>>()?;
+        rows.sort_by_key(|r| (r.base, r.trial, r.k));
+        let mut curves = Curves::default();
+        // This experiment's `trials.csv`, k 1-based.
+        let mut trials = Columns::new([
+            ("trial", Kind::Int),
+            ("base_policy", Kind::Text),
+            ("k", Kind::Int),
+            (G.column(), Kind::Float),
+            (J.column(), Kind::Float),
+            ("solver", Kind::Text),
+        ])
+        .expect("fixed column names");
+        for r in &rows {
+            let base = &cfg.base_policies[r.base];
+            curves.add(base, r.k + 1, G, r.g);
+            curves.add(base, r.k + 1, J, r.j);
+            trials
+                .push(vec![
+                    r.trial.into(),
+                    base.as_str().into(),
+                    (r.k + 1).into(),
+                    r.g.into(),
+                    r.j.into(),
+                    r.solver.name().into(),
+                ])
+                .expect("cells of the declared kinds");
+        }
+        let ks = 1..=cfg.candidates.len();
+        let mut claims = std::collections::BTreeMap::new();
+        for base in &cfg.base_policies {
+            let stats = |metric: Metric| -> Vec<_> {
+                ks.clone().map(|k| curves.stats(base, k, metric).expect("every k ran")).collect()
+            };
+            let (g, j) = (stats(G), stats(J));
+            let claim = |centre: fn(&crate::report::stats::Stats) -> f64| {
+                let g: Vec<f64> = g.iter().map(centre).collect();
+                let j: Vec<f64> = j.iter().map(centre).collect();
+                (spearman(&j, &g).unwrap_or(f64::NAN), argmin_lowest(&j), argmin_lowest(&g), g)
+            };
+            let (rho, chosen, best, g_mean) = claim(|s| s.mean);
+            let (rho_median, chosen_median, best_median, g_median) = claim(|s| s.median);
+            claims.insert(
+                base.clone(),
+                DesignClaim {
+                    spearman_J_G: rho,
+                    argmin_J: chosen + 1,
+                    G_at_argmin_J: g_mean[chosen],
+                    argmin_G: best + 1,
+                    min_G: g_mean[best],
+                    spearman_median_J_G: rho_median,
+                    argmin_median_J: chosen_median + 1,
+                    median_G_at_argmin_median_J: g_median[chosen_median],
+                    argmin_median_G: best_median + 1,
+                    min_median_G: g_median[best_median],
+                },
+            );
+        }
+        // At λ = 0 a few rank-deficient one-step fits make the mean explode; the median shows the
+        // trend (docs/chain-walk.md §2.1). With a ridge the paper's mean ± std is drawn.
+        let band = if cfg.learning.ridge == 0.0 { Band::Median } else { Band::MeanStd };
+        let what = if band == Band::Median { "median over trials" } else { "mean ± std over trials" };
+        let panels = |metric: Metric, label: &str| -> Vec<crate::report::plot::Panel> {
+            cfg.base_policies
+                .iter()
+                .map(|b| {
+                    curves.panel(&format!("'{b}'"), "sampling policy k", label, metric, &[(b.clone(), false)], band)
+                })
+                .collect()
+        };
+
+        let transitions =
+            rows.len() * cfg.learning.episodes * cfg.learning.steps * (1 + cfg.learning.criterion_repeats);
+        let mut out = RunOutput::new(Summary {
+            reward_samples: rows.len() * cfg.learning.episodes * cfg.learning.steps,
+            transitions,
+            claims: Some(Claims::Design(claims)),
+            ..Summary::default()
+        });
+        out.push_table(ResultFile::Curves, curves.table());
+        out.push_table(ResultFile::Trials, trials);
+        out.extend_files(figure_files(
+            "figure2",
+            &format!("True generalisation error G (Figure 2), {what}"),
+            &panels(G, "G"),
+        ));
+        out.extend_files(figure_files(
+            "figure3",
+            &format!("Estimated generalisation error J (Figure 3), {what}"),
+            &panels(J, "J"),
+        ));
+        Ok(out)
     }
 }

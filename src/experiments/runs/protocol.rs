@@ -10,7 +10,7 @@
 //! with one `impl` and one registry entry.
 //!
 //! Figures 2 and 3 are a one-step design, not policy iteration: a job is one base policy's trial,
-//! and its rows are one per candidate (`chain::fig23::run_rows` says how they sit in the rows of
+//! and its rows are one per candidate (`chain::fig23`'s `Protocol::rows` says how they sit in the rows of
 //! the runner); their own `trials.csv` is written from these rows by their `output`.
 
 use std::path::PathBuf;
