@@ -24,9 +24,10 @@ use crate::experiments::error::ExperimentError;
 use crate::experiments::results::file::ResultFile;
 use crate::experiments::results::metric::Metric;
 use crate::experiments::results::rows::TrialRow;
+use crate::experiments::results::summary::InMemory;
 use crate::experiments::results::trial_files::TrialColumns;
 use crate::experiments::runs::job::{shard_jobs, Job, Shard};
-use crate::experiments::runs::store::JobStore;
+use crate::experiments::runs::store::{config_toml, JobStore};
 use crate::experiments::runs::store::{Existing, JobFormat, Manifest, Opened, Rerun, RunDir, RunInfo};
 use crate::experiments::runs::verify::check_rows;
 use crate::experiments::{Experiment, RunOutput};
@@ -129,6 +130,20 @@ pub struct Target {
     pub existing: Existing,
     /// Worker threads, for the record (timing only).
     pub threads: usize,
+}
+
+/// Runs `cfg` whole in memory, writing nothing: every job on the current rayon pool that `store`
+/// has not finished (recording each), then the result files. The one in-memory path, that the
+/// registry's front ends and the CI-scale suite take.
+pub fn in_memory<P: Protocol>(
+    cfg: &Checked<P::Config>,
+    store: &dyn JobStore,
+    progress: impl FnOnce(usize) -> Progress,
+) -> Result<InMemory, ExperimentError> {
+    let progress = progress(P::plan(cfg)?.jobs(Shard::ALL).len());
+    let rows = P::rows(cfg, Shard::ALL, store, &progress)?;
+    progress.finish();
+    Ok(InMemory { config_toml: config_toml(cfg)?, output: P::output(cfg, &rows)? })
 }
 
 /// Runs experiment `P` of `cfg` (or its shard) into `target` on the current rayon pool: claims

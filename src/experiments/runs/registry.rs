@@ -10,7 +10,6 @@ use crate::experiments::config::checked::Checked;
 use crate::experiments::config::layers::{layered, Layers};
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::summary::InMemory;
-use crate::experiments::runs::job::Shard;
 use crate::experiments::runs::merge::{load_as, merge_as, Inputs};
 use crate::experiments::runs::protocol::{self, Outcome, Protocol, Target};
 use crate::experiments::runs::regression::CiRun;
@@ -102,12 +101,7 @@ where
         store: &dyn JobStore,
         progress: MakeProgress<'_>,
     ) -> Result<InMemory, ExperimentError> {
-        let cfg = Self::checked(preset, layers)?;
-        let plan = P::plan(&cfg)?;
-        let progress = progress(&P::EXPERIMENT, plan.jobs(Shard::ALL).len());
-        let rows = P::rows(&cfg, Shard::ALL, store, &progress)?;
-        progress.finish();
-        Ok(InMemory { config_toml: config_toml(&cfg)?, output: P::output(&cfg, &rows)? })
+        protocol::in_memory::<P>(&Self::checked(preset, layers)?, store, |jobs| progress(&P::EXPERIMENT, jobs))
     }
     fn resolve(&self, config: &str) -> Result<String, ExperimentError> {
         Ok(config_toml(&Self::checked(None, &Layers { file: Some(config), ..Layers::default() })?)?)

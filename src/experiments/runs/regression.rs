@@ -8,9 +8,8 @@ use std::path::Path;
 use crate::experiments::config::checked::Checked;
 use crate::experiments::error::ExperimentError;
 use crate::experiments::results::file::ResultFile;
-use crate::experiments::runs::job::Shard;
-use crate::experiments::runs::protocol::Protocol;
-use crate::experiments::runs::store::{config_toml, NoStore};
+use crate::experiments::runs::protocol::{self, Protocol};
+use crate::experiments::runs::store::NoStore;
 use crate::experiments::{Experiment, RunOutput};
 use crate::report::diff::{compare_json, compare_tables, Difference};
 use crate::report::error::ReportError;
@@ -35,9 +34,8 @@ impl CiRun {
     /// The CI-scale run of `P`: its [`Protocol::ci_config`], every job, then its result files,
     /// with no store and no progress.
     pub fn of<P: Protocol>() -> Result<CiRun, ExperimentError> {
-        let cfg = Checked::new(P::ci_config())?;
-        let output = P::output(&cfg, &P::rows(&cfg, Shard::ALL, &NoStore, &Progress::hidden())?)?;
-        Ok(CiRun { name: P::EXPERIMENT, config: config_toml(&cfg)?, output })
+        let run = protocol::in_memory::<P>(&Checked::new(P::ci_config())?, &NoStore, |_| Progress::hidden())?;
+        Ok(CiRun { name: P::EXPERIMENT, config: run.config_toml, output: run.output })
     }
 }
 
