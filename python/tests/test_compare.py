@@ -236,3 +236,14 @@ def test_the_learned_policies_come_back_act_as_their_theta_says_and_save_and_loa
         c.policy("k=9", 0, 1)
     with pytest.raises(ValueError, match="obs"):
         policy.act([0.0])
+
+
+def test_cartpole_is_learned_with_a_fourier_basis_from_sampled_states():
+    # A reduced-scale studies/tasks/cartpole.py: horizon 200, 30 episodes, 2 iterations, 4 trials.
+    c = activepi.compare(lambda: gymnasium.make("CartPole-v1"), activepi.FourierBasis(order=2), ["on-policy"], 4,
+                         seed=1, steps=200, episodes=30, iterations=2, gamma=0.99, estimator="lstd-q", nu=0.0,
+                         ridge=1e-4, test_episodes=20, test_steps=200, test_policy="greedy", held_out_episodes=5,
+                         threads=2)
+    best = c.best()["on-policy"]
+    # The uniform policy balances about 22 steps; the best iteration's greedy policy several times that.
+    assert best >= 100 and best > 4 * c.uniform.mean(), (best, c.uniform.mean())

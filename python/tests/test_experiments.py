@@ -102,7 +102,7 @@ def test_a_run_goes_into_pandas_in_long_format_and_file_by_file():
     pandas = pytest.importorskip("pandas")
     run = activepi.fig4(trials=3, iterations=2, threads=1)
     records = run.records()
-    metrics = ["performance", "exact_performance", "scoring_episodes", "chosen_k", "J_1", "J_2", "rank", "nu",
+    metrics = ["performance", "exact_performance", "scoring_episodes", "chosen_k", "J_1", "J_2", "rank", "nu", "ess",
                "reward_samples", "transitions", "physics_steps"]
     assert sorted({r["metric"] for r in records}) == sorted(metrics)
     assert len(records) == len(run.trials) * len(metrics)

@@ -7,6 +7,7 @@ mod batting_runs;
 mod bench;
 mod chain;
 mod equivalence;
+mod experiments;
 mod flags;
 mod merge;
 mod output;
@@ -123,6 +124,8 @@ enum Command {
         #[command(subcommand)]
         command: pendulum::PendulumCommand,
     },
+    /// The experiments, each with the command that runs it, what it reproduces and its presets.
+    Experiments,
     /// Wall time of the paper-scale experiments (`--fig6` adds Figure 6 and its physics floor).
     Bench(bench::BenchArgs),
     /// Rerun the CI-scale suite and compare it with the stored results (`--update` rewrites them).
@@ -166,6 +169,7 @@ pub fn main() -> ExitCode {
         Command::Equivalence(args) => equivalence::run(args),
         Command::Regress(args) => regress::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Experiments => experiments::run(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

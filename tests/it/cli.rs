@@ -525,3 +525,21 @@ fn a_weight_rule_given_as_a_flag_is_recorded_in_config_toml_and_moves_the_fits_w
     // Capping the weights at 1.5 makes them more equal: the fits' effective sample sizes grow.
     assert!(ess(&capped) > ess(&paper), "{} vs {}", ess(&capped), ess(&paper));
 }
+
+#[test]
+fn activepi_experiments_lists_every_registered_experiment_by_a_command_that_runs_it() {
+    let out = activepi(&["experiments"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let registry = activepi::experiments::standard::registry();
+    assert_eq!(text.lines().count(), registry.entries().count());
+    for entry in registry.entries() {
+        let line = text.lines().find(|l| l.starts_with(&format!("activepi {} ", entry.command()))).unwrap();
+        assert!(line.contains(entry.about()), "{line}");
+        // The command it names exists: its help lists the run options.
+        let words: Vec<&str> = entry.command().split(' ').chain(["--help"]).collect();
+        let help = activepi(&words);
+        assert!(help.status.success() && String::from_utf8_lossy(&help.stdout).contains("--out"), "{words:?}");
+    }
+    assert!(text.contains("(presets: paper, ridge, visited-basis, arm-0.40)"));
+}

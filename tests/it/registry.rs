@@ -91,6 +91,7 @@ impl Protocol for Tiny {
     type Config = TinyConfig;
     const EXPERIMENT: Experiment = Experiment::named("chain-tiny");
     const ABOUT: &'static str = "a test's own chain-walk experiment";
+    const COMMAND: &'static str = "chain tiny";
     fn ci_config() -> TinyConfig {
         TinyConfig { seed: 5, trials: 3, iterations: 1 }
     }

@@ -57,7 +57,11 @@ impl Protocol for Fig6 {
     type Config = Fig6Config;
     const EXPERIMENT: Experiment = Experiment::named("batting-fig6");
     const ABOUT: &'static str = "Figure 6: the ball-batting robot (docs/batting-scene.md §3)";
+    const COMMAND: &'static str = "batting fig6";
     const SHORT_FORMS: &'static [&'static str] = &SHORT_FORMS;
+    fn preset_names() -> Vec<&'static str> {
+        Preset::ALL.iter().map(|p| p.name()).collect()
+    }
     /// The preset of that name (`paper` without one).
     fn base(preset: Option<&str>) -> Result<Fig6Config, ExperimentError> {
         Ok(preset.map_or(Ok(Preset::Paper), str::parse::<Preset>)?.fig6())

@@ -139,6 +139,7 @@ impl Protocol for Sweep {
     type Config = SweepConfig;
     const EXPERIMENT: Experiment = Experiment::named("batting-sweep");
     const ABOUT: &'static str = "a physics sweep of Figure 6 over any numeric key (docs/choices.md §5)";
+    const COMMAND: &'static str = "batting sweep";
     fn ci_config() -> SweepConfig {
         let mut base = Fig6Config::default();
         (base.learning.seed, base.learning.trials, base.iteration.iterations) = (14, 2, 1);

@@ -221,6 +221,7 @@ impl Protocol for Fig23 {
     const EXPERIMENT: Experiment = Experiment::named("chain-fig23");
     const ABOUT: &'static str =
         "Figures 2 and 3: one-step sampling-policy selection on the chain walk (docs/chain-walk.md §2.1)";
+    const COMMAND: &'static str = "chain fig23";
     fn ci_config() -> Fig23Config {
         let mut cfg = Fig23Config::default();
         (cfg.learning.seed, cfg.learning.trials) = (11, 10);

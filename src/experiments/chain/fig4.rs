@@ -126,6 +126,7 @@ impl Protocol for Fig4 {
     type Config = Fig4Config;
     const EXPERIMENT: Experiment = Experiment::named("chain-fig4");
     const ABOUT: &'static str = "Figure 4: active policy iteration on the chain walk (docs/chain-walk.md §2.2)";
+    const COMMAND: &'static str = "chain fig4";
     fn ci_config() -> Fig4Config {
         let mut cfg = Fig4Config::default();
         (cfg.learning.seed, cfg.learning.trials) = (12, 12);

@@ -69,13 +69,19 @@ pub trait Protocol {
     type Config: Check + Layered + Serialize + Sync;
     /// Its name in manifests and result directories.
     const EXPERIMENT: Experiment;
-    /// One line on what it is (the registry's list of experiments).
+    /// One line on what it is (the registry's list of experiments, `activepi experiments`).
     const ABOUT: &'static str;
+    /// The command line that runs it (`batting fig6`).
+    const COMMAND: &'static str;
     /// Dotted keys a `--set` may give without their leading table (`ball.distance` for
     /// `scene.ball.distance`).
     const SHORT_FORMS: &'static [&'static str] = &[];
     /// The small, fixed-seed configuration of the CI regression suite (`results/ci/NAME/`).
     fn ci_config() -> Self::Config;
+    /// The names [`Protocol::base`] takes, in the order a listing gives them (none by default).
+    fn preset_names() -> Vec<&'static str> {
+        Vec::new()
+    }
     /// The configuration a run layers its own over: the named preset (docs/choices.md §4.2), or
     /// the defaults. An experiment without presets refuses every name.
     fn base(preset: Option<&str>) -> Result<Self::Config, ExperimentError> {

@@ -27,6 +27,10 @@ pub trait Entry: Send + Sync {
     fn experiment(&self) -> Experiment;
     /// One line on what it is.
     fn about(&self) -> &'static str;
+    /// The command line that runs it (`batting fig6`).
+    fn command(&self) -> &'static str;
+    /// The presets it starts from, if any.
+    fn presets(&self) -> Vec<&'static str>;
     /// Runs it into `target` from its base (the defaults, or `preset`) with `layers` over it,
     /// checked once: the one path by which the command line runs an experiment.
     fn run_in(
@@ -83,6 +87,12 @@ where
     }
     fn about(&self) -> &'static str {
         P::ABOUT
+    }
+    fn command(&self) -> &'static str {
+        P::COMMAND
+    }
+    fn presets(&self) -> Vec<&'static str> {
+        P::preset_names()
     }
     fn run_in(
         &self,

@@ -82,7 +82,7 @@ pub enum StoreError {
     /// The configuration could not be written as TOML.
     #[error("cannot serialise the configuration: {0}")]
     Serialise(String),
-    /// The run was stopped by [`Cancel::cancel`].
+    /// The run was stopped by [`Cancel::cancel`](crate::report::progress::Cancel::cancel).
     #[error("interrupted")]
     Interrupted,
 }
