@@ -58,26 +58,38 @@ impl WeightRule {
             WeightRule::PerDecision => {}
             WeightRule::Truncated(c) => weights.iter_mut().for_each(|w| *w = w.min(c)),
             WeightRule::SelfNormalised => {
+                // Per step n: the largest weight, how many reach n, how many are infinite, and
+                // the sum of the weights divided by the largest (so that the sum cannot overflow).
                 let longest = set.episodes.iter().map(|e| e.actions.len()).max().unwrap_or(0);
-                let (mut sum, mut count) = (vec![0.0; longest], vec![0usize; longest]);
-                let mut offset = 0;
-                for e in &set.episodes {
-                    for (n, w) in weights[offset..offset + e.actions.len()].iter().enumerate() {
-                        sum[n] += w;
-                        count[n] += 1;
+                let mut largest = vec![0.0f64; longest];
+                let (mut count, mut infinite) = (vec![0usize; longest], vec![0usize; longest]);
+                for_each_step(set, weights, |n, w| {
+                    largest[n] = largest[n].max(*w);
+                    count[n] += 1;
+                    infinite[n] += usize::from(w.is_infinite());
+                });
+                let mut scaled_sum = vec![0.0; longest];
+                for_each_step(set, weights, |n, w| {
+                    if largest[n].is_finite() && largest[n] > 0.0 {
+                        scaled_sum[n] += *w / largest[n];
                     }
-                    offset += e.actions.len();
-                }
-                let mut offset = 0;
-                for e in &set.episodes {
-                    for (n, w) in weights[offset..offset + e.actions.len()].iter_mut().enumerate() {
-                        // A step whose weights are all 0 keeps them 0 (its mean is 0).
-                        if sum[n] > 0.0 {
-                            *w *= count[n] as f64 / sum[n];
+                });
+                for_each_step(set, weights, |n, w| {
+                    let m = count[n] as f64;
+                    *w = if infinite[n] > 0 {
+                        // The limit of the normalised weights: the infinite ones share the mass.
+                        if w.is_infinite() {
+                            m / infinite[n] as f64
+                        } else {
+                            0.0
                         }
-                    }
-                    offset += e.actions.len();
-                }
+                    } else if largest[n] > 0.0 {
+                        *w / largest[n] * (m / scaled_sum[n])
+                    } else {
+                        // A step whose weights are all 0 keeps them 0.
+                        0.0
+                    };
+                });
             }
         }
     }
@@ -119,6 +131,17 @@ impl TryFrom<String> for WeightRule {
     type Error = InvalidParameter;
     fn try_from(s: String) -> Result<Self, InvalidParameter> {
         s.parse()
+    }
+}
+
+/// Calls `f(n, w)` for every weight of `weights` (episode-major over `set`) with its step n.
+fn for_each_step<S>(set: &Dataset<S>, weights: &mut [f64], mut f: impl FnMut(usize, &mut f64)) {
+    let mut offset = 0;
+    for e in &set.episodes {
+        for (n, w) in weights[offset..offset + e.actions.len()].iter_mut().enumerate() {
+            f(n, w);
+        }
+        offset += e.actions.len();
     }
 }
 

@@ -72,6 +72,15 @@ fn the_weight_rules_cap_or_normalise_each_step_and_the_fit_reports_its_effective
         let (a, b) = (5 * 3 + n, 5 * 7 + n);
         assert!((normalised[a] / normalised[b] - raw[a] / raw[b]).abs() < 1e-12 * raw[a] / raw[b]);
     }
+    // Weights that overflow (a product of ratios over a long horizon) normalise to finite ones:
+    // the infinite weights of a step share its mass; finite huge ones do not overflow the sum.
+    let mut huge = vec![1e300; 200];
+    huge[0] = f64::INFINITY;
+    huge[5] = f64::INFINITY;
+    WeightRule::SelfNormalised.apply(&data, &mut huge);
+    assert!(huge.iter().all(|w| w.is_finite()), "{huge:?}");
+    assert_eq!((huge[0], huge[5], huge[10]), (20.0, 20.0, 0.0));
+    assert!((huge[1] - 1.0).abs() < 1e-12, "{}", huge[1]);
     // The fit reports Kish's ESS of the weights it used: ν = 0 makes them equal (ESS = n), the
     // paper's per-decision weights give less, and the cap gives more than those.
     let ess = |nu: f64, weights: WeightRule| {
