@@ -57,7 +57,8 @@ pub struct BattingRunFlags {
     #[arg(long)]
     test_policy: Option<TestPolicy>,
     /// The strategies to run, comma-separated, from AL, k=1, k=2, k=3, on-policy, random,
-    /// random:k=2+k=3 (random among a listed subset) and anti-AL (default: the paper's k=1,k=2,k=3,AL).
+    /// random:k=2+k=3 (random among a listed subset), anti-AL and LSPI (default: the paper's
+    /// k=1,k=2,k=3,AL).
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     strategies: Option<Vec<Strategy>>,
     #[command(flatten)]

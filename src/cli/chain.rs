@@ -40,7 +40,7 @@ pub struct Fig4Args {
     #[command(flatten)]
     iteration: IterationFlags,
     /// The strategies to run, comma-separated, from AL, k=1, k=2, on-policy, random,
-    /// random:k=1+k=2 and anti-AL (default: the paper's k=1,k=2,AL).
+    /// random:k=1+k=2, anti-AL and LSPI (default: the paper's k=1,k=2,AL).
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     strategies: Option<Vec<Strategy>>,
     #[command(flatten)]

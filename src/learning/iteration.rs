@@ -7,12 +7,13 @@ use serde::{Deserialize, Serialize};
 
 use super::basis::Basis;
 use super::criterion::{argmin_lowest, mean_criterion, CriterionParams, JForm, JMode};
-use super::dataset::{collect, Dataset};
+use super::dataset::{collect, Dataset, Episode};
 use super::environment::Environment;
 use super::environment::MAX_ACTIONS;
 use super::error::{LearningError, Part, Stage};
 use super::evaluation::{check_nu, check_nu_for_estimator, evaluate_policy, Evaluation, FitParams};
 use super::least_squares::Solver;
+use super::lspi::{lspi, LspiParams};
 use super::params::{count, discount, in_range, invalid, InvalidParameter, MAX_OFFSET, MAX_RIDGE, MAX_TRANSITIONS};
 use super::policy::{argmax_lowest, check_candidates, CandidateSpec, LinearQ, Policy, Ties};
 use super::rng::{Purpose, TrialSeed};
@@ -140,6 +141,11 @@ pub enum Strategy {
     /// k = argmax_k J̄_k each iteration (ties to the lowest k): the control for "J carries
     /// information", which should then do worse than random.
     AntiActive,
+    /// Plain LSPI (docs/pendulum.md §1), the method this one extends, at the same rewarded
+    /// samples: each iteration adds M episodes of the uniform policy to one batch, and LSPI
+    /// (LSTD-Q, no weights, greedy improvement to convergence) learns θ on the whole batch; the
+    /// iteration's policy is the loop's improvement of that θ.
+    Lspi,
 }
 
 impl Strategy {
@@ -174,6 +180,7 @@ impl std::fmt::Display for Strategy {
             Strategy::Random => write!(f, "random"),
             Strategy::RandomAmong(set) => write!(f, "random:{set}"),
             Strategy::AntiActive => write!(f, "anti-AL"),
+            Strategy::Lspi => write!(f, "LSPI"),
         }
     }
 }
@@ -206,12 +213,13 @@ impl std::str::FromStr for Strategy {
             super::params::invalid(
                 "strategy",
                 s,
-                "AL, k=1, k=2, ..., on-policy, random, random:k=I+k=J+... (two or more candidates), anti-AL",
+                "AL, k=1, k=2, ..., on-policy, random, random:k=I+k=J+... (two or more candidates), anti-AL, LSPI",
             )
         };
         match s.trim() {
             "AL" => Ok(Strategy::Active),
             "anti-AL" => Ok(Strategy::AntiActive),
+            "LSPI" => Ok(Strategy::Lspi),
             "on-policy" => Ok(Strategy::OnPolicy),
             "random" => Ok(Strategy::Random),
             other => {
@@ -483,7 +491,7 @@ impl<S: super::environment::State + 'static> Learner<S> {
             let candidates: Vec<Policy<S>> = params.candidates.iter().map(|c| pi.candidate(c)).collect();
             let (chosen, criterion) = match strategy {
                 Strategy::Fixed(k) => (Some(k), Vec::new()),
-                Strategy::OnPolicy => (None, Vec::new()),
+                Strategy::OnPolicy | Strategy::Lspi => (None, Vec::new()),
                 Strategy::Random => {
                     let mut rng = seed.stream(Purpose::StrategyChoice, l as u64);
                     (Some(rng.random_range(0..candidates.len())), Vec::new())
@@ -505,7 +513,8 @@ impl<S: super::environment::State + 'static> Learner<S> {
                 }
             };
             let mut rng = seed.stream(Purpose::Collect, l as u64);
-            let sampling = chosen.map_or(&pi, |k| &candidates[k]);
+            let uniform = Policy::Uniform { num_actions };
+            let sampling = if strategy == Strategy::Lspi { &uniform } else { chosen.map_or(&pi, |k| &candidates[k]) };
             let data = collect(env, sampling, params.episodes, params.steps, true, &mut rng)
                 .and_then(|data| data.check(basis.as_ref()).map(|()| data))
                 .and_then(|data| data.check_policy(&pi).map(|()| data))
@@ -513,18 +522,34 @@ impl<S: super::environment::State + 'static> Learner<S> {
             record.log.reward_samples += data.reward_samples();
             record.log.transitions += data.transitions();
             stored.push(data);
-            let refs: Vec<&Dataset<S>> = stored.iter().collect();
-            let (Evaluation { fit, nu, ess }, _) = evaluate_policy(basis.as_ref(), &pi, &refs, &params.fit)
-                .map_err(|fault| LearningError::Numerical { stage: Stage::Fit, iteration: l, fault })?;
+            let theta = if strategy == Strategy::Lspi {
+                let batch: Vec<Episode<S>> = stored.iter().flat_map(|d| d.episodes.iter().cloned()).collect();
+                let lspi_params = LspiParams { gamma: params.fit.gamma, ..LspiParams::default() };
+                let outcome = lspi(basis.as_ref(), &batch, &lspi_params).map_err(|e| match e {
+                    LearningError::Numerical { stage, fault, .. } => {
+                        LearningError::Numerical { stage, iteration: l, fault }
+                    }
+                    other => other,
+                })?;
+                // Unweighted: every sample counts once.
+                (record.log.solver, record.log.rank, record.log.nu) = (None, None, None);
+                record.log.ess = Some(record.log.reward_samples as f64);
+                outcome.theta
+            } else {
+                let refs: Vec<&Dataset<S>> = stored.iter().collect();
+                let (Evaluation { fit, nu, ess }, _) = evaluate_policy(basis.as_ref(), &pi, &refs, &params.fit)
+                    .map_err(|fault| LearningError::Numerical { stage: Stage::Fit, iteration: l, fault })?;
+                record.log.solver = Some(fit.solver);
+                record.log.rank = Some(fit.rank);
+                record.log.nu = Some(nu);
+                record.log.ess = Some(ess);
+                fit.theta
+            };
             record.iteration = l;
             record.log.chosen = chosen;
             record.log.criterion = criterion;
-            record.log.solver = Some(fit.solver);
-            record.log.rank = Some(fit.rank);
-            record.log.nu = Some(nu);
-            record.log.ess = Some(ess);
             record.log.physics_steps = env.physics_steps();
-            let q = LinearQ { theta: fit.theta, basis: Arc::clone(basis) };
+            let q = LinearQ { theta, basis: Arc::clone(basis) };
             pi = params.improvement.improve(q, l, num_actions);
             record.policy = pi.clone();
             observe(&record, env)?;
@@ -586,7 +611,7 @@ pub fn check_improvement(rule: Improvement) -> Result<(), InvalidParameter> {
 pub fn check_strategies(param: &str, list: &[Strategy], candidates: usize) -> Result<(), InvalidParameter> {
     let allowed = format!(
         "a non-empty list of distinct strategies from AL, k=1..k={candidates}, on-policy, random, \
-         random:k=I+k=J+... (candidates among k=1..k={candidates}), anti-AL"
+         random:k=I+k=J+... (candidates among k=1..k={candidates}), anti-AL, LSPI"
     );
     if list.is_empty() {
         return Err(invalid(param, "[]", &allowed));

@@ -56,3 +56,65 @@ fn the_best_iteration_is_chosen_on_held_out_episodes_and_scored_on_the_test_ones
     };
     assert!(same(&c, &plain));
 }
+
+#[test]
+fn the_lspi_strategy_is_plain_lspi_on_the_uniform_policys_episodes_at_equal_rewarded_samples() {
+    use activepi::environments::inverted_pendulum::InvertedPendulum;
+    use activepi::experiments::pendulum::PendulumConfig;
+    use activepi::learning::dataset::collect;
+    use activepi::learning::lspi::{lspi, LspiParams};
+    use activepi::learning::policy::task_candidates;
+    use activepi::learning::rng::{Purpose, TrialSeed};
+
+    let basis = Arc::new(PendulumConfig::default().basis().unwrap());
+    let params = ApiParams {
+        iterations: 3,
+        episodes: 10,
+        steps: 50,
+        criterion_repeats: 1,
+        fit: activepi::learning::evaluation::FitParams::paper(0.95),
+        improvement: activepi::learning::iteration::Improvement::BATTING,
+        ..ApiParams::paper(task_candidates(3))
+    };
+    let learner = Learner::new(basis.clone(), Policy::Uniform { num_actions: 3 }, params).unwrap();
+    let cfg = Comparison {
+        strategies: vec![Strategy::Lspi, Strategy::OnPolicy],
+        trials: 2,
+        test_steps: Some(100),
+        ..Comparison::default()
+    };
+    let c = compare(InvertedPendulum::default, &learner, &cfg).unwrap();
+    for trial in 0..2 {
+        let seed = TrialSeed { master: cfg.seed, trial: trial as u64 };
+        let mut env = InvertedPendulum::default();
+        let mut batch = Vec::new();
+        for l in 1..=3 {
+            let set = collect(
+                &mut env,
+                &Policy::Uniform { num_actions: 3 },
+                10,
+                50,
+                true,
+                &mut seed.stream(Purpose::Collect, l),
+            )
+            .unwrap();
+            batch.extend(set.episodes);
+            let theta =
+                lspi(basis.as_ref(), &batch, &LspiParams { gamma: 0.95, ..LspiParams::default() }).unwrap().theta;
+            let row = c
+                .rows
+                .iter()
+                .find(|r| r.strategy == Strategy::Lspi && r.trial == trial && r.iteration == l as usize)
+                .unwrap();
+            assert_eq!(row.theta.as_deref(), Some(theta.as_slice()), "trial {trial}, iteration {l}");
+            // Unweighted samples, no candidate, no solver branch of the paper's fit.
+            let n = batch.iter().map(|e| e.len()).sum::<usize>();
+            assert_eq!(
+                (row.log.reward_samples, row.log.ess, row.log.chosen, row.log.solver),
+                (n, Some(n as f64), None, None)
+            );
+        }
+    }
+    assert_eq!("LSPI".parse::<Strategy>(), Ok(Strategy::Lspi));
+    assert_eq!(Strategy::Lspi.to_string(), "LSPI");
+}
