@@ -53,6 +53,18 @@ pub trait Basis<S>: Send + Sync {
     }
 }
 
+/// Checks a state given as coordinates: `expected` of them, every one finite (the check of every
+/// basis on real vectors).
+pub fn check_coordinates(coordinates: &[f64], expected: usize) -> Result<(), Fault> {
+    if coordinates.len() != expected {
+        return Err(Fault::StateDimension { found: coordinates.len(), expected });
+    }
+    if coordinates.iter().any(|x| !x.is_finite()) {
+        return Err(Fault::NonFiniteState(format!("{coordinates:?}")));
+    }
+    Ok(())
+}
+
 /// Invalid basis parameters.
 #[derive(Debug, Error, PartialEq)]
 pub enum BasisError {
@@ -297,15 +309,7 @@ impl<S: AsRef<[f64]>> Basis<S> for GaussianBasis {
         self.num_actions
     }
     fn check_state(&self, s: &S) -> Result<(), Fault> {
-        let coordinates = s.as_ref();
-        let expected = self.centres[0].len();
-        if coordinates.len() != expected {
-            return Err(Fault::StateDimension { found: coordinates.len(), expected });
-        }
-        if coordinates.iter().any(|x| !x.is_finite()) {
-            return Err(Fault::NonFiniteState(format!("{coordinates:?}")));
-        }
-        Ok(())
+        check_coordinates(s.as_ref(), self.centres[0].len())
     }
     fn state_dim(&self) -> Option<usize> {
         Some(self.centres[0].len())

@@ -14,7 +14,7 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::basis::Basis;
+use super::basis::{check_coordinates, Basis};
 use super::error::Fault;
 
 /// The largest number of state features one block may hold.
@@ -334,14 +334,7 @@ impl<S: AsRef<[f64]>> Basis<S> for TaskBasis {
         self.num_actions
     }
     fn check_state(&self, s: &S) -> Result<(), Fault> {
-        let coordinates = s.as_ref();
-        if coordinates.len() != self.norm.dim() {
-            return Err(Fault::StateDimension { found: coordinates.len(), expected: self.norm.dim() });
-        }
-        if coordinates.iter().any(|x| !x.is_finite()) {
-            return Err(Fault::NonFiniteState(format!("{coordinates:?}")));
-        }
-        Ok(())
+        check_coordinates(s.as_ref(), self.norm.dim())
     }
     fn state_dim(&self) -> Option<usize> {
         Some(self.norm.dim())

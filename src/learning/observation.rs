@@ -79,15 +79,21 @@ impl Observations {
 
     /// `values` as an observation: checked (the basis's dimension, finite), scaled and keyed.
     pub fn observe(&mut self, values: &[f64]) -> Result<Observation, ObservationError> {
+        let scaled = self.scaled(values)?;
+        let next = self.keys.len() as u64;
+        let key = *self.keys.entry(values.iter().map(|x| x.to_bits()).collect()).or_insert(next);
+        Ok(Observation { scaled, key })
+    }
+
+    /// `values` checked (the basis's dimension, finite) and divided by the widths.
+    fn scaled(&self, values: &[f64]) -> Result<Vec<f64>, ObservationError> {
         if values.len() != self.widths.len() {
             return Err(ObservationError::Dimension { got: values.len(), expected: self.widths.len() });
         }
         if let Some((index, &value)) = values.iter().enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(ObservationError::NonFinite { index, value, values: values.to_vec() });
         }
-        let next = self.keys.len() as u64;
-        let key = *self.keys.entry(values.iter().map(|x| x.to_bits()).collect()).or_insert(next);
-        Ok(Observation { scaled: values.iter().zip(&self.widths).map(|(x, w)| x / w).collect(), key })
+        Ok(values.iter().zip(&self.widths).map(|(x, w)| x / w).collect())
     }
 
     /// d, the number of coordinates.
@@ -98,13 +104,7 @@ impl Observations {
     /// `values` as a state to evaluate a policy at: checked and scaled as
     /// [`Observations::observe`], keyed apart from every observation (it is never pooled).
     pub fn evaluate(&self, values: &[f64]) -> Result<Observation, ObservationError> {
-        if values.len() != self.widths.len() {
-            return Err(ObservationError::Dimension { got: values.len(), expected: self.widths.len() });
-        }
-        if let Some((index, &value)) = values.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-            return Err(ObservationError::NonFinite { index, value, values: values.to_vec() });
-        }
-        Ok(Observation { scaled: values.iter().zip(&self.widths).map(|(x, w)| x / w).collect(), key: u64::MAX })
+        Ok(Observation { scaled: self.scaled(values)?, key: u64::MAX })
     }
 
     /// Step `step` (1-based) of an episode of `steps`, as a Gymnasium environment reports it:
