@@ -19,7 +19,7 @@ use activepi::environments::chain_walk::{ChainModel, ChainWalk, NUM_STATES};
 use activepi::environments::inverted_pendulum::{InvertedPendulum, FORCES};
 use activepi::experiments::batting::presets::Preset;
 use activepi::experiments::compare::{
-    compare_in, BasisSpec, Bounds, Comparison, LearnedPolicy, TaskComparison, DISCOUNTED, UNDISCOUNTED,
+    compare_in, Actor, BasisSpec, Bounds, Comparison, LearnedPolicy, TaskComparison, DISCOUNTED, UNDISCOUNTED,
 };
 use activepi::experiments::config::layers::Layers;
 use activepi::experiments::config::learning::IterationConfig;
@@ -467,7 +467,7 @@ fn rust_loop(py: Python<'_>, actions: Vec<Vec<usize>>, full_simulation: bool) ->
 /// Every scene key of `activepi batting simulate --set list`.
 /// A greedy policy a comparison learned (`LearnedPolicy` in the library), built from its JSON.
 #[pyclass(module = "activepi._activepi", frozen)]
-struct Policy(LearnedPolicy);
+struct Policy(Actor);
 
 #[pymethods]
 impl Policy {
@@ -475,8 +475,7 @@ impl Policy {
     fn new(json: &str) -> PyResult<Self> {
         let policy: LearnedPolicy =
             serde_json::from_str(json).map_err(|e| value_error(format!("invalid value for `policy`: {e}")))?;
-        policy.q_values(&vec![0.0; policy.basis.observations().dim()]).map_err(value_error)?;
-        Ok(Policy(policy))
+        Ok(Policy(policy.actor().map_err(value_error)?))
     }
 
     /// Q̂(obs, a) for every action.
@@ -491,7 +490,7 @@ impl Policy {
 
     /// The policy as JSON (its basis with resolved bounds, and θ̂).
     fn to_json(&self) -> PyResult<String> {
-        serde_json::to_string(&self.0).map_err(value_error)
+        serde_json::to_string(self.0.policy()).map_err(value_error)
     }
 }
 

@@ -328,22 +328,41 @@ pub struct LearnedPolicy {
 }
 
 impl LearnedPolicy {
-    /// Q̂(obs, a) for every action; refuses an observation of the wrong size or with a NaN, and a
-    /// θ̂ of the wrong length.
-    pub fn q_values(&self, obs: &[f64]) -> Result<Vec<f64>, ExperimentError> {
+    /// The policy ready to act: its basis built and θ̂ checked against it, once. Refuses a basis
+    /// that cannot be built and a θ̂ of the wrong length or with a non-finite weight.
+    pub fn actor(self) -> Result<Actor, ExperimentError> {
         let basis = self.basis.basis()?;
         if self.theta.len() != basis.len() || self.theta.iter().any(|t| !t.is_finite()) {
             let value = format!("{} weights", self.theta.len());
             let allowed = format!("{} finite weights, one per basis function", basis.len());
             return Err(crate::learning::params::invalid("theta", value, &allowed).into());
         }
+        let observations = self.basis.observations();
+        Ok(Actor { policy: self, basis, observations })
+    }
+}
+
+/// A [`LearnedPolicy`] with its basis built ([`LearnedPolicy::actor`]): what acts, step after step.
+pub struct Actor {
+    policy: LearnedPolicy,
+    basis: Arc<dyn Basis<Observation>>,
+    observations: Observations,
+}
+
+impl Actor {
+    /// The policy it acts by.
+    pub fn policy(&self) -> &LearnedPolicy {
+        &self.policy
+    }
+
+    /// Q̂(obs, a) for every action; refuses an observation of the wrong size or with a NaN.
+    pub fn q_values(&self, obs: &[f64]) -> Result<Vec<f64>, ExperimentError> {
         let state = self
-            .basis
-            .observations()
+            .observations
             .evaluate(obs)
             .map_err(|e| crate::learning::params::invalid("obs", format!("{obs:?}"), &e.to_string()))?;
-        let mut q = vec![0.0; basis.num_actions()];
-        basis.q_values(&state, &self.theta, &mut q);
+        let mut q = vec![0.0; self.basis.num_actions()];
+        self.basis.q_values(&state, &self.policy.theta, &mut q);
         Ok(q)
     }
 

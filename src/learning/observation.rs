@@ -96,11 +96,6 @@ impl Observations {
         Ok(values.iter().zip(&self.widths).map(|(x, w)| x / w).collect())
     }
 
-    /// d, the number of coordinates.
-    pub fn dim(&self) -> usize {
-        self.widths.len()
-    }
-
     /// `values` as a state to evaluate a policy at: checked and scaled as
     /// [`Observations::observe`], keyed apart from every observation (it is never pooled).
     pub fn evaluate(&self, values: &[f64]) -> Result<Observation, ObservationError> {

@@ -118,3 +118,27 @@ fn the_lspi_strategy_is_plain_lspi_on_the_uniform_policys_episodes_at_equal_rewa
     assert_eq!("LSPI".parse::<Strategy>(), Ok(Strategy::Lspi));
     assert_eq!(Strategy::Lspi.to_string(), "LSPI");
 }
+
+#[test]
+fn a_learned_policy_refuses_a_theta_that_does_not_fit_its_basis_and_an_observation_of_the_wrong_size() {
+    use activepi::experiments::compare::{LearnedBasis, LearnedPolicy};
+    use activepi::learning::features::FeatureKind;
+    let basis = LearnedBasis::Task {
+        features: FeatureKind::Fourier { order: 1 },
+        lo: vec![0.0; 2],
+        hi: vec![1.0; 2],
+        num_actions: 2,
+    };
+    let policy = |theta: Vec<f64>| LearnedPolicy { basis: basis.clone(), theta };
+    // 2 actions × (1 + 1)² features: 8 weights.
+    for bad in [vec![1.0; 7], vec![f64::NAN; 8]] {
+        let Err(e) = policy(bad).actor() else { panic!("a theta that does not fit was taken") };
+        assert!(e.to_string().contains("`theta`") && e.to_string().contains("8 finite weights"), "{e}");
+    }
+    let mut theta = vec![0.0; 8];
+    theta[4] = 1.0; // action 1's constant
+    let actor = policy(theta).actor().unwrap();
+    assert_eq!(actor.act(&[0.3, 0.7]).unwrap(), 1);
+    assert!(actor.act(&[0.3]).unwrap_err().to_string().contains("`obs`"));
+    assert!(actor.q_values(&[f64::NAN, 0.0]).is_err());
+}
