@@ -35,17 +35,16 @@ impl PythonEnv {
     /// `make_adapter()` returns (a new Python environment for each, so that parallel trials never
     /// share one). An exception of `make_adapter` is kept as the run's failure.
     pub fn new(make_adapter: &Py<PyAny>, spec: &TaskComparison, failure: Failure, cancel: Arc<Cancel>) -> Self {
-        let adapter = Python::attach(|py| make_adapter.call0(py));
-        let (num_actions, steps, observations) = (spec.num_actions, spec.steps, spec.observations());
-        let made = Python::attach(|py| match adapter {
-            Ok(a) => a,
-            Err(e) => {
-                failure.lock().unwrap_or_else(PoisonError::into_inner).get_or_insert(e);
-                cancel.cancel();
-                py.None()
-            }
+        let (adapter, failed) = Python::attach(|py| match make_adapter.call0(py) {
+            Ok(adapter) => (adapter, None),
+            Err(e) => (py.None(), Some(e)),
         });
-        Self { adapter: made, num_actions, steps, observations, step_in_episode: 0, seed: 0, failure, cancel }
+        let (num_actions, steps, observations) = (spec.num_actions, spec.steps, spec.observations());
+        let env = Self { adapter, num_actions, steps, observations, step_in_episode: 0, seed: 0, failure, cancel };
+        if let Some(e) = failed {
+            env.fail(e);
+        }
+        env
     }
 
     /// True once any environment of the run failed or the run was cancelled (Ctrl-C): no Python
