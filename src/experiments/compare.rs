@@ -139,22 +139,16 @@ impl Compared {
     /// `metric` there, as the test episodes (independent of the held-out ones) score it. Empty
     /// when the comparison ran no held-out episodes or no iteration.
     pub fn best(&self, strategy: Strategy, metric: Metric) -> Vec<(usize, f64)> {
-        let mut trials: Vec<usize> = self.rows.iter().filter(|r| r.strategy == strategy).map(|r| r.trial).collect();
-        trials.dedup();
-        trials
-            .into_iter()
-            .filter_map(|t| {
-                let rows = self.rows.iter().filter(|r| r.strategy == strategy && r.trial == t && r.iteration > 0);
-                let mut best: Option<(f64, &TrialRow)> = None;
-                for r in rows {
-                    let h = r.metrics.get(HELD_OUT)?;
-                    if best.is_none_or(|(b, _)| h > b) {
-                        best = Some((h, r));
-                    }
-                }
-                best.and_then(|(_, r)| Some((r.iteration, r.metrics.get(metric)?)))
-            })
-            .collect()
+        // Per trial, the best (held-out return, row) so far, in one pass over the rows.
+        let mut best: std::collections::BTreeMap<usize, (f64, &TrialRow)> = std::collections::BTreeMap::new();
+        for r in self.rows.iter().filter(|r| r.strategy == strategy && r.iteration > 0) {
+            let Some(h) = r.metrics.get(HELD_OUT) else { return Vec::new() };
+            let slot = best.entry(r.trial).or_insert((h, r));
+            if h > slot.0 {
+                *slot = (h, r);
+            }
+        }
+        best.into_values().filter_map(|(_, r)| Some((r.iteration, r.metrics.get(metric)?))).collect()
     }
 
     /// L, the last iteration.
