@@ -52,8 +52,12 @@ impl WeightRule {
     }
 
     /// Applies the rule to `weights`, the per-decision weights of `set` (episode-major, as
-    /// [`importance_weights`] gives them).
-    pub fn apply<S>(&self, set: &Dataset<S>, weights: &mut [f64]) {
+    /// [`importance_weights`] gives them); refuses weights that are not one per transition of `set`.
+    pub fn apply<S>(&self, set: &Dataset<S>, weights: &mut [f64]) -> Result<(), InvalidParameter> {
+        if weights.len() != set.transitions() {
+            let allowed = format!("{} weights, one per transition of the data set", set.transitions());
+            return Err(invalid("weights", format!("{} weights", weights.len()), &allowed));
+        }
         match *self {
             WeightRule::PerDecision => {}
             WeightRule::Truncated(c) => weights.iter_mut().for_each(|w| *w = w.min(c)),
@@ -92,6 +96,7 @@ impl WeightRule {
                 });
             }
         }
+        Ok(())
     }
 }
 
@@ -168,7 +173,7 @@ pub fn importance_weights<S>(set: &Dataset<S>, pi: &Policy<S>) -> Vec<f64> {
 /// The weights of `set` under `rule`: [`importance_weights`], then [`WeightRule::apply`].
 pub fn ruled_weights<S>(set: &Dataset<S>, pi: &Policy<S>, rule: WeightRule) -> Vec<f64> {
     let mut weights = importance_weights(set, pi);
-    rule.apply(set, &mut weights);
+    rule.apply(set, &mut weights).expect("importance_weights gives one weight per transition");
     weights
 }
 

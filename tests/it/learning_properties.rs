@@ -77,10 +77,13 @@ fn the_weight_rules_cap_or_normalise_each_step_and_the_fit_reports_its_effective
     let mut huge = vec![1e300; 200];
     huge[0] = f64::INFINITY;
     huge[5] = f64::INFINITY;
-    WeightRule::SelfNormalised.apply(&data, &mut huge);
+    WeightRule::SelfNormalised.apply(&data, &mut huge).unwrap();
     assert!(huge.iter().all(|w| w.is_finite()), "{huge:?}");
     assert_eq!((huge[0], huge[5], huge[10]), (20.0, 20.0, 0.0));
     assert!((huge[1] - 1.0).abs() < 1e-12, "{}", huge[1]);
+    // Weights that are not one per transition are refused by name, not indexed out of bounds.
+    let e = WeightRule::SelfNormalised.apply(&data, &mut [1.0; 3]).unwrap_err().to_string();
+    assert!(e.contains("`weights`") && e.contains("200 weights, one per transition"), "{e}");
     // The fit reports Kish's ESS of the weights it used: ν = 0 makes them equal (ESS = n), the
     // paper's per-decision weights give less, and the cap gives more than those.
     let ess = |nu: f64, weights: WeightRule| {
